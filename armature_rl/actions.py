@@ -1,0 +1,91 @@
+"""Action strings: parse, validate and replay them on a rig.
+
+A string is one digit per action (``0``-``9``, then ``a``-``z`` for rigs with
+more than five joints).  Replay applies the same rule as learning: a move
+past a joint's limit leaves that joint where it is.  A custom action map
+replays strings recorded under another convention, such as the thesis's.
+"""
+
+from __future__ import annotations
+
+import re
+from typing import Sequence
+
+import numpy as np
+
+from .errors import ActionStringError, ArmatureRLError
+from .learning import DIGITS
+from .rig import Rig
+
+Move = tuple  # (joint index, +1 or -1)
+
+
+def default_action_map(rig: Rig) -> dict[str, Move]:
+    """Digit k moves joint k // 2 up when k is even, down when odd (sec. 3.3.2)."""
+    return {DIGITS[a]: (a // 2, 1 if a % 2 == 0 else -1) for a in range(rig.action_count)}
+
+
+def parse_action_map(text: str, rig: Rig) -> dict[str, Move]:
+    """Parse ``0=shRoll+,1=shRoll-,...``; joint names are the rig's."""
+    names = {j.name: k for k, j in enumerate(rig.joints)}
+    mapping: dict[str, Move] = {}
+    if not isinstance(text, str) or not text.strip():
+        raise ArmatureRLError("an action map is a list like 0=shRoll+,1=shRoll-")
+    for k, item in enumerate(text.split(",")):
+        match = re.fullmatch(r"\s*([0-9a-z])\s*=\s*([A-Za-z_][A-Za-z0-9_]*)\s*([+-])\s*", item)
+        if not match:
+            raise ArmatureRLError(f"action map entry {k + 1} ({item.strip()!r}) is not DIGIT=JOINT+ or DIGIT=JOINT-")
+        digit, joint, sign = match.groups()
+        if joint not in names:
+            raise ArmatureRLError(
+                f"action map entry {k + 1}: unknown joint {joint!r}; {rig.id} has {', '.join(names)}"
+            )
+        if digit in mapping:
+            raise ArmatureRLError(f"action map entry {k + 1}: digit {digit!r} is mapped twice")
+        mapping[digit] = (names[joint], 1 if sign == "+" else -1)
+    return mapping
+
+
+def parse_actions(text: str, action_map: dict[str, Move]) -> list[Move]:
+    """The moves of a string; the first bad character is named with its position."""
+    if not isinstance(text, str):
+        raise ActionStringError(f"an action string must be text, got {type(text).__name__}")
+    moves = []
+    for position, character in enumerate(text, start=1):
+        move = action_map.get(character)
+        if move is None:
+            allowed = "".join(sorted(action_map))
+            shown = repr(character) if character.isprintable() else f"U+{ord(character):04X}"
+            raise ActionStringError(
+                f"action string position {position}: {shown} is not an action (allowed: {allowed})"
+            )
+        moves.append(move)
+    return moves
+
+
+def validate_actions(text: str, rig: Rig) -> str:
+    parse_actions(text, default_action_map(rig))
+    return text
+
+
+def replay(rig: Rig, start_pose: Sequence[float], actions: str,
+           action_map: dict[str, Move] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Poses (N+1, J) in degrees, start first, and the hand (N+1, 3) at each."""
+    moves = parse_actions(actions, action_map or default_action_map(rig))
+    rig.state_of_pose(start_pose)  # refuses a start off the grid
+    index = np.array([round((a - j.minimum) / j.step) for a, j in zip(start_pose, rig.joints)], dtype=np.int64)
+    counts = np.array(rig.shape)
+    steps = np.zeros((len(moves) + 1, len(rig.joints)), dtype=np.int64)
+    steps[0] = index
+    # Vectorised where possible: a joint's path is a clamped running sum only
+    # if it never hits a limit, so walk the moves once (cheap: integers).
+    current = index.copy()
+    for k, (joint, direction) in enumerate(moves, start=1):
+        moved = current[joint] + direction
+        if 0 <= moved < counts[joint]:
+            current[joint] = moved
+        steps[k] = current
+    minimum = np.array([j.minimum for j in rig.joints])
+    step = np.array([j.step for j in rig.joints])
+    poses = minimum + steps * step
+    return poses, rig.forward_kinematics(poses)

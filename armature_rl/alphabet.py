@@ -1,0 +1,205 @@
+"""The Alphabet of Movement (thesis chapter 6): figures learned segment by segment.
+
+Sec. 6.2: for each pair of consecutive vertices learn I = v_i to G = v_{i+1}
+and merge the strings.  Segment i starts at the pose where segment i-1
+ended; the first starts at the grid pose nearest v_1.  Learning runs as a
+`LearningJob` that can be advanced in time slices (the panel's timer) or run
+to the end (scripts, background, the command line): one code path for both.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Iterable, Sequence
+
+import numpy as np
+
+from .errors import ArmatureRLError
+from .figures import Figure, polyline_figure
+from .learning import LearningParams, SegmentResult, learn_segment_steps
+from .world import GridWorld
+
+# Transitions per second of the shipped learner, measured on a 2-core
+# machine (bench/results.md); only used to announce long runs.
+ESTIMATED_TRANSITIONS_PER_SECOND = 1_000_000
+LONG_RUN_SECONDS = 60.0
+
+
+@dataclass
+class FigureResult:
+    figure: Figure
+    vertices: np.ndarray
+    params: LearningParams
+    seed: int
+    start_state: int
+    segments: list
+    grid_limits: list
+    seconds: float = 0.0
+    reused: int = 0
+
+    @property
+    def actions(self) -> str:
+        return "".join(s.actions for s in self.segments)
+
+    @property
+    def vertex_errors(self) -> list:
+        first = self.grid_limits[0]
+        return [first] + [s.error for s in self.segments]
+
+    @property
+    def complete(self) -> bool:
+        return all(s.reached for s in self.segments)
+
+
+def vertex_grid_limits(world: GridWorld, vertices: np.ndarray) -> list:
+    """Distance from each vertex to the nearest grid pose's hand (exhaustive)."""
+    return [world.nearest_state(v)[1] for v in vertices]
+
+
+def check_reachable(world: GridWorld, figure_name: str, vertices: np.ndarray,
+                    limits: Sequence[float], tolerance: float) -> None:
+    for k, (vertex, limit) in enumerate(zip(vertices, limits), start=1):
+        if limit > tolerance:
+            shown = ", ".join(f"{c:g}" for c in np.round(vertex, 3))
+            raise ArmatureRLError(
+                f"figure {figure_name!r} vertex {k} ({shown}) is out of reach: the nearest grid pose "
+                f"puts the hand {limit:.2f} away, over the tolerance {tolerance:g} "
+                f"(rig {world.rig.id!r} reaches {world.rig.reach:g} from the shoulder)"
+            )
+
+
+@dataclass
+class Task:
+    """One figure to learn; ``start_state`` None means nearest to v_1."""
+
+    figure: Figure
+    start_state: int | None = None
+
+
+class LearningJob:
+    """Learn figures one segment at a time; advance in slices or run to the end."""
+
+    def __init__(self, world: GridWorld, tasks: Sequence[Task], params: LearningParams,
+                 seed: int = 0, cache: dict | None = None):
+        if world.rig.board_z is None and any(t.start_state is None for t in tasks):
+            raise ArmatureRLError(
+                f"rig {world.rig.id!r} has no board (board_z); it learns reach tasks only"
+            )
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+            raise ArmatureRLError(f"seed must be a whole number >= 0, got {seed!r}")
+        self.world = world
+        self.params = params.validate()
+        self.seed = int(seed)
+        self.cache = {} if cache is None else cache
+        self.tasks = list(tasks)
+        board_z = world.rig.board_z if world.rig.board_z is not None else 0.0
+        self._prepared = []
+        for task in self.tasks:
+            vertices = task.figure.vertices(board_z) if task.start_state is None else \
+                np.asarray([list(p) for p in task.figure.points], dtype=float)
+            limits = vertex_grid_limits(world, vertices)
+            if task.start_state is None:
+                check_reachable(world, task.figure.name, vertices, limits, self.params.tolerance)
+            else:
+                check_reachable(world, task.figure.name, vertices[1:], limits[1:], self.params.tolerance)
+            self._prepared.append((task, vertices, limits))
+        self.total_segments = sum(len(v) - 1 for _, v, _ in self._prepared)
+        self.done_segments = 0
+        self.results: list[FigureResult] = []
+        self.current_figure = ""
+        self._episode = 0
+        self._generator = self._run()
+        self.finished = False
+
+    @property
+    def estimated_seconds(self) -> float:
+        return self.total_segments * self.params.budget_transitions() / ESTIMATED_TRANSITIONS_PER_SECOND
+
+    @property
+    def is_long(self) -> bool:
+        return self.estimated_seconds > LONG_RUN_SECONDS
+
+    @property
+    def progress(self) -> float:
+        if self.finished:
+            return 1.0
+        inner = min(self._episode / max(self.params.episodes, 1), 1.0)
+        return min((self.done_segments + inner) / max(self.total_segments, 1), 1.0)
+
+    def _run(self):
+        for task, vertices, limits in self._prepared:
+            self.current_figure = task.figure.name
+            began = time.perf_counter()
+            start = task.start_state if task.start_state is not None else self.world.nearest_state(vertices[0])[0]
+            state = start
+            segments, reused = [], 0
+            for goal in vertices[1:]:
+                key = (state, tuple(np.round(goal, 9)), self.params, self.seed)
+                result = self.cache.get(key)
+                if result is None:
+                    self._episode = 0
+                    generator = learn_segment_steps(self.world, state, goal, self.params, self.seed)
+                    while True:
+                        try:
+                            next(generator)
+                        except StopIteration as stop:
+                            result = stop.value
+                            break
+                        self._episode += 1
+                        yield
+                    self.cache[key] = result
+                else:
+                    reused += 1
+                segments.append(result)
+                state = result.end_state
+                self.done_segments += 1
+                self._episode = 0
+            self.results.append(FigureResult(task.figure, vertices, self.params, self.seed, start,
+                                             segments, limits, time.perf_counter() - began, reused))
+            yield
+
+    def advance(self, seconds: float = 0.03) -> bool:
+        """Run for about ``seconds``; True once every figure is learned."""
+        if self.finished:
+            return True
+        deadline = time.perf_counter() + seconds
+        try:
+            while time.perf_counter() < deadline:
+                next(self._generator)
+        except StopIteration:
+            self.finished = True
+        return self.finished
+
+    def run(self, progress: Callable[["LearningJob"], None] | None = None,
+            every: float = 0.25) -> list[FigureResult]:
+        while not self.advance(every):
+            if progress is not None:
+                progress(self)
+        if progress is not None:
+            progress(self)
+        return self.results
+
+
+def learn_figures(world: GridWorld, figures: Iterable[Figure], params: LearningParams,
+                  seed: int = 0, cache: dict | None = None) -> list[FigureResult]:
+    return LearningJob(world, [Task(f) for f in figures], params, seed, cache).run()
+
+
+def learn_figure(world: GridWorld, figure: Figure, params: LearningParams, seed: int = 0,
+                 cache: dict | None = None) -> FigureResult:
+    return learn_figures(world, [figure], params, seed, cache)[0]
+
+
+def reach_task(world: GridWorld, start_pose: Sequence[float], goal: Sequence[float]) -> Task:
+    """The thesis's own task (sec. 5.3): move the hand from the start pose to G."""
+    if len(goal) != 3 or not all(math.isfinite(float(g)) for g in goal):
+        raise ArmatureRLError(f"a goal is three numbers X,Y,Z, got {list(goal)!r}")
+    start = world.rig.state_of_pose(start_pose)
+    hand = world.hands[start]
+    figure = polyline_figure("reach", [hand[:2], [float(goal[0]), float(goal[1])]])
+    points = ((float(hand[0]), float(hand[1]), float(hand[2])),
+              (float(goal[0]), float(goal[1]), float(goal[2])))
+    return Task(Figure("reach", points, {"name": "reach", "kind": "reach",
+                                         "goal": [float(g) for g in goal]}), start)

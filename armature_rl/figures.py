@@ -1,0 +1,101 @@
+"""Figures on the board (thesis chapter 6): vertices in the plane z = c.
+
+A figure preset is a JSON object of one of three kinds:
+- ``arc``: ``center`` [x, y], ``radius``, ``start_deg``, ``end_deg``, ``vertices``
+  (a full circle is an arc from 0 to 360; its last vertex closes it);
+- ``line``: ``start`` [x, y], ``end`` [x, y], ``vertices`` (evenly spaced);
+- ``polyline``: ``points`` [[x, y], ...] taken as they are.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from .errors import ArmatureRLError
+from .presets import load_preset, preset_names
+
+THESIS_FIGURES = ("circle", "semicircle", "quartercircle", "hline", "vline", "sline", "bsline")
+
+
+@dataclass(frozen=True)
+class Figure:
+    name: str
+    points: tuple  # ((x, y), ...) on the board
+    definition: dict
+
+    def vertices(self, board_z: float) -> np.ndarray:
+        """The vertices in the thesis frame, (n, 3), on the plane z = board_z."""
+        xy = np.asarray(self.points, dtype=float)
+        return np.column_stack([xy, np.full(len(xy), float(board_z))])
+
+
+def _pair(value, where: str) -> tuple[float, float]:
+    if (not isinstance(value, (list, tuple)) or len(value) != 2
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+                       for v in value)):
+        raise ArmatureRLError(f"{where} must be a pair of numbers [x, y], got {value!r}")
+    return float(value[0]), float(value[1])
+
+
+def _number(data: dict, key: str, where: str) -> float:
+    value = data.get(key)
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ArmatureRLError(f"{where}: {key!r} must be a number, got {value!r}")
+    return float(value)
+
+
+def _count(data: dict, where: str) -> int:
+    value = data.get("vertices")
+    if isinstance(value, bool) or not isinstance(value, int) or value < 2:
+        raise ArmatureRLError(f"{where}: 'vertices' must be a whole number >= 2, got {value!r}")
+    return value
+
+
+def figure_from_dict(data: dict) -> Figure:
+    if not isinstance(data, dict):
+        raise ArmatureRLError("a figure must be a JSON object")
+    name = data.get("name")
+    if not isinstance(name, str) or not name.strip():
+        raise ArmatureRLError("a figure needs a non-empty string 'name'")
+    where = f"figure {name!r}"
+    kind = data.get("kind")
+    if kind == "arc":
+        cx, cy = _pair(data.get("center", [0, 0]), f"{where}: 'center'")
+        radius = _number(data, "radius", where)
+        if radius <= 0:
+            raise ArmatureRLError(f"{where}: 'radius' must be positive")
+        start, end = _number(data, "start_deg", where), _number(data, "end_deg", where)
+        angles = np.radians(np.linspace(start, end, _count(data, where)))
+        points = [(cx + radius * math.cos(a), cy + radius * math.sin(a)) for a in angles]
+    elif kind == "line":
+        (x0, y0), (x1, y1) = _pair(data.get("start"), f"{where}: 'start'"), _pair(data.get("end"), f"{where}: 'end'")
+        if (x0, y0) == (x1, y1):
+            raise ArmatureRLError(f"{where}: 'start' and 'end' are the same point")
+        fractions = np.linspace(0.0, 1.0, _count(data, where))
+        points = [(x0 + f * (x1 - x0), y0 + f * (y1 - y0)) for f in fractions]
+    elif kind == "polyline":
+        raw = data.get("points")
+        if not isinstance(raw, list) or len(raw) < 2:
+            raise ArmatureRLError(f"{where}: 'points' must be a list of at least two [x, y]")
+        points = [_pair(p, f"{where}: point {i + 1}") for i, p in enumerate(raw)]
+    else:
+        raise ArmatureRLError(f"{where}: 'kind' must be 'arc', 'line' or 'polyline', got {kind!r}")
+    # Round so the vertices read the same in every file they are written to.
+    points = tuple((round(x, 9) + 0.0, round(y, 9) + 0.0) for x, y in points)
+    return Figure(name.strip(), points, dict(data))
+
+
+def load_figure(name: str, extra: Iterable = ()) -> Figure:
+    return figure_from_dict(load_preset("figures", name, extra))
+
+
+def figure_names(extra: Iterable = ()) -> list[str]:
+    return preset_names("figures", extra)
+
+
+def polyline_figure(name: str, points: Sequence[Sequence[float]]) -> Figure:
+    return figure_from_dict({"name": name, "kind": "polyline", "points": [list(p) for p in points]})

@@ -1,0 +1,245 @@
+"""The alphabet as a knowledge base on disk: versioned JSON, strict loader.
+
+Per figure a record (the same object ``learn --json`` prints) holds its name
+and vertices, the merged action string, the start pose, the per-segment
+strings, the rig id and geometry, the learning parameters, the seed, the
+metrics and the package version.  Files are written whole to a temporary
+name and renamed, and never over an existing file unless asked.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from . import __version__
+from .actions import replay
+from .alphabet import FigureResult
+from .errors import AlphabetFormatError, ArmatureRLError
+from .presets import read_json_file
+from .rig import Rig
+
+FORMAT_NAME = "armature_rl.alphabet"
+FORMAT_VERSION = 1
+
+
+def _round(value: float) -> float:
+    return round(float(value), 6) + 0.0
+
+
+def _points(array) -> list:
+    return [[_round(c) for c in row] for row in np.asarray(array, dtype=float)]
+
+
+def figure_record(result: FigureResult, rig: Rig) -> dict:
+    """The JSON object of one learned figure."""
+    start_pose = list(rig.pose_of_state(result.start_state))
+    poses, hand = replay(rig, start_pose, result.actions)
+    errors = result.vertex_errors
+    optimal = [s.optimal_steps for s in result.segments]
+    return {
+        "version": FORMAT_VERSION,
+        "package_version": __version__,
+        "rig": rig.summary(),
+        "figure": {
+            "name": result.figure.name,
+            "vertices": _points(result.vertices),
+            "definition": result.figure.definition,
+        },
+        "params": result.params.to_dict(),
+        "solver": result.params.solver,
+        "learned": result.params.solver == "qlearning",
+        "seed": result.seed,
+        "start_pose": [_round(a) for a in start_pose],
+        "actions": result.actions,
+        "segments": [
+            {
+                "from": _points([v])[0],
+                "to": _points([w])[0],
+                "start_pose": [_round(a) for a in rig.pose_of_state(s.start_state)],
+                "actions": s.actions,
+                "reached": bool(s.reached),
+                "error": _round(s.error),
+                "optimal_steps": s.optimal_steps,
+                "train_steps": s.train_steps,
+                "attempts": s.attempts,
+            }
+            for v, w, s in zip(result.vertices[:-1], result.vertices[1:], result.segments)
+        ],
+        "poses": _points(poses),
+        "hand": _points(hand),
+        "metrics": {
+            "complete": result.complete,
+            "max_vertex_error": _round(max(errors)),
+            "mean_vertex_error": _round(sum(errors) / len(errors)),
+            "vertex_errors": [_round(e) for e in errors],
+            "grid_limits": [_round(g) for g in result.grid_limits],
+            "max_grid_limit": _round(max(result.grid_limits)),
+            "steps": len(result.actions),
+            "optimal_steps": None if None in optimal else int(sum(optimal)),
+            "train_steps": int(sum(s.train_steps for s in result.segments)),
+            "reused_segments": result.reused,
+            "seconds": _round(result.seconds),
+        },
+    }
+
+
+def alphabet_document(records: Sequence[dict]) -> dict:
+    return {"format": FORMAT_NAME, "version": FORMAT_VERSION,
+            "package_version": __version__, "figures": list(records)}
+
+
+def dumps(document: dict) -> str:
+    """Deterministic text: the same document always gives the same bytes."""
+    return json.dumps(document, indent=1, ensure_ascii=False, allow_nan=False) + "\n"
+
+
+def write_text_safely(path: Path | str, text: str, force: bool = False) -> Path:
+    """Write whole or not at all; an existing file is kept unless ``force``."""
+    path = Path(path)
+    if path.exists() and not force:
+        raise ArmatureRLError(f"{path} exists; choose another name or allow overwriting (--force)")
+    if path.is_dir():
+        raise ArmatureRLError(f"{path} is a folder")
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise ArmatureRLError(f"{path}: folder {folder} does not exist")
+    try:
+        handle, temporary = tempfile.mkstemp(prefix=".armrl-", suffix=".tmp", dir=folder)
+    except OSError as error:
+        raise ArmatureRLError(f"{path}: cannot write in {folder} ({error.strerror})") from None
+    try:
+        with os.fdopen(handle, "w", encoding="utf-8") as stream:
+            stream.write(text)
+        os.replace(temporary, path)
+    except BaseException:
+        try:
+            os.unlink(temporary)
+        except OSError:
+            pass
+        raise
+    return path
+
+
+def save_alphabet(path: Path | str, records: Sequence[dict], force: bool = False) -> Path:
+    document = alphabet_document([validate_record(r, f"figures[{i}]") for i, r in enumerate(records)])
+    return write_text_safely(path, dumps(document), force)
+
+
+def load_alphabet(path: Path | str) -> list[dict]:
+    """The figure records of an alphabet file; any flaw is named with its place."""
+    try:
+        data = read_json_file(path)
+    except ArmatureRLError as error:
+        raise AlphabetFormatError(str(error)) from None
+    return parse_alphabet(data, str(path))
+
+
+def parse_alphabet(data: object, where: str = "alphabet") -> list[dict]:
+    if not isinstance(data, dict):
+        raise AlphabetFormatError(f"{where}: an alphabet file is a JSON object, got {_kind(data)}")
+    if data.get("format") != FORMAT_NAME:
+        raise AlphabetFormatError(f"{where}: 'format' must be {FORMAT_NAME!r}, got {data.get('format')!r}")
+    version = data.get("version")
+    if version != FORMAT_VERSION:
+        raise AlphabetFormatError(
+            f"{where}: unknown alphabet version {version!r}; this is version {__version__}, "
+            f"which reads version {FORMAT_VERSION}"
+        )
+    figures = data.get("figures")
+    if not isinstance(figures, list):
+        raise AlphabetFormatError(f"{where}: 'figures' must be a list, got {_kind(figures)}")
+    records = [validate_record(r, f"{where}: figures[{i}]") for i, r in enumerate(figures)]
+    names = [r["figure"]["name"] for r in records]
+    for i, name in enumerate(names):
+        if name in names[:i]:
+            raise AlphabetFormatError(f"{where}: figures[{i}]: figure name {name!r} appears twice")
+    return records
+
+
+def _kind(value: object) -> str:
+    return {dict: "an object", list: "a list", str: "text", bool: "true/false",
+            type(None): "null", int: "a number", float: "a number"}.get(type(value), type(value).__name__)
+
+
+def _expect(value, types, where: str, what: str):
+    if isinstance(value, bool) and bool not in types:
+        raise AlphabetFormatError(f"{where}: expected {what}, got {_kind(value)}")
+    if not isinstance(value, types):
+        raise AlphabetFormatError(f"{where}: expected {what}, got {_kind(value)}")
+    if isinstance(value, float) and not math.isfinite(value):
+        raise AlphabetFormatError(f"{where}: expected a finite number")
+    return value
+
+
+NUMBER = (int, float)
+
+
+def _numbers(value, where: str, length: int | None = None) -> list:
+    _expect(value, (list,), where, "a list of numbers")
+    if length is not None and len(value) != length:
+        raise AlphabetFormatError(f"{where}: expected {length} numbers, got {len(value)}")
+    for i, v in enumerate(value):
+        _expect(v, NUMBER, f"{where}[{i}]", "a number")
+    return value
+
+
+def validate_record(record: object, where: str = "figure") -> dict:
+    """Check one figure record's shape and types; returns it unchanged."""
+    _expect(record, (dict,), where, "an object")
+    for key in ("rig", "figure", "params", "seed", "start_pose", "actions", "segments", "metrics"):
+        if key not in record:
+            raise AlphabetFormatError(f"{where}: missing field {key!r}")
+    rig = _expect(record["rig"], (dict,), f"{where}.rig", "an object")
+    _expect(rig.get("id"), (str,), f"{where}.rig.id", "text")
+    joints = _expect(rig.get("joints"), (list,), f"{where}.rig.joints", "a list")
+    for i, joint in enumerate(joints):
+        _expect(joint, (dict,), f"{where}.rig.joints[{i}]", "an object")
+        _expect(joint.get("name"), (str,), f"{where}.rig.joints[{i}].name", "text")
+    _numbers(rig.get("links"), f"{where}.rig.links")
+    figure = _expect(record["figure"], (dict,), f"{where}.figure", "an object")
+    name = _expect(figure.get("name"), (str,), f"{where}.figure.name", "text")
+    if not name.strip():
+        raise AlphabetFormatError(f"{where}.figure.name: must not be empty")
+    vertices = _expect(figure.get("vertices"), (list,), f"{where}.figure.vertices", "a list")
+    if len(vertices) < 2:
+        raise AlphabetFormatError(f"{where}.figure.vertices: needs at least two vertices")
+    for i, v in enumerate(vertices):
+        _numbers(v, f"{where}.figure.vertices[{i}]", 3)
+    _expect(record["params"], (dict,), f"{where}.params", "an object")
+    seed = _expect(record["seed"], (int,), f"{where}.seed", "a whole number")
+    if seed < 0:
+        raise AlphabetFormatError(f"{where}.seed: must be >= 0")
+    _numbers(record["start_pose"], f"{where}.start_pose", len(joints))
+    actions = _expect(record["actions"], (str,), f"{where}.actions", "text")
+    digits = "0123456789abcdefghijklmnopqrstuvwxyz"[: 2 * len(joints)]
+    for position, character in enumerate(actions, start=1):
+        if character not in digits:
+            raise AlphabetFormatError(
+                f"{where}.actions: position {position}: {character!r} is not an action of "
+                f"a {len(joints)}-joint rig (allowed: {digits})"
+            )
+    segments = _expect(record["segments"], (list,), f"{where}.segments", "a list")
+    if len(segments) != len(vertices) - 1:
+        raise AlphabetFormatError(
+            f"{where}.segments: {len(vertices)} vertices need {len(vertices) - 1} segments, got {len(segments)}"
+        )
+    joined = []
+    for i, segment in enumerate(segments):
+        at = f"{where}.segments[{i}]"
+        _expect(segment, (dict,), at, "an object")
+        joined.append(_expect(segment.get("actions"), (str,), f"{at}.actions", "text"))
+        _expect(segment.get("reached"), (bool,), f"{at}.reached", "true or false")
+        _expect(segment.get("error"), NUMBER, f"{at}.error", "a number")
+    if "".join(joined) != actions:
+        raise AlphabetFormatError(f"{where}.actions: is not the segments' strings joined in order")
+    metrics = _expect(record["metrics"], (dict,), f"{where}.metrics", "an object")
+    for key in ("max_vertex_error", "mean_vertex_error", "steps"):
+        _expect(metrics.get(key), NUMBER, f"{where}.metrics.{key}", "a number")
+    return record

@@ -1,0 +1,389 @@
+"""Rigs as data, and Denavit-Hartenberg forward kinematics (thesis step 1).
+
+A rig is a chain of revolute joints, each on a grid of angles, with one DH
+row per joint.  Joint angles are degrees.  The hand is the origin of the last
+DH frame, expressed in the thesis frame: ``base @ A_1 @ ... @ A_n``, where
+``base`` is a fixed rotation.  For ``arm4`` ``base`` carries the thesis's own
+substitutions from eq. 5.1 to eq. 5.4 (negate, then swap y and z) and the
+offset of 90 degrees on theta2, so the joint angles are the thesis's angles.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from .errors import ArmatureRLError
+from .presets import load_preset, preset_names
+
+# States times actions above which a rig is refused before any allocation:
+# the learner keeps a hand position per state and the planner a visited flag,
+# so this bounds memory near a gigabyte (see `estimated_memory_bytes`).
+MAX_STATES = 20_000_000
+
+
+@dataclass(frozen=True)
+class Joint:
+    name: str
+    minimum: float
+    maximum: float
+    step: float = 10.0
+    bone: str = ""
+    plus: str = ""
+    minus: str = ""
+
+    @property
+    def count(self) -> int:
+        return int(round((self.maximum - self.minimum) / self.step)) + 1
+
+    def values(self) -> np.ndarray:
+        return self.minimum + self.step * np.arange(self.count, dtype=float)
+
+
+@dataclass(frozen=True)
+class DHLink:
+    a: float
+    alpha: float
+    d: float
+    theta_offset: float
+
+
+@dataclass(frozen=True)
+class Rig:
+    id: str
+    joints: tuple[Joint, ...]
+    dh: tuple[DHLink, ...]
+    links: dict = field(default_factory=dict)
+    base: tuple = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+    board_z: float | None = None
+    unit: float = 0.005
+    name: str = ""
+    description: str = ""
+    link_names: tuple = ()
+    # The DH rows as the preset wrote them (link names unresolved), so that
+    # `with_links` can resolve them again and `to_dict` round-trips.
+    dh_source: tuple = ()
+
+    # -- grid -----------------------------------------------------------
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return tuple(j.count for j in self.joints)
+
+    @property
+    def state_count(self) -> int:
+        return int(np.prod(self.shape, dtype=np.int64))
+
+    @property
+    def action_count(self) -> int:
+        return 2 * len(self.joints)
+
+    @property
+    def reach(self) -> float:
+        """Farthest the hand can be from the shoulder (sum of link offsets)."""
+        return float(sum(math.hypot(link.a, link.d) for link in self.dh))
+
+    def strides(self) -> tuple[int, ...]:
+        """Row-major strides: the last joint varies fastest."""
+        strides, acc = [], 1
+        for count in reversed(self.shape):
+            strides.append(acc)
+            acc *= count
+        return tuple(reversed(strides))
+
+    def all_poses(self) -> np.ndarray:
+        """Every grid pose, in state order, as an (S, J) array of degrees."""
+        grids = np.meshgrid(*[j.values() for j in self.joints], indexing="ij")
+        return np.stack([g.ravel() for g in grids], axis=1)
+
+    def pose_of_state(self, state: int) -> tuple[float, ...]:
+        index = np.unravel_index(int(state), self.shape)
+        return tuple(float(j.minimum + j.step * i) for j, i in zip(self.joints, index))
+
+    def state_of_pose(self, pose: Sequence[float]) -> int:
+        """The state of a grid pose; a pose off the grid is a user error."""
+        if len(pose) != len(self.joints):
+            raise ArmatureRLError(
+                f"a {self.id} pose has {len(self.joints)} angles "
+                f"({', '.join(j.name for j in self.joints)}), got {len(pose)}"
+            )
+        index = []
+        for joint, angle in zip(self.joints, pose):
+            k = (float(angle) - joint.minimum) / joint.step
+            if not (-1e-6 <= k <= joint.count - 1 + 1e-6) or abs(k - round(k)) > 1e-6:
+                raise ArmatureRLError(
+                    f"{joint.name}={angle:g} is not on the grid "
+                    f"{joint.minimum:g}..{joint.maximum:g} step {joint.step:g}"
+                )
+            index.append(int(round(k)))
+        return int(np.ravel_multi_index(index, self.shape))
+
+    # -- kinematics -----------------------------------------------------
+    def dh_frames(self, poses: np.ndarray) -> np.ndarray:
+        """Frames 0..n of the chain for each pose, shape (N, n+1, 4, 4).
+
+        Frame 0 is ``base``; frame k is ``base @ A_1 @ ... @ A_k``.
+        """
+        poses = np.atleast_2d(np.asarray(poses, dtype=float))
+        count = poses.shape[0]
+        frames = np.empty((count, len(self.dh) + 1, 4, 4))
+        current = np.broadcast_to(self.base_matrix(), (count, 4, 4)).copy()
+        frames[:, 0] = current
+        for k, link in enumerate(self.dh):
+            current = current @ dh_matrices(poses[:, k] + link.theta_offset, link)
+            frames[:, k + 1] = current
+        return frames
+
+    def base_matrix(self) -> np.ndarray:
+        matrix = np.eye(4)
+        matrix[:3, :3] = np.asarray(self.base, dtype=float)
+        return matrix
+
+    def forward_kinematics(self, poses: np.ndarray) -> np.ndarray:
+        """Hand positions (N, 3) in the thesis frame for poses (N, J) in degrees."""
+        poses = np.atleast_2d(np.asarray(poses, dtype=float))
+        # Only the translation column is needed, so chain (rotation, origin)
+        # instead of full 4x4 products: about three times faster for the
+        # whole grid, and this runs once per rig and learning task.
+        rotation = np.broadcast_to(np.asarray(self.base, dtype=float), (poses.shape[0], 3, 3))
+        origin = np.zeros((poses.shape[0], 3))
+        for k, link in enumerate(self.dh):
+            theta = np.radians(poses[:, k] + link.theta_offset)
+            c, s = np.cos(theta), np.sin(theta)
+            ca, sa = math.cos(math.radians(link.alpha)), math.sin(math.radians(link.alpha))
+            x_axis = rotation[:, :, 0] * c[:, None] + rotation[:, :, 1] * s[:, None]
+            y_axis = -rotation[:, :, 0] * s[:, None] + rotation[:, :, 1] * c[:, None]
+            z_axis = rotation[:, :, 2]
+            origin = origin + link.a * x_axis + link.d * z_axis
+            rotation = np.stack([x_axis, y_axis * ca + z_axis * sa, -y_axis * sa + z_axis * ca], axis=2)
+        return origin
+
+    def hand_positions(self) -> np.ndarray:
+        """The hand at every grid pose, in state order (S, 3)."""
+        return self.forward_kinematics(self.all_poses())
+
+    # -- variants -------------------------------------------------------
+    def with_links(self, lengths: Sequence[float]) -> "Rig":
+        """The same rig with other link lengths, in the order of ``link_names``."""
+        if len(lengths) != len(self.link_names):
+            raise ArmatureRLError(
+                f"{self.id} has {len(self.link_names)} link lengths "
+                f"({', '.join(self.link_names)}), got {len(lengths)}"
+            )
+        for name, value in zip(self.link_names, lengths):
+            if not (math.isfinite(value) and value > 0):
+                raise ArmatureRLError(f"link {name} must be a positive length, got {value}")
+        data = self.to_dict()
+        data["links"] = dict(zip(self.link_names, map(float, lengths)))
+        return rig_from_dict(data)
+
+    def with_step(self, step: float) -> "Rig":
+        """The same rig with every joint on a grid of ``step`` degrees."""
+        if not (math.isfinite(step) and step > 0):
+            raise ArmatureRLError(f"step must be a positive angle in degrees, got {step}")
+        joints = []
+        for joint in self.joints:
+            span = joint.maximum - joint.minimum
+            if abs(span / step - round(span / step)) > 1e-9:
+                raise ArmatureRLError(
+                    f"step {step:g} does not divide the range of {joint.name} "
+                    f"({joint.minimum:g}..{joint.maximum:g})"
+                )
+            joints.append(replace(joint, step=float(step)))
+        rig = replace(self, joints=tuple(joints))
+        check_state_space(rig)
+        return rig
+
+    @property
+    def step(self) -> float | None:
+        steps = {j.step for j in self.joints}
+        return steps.pop() if len(steps) == 1 else None
+
+    def to_dict(self) -> dict:
+        return {
+            "id": self.id,
+            "name": self.name,
+            "description": self.description,
+            "links": {name: float(self.links[name]) for name in self.link_names},
+            "joints": [
+                {"name": j.name, "min": j.minimum, "max": j.maximum, "step": j.step,
+                 "bone": j.bone, "plus": j.plus, "minus": j.minus}
+                for j in self.joints
+            ],
+            "dh": [dict(row) for row in self.dh_source],
+            "base": [list(map(float, row)) for row in self.base],
+            "board_z": self.board_z,
+            "unit": self.unit,
+        }
+
+    def summary(self) -> dict:
+        """The short form stored with learned figures (the learn JSON's ``rig``)."""
+        return {
+            "id": self.id,
+            "links": [float(self.links[name]) for name in self.link_names],
+            "board_z": self.board_z,
+            "step_deg": self.step,
+            "joints": [{"name": j.name, "min": j.minimum, "max": j.maximum} for j in self.joints],
+        }
+
+
+def dh_matrices(theta_deg: np.ndarray, link: DHLink) -> np.ndarray:
+    """The standard DH A-matrices Rz(theta) Tz(d) Tx(a) Rx(alpha), shape (N, 4, 4)."""
+    theta = np.radians(np.asarray(theta_deg, dtype=float))
+    alpha = math.radians(link.alpha)
+    c, s = np.cos(theta), np.sin(theta)
+    ca, sa = math.cos(alpha), math.sin(alpha)
+    matrices = np.zeros(theta.shape + (4, 4))
+    matrices[..., 0, 0] = c
+    matrices[..., 0, 1] = -s * ca
+    matrices[..., 0, 2] = s * sa
+    matrices[..., 0, 3] = link.a * c
+    matrices[..., 1, 0] = s
+    matrices[..., 1, 1] = c * ca
+    matrices[..., 1, 2] = -c * sa
+    matrices[..., 1, 3] = link.a * s
+    matrices[..., 2, 1] = sa
+    matrices[..., 2, 2] = ca
+    matrices[..., 2, 3] = link.d
+    matrices[..., 3, 3] = 1.0
+    return matrices
+
+
+def arm2_closed_form(poses: np.ndarray, a1: float, a2: float) -> np.ndarray:
+    """Eq. 4.1, the thesis's closed form for the 2-DOF arm (z is 0)."""
+    poses = np.radians(np.atleast_2d(np.asarray(poses, dtype=float)))
+    t1, t2 = poses[:, 0], poses[:, 1]
+    x = a1 * np.cos(t1) + a2 * np.cos(t1 + t2)
+    y = a1 * np.sin(t1) + a2 * np.sin(t1 + t2)
+    return np.stack([x, y, np.zeros_like(x)], axis=1)
+
+
+def arm4_closed_form(poses: np.ndarray, a1: float, a2: float) -> np.ndarray:
+    """Eq. 5.4, the thesis's closed form for the 4-DOF arm."""
+    poses = np.radians(np.atleast_2d(np.asarray(poses, dtype=float)))
+    t1, t2, t3, t4 = poses.T
+    planar = a1 * np.cos(t3) + a2 * np.cos(t3 + t4)
+    lift = a1 * np.sin(t3) + a2 * np.sin(t3 + t4)
+    x = np.cos(t1) * np.sin(t2) * planar - np.sin(t1) * lift
+    y = -np.cos(t2) * planar
+    z = np.sin(t1) * np.sin(t2) * planar + np.cos(t1) * lift
+    return np.stack([x, y, z], axis=1)
+
+
+def estimated_memory_bytes(state_count: int, action_count: int) -> int:
+    """Peak bytes the tables of one learning task need, measured per state:
+    hand positions and distances (float64, kept also as Python floats) and
+    the planner's arrays; the Q table grows only with visited states."""
+    return int(state_count * (3 * 8 + 8 + 32 + 8 + 1) + state_count * action_count * 8)
+
+
+def check_state_space(rig: Rig) -> None:
+    count = rig.state_count
+    if count > MAX_STATES:
+        need = estimated_memory_bytes(count, rig.action_count)
+        raise ArmatureRLError(
+            f"rig {rig.id!r} has {count:,} states ({' x '.join(map(str, rig.shape))}); "
+            f"its tables would need about {need / 2**30:.1f} GiB, over the limit of "
+            f"{MAX_STATES:,} states: use a coarser step or fewer joints"
+        )
+
+
+def _number(data: dict, key: str, where: str, default=None) -> float:
+    value = data.get(key, default)
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ArmatureRLError(f"{where}: {key!r} must be a number, got {value!r}")
+    return float(value)
+
+
+def rig_from_dict(data: dict) -> Rig:
+    """Build and validate a rig from its JSON object."""
+    if not isinstance(data, dict):
+        raise ArmatureRLError("a rig must be a JSON object")
+    rig_id = data.get("id")
+    if not isinstance(rig_id, str) or not rig_id:
+        raise ArmatureRLError("a rig needs a non-empty string 'id'")
+    where = f"rig {rig_id!r}"
+    links = data.get("links", {})
+    if not isinstance(links, dict):
+        raise ArmatureRLError(f"{where}: 'links' must map names to lengths")
+    for name, value in links.items():
+        _number(links, name, f"{where} links")
+    joints_data = data.get("joints")
+    if not isinstance(joints_data, list) or not joints_data:
+        raise ArmatureRLError(f"{where}: 'joints' must be a non-empty list")
+    joints = []
+    for k, item in enumerate(joints_data):
+        if not isinstance(item, dict) or not isinstance(item.get("name"), str):
+            raise ArmatureRLError(f"{where}: joint {k} needs a 'name'")
+        jwhere = f"{where} joint {item['name']!r}"
+        lo, hi = _number(item, "min", jwhere), _number(item, "max", jwhere)
+        step = _number(item, "step", jwhere, 10.0)
+        if step <= 0 or hi < lo:
+            raise ArmatureRLError(f"{jwhere}: needs min <= max and a positive step")
+        if abs((hi - lo) / step - round((hi - lo) / step)) > 1e-9:
+            raise ArmatureRLError(f"{jwhere}: step {step:g} does not divide {lo:g}..{hi:g}")
+        joints.append(Joint(item["name"], lo, hi, step, str(item.get("bone") or item["name"]),
+                            str(item.get("plus") or item["name"] + "+"),
+                            str(item.get("minus") or item["name"] + "-")))
+    names = [j.name for j in joints]
+    if len(set(names)) != len(names):
+        raise ArmatureRLError(f"{where}: joint names must be distinct")
+    dh_data = data.get("dh")
+    if not isinstance(dh_data, list) or len(dh_data) != len(joints):
+        raise ArmatureRLError(f"{where}: 'dh' needs one row per joint ({len(joints)})")
+    dh = []
+    for k, row in enumerate(dh_data):
+        if not isinstance(row, dict):
+            raise ArmatureRLError(f"{where}: dh row {k + 1} must be an object")
+        resolved = {}
+        for key in ("a", "alpha", "d", "theta_offset"):
+            value = row.get(key, 0)
+            if isinstance(value, str):
+                if value not in links:
+                    raise ArmatureRLError(f"{where}: dh row {k + 1} names unknown link {value!r}")
+                value = links[value]
+            resolved[key] = _number({key: value}, key, f"{where} dh row {k + 1}")
+        dh.append(DHLink(**resolved))
+    base = data.get("base", [[1, 0, 0], [0, 1, 0], [0, 0, 1]])
+    base_array = np.asarray(base, dtype=float) if isinstance(base, list) else None
+    if base_array is None or base_array.shape != (3, 3) or not np.allclose(
+        base_array @ base_array.T, np.eye(3), atol=1e-9
+    ) or np.linalg.det(base_array) < 0:
+        raise ArmatureRLError(f"{where}: 'base' must be a 3x3 rotation matrix")
+    board = data.get("board_z")
+    board_z = None if board is None else _number(data, "board_z", where)
+    unit = _number(data, "unit", where, 0.005)
+    if unit <= 0:
+        raise ArmatureRLError(f"{where}: 'unit' must be positive")
+    rig = Rig(
+        id=rig_id,
+        joints=tuple(joints),
+        dh=tuple(dh),
+        links={k: float(v) for k, v in links.items()},
+        base=tuple(tuple(map(float, r)) for r in base_array),
+        board_z=board_z,
+        unit=unit,
+        name=str(data.get("name", rig_id)),
+        description=str(data.get("description", "")),
+        link_names=tuple(links.keys()),
+        dh_source=tuple(dict(r) for r in dh_data),
+    )
+    check_state_space(rig)
+    return rig
+
+
+def load_rig(name: str, extra: Iterable = (), links: Sequence[float] | None = None,
+             step: float | None = None) -> Rig:
+    """A rig preset by name, optionally with other link lengths or grid step."""
+    rig = rig_from_dict(load_preset("rigs", name, extra))
+    if links is not None:
+        rig = rig.with_links(links)
+    if step is not None:
+        rig = rig.with_step(step)
+    return rig
+
+
+def rig_names(extra: Iterable = ()) -> list[str]:
+    return preset_names("rigs", extra)

@@ -1,0 +1,72 @@
+"""The finite MDP of a rig (thesis step 4): grid states, moves, hand positions.
+
+States are the joint-grid poses in row-major order.  Action ``k`` moves joint
+``k // 2`` by ``+step`` when ``k`` is even and by ``-step`` when odd (sec.
+3.3.2).  A move past a joint's limit leaves the arm where it is: the action
+is still taken and rewarded like any other, so the learner sees the wall
+instead of the action vanishing (documented in the README).
+"""
+
+from __future__ import annotations
+
+from functools import cached_property
+from typing import Sequence
+
+import numpy as np
+
+from .rig import Rig
+
+
+class GridWorld:
+    """Tables of one rig shared by every learning task on it."""
+
+    def __init__(self, rig: Rig):
+        self.rig = rig
+        self.shape = rig.shape
+        self.state_count = rig.state_count
+        self.action_count = rig.action_count
+        strides = rig.strides()
+        # Per action: which joint, which way, and the change of state index.
+        self.action_joint = tuple(a // 2 for a in range(self.action_count))
+        self.action_direction = tuple(1 if a % 2 == 0 else -1 for a in range(self.action_count))
+        self.action_delta = tuple(d * strides[j] for j, d in zip(self.action_joint, self.action_direction))
+
+    @cached_property
+    def hands(self) -> np.ndarray:
+        """Hand position of every state, (S, 3), computed once per rig."""
+        return self.rig.hand_positions()
+
+    def distances(self, goal: Sequence[float]) -> np.ndarray:
+        """Distance from the hand at every state to ``goal``."""
+        difference = self.hands - np.asarray(goal, dtype=float)
+        return np.sqrt(np.einsum("ij,ij->i", difference, difference))
+
+    def coordinates(self, state: int) -> list[int]:
+        return [int(i) for i in np.unravel_index(int(state), self.shape)]
+
+    def step(self, state: int, coordinates: list[int], action: int) -> int:
+        """Apply one action in place on ``coordinates``; returns the new state."""
+        joint = self.action_joint[action]
+        moved = coordinates[joint] + self.action_direction[action]
+        if 0 <= moved < self.shape[joint]:
+            coordinates[joint] = moved
+            return state + self.action_delta[action]
+        return state
+
+    def neighbours(self, states: np.ndarray) -> np.ndarray:
+        """Next state of every state in ``states`` under every action, (N, A)."""
+        states = np.asarray(states, dtype=np.int64)
+        coords = np.unravel_index(states, self.shape)
+        result = np.empty((states.size, self.action_count), dtype=np.int64)
+        for action in range(self.action_count):
+            joint = self.action_joint[action]
+            moved = coords[joint] + self.action_direction[action]
+            inside = (moved >= 0) & (moved < self.shape[joint])
+            result[:, action] = np.where(inside, states + self.action_delta[action], states)
+        return result
+
+    def nearest_state(self, point: Sequence[float]) -> tuple[int, float]:
+        """The grid pose whose hand is closest to ``point``, and that distance."""
+        distances = self.distances(point)
+        state = int(np.argmin(distances))
+        return state, float(distances[state])
