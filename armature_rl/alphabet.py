@@ -59,8 +59,8 @@ def vertex_grid_limits(world: GridWorld, vertices: np.ndarray) -> list:
 
 
 def check_reachable(world: GridWorld, figure_name: str, vertices: np.ndarray,
-                    limits: Sequence[float], tolerance: float) -> None:
-    for k, (vertex, limit) in enumerate(zip(vertices, limits), start=1):
+                    limits: Sequence[float], tolerance: float, first_number: int = 1) -> None:
+    for k, (vertex, limit) in enumerate(zip(vertices, limits), start=first_number):
         if limit > tolerance:
             shown = ", ".join(f"{c:g}" for c in np.round(vertex, 3))
             raise ArmatureRLError(
@@ -103,7 +103,7 @@ class LearningJob:
             if task.start_state is None:
                 check_reachable(world, task.figure.name, vertices, limits, self.params.tolerance)
             else:
-                check_reachable(world, task.figure.name, vertices[1:], limits[1:], self.params.tolerance)
+                check_reachable(world, task.figure.name, vertices[1:], limits[1:], self.params.tolerance, 2)
             self._prepared.append((task, vertices, limits))
         self.total_segments = sum(len(v) - 1 for _, v, _ in self._prepared)
         self.done_segments = 0

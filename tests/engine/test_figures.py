@@ -1,0 +1,57 @@
+import math
+
+import numpy as np
+import pytest
+
+from armature_rl.errors import ArmatureRLError
+from armature_rl.figures import THESIS_FIGURES, figure_from_dict, load_figure
+
+
+def test_thesis_figures_have_the_thesis_vertex_counts():
+    counts = {"circle": 13, "semicircle": 7, "quartercircle": 4, "hline": 5, "vline": 5, "sline": 5, "bsline": 5}
+    assert {name: len(load_figure(name).points) for name in THESIS_FIGURES} == counts
+
+
+def test_arcs_lie_on_the_circle_of_radius_65():
+    circle = np.array(load_figure("circle").points)
+    np.testing.assert_allclose(np.hypot(*circle.T), 65, atol=1e-6)
+    np.testing.assert_allclose(circle[0], circle[-1], atol=1e-6)
+    np.testing.assert_allclose(circle[3], [0, 65], atol=1e-6)
+    semicircle = np.array(load_figure("semicircle").points)
+    np.testing.assert_allclose(semicircle[-1], [-65, 0], atol=1e-6)
+    np.testing.assert_allclose(semicircle, circle[:7], atol=1e-9)  # a prefix: segments are reused
+    np.testing.assert_allclose(np.array(load_figure("quartercircle").points), circle[:4], atol=1e-9)
+
+
+@pytest.mark.parametrize("name,line", [
+    ("hline", lambda x, y: y + 100), ("vline", lambda x, y: x - 55),
+    ("sline", lambda x, y: y - x), ("bsline", lambda x, y: y + x),
+])
+def test_lines_have_length_155_on_their_equation(name, line):
+    points = np.array(load_figure(name).points)
+    np.testing.assert_allclose([line(x, y) for x, y in points], 0, atol=1e-6)
+    assert math.dist(points[0], points[-1]) == pytest.approx(155)
+    steps = np.diff(points, axis=0)
+    np.testing.assert_allclose(steps, np.broadcast_to(steps[0], steps.shape), atol=1e-6)
+
+
+def test_vertices_lie_on_the_board_plane():
+    vertices = load_figure("circle").vertices(63.0)
+    assert vertices.shape == (13, 3) and np.all(vertices[:, 2] == 63.0)
+
+
+def test_user_figures_and_their_mistakes():
+    zigzag = figure_from_dict({"name": "zig", "kind": "polyline", "points": [[0, 0], [10, 10], [20, 0]]})
+    assert zigzag.points == ((0, 0), (10, 10), (20, 0))
+    arc = figure_from_dict({"name": "a", "kind": "arc", "center": [5, 5], "radius": 10,
+                            "start_deg": 90, "end_deg": 180, "vertices": 3})
+    np.testing.assert_allclose(arc.points[-1], [-5, 5], atol=1e-9)
+    for bad, message in (
+        ({"name": "x", "kind": "spiral"}, "'kind' must be"),
+        ({"name": "x", "kind": "line", "start": [0, 0], "end": [0, 0], "vertices": 3}, "same point"),
+        ({"name": "x", "kind": "arc", "radius": -1, "start_deg": 0, "end_deg": 90, "vertices": 3}, "positive"),
+        ({"name": "x", "kind": "polyline", "points": [[0, "a"], [1, 1]]}, "point 1"),
+        ({"kind": "polyline"}, "'name'"),
+    ):
+        with pytest.raises(ArmatureRLError, match=message):
+            figure_from_dict(bad)

@@ -1,0 +1,84 @@
+import math
+
+import numpy as np
+import pytest
+
+from armature_rl.errors import ArmatureRLError
+from armature_rl.rig import arm2_closed_form, arm4_closed_form, load_rig, rig_from_dict
+
+
+def test_arm2_hand_computed(arm2):
+    a1, a2 = arm2.links["a1"], arm2.links["a2"]
+    hands = arm2.forward_kinematics([[0, 0], [90, 0], [90, 90], [0, 180]])
+    expected = [[a1 + a2, 0, 0], [0, a1 + a2, 0], [-a2, a1, 0], [a1 - a2, 0, 0]]
+    np.testing.assert_allclose(hands, expected, atol=1e-9)
+
+
+def test_arm4_hand_computed(arm4):
+    a1, a2 = arm4.links["a1"], arm4.links["a2"]
+    reach = a1 + a2
+    hands = arm4.forward_kinematics([[0, 0, 0, 0], [0, 90, 0, 0], [90, 90, 90, 0], [0, 0, 90, 90]])
+    # eq. 5.4 by hand: all zeros hangs the arm down (y = -(a1 + a2)); yaw 90
+    # swings it to +x; roll, yaw and pitch 90 point it to -x; pitch 90 with
+    # the elbow at 90 lifts the upper arm to +z and folds the forearm down.
+    expected = [[0, -reach, 0], [reach, 0, 0], [-reach, 0, 0], [0, a2, a1]]
+    np.testing.assert_allclose(hands, expected, atol=1e-9)
+
+
+@pytest.mark.parametrize("name,closed", [("arm2", arm2_closed_form), ("arm4", arm4_closed_form)])
+def test_dh_product_equals_closed_form_on_the_whole_grid(name, closed):
+    rig = load_rig(name)
+    poses = rig.all_poses()
+    closed_form = closed(poses, rig.links["a1"], rig.links["a2"])
+    np.testing.assert_allclose(rig.forward_kinematics(poses), closed_form, atol=1e-9)
+    frames = rig.dh_frames(poses[::97])
+    np.testing.assert_allclose(frames[:, -1, :3, 3], closed_form[::97], atol=1e-9)
+
+
+def test_state_space_sizes(arm2, arm4):
+    assert arm2.state_count == 361 and arm2.action_count == 4
+    assert arm4.state_count == 76000 and arm4.action_count == 8
+    assert arm4.with_step(5).state_count == 19 * 37 * 49 * 31
+
+
+def test_pose_state_round_trip(arm4):
+    for state in (0, 1, 12345, 75999):
+        assert arm4.state_of_pose(arm4.pose_of_state(state)) == state
+    with pytest.raises(ArmatureRLError, match="not on the grid"):
+        arm4.state_of_pose([5, 0, 0, 0])
+    with pytest.raises(ArmatureRLError, match="4 angles"):
+        arm4.state_of_pose([0, 0])
+
+
+def test_other_links(arm4):
+    moved = arm4.with_links([70, 55])
+    np.testing.assert_allclose(moved.forward_kinematics([0, 0, 0, 0]), [[0, -125, 0]], atol=1e-9)
+    with pytest.raises(ArmatureRLError, match="2 link lengths"):
+        arm4.with_links([70])
+
+
+def test_rig_round_trips_and_any_joint_count(arm4):
+    assert rig_from_dict(arm4.to_dict()).to_dict() == arm4.to_dict()
+    three = rig_from_dict({
+        "id": "finger", "links": {"p": 3, "m": 2, "d": 1},
+        "joints": [{"name": n, "min": 0, "max": 90, "step": 30} for n in ("j1", "j2", "j3")],
+        "dh": [{"a": "p"}, {"a": "m"}, {"a": "d"}],
+    })
+    assert three.state_count == 64 and three.action_count == 6
+    np.testing.assert_allclose(three.forward_kinematics([90, 0, 0]), [[0, 6, 0]], atol=1e-9)
+
+
+def test_huge_rig_refused_with_memory_estimate():
+    joints = [{"name": f"j{k}", "min": 0, "max": 180, "step": 1} for k in range(4)]
+    with pytest.raises(ArmatureRLError, match=r"GiB"):
+        rig_from_dict({"id": "big", "links": {}, "joints": joints, "dh": [{"a": 1}] * 4})
+
+
+def test_bad_rig_data_is_named():
+    with pytest.raises(ArmatureRLError, match="dh row 1 names unknown link 'zz'"):
+        rig_from_dict({"id": "r", "joints": [{"name": "j", "min": 0, "max": 10}], "dh": [{"a": "zz"}]})
+    with pytest.raises(ArmatureRLError, match="rotation"):
+        rig_from_dict({"id": "r", "joints": [{"name": "j", "min": 0, "max": 10}], "dh": [{"a": 1}],
+                       "base": [[2, 0, 0], [0, 1, 0], [0, 0, 1]]})
+    with pytest.raises(ArmatureRLError, match="known: arm2, arm4"):
+        load_rig("arm9")
