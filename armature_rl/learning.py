@@ -39,6 +39,11 @@ class LearningParams:
     goal_reward: float = 0.0
     restarts: int = 0
     solver: str = "qlearning"
+    # Fig. 3.2 says "Initialize Q(s, a) arbitrarily".  "zero" is the usual
+    # reading; "distance" starts a state's row at -d(s) / (1 - gamma), the
+    # return of staying where it is, which equals potential-based shaping
+    # (Wiewiora 2003) and keeps the learner from chasing every untried pair.
+    q_init: str = "zero"
 
     def validate(self) -> "LearningParams":
         def bad(name, allowed):
@@ -46,7 +51,7 @@ class LearningParams:
 
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name == "solver":
+            if f.name in ("solver", "q_init"):
                 continue
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise ArmatureRLError(f"{f.name} must be a number, got {value!r}")
@@ -64,6 +69,8 @@ class LearningParams:
             bad("restarts", "a whole number from 0 to 100")
         if self.solver not in ("qlearning", "planner"):
             bad("solver", "'qlearning' or 'planner'")
+        if self.q_init not in ("zero", "distance"):
+            bad("q_init", "'zero' or 'distance'")
         return replace(self, episodes=int(self.episodes), step_cap=int(self.step_cap),
                        restarts=int(self.restarts))
 
@@ -148,6 +155,13 @@ def q_learning_episodes(
     start_coordinates = world.coordinates(start_state)
     table: dict = {}
     zeros = [0.0] * action_count
+    # Rows are made on first visit; with "distance" they start at the
+    # return of staying put forever (gamma = 1 would make that infinite, so
+    # the horizon is then the step cap).
+    if params.q_init == "distance":
+        horizon = 1.0 / (1.0 - gamma) if gamma < 1.0 else float(cap)
+    else:
+        horizon = 0.0
     for episode in range(episodes):
         epsilon = 1.0 - episode / episodes
         uniforms = rng.random(2 * cap).tolist()
@@ -155,7 +169,7 @@ def q_learning_episodes(
         coordinates = list(start_coordinates)
         row = table.get(state)
         if row is None:
-            row = table[state] = zeros[:]
+            row = table[state] = [-distance[state] * horizon] * action_count if horizon else zeros[:]
         total = 0.0
         taken = 0
         for t in range(cap):
@@ -185,7 +199,7 @@ def q_learning_episodes(
                 break
             next_row = table.get(next_state)
             if next_row is None:
-                next_row = table[next_state] = zeros[:]
+                next_row = table[next_state] = [-d * horizon] * action_count if horizon else zeros[:]
             row[action] += alpha * (gamma * max(next_row) - d - row[action])
             total -= d
             state = next_state
