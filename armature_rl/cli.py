@@ -116,13 +116,13 @@ class TerminalProgress:
 
 
 def run_learning(world: GridWorld, tasks: Sequence[Task], params: LearningParams, seed: int,
-                 quiet: bool = False) -> list[dict]:
-    """Learn the tasks with terminal progress; the records, in task order."""
+                 quiet: bool = False) -> tuple[list[dict], list]:
+    """Learn the tasks with terminal progress: (records, FigureResults) in task order."""
     job = LearningJob(world, tasks, params, seed)
     if job.is_long and not quiet:
         print(f"note: this run may take about {job.estimated_seconds:.0f} s", file=sys.stderr)
     results = job.run(None if quiet else TerminalProgress())
-    return [figure_record(result, world.rig) for result in results]
+    return [figure_record(result, world.rig) for result in results], results
 
 
 def refuse_existing(paths: Sequence, force: bool) -> None:
@@ -173,7 +173,7 @@ def command_learn(args) -> int:
     refuse_existing([args.json, args.out], args.force)
     world, params = learning_setup(args)
     tasks = [Task(figure) for figure in figures_from_args(args)]
-    records = run_learning(world, tasks, params, args.seed, quiet=args.json == "-")
+    records, _ = run_learning(world, tasks, params, args.seed, quiet=args.json == "-")
     if args.json is not None:
         emit_json(records[0] if len(records) == 1 and not args.alphabet else alphabet_document(records),
                   args.json, args.force)
@@ -199,8 +199,8 @@ def command_reach(args) -> int:
     if len(args.goal) != 3:
         raise UsageError("--goal takes three numbers X,Y,Z")
     start = args.start if args.start is not None else [j.minimum for j in world.rig.joints]
-    records = run_learning(world, [reach_task(world, start, args.goal)], params, args.seed,
-                           quiet=args.json == "-")
+    records, _ = run_learning(world, [reach_task(world, start, args.goal)], params, args.seed,
+                              quiet=args.json == "-")
     emit_json(records[0], args.json, args.force)
     if args.json != "-":
         print(plain_table(records), end="")

@@ -89,3 +89,15 @@ def learning_curves_svg(curves: Sequence[tuple[str, list, list]], width: int = 9
         y += pad
     out.append("</svg>")
     return "\n".join(out) + "\n"
+
+
+def figure_curves(results) -> list[tuple[str, list, list]]:
+    """(name, returns, steps) per learned figure, its segments' episodes in order."""
+    curves = []
+    for result in results:
+        returns, steps = [], []
+        for segment in result.segments:
+            returns.extend(segment.episode_returns)
+            steps.extend(segment.episode_steps)
+        curves.append((result.figure.name, returns, steps))
+    return curves

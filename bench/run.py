@@ -1,0 +1,661 @@
+#!/usr/bin/env python
+"""The benchmark of Armature RL (``make bench``): speed, quality and scale, measured in one run.
+
+    python bench/run.py [--quick] [--out DIR]
+
+Writes DIR/results.md (for people) and DIR/results.json (the same numbers,
+for programs); DIR defaults to bench/.  Every timing is the median of
+several runs with ``time.perf_counter``.  Sections:
+
+1. learner throughput: the shipped Q-learning (``learning.learn_segment``)
+   against a plain one written from Fig. 3.2 (bench/reference_qlearning.py);
+2. time to the whole alphabet from a cold start (FK table included);
+3. quality per figure, and how often each figure completes over 20 seeds;
+4. scale: the alphabet on a 5 degree grid and the arm2 reach task, each in
+   its own process so its peak memory is its own;
+5. baking 10,000 keyframes per curve in the bpy module (when it imports).
+
+``--quick`` runs a tiny setting (few episodes, one seed, one figure on the
+5 degree grid, a small bake) to check that the harness works; its numbers
+are not comparable to the targets.  Only numpy and the standard library are
+used, and only the engine's public functions (docs/CONTRACT.md).
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import importlib.util
+import json
+import math
+import os
+import platform
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import replace
+from pathlib import Path
+
+BENCH = Path(__file__).resolve().parent
+ROOT = BENCH.parent
+for _path in (str(BENCH), str(ROOT)):
+    if _path not in sys.path:
+        sys.path.insert(0, _path)
+
+import numpy as np  # noqa: E402
+
+from armature_rl import alphabet, figures, knowledge, learning  # noqa: E402
+from armature_rl.rig import load_rig  # noqa: E402
+from armature_rl.world import GridWorld  # noqa: E402
+
+import reference_qlearning as reference  # noqa: E402
+
+PASS, SHORT, SKIPPED, ERROR = "PASS", "FALLS SHORT", "SKIPPED", "ERROR"
+
+FULL = {
+    "episodes": None,              # None: the presets' own episode counts
+    "throughput_segments": 6,
+    "throughput_repeats": 5,
+    "alphabet_seeds": [0, 1, 2, 3, 4],
+    "completion_seeds": list(range(20)),
+    "scale5_runs": 3,
+    "scale5_figures": list(figures.THESIS_FIGURES),
+    "reach_runs": 5,
+    "bake_keys": 10_000,
+    "bake_repeats": 5,
+}
+QUICK = {
+    "episodes": 20,
+    "throughput_segments": 2,
+    "throughput_repeats": 3,
+    "alphabet_seeds": [0],
+    "completion_seeds": [0],
+    "scale5_runs": 1,
+    "scale5_figures": ["quartercircle"],
+    "reach_runs": 3,
+    "bake_keys": 1_000,
+    "bake_repeats": 3,
+}
+
+TARGETS = {
+    "throughput_ratio_min": 3.0,
+    "alphabet_seconds_max": 1.0,
+    "vertex_excess_max": 2.0,
+    "steps_ratio_max": 1.2,
+    "scale5_seconds_max": 15.0,
+    "scale5_peak_bytes_max": 1_000_000_000,
+    "bake_seconds_max": 0.1,
+}
+
+# The arm2 reach task: from every joint at 0 to 2 units off the hand of pose (60, 90).
+REACH_START_POSE = [0.0, 0.0]
+REACH_GOAL_POSE = [60.0, 90.0]
+REACH_GOAL_OFFSET = [2.0, -1.0, 0.0]
+
+
+# ---------------------------------------------------------------------------
+# helpers
+
+def log(message: str) -> None:
+    print(f"[bench] {message}", file=sys.stderr, flush=True)
+
+
+def status(ok: bool) -> str:
+    return PASS if ok else SHORT
+
+
+def params_for(name: str, cfg: dict, **changes) -> learning.LearningParams:
+    params = learning.load_params(name)
+    if cfg["episodes"] is not None:
+        changes.setdefault("episodes", cfg["episodes"])
+    return replace(params, **changes).validate() if changes else params
+
+
+def timed(function, *args):
+    gc.collect()
+    began = time.perf_counter()
+    value = function(*args)
+    return time.perf_counter() - began, value
+
+
+def peak_rss_bytes() -> int:
+    """This process's peak resident set (VmHWM), falling back to ru_maxrss."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as stream:
+            for line in stream:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return int(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss) * 1024
+
+
+def machine() -> dict:
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as stream:
+            for line in stream:
+                if line.lower().startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    memory = None
+    try:
+        with open("/proc/meminfo", encoding="ascii") as stream:
+            for line in stream:
+                if line.startswith("MemTotal:"):
+                    memory = int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    try:
+        usable = len(os.sched_getaffinity(0))
+    except AttributeError:
+        usable = os.cpu_count()
+    return {
+        "cpu_model": cpu,
+        "cores": os.cpu_count(),
+        "usable_cores": usable,
+        "memory_bytes": memory,
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "platform": platform.platform(),
+    }
+
+
+def load_average() -> list:
+    try:
+        return [round(x, 2) for x in os.getloadavg()]
+    except OSError:
+        return []
+
+
+def record_summary(record: dict) -> dict:
+    m = record["metrics"]
+    excess = max(e - g for e, g in zip(m["vertex_errors"], m["grid_limits"]))
+    optimal = m["optimal_steps"]
+    return {
+        "figure": record["figure"]["name"],
+        "complete": bool(m["complete"]),
+        "max_vertex_error": m["max_vertex_error"],
+        "mean_vertex_error": m["mean_vertex_error"],
+        "max_grid_limit": m["max_grid_limit"],
+        "max_excess_over_grid_limit": round(excess, 6),
+        "steps": m["steps"],
+        "optimal_steps": optimal,
+        "steps_ratio": None if not optimal else round(m["steps"] / optimal, 4),
+        "train_steps": m["train_steps"],
+    }
+
+
+def thesis_figures() -> list:
+    return [figures.load_figure(name) for name in figures.THESIS_FIGURES]
+
+
+# ---------------------------------------------------------------------------
+# 1. learner throughput
+
+def section_throughput(cfg: dict) -> dict:
+    seed = 0
+    # One attempt per segment in both, so both run exactly `episodes` episodes.
+    params = params_for("tuned", cfg, restarts=0)
+    world = GridWorld(load_rig("arm4"))
+    circle = figures.load_figure("circle")
+    vertices = circle.vertices(world.rig.board_z)
+    state = world.nearest_state(vertices[0])[0]
+    segments = []
+    for goal in vertices[1:1 + cfg["throughput_segments"]]:
+        result = learning.learn_segment(world, state, goal, params, seed)
+        segments.append((state, tuple(float(g) for g in goal)))
+        state = result.end_state
+
+    # Precomputed once per world, outside the reference's timing.
+    table_seconds, table = timed(reference.next_state_table, world)
+    hands = world.hands
+
+    def shipped():
+        return [learning.learn_segment(world, s, g, params, seed) for s, g in segments]
+
+    def plain():
+        return [reference.learn_segment(hands, table, s, g, params, seed) for s, g in segments]
+
+    # The shipped call also computes the breadth-first optimum of the segment;
+    # the same call with solver "planner" does that part alone (diagnostic).
+    planner_params = replace(params, solver="planner")
+
+    def setup_only():
+        return [learning.learn_segment(world, s, g, planner_params, seed) for s, g in segments]
+
+    shipped_seconds, reference_seconds, setup_seconds = [], [], []
+    shipped_results = reference_results = None
+    for _ in range(cfg["throughput_repeats"]):  # interleaved, so load hits all alike
+        seconds, shipped_results = timed(shipped)
+        shipped_seconds.append(seconds)
+        seconds, reference_results = timed(plain)
+        reference_seconds.append(seconds)
+        setup_seconds.append(timed(setup_only)[0])
+
+    shipped_transitions = sum(r.train_steps for r in shipped_results)
+    reference_transitions = sum(r["train_steps"] for r in reference_results)
+    shipped_rate = shipped_transitions / statistics.median(shipped_seconds)
+    reference_rate = reference_transitions / statistics.median(reference_seconds)
+    ratio = shipped_rate / reference_rate
+    return {
+        "title": "Learner throughput",
+        "status": status(ratio >= TARGETS["throughput_ratio_min"]),
+        "target": f"shipped >= {TARGETS['throughput_ratio_min']:g} x reference transitions/s",
+        "rig": "arm4", "grid_step_deg": 10, "states": world.state_count,
+        "preset": "tuned", "restarts": 0, "episodes": params.episodes, "step_cap": params.step_cap,
+        "seed": seed, "figure": "circle", "segments_count": len(segments),
+        "repeats": cfg["throughput_repeats"],
+        "shipped": {
+            "transitions": shipped_transitions,
+            "seconds_runs": shipped_seconds,
+            "seconds_median": statistics.median(shipped_seconds),
+            "transitions_per_second": shipped_rate,
+            "segments_reached": sum(bool(r.reached) for r in shipped_results),
+            "setup_seconds_median": statistics.median(setup_seconds),
+            "learning_only_transitions_per_second":
+                shipped_transitions / max(statistics.median(shipped_seconds) - statistics.median(setup_seconds),
+                                          1e-9),
+        },
+        "reference": {
+            "transitions": reference_transitions,
+            "seconds_runs": reference_seconds,
+            "seconds_median": statistics.median(reference_seconds),
+            "transitions_per_second": reference_rate,
+            "segments_reached": sum(bool(r["reached"]) for r in reference_results),
+            "next_state_table_seconds": table_seconds,
+        },
+        "ratio": ratio,
+        "segments": [
+            {"start_state": int(s), "goal": [round(c, 6) for c in g],
+             "shipped_train_steps": a.train_steps, "shipped_reached": bool(a.reached),
+             "reference_train_steps": b["train_steps"], "reference_reached": bool(b["reached"])}
+            for (s, g), a, b in zip(segments, shipped_results, reference_results)
+        ],
+    }
+
+
+# ---------------------------------------------------------------------------
+# 2. time to the whole alphabet, and 3. quality
+
+def cold_alphabet(params, seed: int, step=None, names=None):
+    """GridWorld (FK table included) plus every figure, from nothing."""
+    world = GridWorld(load_rig("arm4") if step is None else load_rig("arm4", step=step))
+    chosen = thesis_figures() if names is None else [figures.load_figure(n) for n in names]
+    results = alphabet.learn_figures(world, chosen, params, seed)
+    return world, results
+
+
+def section_alphabet(cfg: dict, records_by_seed: dict) -> dict:
+    params = params_for("tuned", cfg)
+    runs = []
+    for seed in cfg["alphabet_seeds"]:
+        seconds, (world, results) = timed(cold_alphabet, params, seed)
+        runs.append({"seed": seed, "seconds": seconds,
+                     "complete": sum(r.complete for r in results), "figures": len(results)})
+        records_by_seed[seed] = [knowledge.figure_record(r, world.rig) for r in results]
+
+    def fk_table():
+        return GridWorld(load_rig("arm4")).hands
+
+    fk_seconds = [timed(fk_table)[0] for _ in range(3)]
+    median = statistics.median(r["seconds"] for r in runs)
+    return {
+        "title": "Time to the whole alphabet",
+        "status": status(median <= TARGETS["alphabet_seconds_max"]),
+        "target": f"<= {TARGETS['alphabet_seconds_max']:g} s",
+        "rig": "arm4", "grid_step_deg": 10, "preset": "tuned", "episodes": params.episodes,
+        "figures": list(figures.THESIS_FIGURES), "seeds": cfg["alphabet_seeds"],
+        "includes": "load_rig + GridWorld + FK table + learn_figures (imports excluded)",
+        "runs": runs,
+        "seconds_median": median,
+        "fk_table_seconds_median": statistics.median(fk_seconds),
+    }
+
+
+def section_quality(cfg: dict, records_by_seed: dict) -> dict:
+    figure_names = list(figures.THESIS_FIGURES)
+    per_figure = [record_summary(r) for r in records_by_seed[0]]
+    excess_ok = all(f["max_excess_over_grid_limit"] <= TARGETS["vertex_excess_max"] for f in per_figure)
+    steps_ok = all(f["steps_ratio"] is not None and f["steps_ratio"] <= TARGETS["steps_ratio_max"]
+                   for f in per_figure)
+    total_steps = sum(f["steps"] for f in per_figure)
+    total_optimal = sum(f["optimal_steps"] or 0 for f in per_figure)
+
+    world = GridWorld(load_rig("arm4"))
+    completion = {}
+    began = time.perf_counter()
+    for preset in ("thesis", "tuned"):
+        params = params_for(preset, cfg)
+        counts = {name: 0 for name in figure_names}
+        all_complete = 0
+        worst_excess = {name: 0.0 for name in figure_names}
+        for seed in cfg["completion_seeds"]:
+            if preset == "tuned" and seed in records_by_seed:
+                summaries = [record_summary(r) for r in records_by_seed[seed]]
+            else:
+                results = alphabet.learn_figures(world, thesis_figures(), params, seed)
+                summaries = [record_summary(knowledge.figure_record(r, world.rig)) for r in results]
+            for s in summaries:
+                counts[s["figure"]] += s["complete"]
+                worst_excess[s["figure"]] = max(worst_excess[s["figure"]], s["max_excess_over_grid_limit"])
+            all_complete += all(s["complete"] for s in summaries)
+        completion[preset] = {"complete_counts": counts, "seeds_all_complete": all_complete,
+                              "worst_excess_over_grid_limit": worst_excess}
+        log(f"completion {preset}: {counts}")
+    return {
+        "title": "Quality per figure",
+        "status": status(excess_ok and steps_ok),
+        "target": (f"every vertex within its grid limit + {TARGETS['vertex_excess_max']:g}; "
+                   f"total steps <= {TARGETS['steps_ratio_max']:g} x breadth-first optimum (per figure)"),
+        "vertex_status": status(excess_ok),
+        "steps_status": status(steps_ok),
+        "preset": "tuned", "seed": 0,
+        "figures": per_figure,
+        "total_steps": total_steps,
+        "total_optimal_steps": total_optimal,
+        "total_steps_ratio": total_steps / total_optimal if total_optimal else None,
+        "completion_seeds": cfg["completion_seeds"],
+        "completion": completion,
+        "completion_seconds": time.perf_counter() - began,
+    }
+
+
+# ---------------------------------------------------------------------------
+# 4. scale, in child processes
+
+def child_main(spec: dict) -> dict:
+    baseline = peak_rss_bytes()
+    cfg = {"episodes": spec.get("episodes")}
+    params = params_for(spec["preset"], cfg)
+    if spec["case"] == "alphabet":
+        seconds, (world, results) = timed(cold_alphabet, params, spec["seed"], spec.get("step"),
+                                          spec.get("figures"))
+        summaries = [record_summary(knowledge.figure_record(r, world.rig)) for r in results]
+        return {"seconds_runs": [seconds], "states": world.state_count, "figures": summaries,
+                "baseline_rss_bytes": baseline, "peak_rss_bytes": peak_rss_bytes()}
+    if spec["case"] == "reach":
+        runs, summary, goal, states = [], None, None, None
+        for _ in range(spec["runs"]):
+            gc.collect()
+            began = time.perf_counter()
+            world = GridWorld(load_rig("arm2"))
+            goal = world.hands[world.rig.state_of_pose(REACH_GOAL_POSE)] + np.asarray(REACH_GOAL_OFFSET)
+            task = alphabet.reach_task(world, REACH_START_POSE, goal)
+            results = alphabet.LearningJob(world, [task], params, spec["seed"]).run()
+            runs.append(time.perf_counter() - began)
+            record = knowledge.figure_record(results[0], world.rig)
+            states = world.state_count
+            summary = {"complete": bool(record["metrics"]["complete"]),
+                       "final_distance": float(np.linalg.norm(np.asarray(record["hand"][-1]) - goal)),
+                       "steps": record["metrics"]["steps"],
+                       "optimal_steps": record["metrics"]["optimal_steps"],
+                       "train_steps": record["metrics"]["train_steps"]}
+        return {"seconds_runs": runs, "states": states, "goal": [round(float(g), 6) for g in goal],
+                "result": summary, "baseline_rss_bytes": baseline, "peak_rss_bytes": peak_rss_bytes()}
+    raise SystemExit(f"unknown child case {spec['case']!r}")
+
+
+def run_child(spec: dict, timeout: float = 300.0) -> dict:
+    command = [sys.executable, str(BENCH / "run.py"), "--child", json.dumps(spec)]
+    done = subprocess.run(command, capture_output=True, text=True, timeout=timeout, cwd=str(ROOT))
+    if done.returncode != 0:
+        raise RuntimeError(f"child {spec['case']} failed ({done.returncode}): {done.stderr.strip()[-2000:]}")
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def section_scale(cfg: dict) -> dict:
+    spec = {"case": "alphabet", "preset": "tuned", "step": 5, "seed": 0,
+            "figures": cfg["scale5_figures"], "episodes": cfg["episodes"]}
+    runs = []
+    for k in range(cfg["scale5_runs"]):
+        log(f"5 degree alphabet, run {k + 1} of {cfg['scale5_runs']}")
+        runs.append(run_child(spec))
+    seconds = [r["seconds_runs"][0] for r in runs]
+    peak = max(r["peak_rss_bytes"] for r in runs)
+    median = statistics.median(seconds)
+    five = {
+        "rig": "arm4", "grid_step_deg": 5, "states": runs[0]["states"], "preset": "tuned", "seed": 0,
+        "figures": cfg["scale5_figures"], "episodes": cfg["episodes"] or learning.load_params("tuned").episodes,
+        "processes": len(runs),
+        "seconds_runs": seconds, "seconds_median": median,
+        "peak_rss_bytes": peak, "baseline_rss_bytes": min(r["baseline_rss_bytes"] for r in runs),
+        "time_status": status(median <= TARGETS["scale5_seconds_max"]),
+        "memory_status": status(peak <= TARGETS["scale5_peak_bytes_max"]),
+        "quality": runs[0]["figures"],
+    }
+    reach = run_child({"case": "reach", "preset": "tuned", "seed": 0, "runs": cfg["reach_runs"],
+                       "episodes": cfg["episodes"]})
+    reach.update({"rig": "arm2", "grid_step_deg": 10, "preset": "tuned", "seed": 0,
+                  "start_pose": REACH_START_POSE, "goal_pose": REACH_GOAL_POSE,
+                  "goal_offset": REACH_GOAL_OFFSET,
+                  "seconds_median": statistics.median(reach["seconds_runs"])})
+    return {
+        "title": "Scale",
+        "status": status(five["time_status"] == PASS and five["memory_status"] == PASS),
+        "target": (f"5 degree alphabet <= {TARGETS['scale5_seconds_max']:g} s and peak RSS <= "
+                   f"{TARGETS['scale5_peak_bytes_max'] / 1e9:g} GB"),
+        "memory_method": "VmHWM of /proc/self/status in a fresh child process per case",
+        "alphabet_5deg": five,
+        "reach_arm2": reach,
+    }
+
+
+# ---------------------------------------------------------------------------
+# 5. baking keyframes in bpy
+
+def section_bake(cfg: dict) -> dict:
+    base = {"title": "Baking keyframes in bpy",
+            "target": f"3 F-curves x 10,000 keys <= {TARGETS['bake_seconds_max']:g} s",
+            "keys_per_curve": cfg["bake_keys"], "curves": 3}
+    if importlib.util.find_spec("bpy") is None:
+        return {**base, "status": SKIPPED, "reason": "bpy does not import in this Python"}
+    with tempfile.TemporaryDirectory(prefix="armrl-bench-") as folder:
+        env = dict(os.environ, BLENDER_USER_RESOURCES=folder)
+        command = [sys.executable, str(BENCH / "bake_bpy.py"), str(cfg["bake_keys"]), str(cfg["bake_repeats"])]
+        try:
+            done = subprocess.run(command, capture_output=True, text=True, timeout=180, env=env, cwd=folder)
+        except subprocess.TimeoutExpired:
+            return {**base, "status": ERROR, "reason": "the bpy child timed out"}
+    if done.returncode != 0:
+        return {**base, "status": ERROR, "reason": done.stderr.strip()[-2000:] or done.stdout.strip()[-2000:]}
+    measured = json.loads(done.stdout.strip().splitlines()[-1])
+    if "skipped" in measured:
+        return {**base, "status": SKIPPED, "reason": measured["skipped"]}
+    note = ("operators/scene.py bakes the same way through private helpers (_new_channels, _fill); "
+            "this benchmark stays standalone and does not import the extension")
+    return {**base, **measured, "note": note,
+            "status": status(measured["seconds_median"] <= TARGETS["bake_seconds_max"])}
+
+
+# ---------------------------------------------------------------------------
+# report
+
+def mib(value) -> str:
+    return f"{value / 2**20:.0f} MiB"
+
+
+def markdown(doc: dict) -> str:
+    m, s = doc["machine"], doc["sections"]
+    out = ["# Armature RL benchmark", ""]
+    if doc["quick"]:
+        out += ["**Quick setting** (`--quick`): tiny episode counts and one seed, to check the harness; "
+                "the numbers are not comparable to the targets.", ""]
+    out += [f"Measured in one run of `python bench/run.py{' --quick' if doc['quick'] else ''}` on "
+            f"{doc['date']}, {doc['total_seconds']:.1f} s in all.", "",
+            f"- Machine: {m['cpu_model']}, {m['cores']} cores ({m['usable_cores']} usable), "
+            f"{(m['memory_bytes'] or 0) / 2**30:.1f} GiB RAM, {m['platform']}",
+            f"- Python {m['python']}, numpy {m['numpy']}",
+            f"- Load average (1, 5, 15 min) at start {doc['load_start']}, at end {doc['load_end']}: "
+            "other work on the machine makes the timings noisy.",
+            "- Every timing is the median of several runs (`time.perf_counter`).", "",
+            "| Section | Measured | Target | Result |", "|---|---|---|---|"]
+    t, a, q, sc, b = (s["learner_throughput"], s["alphabet_time"], s["quality"], s["scale"], s["bake"])
+    out.append(f"| 1. Learner throughput | {t['ratio']:.2f} x reference "
+               f"({t['shipped']['transitions_per_second']:,.0f} vs "
+               f"{t['reference']['transitions_per_second']:,.0f} transitions/s) | >= 3 x | {t['status']} |")
+    out.append(f"| 2. Whole alphabet, cold | {a['seconds_median']:.3f} s | <= 1.0 s | {a['status']} |")
+    worst = max(f["max_excess_over_grid_limit"] for f in q["figures"])
+    ratios = [f["steps_ratio"] for f in q["figures"] if f["steps_ratio"] is not None]
+    out.append(f"| 3. Vertex error over grid limit (worst) | {worst:.2f} | <= 2 | {q['vertex_status']} |")
+    out.append(f"| 3. Steps / optimum (worst figure) | {max(ratios) if ratios else float('nan'):.3f} "
+               f"| <= 1.2 | {q['steps_status']} |")
+    five = sc["alphabet_5deg"]
+    out.append(f"| 4. 5 degree alphabet time | {five['seconds_median']:.2f} s | <= 15 s | {five['time_status']} |")
+    out.append(f"| 4. 5 degree alphabet peak RSS | {mib(five['peak_rss_bytes'])} | <= 1 GB | "
+               f"{five['memory_status']} |")
+    if b["status"] in (SKIPPED, ERROR):
+        out.append(f"| 5. Bake 3 x {b['keys_per_curve']:,} keys | {b['status']}: {b['reason'][:80]} | <= 0.1 s "
+                   f"| {b['status']} |")
+    else:
+        out.append(f"| 5. Bake 3 x {b['keys_per_curve']:,} keys | {b['seconds_median'] * 1000:.1f} ms | "
+                   f"<= 0.1 s | {b['status']} |")
+
+    out += ["", "## 1. Learner throughput", "",
+            f"The first {t['segments_count']} segments of the circle on `arm4` (10 degree grid, "
+            f"{t['states']:,} states), chained from the grid pose nearest v1, `tuned` preset with "
+            f"restarts = 0 so both run exactly {t['episodes']} episodes of at most {t['step_cap']} steps "
+            f"per segment, seed {t['seed']}; median of {t['repeats']} interleaved runs.",
+            "The shipped time is the wall time of `learning.learn_segment` (which also does the "
+            "breadth-first optimum and the greedy walk); the reference (`bench/reference_qlearning.py`: "
+            "dense numpy Q, numpy next-state table, both indexed per step) includes its distances, "
+            f"Q initialisation and greedy walk; its next-state table is built once outside the timing "
+            f"({t['reference']['next_state_table_seconds'] * 1000:.0f} ms).", "",
+            "| | Transitions | Seconds (median) | Transitions/s | Segments reached |", "|---|---|---|---|---|"]
+    for name in ("shipped", "reference"):
+        r = t[name]
+        out.append(f"| {name} | {r['transitions']:,} | {r['seconds_median']:.4f} | "
+                   f"{r['transitions_per_second']:,.0f} | {r['segments_reached']} / {t['segments_count']} |")
+    out += ["", f"Ratio **{t['ratio']:.2f}** (target >= 3): **{t['status']}**.", "",
+            f"Diagnostic (not the measure above): of the shipped time, "
+            f"{t['shipped']['setup_seconds_median'] * 1000:.0f} ms is per-segment setup "
+            "(distances, and the breadth-first optimum the reference does not compute; timed as the same calls with "
+            "solver = planner); without it the shipped loop runs about "
+            f"{t['shipped']['learning_only_transitions_per_second']:,.0f} transitions/s.", "",
+            "## 2. Time to the whole alphabet", "",
+            f"`arm4`, 10 degree grid, `tuned` (episodes {a['episodes']}), the seven figures, cold start: "
+            f"{a['includes']}. Seeds {a['seeds']}, one run each.", "",
+            "| Seed | Seconds | Figures complete |", "|---|---|---|"]
+    for r in a["runs"]:
+        out.append(f"| {r['seed']} | {r['seconds']:.3f} | {r['complete']} / {r['figures']} |")
+    out += ["", f"Median **{a['seconds_median']:.3f} s** (target <= 1.0 s): **{a['status']}**. "
+            f"Building the FK table alone (load_rig + GridWorld + hands): "
+            f"{a['fk_table_seconds_median'] * 1000:.0f} ms.", "",
+            "## 3. Quality per figure", "",
+            "`tuned`, seed 0. Excess = max over vertices of (vertex error - grid limit), where the grid limit "
+            "is the distance from the vertex to the nearest grid pose's hand.", "",
+            "| Figure | Complete | Max error | Mean error | Max grid limit | Excess | Steps | Optimum | Ratio |",
+            "|---|---|---|---|---|---|---|---|---|"]
+    for f in q["figures"]:
+        ratio = "-" if f["steps_ratio"] is None else f"{f['steps_ratio']:.3f}"
+        out.append(f"| {f['figure']} | {'yes' if f['complete'] else 'no'} | {f['max_vertex_error']:.2f} | "
+                   f"{f['mean_vertex_error']:.2f} | {f['max_grid_limit']:.2f} | "
+                   f"{f['max_excess_over_grid_limit']:.2f} | {f['steps']} | {f['optimal_steps']} | {ratio} |")
+    total_ratio = q["total_steps_ratio"]
+    out += ["", f"All figures: {q['total_steps']} steps against an optimum of {q['total_optimal_steps']} "
+            f"({'-' if total_ratio is None else f'{total_ratio:.3f}'} x). "
+            f"Vertices within grid limit + 2: **{q['vertex_status']}**; "
+            f"steps <= 1.2 x optimum for every figure: **{q['steps_status']}**.", "",
+            f"Completion over {len(q['completion_seeds'])} seed(s) "
+            f"({q['completion_seeds'][0]}..{q['completion_seeds'][-1]}), figures complete out of "
+            f"{len(q['completion_seeds'])} (no target; reported):", "",
+            "| Figure | thesis | tuned |", "|---|---|---|"]
+    for name in figures.THESIS_FIGURES:
+        out.append(f"| {name} | {q['completion']['thesis']['complete_counts'][name]} | "
+                   f"{q['completion']['tuned']['complete_counts'][name]} |")
+    out.append(f"| all seven | {q['completion']['thesis']['seeds_all_complete']} | "
+               f"{q['completion']['tuned']['seeds_all_complete']} |")
+    reach = sc["reach_arm2"]
+    missed = [f["figure"] for f in five["quality"] if not f["complete"]]
+    incomplete = f" (not complete: {', '.join(missed)})" if missed else ""
+    out += ["", "## 4. Scale", "",
+            f"Each case in its own process; peak memory is the child's VmHWM (after imports the child "
+            f"holds about {mib(five['baseline_rss_bytes'])}).", "",
+            "| Case | States | Seconds (median) | Runs | Peak RSS |", "|---|---|---|---|---|",
+            f"| arm4, 5 degree grid, `tuned`, {len(five['figures'])} figure(s), cold | {five['states']:,} | "
+            f"{five['seconds_median']:.2f} | {five['processes']} processes | {mib(five['peak_rss_bytes'])} |",
+            f"| arm2 reach task, `tuned`, cold | {reach['states']:,} | {reach['seconds_median'] * 1000:.1f} ms | "
+            f"{len(reach['seconds_runs'])} in one process | {mib(reach['peak_rss_bytes'])} |", "",
+            f"5 degree alphabet: time **{five['time_status']}** (<= 15 s), memory **{five['memory_status']}** "
+            f"(<= 1 GB); figures complete {sum(f['complete'] for f in five['quality'])} / "
+            f"{len(five['quality'])}{incomplete}, steps {sum(f['steps'] for f in five['quality'])} against an optimum of "
+            f"{sum(f['optimal_steps'] or 0 for f in five['quality'])} (the optimum of each segment from where "
+            "the previous one ended, so it is not comparable across incomplete figures). "
+            f"arm2 reach from pose {reach['start_pose']} to the point {reach['goal']}: "
+            f"{'reached' if reach['result']['complete'] else 'not reached'}, "
+            f"{reach['result']['steps']} steps (optimum {reach['result']['optimal_steps']}), final distance "
+            f"{reach['result']['final_distance']:.2f}.", "",
+            "## 5. Baking keyframes in bpy", ""]
+    if b["status"] in (SKIPPED, ERROR):
+        out.append(f"**{b['status']}**: {b['reason']}")
+    else:
+        out += [f"bpy {b['bpy_version']}, {b['api']} API, in a child process with BLENDER_USER_RESOURCES "
+                f"in a temporary folder: a new action, 3 F-curves x {b['keys_per_curve']:,} keys with "
+                "`keyframe_points.add` + `foreach_set('co')` + `foreach_set('interpolation')` + `update()`, "
+                f"assigned to an armature object. Median of {b['repeats']}: "
+                f"**{b['seconds_median'] * 1000:.1f} ms** (target <= 100 ms): **{b['status']}**. "
+                f"Played back to within {b['playback_max_error']:.1e}. ({b['note']}.)"]
+    out.append("")
+    return "\n".join(out)
+
+
+def check_finite(value, where="results"):
+    if isinstance(value, float) and not math.isfinite(value):
+        raise ValueError(f"{where} is not finite: {value}")
+    if isinstance(value, dict):
+        for k, v in value.items():
+            check_finite(v, f"{where}.{k}")
+    elif isinstance(value, list):
+        for i, v in enumerate(value):
+            check_finite(v, f"{where}[{i}]")
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--quick", action="store_true", help="a tiny setting that checks the harness (~20 s)")
+    parser.add_argument("--out", default=str(BENCH), help="folder for results.md and results.json (default bench/)")
+    parser.add_argument("--child", help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.child:
+        print(json.dumps(child_main(json.loads(args.child))))
+        return 0
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    cfg = QUICK if args.quick else FULL
+    began = time.perf_counter()
+    doc = {"benchmark": "armature_rl", "quick": bool(args.quick),
+           "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
+           "machine": machine(), "load_start": load_average(), "settings": cfg, "targets": TARGETS,
+           "sections": {}}
+    records_by_seed: dict = {}
+    sections = doc["sections"]
+    log("1. learner throughput")
+    sections["learner_throughput"] = section_throughput(cfg)
+    log("2. time to the whole alphabet")
+    sections["alphabet_time"] = section_alphabet(cfg, records_by_seed)
+    log("3. quality")
+    sections["quality"] = section_quality(cfg, records_by_seed)
+    log("4. scale")
+    sections["scale"] = section_scale(cfg)
+    log("5. bake")
+    sections["bake"] = section_bake(cfg)
+    doc["load_end"] = load_average()
+    doc["total_seconds"] = time.perf_counter() - began
+    check_finite(doc)
+
+    (out / "results.json").write_text(json.dumps(doc, indent=1, allow_nan=False) + "\n", encoding="utf-8")
+    (out / "results.md").write_text(markdown(doc), encoding="utf-8")
+    for key, section in sections.items():
+        log(f"{section['title']}: {section['status']}")
+    log(f"wrote {out / 'results.md'} and {out / 'results.json'} in {doc['total_seconds']:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,193 @@
+"""The alphabet in the scene: remove a figure, import and export JSON files,
+apply a learning preset.
+
+Import reads the whole file through the engine's strict loader before it
+touches the scene: a bad file is reported with the engine's message and the
+alphabet keeps every item it had.
+"""
+
+from __future__ import annotations
+
+import bpy
+from bpy_extras.io_utils import ExportHelper, ImportHelper
+
+from ..armature_rl import knowledge
+from ..armature_rl.errors import ArmatureRLError
+from ..armature_rl.learning import load_params, params_names
+from .properties import preset_folders
+from .rig_ops import user_errors
+from .train import session_of, store_records
+
+
+def poll_alphabet(cls, context) -> bool:
+    scene = context.scene
+    if scene is None or not hasattr(scene, "armrl"):
+        cls.poll_message_set("No scene")
+        return False
+    if len(scene.armrl.alphabet) == 0:
+        cls.poll_message_set("The alphabet is empty: train a figure or import an alphabet first")
+        return False
+    return True
+
+
+def scene_records(props) -> list:
+    """Every record of the scene's alphabet, checked by the engine."""
+    records = []
+    for item in props.alphabet:
+        try:
+            record = item.record()
+        except ValueError as error:
+            raise ArmatureRLError(f"figure {item.name!r}: its stored record is damaged ({error})") from None
+        records.append(knowledge.validate_record(record, f"figure {item.name!r}"))
+    return records
+
+
+class ARMRL_OT_remove_figure(bpy.types.Operator):
+    """Remove the active figure from the alphabet (its baked action, if any, is kept)"""
+
+    bl_idname = "armrl.remove_figure"
+    bl_label = "Remove Figure"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    @classmethod
+    def poll(cls, context):
+        if not poll_alphabet(cls, context):
+            return False
+        if context.scene.armrl.active_item() is None:
+            cls.poll_message_set("No figure is selected in the list")
+            return False
+        return True
+
+    def execute(self, context):
+        props = context.scene.armrl
+        index = props.alphabet_index
+        name = props.alphabet[index].name
+        props.alphabet.remove(index)
+        props.alphabet_index = max(0, min(index, len(props.alphabet) - 1))
+        self.report({'INFO'}, f"Removed {name}")
+        return {'FINISHED'}
+
+
+class ARMRL_OT_import_alphabet(ImportHelper, bpy.types.Operator):
+    """Read an alphabet JSON file into the scene (same-named figures are replaced)"""
+
+    bl_idname = "armrl.import_alphabet"
+    bl_label = "Import Alphabet"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    filename_ext = ".json"
+    filter_glob: bpy.props.StringProperty(default="*.json", options={'HIDDEN'})
+    replace_all: bpy.props.BoolProperty(
+        name="Replace Alphabet",
+        description="Remove the scene's figures first instead of merging the file into them",
+        default=False,
+    )
+
+    @classmethod
+    def poll(cls, context):
+        if context.scene is None or not hasattr(context.scene, "armrl"):
+            cls.poll_message_set("No scene")
+            return False
+        if session_of(context.scene) is not None:
+            cls.poll_message_set("A training is running: wait or cancel it")
+            return False
+        return True
+
+    @user_errors
+    def execute(self, context):
+        if not self.filepath:
+            raise ArmatureRLError("choose an alphabet file to import")
+        records = knowledge.load_alphabet(bpy.path.abspath(self.filepath))  # everything checked before any change
+        props = context.scene.armrl
+        if self.replace_all:
+            props.alphabet.clear()
+        names = store_records(props, records)
+        self.report({'INFO'}, f"Imported {len(names)} figure(s): {', '.join(names)}")
+        return {'FINISHED'}
+
+
+class ARMRL_OT_export_alphabet(ExportHelper, bpy.types.Operator):
+    """Write the scene's alphabet to a JSON file (the engine's format, readable by the command line)"""
+
+    bl_idname = "armrl.export_alphabet"
+    bl_label = "Export Alphabet"
+    # Undo off: writes a file, the scene does not change.
+    bl_options = {'REGISTER'}
+
+    filename_ext = ".json"
+    filter_glob: bpy.props.StringProperty(default="*.json", options={'HIDDEN'})
+    force: bpy.props.BoolProperty(
+        name="Overwrite",
+        description="Replace the file if it exists (otherwise an existing file is kept and nothing is written)",
+        default=False,
+    )
+
+    @classmethod
+    def poll(cls, context):
+        return poll_alphabet(cls, context)
+
+    def invoke(self, context, event):
+        if not self.filepath:
+            self.filepath = "alphabet.json"
+        return ExportHelper.invoke(self, context, event)
+
+    @user_errors
+    def execute(self, context):
+        records = scene_records(context.scene.armrl)
+        path = knowledge.save_alphabet(bpy.path.abspath(self.filepath), records, force=self.force)
+        self.report({'INFO'}, f"Wrote {len(records)} figure(s) to {path}")
+        return {'FINISHED'}
+
+
+class ARMRL_OT_apply_preset(bpy.types.Operator):
+    """Set the learning settings from a learning preset (presets/learning/<name>.json)"""
+
+    bl_idname = "armrl.apply_preset"
+    bl_label = "Apply Learning Preset"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    preset: bpy.props.StringProperty(
+        name="Preset",
+        description="Name of the learning preset, e.g. thesis or tuned",
+        default="thesis",
+    )
+
+    @classmethod
+    def poll(cls, context):
+        if context.scene is None or not hasattr(context.scene, "armrl"):
+            cls.poll_message_set("No scene")
+            return False
+        return True
+
+    @user_errors
+    def execute(self, context):
+        params = load_params(self.preset, preset_folders())
+        context.scene.armrl.apply_params(params)
+        self.report({'INFO'}, f"Learning preset {self.preset!r} applied")
+        return {'FINISHED'}
+
+
+class ARMRL_MT_learning_presets(bpy.types.Menu):
+    """Learning presets: shipped ones and those in the user preset folder"""
+
+    bl_idname = "ARMRL_MT_learning_presets"
+    bl_label = "Learning Presets"
+
+    def draw(self, context):
+        layout = self.layout
+        try:
+            names = params_names(preset_folders())
+        except ArmatureRLError as error:
+            layout.label(text=str(error), icon='ERROR')
+            return
+        for name in names:
+            layout.operator(ARMRL_OT_apply_preset.bl_idname, text=name.title()).preset = name
+
+
+CLASSES = (
+    ARMRL_OT_remove_figure,
+    ARMRL_OT_import_alphabet,
+    ARMRL_OT_export_alphabet,
+    ARMRL_OT_apply_preset,
+    ARMRL_MT_learning_presets,
+)

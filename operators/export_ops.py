@@ -1,0 +1,103 @@
+"""Export the animated rig (FBX, glTF) and save a copy of the .blend file.
+
+Each opens a file browser; an existing file is kept unless Overwrite is
+ticked.  The writing itself is `operators/scene.py`'s.
+"""
+
+from __future__ import annotations
+
+import bpy
+from bpy_extras.io_utils import ExportHelper
+
+from . import scene as scene_ops
+from .rig_ops import poll_armature_set, require_armature, user_errors
+
+_FORCE_DESCRIPTION = "Replace the file if it exists (otherwise an existing file is kept and nothing is written)"
+
+
+class _ExportBase(ExportHelper):
+    force: bpy.props.BoolProperty(name="Overwrite", description=_FORCE_DESCRIPTION, default=False)
+
+    def invoke(self, context, event):
+        if not self.filepath:
+            stem = bpy.path.display_name_to_filepath(bpy.path.basename(bpy.data.filepath)[:-6] or "armature_rl")
+            self.filepath = stem + self.filename_ext
+        return ExportHelper.invoke(self, context, event)
+
+
+class ARMRL_OT_export_fbx(_ExportBase, bpy.types.Operator):
+    """Export the rig with its baked animation as FBX"""
+
+    bl_idname = "armrl.export_fbx"
+    bl_label = "Export FBX"
+    # Undo off: writes a file; the scene is left as it was.
+    bl_options = {'REGISTER'}
+
+    filename_ext = ".fbx"
+    filter_glob: bpy.props.StringProperty(default="*.fbx", options={'HIDDEN'})
+
+    @classmethod
+    def poll(cls, context):
+        return poll_armature_set(cls, context)
+
+    @user_errors
+    def execute(self, context):
+        obj, _rig = require_armature(context)
+        path = scene_ops.export_fbx(bpy.path.abspath(self.filepath), obj, force=self.force)
+        self.report({'INFO'}, f"Wrote {path}")
+        return {'FINISHED'}
+
+
+class ARMRL_OT_export_glb(_ExportBase, bpy.types.Operator):
+    """Export the scene (rig, board, traces) with its animation as binary glTF"""
+
+    bl_idname = "armrl.export_glb"
+    bl_label = "Export glTF"
+    # Undo off: writes a file; the scene is left as it was.
+    bl_options = {'REGISTER'}
+
+    filename_ext = ".glb"
+    filter_glob: bpy.props.StringProperty(default="*.glb", options={'HIDDEN'})
+
+    @classmethod
+    def poll(cls, context):
+        return poll_armature_set(cls, context)
+
+    @user_errors
+    def execute(self, context):
+        obj, _rig = require_armature(context)
+        path = scene_ops.export_glb(bpy.path.abspath(self.filepath), obj, force=self.force)
+        self.report({'INFO'}, f"Wrote {path}")
+        return {'FINISHED'}
+
+
+class ARMRL_OT_save_blend_copy(_ExportBase, bpy.types.Operator):
+    """Save a copy of the .blend file (the alphabet is stored in it); the open file stays as it is"""
+
+    bl_idname = "armrl.save_blend_copy"
+    bl_label = "Save .blend Copy"
+    # Undo off: writes a file; the scene is left as it was.
+    bl_options = {'REGISTER'}
+
+    filename_ext = ".blend"
+    filter_glob: bpy.props.StringProperty(default="*.blend", options={'HIDDEN'})
+
+    @classmethod
+    def poll(cls, context):
+        if context.scene is None:
+            cls.poll_message_set("No scene")
+            return False
+        return True
+
+    @user_errors
+    def execute(self, context):
+        path = scene_ops.save_blend_copy(bpy.path.abspath(self.filepath), force=self.force)
+        self.report({'INFO'}, f"Saved a copy as {path}")
+        return {'FINISHED'}
+
+
+CLASSES = (
+    ARMRL_OT_export_fbx,
+    ARMRL_OT_export_glb,
+    ARMRL_OT_save_blend_copy,
+)

@@ -1,0 +1,348 @@
+"""Train: run the engine's `LearningJob` from the panel, in time slices.
+
+`invoke` runs the job modally (a 0.05 s window timer, 0.03 s of learning
+per tick) so Blender stays responsive; `execute` (scripts, background mode,
+where modal operators never run) runs the same job to the end.  The logic
+lives in module-level functions (`start_session`, `handle_event`,
+`step_session`, ...) that `modal()` only forwards to, so tests drive it
+without a window.
+
+A session writes nothing to the scene but the progress/status properties
+until it finishes; then its records are stored in the scene's alphabet.
+Cancelling (Esc, or the Cancel button) leaves the alphabet as it was.
+"""
+
+from __future__ import annotations
+
+import json
+
+import bpy
+
+from ..armature_rl import knowledge
+from ..armature_rl.alphabet import LearningJob, Task, reach_task
+from ..armature_rl.errors import ArmatureRLError
+from ..armature_rl.figures import figure_names, load_figure
+from ..armature_rl.world import GridWorld
+from .properties import preset_folders
+from .rig_ops import current_pose, redraw_ui, require_armature, thesis_point, user_errors, user_errors_invoke
+
+TIMER_SECONDS = 0.05
+SLICE_SECONDS = 0.03
+
+
+class TrainingSession:
+    """One running job, its scene (by pointer) and the names its records get."""
+
+    def __init__(self, scene, job: LearningJob, rig, names: list):
+        self.scene_pointer = scene.as_pointer()
+        self.job = job
+        self.rig = rig
+        self.names = names
+        self.cancel_requested = False
+        self.timer = None
+        self.window_manager = None
+        self.stored: list = []
+
+    def scene(self):
+        for scene in bpy.data.scenes:
+            if scene.as_pointer() == self.scene_pointer:
+                return scene
+        return None
+
+
+# Running sessions by scene pointer: at most one per scene.
+_SESSIONS: dict = {}
+
+
+def session_of(scene):
+    return _SESSIONS.get(scene.as_pointer()) if scene is not None else None
+
+
+def build_job(context) -> tuple[LearningJob, object, list]:
+    """The engine job of the panel's task and settings; raises ArmatureRLError."""
+    scene = context.scene
+    props = scene.armrl
+    obj, rig = require_armature(context)
+    params = props.learning_params()
+    world = GridWorld(rig)
+    extra = preset_folders()
+    names: list = []
+    if props.task == 'FIGURE':
+        if props.figure == 'NONE':
+            raise ArmatureRLError("no figure preset found (presets/figures is empty)")
+        tasks = [Task(load_figure(props.figure, extra))]
+    elif props.task == 'ALPHABET':
+        tasks = [Task(load_figure(name, extra)) for name in figure_names(extra)]
+        if not tasks:
+            raise ArmatureRLError("no figure preset found (presets/figures is empty)")
+    else:
+        if props.task == 'CURSOR':
+            goal_world = scene.cursor.location.copy()
+            names = ["reach_cursor"]
+        else:
+            target = props.target
+            if target is None:
+                raise ArmatureRLError("choose the Empty to reach (Target in the Task panel)")
+            try:
+                context.view_layer.update()  # a just moved Empty's matrix is stale until then
+                goal_world = target.matrix_world.translation.copy()
+            except ReferenceError:
+                raise ArmatureRLError("the target Empty was deleted: choose another") from None
+            names = [f"reach_{target.name}"]
+        goal = thesis_point(obj, rig, goal_world)
+        tasks = [reach_task(world, current_pose(obj, rig), goal)]
+    job = LearningJob(world, tasks, params, seed=int(props.seed))
+    return job, rig, names
+
+
+def records_of(session: TrainingSession) -> list:
+    records = []
+    for k, result in enumerate(session.job.results):
+        record = knowledge.figure_record(result, session.rig)
+        if k < len(session.names):
+            record["figure"]["name"] = session.names[k]
+            record["figure"]["definition"] = dict(record["figure"].get("definition") or {},
+                                                  name=session.names[k])
+        records.append(record)
+    return records
+
+
+def store_records(props, records: list) -> list:
+    """Put records into the scene's alphabet, replacing same-named items; their names."""
+    names = []
+    for record in records:
+        knowledge.validate_record(record)
+        name = record["figure"]["name"]
+        index = props.alphabet.find(name)
+        item = props.alphabet[index] if index >= 0 else props.alphabet.add()
+        fill_item(item, record)
+        names.append(name)
+        props.alphabet_index = props.alphabet.find(name)
+    return names
+
+
+def fill_item(item, record: dict) -> None:
+    metrics = record.get("metrics", {})
+    item.name = record["figure"]["name"]
+    item.actions = record["actions"]
+    item.record_json = json.dumps(record, ensure_ascii=False, separators=(",", ":"), allow_nan=False)
+    item.rig_id = str(record.get("rig", {}).get("id", ""))
+    item.max_vertex_error = float(metrics.get("max_vertex_error", 0.0))
+    item.steps = int(metrics.get("steps", len(record["actions"])))
+    optimal = metrics.get("optimal_steps")
+    item.optimal_steps = -1 if optimal is None else int(optimal)
+    item.complete = bool(metrics.get("complete", False))
+    item.frame_start = 0
+    item.frame_end = 0
+
+
+def status_text(session: TrainingSession) -> str:
+    job = session.job
+    return (f"Learning {job.current_figure or '...'}: segment "
+            f"{min(job.done_segments + 1, job.total_segments)}/{job.total_segments}, "
+            f"{job.progress * 100:.0f}%  (Esc cancels)")
+
+
+def summary_text(props, names: list) -> str:
+    parts = []
+    for name in names:
+        item = props.alphabet.get(name)
+        if item is None:
+            continue
+        optimum = "?" if item.optimal_steps < 0 else str(item.optimal_steps)
+        parts.append(f"{name}: {item.steps} actions (optimum {optimum}), max error {item.max_vertex_error:.2f}"
+                     + ("" if item.complete else ", incomplete"))
+    return "Learned " + "; ".join(parts) if parts else "Nothing learned"
+
+
+def start_session(context) -> TrainingSession:
+    """Build the job and mark the scene as training; raises ArmatureRLError."""
+    scene = context.scene
+    if session_of(scene) is not None:
+        raise ArmatureRLError("a training is already running in this scene")
+    job, rig, names = build_job(context)
+    session = TrainingSession(scene, job, rig, names)
+    _SESSIONS[session.scene_pointer] = session
+    props = scene.armrl
+    props.is_training = True
+    props.progress = 0.0
+    props.status = status_text(session)
+    if job.is_long:
+        props.status += f" - about {job.estimated_seconds:.0f} s"
+    return session
+
+
+def end_session(session: TrainingSession, status: str, progress: float) -> None:
+    """Forget the session and its timer; set the final status."""
+    if session.timer is not None and session.window_manager is not None:
+        try:
+            session.window_manager.event_timer_remove(session.timer)
+        except (ReferenceError, RuntimeError):
+            pass
+    session.timer = None
+    _SESSIONS.pop(session.scene_pointer, None)
+    scene = session.scene()
+    if scene is not None:
+        props = scene.armrl
+        props.is_training = False
+        props.progress = progress
+        props.status = status
+
+
+def finish_session(session: TrainingSession) -> list:
+    """Store the learned records in the scene's alphabet; their names."""
+    scene = session.scene()
+    if scene is None:
+        end_session(session, "", 0.0)
+        raise ArmatureRLError("the scene being trained was deleted; nothing was stored")
+    try:
+        session.stored = store_records(scene.armrl, records_of(session))
+    except ArmatureRLError as error:
+        end_session(session, f"Failed: {error}", 0.0)
+        raise
+    end_session(session, summary_text(scene.armrl, session.stored), 1.0)
+    return session.stored
+
+
+def cancel_session(session: TrainingSession) -> None:
+    end_session(session, "Training cancelled: the alphabet was not changed", 0.0)
+
+
+def request_cancel(scene) -> bool:
+    """Ask the scene's running training to stop at its next step (the Cancel button)."""
+    session = session_of(scene)
+    if session is None:
+        return False
+    session.cancel_requested = True
+    return True
+
+
+def step_session(session: TrainingSession, seconds: float = SLICE_SECONDS) -> str:
+    """One timer tick: 'RUNNING', 'FINISHED' (records stored) or 'CANCELLED'."""
+    scene = session.scene()
+    if session.cancel_requested or scene is None:
+        cancel_session(session)
+        return 'CANCELLED'
+    finished = session.job.advance(seconds)
+    if finished:
+        finish_session(session)
+        return 'FINISHED'
+    scene.armrl.progress = session.job.progress
+    scene.armrl.status = status_text(session)
+    return 'RUNNING'
+
+
+def handle_event(session: TrainingSession, event_type: str) -> set:
+    """What `modal()` does with one event (its type), as an operator return set."""
+    if event_type == 'ESC':
+        session.cancel_requested = True
+    elif event_type != 'TIMER' and not session.cancel_requested:
+        return {'PASS_THROUGH'}
+    state = step_session(session)
+    if state == 'RUNNING':
+        return {'RUNNING_MODAL'}
+    return {'FINISHED'} if state == 'FINISHED' else {'CANCELLED'}
+
+
+def cancel_all() -> None:
+    """Stop every session (the add-on is being disabled)."""
+    for session in list(_SESSIONS.values()):
+        session.cancel_requested = True
+        cancel_session(session)
+
+
+class ARMRL_OT_train(bpy.types.Operator):
+    """Learn the task with the settings above; the records go into the scene's alphabet"""
+
+    bl_idname = "armrl.train"
+    bl_label = "Train"
+    # Undo on: a finished training changes the alphabet (one undo step).
+    bl_options = {'REGISTER', 'UNDO'}
+
+    @classmethod
+    def poll(cls, context):
+        scene = context.scene
+        if scene is None or not hasattr(scene, "armrl"):
+            cls.poll_message_set("No scene")
+            return False
+        if session_of(scene) is not None:
+            cls.poll_message_set("A training is already running: wait or cancel it")
+            return False
+        if scene.armrl.armature is None:
+            cls.poll_message_set("This scene has no Armature RL rig: press Create Rig first")
+            return False
+        return True
+
+    @user_errors
+    def execute(self, context):
+        session = start_session(context)
+        try:
+            session.job.run()
+        except BaseException:
+            end_session(session, "Training failed", 0.0)
+            raise
+        names = finish_session(session)
+        self.report({'INFO'}, summary_text(context.scene.armrl, names))
+        return {'FINISHED'}
+
+    @user_errors_invoke
+    def invoke(self, context, event):
+        if context.window is None:
+            return self.execute(context)
+        session = start_session(context)
+        window_manager = context.window_manager
+        session.window_manager = window_manager
+        session.timer = window_manager.event_timer_add(TIMER_SECONDS, window=context.window)
+        self._session = session
+        window_manager.modal_handler_add(self)
+        redraw_ui(context)
+        return {'RUNNING_MODAL'}
+
+    def modal(self, context, event):
+        session = self._session
+        try:
+            result = handle_event(session, event.type)
+        except ArmatureRLError as error:
+            end_session(session, f"Failed: {error}", 0.0)
+            self.report({'ERROR'}, str(error))
+            result = {'CANCELLED'}
+        if 'PASS_THROUGH' not in result:
+            redraw_ui(context)
+        if result == {'FINISHED'}:
+            scene = session.scene()
+            self.report({'INFO'}, summary_text(scene.armrl, session.stored) if scene else "Finished")
+        elif result == {'CANCELLED'}:
+            self.report({'WARNING'}, "Training cancelled: the alphabet was not changed")
+        return result
+
+    def cancel(self, context):
+        # Blender ends the modal (file loaded, window closed): leave no session behind.
+        session = getattr(self, "_session", None)
+        if session is not None and session_of(session.scene()) is session:
+            cancel_session(session)
+
+
+class ARMRL_OT_cancel_train(bpy.types.Operator):
+    """Stop the running training; the alphabet stays as it was"""
+
+    bl_idname = "armrl.cancel_train"
+    bl_label = "Cancel Training"
+    # Undo off: it only sets a flag the running training checks; no data changes.
+    bl_options = {'REGISTER'}
+
+    @classmethod
+    def poll(cls, context):
+        if session_of(context.scene) is None:
+            cls.poll_message_set("No training is running")
+            return False
+        return True
+
+    def execute(self, context):
+        request_cancel(context.scene)
+        return {'FINISHED'}
+
+
+CLASSES = (
+    ARMRL_OT_train,
+    ARMRL_OT_cancel_train,
+)
