@@ -1,0 +1,65 @@
+# Armature RL: the two commands a newcomer runs are `make demo` and `make test`.
+# Each creates the virtual environments it needs on first use (Python 3.11,
+# pinned bpy from PyPI, which brings numpy 1.26.4 as Blender ships it).
+
+PYTHON     ?= python3.11
+VENV       := .venv
+VENV_50    := .venv-bpy50
+BPY        := bpy==4.5.17
+BPY_50     := bpy==5.0.1
+PYTEST     := pytest==9.2.0
+PY         := $(VENV)/bin/python
+PY_50      := $(VENV_50)/bin/python
+OUT        := out
+BUILD      := build
+BLENDER_EXT = $(shell $(1) -c "import pathlib, bpy; print(pathlib.Path(bpy.__file__).parents[2] / 'addons_core/bl_pkg/cli/blender_ext.py')")
+
+.PHONY: demo test test-engine test-blender test-blender-50 validate build bench clean
+
+$(VENV)/.installed:
+	$(PYTHON) -m venv $(VENV)
+	$(VENV)/bin/pip install --quiet --disable-pip-version-check $(BPY) $(PYTEST)
+	touch $@
+
+$(VENV_50)/.installed:
+	$(PYTHON) -m venv $(VENV_50)
+	$(VENV_50)/bin/pip install --quiet --disable-pip-version-check $(BPY_50) $(PYTEST)
+	touch $@
+
+# The main job: learn the seven-figure alphabet and draw it in Blender.
+demo: $(VENV)/.installed
+	mkdir -p $(OUT)
+	$(PY) operators/launcher.py draw --rig arm4 --alphabet --preset tuned --seed 0 \
+	  --blend $(OUT)/alphabet.blend --fbx $(OUT)/alphabet.fbx --glb $(OUT)/alphabet.glb \
+	  --save-alphabet $(OUT)/alphabet.json --report $(OUT)/report.json --report-md $(OUT)/report.md \
+	  --curves $(OUT)/learning_curves.svg --render $(OUT)/preview.png --width 960 --height 720 \
+	  --force
+
+test: test-engine validate test-blender test-blender-50
+
+test-engine: $(VENV)/.installed
+	$(PY) -m pytest tests/engine -q -p no:cacheprovider
+
+validate: $(VENV)/.installed $(VENV_50)/.installed
+	$(PY) "$(call BLENDER_EXT,$(PY))" validate .
+	$(PY_50) "$(call BLENDER_EXT,$(PY_50))" validate .
+	rm -rf $(BUILD)/validate && mkdir -p $(BUILD)/validate
+	$(PY) "$(call BLENDER_EXT,$(PY))" build --source-dir . --output-dir $(BUILD)/validate
+	$(PY) -m zipfile -l $(BUILD)/validate/armature_rl-*.zip | grep -q "armature_rl/rig.py"
+
+test-blender: $(VENV)/.installed
+	$(PY) -m pytest tests/blender -q -p no:cacheprovider
+
+test-blender-50: $(VENV_50)/.installed
+	$(PY_50) -m pytest tests/blender -q -p no:cacheprovider
+
+# The zip to install from disk in Blender (Edit > Preferences > Get Extensions > Install from Disk).
+build: $(VENV)/.installed
+	mkdir -p $(BUILD)
+	$(PY) "$(call BLENDER_EXT,$(PY))" build --source-dir . --output-dir $(BUILD)
+
+bench: $(VENV)/.installed
+	$(PY) bench/run.py --out bench
+
+clean:
+	rm -rf $(OUT) $(BUILD)
