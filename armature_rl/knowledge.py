@@ -66,6 +66,7 @@ def figure_record(result: FigureResult, rig: Rig) -> dict:
                 "actions": s.actions,
                 "reached": bool(s.reached),
                 "error": _round(s.error),
+                "goal_radius": _round(s.goal_radius),
                 "optimal_steps": s.optimal_steps,
                 "train_steps": s.train_steps,
                 "attempts": s.attempts,

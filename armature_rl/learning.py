@@ -44,6 +44,10 @@ class LearningParams:
     # return of staying where it is, which equals potential-based shaping
     # (Wiewiora 2003) and keeps the learner from chasing every untried pair.
     q_init: str = "zero"
+    # The goal region is the hand within `tolerance` of the goal; with a
+    # slack it shrinks to within (grid limit + slack) where that is closer,
+    # the grid limit being the nearest any grid pose comes to the goal.
+    slack: float | None = None
 
     def validate(self) -> "LearningParams":
         def bad(name, allowed):
@@ -51,7 +55,7 @@ class LearningParams:
 
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name in ("solver", "q_init"):
+            if f.name in ("solver", "q_init") or (f.name == "slack" and value is None):
                 continue
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise ArmatureRLError(f"{f.name} must be a number, got {value!r}")
@@ -69,6 +73,8 @@ class LearningParams:
             bad("restarts", "a whole number from 0 to 100")
         if self.solver not in ("qlearning", "planner"):
             bad("solver", "'qlearning' or 'planner'")
+        if self.slack is not None and self.slack < 0:
+            bad("slack", ">= 0, or null for none")
         if self.q_init not in ("zero", "distance"):
             bad("q_init", "'zero' or 'distance'")
         return replace(self, episodes=int(self.episodes), step_cap=int(self.step_cap),
@@ -116,6 +122,7 @@ class SegmentResult:
     train_steps: int
     attempts: int
     solver: str
+    goal_radius: float = 0.0
     episode_returns: list = field(default_factory=list)
     episode_steps: list = field(default_factory=list)
 
@@ -138,79 +145,72 @@ def q_learning_episodes(
     rng: np.random.Generator,
     returns: list,
     steps: list,
-) -> Generator[None, None, dict]:
-    """Run the episodes of Fig. 3.2, yielding after each; returns the Q table.
+) -> Generator[None, None, list]:
+    """Run the episodes of Fig. 3.2, yielding after each; returns the Q table
+    as a list indexed by state (None for states never visited).
 
     The loop is plain Python over lists: numpy scalar indexing costs more
     than the arithmetic it would replace (measured in bench/).
     """
     action_count = world.action_count
-    action_joint = world.action_joint
-    action_direction = world.action_direction
-    action_delta = world.action_delta
-    shape = world.shape
+    next_states = world.next_state_table
     alpha, gamma = float(params.alpha), float(params.gamma)
     tolerance, goal_reward = float(params.tolerance), float(params.goal_reward)
     episodes, cap = params.episodes, params.step_cap
-    start_coordinates = world.coordinates(start_state)
-    table: dict = {}
-    zeros = [0.0] * action_count
-    # Rows are made on first visit; with "distance" they start at the
-    # return of staying put forever (gamma = 1 would make that infinite, so
-    # the horizon is then the step cap).
+    # Rows are made on first visit, in a list indexed by state (faster than
+    # a dict and only a pointer per state); with "distance" a row starts at
+    # the return of staying put forever (gamma = 1 would make that infinite,
+    # so the horizon is then the step cap), with "zero" at 0.
+    rows: list = [None] * world.state_count
     if params.q_init == "distance":
         horizon = 1.0 / (1.0 - gamma) if gamma < 1.0 else float(cap)
     else:
         horizon = 0.0
     for episode in range(episodes):
         epsilon = 1.0 - episode / episodes
-        uniforms = rng.random(2 * cap).tolist()
+        draws = rng.random(2 * cap).tolist()
+        explore, picks = draws[:cap], draws[cap:]
         state = start_state
-        coordinates = list(start_coordinates)
-        row = table.get(state)
+        row = rows[state]
         if row is None:
-            row = table[state] = [-distance[state] * horizon] * action_count if horizon else zeros[:]
+            row = rows[state] = [-distance[state] * horizon] * action_count
+        best = max(row)
         total = 0.0
-        taken = 0
+        taken = cap
         for t in range(cap):
-            taken += 1
-            pick = uniforms[2 * t + 1]
-            if uniforms[2 * t] < epsilon:
-                action = int(pick * action_count)
+            # `best` is max(row), carried over from the previous update.
+            if explore[t] < epsilon:
+                action = int(picks[t] * action_count)
+            elif row.count(best) == 1:
+                action = row.index(best)
             else:
-                best = max(row)
-                if row.count(best) == 1:
-                    action = row.index(best)
-                else:
-                    ties = [a for a in range(action_count) if row[a] == best]
-                    action = ties[int(pick * len(ties))]
-            joint = action_joint[action]
-            moved = coordinates[joint] + action_direction[action]
-            if 0 <= moved < shape[joint]:
-                coordinates[joint] = moved
-                next_state = state + action_delta[action]
-            else:
-                next_state = state
+                ties = [a for a in range(action_count) if row[a] == best]
+                action = ties[int(picks[t] * len(ties))]
+            next_state = next_states[state * action_count + action]
             d = distance[next_state]
             if d <= tolerance:
                 reward = goal_reward - d
                 row[action] += alpha * (reward - row[action])
                 total += reward
+                taken = t + 1
                 break
-            next_row = table.get(next_state)
+            next_row = rows[next_state]
             if next_row is None:
-                next_row = table[next_state] = [-d * horizon] * action_count if horizon else zeros[:]
-            row[action] += alpha * (gamma * max(next_row) - d - row[action])
+                next_row = rows[next_state] = [-d * horizon] * action_count
+            next_best = max(next_row)
+            row[action] += alpha * (gamma * next_best - d - row[action])
             total -= d
+            # A move into a limit stays in the same row, just updated.
+            best = next_best if next_state != state else max(row)
             state = next_state
             row = next_row
         returns.append(total)
         steps.append(taken)
         yield
-    return table
+    return rows
 
 
-def greedy_path(world: GridWorld, start_state: int, table: dict, distance: list,
+def greedy_path(world: GridWorld, start_state: int, table: list, distance: list,
                 params: LearningParams, rng: np.random.Generator) -> tuple[str, list, bool]:
     """Follow the learned greedy policy from the start (ties at random).
 
@@ -226,7 +226,7 @@ def greedy_path(world: GridWorld, start_state: int, table: dict, distance: list,
     if distance[state] <= tolerance:
         return "", states, True
     for _ in range(params.step_cap):
-        row = table.get(state) or [0.0] * action_count
+        row = table[state] or [0.0] * action_count
         best = max(row)
         ties = [a for a in range(action_count) if row[a] == best]
         action = ties[int(rng.random() * len(ties))] if len(ties) > 1 else ties[0]
@@ -297,16 +297,20 @@ def learn_segment_steps(world: GridWorld, start_state: int, goal: Sequence[float
     """
     goal = tuple(float(g) for g in goal)
     distance_array = world.distances(goal)
+    if params.slack is not None:
+        radius = min(params.tolerance, float(distance_array.min()) + params.slack)
+        params = replace(params, tolerance=radius)
     optimum = shortest_path(world, start_state, distance_array, params.tolerance)
     optimal_steps = None if optimum is None else len(optimum[0])
     if params.solver == "planner":
         if optimum is None:
             state = int(start_state)
             return SegmentResult(state, goal, "", [state], False, float(distance_array[state]),
-                                 None, 0, 0, "planner")
+                                 None, 0, 0, "planner", params.tolerance)
         actions, states = optimum
         return SegmentResult(int(start_state), goal, actions, states, True,
-                             float(distance_array[states[-1]]), optimal_steps, 0, 0, "planner")
+                             float(distance_array[states[-1]]), optimal_steps, 0, 0, "planner",
+                             params.tolerance)
     distance = distance_array.tolist()
     best: SegmentResult | None = None
     returns: list = []
@@ -317,7 +321,7 @@ def learn_segment_steps(world: GridWorld, start_state: int, goal: Sequence[float
         actions, states, reached = greedy_path(world, start_state, table, distance, params, rng)
         result = SegmentResult(int(start_state), goal, actions, states, reached,
                                float(distance[states[-1]]), optimal_steps, int(sum(steps)),
-                               attempt + 1, "qlearning", returns, steps)
+                               attempt + 1, "qlearning", params.tolerance, returns, steps)
         if best is None or (result.reached, -result.error) > (best.reached, -best.error):
             best = result
         if reached:

@@ -9,6 +9,7 @@ instead of the action vanishing (documented in the README).
 
 from __future__ import annotations
 
+from array import array
 from functools import cached_property
 from typing import Sequence
 
@@ -36,10 +37,34 @@ class GridWorld:
         """Hand position of every state, (S, 3), computed once per rig."""
         return self.rig.hand_positions()
 
+    @cached_property
+    def next_state_table(self) -> array:
+        """Next state of (state, action) at ``state * A + action``, flat.
+
+        An ``array`` of 32-bit ints, not a list: a list would hold a Python
+        int object per entry, about seven times the memory on large grids.
+        """
+        table = array("i")
+        chunk = 1 << 18
+        for begin in range(0, self.state_count, chunk):
+            states = np.arange(begin, min(begin + chunk, self.state_count), dtype=np.int64)
+            table.frombytes(self.neighbours(states).astype(np.int32).tobytes())
+        return table
+
+    @cached_property
+    def _hand_columns(self) -> tuple:
+        # Contiguous x, y and z columns: distances over the grid run per
+        # learning task, and column arithmetic is about twice as fast.
+        return tuple(np.ascontiguousarray(self.hands[:, k]) for k in range(3))
+
     def distances(self, goal: Sequence[float]) -> np.ndarray:
         """Distance from the hand at every state to ``goal``."""
-        difference = self.hands - np.asarray(goal, dtype=float)
-        return np.sqrt(np.einsum("ij,ij->i", difference, difference))
+        x, y, z = self._hand_columns
+        gx, gy, gz = (float(g) for g in goal)
+        total = np.square(x - gx)
+        total += np.square(y - gy)
+        total += np.square(z - gz)
+        return np.sqrt(total, out=total)
 
     def coordinates(self, state: int) -> list[int]:
         return [int(i) for i in np.unravel_index(int(state), self.shape)]

@@ -25,13 +25,19 @@ from bpy.props import (
 from ..armature_rl import figures as engine_figures
 from ..armature_rl import rig as engine_rig
 from ..armature_rl.errors import ArmatureRLError
-from ..armature_rl.learning import LearningParams
+from ..armature_rl.learning import LearningParams, load_params
 
 # The extension's own module name (``bl_ext.<repo>.armature_rl`` once
 # installed): preferences and the user folder are keyed by it.
 ADDON_PACKAGE = __package__.rpartition(".")[0]
 
-DEFAULTS = LearningParams()
+# The panel starts at the `tuned` preset, the one that completes every figure.
+DEFAULTS = load_params("tuned")
+Q_INITS = (
+    ('zero', "Zero", "Q starts at 0 everywhere (the usual reading of Fig. 3.2's 'arbitrarily')"),
+    ('distance', "Distance", "A state's Q starts at -d / (1 - gamma), the return of staying put "
+     "(potential-based shaping)"),
+)
 # Listed first: the thesis's drawing arm and the figure of its sec. 6.3.3.
 DEFAULT_RIGS = ("arm4",)
 DEFAULT_FIGURE = "quartercircle"
@@ -262,6 +268,24 @@ class ARMRL_PG_scene(bpy.types.PropertyGroup):
         description="Retries of an unreached segment with fresh random numbers (0 in the thesis)",
         default=DEFAULTS.restarts, min=0, max=100,
     )
+    q_init: EnumProperty(
+        name="Initial Q",
+        description="How Q(s, a) starts before learning (Fig. 3.2 leaves it arbitrary)",
+        items=Q_INITS,
+        default=DEFAULTS.q_init,
+    )
+    use_slack: BoolProperty(
+        name="Limit Goal to Grid",
+        description="Shrink the goal region to within Slack of the nearest grid pose (never beyond the "
+                    "tolerance)",
+        default=DEFAULTS.slack is not None,
+    )
+    slack: FloatProperty(
+        name="Slack",
+        description="How far beyond the nearest grid pose's hand a vertex still counts as reached "
+                    "(thesis units)",
+        default=DEFAULTS.slack if DEFAULTS.slack is not None else 2.0, min=0.0, soft_max=20.0, precision=2,
+    )
     solver: EnumProperty(
         name="Solver",
         description="How the action strings are found",
@@ -336,6 +360,7 @@ class ARMRL_PG_scene(bpy.types.PropertyGroup):
             alpha=float(self.alpha), gamma=float(self.gamma), episodes=int(self.episodes),
             tolerance=float(self.tolerance), step_cap=int(self.step_cap),
             goal_reward=float(self.goal_reward), restarts=int(self.restarts), solver=str(self.solver),
+            q_init=str(self.q_init), slack=float(self.slack) if self.use_slack else None,
         ).validate()
 
     def apply_params(self, params: LearningParams) -> None:
@@ -347,6 +372,10 @@ class ARMRL_PG_scene(bpy.types.PropertyGroup):
         self.goal_reward = params.goal_reward
         self.restarts = params.restarts
         self.solver = params.solver
+        self.q_init = params.q_init
+        self.use_slack = params.slack is not None
+        if params.slack is not None:
+            self.slack = params.slack
 
 
 class ARMRL_AddonPreferences(bpy.types.AddonPreferences):

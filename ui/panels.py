@@ -106,6 +106,12 @@ class ARMRL_PT_task(_SubPanel, bpy.types.Panel):
         col.prop(props, "episodes")
         col.prop(props, "goal_reward")
         col.prop(props, "restarts")
+        col.prop(props, "q_init")
+        row = col.row(align=True)
+        row.prop(props, "use_slack", text="")
+        sub = row.row(align=True)
+        sub.active = props.use_slack
+        sub.prop(props, "slack")
         col = layout.column(align=True)
         col.prop(props, "tolerance")
         col.prop(props, "step_cap")

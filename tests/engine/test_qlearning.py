@@ -29,9 +29,9 @@ def test_one_episode_of_fig_3_2_by_hand():
     assert distance[0] == pytest.approx(d0) and distance[1] == pytest.approx(0, abs=1e-12)
     params = LearningParams(alpha=0.5, gamma=0.5, episodes=1, tolerance=1.0, step_cap=50, goal_reward=10.0)
     rng = np.random.default_rng(7)
-    draws = np.random.default_rng(7).random(100)
+    draws = np.random.default_rng(7).random(100)  # 2 x step_cap
     # epsilon is 1 in the only episode, so every action is the random one.
-    actions = [int(u * 2) for u in draws[1::2]]
+    actions = [int(u * 2) for u in draws[50:]]  # per episode: 50 explore draws, then 50 picks
     k = actions.index(0)  # the number of moves into the wall before the goal
     table = None
     generator = q_learning_episodes(world, 0, distance, params, rng, returns := [], steps := [])
