@@ -24,7 +24,12 @@ from .world import GridWorld
 # Transitions per second of the shipped learner, measured on a 2-core
 # machine (bench/results.md); only used to announce long runs.
 ESTIMATED_TRANSITIONS_PER_SECOND = 1_000_000
+# The planner's breadth-first search is vectorised: (state, action) pairs per
+# second, conservatively (about 6e8 measured on arm4, where it stops early).
+ESTIMATED_PLANNER_VISITS_PER_SECOND = 100_000_000
 LONG_RUN_SECONDS = 60.0
+# Seeds are stored in Blender's 32-bit integer properties (the panel's Seed).
+MAX_SEED = 2**31 - 1
 
 
 @dataclass
@@ -87,8 +92,8 @@ class LearningJob:
             raise ArmatureRLError(
                 f"rig {world.rig.id!r} has no board (board_z); it learns reach tasks only"
             )
-        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-            raise ArmatureRLError(f"seed must be a whole number >= 0, got {seed!r}")
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed <= MAX_SEED:
+            raise ArmatureRLError(f"seed must be a whole number from 0 to {MAX_SEED}, got {seed!r}")
         self.world = world
         self.params = params.validate()
         self.seed = int(seed)
@@ -115,6 +120,9 @@ class LearningJob:
 
     @property
     def estimated_seconds(self) -> float:
+        if self.params.solver == "planner":  # a breadth-first search: episodes do not matter
+            visits = self.world.state_count * self.world.action_count
+            return self.total_segments * visits / ESTIMATED_PLANNER_VISITS_PER_SECOND
         return self.total_segments * self.params.budget_transitions() / ESTIMATED_TRANSITIONS_PER_SECOND
 
     @property

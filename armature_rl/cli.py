@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 from typing import Callable, Sequence, TextIO
@@ -98,9 +99,9 @@ def figures_from_args(args: argparse.Namespace) -> list:
 class TerminalProgress:
     """A one-line progress display on a terminal, a line per figure in a log."""
 
-    def __init__(self, stream: TextIO = sys.stderr):
-        self.stream = stream
-        self.tty = stream.isatty()
+    def __init__(self, stream: TextIO | None = None):
+        self.stream = stream if stream is not None else sys.stderr  # looked up now, not at import
+        self.tty = self.stream.isatty()
         self.last_figure = None
 
     def __call__(self, job: LearningJob) -> None:
@@ -125,16 +126,26 @@ def run_learning(world: GridWorld, tasks: Sequence[Task], params: LearningParams
     return [figure_record(result, world.rig) for result in results], results
 
 
-def refuse_existing(paths: Sequence, force: bool) -> None:
-    """Fail before any work when an output exists or cannot be written."""
+def refuse_existing(paths: Sequence, force: bool, stdout: bool = True) -> None:
+    """Fail before any work when an output exists or cannot be written
+    (``-`` is standard output where ``stdout`` allows it, else a file name)."""
     for path in paths:
-        if path in (None, "-"):
+        if path is None or (path == "-" and stdout):
             continue
+        if "\x00" in str(path):
+            raise UsageError(f"{str(path)!r}: a file name cannot hold a NUL character")
         path = Path(path)
+        if path.is_dir():
+            raise UsageError(f"{path} is a folder; name a file to write")
         if path.exists() and not force:
             raise UsageError(f"{path} exists; use --force to overwrite it")
-        if not path.parent.is_dir() and str(path.parent):
-            raise UsageError(f"{path}: folder {path.parent} does not exist")
+        folder = path.parent
+        if folder.exists() and not folder.is_dir():
+            raise UsageError(f"{path}: {folder} is a file, not a folder")
+        if not folder.is_dir():
+            raise UsageError(f"{path}: folder {folder} does not exist")
+        if not os.access(folder, os.W_OK | os.X_OK):
+            raise UsageError(f"{path}: folder {folder} is not writable")
 
 
 def emit_json(document: dict, target: str | None, force: bool) -> None:
@@ -170,7 +181,8 @@ def command_figures(args) -> int:
 
 
 def command_learn(args) -> int:
-    refuse_existing([args.json, args.out], args.force)
+    refuse_existing([args.json], args.force)
+    refuse_existing([args.out], args.force, stdout=False)
     world, params = learning_setup(args)
     tasks = [Task(figure) for figure in figures_from_args(args)]
     records, _ = run_learning(world, tasks, params, args.seed, quiet=args.json == "-")
@@ -269,26 +281,32 @@ def make_parser(prog: str = "armature_rl",
     return parser
 
 
+def one_line(message: str) -> str:
+    """The message on one line: a user's line breaks or control characters
+    (newline, carriage return, U+2028, ...) are shown escaped."""
+    return "".join(c if c.isprintable() or c == " " else repr(c)[1:-1] for c in str(message))
+
+
 def main(argv: Sequence[str] | None = None, parser: argparse.ArgumentParser | None = None) -> int:
     """Parse and run; user mistakes become one line on stderr and exit code 2."""
     parser = parser or make_parser()
     try:
         args = parser.parse_args(argv)
     except UsageError as error:
-        print(str(error), file=sys.stderr)
+        print(one_line(error), file=sys.stderr)
         return EXIT_USAGE
     except SystemExit as done:  # --help and --version
         return int(done.code or 0)
     try:
         return args.handler(args)
     except UsageError as error:
-        print(f"{parser.prog}: {error}", file=sys.stderr)
+        print(one_line(f"{parser.prog}: {error}"), file=sys.stderr)
         return EXIT_USAGE
     except ArmatureRLError as error:
-        print(f"{parser.prog}: {error}", file=sys.stderr)
+        print(one_line(f"{parser.prog}: {error}"), file=sys.stderr)
         return EXIT_USAGE
     except OSError as error:
-        print(f"{parser.prog}: {error}", file=sys.stderr)
+        print(one_line(f"{parser.prog}: {error}"), file=sys.stderr)
         return EXIT_FAILED
     except KeyboardInterrupt:
         print(f"{parser.prog}: interrupted; nothing was written", file=sys.stderr)

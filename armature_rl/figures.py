@@ -19,6 +19,8 @@ from .errors import ArmatureRLError
 from .presets import load_preset, preset_names
 
 THESIS_FIGURES = ("circle", "semicircle", "quartercircle", "hline", "vline", "sline", "bsline")
+# Each vertex is a learning task: more is a mistake (and would fill memory).
+MAX_VERTICES = 10_000
 
 
 @dataclass(frozen=True)
@@ -33,25 +35,35 @@ class Figure:
         return np.column_stack([xy, np.full(len(xy), float(board_z))])
 
 
+def _real(value) -> bool:
+    """A finite number (not true/false, not an int too large for a float)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return False
+    try:
+        return math.isfinite(value)
+    except OverflowError:
+        return False
+
+
 def _pair(value, where: str) -> tuple[float, float]:
     if (not isinstance(value, (list, tuple)) or len(value) != 2
-            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-                       for v in value)):
+            or not all(_real(v) for v in value)):
         raise ArmatureRLError(f"{where} must be a pair of numbers [x, y], got {value!r}")
     return float(value[0]), float(value[1])
 
 
 def _number(data: dict, key: str, where: str) -> float:
     value = data.get(key)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ArmatureRLError(f"{where}: {key!r} must be a number, got {value!r}")
+    if not _real(value):
+        raise ArmatureRLError(f"{where}: {key!r} must be a number, got {value!r:.40}")
     return float(value)
 
 
 def _count(data: dict, where: str) -> int:
     value = data.get("vertices")
-    if isinstance(value, bool) or not isinstance(value, int) or value < 2:
-        raise ArmatureRLError(f"{where}: 'vertices' must be a whole number >= 2, got {value!r}")
+    if isinstance(value, bool) or not isinstance(value, int) or not 2 <= value <= MAX_VERTICES:
+        raise ArmatureRLError(f"{where}: 'vertices' must be a whole number from 2 to {MAX_VERTICES}, "
+                              f"got {value!r:.40}")
     return value
 
 
@@ -79,13 +91,16 @@ def figure_from_dict(data: dict) -> Figure:
         points = [(x0 + f * (x1 - x0), y0 + f * (y1 - y0)) for f in fractions]
     elif kind == "polyline":
         raw = data.get("points")
-        if not isinstance(raw, list) or len(raw) < 2:
-            raise ArmatureRLError(f"{where}: 'points' must be a list of at least two [x, y]")
+        if not isinstance(raw, list) or not 2 <= len(raw) <= MAX_VERTICES:
+            raise ArmatureRLError(f"{where}: 'points' must be a list of 2 to {MAX_VERTICES} [x, y]")
         points = [_pair(p, f"{where}: point {i + 1}") for i, p in enumerate(raw)]
     else:
         raise ArmatureRLError(f"{where}: 'kind' must be 'arc', 'line' or 'polyline', got {kind!r}")
+    if not all(math.isfinite(x) and math.isfinite(y) for x, y in points):
+        raise ArmatureRLError(f"{where}: its vertices are too far out (not finite numbers)")
     # Round so the vertices read the same in every file they are written to.
-    points = tuple((round(x, 9) + 0.0, round(y, 9) + 0.0) for x, y in points)
+    # (Python floats: numpy's round multiplies by 1e9 first, which overflows near 1e300.)
+    points = tuple((round(float(x), 9) + 0.0, round(float(y), 9) + 0.0) for x, y in points)
     return Figure(name.strip(), points, dict(data))
 
 

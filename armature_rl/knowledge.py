@@ -27,6 +27,8 @@ from .rig import Rig
 
 FORMAT_NAME = "armature_rl.alphabet"
 FORMAT_VERSION = 1
+# Seeds and counts are stored in Blender's 32-bit integer properties.
+MAX_INT = 2**31 - 1
 
 
 def _round(value: float) -> float:
@@ -103,12 +105,16 @@ def dumps(document: dict) -> str:
 
 def write_text_safely(path: Path | str, text: str, force: bool = False) -> Path:
     """Write whole or not at all; an existing file is kept unless ``force``."""
+    if "\x00" in str(path):
+        raise ArmatureRLError(f"{str(path)!r}: a file name cannot hold a NUL character")
     path = Path(path)
     if path.exists() and not force:
         raise ArmatureRLError(f"{path} exists; choose another name or allow overwriting (--force)")
     if path.is_dir():
         raise ArmatureRLError(f"{path} is a folder")
     folder = path.parent if str(path.parent) else Path(".")
+    if folder.exists() and not folder.is_dir():
+        raise ArmatureRLError(f"{path}: {folder} is a file, not a folder")
     if not folder.is_dir():
         raise ArmatureRLError(f"{path}: folder {folder} does not exist")
     try:
@@ -118,6 +124,10 @@ def write_text_safely(path: Path | str, text: str, force: bool = False) -> Path:
     try:
         with os.fdopen(handle, "w", encoding="utf-8") as stream:
             stream.write(text)
+        # mkstemp makes the file private (0600); give it the usual mode.
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(temporary, 0o666 & ~umask)
         os.replace(temporary, path)
     except BaseException:
         try:
@@ -148,7 +158,7 @@ def parse_alphabet(data: object, where: str = "alphabet") -> list[dict]:
     if data.get("format") != FORMAT_NAME:
         raise AlphabetFormatError(f"{where}: 'format' must be {FORMAT_NAME!r}, got {data.get('format')!r}")
     version = data.get("version")
-    if version != FORMAT_VERSION:
+    if isinstance(version, bool) or version != FORMAT_VERSION:
         raise AlphabetFormatError(
             f"{where}: unknown alphabet version {version!r}; this is version {__version__}, "
             f"which reads version {FORMAT_VERSION}"
@@ -174,8 +184,22 @@ def _expect(value, types, where: str, what: str):
         raise AlphabetFormatError(f"{where}: expected {what}, got {_kind(value)}")
     if not isinstance(value, types):
         raise AlphabetFormatError(f"{where}: expected {what}, got {_kind(value)}")
-    if isinstance(value, float) and not math.isfinite(value):
+    if isinstance(value, (int, float)) and not isinstance(value, bool) and not _finite(value):
         raise AlphabetFormatError(f"{where}: expected a finite number")
+    return value
+
+
+def _finite(value) -> bool:
+    try:
+        return math.isfinite(value)
+    except OverflowError:  # an int too large for a float
+        return False
+
+
+def _whole(value, where: str, minimum: int = 0, maximum: int = MAX_INT) -> int:
+    _expect(value, (int,), where, "a whole number")
+    if not minimum <= value <= maximum:
+        raise AlphabetFormatError(f"{where}: must be from {minimum} to {maximum}, got {value}")
     return value
 
 
@@ -191,9 +215,33 @@ def _numbers(value, where: str, length: int | None = None) -> list:
     return value
 
 
+MAX_DEPTH = 32
+
+
+def _plain_json(value, where: str, depth: int = 0) -> None:
+    """Only what `dumps` writes back: finite numbers, text, true/false, null,
+    lists and objects with text keys, not nested absurdly deep."""
+    if depth > MAX_DEPTH:
+        raise AlphabetFormatError(f"{where}: nested more than {MAX_DEPTH} levels deep")
+    if isinstance(value, dict):
+        for key, item in value.items():
+            if not isinstance(key, str):
+                raise AlphabetFormatError(f"{where}: object keys must be text, got {_kind(key)}")
+            _plain_json(item, f"{where}.{key}", depth + 1)
+    elif isinstance(value, list):
+        for i, item in enumerate(value):
+            _plain_json(item, f"{where}[{i}]", depth + 1)
+    elif isinstance(value, (int, float)) and not isinstance(value, bool):
+        if not _finite(value):
+            raise AlphabetFormatError(f"{where}: expected a finite number, got {value!r:.40}")
+    elif not (value is None or isinstance(value, (str, bool))):
+        raise AlphabetFormatError(f"{where}: {type(value).__name__} is not a JSON value")
+
+
 def validate_record(record: object, where: str = "figure") -> dict:
     """Check one figure record's shape and types; returns it unchanged."""
     _expect(record, (dict,), where, "an object")
+    _plain_json(record, where)
     for key in ("rig", "figure", "params", "seed", "start_pose", "actions", "segments", "metrics"):
         if key not in record:
             raise AlphabetFormatError(f"{where}: missing field {key!r}")
@@ -214,9 +262,7 @@ def validate_record(record: object, where: str = "figure") -> dict:
     for i, v in enumerate(vertices):
         _numbers(v, f"{where}.figure.vertices[{i}]", 3)
     _expect(record["params"], (dict,), f"{where}.params", "an object")
-    seed = _expect(record["seed"], (int,), f"{where}.seed", "a whole number")
-    if seed < 0:
-        raise AlphabetFormatError(f"{where}.seed: must be >= 0")
+    _whole(record["seed"], f"{where}.seed")
     _numbers(record["start_pose"], f"{where}.start_pose", len(joints))
     actions = _expect(record["actions"], (str,), f"{where}.actions", "text")
     digits = "0123456789abcdefghijklmnopqrstuvwxyz"[: 2 * len(joints)]
@@ -241,6 +287,10 @@ def validate_record(record: object, where: str = "figure") -> dict:
     if "".join(joined) != actions:
         raise AlphabetFormatError(f"{where}.actions: is not the segments' strings joined in order")
     metrics = _expect(record["metrics"], (dict,), f"{where}.metrics", "an object")
-    for key in ("max_vertex_error", "mean_vertex_error", "steps"):
-        _expect(metrics.get(key), NUMBER, f"{where}.metrics.{key}", "a number")
+    for key in ("max_vertex_error", "mean_vertex_error"):
+        if _expect(metrics.get(key), NUMBER, f"{where}.metrics.{key}", "a number") < 0:
+            raise AlphabetFormatError(f"{where}.metrics.{key}: must be >= 0")
+    _whole(metrics.get("steps"), f"{where}.metrics.steps")
+    if metrics.get("optimal_steps") is not None:
+        _whole(metrics["optimal_steps"], f"{where}.metrics.optimal_steps")
     return record

@@ -42,7 +42,7 @@ def read_json_file(path: Path | str) -> object:
         raise ArmatureRLError(f"{path}: no such file") from None
     except IsADirectoryError:
         raise ArmatureRLError(f"{path}: is a folder, not a file") from None
-    except (OSError, UnicodeDecodeError) as error:
+    except (OSError, ValueError) as error:  # ValueError: undecodable bytes, a NUL in the path
         raise ArmatureRLError(f"{path}: cannot be read ({error})") from None
     try:
         return json.loads(text)
@@ -50,6 +50,10 @@ def read_json_file(path: Path | str) -> object:
         raise ArmatureRLError(
             f"{path}: not valid JSON at line {error.lineno}, column {error.colno}: {error.msg}"
         ) from None
+    except RecursionError:
+        raise ArmatureRLError(f"{path}: cannot be read: nested too deeply for a JSON reader") from None
+    except ValueError as error:  # a number of more than 4300 digits
+        raise ArmatureRLError(f"{path}: cannot be read: {error}") from None
 
 
 def load_preset(kind: str, name: str, extra: Iterable[Path | str] = ()) -> dict:

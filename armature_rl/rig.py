@@ -23,6 +23,11 @@ from .presets import load_preset, preset_names
 # the learner keeps a hand position per state and the planner a visited flag,
 # so this bounds memory near a gigabyte (see `estimated_memory_bytes`).
 MAX_STATES = 20_000_000
+# One action digit per move, two per joint: 0-9 then a-z.
+MAX_JOINTS = 18
+# Grid values per joint above which a step is refused before any arithmetic
+# on the count (a step of 1e-320 degrees would overflow).
+MAX_JOINT_VALUES = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -74,7 +79,7 @@ class Rig:
 
     @property
     def state_count(self) -> int:
-        return int(np.prod(self.shape, dtype=np.int64))
+        return math.prod(self.shape)  # a Python int: numpy's int64 product wraps around
 
     @property
     def action_count(self) -> int:
@@ -186,6 +191,7 @@ class Rig:
         joints = []
         for joint in self.joints:
             span = joint.maximum - joint.minimum
+            _check_count(span / step, f"step {step:g}", joint.name)
             if abs(span / step - round(span / step)) > 1e-9:
                 raise ArmatureRLError(
                     f"step {step:g} does not divide the range of {joint.name} "
@@ -290,10 +296,24 @@ def check_state_space(rig: Rig) -> None:
         )
 
 
+def _check_count(intervals: float, what: str, joint: str) -> None:
+    if not (math.isfinite(intervals) and intervals <= MAX_JOINT_VALUES):
+        raise ArmatureRLError(
+            f"{what} gives joint {joint} more than {MAX_JOINT_VALUES:,} grid values: use a coarser step"
+        )
+
+
+def _finite(value) -> bool:
+    try:
+        return math.isfinite(value)
+    except OverflowError:  # an int too large for a float
+        return False
+
+
 def _number(data: dict, key: str, where: str, default=None) -> float:
     value = data.get(key, default)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ArmatureRLError(f"{where}: {key!r} must be a number, got {value!r}")
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not _finite(value):
+        raise ArmatureRLError(f"{where}: {key!r} must be a number, got {value!r:.40}")
     return float(value)
 
 
@@ -313,6 +333,10 @@ def rig_from_dict(data: dict) -> Rig:
     joints_data = data.get("joints")
     if not isinstance(joints_data, list) or not joints_data:
         raise ArmatureRLError(f"{where}: 'joints' must be a non-empty list")
+    if len(joints_data) > MAX_JOINTS:
+        raise ArmatureRLError(
+            f"{where}: {len(joints_data)} joints; at most {MAX_JOINTS} (two action digits 0-9, a-z per joint)"
+        )
     joints = []
     for k, item in enumerate(joints_data):
         if not isinstance(item, dict) or not isinstance(item.get("name"), str):
@@ -322,6 +346,7 @@ def rig_from_dict(data: dict) -> Rig:
         step = _number(item, "step", jwhere, 10.0)
         if step <= 0 or hi < lo:
             raise ArmatureRLError(f"{jwhere}: needs min <= max and a positive step")
+        _check_count((hi - lo) / step, f"{jwhere}: step {step:g}", item["name"])
         if abs((hi - lo) / step - round((hi - lo) / step)) > 1e-9:
             raise ArmatureRLError(f"{jwhere}: step {step:g} does not divide {lo:g}..{hi:g}")
         joints.append(Joint(item["name"], lo, hi, step, str(item.get("bone") or item["name"]),
@@ -347,7 +372,10 @@ def rig_from_dict(data: dict) -> Rig:
             resolved[key] = _number({key: value}, key, f"{where} dh row {k + 1}")
         dh.append(DHLink(**resolved))
     base = data.get("base", [[1, 0, 0], [0, 1, 0], [0, 0, 1]])
-    base_array = np.asarray(base, dtype=float) if isinstance(base, list) else None
+    try:
+        base_array = np.asarray(base, dtype=float) if isinstance(base, list) else None
+    except (ValueError, TypeError, OverflowError):  # ragged rows, text, huge numbers
+        base_array = None
     if base_array is None or base_array.shape != (3, 3) or not np.allclose(
         base_array @ base_array.T, np.eye(3), atol=1e-9
     ) or np.linalg.det(base_array) < 0:

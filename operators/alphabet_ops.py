@@ -98,10 +98,7 @@ class ARMRL_OT_import_alphabet(ImportHelper, bpy.types.Operator):
         if not self.filepath:
             raise ArmatureRLError("choose an alphabet file to import")
         records = knowledge.load_alphabet(bpy.path.abspath(self.filepath))  # everything checked before any change
-        props = context.scene.armrl
-        if self.replace_all:
-            props.alphabet.clear()
-        names = store_records(props, records)
+        names = store_records(context.scene.armrl, records, replace_all=self.replace_all)
         self.report({'INFO'}, f"Imported {len(names)} figure(s): {', '.join(names)}")
         return {'FINISHED'}
 

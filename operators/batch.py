@@ -10,6 +10,7 @@ need Blender: draw, bake and render.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import sys
 import time
@@ -64,7 +65,7 @@ def extend(commands) -> None:
     draw.add_argument("--save-alphabet", help="write the alphabet knowledge base JSON")
     add_scene_options(draw)
     add_output_options(draw)
-    draw.set_defaults(handler=command_draw)
+    draw.set_defaults(handler=_blender_failures(command_draw))
 
     bake = commands.add_parser("bake", help="bake a saved alphabet onto the rig of an existing .blend")
     bake.add_argument("--from", dest="source", required=True, help="the alphabet JSON")
@@ -73,7 +74,7 @@ def extend(commands) -> None:
     bake.add_argument("--figures", help="only these figures of the alphabet, comma separated")
     bake.add_argument("--rig-object", help="the armature object's name, when the file holds several")
     add_scene_options(bake)
-    bake.set_defaults(handler=command_bake)
+    bake.set_defaults(handler=_blender_failures(command_bake))
 
     render = commands.add_parser("render", help="render a still of the board and its drawing")
     render.add_argument("--blend", required=True, help="the .blend to render")
@@ -84,7 +85,7 @@ def extend(commands) -> None:
     render.add_argument("--height", type=int, default=720)
     render.add_argument("--engine", choices=("CYCLES", "WORKBENCH"), default="CYCLES")
     render.add_argument("--samples", type=int, default=16)
-    render.set_defaults(handler=command_render)
+    render.set_defaults(handler=_blender_failures(command_render))
 
 
 def make_parser() -> argparse.ArgumentParser:
@@ -95,13 +96,56 @@ def main(argv: list[str] | None = None) -> int:
     return engine_cli.main(argv, make_parser())
 
 
+def _blender_failures(handler):
+    """Blender's own failures (bpy.ops raise RuntimeError) end the run with one line and exit 1."""
+    @functools.wraps(handler)
+    def run(args):
+        try:
+            return handler(args)
+        except (NotImplementedError, RecursionError):
+            raise  # our own bugs: keep the traceback
+        except RuntimeError as error:
+            print(f"{COMMAND}: Blender failed: {_blender_message(error)}", file=sys.stderr)
+            return engine_cli.EXIT_FAILED
+    return run
+
+
+def _blender_message(error: BaseException) -> str:
+    """A bpy error on one line (operator errors come as "Error: ...\n" lines)."""
+    lines = [line.strip() for line in str(error).splitlines() if line.strip()]
+    return "; ".join(lines) or type(error).__name__
+
+
 def check_numbers(args) -> None:
-    for name in ("frames_per_action", "width", "height", "samples"):
+    for name, least in (("frames_per_action", 1), ("width", 4), ("height", 4), ("samples", 1)):
         value = getattr(args, name, None)
-        if value is not None and value < 1:
-            raise engine_cli.UsageError(f"--{name.replace('_', '-')} must be at least 1, got {value}")
+        if value is not None and value < least:
+            raise engine_cli.UsageError(f"--{name.replace('_', '-')} must be at least {least}, got {value}")
     if getattr(args, "gap_frames", 0) < 0:
         raise engine_cli.UsageError(f"--gap-frames must be 0 or more, got {args.gap_frames}")
+
+
+# The files the scene layer writes, by option, with the suffix each needs.
+SCENE_OUTPUTS = {"blend": (".blend",), "out": (".blend",), "fbx": (".fbx",), "glb": (".glb",), "render": (".png",)}
+
+
+def check_outputs(args, scene_options: dict, text_options: tuple = ()) -> None:
+    """Refuse, before any work, an output that could not be written: wrong suffix, a folder that
+    does not exist, an existing file without --force, or one file named twice."""
+    named = {}
+    for option in (*scene_options, *text_options):
+        value = getattr(args, option, None)
+        if value is None:
+            continue
+        key = Path(value).expanduser().resolve()
+        if key in named:
+            raise engine_cli.UsageError(f"--{named[key]} and --{option.replace('_', '-')} name the same file {value}")
+        named[key] = option.replace("_", "-")
+    engine_cli.refuse_existing([getattr(args, o, None) for o in (*scene_options, *text_options)], args.force)
+    for option, suffixes in scene_options.items():
+        value = getattr(args, option, None)
+        if value is not None:
+            scene_tools.check_output(value, force=args.force, suffixes=suffixes)
 
 
 def open_blend(path: str) -> None:
@@ -111,7 +155,7 @@ def open_blend(path: str) -> None:
     try:
         bpy.ops.wm.open_mainfile(filepath=str(source), load_ui=False)
     except RuntimeError as error:
-        raise ArmatureRLError(f"{source}: cannot be opened as a .blend ({str(error).strip()})") from None
+        raise ArmatureRLError(f"{source}: cannot be opened as a .blend ({_blender_message(error)})") from None
 
 
 def select_records(records: list[dict], names: str | None) -> list[dict]:
@@ -124,6 +168,25 @@ def select_records(records: list[dict], names: str | None) -> list[dict]:
             raise engine_cli.UsageError(f"figure {name!r} is not in the alphabet; it has {', '.join(by_name)}")
         chosen.append(by_name[name])
     return chosen
+
+
+def load_records(source: str, names: str | None) -> list[dict]:
+    records = select_records(load_alphabet(source), names)
+    if not records:
+        raise engine_cli.UsageError(f"{source} holds no figures")
+    return records
+
+
+def rig_of_records(records: list[dict], args):
+    """The rig the records were learned on: their rig id, link lengths and grid step.
+
+    --links and --step, when given, take the place of the records' (and a
+    rig that does not fit is then refused by `check_records_fit`).
+    """
+    learned = records[0]["rig"]
+    links = args.links if args.links is not None else learned.get("links")
+    step = args.step if args.step is not None else learned.get("step_deg")
+    return load_rig(learned["id"], links=links, step=step)
 
 
 def check_records_fit(records: list[dict], rig) -> None:
@@ -150,27 +213,45 @@ def build_and_bake(scene, rig, records: list[dict], args, guides=True):
 
 
 def bake_onto(scene, arm_obj, rig, records: list[dict], args) -> None:
-    say(f"baking {len(records)} figure(s), {args.frames_per_action} frames per action")
+    say(f"baking {len(records)} figure(s) onto {arm_obj.name!r}, {args.frames_per_action} frames per action")
     scene_tools.bake_alphabet(arm_obj, rig, records, start_frame=1, frames_per_action=args.frames_per_action,
                               gap_frames=args.gap_frames, interpolation=args.interpolation)
+    starts = scene_tools.alphabet_starts(records, 1, args.frames_per_action, args.gap_frames)
+    for record, start in zip(records, starts):
+        first, last = scene_tools.figure_frames(record, start, args.frames_per_action)
+        say(f"  {record['figure']['name']}: {len(record['actions'])} actions, frames {first}-{last}")
+    stale = scene_tools.remove_traces(arm_obj, keep=[r["figure"]["name"] for r in records])
+    if stale:
+        say(f"removed the traces of figures no longer baked: {', '.join(stale)}")
     say("drawing the chalk traces")
     scene_tools.build_traces(scene, arm_obj, rig, records, start_frame=1,
                              frames_per_action=args.frames_per_action, gap_frames=args.gap_frames)
 
 
+def _write(kind: str, written: dict, failed: list, write) -> None:
+    """Write one output; a failure is told on one line and the other outputs still go."""
+    try:
+        written[kind] = str(write())
+    except (ArmatureRLError, OSError, RuntimeError) as error:
+        message = _blender_message(error) if isinstance(error, RuntimeError) else str(error)
+        print(f"{COMMAND}: could not write the {kind}: {message}", file=sys.stderr)
+        failed.append(kind)
+
+
 def command_draw(args) -> int:
     check_numbers(args)
-    outputs = [args.blend, args.fbx, args.glb, args.render, args.report, args.report_md, args.curves,
-               args.save_alphabet]
-    engine_cli.refuse_existing(outputs, args.force)
+    if args.source and (args.alphabet or args.figure_file):
+        raise engine_cli.UsageError("--from takes the figures from the alphabet file: "
+                                    "choose among them with --figures, not --alphabet or --figure-file")
+    if args.source and args.curves:
+        raise engine_cli.UsageError("--curves needs learning in this run, not --from")
+    check_outputs(args, {k: SCENE_OUTPUTS[k] for k in ("blend", "fbx", "glb", "render")},
+                  ("report", "report_md", "curves", "save_alphabet"))
     began = time.perf_counter()
     results = []
     if args.source:
-        records = load_alphabet(args.source)
-        records = select_records(records, args.figures)
-        rig = load_rig(records[0]["rig"]["id"] if records else args.rig, links=args.links, step=args.step)
-        if not records:
-            raise engine_cli.UsageError(f"{args.source} holds no figures")
+        records = load_records(args.source, args.figures)
+        rig = rig_of_records(records, args)
         check_records_fit(records, rig)
         say(f"loaded {len(records)} figure(s) from {args.source}")
     else:
@@ -181,7 +262,7 @@ def command_draw(args) -> int:
         tasks = [Task(figure) for figure in engine_cli.figures_from_args(args)]
         records, results = engine_cli.run_learning(world, tasks, params, args.seed)
     learned_seconds = time.perf_counter() - began
-    print(plain_table(records), end="")
+    print(plain_table(records), end="", flush=True)
 
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
@@ -190,29 +271,26 @@ def command_draw(args) -> int:
     scene_tools.frame_camera(scene, arm_obj, rig)
     scene.frame_set(scene.frame_end)
 
-    written = {}
-    written["blend"] = str(scene_tools.save_blend_copy(args.blend, force=args.force))
+    written, failed = {}, []
+    _write("blend", written, failed, lambda: scene_tools.save_blend_copy(args.blend, force=args.force))
     if args.fbx:
-        written["fbx"] = str(scene_tools.export_fbx(args.fbx, arm_obj, force=args.force))
+        _write("fbx", written, failed, lambda: scene_tools.export_fbx(args.fbx, arm_obj, force=args.force))
     if args.glb:
-        written["glb"] = str(scene_tools.export_glb(args.glb, arm_obj, force=args.force))
+        _write("glb", written, failed, lambda: scene_tools.export_glb(args.glb, arm_obj, force=args.force))
     if args.render:
         say(f"rendering {args.render} ({args.engine}, {args.width}x{args.height})")
-        written["render"] = str(scene_tools.render_still(scene, args.render, args.width, args.height,
-                                                         frame=scene.frame_end, engine=args.engine,
-                                                         samples=args.samples, arm_obj=arm_obj,
-                                                         force=args.force))
+        _write("render", written, failed, lambda: scene_tools.render_still(
+            scene, args.render, args.width, args.height, frame=scene.frame_end, engine=args.engine,
+            samples=args.samples, arm_obj=arm_obj, force=args.force))
     if args.save_alphabet:
-        written["alphabet"] = str(write_text_safely(args.save_alphabet, dumps(alphabet_document(records)),
-                                                    args.force))
+        _write("alphabet", written, failed, lambda: write_text_safely(
+            args.save_alphabet, dumps(alphabet_document(records)), args.force))
     if args.report_md:
         table = "# Armature RL: the learned alphabet\n\n" + markdown_table(records)
-        written["report_md"] = str(write_text_safely(args.report_md, table, args.force))
+        _write("report_md", written, failed, lambda: write_text_safely(args.report_md, table, args.force))
     if args.curves:
-        if not results:
-            raise engine_cli.UsageError("--curves needs learning in this run (not --from)")
-        written["curves"] = str(write_text_safely(args.curves, learning_curves_svg(figure_curves(results)),
-                                                  args.force))
+        _write("curves", written, failed, lambda: write_text_safely(
+            args.curves, learning_curves_svg(figure_curves(results)), args.force))
     if args.report:
         report = {
             "command": "draw",
@@ -222,13 +300,16 @@ def command_draw(args) -> int:
             "frame_end": scene.frame_end,
             "learning_seconds": round(learned_seconds, 4),
             "total_seconds": round(time.perf_counter() - began, 4),
-            "outputs": written,
+            "outputs": dict(written),
+            "failed_outputs": list(failed),
             "figures": records,
         }
-        written["report"] = str(write_text_safely(args.report, json.dumps(report, indent=1) + "\n", args.force))
+        _write("report", written, failed, lambda: write_text_safely(
+            args.report, json.dumps(report, indent=1) + "\n", args.force))
     for kind, path in written.items():
         say(f"wrote {kind}: {path}")
-    return engine_cli.finish(records)
+    status = engine_cli.finish(records)
+    return engine_cli.EXIT_FAILED if failed else status
 
 
 def find_rig_object(name: str | None):
@@ -248,31 +329,36 @@ def find_rig_object(name: str | None):
 
 def command_bake(args) -> int:
     check_numbers(args)
-    engine_cli.refuse_existing([args.out], args.force)
-    records = select_records(load_alphabet(args.source), args.figures)
-    if not records:
-        raise engine_cli.UsageError(f"{args.source} holds no figures")
+    check_outputs(args, {"out": SCENE_OUTPUTS["out"]})
+    records = load_records(args.source, args.figures)
     open_blend(args.blend)
     arm_obj = find_rig_object(args.rig_object)
     rig = scene_tools.rig_of_object(arm_obj)
     check_records_fit(records, rig)
-    scene = bpy.context.scene
+    scene = _scene_of_rig(arm_obj)
     bake_onto(scene, arm_obj, rig, records, args)
     path = scene_tools.save_blend_copy(args.out, force=args.force)
     say(f"wrote blend: {path}")
     return engine_cli.finish(records)
 
 
+def _scene_of_rig(arm_obj):
+    scenes = list(arm_obj.users_scene)
+    return bpy.context.scene if bpy.context.scene in scenes or not scenes else scenes[0]
+
+
 def command_render(args) -> int:
     check_numbers(args)
-    engine_cli.refuse_existing([args.out], args.force)
+    check_outputs(args, {"out": SCENE_OUTPUTS["render"]})
     open_blend(args.blend)
     scene = bpy.context.scene
-    rigs = [o for o in bpy.data.objects if o.type == 'ARMATURE' and "armrl_rig" in o]
+    rigs = [o for o in scene.objects if o.type == 'ARMATURE' and "armrl_rig" in o]
+    if not rigs:
+        raise ArmatureRLError(f"{args.blend}: its scene {scene.name!r} holds no Armature RL rig")
     frame = args.frame if args.frame is not None else scene.frame_end
     say(f"rendering {args.out} at frame {frame} ({args.engine}, {args.width}x{args.height})")
     path = scene_tools.render_still(scene, args.out, args.width, args.height, frame=frame, engine=args.engine,
-                                    samples=args.samples, arm_obj=rigs[0] if rigs else None, force=args.force)
+                                    samples=args.samples, arm_obj=rigs[0], force=args.force)
     say(f"wrote render: {path}")
     return engine_cli.EXIT_OK
 

@@ -18,6 +18,8 @@ from __future__ import annotations
 import json
 import math
 import os
+import sys
+import tempfile
 from pathlib import Path
 from typing import Iterable, Sequence
 
@@ -175,6 +177,11 @@ def _check_output(path, force: bool, suffixes: Sequence[str]) -> Path:
     if path.exists() and not force:
         raise ArmatureRLError(f"{path} exists; choose another name or allow overwriting")
     return path.resolve()
+
+
+def check_output(path, force: bool = False, suffixes: Sequence[str] = (".blend",)) -> Path:
+    """The checks every writer here makes, for callers that check before any work."""
+    return _check_output(path, force, tuple(suffixes))
 
 
 # ---------------------------------------------------------------------------
@@ -730,6 +737,24 @@ def build_traces(scene, arm_obj, rig: Rig, records: Sequence[dict], start_frame:
             for r, s in zip(records, starts)]
 
 
+def remove_traces(arm_obj, keep: Iterable[str] = ()) -> list[str]:
+    """Delete this rig's traces (with their actions) but those of the figures in ``keep``.
+
+    For a rig whose alphabet is baked anew: `bake_alphabet` replaces the
+    whole track, so a trace of a figure no longer on it would grow while the
+    arm draws something else.  Returns the figures whose traces went.
+    """
+    keep = {str(name) for name in keep}
+    removed = []
+    for obj in _our_children(arm_obj, "trace"):
+        figure = obj.get("armrl_figure")
+        if figure not in keep:
+            _remove_object(obj)
+            _remove_our_actions(figure, arm_obj.name, "trace_action")
+            removed.append(str(figure))
+    return removed
+
+
 # ---------------------------------------------------------------------------
 # files
 
@@ -750,31 +775,100 @@ def _select_only(scene, objects) -> None:
     view_layer.objects.active = objects[0]
 
 
+def _finished_mesh(obj, scene):
+    """A new mesh of curve object ``obj`` as it looks when finished: a trace at full length.
+
+    The curve is copied without its animation (a trace's ``bevel_factor_end``
+    is keyed from 0 to 1), the copy evaluated on a temporary object and
+    meshed; the copy and the temporary object are removed again.
+    """
+    data = obj.data.copy()
+    temporary = None
+    try:
+        if data.animation_data is not None:
+            data.animation_data_clear()
+        if _made(obj, "trace"):
+            data.bevel_factor_start, data.bevel_factor_end = 0.0, 1.0
+        temporary = bpy.data.objects.new("ArmRL export stand-in", data)
+        scene.collection.objects.link(temporary)
+        layer = _view_layer(scene)
+        layer.update()
+        depsgraph = layer.depsgraph
+        mesh = bpy.data.meshes.new_from_object(temporary.evaluated_get(depsgraph), depsgraph=depsgraph)
+    finally:
+        if temporary is not None:
+            bpy.data.objects.remove(temporary, do_unlink=True)
+        bpy.data.curves.remove(data)
+    mesh.name = obj.data.name
+    if len(mesh.materials) == 0:
+        for material in obj.data.materials:
+            mesh.materials.append(material)
+    return mesh
+
+
 class _Exporting:
-    """Select what we export and show the finished figures; put it all back after."""
+    """Select what we export and show the finished figures; put it all back after.
+
+    The exporters take curves as they are at the exported frame (glTF drops a
+    trace whose bevel is empty there), so every curve object among the
+    exported ones goes out as a static mesh stand-in of its finished shape,
+    under the curve object's own name (the curve is renamed meanwhile); the
+    stand-ins are removed and the names, selection and frame put back after.
+    """
 
     def __init__(self, arm_obj, objects, frame):
         self.scene = _scene_of(arm_obj)
         self.objects = [arm_obj] + [o for o in (objects if objects is not None else _rig_family(arm_obj)[1:])
                                     if o != arm_obj]
         self.frame = frame
+        self.stand_ins = []  # (curve object, its name, the mesh object standing in for it)
 
     def __enter__(self):
         _ensure_object_mode()
         layer = _view_layer(self.scene)
         self.saved = ([o for o in layer.objects if o.select_get()], layer.objects.active,
                       {o: o.hide_select for o in self.objects}, self.scene.frame_current)
-        _select_only(self.scene, self.objects)
-        # The exporters take geometry at the current frame: at the last one
-        # every growing trace is complete.
-        self.scene.frame_set(int(self.frame if self.frame is not None else self.scene.frame_end))
+        try:
+            # The exporters take geometry at the current frame: at the last one
+            # the arm has finished (the stand-ins do not depend on it).
+            self.scene.frame_set(int(self.frame if self.frame is not None else self.scene.frame_end))
+            exported = [self._stand_in(o) if o.type == 'CURVE' else o for o in self.objects]
+            _select_only(self.scene, exported)
+        except BaseException:
+            self.__exit__(None, None, None)
+            raise
         return self
+
+    def _stand_in(self, obj):
+        mesh = _finished_mesh(obj, self.scene)
+        name = obj.name
+        obj.name = "ArmRL exporting " + name[:40]  # frees the name for the stand-in
+        stand_in = bpy.data.objects.new(name, mesh)
+        self.stand_ins.append((obj, name, stand_in))
+        stand_in.parent = obj.parent
+        stand_in.parent_type = obj.parent_type
+        if obj.parent_type == 'BONE':
+            stand_in.parent_bone = obj.parent_bone
+        stand_in.matrix_parent_inverse = obj.matrix_parent_inverse.copy()
+        stand_in.matrix_basis = obj.matrix_basis.copy()
+        for collection in obj.users_collection or (self.scene.collection,):
+            collection.objects.link(stand_in)
+        return stand_in
 
     def __exit__(self, *exc):
         selected, active, hide, frame = self.saved
+        for obj, name, stand_in in reversed(self.stand_ins):
+            mesh = stand_in.data
+            bpy.data.objects.remove(stand_in, do_unlink=True)
+            if mesh is not None and mesh.users == 0:
+                bpy.data.meshes.remove(mesh)
+            obj.name = name
+        self.stand_ins = []
         layer = _view_layer(self.scene)
+        layer.update()  # the layer's object list still holds the removed stand-ins until synced
         for obj in layer.objects:
-            obj.select_set(False)
+            if obj is not None:
+                obj.select_set(False)
         for obj, value in hide.items():
             obj.hide_select = value
         for obj in selected:
@@ -786,7 +880,7 @@ class _Exporting:
 
 def export_fbx(path, arm_obj, objects=None, force: bool = False, frame: int | None = None,
                all_actions: bool = True) -> Path:
-    """FBX of the rig with its baked animation; traces go as finished static meshes.
+    """FBX of the rig with its baked animation; curves (traces, guides) go as finished static meshes.
 
     ``all_actions`` writes every action of this armature as a take;
     otherwise only the current animation (the NLA or the active action).
@@ -804,7 +898,7 @@ def export_fbx(path, arm_obj, objects=None, force: bool = False, frame: int | No
 
 
 def export_glb(path, arm_obj, objects=None, force: bool = False, frame: int | None = None) -> Path:
-    """glTF binary of the rig, its animation and the finished traces."""
+    """glTF binary of the rig, its animation and the finished traces (static meshes)."""
     path = _check_output(path, force, (".glb",))
     with _Exporting(arm_obj, objects, frame):
         result = bpy.ops.export_scene.gltf(filepath=str(path), export_format='GLB', use_selection=True,
@@ -896,13 +990,76 @@ def frame_camera(scene, arm_obj, rig: Rig | None = None) -> bpy.types.Object:
     return camera
 
 
+class _ShortRenderLog:
+    """Keep a background render's log short: drop Blender 4.x's status lines.
+
+    Blender 4.x run in background prints a ``Fra:1 Mem:... | Sample 3/16``
+    line on stdout for every status update of a render (dozens per still) and
+    has no setting to stop it; 5.0 sends them to its log, which is quiet by
+    default.  So with 4.x in background, stdout's file descriptor goes to a
+    temporary file during the render, and afterwards every other line
+    (``Saved:``, ``Time:``, warnings, errors) is passed on unchanged.  Where
+    any of that is not possible (no POSIX, no file descriptor 1) nothing is
+    filtered.
+    """
+
+    def __init__(self, enabled: bool = True):
+        self.enabled = (enabled and bpy.app.background and bpy.app.version < (5, 0) and os.name == "posix")
+        self.original = None
+
+    @staticmethod
+    def _flush() -> None:
+        for stream in (sys.stdout, sys.__stdout__):
+            try:
+                stream.flush()
+            except (AttributeError, ValueError, OSError):
+                pass
+        try:
+            import ctypes
+
+            ctypes.CDLL(None).fflush(None)  # Blender's own printf buffer
+        except (OSError, AttributeError, TypeError):
+            pass
+
+    def __enter__(self):
+        if not self.enabled:
+            return self
+        try:
+            self.log = tempfile.TemporaryFile()
+            self._flush()
+            self.original = os.dup(1)
+            os.dup2(self.log.fileno(), 1)
+        except (OSError, ValueError):
+            if self.original is not None:
+                os.close(self.original)
+            self.original = None
+        return self
+
+    def __exit__(self, *exc):
+        if self.original is None:
+            return False
+        self._flush()
+        os.dup2(self.original, 1)
+        os.close(self.original)
+        self.original = None
+        self.log.seek(0)
+        kept = [line for line in self.log.read().splitlines(keepends=True) if not line.startswith(b"Fra:")]
+        self.log.close()
+        if kept:
+            os.write(1, b"".join(kept))
+        return False
+
+
 def render_still(scene, path, width: int = 640, height: int = 480, frame: int | None = None,
-                 engine: str = 'CYCLES', samples: int = 16, arm_obj=None, force: bool = False) -> Path:
+                 engine: str = 'CYCLES', samples: int = 16, arm_obj=None, force: bool = False,
+                 short_log: bool = True) -> Path:
     """Render one PNG of the board from the front with our camera and light.
 
     Cycles runs on the CPU and Workbench works headless; EEVEE is accepted
     but slow without a GPU.  The scene's render settings and frame are put
-    back afterwards; the camera becomes the scene camera.
+    back afterwards; the camera becomes the scene camera.  ``short_log``
+    drops Blender 4.x's per-sample status lines from a background run's
+    stdout (see `_ShortRenderLog`).
     """
     path = _check_output(path, force, (".png",))
     # The engine list is dynamic (add-ons register engines): ask the scene.
@@ -938,7 +1095,8 @@ def render_still(scene, path, width: int = 640, height: int = 480, frame: int | 
             scene.world = world
         frame_camera(scene, arm_obj)
         scene.frame_set(int(frame if frame is not None else scene.frame_end))
-        bpy.ops.render.render(write_still=True, scene=scene.name)
+        with _ShortRenderLog(short_log):
+            bpy.ops.render.render(write_still=True, scene=scene.name)
     finally:
         (render.engine, render.resolution_x, render.resolution_y, render.resolution_percentage,
          render.filepath, render.image_settings.file_format, frame_now) = saved

@@ -107,33 +107,56 @@ def records_of(session: TrainingSession) -> list:
     return records
 
 
-def store_records(props, records: list) -> list:
-    """Put records into the scene's alphabet, replacing same-named items; their names."""
+# Blender cuts an item's name at 63 bytes; a longer one would not be found again.
+MAX_NAME_BYTES = 63
+
+
+def store_records(props, records: list, replace_all: bool = False) -> list:
+    """Put records into the scene's alphabet, replacing same-named items (or,
+    with ``replace_all``, every item); their names.
+
+    Every record is checked and turned into item values first, so a bad one
+    leaves the alphabet exactly as it was (all or nothing)."""
+    values = [item_values(record) for record in records]
+    if replace_all:
+        props.alphabet.clear()
     names = []
-    for record in records:
-        knowledge.validate_record(record)
-        name = record["figure"]["name"]
+    for fields in values:
+        name = fields["name"]
         index = props.alphabet.find(name)
         item = props.alphabet[index] if index >= 0 else props.alphabet.add()
-        fill_item(item, record)
+        for key, value in fields.items():
+            setattr(item, key, value)
         names.append(name)
         props.alphabet_index = props.alphabet.find(name)
     return names
 
 
-def fill_item(item, record: dict) -> None:
+def item_values(record: dict) -> dict:
+    """The alphabet item's fields of a record; raises ArmatureRLError for a bad one."""
+    knowledge.validate_record(record)
+    name = record["figure"]["name"]
+    if len(name.encode("utf-8")) > MAX_NAME_BYTES:
+        raise ArmatureRLError(f"figure name {name[:20]!r}... is longer than Blender's {MAX_NAME_BYTES} bytes")
     metrics = record.get("metrics", {})
-    item.name = record["figure"]["name"]
-    item.actions = record["actions"]
-    item.record_json = json.dumps(record, ensure_ascii=False, separators=(",", ":"), allow_nan=False)
-    item.rig_id = str(record.get("rig", {}).get("id", ""))
-    item.max_vertex_error = float(metrics.get("max_vertex_error", 0.0))
-    item.steps = int(metrics.get("steps", len(record["actions"])))
     optimal = metrics.get("optimal_steps")
-    item.optimal_steps = -1 if optimal is None else int(optimal)
-    item.complete = bool(metrics.get("complete", False))
-    item.frame_start = 0
-    item.frame_end = 0
+    return {
+        "name": name,
+        "actions": record["actions"],
+        "record_json": json.dumps(record, ensure_ascii=False, separators=(",", ":"), allow_nan=False),
+        "rig_id": str(record.get("rig", {}).get("id", "")),
+        "max_vertex_error": float(metrics.get("max_vertex_error", 0.0)),
+        "steps": int(metrics.get("steps", len(record["actions"]))),
+        "optimal_steps": -1 if optimal is None else int(optimal),
+        "complete": bool(metrics.get("complete", False)),
+        "frame_start": 0,
+        "frame_end": 0,
+    }
+
+
+def fill_item(item, record: dict) -> None:
+    for key, value in item_values(record).items():
+        setattr(item, key, value)
 
 
 def status_text(session: TrainingSession) -> str:
@@ -200,6 +223,9 @@ def finish_session(session: TrainingSession) -> list:
     except ArmatureRLError as error:
         end_session(session, f"Failed: {error}", 0.0)
         raise
+    except BaseException:  # a bug: still leave no session (the scene would stay "training")
+        end_session(session, "Training failed: the alphabet was not changed", 0.0)
+        raise
     end_session(session, summary_text(scene.armrl, session.stored), 1.0)
     return session.stored
 
@@ -223,7 +249,12 @@ def step_session(session: TrainingSession, seconds: float = SLICE_SECONDS) -> st
     if session.cancel_requested or scene is None:
         cancel_session(session)
         return 'CANCELLED'
-    finished = session.job.advance(seconds)
+    try:
+        finished = session.job.advance(seconds)
+    except BaseException as error:  # stopped half way: nothing was stored, forget the session
+        reason = str(error) if isinstance(error, ArmatureRLError) else type(error).__name__
+        end_session(session, f"Training failed ({reason}): the alphabet was not changed", 0.0)
+        raise
     if finished:
         finish_session(session)
         return 'FINISHED'
@@ -251,6 +282,13 @@ def cancel_all() -> None:
         cancel_session(session)
 
 
+def announce_long(operator, session: TrainingSession) -> None:
+    """Warn before a run estimated to take long (the status line says it too)."""
+    if session.job.is_long:
+        operator.report({'WARNING'}, f"This training may take about {session.job.estimated_seconds:.0f} s"
+                                     " (Esc or Cancel stops it; the alphabet is then unchanged)")
+
+
 class ARMRL_OT_train(bpy.types.Operator):
     """Learn the task with the settings above; the records go into the scene's alphabet"""
 
@@ -276,6 +314,7 @@ class ARMRL_OT_train(bpy.types.Operator):
     @user_errors
     def execute(self, context):
         session = start_session(context)
+        announce_long(self, session)
         try:
             session.job.run()
         except BaseException:
@@ -290,6 +329,7 @@ class ARMRL_OT_train(bpy.types.Operator):
         if context.window is None:
             return self.execute(context)
         session = start_session(context)
+        announce_long(self, session)
         window_manager = context.window_manager
         session.window_manager = window_manager
         session.timer = window_manager.event_timer_add(TIMER_SECONDS, window=context.window)

@@ -1,0 +1,490 @@
+"""The batch command line (`operators/batch.py`) end to end against real Blender, no mocks.
+
+`main(argv)` of the installed extension's copy is what both
+``blender --background --command armature_rl ...`` and `operators/launcher.py`
+run.  One small ``draw`` (two figures, few episodes, tiny Cycles render) is
+made once for the module; the files it writes are then reopened, reimported
+and parsed, and ``bake`` and ``render`` work on its .blend.  User mistakes
+must give exit code 2 and exactly one line on stderr, and leave existing
+files untouched.
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+import struct
+import sys
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import _install  # noqa: E402  (sets BLENDER_USER_RESOURCES before bpy is imported)
+
+import bpy  # noqa: E402
+import numpy as np  # noqa: E402
+
+FIGURES = ("quartercircle", "vline")
+EPISODES = "60"
+FPA = 3      # frames per action
+GAP = 4      # frames between figures
+SEED = 5
+SIZE = (64, 48)
+CHALK_SLACK = 3.0  # thesis units: chalk radius, float32 and the interpolated path between keys
+
+
+@pytest.fixture(scope="module")
+def prefix(request):
+    try:
+        return request.getfixturevalue("addon")
+    except pytest.FixtureLookupError:  # run without the conftest
+        return _install.install_extension()
+
+
+@pytest.fixture(scope="module")
+def batch(prefix):
+    return importlib.import_module(prefix + ".operators.batch")
+
+
+@pytest.fixture(scope="module")
+def scene_mod(prefix):
+    return importlib.import_module(prefix + ".operators.scene")
+
+
+def run(batch, *argv) -> int:
+    return batch.main([str(a) for a in argv])
+
+
+@pytest.fixture(scope="module")
+def drawn(batch, tmp_path_factory):
+    """One draw with every output; {kind: path} plus the exit code."""
+    bpy.context.preferences.filepaths.save_version = 0
+    out = tmp_path_factory.mktemp("draw")
+    files = {
+        "blend": out / "arm.blend", "fbx": out / "arm.fbx", "glb": out / "arm.glb", "render": out / "arm.png",
+        "report": out / "report.json", "report_md": out / "report.md", "curves": out / "curves.svg",
+        "save_alphabet": out / "alphabet.json",
+    }
+    options = []
+    for kind, path in files.items():
+        options += [f"--{kind.replace('_', '-')}", path]
+    code = run(batch, "draw", "--figures", ",".join(FIGURES), "--episodes", EPISODES, "--seed", SEED,
+               "--frames-per-action", FPA, "--gap-frames", GAP, *options,
+               "--width", SIZE[0], "--height", SIZE[1], "--samples", 4)
+    return {"code": code, **files}
+
+
+@pytest.fixture(scope="module")
+def unit(prefix):
+    """Meters per thesis unit of arm4 (every length here is in thesis units)."""
+    return importlib.import_module(prefix + ".armature_rl.rig").load_rig("arm4").unit
+
+
+@pytest.fixture(scope="module")
+def alphabet(drawn):
+    return json.loads(drawn["save_alphabet"].read_text())
+
+
+def one_error_line(capfd, code: int, expected: int = 2) -> str:
+    captured = capfd.readouterr()
+    lines = [line for line in captured.err.splitlines() if line.strip()]
+    assert code == expected, captured
+    assert len(lines) == 1, f"expected one line on stderr, got {lines!r}"
+    assert "Traceback" not in captured.err and "Traceback" not in captured.out
+    return lines[0]
+
+
+def thesis_xy_of_world(points, unit):
+    """Blender world/armature-local (x, y, z) -> thesis (x, y) (the thesis's y is local z)."""
+    points = np.asarray(points, dtype=float)
+    return np.column_stack([points[:, 0], points[:, 2]]) / unit
+
+
+def assert_whole_figure(xy, record):
+    """The mesh's vertices reach both ends of the learned hand path: the figure is finished."""
+    hand = np.asarray(record["hand"], dtype=float)[:, :2]
+    assert len(xy) > 10
+    for end in (hand[0], hand[-1], hand[len(hand) // 2]):
+        nearest = np.min(np.linalg.norm(xy - end, axis=1))
+        assert nearest < CHALK_SLACK, f"{record['figure']['name']}: no vertex near {end} (nearest {nearest:.2f})"
+    low, high = hand.min(axis=0) - CHALK_SLACK, hand.max(axis=0) + CHALK_SLACK
+    assert np.all(xy >= low) and np.all(xy <= high)
+
+
+# ---------------------------------------------------------------------------
+# draw, end to end
+
+def test_draw_writes_every_file(drawn):
+    if drawn["code"] == 1 and drawn["report"].is_file():
+        report = json.loads(drawn["report"].read_text())
+        pytest.fail(f"draw failed: complete = {[r['metrics']['complete'] for r in report['figures']]}, "
+                    f"failed outputs = {report.get('failed_outputs')}")
+    assert drawn["code"] == 0
+    for kind, path in drawn.items():
+        if kind != "code":
+            assert path.is_file() and path.stat().st_size > 0, kind
+    assert not drawn["blend"].with_suffix(".blend1").exists()
+
+
+def test_blend_reopens_with_rig_actions_and_traces(drawn, alphabet):
+    bpy.ops.wm.open_mainfile(filepath=str(drawn["blend"]), load_ui=False)
+    try:
+        rigs = [o for o in bpy.data.objects if o.type == 'ARMATURE' and "armrl_rig" in o]
+        assert len(rigs) == 1
+        rig = json.loads(rigs[0]["armrl_rig"])
+        assert rig["id"] == "arm4"
+        records = {r["figure"]["name"]: r for r in alphabet["figures"]}
+        actions = {a["armrl_figure"]: a for a in bpy.data.actions if a.get("armrl_role") == "action"}
+        assert set(actions) == set(FIGURES)
+        start = 1
+        for name in FIGURES:
+            action, record = actions[name], records[name]
+            assert action["armrl_actions"] == record["actions"]
+            assert action["armrl_start_frame"] == start
+            assert action["armrl_frames_per_action"] == FPA
+            assert action["armrl_seed"] == SEED == record["seed"]
+            assert json.loads(action["armrl_params"]) == record["params"]
+            start += len(record["actions"]) * FPA + GAP
+        strips = [s for t in rigs[0].animation_data.nla_tracks for s in t.strips]
+        assert sorted(s.action["armrl_figure"] for s in strips) == sorted(FIGURES)
+        traces = {o["armrl_figure"]: o for o in bpy.data.objects if o.get("armrl_role") == "trace"}
+        assert set(traces) == set(FIGURES)
+        assert all(t.type == 'CURVE' and t.parent == rigs[0] for t in traces.values())
+        scene = bpy.context.scene
+        assert scene.frame_end == start - GAP
+    finally:
+        bpy.ops.wm.read_homefile(use_empty=True)
+
+
+def test_fbx_reimports_an_animated_armature_and_whole_traces(drawn, alphabet, unit):
+    bpy.ops.wm.read_homefile(use_empty=True)
+    assert len(bpy.data.objects) == 0
+    bpy.ops.import_scene.fbx(filepath=str(drawn["fbx"]))
+    armatures = [o for o in bpy.data.objects if o.type == 'ARMATURE']
+    assert len(armatures) == 1
+    arm = armatures[0]
+    assert arm.animation_data is not None and arm.animation_data.action is not None
+    takes = [a for a in bpy.data.actions if any(f"ArmRL {name}" in a.name for name in FIGURES)]
+    assert len(takes) >= len(FIGURES)
+    bpy.context.view_layer.update()
+    for record in alphabet["figures"]:
+        name = f"ArmatureRL trace {record['figure']['name']}"
+        obj = bpy.data.objects.get(name)
+        assert obj is not None and obj.type == 'MESH', sorted(o.name for o in bpy.data.objects)
+        world = np.array([tuple(obj.matrix_world @ v.co) for v in obj.data.vertices])
+        assert_whole_figure(thesis_xy_of_world(world, unit), record)
+        # on the board plane, thesis z = board_z (local y = -unit * board_z)
+        assert np.allclose(-world[:, 1] / unit, record["rig"]["board_z"], atol=CHALK_SLACK)
+    bpy.ops.wm.read_homefile(use_empty=True)
+
+
+def _glb_document(path: Path):
+    data = path.read_bytes()
+    assert data[:4] == b"glTF"
+    length, kind = struct.unpack_from("<I4s", data, 12)
+    assert kind == b"JSON"
+    doc = json.loads(data[20:20 + length])
+    offset = 20 + length
+    blength, bkind = struct.unpack_from("<I4s", data, offset)
+    assert bkind == b"BIN\x00"
+    return doc, data[offset + 8: offset + 8 + blength]
+
+
+def _glb_positions(doc, binary, mesh):
+    accessor = doc["accessors"][mesh["primitives"][0]["attributes"]["POSITION"]]
+    view = doc["bufferViews"][accessor["bufferView"]]
+    start = view.get("byteOffset", 0) + accessor.get("byteOffset", 0)
+    stride = view.get("byteStride", 12)
+    assert accessor["componentType"] == 5126 and accessor["type"] == "VEC3"
+    rows = [struct.unpack_from("<3f", binary, start + i * stride) for i in range(accessor["count"])]
+    return np.array(rows)
+
+
+def test_glb_holds_the_whole_traces_as_meshes(drawn, alphabet, unit):
+    doc, binary = _glb_document(drawn["glb"])
+    meshes = {m["name"]: m for m in doc.get("meshes", [])}
+    nodes = {n["name"]: n for n in doc.get("nodes", [])}
+    assert len(doc.get("animations", [])) >= 1
+    assert "ArmatureRL" in nodes and {"humerus", "forearm"} <= set(nodes)
+    for record in alphabet["figures"]:
+        name = f"ArmatureRL trace {record['figure']['name']}"
+        assert name in meshes and name in nodes, sorted(meshes)
+        assert meshes[name]["primitives"], f"{name} has no primitives"
+        gltf = _glb_positions(doc, binary, meshes[name])
+        # glTF is Y up: (x, y, z) is Blender's (x, z, -y), so thesis (x, y) is (x, y) / unit
+        assert_whole_figure(gltf[:, :2] / unit, record)
+
+
+def _scene_state():
+    layer = bpy.context.view_layer
+    blocks = {kind: sorted((b.name, b.users) for b in getattr(bpy.data, kind))
+              for kind in ("objects", "meshes", "curves", "materials", "actions", "collections", "armatures")}
+    objects = sorted((o.name, o.type, o.parent.name if o.parent else None, o.select_get(), o.hide_select,
+                      o.data.name if o.data else None, tuple(c.name for c in o.users_collection))
+                     for o in bpy.data.objects)
+    traces = {}
+    for curve in bpy.data.curves:
+        ad = curve.animation_data
+        traces[curve.name] = (curve.bevel_factor_end, ad.action.name if ad and ad.action else None)
+    return blocks, objects, traces, (layer.objects.active.name if layer.objects.active else None,
+                                     bpy.context.scene.frame_current)
+
+
+def test_exports_leave_the_scene_as_it_was(scene_mod, drawn, tmp_path):
+    bpy.ops.wm.open_mainfile(filepath=str(drawn["blend"]), load_ui=False)
+    try:
+        scene = bpy.context.scene
+        scene.frame_set(2)
+        arm = next(o for o in bpy.data.objects if o.type == 'ARMATURE' and "armrl_rig" in o)
+        before = _scene_state()
+        scene_mod.export_glb(tmp_path / "again.glb", arm)
+        assert _scene_state() == before
+        scene_mod.export_fbx(tmp_path / "again.fbx", arm)
+        assert _scene_state() == before
+        # the traces still grow: at frame 2 the first one is short again
+        trace = next(o for o in bpy.data.objects if o.get("armrl_role") == "trace"
+                     and o["armrl_figure"] == FIGURES[0])
+        evaluated = trace.evaluated_get(bpy.context.evaluated_depsgraph_get())
+        assert 0.0 < evaluated.data.bevel_factor_end < 0.5
+    finally:
+        bpy.ops.wm.read_homefile(use_empty=True)
+
+
+def test_render_is_an_image_of_the_requested_size(drawn):
+    path = drawn["render"]
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    image = bpy.data.images.load(str(path))
+    try:
+        assert tuple(image.size) == SIZE
+        pixels = np.empty(SIZE[0] * SIZE[1] * 4, dtype=np.float32)
+        image.pixels.foreach_get(pixels)
+    finally:
+        bpy.data.images.remove(image)
+    rgb = pixels.reshape(-1, 4)[:, :3]
+    assert rgb.std(axis=0).max() > 0.02  # not one flat colour
+    assert len(np.unique(np.round(rgb, 2), axis=0)) > 3
+
+
+def test_reports_and_alphabet_agree(prefix, drawn, alphabet):
+    report = json.loads(drawn["report"].read_text())
+    assert report["command"] == "draw"
+    assert report["frames_per_action"] == FPA and report["gap_frames"] == GAP
+    assert [r["figure"]["name"] for r in alphabet["figures"]] == list(FIGURES)
+    assert [r["figure"]["name"] for r in report["figures"]] == list(FIGURES)
+    for mine, theirs in zip(report["figures"], alphabet["figures"]):
+        assert mine["actions"] == theirs["actions"]
+        assert mine["metrics"] == theirs["metrics"]
+        assert mine["poses"] == theirs["poses"]
+    assert set(report["outputs"]) >= {"blend", "fbx", "glb", "render", "alphabet", "report_md", "curves"}
+    assert Path(report["outputs"]["blend"]) == drawn["blend"].resolve()
+    markdown = drawn["report_md"].read_text()
+    for record in alphabet["figures"]:
+        row = next(line for line in markdown.splitlines() if line.startswith(f"| {record['figure']['name']} |"))
+        assert f"`{record['actions']}`" in row
+        assert f"{record['metrics']['max_vertex_error']:.2f}" in row
+        assert f"| {record['metrics']['steps']} |" in row
+    # the engine's own reader takes the alphabet back
+    knowledge = importlib.import_module(prefix + ".armature_rl.knowledge")
+    assert [r["actions"] for r in knowledge.load_alphabet(drawn["save_alphabet"])] == \
+        [r["actions"] for r in alphabet["figures"]]
+
+
+def test_curves_svg_is_xml(drawn):
+    root = ET.parse(drawn["curves"]).getroot()
+    assert root.tag.endswith("svg")
+    assert len(list(root.iter())) > 5
+
+
+# ---------------------------------------------------------------------------
+# bake and render on the drawn file
+
+def test_bake_onto_the_drawn_file(batch, drawn, alphabet, tmp_path, capfd):
+    out = tmp_path / "baked.blend"
+    code = run(batch, "bake", "--from", drawn["save_alphabet"], "--blend", drawn["blend"], "--out", out,
+               "--figures", "vline", "--frames-per-action", 2, "--gap-frames", 0)
+    captured = capfd.readouterr()
+    assert code == 0, captured.err
+    assert "vline" in captured.out and "wrote blend" in captured.out
+    bpy.ops.wm.open_mainfile(filepath=str(out), load_ui=False)
+    try:
+        arm = next(o for o in bpy.data.objects if o.type == 'ARMATURE' and "armrl_rig" in o)
+        strips = [s for t in arm.animation_data.nla_tracks for s in t.strips]
+        assert [s.action["armrl_figure"] for s in strips] == ["vline"]
+        assert strips[0].action["armrl_frames_per_action"] == 2
+        vline = next(r for r in alphabet["figures"] if r["figure"]["name"] == "vline")
+        assert bpy.context.scene.frame_end == 1 + 2 * len(vline["actions"])
+        # the quarter circle is no longer on the track: its trace went with it
+        traces = [o["armrl_figure"] for o in bpy.data.objects if o.get("armrl_role") == "trace"]
+        assert traces == ["vline"]
+    finally:
+        bpy.ops.wm.read_homefile(use_empty=True)
+
+
+def test_bake_refuses_an_alphabet_of_another_geometry(batch, drawn, tmp_path, capfd):
+    document = json.loads(drawn["save_alphabet"].read_text())
+    for record in document["figures"]:
+        record["rig"]["links"] = [80.0, 50.0]
+    other = tmp_path / "other.json"
+    other.write_text(json.dumps(document))
+    out = tmp_path / "baked.blend"
+    line = one_error_line(capfd, run(batch, "bake", "--from", other, "--blend", drawn["blend"], "--out", out))
+    assert "learned on rig" in line and "80" in line
+    assert not out.exists()
+
+
+def test_render_command_and_a_short_log(batch, drawn, tmp_path, capfd):
+    out = tmp_path / "again.png"
+    code = run(batch, "render", "--blend", drawn["blend"], "--out", out, "--width", 40, "--height", 30,
+               "--samples", 2, "--frame", 1)
+    captured = capfd.readouterr()
+    assert code == 0, captured.err
+    image = bpy.data.images.load(str(out))
+    try:
+        assert tuple(image.size) == (40, 30)
+    finally:
+        bpy.data.images.remove(image)
+    assert "wrote render" in captured.out
+    # no per-sample status lines ("Fra:1 Mem:... | Sample 1/2") in the log
+    assert not [line for line in captured.out.splitlines() if line.startswith("Fra:")]
+    workbench = tmp_path / "workbench.png"
+    assert run(batch, "render", "--blend", drawn["blend"], "--out", workbench, "--engine", "WORKBENCH",
+               "--width", 40, "--height", 30) == 0
+    assert workbench.is_file()
+    bpy.ops.wm.read_homefile(use_empty=True)
+
+
+def test_draw_from_an_alphabet_of_other_links(batch, tmp_path, capfd):
+    """--from rebuilds the rig the records were learned on (here links 80,50, not the preset's)."""
+    learned = tmp_path / "links.json"
+    code = run(batch, "draw", "--figures", "quartercircle", "--episodes", EPISODES, "--links", "80,50",
+               "--blend", tmp_path / "first.blend", "--save-alphabet", learned)
+    assert code in (0, 1), capfd.readouterr().err
+    capfd.readouterr()
+    complete = json.loads(learned.read_text())["figures"][0]["metrics"]["complete"]
+    again = tmp_path / "again.blend"
+    code = run(batch, "draw", "--from", learned, "--blend", again)
+    captured = capfd.readouterr()
+    assert code == (0 if complete else 1) and "Traceback" not in captured.err, captured.err
+    bpy.ops.wm.open_mainfile(filepath=str(again), load_ui=False)
+    try:
+        arm = next(o for o in bpy.data.objects if o.type == 'ARMATURE' and "armrl_rig" in o)
+        assert sorted(json.loads(arm["armrl_rig"])["links"].values()) == [50.0, 80.0]
+    finally:
+        bpy.ops.wm.read_homefile(use_empty=True)
+    # --links that contradict the records are refused
+    line = one_error_line(capfd, run(batch, "draw", "--from", learned, "--links", "85,55",
+                                     "--blend", tmp_path / "third.blend"))
+    assert "learned on rig" in line
+
+
+def test_draw_with_a_figure_not_completed_writes_and_fails(batch, tmp_path, capfd):
+    files = {"blend": tmp_path / "x.blend", "report": tmp_path / "x.json", "save-alphabet": tmp_path / "a.json",
+             "glb": tmp_path / "x.glb"}
+    options = [str(a) for kind, path in files.items() for a in (f"--{kind}", path)]
+    code = run(batch, "draw", "--figures", "quartercircle", "--episodes", 1, "--restarts", 0, *options)
+    captured = capfd.readouterr()
+    assert code == 1, captured.err
+    assert "not completed: quartercircle" in captured.err
+    assert all(path.is_file() for path in files.values())
+    report = json.loads(files["report"].read_text())
+    assert report["figures"][0]["metrics"]["complete"] is False
+
+
+# ---------------------------------------------------------------------------
+# user mistakes: exit 2, one line on stderr, nothing touched
+
+def test_unknown_figure_lists_the_known_ones(batch, tmp_path, capfd):
+    line = one_error_line(capfd, run(batch, "draw", "--figures", "pentagram", "--blend", tmp_path / "x.blend"))
+    assert "pentagram" in line and "quartercircle" in line and "circle" in line
+    assert not (tmp_path / "x.blend").exists()
+
+
+def test_missing_from_file(batch, drawn, tmp_path, capfd):
+    line = one_error_line(capfd, run(batch, "bake", "--from", tmp_path / "nope.json", "--blend", drawn["blend"],
+                                     "--out", tmp_path / "o.blend"))
+    assert "nope.json" in line
+    line = one_error_line(capfd, run(batch, "draw", "--from", tmp_path / "nope.json",
+                                     "--blend", tmp_path / "o.blend"))
+    assert "nope.json" in line
+
+
+def test_bake_needs_blend(batch, drawn, tmp_path, capfd):
+    line = one_error_line(capfd, run(batch, "bake", "--from", drawn["save_alphabet"], "--out", tmp_path / "o.blend"))
+    assert "--blend" in line
+    line = one_error_line(capfd, run(batch, "bake", "--from", drawn["save_alphabet"],
+                                     "--blend", tmp_path / "none.blend", "--out", tmp_path / "o.blend"))
+    assert "none.blend" in line
+
+
+@pytest.mark.parametrize("command", ["draw", "bake", "render"])
+def test_existing_output_is_left_alone_without_force(batch, drawn, tmp_path, capfd, command):
+    existing = tmp_path / ("taken.png" if command == "render" else "taken.blend")
+    existing.write_bytes(b"do not touch \x00\x01")
+    argv = {
+        "draw": ["draw", "--figures", "quartercircle", "--blend", existing],
+        "bake": ["bake", "--from", drawn["save_alphabet"], "--blend", drawn["blend"], "--out", existing],
+        "render": ["render", "--blend", drawn["blend"], "--out", existing],
+    }[command]
+    line = one_error_line(capfd, run(batch, *argv))
+    assert "exists" in line and "--force" in line
+    assert existing.read_bytes() == b"do not touch \x00\x01"
+
+
+def test_existing_text_output_is_left_alone(batch, tmp_path, capfd):
+    report = tmp_path / "r.json"
+    report.write_text("mine")
+    line = one_error_line(capfd, run(batch, "draw", "--figures", "quartercircle", "--blend", tmp_path / "x.blend",
+                                     "--report", report))
+    assert "exists" in line
+    assert report.read_text() == "mine" and not (tmp_path / "x.blend").exists()
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--blend", "{missing}/x.blend"], ["does not exist"]),
+    (["--blend", "{tmp}/x.blend", "--glb", "{missing}/x.glb"], ["does not exist"]),
+    (["--blend", "{tmp}/x.blend", "--frames-per-action", "0"], ["--frames-per-action", "at least 1"]),
+    (["--blend", "{tmp}/x.blend", "--seed", "abc"], ["--seed", "abc"]),
+    (["--blend", "{tmp}/x.blend", "--glb", "{tmp}/x.fbx"], [".glb"]),
+    (["--blend", "{tmp}/x.txt"], [".blend"]),
+    (["--blend", "{tmp}/x.blend", "--render", "{tmp}/x.png", "--width", "0"], ["--width"]),
+    (["--blend", "{tmp}/x.blend", "--report", "{tmp}/same.json", "--save-alphabet", "{tmp}/same.json"],
+     ["same file"]),
+    (["--blend", "{tmp}/x.blend", "--from", "{tmp}/a.json", "--curves", "{tmp}/c.svg"], ["--curves"]),
+])
+def test_bad_draw_arguments(batch, tmp_path, capfd, argv, words):
+    argv = [a.format(tmp=tmp_path, missing=tmp_path / "missing") for a in argv]
+    line = one_error_line(capfd, run(batch, "draw", "--figures", "quartercircle", *argv))
+    for word in words:
+        assert word in line
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def test_help_prints_usage(batch, capfd):
+    for argv, word in ((["--help"], "draw"), (["draw", "--help"], "--frames-per-action"),
+                       (["bake", "--help"], "--out"), (["render", "--help"], "--engine")):
+        code = run(batch, *argv)
+        captured = capfd.readouterr()
+        assert code == 0 and "usage:" in captured.out and word in captured.out, argv
+        assert captured.err == ""
+
+
+# ---------------------------------------------------------------------------
+# registration (last: it disables and enables the add-on again)
+
+def test_cli_command_registered_while_enabled(prefix, batch):
+    import addon_utils
+
+    assert hasattr(bpy.utils, "register_cli_command")
+    assert batch._handle is not None
+    for _ in range(2):
+        addon_utils.disable(prefix, default_set=True)
+        assert importlib.import_module(prefix + ".operators.batch")._handle is None
+        addon_utils.enable(prefix, default_set=True, handle_error=_raise)
+        assert importlib.import_module(prefix + ".operators.batch")._handle is not None
+    assert hasattr(bpy.types.Scene, "armrl")  # the rest of the add-on is back too
+
+
+def _raise(error):
+    raise error

@@ -1,0 +1,466 @@
+"""Reliability of the add-on in real Blender: bad input is a report and loses
+nothing; cancel, errors half way, undo and reload are safe; big alphabets and
+long strings stay within memory.
+
+Through the installed copy (`bpy.ops.armrl.*`, ``bl_ext.<repo>.armature_rl``).
+What tests/blender/test_addon.py already checks (Esc and Cancel, a deleted
+rig or board, the basic bad alphabet files, undo of a bake) is not repeated.
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+import random
+from pathlib import Path
+
+import addon_utils
+import bpy
+import numpy as np
+import pytest
+
+MB = 1024 * 1024
+
+
+# -- helpers ------------------------------------------------------------------------
+def props():
+    return bpy.context.scene.armrl
+
+
+def create_rig(preset="arm4"):
+    props().rig_preset = preset
+    assert bpy.ops.armrl.create_rig() == {'FINISHED'}
+    return props().armature
+
+
+def train(figure="quartercircle", solver="planner", episodes=10):
+    p = props()
+    p.task, p.figure, p.solver, p.episodes = 'FIGURE', figure, solver, episodes
+    assert bpy.ops.armrl.train() == {'FINISHED'}
+    return p.alphabet[figure]
+
+
+def alphabet_state():
+    return [(item.name, item.record_json, item.frame_start, item.frame_end) for item in props().alphabet]
+
+
+def scene_state():
+    """What a user would see change: objects, data blocks, animation, frames, pose."""
+    scene = bpy.context.scene
+    obj = props().armature
+    state = {
+        "objects": sorted(o.name for o in scene.objects),
+        "actions": sorted(bpy.data.actions.keys()),
+        "curves": sorted(bpy.data.curves.keys()),
+        "collections": sorted(bpy.data.collections.keys()),
+        "frames": (scene.frame_start, scene.frame_end, scene.frame_current),
+        "alphabet": alphabet_state(),
+    }
+    if obj is not None:
+        animation = obj.animation_data
+        state["active_action"] = None if animation is None or animation.action is None else animation.action.name
+        state["tracks"] = [] if animation is None else [(t.name, [s.name for s in t.strips])
+                                                        for t in animation.nla_tracks]
+        state["pose"] = [tuple(round(v, 6) for v in b.rotation_euler) for b in obj.pose.bones]
+    return state
+
+
+def op_error(call, **kwargs) -> str:
+    with pytest.raises(RuntimeError) as info:
+        call(**kwargs)
+    return str(info.value)
+
+
+def installed(ext, dotted):
+    return importlib.import_module(f"{ext.module}.{dotted}")
+
+
+def rss_mb() -> float:
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024
+    raise AssertionError("no VmRSS")
+
+
+@pytest.fixture
+def user_presets(ext):
+    """The extension's user preset folder; files written there are removed afterwards."""
+    folder = Path(bpy.utils.extension_path_user(ext.module, path="presets", create=True))
+    written = []
+
+    def write(kind, name, data):
+        (folder / kind).mkdir(exist_ok=True)
+        path = folder / kind / f"{name}.json"
+        path.write_text(json.dumps(data))
+        written.append(path)
+        return path
+
+    yield write
+    for path in written:
+        path.unlink(missing_ok=True)
+
+
+# -- unknown names, out of reach, ranges -------------------------------------------------
+def test_a_vanished_user_preset_is_a_message_listing_the_known_ones(ext, user_presets):
+    figure = user_presets("figures", "mine", {"name": "mine", "kind": "polyline", "points": [[0, -90], [20, -90]]})
+    rig = user_presets("rigs", "myarm", json.loads(json.dumps(
+        installed(ext, "armature_rl.rig").load_rig("arm4").to_dict() | {"id": "myarm"})))
+    create_rig()
+    props().figure = "mine"
+    props().solver = 'planner'
+    assert props().figure == "mine"
+    figure.unlink()  # removed from the user folder while the file still names it
+    error = op_error(bpy.ops.armrl.train)
+    assert "unknown figure" in error and "known: bsline, circle, hline" in error, error
+    assert "Traceback" not in error and len(props().alphabet) == 0 and not props().is_training
+    props().rig_preset = "myarm"
+    rig.unlink()
+    error = op_error(bpy.ops.armrl.create_rig)
+    assert "unknown rig" in error and "known: arm2, arm4" in error, error
+
+
+def test_out_of_reach_user_figure_is_refused_before_training(ext, user_presets):
+    user_presets("figures", "far", {"name": "far", "kind": "polyline", "points": [[0, 0], [400, 0]]})
+    create_rig()
+    train("quartercircle")
+    before = scene_state()
+    p = props()
+    p.figure, p.solver = "far", 'qlearning'
+    error = op_error(bpy.ops.armrl.train)
+    world = installed(ext, "armature_rl.world").GridWorld(installed(ext, "operators.scene").rig_of_object(p.armature))
+    distance = world.nearest_state([400, 0, 63])[1]
+    assert "figure 'far' vertex 2 (400, 0, 63) is out of reach" in error, error
+    assert f"{distance:.2f} away" in error and "reaches 140" in error, error
+    assert scene_state() == before
+    assert not p.is_training and installed(ext, "operators.train").session_of(bpy.context.scene) is None
+
+
+def test_panel_settings_are_clamped_to_their_ranges(ext):
+    p = props()
+    p.alpha, p.gamma, p.episodes, p.tolerance, p.step_cap, p.restarts = 0.0, 2.0, 0, -1.0, 0, 500
+    assert 0 < p.alpha <= 1 and p.gamma == 1.0 and p.episodes == 1 and p.tolerance == 0.0
+    assert p.step_cap == 1 and p.restarts == 100
+    p.learning_params()  # what the clamped settings give is always valid
+
+
+def test_a_long_training_is_announced(ext, monkeypatch, capfd):
+    create_rig()
+    alphabet = installed(ext, "armature_rl.alphabet")
+    monkeypatch.setattr(alphabet, "LONG_RUN_SECONDS", -1.0)  # every run counts as long
+    capfd.readouterr()
+    train("quartercircle")
+    out = capfd.readouterr().out
+    assert "Warning: This training may take about" in out, out
+    # The modal path says it in the status line too.
+    train_ops = ext.train
+    session = train_ops.start_session(bpy.context)
+    try:
+        assert "about" in props().status and props().status.endswith(" s")
+    finally:
+        train_ops.cancel_session(session)
+
+
+# -- alphabet files ---------------------------------------------------------------------------
+def test_bad_alphabet_files_keep_the_scene_and_the_saved_file(ext, tmp_path):
+    create_rig()
+    train("quartercircle")
+    train("hline")
+    assert bpy.ops.armrl.bake(all_figures=True) == {'FINISHED'}
+    good = tmp_path / "good.json"
+    assert bpy.ops.armrl.export_alphabet(filepath=str(good)) == {'FINISHED'}
+    blend = tmp_path / "kept.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend))
+    blend_bytes = blend.read_bytes()
+    document = json.loads(good.read_text())
+    before = scene_state()
+
+    def variant(change):
+        copy = json.loads(json.dumps(document))
+        change(copy)
+        return json.dumps(copy)
+
+    long_name = "x" * 70
+    cases = {
+        "not_json.json": ("\x00\x01 not json", "not valid JSON"),
+        "empty.json": ("", "not valid JSON at line 1, column 1"),
+        "version.json": (variant(lambda d: d.update(version="1")), "unknown alphabet version '1'"),
+        "name.json": (variant(lambda d: d["figures"][1]["figure"].update(name=5)),
+                      "figures[1].figure.name: expected text, got a number"),
+        "steps.json": (variant(lambda d: d["figures"][0]["metrics"].update(steps=10**12)),
+                       "figures[0].metrics.steps: must be from 0 to 2147483647"),
+        "seed.json": (variant(lambda d: d["figures"][0].update(seed=2**40)), "figures[0].seed: must be from 0"),
+        "nan.json": (variant(lambda d: d["figures"][1]["poses"][0].__setitem__(0, float("nan"))),
+                     "figures[1].poses[0][0]: expected a finite number"),
+        "segments.json": (variant(lambda d: d["figures"][0].update(segments={})),
+                          "figures[0].segments: expected a list, got an object"),
+        # The first record is good, the second one Blender could not name: nothing is stored.
+        "long_name.json": (variant(lambda d: d["figures"][1]["figure"].update(name=long_name)),
+                           "longer than Blender's 63 bytes"),
+    }
+    for name, (content, message) in cases.items():
+        bad = tmp_path / name
+        bad.write_text(content)
+        for replace_all in (False, True):
+            error = op_error(bpy.ops.armrl.import_alphabet, filepath=str(bad), replace_all=replace_all)
+            assert message in error, (name, error)
+            assert "Traceback" not in error, (name, error)
+            assert scene_state() == before, name
+        assert bad.read_text() == content, name
+    assert blend.read_bytes() == blend_bytes
+    bpy.ops.wm.open_mainfile(filepath=str(blend))
+    assert scene_state() == before
+
+
+def test_exports_to_unwritable_places_are_messages(ext, tmp_path):
+    create_rig()
+    train("quartercircle")
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    for target, message in ((blocker / "x.json", "is a file, not a folder"),
+                            (tmp_path / "missing" / "x.json", "does not exist")):
+        error = op_error(bpy.ops.armrl.export_alphabet, filepath=str(target))
+        assert message in error and "Traceback" not in error, error
+    error = op_error(bpy.ops.armrl.export_fbx, filepath=str(blocker / "x.fbx"))
+    assert "Traceback" not in error, error
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]
+
+
+# -- cancel and errors half way ---------------------------------------------------------------
+class Boom(Exception):
+    """Stands for a bug that breaks a training half way."""
+
+
+@pytest.mark.parametrize("error", [Boom("a bug"), "user"], ids=["bug", "user-error"])
+def test_an_error_half_way_leaves_nothing(ext, monkeypatch, error):
+    train_ops = ext.train
+    create_rig()
+    kept = train("hline")
+    p = props()
+    p.task, p.figure, p.solver, p.episodes = 'FIGURE', "quartercircle", 'qlearning', 3000
+    before = scene_state()
+    session = train_ops.start_session(bpy.context)
+    assert train_ops.handle_event(session, 'TIMER') == {'RUNNING_MODAL'}
+    assert 0 < p.progress < 1
+    raised = error if isinstance(error, Exception) else ext.errors.ArmatureRLError("the rig went away")
+
+    def broken(seconds=0.03):
+        raise raised
+
+    monkeypatch.setattr(session.job, "advance", broken)
+    with pytest.raises(type(raised)):
+        train_ops.handle_event(session, 'TIMER')
+    assert train_ops.session_of(bpy.context.scene) is None
+    assert not p.is_training and p.progress == 0 and "failed" in p.status
+    assert scene_state() | {"alphabet": None} == before | {"alphabet": None}
+    assert alphabet_state() == before["alphabet"] and p.alphabet["hline"].record_json == kept.record_json
+    assert bpy.ops.armrl.train.poll()
+
+
+def test_an_error_while_storing_or_in_execute_leaves_nothing(ext, monkeypatch):
+    train_ops = ext.train
+    create_rig()
+    train("hline")
+    before = scene_state()
+    p = props()
+    p.figure = "quartercircle"
+    # The job finishes, then turning its results into records fails.
+    session = train_ops.start_session(bpy.context)
+    monkeypatch.setattr(train_ops, "records_of", lambda session: (_ for _ in ()).throw(Boom("records")))
+    with pytest.raises(Boom):
+        for _ in range(10_000):
+            train_ops.step_session(session, 1.0)
+    monkeypatch.undo()
+    assert train_ops.session_of(bpy.context.scene) is None and not p.is_training
+    assert scene_state() == before
+    # The operator's own (blocking) path: a failure half way through the run.
+    alphabet = installed(ext, "armature_rl.alphabet")
+    calls = {"n": 0}
+    original = alphabet.LearningJob.advance
+
+    def fail_later(self, seconds=0.03):
+        calls["n"] += 1
+        if calls["n"] > 2:
+            raise ext.errors.ArmatureRLError("stopped half way")
+        return original(self, 0.0)
+
+    monkeypatch.setattr(alphabet.LearningJob, "advance", fail_later)
+    p.solver, p.episodes = 'qlearning', 3000
+    assert "stopped half way" in op_error(bpy.ops.armrl.train)
+    assert calls["n"] == 3
+    assert train_ops.session_of(bpy.context.scene) is None and not p.is_training
+    assert scene_state() == before
+
+
+def test_rig_deleted_during_training(ext):
+    train_ops = ext.train
+    obj = create_rig()
+    p = props()
+    p.figure, p.solver = "quartercircle", 'planner'
+    session = train_ops.start_session(bpy.context)
+    bpy.data.objects.remove(obj)
+    for _ in range(1000):
+        state = train_ops.step_session(session)
+        if state != 'RUNNING':
+            break
+    assert state == 'FINISHED' and [i.name for i in p.alphabet] == ["quartercircle"]
+    assert "no Armature RL rig" in op_error(bpy.ops.armrl.bake)
+    assert "Create Rig" in op_error(bpy.ops.armrl.train)
+    assert bpy.ops.armrl.preview.poll() is False
+
+
+def test_traces_deleted_by_hand_then_bake_again(ext):
+    create_rig()
+    train("quartercircle")
+    assert bpy.ops.armrl.bake() == {'FINISHED'}
+    traces = [o for o in bpy.context.scene.objects if "trace" in o.name]
+    assert traces
+    for obj in traces:
+        bpy.data.objects.remove(obj)
+    for collection in [c for c in bpy.data.collections if "trace" in c.name.lower()]:
+        bpy.data.collections.remove(collection)
+    assert bpy.ops.armrl.bake() == {'FINISHED'}
+    assert len([o for o in bpy.context.scene.objects if "trace" in o.name]) == len(traces)
+
+
+# -- bake, undo, rebake -------------------------------------------------------------------------
+def our_actions(figure=None):
+    return [a for a in bpy.data.actions if a.get("armrl_role") == "action"
+            and (figure is None or a.get("armrl_figure") == figure)]
+
+
+def test_bake_then_undo_restores_the_scene(ext):
+    create_rig()
+    train("quartercircle")
+    train("hline")
+    for all_figures in (False, True):
+        bpy.ops.ed.undo_push(message="before bake")
+        before = scene_state()
+        assert bpy.ops.armrl.bake('EXEC_DEFAULT', True, all_figures=all_figures) == {'FINISHED'}
+        assert scene_state() != before
+        bpy.ops.ed.undo()
+        assert scene_state() == before, all_figures
+
+
+def test_baking_twice_leaves_one_action_per_figure(ext):
+    create_rig()
+    train("quartercircle")
+    train("hline")
+    props().alphabet_index = props().alphabet.find("hline")
+    for _ in range(2):
+        assert bpy.ops.armrl.bake() == {'FINISHED'}
+    assert len(our_actions("hline")) == 1 and len(our_actions()) == 1
+    for _ in range(2):
+        assert bpy.ops.armrl.bake(all_figures=True) == {'FINISHED'}
+    assert sorted(a["armrl_figure"] for a in our_actions()) == ["hline", "quartercircle"]
+    traces = sorted(o.get("armrl_figure") for o in bpy.context.scene.objects if o.get("armrl_role") == "trace")
+    assert traces == ["hline", "quartercircle"]
+    assert [t.name for t in props().armature.animation_data.nla_tracks] == ["Armature RL"]
+
+
+# -- reload with the extension disabled ------------------------------------------------------------
+def test_blend_opens_with_the_extension_disabled_and_again_enabled(ext, tmp_path, capfd):
+    module = ext.module
+    create_rig()
+    train("quartercircle")
+    train("hline")
+    assert bpy.ops.armrl.bake(all_figures=True) == {'FINISHED'}
+    before = scene_state()
+    path = tmp_path / "baked.blend"
+    again = tmp_path / "saved_while_disabled.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    capfd.readouterr()
+
+    addon_utils.disable(module, default_set=True)
+    try:
+        assert not hasattr(bpy.types.Scene, "armrl")
+        bpy.ops.wm.open_mainfile(filepath=str(path))
+        scene = bpy.context.scene
+        assert sorted(bpy.data.actions.keys()) == before["actions"]
+        # The add-on's settings without the add-on: plain ID properties (Blender 5.0
+        # keeps them apart from the user's custom properties).
+        system = scene.bl_system_properties_get() if hasattr(scene, "bl_system_properties_get") else scene
+        stored = system.get("armrl")
+        assert stored is not None
+        names = [item["name"] for item in stored["alphabet"]]
+        assert names == ["quartercircle", "hline"]
+        record = json.loads(stored["alphabet"][0]["record_json"])
+        assert record["figure"]["name"] == "quartercircle"
+        bpy.ops.wm.save_as_mainfile(filepath=str(again))  # saved by someone without the extension
+    finally:
+        def fail(error):
+            raise error
+        addon_utils.enable(module, default_set=True, handle_error=fail)
+    output = capfd.readouterr()
+    assert "Traceback" not in output.out + output.err
+
+    for file in (path, again):
+        bpy.ops.wm.open_mainfile(filepath=str(file))
+        assert scene_state() == before, file
+        records = [item.record() for item in props().alphabet]
+        assert [r["figure"]["name"] for r in records] == ["quartercircle", "hline"]
+    assert bpy.ops.armrl.bake(all_figures=True) == {'FINISHED'}  # and it works on
+
+
+# -- load ---------------------------------------------------------------------------------------------
+def random_records(ext, count):
+    """``count`` records: ten planned on random reachable polylines, then renamed copies."""
+    engine = {name: installed(ext, f"armature_rl.{name}") for name in
+              ("rig", "world", "figures", "alphabet", "learning", "knowledge")}
+    rig = engine["rig"].load_rig("arm4")
+    world = engine["world"].GridWorld(rig)
+    on_board = np.flatnonzero(np.abs(world.hands[:, 2] - rig.board_z) < 2.0)
+    rng = np.random.default_rng(17)
+    figures = []
+    for k in range(10):
+        points = world.hands[rng.choice(on_board, size=3, replace=False)][:, :2]
+        figures.append(engine["figures"].polyline_figure(f"random{k}", points.tolist()))
+    job = engine["alphabet"].LearningJob(world, [engine["alphabet"].Task(f) for f in figures],
+                                         engine["learning"].LearningParams(solver="planner"), 0)
+    learned = [engine["knowledge"].figure_record(r, rig) for r in job.run()]
+    records = []
+    for k in range(count):
+        record = json.loads(json.dumps(learned[k % len(learned)]))
+        record["figure"]["name"] = f"figure{k:03d}"
+        records.append(record)
+    return engine, records
+
+
+def test_an_alphabet_of_200_figures_bakes_saves_and_reloads(ext, tmp_path):
+    create_rig()
+    engine, records = random_records(ext, 200)
+    path = engine["knowledge"].save_alphabet(tmp_path / "big.json", records)
+    rss = rss_mb()
+    assert bpy.ops.armrl.import_alphabet(filepath=str(path)) == {'FINISHED'}
+    assert len(props().alphabet) == 200
+    props().build_traces = False  # traces sample every frame: not what this measures
+    assert bpy.ops.armrl.bake(all_figures=True) == {'FINISHED'}
+    assert len(our_actions()) == 200
+    before = scene_state()
+    blend = tmp_path / "big.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend))
+    bpy.ops.wm.read_homefile(use_empty=True)
+    bpy.ops.wm.open_mainfile(filepath=str(blend))
+    assert scene_state() == before
+    last = props().alphabet["figure199"]
+    assert last.frame_end == bpy.context.scene.frame_end
+    assert rss_mb() - rss < 500
+
+
+def test_a_string_of_100000_actions_replays_and_bakes(ext):
+    obj = create_rig()
+    S = ext.scene_ops
+    rig = S.rig_of_object(obj)
+    rng = random.Random(5)
+    actions = "".join(rng.choice("01234567") for _ in range(100_000))
+    rss = rss_mb()
+    start = [j.minimum for j in rig.joints]
+    poses, hand = ext.actions.replay(rig, start, actions)
+    assert poses.shape == (100_001, 4)
+    record = {"figure": {"name": "long"}, "actions": actions, "start_pose": start,
+              "poses": poses.tolist(), "hand": hand.tolist(), "seed": 0, "params": {}}
+    action = S.bake_action(obj, rig, record, start_frame=1, frames_per_action=1)
+    assert bpy.context.scene.frame_end == 100_001
+    bpy.context.scene.frame_set(50_001)
+    np.testing.assert_allclose(S.evaluated_hand(obj), hand[50_000], atol=1e-3)
+    assert action.get("armrl_figure") == "long"
+    assert rss_mb() - rss < 500
