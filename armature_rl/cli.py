@@ -309,5 +309,5 @@ def main(argv: Sequence[str] | None = None, parser: argparse.ArgumentParser | No
         print(one_line(f"{parser.prog}: {error}"), file=sys.stderr)
         return EXIT_FAILED
     except KeyboardInterrupt:
-        print(f"{parser.prog}: interrupted; nothing was written", file=sys.stderr)
+        print(f"{parser.prog}: interrupted", file=sys.stderr)
         return 130

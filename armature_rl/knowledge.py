@@ -93,6 +93,23 @@ def figure_record(result: FigureResult, rig: Rig) -> dict:
     }
 
 
+def check_record_fits(record: dict, rig: Rig) -> None:
+    """Refuse a string learned on another rig, links or grid: it would draw elsewhere."""
+    theirs, mine = record.get("rig", {}), rig.summary()
+    name = record.get("figure", {}).get("name")
+
+    def rounded(links):
+        return [round(float(x), 6) for x in links or []]
+
+    if (theirs.get("id") != mine["id"] or rounded(theirs.get("links")) != rounded(mine["links"])
+            or theirs.get("step_deg") != mine["step_deg"] or len(theirs.get("joints", [])) != len(rig.joints)):
+        raise ArmatureRLError(
+            f"figure {name!r} was learned on rig {theirs.get('id')!r} with links {theirs.get('links')} "
+            f"and step {theirs.get('step_deg')}, not on this rig {mine['id']!r} with links {mine['links']} "
+            f"and step {mine['step_deg']}: learn it again on this rig"
+        )
+
+
 def alphabet_document(records: Sequence[dict]) -> dict:
     return {"format": FORMAT_NAME, "version": FORMAT_VERSION,
             "package_version": __version__, "figures": list(records)}

@@ -11,9 +11,10 @@ from __future__ import annotations
 import bpy
 
 from ..armature_rl.errors import ArmatureRLError
+from ..armature_rl.knowledge import check_record_fits
 from . import scene as scene_ops
 from .alphabet_ops import poll_alphabet, scene_records
-from .rig_ops import check_record_rig, require_armature, user_errors
+from .rig_ops import require_armature, user_errors
 from .train import session_of
 
 
@@ -60,7 +61,7 @@ class ARMRL_OT_bake(bpy.types.Operator):
         records_by_name = {r["figure"]["name"]: r for r in scene_records(props)}
         records = [records_by_name[item.name] for item in items]
         for item, record in zip(items, records):
-            check_record_rig(record, rig, item.name)
+            check_record_fits(record, rig)
         start = int(props.start_frame)
         fpa = int(props.frames_per_action)
         gap = int(props.gap_frames)

@@ -21,7 +21,8 @@ import bpy
 from ..armature_rl import cli as engine_cli
 from ..armature_rl.alphabet import Task
 from ..armature_rl.errors import ArmatureRLError
-from ..armature_rl.knowledge import alphabet_document, dumps, load_alphabet, write_text_safely
+from ..armature_rl.knowledge import (alphabet_document, check_record_fits, dumps, load_alphabet,
+                                     write_text_safely)
 from ..armature_rl.report import figure_curves, learning_curves_svg, markdown_table, plain_table
 from ..armature_rl.rig import load_rig
 from . import scene as scene_tools
@@ -190,17 +191,8 @@ def rig_of_records(records: list[dict], args):
 
 
 def check_records_fit(records: list[dict], rig) -> None:
-    """Refuse strings learned on another rig or geometry: they would draw elsewhere."""
-    mine = rig.summary()
     for record in records:
-        theirs = record["rig"]
-        if theirs.get("id") != mine["id"] or [round(x, 6) for x in theirs.get("links", [])] != \
-                [round(x, 6) for x in mine["links"]] or theirs.get("step_deg") != mine["step_deg"]:
-            raise ArmatureRLError(
-                f"figure {record['figure']['name']!r} was learned on rig {theirs.get('id')!r} links "
-                f"{theirs.get('links')} step {theirs.get('step_deg')}, not on this rig {mine['id']!r} links "
-                f"{mine['links']} step {mine['step_deg']}"
-            )
+        check_record_fits(record, rig)
 
 
 def build_and_bake(scene, rig, records: list[dict], args, guides=True):

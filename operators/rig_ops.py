@@ -14,6 +14,7 @@ import bpy
 
 from ..armature_rl.errors import ArmatureRLError
 from ..armature_rl.figures import figure_names, load_figure
+from ..armature_rl.knowledge import check_record_fits
 from ..armature_rl.rig import Rig, load_rig
 from . import scene as scene_ops
 from .properties import addon_preferences, preset_folders
@@ -209,7 +210,7 @@ class ARMRL_OT_preview(bpy.types.Operator):
         obj, rig = require_armature(context)
         item = scene.armrl.active_item()
         record = item.record()
-        check_record_rig(record, rig, item.name)
+        check_record_fits(record, rig)
         animated = obj.animation_data is not None and (
             obj.animation_data.action is not None or len(obj.animation_data.nla_tracks) > 0)
         if item.frame_end > 0 and animated:
@@ -219,17 +220,6 @@ class ARMRL_OT_preview(bpy.types.Operator):
             scene_ops.set_pose(obj, rig, poses[-1] if self.at == 'END' else poses[0])
             context.view_layer.update()
         return {'FINISHED'}
-
-
-def check_record_rig(record: dict, rig: Rig, name: str) -> None:
-    """A record learned on another rig would not replay on this one."""
-    learned = record.get("rig", {})
-    joints = learned.get("joints", [])
-    if learned.get("id") != rig.id or len(joints) != len(rig.joints):
-        raise ArmatureRLError(
-            f"figure {name!r} was learned on rig {learned.get('id')!r} ({len(joints)} joints); "
-            f"the scene's rig is {rig.id!r} ({len(rig.joints)} joints): train it again on this rig"
-        )
 
 
 CLASSES = (
