@@ -25,50 +25,42 @@ class _ExportBase(ExportHelper):
         return ExportHelper.invoke(self, context, event)
 
 
-class ARMRL_OT_export_fbx(_ExportBase, bpy.types.Operator):
+class _RigExport(_ExportBase):
+    """An export of the scene's rig; subclasses name the format and `scene.py`'s writer."""
+
+    # Undo off (bl_options without UNDO): writes a file; the scene is left as it was.
+    bl_options = {'REGISTER'}
+
+    @classmethod
+    def poll(cls, context):
+        return poll_armature_set(cls, context)
+
+    @user_errors
+    def execute(self, context):
+        obj, _rig = require_armature(context)
+        path = self.writer(bpy.path.abspath(self.filepath), obj, force=self.force)
+        self.report({'INFO'}, f"Wrote {path}")
+        return {'FINISHED'}
+
+
+class ARMRL_OT_export_fbx(_RigExport, bpy.types.Operator):
     """Export the rig with its baked animation as FBX"""
 
     bl_idname = "armrl.export_fbx"
     bl_label = "Export FBX"
-    # Undo off: writes a file; the scene is left as it was.
-    bl_options = {'REGISTER'}
-
     filename_ext = ".fbx"
     filter_glob: bpy.props.StringProperty(default="*.fbx", options={'HIDDEN'})
-
-    @classmethod
-    def poll(cls, context):
-        return poll_armature_set(cls, context)
-
-    @user_errors
-    def execute(self, context):
-        obj, _rig = require_armature(context)
-        path = scene_ops.export_fbx(bpy.path.abspath(self.filepath), obj, force=self.force)
-        self.report({'INFO'}, f"Wrote {path}")
-        return {'FINISHED'}
+    writer = staticmethod(scene_ops.export_fbx)
 
 
-class ARMRL_OT_export_glb(_ExportBase, bpy.types.Operator):
+class ARMRL_OT_export_glb(_RigExport, bpy.types.Operator):
     """Export the scene (rig, board, traces) with its animation as binary glTF"""
 
     bl_idname = "armrl.export_glb"
     bl_label = "Export glTF"
-    # Undo off: writes a file; the scene is left as it was.
-    bl_options = {'REGISTER'}
-
     filename_ext = ".glb"
     filter_glob: bpy.props.StringProperty(default="*.glb", options={'HIDDEN'})
-
-    @classmethod
-    def poll(cls, context):
-        return poll_armature_set(cls, context)
-
-    @user_errors
-    def execute(self, context):
-        obj, _rig = require_armature(context)
-        path = scene_ops.export_glb(bpy.path.abspath(self.filepath), obj, force=self.force)
-        self.report({'INFO'}, f"Wrote {path}")
-        return {'FINISHED'}
+    writer = staticmethod(scene_ops.export_glb)
 
 
 class ARMRL_OT_save_blend_copy(_ExportBase, bpy.types.Operator):

@@ -22,27 +22,71 @@ from pathlib import Path
 CHECKOUT = Path(__file__).resolve().parents[1]
 REPOSITORY = "armrl_local"
 PACKAGE = "armature_rl"
-MODULE = f"bl_ext.{REPOSITORY}.{PACKAGE}"
 
 
-def enable_checkout(checkout: Path = CHECKOUT) -> tuple[str, Path]:
-    """Enable ``checkout`` as an extension; (module name, the repository folder)."""
+def enable_checkout(checkout: Path = CHECKOUT, repository: str = REPOSITORY) -> tuple[str, Path]:
+    """Enable ``checkout`` as an extension; (module name, the repository folder).
+
+    The tests install the extension through this same function.
+    """
     import bpy
     import addon_utils
 
     folder = Path(tempfile.mkdtemp(prefix="armrl-repo-"))
     # The module is named after the folder, and a checkout's folder name need
     # not be a valid identifier: link it under the package name.
-    (folder / PACKAGE).symlink_to(checkout, target_is_directory=True)
-    bpy.context.preferences.extensions.repos.new(
-        name=REPOSITORY, module=REPOSITORY, custom_directory=str(folder), source='USER')
+    (folder / PACKAGE).symlink_to(Path(checkout).resolve(), target_is_directory=True)
+    repos = bpy.context.preferences.extensions.repos
+    existing = next((r for r in repos if r.module == repository), None)
+    if existing is None:
+        repos.new(name=repository, module=repository, custom_directory=str(folder), source='USER')
+    else:
+        existing.custom_directory = str(folder)
+    module = f"bl_ext.{repository}.{PACKAGE}"
 
     def fail(error: BaseException) -> None:
         raise error
 
-    if addon_utils.enable(MODULE, default_set=True, handle_error=fail) is None:
-        raise RuntimeError(f"could not enable {MODULE}")
-    return MODULE, folder
+    try:
+        enabled = addon_utils.enable(module, default_set=True, handle_error=fail)
+    except BaseException:
+        # A register() that fails half way leaves classes registered, and
+        # those make bpy hang at exit: take them out before re-raising.
+        unregister_leftovers(module)
+        raise
+    if enabled is None:
+        unregister_leftovers(module)
+        raise RuntimeError(f"could not enable {module}")
+    return module, folder
+
+
+def disable_checkout(module: str, folder: Path) -> None:
+    import addon_utils
+
+    try:
+        addon_utils.disable(module, default_set=True)
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+def unregister_leftovers(module: str) -> None:
+    """Unregister every class of ``module`` still registered."""
+    import bpy
+
+    def walk(base):
+        for cls in base.__subclasses__():
+            yield cls
+            yield from walk(cls)
+
+    names = ("Operator", "Panel", "Menu", "UIList", "PropertyGroup", "AddonPreferences",
+             "Header", "Macro", "Gizmo", "GizmoGroup")
+    for base in (getattr(bpy.types, n) for n in names if hasattr(bpy.types, n)):
+        for cls in list(walk(base)):
+            if cls.__module__.startswith(module) and getattr(cls, "is_registered", False):
+                try:
+                    bpy.utils.unregister_class(cls)
+                except RuntimeError:
+                    pass
 
 
 def main(argv: list[str]) -> int:
@@ -51,15 +95,13 @@ def main(argv: list[str]) -> int:
         own_resources = tempfile.mkdtemp(prefix="armrl-user-")
         os.environ["BLENDER_USER_RESOURCES"] = own_resources
     import bpy  # noqa: F401 - only now: it reads BLENDER_USER_RESOURCES when imported
-    import addon_utils
 
     module, folder = enable_checkout()
     try:
         return importlib.import_module(f"{module}.operators.batch").main(argv)
     finally:
         # A class still registered at exit makes the bpy module hang.
-        addon_utils.disable(module, default_set=True)
-        shutil.rmtree(folder, ignore_errors=True)
+        disable_checkout(module, folder)
         if own_resources:
             shutil.rmtree(own_resources, ignore_errors=True)
 

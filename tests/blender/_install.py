@@ -13,8 +13,8 @@ bpy has not been imported yet, so no test ever touches a home directory.
 from __future__ import annotations
 
 import atexit
+import importlib.util
 import os
-import shutil
 import sys
 import tempfile
 from pathlib import Path
@@ -33,73 +33,30 @@ if "bpy" not in sys.modules and "BLENDER_USER_RESOURCES" not in os.environ:
     _state["resources"] = _resources
 
 
+def _launcher():
+    """operators/launcher.py, which enables a checkout the same way for `make demo`."""
+    spec = importlib.util.spec_from_file_location("armrl_launcher", ROOT / "operators" / "launcher.py")
+    launcher = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(launcher)
+    return launcher
+
+
 def install_extension() -> str:
     """Enable the checkout as an extension (once per process); its module name."""
     if _state.get("enabled"):
         return MODULE
-    import bpy  # first: it puts Blender's scripts/modules on sys.path
-    import addon_utils
+    import bpy  # noqa: F401 - first: it puts Blender's scripts/modules on sys.path
 
-    parent = Path(tempfile.mkdtemp(prefix="armrl_repo_"))
-    # The module is named after the folder, and the checkout's folder may not
-    # be a valid identifier: link it under the package name.
-    (parent / PACKAGE).symlink_to(ROOT, target_is_directory=True)
-    repos = bpy.context.preferences.extensions.repos
-    repo = repos.get(REPO) if hasattr(repos, "get") else None
-    if repo is None:
-        repo = repos.new(name=REPO, module=REPO, custom_directory=str(parent), source='USER')
-    else:
-        repo.custom_directory = str(parent)
-    _state["parent"] = parent
-    try:
-        module = addon_utils.enable(MODULE, default_set=True, handle_error=_raise)
-    except BaseException:
-        # A register() that fails half way leaves classes registered, and
-        # those make bpy hang at exit: take them out before re-raising.
-        _unregister_leftovers()
-        raise
-    if module is None:
-        _unregister_leftovers()
-        raise RuntimeError(f"could not enable {MODULE}")
-    _state["enabled"] = True
+    launcher = _launcher()
+    module, folder = launcher.enable_checkout(ROOT, REPO)
+    assert module == MODULE
+    _state.update(enabled=True, folder=folder, launcher=launcher)
     atexit.register(uninstall)
     return MODULE
-
-
-def _unregister_leftovers() -> None:
-    import bpy
-
-    def walk(base):
-        for cls in base.__subclasses__():
-            yield cls
-            yield from walk(cls)
-
-    bases = [getattr(bpy.types, n) for n in ("Operator", "Panel", "Menu", "UIList", "PropertyGroup",
-                                               "AddonPreferences", "Header", "Macro", "Gizmo", "GizmoGroup")
-             if hasattr(bpy.types, n)]
-    for base in bases:
-        for cls in list(walk(base)):
-            if cls.__module__.startswith(MODULE) and getattr(cls, "is_registered", False):
-                try:
-                    bpy.utils.unregister_class(cls)
-                except RuntimeError:
-                    pass
-
-
-def _raise(error: BaseException) -> None:
-    raise error
 
 
 def uninstall() -> None:
     """Disable the extension and remove the temporary repository folder."""
     if not _state.pop("enabled", False):
         return
-    import bpy  # noqa: F401
-    import addon_utils
-
-    try:
-        addon_utils.disable(MODULE, default_set=True)
-    finally:
-        parent = _state.pop("parent", None)
-        if parent is not None:
-            shutil.rmtree(parent, ignore_errors=True)
+    _state.pop("launcher").disable_checkout(MODULE, _state.pop("folder"))
