@@ -43,6 +43,7 @@ class FigureResult:
     grid_limits: list
     seconds: float = 0.0
     reused: int = 0
+    backtracks: int = 0
 
     @property
     def actions(self) -> str:
@@ -123,7 +124,8 @@ class LearningJob:
         if self.params.solver == "planner":  # a breadth-first search: episodes do not matter
             visits = self.world.state_count * self.world.action_count
             return self.total_segments * visits / ESTIMATED_PLANNER_VISITS_PER_SECOND
-        return self.total_segments * self.params.budget_transitions() / ESTIMATED_TRANSITIONS_PER_SECOND
+        return (self.total_segments + self.params.backtracks * len(self.tasks)) * \
+            self.params.budget_transitions() / ESTIMATED_TRANSITIONS_PER_SECOND
 
     @property
     def is_long(self) -> bool:
@@ -136,36 +138,63 @@ class LearningJob:
         inner = min(self._episode / max(self.params.episodes, 1), 1.0)
         return min((self.done_segments + inner) / max(self.total_segments, 1), 1.0)
 
+    def _learn(self, state: int, goal, variant: int):
+        """One segment, from the cache or learned episode by episode (yielding)."""
+        key = (state, tuple(np.round(goal, 9)), self.params, self.seed, variant)
+        result = self.cache.get(key)
+        if result is not None:
+            return result, True
+        self._episode = 0
+        generator = learn_segment_steps(self.world, state, goal, self.params, self.seed, variant)
+        while True:
+            try:
+                next(generator)
+            except StopIteration as stop:
+                result = stop.value
+                break
+            self._episode += 1
+            yield
+        self.cache[key] = result
+        return result, False
+
     def _run(self):
+        backtrack_limit = self.params.backtracks
         for task, vertices, limits in self._prepared:
             self.current_figure = task.figure.name
             began = time.perf_counter()
             start = task.start_state if task.start_state is not None else self.world.nearest_state(vertices[0])[0]
-            state = start
-            segments, reused = [], 0
-            for goal in vertices[1:]:
-                key = (state, tuple(np.round(goal, 9)), self.params, self.seed)
-                result = self.cache.get(key)
-                if result is None:
-                    self._episode = 0
-                    generator = learn_segment_steps(self.world, state, goal, self.params, self.seed)
-                    while True:
-                        try:
-                            next(generator)
-                        except StopIteration as stop:
-                            result = stop.value
-                            break
-                        self._episode += 1
-                        yield
-                    self.cache[key] = result
-                else:
-                    reused += 1
+            goals = vertices[1:]
+            segments: list = []
+            reused = 0
+            # Where a segment ends decides how far the next one is: when a
+            # segment is not reached, learn the ones before it again with new
+            # seeds (a "variant"), one segment back the first time it fails,
+            # two the second, ..., up to `backtracks` times per figure.
+            variants = [0] * len(goals)
+            failures = [0] * len(goals)
+            backtracks = 0
+            index = 0
+            while index < len(goals):
+                state = start if index == 0 else segments[index - 1].end_state
+                result, cached = yield from self._learn(state, goals[index], variants[index])
+                reused += cached
+                del segments[index:]
                 segments.append(result)
-                state = result.end_state
+                if not result.reached and index > 0 and backtracks < backtrack_limit:
+                    backtracks += 1
+                    failures[index] += 1
+                    back = min(failures[index], index)
+                    for earlier in range(index - back, index):
+                        variants[earlier] += 1
+                    index -= back
+                    self.done_segments -= back
+                    continue
+                index += 1
                 self.done_segments += 1
                 self._episode = 0
             self.results.append(FigureResult(task.figure, vertices, self.params, self.seed, start,
-                                             segments, limits, time.perf_counter() - began, reused))
+                                             segments, limits, time.perf_counter() - began, reused,
+                                             backtracks))
             yield
 
     def advance(self, seconds: float = 0.03) -> bool:

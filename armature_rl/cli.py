@@ -65,6 +65,7 @@ def add_learning_options(parser: argparse.ArgumentParser) -> None:
         ("step-cap", int, "steps before an episode is cut"),
         ("goal-reward", float, "reward added on reaching the goal"),
         ("restarts", int, "extra attempts with new seeds for an unreached segment"),
+        ("backtracks", int, "times per figure the segments before an unreached one are learned again"),
     ):
         parser.add_argument(f"--{name}", type=kind, help=f"{text} (default: the preset's)")
     parser.add_argument("--solver", choices=("qlearning", "planner"),
@@ -76,7 +77,8 @@ def learning_setup(args: argparse.Namespace) -> tuple[GridWorld, LearningParams]
     rig = load_rig(args.rig, links=args.links, step=args.step)
     params = load_params(args.preset)
     overrides = {key: getattr(args, key) for key in
-                 ("alpha", "gamma", "episodes", "tolerance", "step_cap", "goal_reward", "restarts", "solver")
+                 ("alpha", "gamma", "episodes", "tolerance", "step_cap", "goal_reward", "restarts", "backtracks",
+                  "solver")
                  if getattr(args, key, None) is not None}
     data = params.to_dict() | overrides
     return GridWorld(rig), LearningParams.from_dict(data)

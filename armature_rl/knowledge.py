@@ -88,6 +88,7 @@ def figure_record(result: FigureResult, rig: Rig) -> dict:
             "optimal_steps": None if None in optimal else int(sum(optimal)),
             "train_steps": int(sum(s.train_steps for s in result.segments)),
             "reused_segments": result.reused,
+            "backtracks": result.backtracks,
             "seconds": _round(result.seconds),
         },
     }

@@ -48,6 +48,9 @@ class LearningParams:
     # slack it shrinks to within (grid limit + slack) where that is closer,
     # the grid limit being the nearest any grid pose comes to the goal.
     slack: float | None = None
+    # A figure's segment not reached makes the one before it learn again
+    # with new seeds (it may end elsewhere), up to this many times per figure.
+    backtracks: int = 0
 
     def validate(self) -> "LearningParams":
         def bad(name, allowed):
@@ -71,6 +74,8 @@ class LearningParams:
             bad("step_cap", "a whole number >= 1")
         if int(self.restarts) != self.restarts or not 0 <= self.restarts <= 100:
             bad("restarts", "a whole number from 0 to 100")
+        if int(self.backtracks) != self.backtracks or not 0 <= self.backtracks <= 100:
+            bad("backtracks", "a whole number from 0 to 100")
         if self.solver not in ("qlearning", "planner"):
             bad("solver", "'qlearning' or 'planner'")
         if self.slack is not None and self.slack < 0:
@@ -78,7 +83,7 @@ class LearningParams:
         if self.q_init not in ("zero", "distance"):
             bad("q_init", "'zero' or 'distance'")
         return replace(self, episodes=int(self.episodes), step_cap=int(self.step_cap),
-                       restarts=int(self.restarts))
+                       restarts=int(self.restarts), backtracks=int(self.backtracks))
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -289,11 +294,14 @@ def shortest_path(world: GridWorld, start_state: int, distance: np.ndarray,
 
 
 def learn_segment_steps(world: GridWorld, start_state: int, goal: Sequence[float],
-                        params: LearningParams, seed: int) -> Generator[None, None, SegmentResult]:
+                        params: LearningParams, seed: int,
+                        variant: int = 0) -> Generator[None, None, SegmentResult]:
     """Learn to move the hand from ``start_state`` to ``goal``, yielding per episode.
 
     Restarts (``params.restarts``) retry an unreached segment with fresh
     generators; the first attempt that reaches wins, else the closest.
+    ``variant`` k draws from the generators of attempts after the k-th
+    round, so a backtracked segment is learned afresh, yet reproducibly.
     """
     goal = tuple(float(g) for g in goal)
     distance_array = world.distances(goal)
@@ -316,7 +324,7 @@ def learn_segment_steps(world: GridWorld, start_state: int, goal: Sequence[float
     returns: list = []
     steps: list = []
     for attempt in range(params.restarts + 1):
-        rng = attempt_rng(seed, start_state, goal, attempt)
+        rng = attempt_rng(seed, start_state, goal, variant * (params.restarts + 1) + attempt)
         table = yield from q_learning_episodes(world, start_state, distance, params, rng, returns, steps)
         actions, states, reached = greedy_path(world, start_state, table, distance, params, rng)
         result = SegmentResult(int(start_state), goal, actions, states, reached,

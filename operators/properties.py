@@ -268,6 +268,12 @@ class ARMRL_PG_scene(bpy.types.PropertyGroup):
         description="Retries of an unreached segment with fresh random numbers (0 in the thesis)",
         default=DEFAULTS.restarts, min=0, max=100,
     )
+    backtracks: IntProperty(
+        name="Backtracks",
+        description="When a segment is not reached, learn the segments before it again with new random "
+                    "numbers, up to this many times per figure (0 in the thesis)",
+        default=DEFAULTS.backtracks, min=0, max=100,
+    )
     q_init: EnumProperty(
         name="Initial Q",
         description="How Q(s, a) starts before learning (Fig. 3.2 leaves it arbitrary)",
@@ -361,6 +367,7 @@ class ARMRL_PG_scene(bpy.types.PropertyGroup):
             tolerance=float(self.tolerance), step_cap=int(self.step_cap),
             goal_reward=float(self.goal_reward), restarts=int(self.restarts), solver=str(self.solver),
             q_init=str(self.q_init), slack=float(self.slack) if self.use_slack else None,
+            backtracks=int(self.backtracks),
         ).validate()
 
     def apply_params(self, params: LearningParams) -> None:
@@ -373,6 +380,7 @@ class ARMRL_PG_scene(bpy.types.PropertyGroup):
         self.restarts = params.restarts
         self.solver = params.solver
         self.q_init = params.q_init
+        self.backtracks = params.backtracks
         self.use_slack = params.slack is not None
         if params.slack is not None:
             self.slack = params.slack

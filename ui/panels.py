@@ -106,6 +106,7 @@ class ARMRL_PT_task(_SubPanel, bpy.types.Panel):
         col.prop(props, "episodes")
         col.prop(props, "goal_reward")
         col.prop(props, "restarts")
+        col.prop(props, "backtracks")
         col.prop(props, "q_init")
         row = col.row(align=True)
         row.prop(props, "use_slack", text="")

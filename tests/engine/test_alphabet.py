@@ -120,3 +120,17 @@ def test_malformed_alphabets_are_refused_by_place(tmp_path, circle_record):
         assert path.read_bytes() == before
     with pytest.raises(AlphabetFormatError, match="no such file"):
         load_alphabet(tmp_path / "missing.json")
+
+
+def test_backtracking_rescues_a_segment_that_ends_in_a_dead_end(world4):
+    # Seed 29: the circle's 8th segment ends in the other arm configuration,
+    # from which the 10th vertex is 24 moves away, and learning fails there.
+    from dataclasses import replace
+
+    tuned = load_params("tuned")
+    stuck = learn_figure(world4, load_figure("circle"), replace(tuned, backtracks=0), seed=29)
+    assert not stuck.complete and not stuck.segments[9].reached
+    rescued = learn_figure(world4, load_figure("circle"), tuned, seed=29)
+    assert rescued.complete and rescued.backtracks > 0
+    again = learn_figure(world4, load_figure("circle"), tuned, seed=29)
+    assert again.actions == rescued.actions
