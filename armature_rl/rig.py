@@ -19,10 +19,10 @@ import numpy as np
 from .errors import ArmatureRLError
 from .presets import load_preset, preset_names
 
-# States times actions above which a rig is refused before any allocation:
-# the learner keeps a hand position per state and the planner a visited flag,
-# so this bounds memory near a gigabyte (see `estimated_memory_bytes`).
-MAX_STATES = 20_000_000
+# Grid states above which a rig is refused before any allocation: the
+# tables cost about 380 bytes per state (see `estimated_memory_bytes`), so
+# this bounds a learning run near 2 GB.
+MAX_STATES = 5_000_000
 # One action digit per move, two per joint: 0-9 then a-z.
 MAX_JOINTS = 18
 # Grid values per joint above which a step is refused before any arithmetic
@@ -279,10 +279,12 @@ def arm4_closed_form(poses: np.ndarray, a1: float, a2: float) -> np.ndarray:
 
 
 def estimated_memory_bytes(state_count: int, action_count: int) -> int:
-    """Peak bytes the tables of one learning task need, measured per state:
-    hand positions and distances (float64, kept also as Python floats) and
-    the planner's arrays; the Q table grows only with visited states."""
-    return int(state_count * (3 * 8 + 8 + 32 + 8 + 1) + state_count * action_count * 8)
+    """Peak bytes the tables of one learning run need, about 380 per state
+    with 8 actions (bench: 405 MiB for the 1,067,857 states of the 5 degree
+    arm4): hand positions and distances as numpy and as Python floats, the
+    next-state table, the Q rows' index, the planner's arrays and
+    temporaries; the Q rows themselves grow only with the states visited."""
+    return int(state_count * (300 + 10 * action_count))
 
 
 def check_state_space(rig: Rig) -> None:
