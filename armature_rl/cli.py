@@ -18,9 +18,9 @@ from typing import Callable, Sequence, TextIO
 from . import __version__
 from .actions import parse_action_map, replay
 from .alphabet import LearningJob, Task, reach_task
-from .errors import ArmatureRLError
+from .errors import ArmatureRLError, OutputError
 from .figures import THESIS_FIGURES, figure_from_dict, figure_names, load_figure
-from .knowledge import alphabet_document, dumps, figure_record, write_text_safely
+from .knowledge import alphabet_document, check_output_path, dumps, figure_record, write_text_safely
 from .learning import LearningParams, load_params, params_names
 from .presets import read_json_file
 from .report import plain_table
@@ -134,20 +134,10 @@ def refuse_existing(paths: Sequence, force: bool, stdout: bool = True) -> None:
     for path in paths:
         if path is None or (path == "-" and stdout):
             continue
-        if "\x00" in str(path):
-            raise UsageError(f"{str(path)!r}: a file name cannot hold a NUL character")
-        path = Path(path)
-        if path.is_dir():
-            raise UsageError(f"{path} is a folder; name a file to write")
-        if path.exists() and not force:
-            raise UsageError(f"{path} exists; use --force to overwrite it")
-        folder = path.parent
-        if folder.exists() and not folder.is_dir():
-            raise UsageError(f"{path}: {folder} is a file, not a folder")
-        if not folder.is_dir():
-            raise UsageError(f"{path}: folder {folder} does not exist")
-        if not os.access(folder, os.W_OK | os.X_OK):
-            raise UsageError(f"{path}: folder {folder} is not writable")
+        try:
+            check_output_path(path, force)
+        except ArmatureRLError as error:
+            raise UsageError(str(error)) from None
 
 
 def emit_json(document: dict, target: str | None, force: bool) -> None:
@@ -304,6 +294,9 @@ def main(argv: Sequence[str] | None = None, parser: argparse.ArgumentParser | No
     except UsageError as error:
         print(one_line(f"{parser.prog}: {error}"), file=sys.stderr)
         return EXIT_USAGE
+    except OutputError as error:
+        print(one_line(f"{parser.prog}: {error}"), file=sys.stderr)
+        return EXIT_FAILED
     except ArmatureRLError as error:
         print(one_line(f"{parser.prog}: {error}"), file=sys.stderr)
         return EXIT_USAGE

@@ -15,3 +15,7 @@ class AlphabetFormatError(ArmatureRLError):
 
 class ActionStringError(ArmatureRLError):
     """An action string with a character that is not an action digit."""
+
+
+class OutputError(ArmatureRLError):
+    """An output that cannot be written: the run failed, the command was fine."""

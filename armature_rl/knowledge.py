@@ -21,7 +21,7 @@ import numpy as np
 from . import __version__
 from .actions import replay
 from .alphabet import FigureResult
-from .errors import AlphabetFormatError, ArmatureRLError
+from .errors import AlphabetFormatError, ArmatureRLError, OutputError
 from .presets import read_json_file
 from .rig import Rig
 
@@ -95,20 +95,31 @@ def figure_record(result: FigureResult, rig: Rig) -> dict:
 
 
 def check_record_fits(record: dict, rig: Rig) -> None:
-    """Refuse a string learned on another rig, links or grid: it would draw elsewhere."""
+    """Refuse a string learned on another rig (id, links, board, grid, joint
+    ranges): replayed here it would draw something else."""
     theirs, mine = record.get("rig", {}), rig.summary()
     name = record.get("figure", {}).get("name")
 
-    def rounded(links):
-        return [round(float(x), 6) for x in links or []]
-
-    if (theirs.get("id") != mine["id"] or rounded(theirs.get("links")) != rounded(mine["links"])
-            or theirs.get("step_deg") != mine["step_deg"] or len(theirs.get("joints", [])) != len(rig.joints)):
+    if _rounded(theirs) != _rounded(mine):
         raise ArmatureRLError(
-            f"figure {name!r} was learned on rig {theirs.get('id')!r} with links {theirs.get('links')} "
-            f"and step {theirs.get('step_deg')}, not on this rig {mine['id']!r} with links {mine['links']} "
-            f"and step {mine['step_deg']}: learn it again on this rig"
+            f"figure {name!r} was learned on rig {theirs.get('id')!r} with links {theirs.get('links')}, "
+            f"board {theirs.get('board_z')} and step {theirs.get('step_deg')}, not on this rig "
+            f"{mine['id']!r} with links {mine['links']}, board {mine['board_z']} and step "
+            f"{mine['step_deg']} (or its joint ranges differ): learn it again on this rig"
         )
+
+
+def _rounded(value):
+    """Numbers as floats to 6 places, so a file's 85 and a rig's 85.0 compare equal."""
+    if isinstance(value, bool) or value is None or isinstance(value, str):
+        return value
+    if isinstance(value, (int, float)):
+        return round(float(value), 6)
+    if isinstance(value, dict):
+        return {k: _rounded(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_rounded(v) for v in value]
+    return value
 
 
 def alphabet_document(records: Sequence[dict]) -> dict:
@@ -121,24 +132,38 @@ def dumps(document: dict) -> str:
     return json.dumps(document, indent=1, ensure_ascii=False, allow_nan=False) + "\n"
 
 
-def write_text_safely(path: Path | str, text: str, force: bool = False) -> Path:
-    """Write whole or not at all; an existing file is kept unless ``force``."""
+def check_output_path(path: Path | str, force: bool = False, suffixes: Sequence[str] = ()) -> Path:
+    """The one check every writer makes, before any work: a file name (with
+    one of ``suffixes`` if given) in an existing, writable folder, and not
+    an existing file unless ``force``.  Returns the path, ``~`` expanded."""
     if "\x00" in str(path):
         raise ArmatureRLError(f"{str(path)!r}: a file name cannot hold a NUL character")
-    path = Path(path)
-    if path.exists() and not force:
-        raise ArmatureRLError(f"{path} exists; choose another name or allow overwriting (--force)")
+    path = Path(os.fspath(path)).expanduser()
+    if suffixes and path.suffix.lower() not in suffixes:
+        raise ArmatureRLError(f"{path}: the file name must end with {' or '.join(suffixes)}")
     if path.is_dir():
-        raise ArmatureRLError(f"{path} is a folder")
+        raise ArmatureRLError(f"{path} is a folder; name a file to write")
+    if path.exists() and not force:
+        raise ArmatureRLError(f"{path} exists and is kept; allow overwriting (--force, or Overwrite "
+                              f"in Blender) to replace it")
     folder = path.parent if str(path.parent) else Path(".")
     if folder.exists() and not folder.is_dir():
         raise ArmatureRLError(f"{path}: {folder} is a file, not a folder")
     if not folder.is_dir():
         raise ArmatureRLError(f"{path}: folder {folder} does not exist")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise ArmatureRLError(f"{path}: folder {folder} is not writable")
+    return path
+
+
+def write_text_safely(path: Path | str, text: str, force: bool = False) -> Path:
+    """Write whole or not at all; an existing file is kept unless ``force``."""
+    path = check_output_path(path, force)
+    folder = path.parent if str(path.parent) else Path(".")
     try:
         handle, temporary = tempfile.mkstemp(prefix=".armrl-", suffix=".tmp", dir=folder)
     except OSError as error:
-        raise ArmatureRLError(f"{path}: cannot write in {folder} ({error.strerror})") from None
+        raise OutputError(f"{path}: cannot write in {folder} ({error.strerror})") from None
     try:
         with os.fdopen(handle, "w", encoding="utf-8") as stream:
             stream.write(text)

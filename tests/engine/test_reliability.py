@@ -254,7 +254,7 @@ def test_outputs_are_checked_before_any_work(tmp_path, capsys, no_learning):
     blocker.write_text("")
     for option in ("--json", "--out"):
         line = usage_line(*run_cli(capsys, "learn", "--figures", "circle", option, existing)[::2])
-        assert line == f"armature_rl: {existing} exists; use --force to overwrite it"
+        assert line.startswith(f"armature_rl: {existing} exists and is kept") and "--force" in line
         line = usage_line(*run_cli(capsys, "learn", "--figures", "circle", option, blocker / "x.json")[::2])
         assert "is a file, not a folder" in line
         line = usage_line(*run_cli(capsys, "learn", "--figures", "circle", option, tmp_path / "no" / "x.json")[::2])
