@@ -73,18 +73,17 @@ def replay(rig: Rig, start_pose: Sequence[float], actions: str,
     """Poses (N+1, J) in degrees, start first, and the hand (N+1, 3) at each."""
     moves = parse_actions(actions, action_map or default_action_map(rig))
     rig.state_of_pose(start_pose)  # refuses a start off the grid
-    index = np.array([round((a - j.minimum) / j.step) for a, j in zip(start_pose, rig.joints)], dtype=np.int64)
-    counts = np.array(rig.shape)
-    steps = np.zeros((len(moves) + 1, len(rig.joints)), dtype=np.int64)
-    steps[0] = index
-    # Vectorised where possible: a joint's path is a clamped running sum only
-    # if it never hits a limit, so walk the moves once (cheap: integers).
-    current = index.copy()
-    for k, (joint, direction) in enumerate(moves, start=1):
+    current = [int(round((a - j.minimum) / j.step)) for a, j in zip(start_pose, rig.joints)]
+    counts = rig.shape
+    # A plain loop over Python ints: a move at a limit depends on every move
+    # before it, and numpy scalar indexing would cost more than the loop.
+    indices = [tuple(current)]
+    for joint, direction in moves:
         moved = current[joint] + direction
         if 0 <= moved < counts[joint]:
             current[joint] = moved
-        steps[k] = current
+        indices.append(tuple(current))
+    steps = np.array(indices, dtype=np.int64)
     minimum = np.array([j.minimum for j in rig.joints])
     step = np.array([j.step for j in rig.joints])
     poses = minimum + steps * step

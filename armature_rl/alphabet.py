@@ -17,7 +17,7 @@ from typing import Callable, Iterable, Sequence
 import numpy as np
 
 from .errors import ArmatureRLError
-from .figures import Figure, polyline_figure
+from .figures import Figure
 from .learning import LearningParams, SegmentResult, learn_segment_steps
 from .world import GridWorld
 
@@ -235,7 +235,6 @@ def reach_task(world: GridWorld, start_pose: Sequence[float], goal: Sequence[flo
         raise ArmatureRLError(f"a goal is three numbers X,Y,Z, got {list(goal)!r}")
     start = world.rig.state_of_pose(start_pose)
     hand = world.hands[start]
-    figure = polyline_figure("reach", [hand[:2], [float(goal[0]), float(goal[1])]])
     points = ((float(hand[0]), float(hand[1]), float(hand[2])),
               (float(goal[0]), float(goal[1]), float(goal[2])))
     return Task(Figure("reach", points, {"name": "reach", "kind": "reach",

@@ -149,7 +149,7 @@ def emit_json(document: dict, target: str | None, force: bool) -> None:
         write_text_safely(target, dumps(document), force)
 
 
-def command_rigs(args) -> int:
+def command_rigs(args: argparse.Namespace) -> int:
     rigs = [load_rig(name) for name in rig_names()]
     if args.json:
         print(json.dumps([r.summary() | {"name": r.name, "states": r.state_count} for r in rigs], indent=1))
@@ -160,7 +160,7 @@ def command_rigs(args) -> int:
     return EXIT_OK
 
 
-def command_figures(args) -> int:
+def command_figures(args: argparse.Namespace) -> int:
     figures = [load_figure(name) for name in figure_names()]
     if args.json:
         print(json.dumps([{"name": f.name, "points": [list(p) for p in f.points],
@@ -172,7 +172,7 @@ def command_figures(args) -> int:
     return EXIT_OK
 
 
-def command_learn(args) -> int:
+def command_learn(args: argparse.Namespace) -> int:
     refuse_existing([args.json], args.force)
     refuse_existing([args.out], args.force, stdout=False)
     world, params = learning_setup(args)
@@ -197,7 +197,7 @@ def finish(records: Sequence[dict]) -> int:
     return EXIT_OK
 
 
-def command_reach(args) -> int:
+def command_reach(args: argparse.Namespace) -> int:
     refuse_existing([args.json], args.force)
     world, params = learning_setup(args)
     if len(args.goal) != 3:
@@ -211,7 +211,7 @@ def command_reach(args) -> int:
     return finish(records)
 
 
-def command_replay(args) -> int:
+def command_replay(args: argparse.Namespace) -> int:
     refuse_existing([args.json], args.force)
     rig = load_rig(args.rig, links=args.links, step=args.step)
     mapping = parse_action_map(args.action_map, rig) if args.action_map else None

@@ -310,6 +310,10 @@ def learn_segment_steps(world: GridWorld, start_state: int, goal: Sequence[float
         params = replace(params, tolerance=radius)
     optimum = shortest_path(world, start_state, distance_array, params.tolerance)
     optimal_steps = None if optimum is None else len(optimum[0])
+    # A pause after the setup (distances and the optimum over the whole
+    # grid), so a caller slicing time, such as the panel's timer, can return
+    # to the interface before the episodes begin.
+    yield
     if params.solver == "planner":
         if optimum is None:
             state = int(start_state)
@@ -339,7 +343,7 @@ def learn_segment_steps(world: GridWorld, start_state: int, goal: Sequence[float
     return best
 
 
-def drain(generator: Generator):
+def drain(generator: Generator) -> object:
     """Run a stepping generator to its end and return its value."""
     while True:
         try:

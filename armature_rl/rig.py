@@ -343,14 +343,14 @@ def rig_from_dict(data: dict) -> Rig:
     for k, item in enumerate(joints_data):
         if not isinstance(item, dict) or not isinstance(item.get("name"), str):
             raise ArmatureRLError(f"{where}: joint {k} needs a 'name'")
-        jwhere = f"{where} joint {item['name']!r}"
-        lo, hi = _number(item, "min", jwhere), _number(item, "max", jwhere)
-        step = _number(item, "step", jwhere, 10.0)
+        joint_where = f"{where} joint {item['name']!r}"
+        lo, hi = _number(item, "min", joint_where), _number(item, "max", joint_where)
+        step = _number(item, "step", joint_where, 10.0)
         if step <= 0 or hi < lo:
-            raise ArmatureRLError(f"{jwhere}: needs min <= max and a positive step")
-        _check_count((hi - lo) / step, f"{jwhere}: step {step:g}", item["name"])
+            raise ArmatureRLError(f"{joint_where}: needs min <= max and a positive step")
+        _check_count((hi - lo) / step, f"{joint_where}: step {step:g}", item["name"])
         if abs((hi - lo) / step - round((hi - lo) / step)) > 1e-9:
-            raise ArmatureRLError(f"{jwhere}: step {step:g} does not divide {lo:g}..{hi:g}")
+            raise ArmatureRLError(f"{joint_where}: step {step:g} does not divide {lo:g}..{hi:g}")
         joints.append(Joint(item["name"], lo, hi, step, str(item.get("bone") or item["name"]),
                             str(item.get("plus") or item["name"] + "+"),
                             str(item.get("minus") or item["name"] + "-")))
