@@ -20,11 +20,11 @@ CLASSES = (
 _register_classes, _unregister_classes = bpy.utils.register_classes_factory(CLASSES)
 
 
-def register():
+def register() -> None:
     _register_classes()
 
 
-def unregister():
+def unregister() -> None:
     # A training still running would call into unregistered classes: stop it first.
     train.cancel_all()
     _unregister_classes()

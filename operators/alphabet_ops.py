@@ -30,15 +30,28 @@ def poll_alphabet(cls, context) -> bool:
     return True
 
 
+def item_record(item) -> dict:
+    """One alphabet item's own record (under the item's current name), checked by the engine."""
+    try:
+        record = item.record()
+    except ValueError as error:
+        raise ArmatureRLError(f"figure {item.name!r}: its stored record is damaged ({error})") from None
+    return knowledge.validate_record(record, f"figure {item.name!r}")
+
+
 def scene_records(props) -> list:
-    """Every record of the scene's alphabet, checked by the engine."""
-    records = []
-    for item in props.alphabet:
-        try:
-            record = item.record()
-        except ValueError as error:
-            raise ArmatureRLError(f"figure {item.name!r}: its stored record is damaged ({error})") from None
-        records.append(knowledge.validate_record(record, f"figure {item.name!r}"))
+    """Every record of the scene's alphabet, checked by the engine, in list order.
+
+    Two items renamed to one name are refused: the figures' actions and
+    traces are found by name, and an alphabet file must not repeat one.
+    """
+    records, seen = [], {}
+    for index, item in enumerate(props.alphabet):
+        if item.name in seen:
+            raise ArmatureRLError(f"figures {seen[item.name] + 1} and {index + 1} of the alphabet are both "
+                                  f"named {item.name!r}: rename one (double-click its name)")
+        seen[item.name] = index
+        records.append(item_record(item))
     return records
 
 

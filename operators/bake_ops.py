@@ -1,9 +1,10 @@
 """Bake: turn learned action strings into keyframes (and chalk traces).
 
-One figure (the active item) becomes one action on the rig; the whole
+One figure (the active item) becomes the rig's active action; the whole
 alphabet becomes one action per figure, played one after the other with a
-gap.  The keyframing is `operators/scene.py`'s (`bake_action`,
-`bake_alphabet`, `build_traces`).
+gap on the "Armature RL" NLA track.  The baking itself is
+`operators/scene.py`'s `bake_figures`, the same function the command line's
+``bake`` and ``draw`` use.
 """
 
 from __future__ import annotations
@@ -13,15 +14,9 @@ import bpy
 from ..armature_rl.errors import ArmatureRLError
 from ..armature_rl.knowledge import check_record_fits
 from . import scene as scene_ops
-from .alphabet_ops import poll_alphabet, scene_records
+from .alphabet_ops import item_record, poll_alphabet, scene_records
 from .rig_ops import require_armature, user_errors
 from .train import session_of
-
-
-def figure_frames(records: list, start_frame: int, frames_per_action: int, gap_frames: int) -> list:
-    """(first, last) frame of each figure baked one after the other (scene.py's layout)."""
-    starts = scene_ops.alphabet_starts(records, start_frame, frames_per_action, gap_frames)
-    return [scene_ops.figure_frames(r, s, frames_per_action) for r, s in zip(records, starts)]
 
 
 class ARMRL_OT_bake(bpy.types.Operator):
@@ -53,34 +48,26 @@ class ARMRL_OT_bake(bpy.types.Operator):
         obj, rig = require_armature(context)
         if self.all_figures:
             items = list(props.alphabet)
+            records = scene_records(props)  # each item's own record, checked; names unique
         else:
             item = props.active_item()
             if item is None:
                 raise ArmatureRLError("no figure is selected in the alphabet list")
             items = [item]
-        records_by_name = {r["figure"]["name"]: r for r in scene_records(props)}
-        records = [records_by_name[item.name] for item in items]
-        for item, record in zip(items, records):
+            records = [item_record(item)]
+        for record in records:
             check_record_fits(record, rig)
-        start = int(props.start_frame)
-        fpa = int(props.frames_per_action)
-        gap = int(props.gap_frames)
-        interpolation = props.interpolation
-        if self.all_figures:
-            actions = scene_ops.bake_alphabet(obj, rig, records, start_frame=start, frames_per_action=fpa,
-                                              gap_frames=gap, interpolation=interpolation)
-        else:
-            actions = [scene_ops.bake_action(obj, rig, records[0], start_frame=start,
-                                             frames_per_action=fpa, interpolation=interpolation)]
-        frames = figure_frames(records, start, fpa, gap)
-        for item, (first, last) in zip(items, frames):
+        baked = scene_ops.bake_figures(
+            scene, obj, rig, records, start_frame=int(props.start_frame),
+            frames_per_action=int(props.frames_per_action), gap_frames=int(props.gap_frames),
+            interpolation=props.interpolation, traces=props.build_traces and rig.board_z is not None,
+            active_action=not self.all_figures)
+        for item, (first, last) in zip(items, baked.frames):
             item.frame_start, item.frame_end = first, last
-        if props.build_traces and rig.board_z is not None:
-            scene_ops.build_traces(scene, obj, rig, records, start_frame=start, frames_per_action=fpa,
-                                   gap_frames=gap)
-        scene.frame_set(frames[0][0])  # bake_* set the scene's frame range
-        self.report({'INFO'}, f"Baked {len(records)} figure(s) into {len(actions)} action(s), "
-                              f"frames {frames[0][0]}-{frames[-1][1]}")
+        first_frame, last_frame = baked.frames[0][0], baked.frames[-1][1]
+        scene.frame_set(first_frame)  # the bake set the scene's frame range
+        self.report({'INFO'}, f"Baked {len(records)} figure(s) into {len(baked.actions)} action(s), "
+                              f"frames {first_frame}-{last_frame}")
         return {'FINISHED'}
 
 

@@ -24,7 +24,7 @@ from ..armature_rl.errors import ArmatureRLError
 from ..armature_rl.knowledge import (alphabet_document, check_record_fits, dumps, load_alphabet,
                                      write_text_safely)
 from ..armature_rl.report import figure_curves, learning_curves_svg, markdown_table, plain_table
-from ..armature_rl.rig import load_rig
+from ..armature_rl.rig import Rig, load_rig
 from . import scene as scene_tools
 
 COMMAND = "armature_rl"
@@ -178,7 +178,7 @@ def load_records(source: str, names: str | None) -> list[dict]:
     return records
 
 
-def rig_of_records(records: list[dict], args):
+def rig_of_records(records: list[dict], args: argparse.Namespace) -> Rig:
     """The rig the records were learned on: their rig id, link lengths and grid step.
 
     --links and --step, when given, take the place of the records' (and a
@@ -190,12 +190,14 @@ def rig_of_records(records: list[dict], args):
     return load_rig(learned["id"], links=links, step=step)
 
 
-def check_records_fit(records: list[dict], rig) -> None:
+def check_records_fit(records: list[dict], rig: Rig) -> None:
     for record in records:
         check_record_fits(record, rig)
 
 
-def build_and_bake(scene, rig, records: list[dict], args, guides=True):
+def build_and_bake(scene: bpy.types.Scene, rig: Rig, records: list[dict], args: argparse.Namespace,
+                   guides: bool = True) -> bpy.types.Object:
+    """A new rig (and its board with the figures' guides) in ``scene``, the records baked onto it."""
     arm_obj = scene_tools.build_rig(scene, rig)
     if guides:
         board_guides = [(r["figure"]["name"], r["figure"]["vertices"]) for r in records]
@@ -204,20 +206,18 @@ def build_and_bake(scene, rig, records: list[dict], args, guides=True):
     return arm_obj
 
 
-def bake_onto(scene, arm_obj, rig, records: list[dict], args) -> None:
+def bake_onto(scene: bpy.types.Scene, arm_obj: bpy.types.Object, rig: Rig, records: list[dict],
+              args: argparse.Namespace) -> None:
+    """The records baked one after another from frame 1, with their chalk traces (the panel's bake)."""
     say(f"baking {len(records)} figure(s) onto {arm_obj.name!r}, {args.frames_per_action} frames per action")
-    scene_tools.bake_alphabet(arm_obj, rig, records, start_frame=1, frames_per_action=args.frames_per_action,
-                              gap_frames=args.gap_frames, interpolation=args.interpolation)
-    starts = scene_tools.alphabet_starts(records, 1, args.frames_per_action, args.gap_frames)
-    for record, start in zip(records, starts):
-        first, last = scene_tools.figure_frames(record, start, args.frames_per_action)
+    baked = scene_tools.bake_figures(scene, arm_obj, rig, records, start_frame=1,
+                                     frames_per_action=args.frames_per_action, gap_frames=args.gap_frames,
+                                     interpolation=args.interpolation, traces=True)
+    for record, (first, last) in zip(records, baked.frames):
         say(f"  {record['figure']['name']}: {len(record['actions'])} actions, frames {first}-{last}")
-    stale = scene_tools.remove_traces(arm_obj, keep=[r["figure"]["name"] for r in records])
-    if stale:
-        say(f"removed the traces of figures no longer baked: {', '.join(stale)}")
-    say("drawing the chalk traces")
-    scene_tools.build_traces(scene, arm_obj, rig, records, start_frame=1,
-                             frames_per_action=args.frames_per_action, gap_frames=args.gap_frames)
+    if baked.removed_traces:
+        say(f"removed the traces of figures no longer baked: {', '.join(baked.removed_traces)}")
+    say(f"drew {len(baked.traces)} chalk trace(s)")
 
 
 def _write(kind: str, written: dict, failed: list, write) -> None:
@@ -304,39 +304,22 @@ def command_draw(args) -> int:
     return engine_cli.EXIT_FAILED if failed else status
 
 
-def find_rig_object(name: str | None):
-    rigs = [o for o in bpy.data.objects if o.type == 'ARMATURE' and "armrl_rig" in o]
-    if name:
-        rigs = [o for o in rigs if o.name == name]
-        if not rigs:
-            raise engine_cli.UsageError(f"no Armature RL rig named {name!r} in the file")
-    if not rigs:
-        raise ArmatureRLError("the file holds no Armature RL rig (an armature made by armrl.create_rig)")
-    if len(rigs) > 1:
-        raise engine_cli.UsageError(
-            f"the file holds several rigs ({', '.join(o.name for o in rigs)}); choose one with --rig-object"
-        )
-    return rigs[0]
-
-
 def command_bake(args) -> int:
     check_numbers(args)
     check_outputs(args, {"out": SCENE_OUTPUTS["out"]})
     records = load_records(args.source, args.figures)
     open_blend(args.blend)
-    arm_obj = find_rig_object(args.rig_object)
+    try:
+        arm_obj = scene_tools.find_rig_object(None, args.rig_object, hint="choose one with --rig-object")
+    except ArmatureRLError as error:
+        raise ArmatureRLError(f"{args.blend}: {error}") from None
     rig = scene_tools.rig_of_object(arm_obj)
     check_records_fit(records, rig)
-    scene = _scene_of_rig(arm_obj)
+    scene = scene_tools.scene_of(arm_obj)
     bake_onto(scene, arm_obj, rig, records, args)
     path = scene_tools.save_blend_copy(args.out, force=args.force)
     say(f"wrote blend: {path}")
     return engine_cli.finish(records)
-
-
-def _scene_of_rig(arm_obj):
-    scenes = list(arm_obj.users_scene)
-    return bpy.context.scene if bpy.context.scene in scenes or not scenes else scenes[0]
 
 
 def command_render(args) -> int:
@@ -344,13 +327,14 @@ def command_render(args) -> int:
     check_outputs(args, {"out": SCENE_OUTPUTS["render"]})
     open_blend(args.blend)
     scene = bpy.context.scene
-    rigs = [o for o in scene.objects if o.type == 'ARMATURE' and "armrl_rig" in o]
-    if not rigs:
-        raise ArmatureRLError(f"{args.blend}: its scene {scene.name!r} holds no Armature RL rig")
+    try:
+        arm_obj = scene_tools.find_rig_object(scene, several="first")
+    except ArmatureRLError as error:
+        raise ArmatureRLError(f"{args.blend}: {error}") from None
     frame = args.frame if args.frame is not None else scene.frame_end
     say(f"rendering {args.out} at frame {frame} ({args.engine}, {args.width}x{args.height})")
     path = scene_tools.render_still(scene, args.out, args.width, args.height, frame=frame, engine=args.engine,
-                                    samples=args.samples, arm_obj=rigs[0], force=args.force)
+                                    samples=args.samples, arm_obj=arm_obj, force=args.force)
     say(f"wrote render: {path}")
     return engine_cli.EXIT_OK
 

@@ -26,6 +26,7 @@ from ..armature_rl import figures as engine_figures
 from ..armature_rl import rig as engine_rig
 from ..armature_rl.errors import ArmatureRLError
 from ..armature_rl.learning import LearningParams, load_params
+from .scene import is_rig_object
 
 # The extension's own module name (``bl_ext.<repo>.armature_rl`` once
 # installed): preferences and the user folder are keyed by it.
@@ -62,7 +63,7 @@ def preset_folders() -> list[str]:
     return [folder] if folder else []
 
 
-def addon_preferences(context=None):
+def addon_preferences(context: bpy.types.Context | None = None) -> bpy.types.AddonPreferences | None:
     """This add-on's preferences, or None when it is registered without being enabled."""
     context = context or bpy.context
     addon = context.preferences.addons.get(ADDON_PACKAGE)
@@ -91,7 +92,7 @@ def _preset_names(loader, first: tuple) -> list[str]:
     return ordered + [n for n in names if n not in ordered]
 
 
-def rig_items(self, context):
+def rig_items(self, context) -> list[tuple[str, str, str, int]]:
     global _rig_items_cache
     names = _preset_names(engine_rig.rig_names, DEFAULT_RIGS)
     _rig_items_cache = [(n, n, f"Rig preset {n!r} (presets/rigs/{n}.json)", _enum_number(n))
@@ -99,7 +100,7 @@ def rig_items(self, context):
     return _rig_items_cache
 
 
-def figure_items(self, context):
+def figure_items(self, context) -> list[tuple[str, str, str, int]]:
     global _figure_items_cache
     names = _preset_names(engine_figures.figure_names, engine_figures.THESIS_FIGURES)
     _figure_items_cache = [(n, n, f"Figure preset {n!r} (presets/figures/{n}.json)", _enum_number(n))
@@ -108,7 +109,7 @@ def figure_items(self, context):
 
 
 def _poll_rig_object(self, obj) -> bool:
-    return obj.type == 'ARMATURE' and "armrl_rig" in obj
+    return is_rig_object(obj)
 
 
 def _poll_empty(self, obj) -> bool:
@@ -169,8 +170,19 @@ class ARMRL_PG_figure(bpy.types.PropertyGroup):
     )
 
     def record(self) -> dict:
-        """The engine record (a fresh dict every call)."""
-        return json.loads(self.record_json)
+        """The engine record (a fresh dict every call), under the item's current name.
+
+        The list lets the user rename an item (double-click); the stored JSON
+        keeps the name it was learned under, so the name is put in here:
+        bake, preview and export always see the figure as it is named now.
+        """
+        record = json.loads(self.record_json)
+        figure = record.get("figure") if isinstance(record, dict) else None
+        if isinstance(figure, dict) and figure.get("name") != self.name:
+            figure["name"] = self.name
+            if isinstance(figure.get("definition"), dict) and "name" in figure["definition"]:
+                figure["definition"]["name"] = self.name
+        return record
 
 
 TASKS = (
@@ -355,7 +367,7 @@ class ARMRL_PG_scene(bpy.types.PropertyGroup):
         default=0, min=0,
     )
 
-    def active_item(self):
+    def active_item(self) -> ARMRL_PG_figure | None:
         if 0 <= self.alphabet_index < len(self.alphabet):
             return self.alphabet[self.alphabet_index]
         return None
@@ -417,13 +429,13 @@ CLASSES = (
 _register_classes, _unregister_classes = bpy.utils.register_classes_factory(CLASSES)
 
 
-def register():
+def register() -> None:
     _register_classes()
     bpy.types.Scene.armrl = PointerProperty(type=ARMRL_PG_scene, name="Armature RL",
                                             description="Armature RL settings and alphabet")
 
 
-def unregister():
+def unregister() -> None:
     if hasattr(bpy.types.Scene, "armrl"):
         del bpy.types.Scene.armrl
     _unregister_classes()

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import functools
 import math
+from typing import Callable
 
 import bpy
 
@@ -21,7 +22,7 @@ from .properties import addon_preferences, preset_folders
 
 
 # -- shared helpers ---------------------------------------------------------------
-def user_errors(method):
+def user_errors(method: Callable) -> Callable:
     """Wrap `execute(self, context)`: an ArmatureRLError is reported, the operator cancelled.
 
     Blender checks the argument count of operator methods, hence one wrapper
@@ -39,7 +40,7 @@ def user_errors(method):
     return execute
 
 
-def user_errors_invoke(method):
+def user_errors_invoke(method: Callable) -> Callable:
     """Wrap `invoke(self, context, event)` like `user_errors`."""
 
     @functools.wraps(method)
@@ -74,7 +75,7 @@ def require_armature(context) -> tuple[bpy.types.Object, Rig]:
             f"the rig {obj.name!r} is no longer in scene {scene.name!r} (was it deleted?): "
             f"press Create Rig, or pick a rig in the Rig panel"
         )
-    if obj.type != 'ARMATURE' or "armrl_rig" not in obj:
+    if not scene_ops.is_rig_object(obj):
         raise ArmatureRLError(f"{obj.name!r} is not an Armature RL rig (it has no 'armrl_rig' property)")
     return obj, scene_ops.rig_of_object(obj)
 
@@ -208,15 +209,17 @@ class ARMRL_OT_preview(bpy.types.Operator):
     def execute(self, context):
         scene = context.scene
         obj, rig = require_armature(context)
+        from .alphabet_ops import item_record  # alphabet_ops imports this module
+
         item = scene.armrl.active_item()
-        record = item.record()
+        record = item_record(item)
         check_record_fits(record, rig)
         animated = obj.animation_data is not None and (
             obj.animation_data.action is not None or len(obj.animation_data.nla_tracks) > 0)
         if item.frame_end > 0 and animated:
             scene.frame_set(item.frame_end if self.at == 'END' else item.frame_start)
         else:
-            poses = record.get("poses") or [record["start_pose"]]
+            poses = scene_ops.replay_record(rig, record)  # never the record's own "poses"
             scene_ops.set_pose(obj, rig, poses[-1] if self.at == 'END' else poses[0])
             context.view_layer.update()
         return {'FINISHED'}

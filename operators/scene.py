@@ -20,6 +20,7 @@ import math
 import os
 import sys
 import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable, Sequence
 
@@ -28,7 +29,9 @@ import bmesh
 import numpy as np
 from mathutils import Matrix
 
+from ..armature_rl.actions import replay
 from ..armature_rl.errors import ArmatureRLError
+from ..armature_rl.knowledge import check_output_path
 from ..armature_rl.rig import Rig, rig_from_dict
 
 # Thesis frame -> armature-local axes (x, -z, y): the thesis's y is up.
@@ -38,8 +41,9 @@ LAYERED_ACTIONS = bpy.app.version >= (4, 4)
 TRACK_NAME = "Armature RL"
 TRACES_COLLECTION = "Armature RL traces"
 INTERPOLATIONS = ("CONSTANT", "LINEAR", "BEZIER")
+MAX_FRAME = 1048574  # Blender's last frame (Scene.frame_end's hard maximum)
 
-# Sizes in thesis units (the thesis's arm has links of 84 and 54).
+# Sizes in thesis units, chosen for arms of about the presets' size (links of 85 and 55).
 CHALK_WIDTH = 1.2
 BOARD_SIZE = (360.0, 300.0)
 BOARD_MARGIN = 20.0
@@ -84,15 +88,45 @@ def _view_layer(scene):
     return scene.view_layers[0]
 
 
-def _scene_of(obj):
+def scene_of(obj) -> bpy.types.Scene:
+    """The scene ``obj`` is in: the context's scene when it is one of them (or none is)."""
     scenes = list(obj.users_scene)
     if bpy.context.scene in scenes or not scenes:
         return bpy.context.scene
     return scenes[0]
 
 
+def is_rig_object(obj) -> bool:
+    """An Armature RL rig: an armature carrying the engine rig as ``armrl_rig``."""
+    return obj is not None and obj.type == 'ARMATURE' and "armrl_rig" in obj
+
+
+def find_rig_object(scene=None, name: str | None = None, several: str = "error",
+                    hint: str = "") -> bpy.types.Object:
+    """THE lookup of a rig object, for every caller (batch bake and render, render_still).
+
+    Searches ``scene``'s objects, or the whole file when ``scene`` is None;
+    ``name`` picks one by object name.  Without a name there must be one
+    rig, unless ``several`` is "first" (then the first is taken).  ``hint``
+    ends the message asking to choose (e.g. "choose one with --rig-object").
+    """
+    where = f"scene {scene.name!r}" if scene is not None else "the file"
+    rigs = [o for o in (scene.objects if scene is not None else bpy.data.objects) if is_rig_object(o)]
+    if name:
+        rigs = [o for o in rigs if o.name == name]
+        if not rigs:
+            raise ArmatureRLError(f"{where} has no Armature RL rig named {name!r}")
+    if not rigs:
+        raise ArmatureRLError(f"{where} holds no Armature RL rig (an armature made by Create Rig or the "
+                              f"draw command): build one first")
+    if len(rigs) > 1 and several != "first":
+        raise ArmatureRLError(f"{where} holds several rigs ({', '.join(o.name for o in rigs)})"
+                              + (f"; {hint}" if hint else ""))
+    return rigs[0]
+
+
 def _update(obj) -> None:
-    _view_layer(_scene_of(obj)).update()
+    _view_layer(scene_of(obj)).update()
 
 
 def _remove_object(obj) -> None:
@@ -100,9 +134,9 @@ def _remove_object(obj) -> None:
     data = obj.data
     actions = []
     for block in (obj, data):
-        ad = getattr(block, "animation_data", None) if block is not None else None
-        if ad is not None and ad.action is not None and _made(ad.action):
-            actions.append(ad.action)
+        animation = getattr(block, "animation_data", None) if block is not None else None
+        if animation is not None and animation.action is not None and _made(animation.action):
+            actions.append(animation.action)
     bpy.data.objects.remove(obj, do_unlink=True)
     if data is not None and data.users == 0:
         for kind, collection in ((bpy.types.Mesh, bpy.data.meshes), (bpy.types.Curve, bpy.data.curves),
@@ -165,18 +199,8 @@ def _material(key: str, color, roughness: float = 0.6, emission: float = 0.0, al
 
 
 def _check_output(path, force: bool, suffixes: Sequence[str]) -> Path:
-    """A path we may write: its folder exists, it is not a folder, and it is new unless ``force``."""
-    path = Path(os.fspath(path)).expanduser()
-    if path.suffix.lower() not in suffixes:
-        raise ArmatureRLError(f"{path}: the file name must end with {' or '.join(suffixes)}")
-    if path.is_dir():
-        raise ArmatureRLError(f"{path} is a folder, not a file")
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise ArmatureRLError(f"{path}: folder {folder} does not exist")
-    if path.exists() and not force:
-        raise ArmatureRLError(f"{path} exists; choose another name or allow overwriting")
-    return path.resolve()
+    """A path we may write, by the engine's one check (`knowledge.check_output_path`), made absolute."""
+    return check_output_path(path, force=force, suffixes=tuple(suffixes)).resolve()
 
 
 def check_output(path, force: bool = False, suffixes: Sequence[str] = (".blend",)) -> Path:
@@ -211,7 +235,8 @@ def _ensure_object_mode() -> None:
         bpy.ops.object.mode_set(mode='OBJECT')
 
 
-def _find_rig_object(name: str):
+def _rig_to_rebuild(name: str):
+    """Our rig made earlier under ``name`` (by `build_rig`, to reuse), or None; never a user's object."""
     obj = bpy.data.objects.get(name)
     if obj is not None and obj.type == 'ARMATURE' and _made(obj, "rig"):
         return obj
@@ -230,7 +255,7 @@ def build_rig(scene, rig: Rig, name: str = "ArmatureRL") -> bpy.types.Object:
     a user's object of that name is never touched.
     """
     _ensure_object_mode()
-    obj = _find_rig_object(name)
+    obj = _rig_to_rebuild(name)
     armature = bpy.data.armatures.new(name)
     _mark(armature, "rig")
     armature.display_type = 'OCTAHEDRAL'
@@ -297,12 +322,12 @@ def build_rig(scene, rig: Rig, name: str = "ArmatureRL") -> bpy.types.Object:
 
 def _mesh_object(name: str, build, material, arm_obj, bone: str, basis: Matrix, collection):
     mesh = bpy.data.meshes.new(name)
-    bm = bmesh.new()
+    geometry = bmesh.new()
     try:
-        build(bm)
-        bm.to_mesh(mesh)
+        build(geometry)
+        geometry.to_mesh(mesh)
     finally:
-        bm.free()
+        geometry.free()
     for polygon in mesh.polygons:
         polygon.use_smooth = True
     mesh.materials.append(material)
@@ -328,20 +353,20 @@ def _build_body(scene, arm_obj, rig: Rig, rest) -> None:
     along_y = Matrix.Rotation(-math.pi / 2, 4, 'X')  # a cone's Z onto the bone's Y
     first_bone, _, first_length = rest[0]
     _mesh_object(f"{arm_obj.name} shoulder",
-                 lambda bm: bmesh.ops.create_uvsphere(bm, u_segments=16, v_segments=8, radius=9 * unit),
+                 lambda geometry: bmesh.ops.create_uvsphere(geometry, u_segments=16, v_segments=8, radius=9 * unit),
                  skin, arm_obj, first_bone, Matrix.Translation((0, -first_length, 0)), scene.collection)
     radii = [(7.0, 5.0), (5.0, 3.5)]
     links = [(bone, length) for (bone, _, length), link in zip(rest, rig.dh) if link.a > 1e-9]
     for i, (bone, length) in enumerate(links):
         r1, r2 = radii[min(i, len(radii) - 1)]
         _mesh_object(f"{arm_obj.name} {bone}",
-                     lambda bm, r1=r1, r2=r2, length=length: bmesh.ops.create_cone(
-                         bm, cap_ends=True, segments=16, radius1=r1 * unit, radius2=r2 * unit, depth=length),
+                     lambda geometry, r1=r1, r2=r2, length=length: bmesh.ops.create_cone(
+                         geometry, cap_ends=True, segments=16, radius1=r1 * unit, radius2=r2 * unit, depth=length),
                      skin, arm_obj, bone, Matrix.Translation((0, -length / 2, 0)) @ along_y, scene.collection)
     last_bone = rest[-1][0]
     chalk_length = 8 * unit
     _mesh_object(f"{arm_obj.name} chalk",
-                 lambda bm: bmesh.ops.create_cone(bm, cap_ends=True, segments=12, radius1=1.6 * unit,
+                 lambda geometry: bmesh.ops.create_cone(geometry, cap_ends=True, segments=12, radius1=1.6 * unit,
                                                   radius2=0.7 * unit, depth=chalk_length),
                  chalk, arm_obj, last_bone, Matrix.Translation((0, -chalk_length / 2, 0)) @ along_y,
                  scene.collection)
@@ -521,10 +546,10 @@ def _fill(curve, frames: np.ndarray, values: np.ndarray, interpolation: int) -> 
 
 
 def _assign(block, action, slot) -> None:
-    ad = block.animation_data_create()
-    ad.action = action
+    animation = block.animation_data_create()
+    animation.action = action
     if slot is not None:
-        ad.action_slot = slot
+        animation.action_slot = slot
 
 
 def _figure_name(record: dict) -> str:
@@ -535,21 +560,38 @@ def _figure_name(record: dict) -> str:
     return str(name)
 
 
-def _record_poses(record: dict, rig: Rig) -> np.ndarray:
+def _action_string(record: dict) -> str:
+    actions = record.get("actions") if isinstance(record, dict) else None
+    if not isinstance(actions, str):
+        raise ArmatureRLError(f"figure {_figure_name(record)!r}: a record needs its action string 'actions'")
+    return actions
+
+
+def replay_record(rig: Rig, record: dict) -> np.ndarray:
+    """The poses (N+1, J) in degrees of a record, replayed by the engine from its
+    ``start_pose`` and ``actions``.  A record's own ``poses`` are never read:
+    a file may lack them or hold ones that contradict its string."""
+    name = _figure_name(record)
+    actions = _action_string(record)
     try:
-        poses = np.asarray(record["poses"], dtype=float)
+        start_pose = [float(angle) for angle in record["start_pose"]]
     except (KeyError, TypeError, ValueError):
-        raise ArmatureRLError(f"record {record.get('figure', {}).get('name')!r} needs a list 'poses'") from None
-    if poses.ndim != 2 or poses.shape[1] != len(rig.joints) or len(poses) == 0:
-        raise ArmatureRLError(
-            f"figure {_figure_name(record)!r}: poses must be rows of {len(rig.joints)} angles for {rig.id}")
+        raise ArmatureRLError(f"figure {name!r}: a record needs 'start_pose', a list of angles") from None
+    try:
+        poses, _hand = replay(rig, start_pose, actions)
+    except ArmatureRLError as error:
+        raise ArmatureRLError(f"figure {name!r}: {error}") from None
     return poses
 
 
 def figure_frames(record: dict, start_frame: int, frames_per_action: int) -> tuple[int, int]:
-    """First and last frame of a figure baked at ``start_frame``."""
-    actions = len(record["poses"]) - 1
-    return int(start_frame), int(start_frame) + actions * int(frames_per_action)
+    """First and last frame of a figure baked at ``start_frame``.
+
+    A figure lasts at least one frame, even with no action: Blender gives
+    every NLA strip at least one frame, and the next figure must start after it.
+    """
+    duration = max(len(_action_string(record)) * int(frames_per_action), 1)
+    return int(start_frame), int(start_frame) + duration
 
 
 def alphabet_starts(records: Sequence[dict], start_frame: int = 1, frames_per_action: int = 6,
@@ -562,47 +604,157 @@ def alphabet_starts(records: Sequence[dict], start_frame: int = 1, frames_per_ac
     return starts
 
 
-def _remove_our_actions(figure: str, owner_name: str, role: str) -> None:
-    for action in list(bpy.data.actions):
-        if (_made(action, role) and action.get("armrl_figure") == figure
-                and action.get("armrl_object") == owner_name):
-            bpy.data.actions.remove(action)
+@dataclass(frozen=True)
+class LaidFigure:
+    """One figure placed on the timeline: its record, its replayed poses, its first and last frame."""
+
+    name: str
+    record: dict
+    poses: np.ndarray
+    first: int
+    last: int
 
 
-def _make_action(arm_obj, rig: Rig, record: dict, start_frame: int, frames_per_action: int,
-                 interpolation: str):
-    """A new action with one key per pose on each joint's Z rotation: (action, slot)."""
+def lay_out(rig: Rig, records: Sequence[dict], start_frame: int = 1, frames_per_action: int = 6,
+            gap_frames: int = 12) -> list[LaidFigure]:
+    """Check every record and place it on the timeline, touching nothing in the scene.
+
+    Every bake goes through this first, so a bad record (no action string, a
+    start pose off the grid, two figures of one name) is refused before
+    anything is removed or changed.
+    """
     if int(frames_per_action) < 1:
         raise ArmatureRLError(f"frames per action must be at least 1, got {frames_per_action}")
-    ipo = _interpolation_value(interpolation)
-    poses = _record_poses(record, rig)
-    figure = _figure_name(record)
-    _remove_our_actions(figure, arm_obj.name, "action")
-    _drop_empty_strips(arm_obj)
-    action = bpy.data.actions.new(f"ArmRL {figure}")  # a user's action of that name makes ours .001
-    _mark(action, "action", armrl_figure=figure, armrl_object=arm_obj.name,
-          armrl_actions=str(record.get("actions", "")), armrl_start_frame=int(start_frame),
+    if int(gap_frames) < 0:
+        raise ArmatureRLError(f"gap frames must be 0 or more, got {gap_frames}")
+    if int(start_frame) < 0:
+        raise ArmatureRLError(f"the start frame must be 0 or more, got {start_frame}")
+    records = list(records)
+    if not records:
+        raise ArmatureRLError("no figures to bake")
+    laid, seen = [], {}
+    for index, (record, start) in enumerate(zip(records, alphabet_starts(records, start_frame, frames_per_action,
+                                                                         gap_frames))):
+        name = _figure_name(record)
+        if name in seen:
+            raise ArmatureRLError(f"figures {seen[name] + 1} and {index + 1} are both named {name!r}: "
+                                  f"rename one (a figure's action and trace are found by its name)")
+        seen[name] = index
+        first, last = figure_frames(record, start, frames_per_action)
+        if last > MAX_FRAME:
+            raise ArmatureRLError(f"figure {name!r} would end at frame {last}, past Blender's last frame "
+                                  f"{MAX_FRAME}: use fewer frames per action or bake fewer figures")
+        laid.append(LaidFigure(name, record, replay_record(rig, record), first, last))
+    return laid
+
+
+def _action_name(figure: str) -> str:
+    return f"ArmRL {figure}"
+
+
+def _make_action(arm_obj, rig: Rig, figure: LaidFigure, frames_per_action: int, interpolation: str):
+    """A new action with one key per pose on each joint's Z rotation: (action, slot).
+
+    Nothing else changes: the figure's earlier action stays until
+    `_retire_old_actions` (so a failure later leaves the scene as it was).
+    """
+    interpolation_value = _interpolation_value(interpolation)
+    record = figure.record
+    action = bpy.data.actions.new(_action_name(figure.name))  # named properly by _retire_old_actions
+    _mark(action, "action", armrl_figure=figure.name, armrl_object=arm_obj.name,
+          armrl_actions=_action_string(record), armrl_start_frame=int(figure.first),
           armrl_frames_per_action=int(frames_per_action), armrl_seed=int(record.get("seed", 0) or 0),
           armrl_params=json.dumps(record.get("params", {})), armrl_interpolation=interpolation)
     action.use_fake_user = True
     channels = [(f'pose.bones["{bpy.utils.escape_identifier(j.bone)}"].rotation_euler', 2, j.bone)
                 for j in rig.joints]
     slot, curves = _new_channels(action, arm_obj, 'OBJECT', channels)
-    frames = int(start_frame) + int(frames_per_action) * np.arange(len(poses), dtype=float)
+    frames = int(figure.first) + int(frames_per_action) * np.arange(len(figure.poses), dtype=float)
     for k, curve in enumerate(curves):
-        _fill(curve, frames, np.radians(poses[:, k]), ipo)
+        _fill(curve, frames, np.radians(figure.poses[:, k]), interpolation_value)
     return action, slot
 
 
+def _retire_old_actions(arm_obj, new_actions: Sequence) -> None:
+    """Remove the actions we made earlier for these figures on this armature; name the new ones."""
+    for action in new_actions:
+        figure = action["armrl_figure"]
+        for old in list(bpy.data.actions):
+            if (old not in new_actions and _made(old, "action") and old.get("armrl_figure") == figure
+                    and old.get("armrl_object") == arm_obj.name):
+                bpy.data.actions.remove(old)
+        action.name = _action_name(figure)  # a user's action of that name makes ours .001
+    _drop_empty_strips(arm_obj)
+
+
 def _drop_empty_strips(arm_obj) -> None:
-    ad = arm_obj.animation_data
-    if ad is None:
+    animation = arm_obj.animation_data
+    if animation is None:
         return
-    for track in ad.nla_tracks:
+    for track in animation.nla_tracks:
         if track.name == TRACK_NAME:
             for strip in list(track.strips):
                 if strip.action is None:
                     track.strips.remove(strip)
+
+
+def _set_frame_range(arm_obj, laid: Sequence[LaidFigure]) -> None:
+    scene = scene_of(arm_obj)
+    first, last = laid[0].first, laid[-1].last
+    scene.frame_start, scene.frame_end = first, max(last, first + 1)
+
+
+def _bake_active(arm_obj, rig: Rig, figure: LaidFigure, frames_per_action: int,
+                 interpolation: str) -> bpy.types.Action:
+    action, slot = _make_action(arm_obj, rig, figure, frames_per_action, interpolation)
+    _assign(arm_obj, action, slot)
+    _retire_old_actions(arm_obj, [action])
+    _set_frame_range(arm_obj, [figure])
+    return action
+
+
+def _one_line(error: BaseException) -> str:
+    return "; ".join(line.strip() for line in str(error).splitlines() if line.strip()) or type(error).__name__
+
+
+def _bake_track(arm_obj, rig: Rig, laid: Sequence[LaidFigure], frames_per_action: int,
+                interpolation: str) -> list:
+    """The figures as strips of ONE new NLA track; the old track and actions go only once it is made."""
+    had_animation = arm_obj.animation_data is not None
+    animation = arm_obj.animation_data_create()
+    made, track = [], None
+    try:
+        for figure in laid:
+            made.append(_make_action(arm_obj, rig, figure, frames_per_action, interpolation))
+        track = animation.nla_tracks.new()
+        track.name = TRACK_NAME  # "Armature RL.001" while the old track is there
+        for i, ((action, slot), figure) in enumerate(zip(made, laid)):
+            strip = track.strips.new(action.name, int(figure.first), action)
+            if slot is not None and hasattr(strip, "action_slot"):
+                strip.action_slot = slot
+            strip.blend_type = 'REPLACE'
+            # The first strip holds its start pose before it; later ones hold
+            # their last pose through the gap (HOLD is only legal on the first).
+            strip.extrapolation = 'HOLD' if i == 0 else 'HOLD_FORWARD'
+    except RuntimeError as error:  # Blender refused a strip: put everything back as it was
+        if track is not None:
+            animation.nla_tracks.remove(track)
+        for action, _slot in made:
+            bpy.data.actions.remove(action)
+        if not had_animation:
+            arm_obj.animation_data_clear()
+        raise ArmatureRLError(f"Blender refused the figures' NLA strips ({_one_line(error)}); "
+                              f"nothing was changed") from None
+    for old in [t for t in animation.nla_tracks if t.name == TRACK_NAME and t != track]:
+        animation.nla_tracks.remove(old)
+    actions = [action for action, _slot in made]
+    _retire_old_actions(arm_obj, actions)
+    track.name = TRACK_NAME
+    for strip, action in zip(track.strips, actions):
+        strip.name = action.name
+    animation.action = None  # an active action would play over the strips
+    _set_frame_range(arm_obj, laid)
+    return actions
 
 
 def bake_action(arm_obj, rig: Rig, record: dict, start_frame: int = 1, frames_per_action: int = 6,
@@ -610,15 +762,13 @@ def bake_action(arm_obj, rig: Rig, record: dict, start_frame: int = 1, frames_pe
     """Bake one learned figure as the armature's active action and return it.
 
     The start pose is keyed at ``start_frame`` and each action's pose
-    ``frames_per_action`` later; baking the figure again replaces only the
-    action we made for it on this armature.
+    ``frames_per_action`` later (the poses replayed from the record's
+    action string); baking the figure again replaces only the action we
+    made for it on this armature.
     """
-    action, slot = _make_action(arm_obj, rig, record, start_frame, frames_per_action, interpolation)
-    _assign(arm_obj, action, slot)
-    scene = _scene_of(arm_obj)
-    first, last = figure_frames(record, start_frame, frames_per_action)
-    scene.frame_start, scene.frame_end = first, max(last, first + 1)
-    return action
+    _interpolation_value(interpolation)
+    (figure,) = lay_out(rig, [record], start_frame, frames_per_action, 0)
+    return _bake_active(arm_obj, rig, figure, frames_per_action, interpolation)
 
 
 def bake_alphabet(arm_obj, rig: Rig, records: Sequence[dict], start_frame: int = 1,
@@ -628,36 +778,53 @@ def bake_alphabet(arm_obj, rig: Rig, records: Sequence[dict], start_frame: int =
 
     Each action is keyed at its own place on the timeline so strips map time
     one to one.  One track, not a track per figure: strips default to HOLD,
-    and an upper track's strip would then cover every other frame.
+    and an upper track's strip would then cover every other frame.  Every
+    record is checked and laid out first; the old track goes only when the
+    new one is whole.
     """
-    if int(gap_frames) < 0:
-        raise ArmatureRLError(f"gap frames must be 0 or more, got {gap_frames}")
-    records = list(records)
-    if not records:
-        raise ArmatureRLError("no figures to bake")
-    ad = arm_obj.animation_data_create()
-    for track in list(ad.nla_tracks):
-        if track.name == TRACK_NAME:
-            ad.nla_tracks.remove(track)
-    starts = alphabet_starts(records, start_frame, frames_per_action, gap_frames)
-    made = [_make_action(arm_obj, rig, r, s, frames_per_action, interpolation) for r, s in zip(records, starts)]
-    ad.action = None  # an active action would play over the strips
-    track = ad.nla_tracks.new()
-    track.name = TRACK_NAME
-    actions = []
-    for i, ((action, slot), start) in enumerate(zip(made, starts)):
-        strip = track.strips.new(action.name, int(start), action)
-        if slot is not None and hasattr(strip, "action_slot"):
-            strip.action_slot = slot
-        strip.blend_type = 'REPLACE'
-        # The first strip holds its start pose before it; later ones hold
-        # their last pose through the gap (HOLD is only legal on the first).
-        strip.extrapolation = 'HOLD' if i == 0 else 'HOLD_FORWARD'
-        actions.append(action)
-    scene = _scene_of(arm_obj)
-    last = figure_frames(records[-1], starts[-1], frames_per_action)[1]
-    scene.frame_start, scene.frame_end = int(start_frame), max(last, int(start_frame) + 1)
-    return actions
+    _interpolation_value(interpolation)
+    laid = lay_out(rig, records, start_frame, frames_per_action, gap_frames)
+    return _bake_track(arm_obj, rig, laid, frames_per_action, interpolation)
+
+
+@dataclass
+class Baked:
+    """What `bake_figures` made: the actions, each figure's (first, last) frame, the traces."""
+
+    actions: list
+    frames: list
+    traces: list
+    removed_traces: list
+
+
+def bake_figures(scene, arm_obj, rig: Rig, records: Sequence[dict], start_frame: int = 1,
+                 frames_per_action: int = 6, gap_frames: int = 12, interpolation: str = 'LINEAR',
+                 traces: bool = True, active_action: bool = False) -> Baked:
+    """THE bake, for the panel and the command line alike: keys, then chalk traces.
+
+    The figures go one after another on the "Armature RL" track, or, with
+    ``active_action``, the only figure becomes the rig's active action.
+    Every record is checked and laid out before the scene changes.  Traces
+    of figures not baked now would grow while the arm draws something else,
+    so they are removed; with ``traces`` False every trace of this rig goes
+    (they would no longer match the new timing), otherwise each baked figure
+    gets its trace anew.
+    """
+    _interpolation_value(interpolation)
+    laid = lay_out(rig, records, start_frame, frames_per_action, gap_frames)
+    if active_action:
+        if len(laid) != 1:
+            raise ArmatureRLError(f"an active action holds one figure, got {len(laid)}")
+        actions = [_bake_active(arm_obj, rig, laid[0], frames_per_action, interpolation)]
+    else:
+        actions = _bake_track(arm_obj, rig, laid, frames_per_action, interpolation)
+    names = [figure.name for figure in laid]
+    removed = remove_traces(arm_obj, keep=names if traces else ())
+    made = []
+    if traces:
+        collection = _traces_collection(scene)
+        made = [_build_trace(scene, arm_obj, rig, figure, collection) for figure in laid]
+    return Baked(actions, [(figure.first, figure.last) for figure in laid], made, removed)
 
 
 # ---------------------------------------------------------------------------
@@ -676,21 +843,30 @@ def _traces_collection(scene):
 
 def build_trace(scene, arm_obj, rig: Rig, record: dict, action_start_frame: int, frames_per_action: int,
                 collection=None, chalk_width: float = CHALK_WIDTH) -> bpy.types.Object:
-    """The chalk line of one figure, growing with the animation.
+    """The chalk line of one figure baked at ``action_start_frame``, growing with the animation."""
+    (figure,) = lay_out(rig, [record], action_start_frame, frames_per_action, 0)
+    return _build_trace(scene, arm_obj, rig, figure, collection, chalk_width)
+
+
+def _build_trace(scene, arm_obj, rig: Rig, figure: LaidFigure, collection=None,
+                 chalk_width: float = CHALK_WIDTH) -> bpy.types.Object:
+    """The chalk line of one laid-out figure, growing with the animation.
 
     The hand is sampled every frame from Blender's own evaluation (so the
-    line follows the interpolated joints, not straight segments), laid on
-    the drawing plane in front of the board, and revealed by a LINEAR key
-    on ``bevel_factor_end`` from the figure's first frame to its last.
+    line follows the interpolated joints, not straight segments) and laid
+    on the drawing plane in front of the board.  ``bevel_factor_end`` is
+    keyed LINEAR from 0 at the figure's first frame to 1 at its last, with
+    'RESOLUTION' mapping: the factor is then a fraction of the points, one
+    per frame, so the line ends at the hand's point of the current frame.
+    ('SPLINE' maps it to arc length, which the hand does not cover at a
+    steady speed; 'SEGMENTS' measured the same as 'SPLINE' on a POLY spline.)
     """
-    figure = _figure_name(record)
-    _record_poses(record, rig)
-    first, last = figure_frames(record, action_start_frame, frames_per_action)
+    name_of_figure, first, last = figure.name, figure.first, figure.last
     collection = collection if collection is not None else _traces_collection(scene)
     for old in _our_children(arm_obj, "trace"):
-        if old.get("armrl_figure") == figure:
+        if old.get("armrl_figure") == name_of_figure:
             _remove_object(old)
-    _remove_our_actions(figure, arm_obj.name, "trace_action")
+    _remove_our_actions(name_of_figure, arm_obj.name, "trace_action")
 
     previous = scene.frame_current
     hands = []
@@ -702,27 +878,26 @@ def build_trace(scene, arm_obj, rig: Rig, record: dict, action_start_frame: int,
         scene.frame_set(previous)
     points = to_local(np.asarray(hands), rig.unit)
     points[:, 1] = _drawing_local_y(rig)
-    if len(points) == 1:  # a figure of no action still shows a dot
-        points = np.vstack([points, points + [1e-4 * rig.unit, 0, 0]])
+    if np.ptp(points, axis=0).max() < 1e-9:  # a hand that never moves still shows a dot
+        points[-1] += [1e-4 * rig.unit, 0, 0]
 
-    name = f"{arm_obj.name} trace {figure}"
+    name = f"{arm_obj.name} trace {name_of_figure}"
     curve = _poly_curve(name, points, 0.5 * chalk_width * rig.unit)
-    curve.bevel_factor_mapping_end = 'SPLINE'
+    curve.bevel_factor_mapping_end = 'RESOLUTION'
     curve.bevel_factor_start = 0.0
     curve.bevel_factor_end = 1.0
     curve.materials.append(_material("ArmRL chalk", (1.0, 1.0, 1.0), roughness=0.9, emission=1.5))
-    _mark(curve, "trace", armrl_figure=figure)
+    _mark(curve, "trace", armrl_figure=name_of_figure)
     obj = bpy.data.objects.new(name, curve)
-    _mark(obj, "trace", armrl_figure=figure, armrl_first_frame=first, armrl_last_frame=last)
+    _mark(obj, "trace", armrl_figure=name_of_figure, armrl_first_frame=first, armrl_last_frame=last)
     _parent_local(obj, arm_obj)
     obj.hide_select = True
     _link(obj, collection)
 
-    action = bpy.data.actions.new(f"ArmRL trace {figure}")
-    _mark(action, "trace_action", armrl_figure=figure, armrl_object=arm_obj.name)
+    action = bpy.data.actions.new(f"ArmRL trace {name_of_figure}")
+    _mark(action, "trace_action", armrl_figure=name_of_figure, armrl_object=arm_obj.name)
     slot, (fcurve,) = _new_channels(action, curve, 'CURVE', [("bevel_factor_end", 0, "")])
-    _fill(fcurve, np.array([first, max(last, first + 1)], dtype=float), np.array([0.0, 1.0]),
-          _interpolation_value('LINEAR'))
+    _fill(fcurve, np.array([first, last], dtype=float), np.array([0.0, 1.0]), _interpolation_value('LINEAR'))
     _assign(curve, action, slot)
     return obj
 
@@ -730,11 +905,16 @@ def build_trace(scene, arm_obj, rig: Rig, record: dict, action_start_frame: int,
 def build_traces(scene, arm_obj, rig: Rig, records: Sequence[dict], start_frame: int = 1,
                  frames_per_action: int = 6, gap_frames: int = 12) -> list:
     """One trace per figure of an alphabet baked by `bake_alphabet` with the same timing."""
+    laid = lay_out(rig, records, start_frame, frames_per_action, gap_frames)
     collection = _traces_collection(scene)
-    records = list(records)
-    starts = alphabet_starts(records, start_frame, frames_per_action, gap_frames)
-    return [build_trace(scene, arm_obj, rig, r, s, frames_per_action, collection)
-            for r, s in zip(records, starts)]
+    return [_build_trace(scene, arm_obj, rig, figure, collection) for figure in laid]
+
+
+def _remove_our_actions(figure: str, owner_name: str, role: str) -> None:
+    for action in list(bpy.data.actions):
+        if (_made(action, role) and action.get("armrl_figure") == figure
+                and action.get("armrl_object") == owner_name):
+            bpy.data.actions.remove(action)
 
 
 def remove_traces(arm_obj, keep: Iterable[str] = ()) -> list[str]:
@@ -817,7 +997,7 @@ class _Exporting:
     """
 
     def __init__(self, arm_obj, objects, frame):
-        self.scene = _scene_of(arm_obj)
+        self.scene = scene_of(arm_obj)
         self.objects = [arm_obj] + [o for o in (objects if objects is not None else _rig_family(arm_obj)[1:])
                                     if o != arm_obj]
         self.frame = frame
@@ -898,11 +1078,18 @@ def export_fbx(path, arm_obj, objects=None, force: bool = False, frame: int | No
 
 
 def export_glb(path, arm_obj, objects=None, force: bool = False, frame: int | None = None) -> Path:
-    """glTF binary of the rig, its animation and the finished traces (static meshes)."""
+    """glTF binary of the rig, its animation and the finished traces (static meshes).
+
+    The animation is the scene's whole timeline as ONE glTF animation
+    (``export_animation_mode='SCENE'``): the alphabet plays in order, as in
+    Blender.  The default 'ACTIONS' mode wrote one animation per strip at its
+    absolute offset and warned that a track of several strips is not supported.
+    """
     path = _check_output(path, force, (".glb",))
     with _Exporting(arm_obj, objects, frame):
         result = bpy.ops.export_scene.gltf(filepath=str(path), export_format='GLB', use_selection=True,
-                                           export_animations=True, export_apply=False)
+                                           export_animations=True, export_animation_mode='SCENE',
+                                           export_apply=False)
     if 'FINISHED' not in result or not path.exists():
         raise ArmatureRLError(f"{path}: the glTF exporter did not write the file")
     return path
@@ -925,13 +1112,6 @@ def save_blend_copy(path, force: bool = False) -> Path:
 
 # ---------------------------------------------------------------------------
 # render
-
-def _scene_rig(scene):
-    for obj in scene.objects:
-        if obj.type == 'ARMATURE' and _made(obj, "rig"):
-            return obj
-    raise ArmatureRLError(f"scene {scene.name!r} has no Armature RL rig: build one first")
-
 
 def _our_scene_object(scene, role: str, arm_obj, make):
     for obj in scene.objects:
@@ -1075,7 +1255,7 @@ def render_still(scene, path, width: int = 640, height: int = 480, frame: int | 
         scene.render.engine = previous_engine
     if width < 4 or height < 4:
         raise ArmatureRLError(f"image size {width}x{height} is too small")
-    arm_obj = arm_obj if arm_obj is not None else _scene_rig(scene)
+    arm_obj = arm_obj if arm_obj is not None else find_rig_object(scene, several="first")
     render = scene.render
     saved = (render.engine, render.resolution_x, render.resolution_y, render.resolution_percentage,
              render.filepath, render.image_settings.file_format, scene.frame_current)

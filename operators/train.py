@@ -41,9 +41,10 @@ class TrainingSession:
         self.cancel_requested = False
         self.timer = None
         self.window_manager = None
+        self.timer_seen = 0.0  # the timer's time_duration at its last tick we stepped on
         self.stored: list = []
 
-    def scene(self):
+    def scene(self) -> bpy.types.Scene | None:
         for scene in bpy.data.scenes:
             if scene.as_pointer() == self.scene_pointer:
                 return scene
@@ -54,8 +55,15 @@ class TrainingSession:
 _SESSIONS: dict = {}
 
 
-def session_of(scene):
+def session_of(scene: bpy.types.Scene | None) -> TrainingSession | None:
+    """The training running in ``scene``, if any."""
     return _SESSIONS.get(scene.as_pointer()) if scene is not None else None
+
+
+def is_running(session: TrainingSession) -> bool:
+    """True while ``session`` is the registered one of its scene, even when the scene is gone
+    (a file was loaded: the scene's pointer then finds no scene)."""
+    return _SESSIONS.get(session.scene_pointer) is session
 
 
 def build_job(context) -> tuple[LearningJob, object, list]:
@@ -203,7 +211,8 @@ def end_session(session: TrainingSession, status: str, progress: float) -> None:
         except (ReferenceError, RuntimeError):
             pass
     session.timer = None
-    _SESSIONS.pop(session.scene_pointer, None)
+    if is_running(session):  # a session of a newer scene at a reused pointer is not ours to drop
+        del _SESSIONS[session.scene_pointer]
     scene = session.scene()
     if scene is not None:
         props = scene.armrl
@@ -263,16 +272,63 @@ def step_session(session: TrainingSession, seconds: float = SLICE_SECONDS) -> st
     return 'RUNNING'
 
 
+def own_tick(session: TrainingSession) -> bool:
+    """Whether a TIMER event now is the session's own timer firing.
+
+    Every window timer (other add-ons', other modal operators') sends the same
+    'TIMER' event type, and bpy's Event does not say which timer fired; a
+    timer's ``time_duration`` grows only when that timer fires, so a tick is
+    ours when it grew since the last one we stepped on.  A session without a
+    window timer (scripts, tests) steps on every TIMER event.
+    """
+    timer = session.timer
+    if timer is None:
+        return True
+    try:
+        duration = timer.time_duration
+    except ReferenceError:  # the timer was freed (a file load): nothing of ours fires
+        return False
+    if duration <= session.timer_seen:
+        return False
+    session.timer_seen = duration
+    return True
+
+
 def handle_event(session: TrainingSession, event_type: str) -> set:
     """What `modal()` does with one event (its type), as an operator return set."""
     if event_type == 'ESC':
         session.cancel_requested = True
-    elif event_type != 'TIMER' and not session.cancel_requested:
+    elif not session.cancel_requested and (event_type != 'TIMER' or not own_tick(session)):
         return {'PASS_THROUGH'}
     state = step_session(session)
     if state == 'RUNNING':
         return {'RUNNING_MODAL'}
     return {'FINISHED'} if state == 'FINISHED' else {'CANCELLED'}
+
+
+def modal_outcome(session: TrainingSession, event_type: str) -> tuple[set, list]:
+    """What `modal()` returns for one event and the reports it makes, as (result, [(level, text)])."""
+    try:
+        result = handle_event(session, event_type)
+    except ArmatureRLError as error:
+        end_session(session, f"Failed: {error}", 0.0)
+        return {'CANCELLED'}, [('ERROR', str(error))]  # only the real message, no "cancelled" after it
+    if result == {'FINISHED'}:
+        scene = session.scene()
+        return result, [('INFO', summary_text(scene.armrl, session.stored) if scene else "Finished")]
+    if result == {'CANCELLED'}:
+        return result, [('WARNING', "Training cancelled: the alphabet was not changed")]
+    return result, []
+
+
+def modal_cancelled(session: TrainingSession | None) -> None:
+    """Blender ended the modal (a file was loaded, the window closed): leave no session or timer.
+
+    After a file load the session's scene is gone, so the session is found by
+    its own pointer, not through a scene.
+    """
+    if session is not None and is_running(session):
+        cancel_session(session)
 
 
 def cancel_all() -> None:
@@ -339,27 +395,15 @@ class ARMRL_OT_train(bpy.types.Operator):
         return {'RUNNING_MODAL'}
 
     def modal(self, context, event):
-        session = self._session
-        try:
-            result = handle_event(session, event.type)
-        except ArmatureRLError as error:
-            end_session(session, f"Failed: {error}", 0.0)
-            self.report({'ERROR'}, str(error))
-            result = {'CANCELLED'}
+        result, reports = modal_outcome(self._session, event.type)
         if 'PASS_THROUGH' not in result:
             redraw_ui(context)
-        if result == {'FINISHED'}:
-            scene = session.scene()
-            self.report({'INFO'}, summary_text(scene.armrl, session.stored) if scene else "Finished")
-        elif result == {'CANCELLED'}:
-            self.report({'WARNING'}, "Training cancelled: the alphabet was not changed")
+        for level, text in reports:
+            self.report({level}, text)
         return result
 
     def cancel(self, context):
-        # Blender ends the modal (file loaded, window closed): leave no session behind.
-        session = getattr(self, "_session", None)
-        if session is not None and session_of(session.scene()) is session:
-            cancel_session(session)
+        modal_cancelled(getattr(self, "_session", None))
 
 
 class ARMRL_OT_cancel_train(bpy.types.Operator):

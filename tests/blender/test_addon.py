@@ -423,3 +423,102 @@ def test_user_preset_folder_is_searched_first(ext):
         assert (props().alpha, props().gamma) == (0.25, 0.75)
     finally:
         (folder / "mine.json").unlink()
+
+
+# -- renamed figures, stale traces ------------------------------------------------------------
+def traces_of_scene():
+    return sorted(o["armrl_figure"] for o in bpy.context.scene.objects if o.get("armrl_role") == "trace")
+
+
+def train_planned(*names):
+    p = props()
+    p.task, p.solver = 'FIGURE', 'planner'
+    for name in names:
+        p.figure = name
+        assert bpy.ops.armrl.train() == {'FINISHED'}
+
+
+def test_a_renamed_figure_bakes_under_its_new_name(ext, tmp_path):
+    obj = create_rig()
+    train_planned("quartercircle", "hline")
+    p = props()
+    p.alphabet["hline"].name = "line"  # what double-clicking the name in the list does
+    p.alphabet_index = p.alphabet.find("line")
+    assert bpy.ops.armrl.bake() == {'FINISHED'}
+    assert obj.animation_data.action["armrl_figure"] == "line"
+    assert traces_of_scene() == ["line"]
+    assert bpy.ops.armrl.bake(all_figures=True) == {'FINISHED'}
+    strips = obj.animation_data.nla_tracks["Armature RL"].strips
+    assert [s.action["armrl_figure"] for s in strips] == ["quartercircle", "line"]
+    assert traces_of_scene() == ["line", "quartercircle"]
+    path = tmp_path / "renamed.json"
+    assert bpy.ops.armrl.export_alphabet(filepath=str(path)) == {'FINISHED'}
+    assert [r["figure"]["name"] for r in json.loads(path.read_text())["figures"]] == ["quartercircle", "line"]
+    # Renamed to a name another item has: a message for the whole alphabet, nothing changed.
+    p.alphabet["line"].name = "quartercircle"
+    before = (sorted(bpy.data.actions.keys()), [s.name for s in strips], traces_of_scene())
+    error = op_error(bpy.ops.armrl.bake, all_figures=True)
+    assert "both named 'quartercircle'" in error and "Traceback" not in error
+    assert "both named" in op_error(bpy.ops.armrl.export_alphabet, filepath=str(tmp_path / "twice.json"))
+    assert (sorted(bpy.data.actions.keys()), [s.name for s in strips], traces_of_scene()) == before
+    assert bpy.ops.armrl.bake() == {'FINISHED'}  # one figure alone bakes
+    assert bpy.ops.armrl.preview(at='START') == {'FINISHED'}
+
+
+def test_the_panel_bake_removes_stale_traces(ext):
+    create_rig()
+    train_planned("quartercircle", "hline", "vline")
+    p = props()
+    assert bpy.ops.armrl.bake(all_figures=True) == {'FINISHED'}
+    assert traces_of_scene() == ["hline", "quartercircle", "vline"]
+    p.alphabet_index = p.alphabet.find("quartercircle")
+    assert bpy.ops.armrl.remove_figure() == {'FINISHED'}
+    assert bpy.ops.armrl.bake(all_figures=True) == {'FINISHED'}
+    assert traces_of_scene() == ["hline", "vline"]
+    p.alphabet_index = p.alphabet.find("vline")
+    assert bpy.ops.armrl.bake() == {'FINISHED'}  # one figure: the others' traces go too
+    assert traces_of_scene() == ["vline"]
+    p.build_traces = False  # a trace of the old timing would not match: none is left
+    assert bpy.ops.armrl.bake(all_figures=True) == {'FINISHED'}
+    assert traces_of_scene() == []
+
+
+# -- the training's modal handler --------------------------------------------------------------
+def start_long_training(train):
+    create_rig()
+    p = props()
+    p.task, p.solver, p.episodes = 'ALPHABET', 'qlearning', 3000
+    return train.start_session(bpy.context)
+
+
+def test_a_file_load_during_training_leaves_no_session_or_timer(ext):
+    train = ext.train
+    session = start_long_training(train)
+    window_manager = bpy.context.window_manager
+    session.window_manager = window_manager
+    session.timer = window_manager.event_timer_add(train.TIMER_SECONDS, window=bpy.context.window)
+    assert train.handle_event(session, 'TIMER') == {'PASS_THROUGH'}  # still running
+    bpy.ops.wm.read_homefile(use_empty=True)  # a file load; Blender then calls the modal's cancel()
+    assert session.scene() is None and train.session_of(bpy.context.scene) is None
+    train.modal_cancelled(session)  # what ARMRL_OT_train.cancel does
+    assert session not in train._SESSIONS.values() and train._SESSIONS == {}
+    assert session.timer is None
+    train.modal_cancelled(session)  # twice, or with no session, is harmless
+    train.modal_cancelled(None)
+
+
+def test_timer_events_of_other_timers_do_not_step(ext):
+    train = ext.train
+    session = start_long_training(train)
+    window_manager = bpy.context.window_manager
+    session.window_manager = window_manager
+    session.timer = window_manager.event_timer_add(train.TIMER_SECONDS, window=bpy.context.window)
+    try:
+        # Headless, window timers never fire: every TIMER event is someone else's.
+        for _ in range(3):
+            assert train.handle_event(session, 'TIMER') == {'PASS_THROUGH'}
+        assert props().progress == 0 and session.job.progress == 0
+        assert train.handle_event(session, 'ESC') == {'CANCELLED'}
+        assert session.timer is None and train.session_of(bpy.context.scene) is None
+    finally:
+        train.cancel_all()

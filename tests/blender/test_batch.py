@@ -206,7 +206,7 @@ def test_glb_holds_the_whole_traces_as_meshes(drawn, alphabet, unit):
     doc, binary = _glb_document(drawn["glb"])
     meshes = {m["name"]: m for m in doc.get("meshes", [])}
     nodes = {n["name"]: n for n in doc.get("nodes", [])}
-    assert len(doc.get("animations", [])) >= 1
+    assert len(doc.get("animations", [])) == 1  # the whole timeline: the alphabet plays in order
     assert "ArmatureRL" in nodes and {"humerus", "forearm"} <= set(nodes)
     for record in alphabet["figures"]:
         name = f"ArmatureRL trace {record['figure']['name']}"

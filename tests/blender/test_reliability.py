@@ -464,3 +464,57 @@ def test_a_string_of_100000_actions_replays_and_bakes(ext):
     np.testing.assert_allclose(S.evaluated_hand(obj), hand[50_000], atol=1e-3)
     assert action.get("armrl_figure") == "long"
     assert rss_mb() - rss < 500
+
+
+# -- imported records: poses are replayed, a bad record changes nothing ------------------------------
+def test_bake_all_replays_records_without_or_with_wrong_poses(ext, tmp_path):
+    obj = create_rig()
+    train("quartercircle")
+    train("hline")
+    good = [item.record() for item in props().alphabet]
+    missing, wrong = json.loads(json.dumps(good))
+    del missing["poses"]
+    wrong["poses"] = wrong["poses"][::-1]  # contradicts its actions
+    path = installed(ext, "armature_rl.knowledge").save_alphabet(tmp_path / "edited.json", [missing, wrong])
+    assert bpy.ops.armrl.import_alphabet(filepath=str(path), replace_all=True) == {'FINISHED'}
+    assert bpy.ops.armrl.bake(all_figures=True) == {'FINISHED'}
+    S = ext.scene_ops
+    fpa = props().frames_per_action
+    for item, record in zip(props().alphabet, good):
+        for k, hand in enumerate(record["hand"]):
+            bpy.context.scene.frame_set(item.frame_start + fpa * k)
+            np.testing.assert_allclose(S.evaluated_hand(obj), hand, atol=1e-3)
+    # A start pose off the grid (the file is well formed): refused before anything changes.
+    off = json.loads(json.dumps(good[1]))
+    off["start_pose"][0] += 1.5
+    train_ops = ext.train
+    train_ops.fill_item(props().alphabet[1], off)
+    before = scene_state()
+    error = op_error(bpy.ops.armrl.bake, all_figures=True)
+    assert "not on the grid" in error and "hline" in error and "Traceback" not in error
+    assert scene_state() == before
+    assert [t.name for t in obj.animation_data.nla_tracks] == ["Armature RL"]
+
+
+def test_a_user_error_in_the_modal_reports_only_that_error(ext, monkeypatch):
+    train_ops = ext.train
+    create_rig()
+    p = props()
+    p.task, p.figure, p.solver, p.episodes = 'FIGURE', "quartercircle", 'qlearning', 3000
+    session = train_ops.start_session(bpy.context)
+    result, reports = train_ops.modal_outcome(session, 'TIMER')
+    assert result == {'RUNNING_MODAL'} and reports == []
+    assert train_ops.modal_outcome(session, 'MOUSEMOVE') == ({'PASS_THROUGH'}, [])
+
+    def broken(seconds=0.03):
+        raise ext.errors.ArmatureRLError("the rig went away")
+
+    monkeypatch.setattr(session.job, "advance", broken)
+    result, reports = train_ops.modal_outcome(session, 'TIMER')
+    assert result == {'CANCELLED'} and reports == [('ERROR', "the rig went away")]
+    assert train_ops.session_of(bpy.context.scene) is None and not p.is_training
+    # Cancelled by the user: the warning, and only it.
+    session = train_ops.start_session(bpy.context)
+    session.cancel_requested = True
+    assert train_ops.modal_outcome(session, 'TIMER') == (
+        {'CANCELLED'}, [('WARNING', "Training cancelled: the alphabet was not changed")])

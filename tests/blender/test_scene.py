@@ -8,6 +8,8 @@ installed copy.  Numbers are compared in the thesis frame.
 from __future__ import annotations
 
 import importlib
+import json
+import struct
 import sys
 from pathlib import Path
 
@@ -319,3 +321,189 @@ def test_render_still_reads_unmirrored(S, E, records, tmp_path):
     rows, cols = np.nonzero(bright)
     assert cols.mean() > 80 and rows.mean() > 60
     assert scene.camera is not None and scene.camera.get("armrl_made")
+
+
+@pytest.fixture(scope="module")
+def hline(ext):
+    """The horizontal line on arm4, planned (exact and quick): the hand's speed along it varies."""
+    E = ext[1]
+    rig = E["rig"].load_rig("arm4")
+    job = E["alphabet"].LearningJob(E["world"].GridWorld(rig), [E["alphabet"].Task(E["figures"].load_figure("hline"))],
+                                    E["learning"].LearningParams(solver="planner"), seed=0)
+    job.run()
+    return E["knowledge"].figure_record(job.results[0], rig)
+
+
+def revealed_tip(trace, depsgraph, unit_to_thesis):
+    """Thesis (x, y) of the end of the revealed chalk: the centre of its evaluated mesh's last ring.
+
+    A bevelled curve meshes ring after ring along the spline, so the last
+    ring (2 * (bevel_resolution + 2) vertices) is where the reveal stops.
+    """
+    evaluated = trace.evaluated_get(depsgraph)
+    mesh = evaluated.to_mesh()
+    vertices = np.array([v.co[:] for v in mesh.vertices]).reshape(-1, 3)
+    evaluated.to_mesh_clear()
+    ring = 2 * (trace.data.bevel_resolution + 2)
+    assert len(vertices) >= ring, "nothing of the trace is revealed"
+    return unit_to_thesis(vertices[-ring:]).mean(axis=0)[:2]
+
+
+def test_trace_tip_follows_the_hand(S, E, hline):
+    """The revealed chalk ends where the hand is, every frame (not where arc length says)."""
+    scene = bpy.context.scene
+    rig = E["rig"].load_rig("arm4")
+    obj = S.build_rig(scene, rig)
+    S.bake_alphabet(obj, rig, [hline], frames_per_action=4, gap_frames=0)
+    (trace,) = S.build_traces(scene, obj, rig, [hline], frames_per_action=4, gap_frames=0)
+    first, last = trace["armrl_first_frame"], trace["armrl_last_frame"]
+    worst = 0.0
+    for frame in np.unique(np.linspace(first, last, 9).round().astype(int))[1:]:
+        hand = hand_at(S, scene, obj, int(frame))[:2]
+        tip = revealed_tip(trace, bpy.context.evaluated_depsgraph_get(), lambda v: S.to_thesis(v, rig.unit))
+        worst = max(worst, float(np.linalg.norm(tip - hand)))
+    assert worst < 1.5, f"the chalk's tip is {worst:.2f} thesis units from the hand"
+
+
+# ---------------------------------------------------------------------------
+# the bake checks everything first and replays the strings itself
+
+def _track_state(obj):
+    animation = obj.animation_data
+    tracks = [] if animation is None else [(t.name, [(s.name, s.action.name if s.action else None,
+                                                      s.frame_start, s.frame_end) for s in t.strips])
+                                           for t in animation.nla_tracks]
+    return tracks, sorted(bpy.data.actions.keys()), sorted(o.name for o in bpy.data.objects)
+
+
+def test_bake_replays_the_strings_and_ignores_the_records_poses(S, E, records):
+    scene = bpy.context.scene
+    rig = E["rig"].load_rig("arm4")
+    obj = S.build_rig(scene, rig)
+    missing, wrong = (json.loads(json.dumps(r)) for r in records)
+    del missing["poses"]
+    wrong["poses"] = [wrong["poses"][0]] * len(wrong["poses"])  # contradicts its actions
+    baked = S.bake_figures(scene, obj, rig, [missing, wrong], frames_per_action=3, gap_frames=4)
+    for record, (first, _last) in zip(records, baked.frames):
+        for k, hand in enumerate(record["hand"]):
+            np.testing.assert_allclose(hand_at(S, scene, obj, first + 3 * k), hand, atol=TOL)
+    assert [t["armrl_figure"] for t in baked.traces] == ["quartercircle", "vline"]
+
+
+@pytest.mark.parametrize("flaw", ["start off the grid", "no actions", "bad digit", "same name"])
+def test_a_bad_record_changes_nothing(S, E, records, flaw):
+    scene = bpy.context.scene
+    rig = E["rig"].load_rig("arm4")
+    obj = S.build_rig(scene, rig)
+    S.bake_figures(scene, obj, rig, records, frames_per_action=3, gap_frames=4)
+    before = _track_state(obj), (scene.frame_start, scene.frame_end)
+    bad = json.loads(json.dumps(records[1]))
+    if flaw == "start off the grid":
+        bad["start_pose"][0] += 1.234
+    elif flaw == "no actions":
+        del bad["actions"]
+    elif flaw == "bad digit":
+        bad["actions"] += "Z"
+    else:
+        bad["figure"]["name"] = records[0]["figure"]["name"]
+    for bake in (lambda: S.bake_figures(scene, obj, rig, [records[0], bad]),
+                 lambda: S.bake_alphabet(obj, rig, [records[0], bad]),
+                 lambda: S.bake_action(obj, rig, bad) if flaw != "same name" else S.bake_alphabet(
+                     obj, rig, [bad, records[0]])):
+        with pytest.raises(E["errors"].ArmatureRLError):
+            bake()
+        assert (_track_state(obj), (scene.frame_start, scene.frame_end)) == before, flaw
+
+
+def test_a_figure_of_no_action_lasts_one_frame(S, E, records):
+    """Gap 0 after a figure of no action: Blender gives its strip one frame, the next starts after it."""
+    scene = bpy.context.scene
+    rig = E["rig"].load_rig("arm4")
+    obj = S.build_rig(scene, rig)
+    still = json.loads(json.dumps(records[0]))
+    still["figure"]["name"], still["actions"] = "still", ""
+    baked = S.bake_figures(scene, obj, rig, [still, records[1], still | {"figure": {"name": "again"}}],
+                           frames_per_action=3, gap_frames=0)
+    assert baked.frames[0] == (1, 2) and baked.frames[1][0] == 2 and baked.frames[2][0] == baked.frames[1][1]
+    (track,) = obj.animation_data.nla_tracks
+    assert [(s.frame_start, s.frame_end) for s in track.strips] == [tuple(map(float, f)) for f in baked.frames]
+    np.testing.assert_allclose(hand_at(S, scene, obj, 1), records[0]["hand"][0], atol=TOL)
+    # (at frame 2 both strips touch and the first one's end shows: gap 0 means that)
+    for k, hand in list(enumerate(records[1]["hand"]))[1:]:
+        np.testing.assert_allclose(hand_at(S, scene, obj, 2 + 3 * k), hand, atol=TOL)
+    assert len(baked.traces) == 3 and scene.frame_end == baked.frames[-1][1]
+
+
+def test_a_strip_blender_refuses_is_a_message_and_leaves_the_scene(S, E, records):
+    scene = bpy.context.scene
+    rig = E["rig"].load_rig("arm4")
+    obj = S.build_rig(scene, rig)
+    S.bake_alphabet(obj, rig, records, frames_per_action=3, gap_frames=4)
+    before = _track_state(obj)
+    laid = S.lay_out(rig, records, 1, 3, 0)
+    overlapping = [laid[0], S.LaidFigure(laid[1].name, laid[1].record, laid[1].poses, laid[0].last - 2,
+                                         laid[0].last + 10)]
+    with pytest.raises(E["errors"].ArmatureRLError, match="nothing was changed"):
+        S._bake_track(obj, rig, overlapping, 3, 'LINEAR')
+    assert _track_state(obj) == before
+
+
+def test_frames_past_blenders_last_are_refused(S, E, records):
+    rig = E["rig"].load_rig("arm4")
+    with pytest.raises(E["errors"].ArmatureRLError, match="last frame"):
+        S.lay_out(rig, records, start_frame=1_048_000, frames_per_action=100)
+    with pytest.raises(E["errors"].ArmatureRLError, match="start frame"):
+        S.lay_out(rig, records, start_frame=-5)
+
+
+# ---------------------------------------------------------------------------
+# exports and lookups
+
+def _glb_json(path):
+    data = Path(path).read_bytes()
+    length = struct.unpack_from("<I", data, 12)[0]
+    return json.loads(data[20:20 + length])
+
+
+def test_glb_is_one_animation_of_the_whole_timeline(S, E, records, tmp_path, capfd):
+    scene, rig, obj = _scene_with_alphabet(S, E, records, guides=False)
+    capfd.readouterr()
+    S.export_glb(tmp_path / "arm.glb", obj)
+    output = capfd.readouterr()
+    assert "single-strip" not in output.out + output.err
+    (animation,) = _glb_json(tmp_path / "arm.glb")["animations"]
+    document = _glb_json(tmp_path / "arm.glb")
+    ends = [document["accessors"][sampler["input"]]["max"][0] for sampler in animation["samplers"]]
+    fps = scene.render.fps / scene.render.fps_base
+    assert max(ends) == pytest.approx(scene.frame_end / fps, abs=1.5 / fps)  # the alphabet plays in order
+
+
+def test_output_checks_are_the_engines(S, E, tmp_path):
+    error = E["errors"].ArmatureRLError
+    with pytest.raises(error, match="NUL"):
+        S.check_output(str(tmp_path / "a\x00b.blend"))
+    with pytest.raises(error, match="must end with"):
+        S.check_output(tmp_path / "a.txt")
+    (tmp_path / "dir.blend").mkdir()
+    with pytest.raises(error, match="is a folder"):
+        S.check_output(tmp_path / "dir.blend")
+    with pytest.raises(error, match="does not exist"):
+        S.check_output(tmp_path / "missing" / "a.blend")
+    assert S.check_output(tmp_path / "new.blend") == (tmp_path / "new.blend").resolve()
+
+
+def test_one_rig_finder(S, E):
+    scene = bpy.context.scene
+    error = E["errors"].ArmatureRLError
+    with pytest.raises(error, match="holds no Armature RL rig"):
+        S.find_rig_object(scene)
+    first = S.build_rig(scene, E["rig"].load_rig("arm4"), name="First")
+    assert S.find_rig_object(scene) == first == S.find_rig_object(None)
+    second = S.build_rig(scene, E["rig"].load_rig("arm2"), name="Second")
+    with pytest.raises(error, match="several rigs.*choose"):
+        S.find_rig_object(None, hint="choose one")
+    assert S.find_rig_object(scene, several="first") in (first, second)
+    assert S.find_rig_object(None, "Second") == second
+    with pytest.raises(error, match="no Armature RL rig named 'Third'"):
+        S.find_rig_object(scene, "Third")
+    assert S.scene_of(second) == scene
