@@ -11,14 +11,14 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable, Iterable, Sequence
 
 import numpy as np
 
 from .errors import ArmatureRLError
 from .figures import Figure
-from .learning import LearningParams, SegmentResult, learn_segment_steps
+from .learning import LearningParams, learn_segment_steps
 from .world import GridWorld
 
 # Transitions per second of the shipped learner, measured on a 2-core

@@ -10,9 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
-from pathlib import Path
 from typing import Callable, Sequence, TextIO
 
 from . import __version__
@@ -21,7 +19,7 @@ from .alphabet import LearningJob, Task, reach_task
 from .errors import ArmatureRLError, OutputError
 from .figures import THESIS_FIGURES, figure_from_dict, figure_names, load_figure
 from .knowledge import alphabet_document, check_output_path, dumps, figure_record, write_text_safely
-from .learning import LearningParams, load_params, params_names
+from .learning import LearningParams, load_params
 from .presets import read_json_file
 from .report import plain_table
 from .rig import load_rig, rig_names

@@ -265,7 +265,7 @@ def shortest_path(world: GridWorld, start_state: int, distance: np.ndarray,
     found = start_state if goal_region[start_state] else -1
     while found < 0 and frontier.size:
         neighbours = world.neighbours(frontier)
-        fresh_states, fresh_parents, fresh_actions = [], [], []
+        fresh_states = []
         for action in range(world.action_count):
             candidates = neighbours[:, action]
             new = parent[candidates] < 0

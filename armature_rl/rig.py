@@ -330,7 +330,7 @@ def rig_from_dict(data: dict) -> Rig:
     links = data.get("links", {})
     if not isinstance(links, dict):
         raise ArmatureRLError(f"{where}: 'links' must map names to lengths")
-    for name, value in links.items():
+    for name in links:
         _number(links, name, f"{where} links")
     joints_data = data.get("joints")
     if not isinstance(joints_data, list) or not joints_data:

@@ -40,7 +40,7 @@ def main(zip_path: str) -> int:
         assert bpy.ops.armrl.bake() == {'FINISHED'}
         scene_module = sys.modules[MODULE + ".operators.scene"]
         arm_obj = props.armature
-        rig = scene_module.rig_of_object(arm_obj)
+        scene_module.rig_of_object(arm_obj)  # the rig is readable back from the object
         record = props.alphabet[0].record()
         frames_per_action = props.frames_per_action
         start = props.start_frame

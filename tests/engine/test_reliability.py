@@ -15,7 +15,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from armature_rl import alphabet as alphabet_module
@@ -26,7 +25,7 @@ from armature_rl.errors import AlphabetFormatError, ArmatureRLError
 from armature_rl.figures import figure_from_dict, load_figure
 from armature_rl.knowledge import figure_record, load_alphabet, parse_alphabet, save_alphabet, write_text_safely
 from armature_rl.learning import LearningParams, load_params
-from armature_rl.rig import load_rig, rig_from_dict
+from armature_rl.rig import rig_from_dict
 
 ROOT = Path(__file__).resolve().parents[2]
 FIGURES = "bsline, circle, hline, quartercircle, semicircle, sline, vline"

@@ -2,7 +2,6 @@ import numpy as np
 
 from armature_rl.actions import parse_action_map, replay
 from armature_rl.errors import ActionStringError
-from armature_rl.world import GridWorld
 
 import pytest
 
