@@ -15,16 +15,15 @@ from ..armature_rl import knowledge
 from ..armature_rl.errors import ArmatureRLError
 from ..armature_rl.learning import load_params, params_names
 from .properties import preset_folders
-from .rig_ops import user_errors
-from .train import session_of, store_records
+from .rig_ops import poll_scene, user_errors
+from .train import store_records
 
 
-def poll_alphabet(cls, context) -> bool:
-    scene = context.scene
-    if scene is None or not hasattr(scene, "armrl"):
-        cls.poll_message_set("No scene")
+def poll_alphabet(cls, context, idle: bool = False) -> bool:
+    """A scene whose alphabet has figures (and, with ``idle``, no training running)."""
+    if not poll_scene(cls, context, idle):
         return False
-    if len(scene.armrl.alphabet) == 0:
+    if len(context.scene.armrl.alphabet) == 0:
         cls.poll_message_set("The alphabet is empty: train a figure or import an alphabet first")
         return False
     return True
@@ -98,13 +97,7 @@ class ARMRL_OT_import_alphabet(ImportHelper, bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        if context.scene is None or not hasattr(context.scene, "armrl"):
-            cls.poll_message_set("No scene")
-            return False
-        if session_of(context.scene) is not None:
-            cls.poll_message_set("A training is running: wait or cancel it")
-            return False
-        return True
+        return poll_scene(cls, context, idle=True)
 
     @user_errors
     def execute(self, context):
@@ -164,10 +157,7 @@ class ARMRL_OT_apply_preset(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        if context.scene is None or not hasattr(context.scene, "armrl"):
-            cls.poll_message_set("No scene")
-            return False
-        return True
+        return poll_scene(cls, context)
 
     @user_errors
     def execute(self, context):

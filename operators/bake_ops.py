@@ -16,7 +16,6 @@ from ..armature_rl.knowledge import check_record_fits
 from . import scene as scene_ops
 from .alphabet_ops import item_record, poll_alphabet, scene_records
 from .rig_ops import require_armature, user_errors
-from .train import session_of
 
 
 class ARMRL_OT_bake(bpy.types.Operator):
@@ -34,10 +33,7 @@ class ARMRL_OT_bake(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        if not poll_alphabet(cls, context):
-            return False
-        if session_of(context.scene) is not None:
-            cls.poll_message_set("A training is running: wait or cancel it")
+        if not poll_alphabet(cls, context, idle=True):
             return False
         return True
 

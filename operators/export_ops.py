@@ -10,7 +10,7 @@ import bpy
 from bpy_extras.io_utils import ExportHelper
 
 from . import scene as scene_ops
-from .rig_ops import poll_armature_set, require_armature, user_errors
+from .rig_ops import poll_armature_set, poll_scene, require_armature, user_errors
 
 _FORCE_DESCRIPTION = "Replace the file if it exists (otherwise an existing file is kept and nothing is written)"
 
@@ -76,10 +76,7 @@ class ARMRL_OT_save_blend_copy(_ExportBase, bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        if context.scene is None:
-            cls.poll_message_set("No scene")
-            return False
-        return True
+        return poll_scene(cls, context)
 
     @user_errors
     def execute(self, context):

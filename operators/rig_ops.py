@@ -80,10 +80,25 @@ def require_armature(context) -> tuple[bpy.types.Object, Rig]:
     return obj, scene_ops.rig_of_object(obj)
 
 
+def poll_scene(cls, context, idle: bool = False) -> bool:
+    """What every poll starts with: a scene holding Armature RL's state and,
+    with ``idle``, no training running in it."""
+    scene = context.scene
+    if scene is None or not hasattr(scene, "armrl"):
+        cls.poll_message_set("No scene")
+        return False
+    if idle:
+        from .train import session_of  # here, not at the top: train imports this module
+
+        if session_of(scene) is not None:
+            cls.poll_message_set("A training is running: wait or cancel it")
+            return False
+    return True
+
+
 def poll_armature_set(cls, context) -> bool:
     """Cheap poll: a rig is chosen (deep checks happen in execute, with a report)."""
-    if context.scene is None or not hasattr(context.scene, "armrl"):
-        cls.poll_message_set("No scene")
+    if not poll_scene(cls, context):
         return False
     if context.scene.armrl.armature is None:
         cls.poll_message_set("This scene has no Armature RL rig: press Create Rig first")
@@ -142,8 +157,7 @@ class ARMRL_OT_create_rig(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        if context.scene is None:
-            cls.poll_message_set("No scene")
+        if not poll_scene(cls, context):
             return False
         if context.mode != 'OBJECT':
             cls.poll_message_set("Switch to Object Mode first")

@@ -24,7 +24,8 @@ from ..armature_rl.errors import ArmatureRLError
 from ..armature_rl.figures import figure_names, load_figure
 from ..armature_rl.world import GridWorld
 from .properties import preset_folders
-from .rig_ops import current_pose, redraw_ui, require_armature, thesis_point, user_errors, user_errors_invoke
+from .rig_ops import (current_pose, poll_scene, redraw_ui, require_armature, thesis_point, user_errors,
+                      user_errors_invoke)
 
 TIMER_SECONDS = 0.05
 SLICE_SECONDS = 0.03
@@ -355,14 +356,9 @@ class ARMRL_OT_train(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        scene = context.scene
-        if scene is None or not hasattr(scene, "armrl"):
-            cls.poll_message_set("No scene")
+        if not poll_scene(cls, context, idle=True):
             return False
-        if session_of(scene) is not None:
-            cls.poll_message_set("A training is already running: wait or cancel it")
-            return False
-        if scene.armrl.armature is None:
+        if context.scene.armrl.armature is None:
             cls.poll_message_set("This scene has no Armature RL rig: press Create Rig first")
             return False
         return True

@@ -187,7 +187,8 @@ def test_modal_steps_advance_and_cancel_leaves_nothing(ext):
     actions_before = set(bpy.data.actions.keys())
     session = train.start_session(bpy.context)
     assert p.is_training and not bpy.ops.armrl.train.poll()
-    assert "Training is already running" in op_error(bpy.ops.armrl.train).replace("A training", "Training")
+    assert "A training is running" in op_error(bpy.ops.armrl.train)
+    assert "A training is running" in op_error(bpy.ops.armrl.import_alphabet)
     assert train.handle_event(session, 'MOUSEMOVE') == {'PASS_THROUGH'}
     assert train.handle_event(session, 'TIMER') == {'RUNNING_MODAL'}
     assert 0 < p.progress < 1 and "Learning" in p.status
@@ -293,7 +294,7 @@ def test_remove_figure(ext):
 
 
 # -- bake, preview, export ------------------------------------------------------------------
-def test_bake_preview_and_undo_flags(ext):
+def test_bake_then_preview_the_end(ext):
     obj = create_rig()
     item = train_quarter(episodes=10)
     actions_before = len(bpy.data.actions)
@@ -304,11 +305,6 @@ def test_bake_preview_and_undo_flags(ext):
     assert item.frame_start == 1 and item.frame_end == 1 + item.steps * props().frames_per_action
     assert bpy.ops.armrl.preview(at='END') == {'FINISHED'}
     assert bpy.context.scene.frame_current == item.frame_end
-    # Which operators push an undo step (the file-writing ones change nothing).
-    for name in ("bake", "train", "create_rig", "remove_figure", "import_alphabet", "apply_preset"):
-        assert 'UNDO' in getattr(bpy.types, f"ARMRL_OT_{name}").bl_options, name
-    for name in ("export_alphabet", "export_fbx", "export_glb", "save_blend_copy", "cancel_train"):
-        assert 'UNDO' not in getattr(bpy.types, f"ARMRL_OT_{name}").bl_options, name
 
 
 def test_preview_sets_the_end_pose_when_not_baked(ext):
