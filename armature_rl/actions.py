@@ -1,9 +1,11 @@
-"""Action strings: parse, validate and replay them on a rig.
+"""Actions and action strings: the digit rule, parsing, validation and replay.
 
-A string is one digit per action (``0``-``9``, then ``a``-``z`` for rigs with
-more than five joints).  Replay applies the same rule as learning: a move
-past a joint's limit leaves that joint where it is.  A custom action map
-replays strings recorded under another convention, such as the thesis's.
+Action ``k`` moves joint ``k // 2`` one grid step up when ``k`` is even and
+down when odd (sec. 3.3.2); a string is one digit per action (``0``-``9``,
+then ``a``-``z`` for rigs with more than five joints).  This module is the
+only place that rule is written.  Replay applies the same rule as learning:
+a move past a joint's limit leaves that joint where it is.  A custom action
+map replays strings recorded under another convention, such as the thesis's.
 """
 
 from __future__ import annotations
@@ -14,15 +16,30 @@ from typing import Sequence
 import numpy as np
 
 from .errors import ActionStringError, ArmatureRLError
-from .learning import DIGITS
 from .rig import Rig
 
+DIGITS = "0123456789abcdefghijklmnopqrstuvwxyz"
 Move = tuple  # (joint index, +1 or -1)
 
 
+def action_move(action: int) -> tuple[int, int]:
+    """The joint action ``action`` moves and the direction: up (+1) when even."""
+    return action // 2, 1 if action % 2 == 0 else -1
+
+
+def encode_actions(actions: Sequence[int]) -> str:
+    """The action string of a sequence of action numbers."""
+    return "".join(DIGITS[a] for a in actions)
+
+
+def allowed_digits(joint_count: int) -> str:
+    """The digits of a rig with ``joint_count`` joints, two per joint."""
+    return DIGITS[: 2 * joint_count]
+
+
 def default_action_map(rig: Rig) -> dict[str, Move]:
-    """Digit k moves joint k // 2 up when k is even, down when odd (sec. 3.3.2)."""
-    return {DIGITS[a]: (a // 2, 1 if a % 2 == 0 else -1) for a in range(rig.action_count)}
+    """Each of the rig's digits and the move it makes."""
+    return {digit: action_move(a) for a, digit in enumerate(allowed_digits(len(rig.joints)))}
 
 
 def parse_action_map(text: str, rig: Rig) -> dict[str, Move]:
@@ -64,6 +81,7 @@ def parse_actions(text: str, action_map: dict[str, Move]) -> list[Move]:
 
 
 def validate_actions(text: str, rig: Rig) -> str:
+    """The string unchanged if every character is one of the rig's actions."""
     parse_actions(text, default_action_map(rig))
     return text
 

@@ -15,14 +15,15 @@ from typing import Callable, Sequence, TextIO
 
 from . import __version__
 from .actions import parse_action_map, replay
-from .alphabet import LearningJob, Task, reach_task
-from .errors import ArmatureRLError, OutputError
+from .errors import ArmatureRLError, OutputError, one_line
 from .figures import THESIS_FIGURES, figure_from_dict, figure_names, load_figure
-from .knowledge import alphabet_document, check_output_path, dumps, figure_record, write_text_safely
-from .learning import LearningParams, load_params
+from .job import LearningJob, Task, reach_task
+from .params import PARAM_SPECS, SEED_SPEC, LearningParams, ParamSpec, load_params
 from .presets import read_json_file
+from .records import alphabet_document, dumps, figure_record
 from .report import plain_table
 from .rig import load_rig, rig_names
+from .safe_io import check_output_path, write_text_safely
 from .world import GridWorld
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
@@ -52,34 +53,57 @@ def add_rig_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--step", type=float, help="grid step in degrees for every joint (default: the preset's)")
 
 
+# `--slack none` turns the slack off (the preset's value is kept without the option).
+NONE = "none"
+
+
+def option_type(spec: ParamSpec) -> Callable[[str], object]:
+    """How an option's text becomes a value; the range is checked with the
+    others by `LearningParams.validate`, in the message every layer shows."""
+    def parse(text: str) -> object:
+        if spec.kind == "optional_float" and text.strip().lower() == NONE:
+            return NONE
+        try:
+            return int(text) if spec.kind == "int" else float(text)
+        except ValueError:
+            kind = "a whole number" if spec.kind == "int" else "a number"
+            raise argparse.ArgumentTypeError(f"expected {kind} ({spec.allowed}), got {text!r:.40}") from None
+    parse.__name__ = spec.kind  # what argparse names in its own messages
+    return parse
+
+
+def option_help(spec: ParamSpec) -> str:
+    if spec.kind == "choice":
+        meanings = "; ".join(f"{value}: {meaning}" for value, _, meaning in spec.choices)
+        return f"{spec.help} ({meanings}; default: the preset's)"
+    return f"{spec.help}; {spec.allowed} (default: the preset's)"
+
+
 def add_learning_options(parser: argparse.ArgumentParser) -> None:
+    """The rig options, ``--preset``, one option per learning parameter
+    (from PARAM_SPECS) and ``--seed`` (from SEED_SPEC)."""
     add_rig_options(parser)
     parser.add_argument("--preset", default="tuned", help="learning preset: thesis or tuned (default)")
-    for name, kind, text in (
-        ("alpha", float, "learning rate, (0, 1]"),
-        ("gamma", float, "discount, [0, 1]"),
-        ("episodes", int, "episodes per segment"),
-        ("tolerance", float, "goal radius in thesis units"),
-        ("step-cap", int, "steps before an episode is cut"),
-        ("goal-reward", float, "reward added on reaching the goal"),
-        ("restarts", int, "extra attempts with new seeds for an unreached segment"),
-        ("backtracks", int, "times per figure the segments before an unreached one are learned again"),
-    ):
-        parser.add_argument(f"--{name}", type=kind, help=f"{text} (default: the preset's)")
-    parser.add_argument("--solver", choices=("qlearning", "planner"),
-                        help="qlearning (default) or planner (exact breadth-first search: not learned)")
-    parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    for spec in PARAM_SPECS:
+        if spec.kind == "choice":
+            parser.add_argument(spec.cli, dest=spec.name, choices=[value for value, _, _ in spec.choices],
+                                help=option_help(spec))
+        else:
+            parser.add_argument(spec.cli, dest=spec.name, type=option_type(spec), help=option_help(spec))
+    parser.add_argument(SEED_SPEC.cli, type=int, default=SEED_SPEC.default,
+                        help=f"{SEED_SPEC.help}; {SEED_SPEC.allowed} (default {SEED_SPEC.default})")
 
 
 def learning_setup(args: argparse.Namespace) -> tuple[GridWorld, LearningParams]:
+    """The world and the validated parameters: the preset, then the options given."""
     rig = load_rig(args.rig, links=args.links, step=args.step)
     params = load_params(args.preset)
-    overrides = {key: getattr(args, key) for key in
-                 ("alpha", "gamma", "episodes", "tolerance", "step_cap", "goal_reward", "restarts", "backtracks",
-                  "solver")
-                 if getattr(args, key, None) is not None}
-    data = params.to_dict() | overrides
-    return GridWorld(rig), LearningParams.from_dict(data)
+    overrides = {}
+    for spec in PARAM_SPECS:
+        value = getattr(args, spec.name, None)
+        if value is not None:
+            overrides[spec.name] = None if value == NONE else value
+    return GridWorld(rig), LearningParams.from_dict(params.to_dict() | overrides)
 
 
 def figures_from_args(args: argparse.Namespace) -> list:
@@ -269,12 +293,6 @@ def make_parser(prog: str = "armature_rl",
     if extend is not None:
         extend(commands)
     return parser
-
-
-def one_line(message: str) -> str:
-    """The message on one line: a user's line breaks or control characters
-    (newline, carriage return, U+2028, ...) are shown escaped."""
-    return "".join(c if c.isprintable() or c == " " else repr(c)[1:-1] for c in str(message))
 
 
 def main(argv: Sequence[str] | None = None, parser: argparse.ArgumentParser | None = None) -> int:

@@ -19,3 +19,13 @@ class ActionStringError(ArmatureRLError):
 
 class OutputError(ArmatureRLError):
     """An output that cannot be written: the run failed, the command was fine."""
+
+
+def one_line(message: object) -> str:
+    """The text of a message (or an exception) on one line.
+
+    Leading and trailing whitespace goes; a line break or other control
+    character inside (newline, carriage return, U+2028, ...) is shown
+    escaped, so a user's own text reads as they typed it.
+    """
+    return "".join(c if c.isprintable() or c == " " else repr(c)[1:-1] for c in str(message).strip())

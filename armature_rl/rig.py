@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from typing import Iterable, Sequence
 
 import numpy as np
@@ -58,9 +59,14 @@ class DHLink:
 
 @dataclass(frozen=True)
 class Rig:
+    """A rig as its preset describes it; `dh` is derived from `dh_rows` and `links`."""
+
     id: str
     joints: tuple[Joint, ...]
-    dh: tuple[DHLink, ...]
+    # One DH row per joint as the preset writes it: a, alpha, d and
+    # theta_offset are numbers or the names of links, so `with_links` only
+    # changes `links` and `to_dict` round-trips.
+    dh_rows: tuple[dict, ...]
     links: dict = field(default_factory=dict)
     base: tuple = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
     board_z: float | None = None
@@ -68,9 +74,12 @@ class Rig:
     name: str = ""
     description: str = ""
     link_names: tuple = ()
-    # The DH rows as the preset wrote them (link names unresolved), so that
-    # `with_links` can resolve them again and `to_dict` round-trips.
-    dh_source: tuple = ()
+
+    @cached_property
+    def dh(self) -> tuple[DHLink, ...]:
+        """The DH rows with link names resolved to their lengths."""
+        return tuple(DHLink(**{key: float(self.links[value]) if isinstance(value, str) else float(value)
+                               for key, value in row.items()}) for row in self.dh_rows)
 
     # -- grid -----------------------------------------------------------
     @property
@@ -218,7 +227,7 @@ class Rig:
                  "bone": j.bone, "plus": j.plus, "minus": j.minus}
                 for j in self.joints
             ],
-            "dh": [dict(row) for row in self.dh_source],
+            "dh": [dict(row) for row in self.dh_rows],
             "base": [list(map(float, row)) for row in self.base],
             "board_z": self.board_z,
             "unit": self.unit,
@@ -360,19 +369,20 @@ def rig_from_dict(data: dict) -> Rig:
     dh_data = data.get("dh")
     if not isinstance(dh_data, list) or len(dh_data) != len(joints):
         raise ArmatureRLError(f"{where}: 'dh' needs one row per joint ({len(joints)})")
-    dh = []
+    dh_rows = []
     for k, row in enumerate(dh_data):
         if not isinstance(row, dict):
             raise ArmatureRLError(f"{where}: dh row {k + 1} must be an object")
-        resolved = {}
+        checked = {}
         for key in ("a", "alpha", "d", "theta_offset"):
             value = row.get(key, 0)
             if isinstance(value, str):
                 if value not in links:
                     raise ArmatureRLError(f"{where}: dh row {k + 1} names unknown link {value!r}")
-                value = links[value]
-            resolved[key] = _number({key: value}, key, f"{where} dh row {k + 1}")
-        dh.append(DHLink(**resolved))
+                checked[key] = value
+            else:
+                checked[key] = _number({key: value}, key, f"{where} dh row {k + 1}")
+        dh_rows.append(checked)
     base = data.get("base", [[1, 0, 0], [0, 1, 0], [0, 0, 1]])
     try:
         base_array = np.asarray(base, dtype=float) if isinstance(base, list) else None
@@ -390,7 +400,7 @@ def rig_from_dict(data: dict) -> Rig:
     rig = Rig(
         id=rig_id,
         joints=tuple(joints),
-        dh=tuple(dh),
+        dh_rows=tuple(dh_rows),
         links={k: float(v) for k, v in links.items()},
         base=tuple(tuple(map(float, r)) for r in base_array),
         board_z=board_z,
@@ -398,7 +408,6 @@ def rig_from_dict(data: dict) -> Rig:
         name=str(data.get("name", rig_id)),
         description=str(data.get("description", "")),
         link_names=tuple(links.keys()),
-        dh_source=tuple(dict(r) for r in dh_data),
     )
     check_state_space(rig)
     return rig

@@ -1,10 +1,11 @@
-"""The finite MDP of a rig (thesis step 4): grid states, moves, hand positions.
+"""The finite MDP of a rig (thesis step 4): states, moves, goal and reward.
 
-States are the joint-grid poses in row-major order.  Action ``k`` moves joint
-``k // 2`` by ``+step`` when ``k`` is even and by ``-step`` when odd (sec.
-3.3.2).  A move past a joint's limit leaves the arm where it is: the action
-is still taken and rewarded like any other, so the learner sees the wall
-instead of the action vanishing (documented in the README).
+States are the joint-grid poses in row-major order; actions follow the
+digit rule of `actions.action_move`.  A move past a joint's limit leaves the
+arm where it is: the action is still taken and rewarded like any other, so
+the learner sees the wall instead of the action vanishing (documented in
+the README).  A `Goal` is the one definition of the goal region, the reward
+and the terminal test that the learner, the greedy walk and the planner use.
 """
 
 from __future__ import annotations
@@ -15,6 +16,8 @@ from typing import Sequence
 
 import numpy as np
 
+from .actions import action_move
+from .params import LearningParams
 from .rig import Rig
 
 
@@ -28,8 +31,9 @@ class GridWorld:
         self.action_count = rig.action_count
         strides = rig.strides()
         # Per action: which joint, which way, and the change of state index.
-        self.action_joint = tuple(a // 2 for a in range(self.action_count))
-        self.action_direction = tuple(1 if a % 2 == 0 else -1 for a in range(self.action_count))
+        moves = [action_move(a) for a in range(self.action_count)]
+        self.action_joint = tuple(joint for joint, _ in moves)
+        self.action_direction = tuple(direction for _, direction in moves)
         self.action_delta = tuple(d * strides[j] for j, d in zip(self.action_joint, self.action_direction))
 
     @cached_property
@@ -67,6 +71,7 @@ class GridWorld:
         return np.sqrt(total, out=total)
 
     def coordinates(self, state: int) -> list[int]:
+        """The grid index of each joint at ``state`` (a list `step` changes in place)."""
         return [int(i) for i in np.unravel_index(int(state), self.shape)]
 
     def step(self, state: int, coordinates: list[int], action: int) -> int:
@@ -95,3 +100,45 @@ class GridWorld:
         distances = self.distances(point)
         state = int(np.argmin(distances))
         return state, float(distances[state])
+
+
+class Goal:
+    """A point for the hand, its goal region and the reward of reaching it.
+
+    The region is the states whose hand is within ``radius`` of ``point``:
+    the tolerance, or with a slack, min(tolerance, grid limit + slack), the
+    grid limit being the nearest any grid pose's hand comes to the point.
+    Entering a state at distance d is rewarded -d, plus ``goal_reward`` when
+    the state is in the region, which ends the episode (terminal).
+    """
+
+    def __init__(self, world: GridWorld, point: Sequence[float], params: LearningParams):
+        self.point = tuple(float(g) for g in point)
+        self.distance = world.distances(self.point)  # per state, (S,)
+        self.grid_limit = float(self.distance.min())
+        tolerance = float(params.tolerance)
+        self.radius = tolerance if params.slack is None else min(tolerance, self.grid_limit + params.slack)
+        self.goal_reward = float(params.goal_reward)
+
+    def is_terminal(self, d):
+        """Whether a hand at distance ``d`` (a number or an array) is in the goal region."""
+        return d <= self.radius
+
+    def reward(self, d):
+        """The reward of entering a state at distance ``d`` (a number or an array)."""
+        return -d + self.goal_reward * self.is_terminal(d)
+
+    @cached_property
+    def region(self) -> np.ndarray:
+        """Per state, whether it is in the goal region (the planner's target)."""
+        return self.is_terminal(self.distance)
+
+    @cached_property
+    def terminal(self) -> bytearray:
+        """`region` as one byte per state: indexing it is what the learner's loop does most."""
+        return bytearray(self.region.tobytes())
+
+    @cached_property
+    def rewards(self) -> list:
+        """The reward of entering each state, as Python floats for the learner's loop."""
+        return self.reward(self.distance).tolist()

@@ -7,7 +7,7 @@ Writes DIR/results.md (for people) and DIR/results.json (the same numbers,
 for programs); DIR defaults to bench/.  Every timing is the median of
 several runs with ``time.perf_counter``.  Sections:
 
-1. learner throughput: the shipped Q-learning (``learning.learn_segment``)
+1. learner throughput: the shipped Q-learning (``segments.learn_segment``)
    against a plain one written from Fig. 3.2 (bench/reference_qlearning.py);
 2. time to the whole alphabet from a cold start (FK table included);
 3. quality per figure, and how often each figure completes over 20 seeds;
@@ -47,7 +47,11 @@ for _path in (str(BENCH), str(ROOT)):
 
 import numpy as np  # noqa: E402
 
-from armature_rl import alphabet, figures, knowledge, learning  # noqa: E402
+from armature_rl import figures  # noqa: E402
+from armature_rl import job as alphabet  # noqa: E402
+from armature_rl import params as learning  # noqa: E402
+from armature_rl import records as knowledge  # noqa: E402
+from armature_rl.segments import learn_segment  # noqa: E402
 from armature_rl.rig import load_rig  # noqa: E402
 from armature_rl.world import GridWorld  # noqa: E402
 
@@ -208,7 +212,7 @@ def section_throughput(cfg: dict) -> dict:
     state = world.nearest_state(vertices[0])[0]
     segments = []
     for goal in vertices[1:1 + cfg["throughput_segments"]]:
-        result = learning.learn_segment(world, state, goal, params, seed)
+        result = learn_segment(world, state, goal, params, seed)
         segments.append((state, tuple(float(g) for g in goal)))
         state = result.end_state
 
@@ -217,7 +221,7 @@ def section_throughput(cfg: dict) -> dict:
     hands = world.hands
 
     def shipped():
-        return [learning.learn_segment(world, s, g, params, seed) for s, g in segments]
+        return [learn_segment(world, s, g, params, seed) for s, g in segments]
 
     def plain():
         return [reference.learn_segment(hands, table, s, g, params, seed) for s, g in segments]
@@ -227,7 +231,7 @@ def section_throughput(cfg: dict) -> dict:
     planner_params = replace(params, solver="planner")
 
     def setup_only():
-        return [learning.learn_segment(world, s, g, planner_params, seed) for s, g in segments]
+        return [learn_segment(world, s, g, planner_params, seed) for s, g in segments]
 
     shipped_seconds, reference_seconds, setup_seconds = [], [], []
     shipped_results = reference_results = None
@@ -521,7 +525,7 @@ def markdown(doc: dict) -> str:
             f"{t['states']:,} states), chained from the grid pose nearest v1, `tuned` preset with "
             f"restarts = 0 so both run exactly {t['episodes']} episodes of at most {t['step_cap']} steps "
             f"per segment, seed {t['seed']}; median of {t['repeats']} interleaved runs.",
-            "The shipped time is the wall time of `learning.learn_segment` (which also does the "
+            "The shipped time is the wall time of `segments.learn_segment` (which also does the "
             "breadth-first optimum and the greedy walk); the reference (`bench/reference_qlearning.py`: "
             "dense numpy Q, numpy next-state table, both indexed per step) includes its distances, "
             f"Q initialisation and greedy walk; its next-state table is built once outside the timing "

@@ -1,33 +1,33 @@
-"""The alphabet as a knowledge base on disk: versioned JSON, strict loader.
+"""Figure records and the alphabet file: versioned JSON, strict loader.
 
 Per figure a record (the same object ``learn --json`` prints) holds its name
 and vertices, the merged action string, the start pose, the per-segment
 strings, the rig id and geometry, the learning parameters, the seed, the
-metrics and the package version.  Files are written whole to a temporary
-name and renamed, and never over an existing file unless asked.
+metrics and the package version.  An alphabet file is a list of records,
+written through `safe_io.write_text_safely`.
 """
 
 from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 from pathlib import Path
 from typing import Sequence
 
 import numpy as np
 
 from . import __version__
-from .actions import replay
-from .alphabet import FigureResult
-from .errors import AlphabetFormatError, ArmatureRLError, OutputError
+from .actions import allowed_digits, replay
+from .errors import AlphabetFormatError, ArmatureRLError
+from .job import FigureResult
+from .params import SEED_SPEC
 from .presets import read_json_file
 from .rig import Rig
+from .safe_io import write_text_safely
 
 FORMAT_NAME = "armature_rl.alphabet"
 FORMAT_VERSION = 1
-# Seeds and counts are stored in Blender's 32-bit integer properties.
+# Counts are stored in Blender's 32-bit integer properties.
 MAX_INT = 2**31 - 1
 
 
@@ -123,6 +123,7 @@ def _rounded(value):
 
 
 def alphabet_document(records: Sequence[dict]) -> dict:
+    """The alphabet file's JSON object holding ``records``."""
     return {"format": FORMAT_NAME, "version": FORMAT_VERSION,
             "package_version": __version__, "figures": list(records)}
 
@@ -132,56 +133,8 @@ def dumps(document: dict) -> str:
     return json.dumps(document, indent=1, ensure_ascii=False, allow_nan=False) + "\n"
 
 
-def check_output_path(path: Path | str, force: bool = False, suffixes: Sequence[str] = ()) -> Path:
-    """The one check every writer makes, before any work: a file name (with
-    one of ``suffixes`` if given) in an existing, writable folder, and not
-    an existing file unless ``force``.  Returns the path, ``~`` expanded."""
-    if "\x00" in str(path):
-        raise ArmatureRLError(f"{str(path)!r}: a file name cannot hold a NUL character")
-    path = Path(os.fspath(path)).expanduser()
-    if suffixes and path.suffix.lower() not in suffixes:
-        raise ArmatureRLError(f"{path}: the file name must end with {' or '.join(suffixes)}")
-    if path.is_dir():
-        raise ArmatureRLError(f"{path} is a folder; name a file to write")
-    if path.exists() and not force:
-        raise ArmatureRLError(f"{path} exists and is kept; allow overwriting (--force, or Overwrite "
-                              f"in Blender) to replace it")
-    folder = path.parent if str(path.parent) else Path(".")
-    if folder.exists() and not folder.is_dir():
-        raise ArmatureRLError(f"{path}: {folder} is a file, not a folder")
-    if not folder.is_dir():
-        raise ArmatureRLError(f"{path}: folder {folder} does not exist")
-    if not os.access(folder, os.W_OK | os.X_OK):
-        raise ArmatureRLError(f"{path}: folder {folder} is not writable")
-    return path
-
-
-def write_text_safely(path: Path | str, text: str, force: bool = False) -> Path:
-    """Write whole or not at all; an existing file is kept unless ``force``."""
-    path = check_output_path(path, force)
-    folder = path.parent if str(path.parent) else Path(".")
-    try:
-        handle, temporary = tempfile.mkstemp(prefix=".armrl-", suffix=".tmp", dir=folder)
-    except OSError as error:
-        raise OutputError(f"{path}: cannot write in {folder} ({error.strerror})") from None
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8") as stream:
-            stream.write(text)
-        # mkstemp makes the file private (0600); give it the usual mode.
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(temporary, 0o666 & ~umask)
-        os.replace(temporary, path)
-    except BaseException:
-        try:
-            os.unlink(temporary)
-        except OSError:
-            pass
-        raise
-    return path
-
-
 def save_alphabet(path: Path | str, records: Sequence[dict], force: bool = False) -> Path:
+    """Check the records and write them as an alphabet file (see `safe_io`)."""
     document = alphabet_document([validate_record(r, f"figures[{i}]") for i, r in enumerate(records)])
     return write_text_safely(path, dumps(document), force)
 
@@ -196,6 +149,7 @@ def load_alphabet(path: Path | str) -> list[dict]:
 
 
 def parse_alphabet(data: object, where: str = "alphabet") -> list[dict]:
+    """The figure records of an alphabet file's JSON object, checked; ``where`` starts each message."""
     if not isinstance(data, dict):
         raise AlphabetFormatError(f"{where}: an alphabet file is a JSON object, got {_kind(data)}")
     if data.get("format") != FORMAT_NAME:
@@ -305,10 +259,10 @@ def validate_record(record: object, where: str = "figure") -> dict:
     for i, v in enumerate(vertices):
         _numbers(v, f"{where}.figure.vertices[{i}]", 3)
     _expect(record["params"], (dict,), f"{where}.params", "an object")
-    _whole(record["seed"], f"{where}.seed")
+    _whole(record["seed"], f"{where}.seed", SEED_SPEC.minimum, SEED_SPEC.maximum)
     _numbers(record["start_pose"], f"{where}.start_pose", len(joints))
     actions = _expect(record["actions"], (str,), f"{where}.actions", "text")
-    digits = "0123456789abcdefghijklmnopqrstuvwxyz"[: 2 * len(joints)]
+    digits = allowed_digits(len(joints))
     for position, character in enumerate(actions, start=1):
         if character not in digits:
             raise AlphabetFormatError(

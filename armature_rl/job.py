@@ -1,4 +1,4 @@
-"""The Alphabet of Movement (thesis chapter 6): figures learned segment by segment.
+"""Learning jobs: figures (thesis chapter 6) and reach tasks learned segment by segment.
 
 Sec. 6.2: for each pair of consecutive vertices learn I = v_i to G = v_{i+1}
 and merge the strings.  Segment i starts at the pose where segment i-1
@@ -18,7 +18,8 @@ import numpy as np
 
 from .errors import ArmatureRLError
 from .figures import Figure
-from .learning import LearningParams, learn_segment_steps
+from .params import SEED_SPEC, LearningParams
+from .segments import learn_segment_steps
 from .world import GridWorld
 
 # Transitions per second of the shipped learner, measured on a 2-core
@@ -28,12 +29,13 @@ ESTIMATED_TRANSITIONS_PER_SECOND = 1_000_000
 # second, conservatively (about 6e8 measured on arm4, where it stops early).
 ESTIMATED_PLANNER_VISITS_PER_SECOND = 100_000_000
 LONG_RUN_SECONDS = 60.0
-# Seeds are stored in Blender's 32-bit integer properties (the panel's Seed).
-MAX_SEED = 2**31 - 1
+MAX_SEED = SEED_SPEC.maximum
 
 
 @dataclass
 class FigureResult:
+    """One learned figure: its segments in order and what they cost."""
+
     figure: Figure
     vertices: np.ndarray
     params: LearningParams
@@ -47,10 +49,12 @@ class FigureResult:
 
     @property
     def actions(self) -> str:
+        """The figure's action string: its segments' strings joined."""
         return "".join(s.actions for s in self.segments)
 
     @property
     def vertex_errors(self) -> list:
+        """Per vertex, how far the hand is from it when it should be there."""
         first = self.grid_limits[0]
         return [first] + [s.error for s in self.segments]
 
@@ -66,6 +70,7 @@ def vertex_grid_limits(world: GridWorld, vertices: np.ndarray) -> list:
 
 def check_reachable(world: GridWorld, figure_name: str, vertices: np.ndarray,
                     limits: Sequence[float], tolerance: float, first_number: int = 1) -> None:
+    """Refuse a vertex whose nearest grid pose is farther than ``tolerance``."""
     for k, (vertex, limit) in enumerate(zip(vertices, limits), start=first_number):
         if limit > tolerance:
             shown = ", ".join(f"{c:g}" for c in np.round(vertex, 3))
@@ -76,12 +81,28 @@ def check_reachable(world: GridWorld, figure_name: str, vertices: np.ndarray,
             )
 
 
-@dataclass
+@dataclass(frozen=True)
 class Task:
-    """One figure to learn; ``start_state`` None means nearest to v_1."""
+    """One figure to learn.
+
+    A figure on the board starts at the grid pose nearest its first vertex
+    (``start_state`` None).  A task may instead give ``start_state`` and
+    ``goals``, its vertices as 3D points in the thesis frame (a reach task:
+    the start's hand, then the goal), which need no board.
+    """
 
     figure: Figure
     start_state: int | None = None
+    goals: tuple | None = None  # ((x, y, z), ...) in the thesis frame
+
+    def vertices(self, board_z: float | None) -> np.ndarray:
+        """The task's vertices in the thesis frame, (n, 3)."""
+        if self.goals is not None:
+            return np.asarray(self.goals, dtype=float)
+        if board_z is None:
+            raise ArmatureRLError(f"figure {self.figure.name!r} is drawn on a board, and the rig has none "
+                                  f"(board_z); it learns reach tasks only")
+        return self.figure.vertices(board_z)
 
 
 class LearningJob:
@@ -89,22 +110,18 @@ class LearningJob:
 
     def __init__(self, world: GridWorld, tasks: Sequence[Task], params: LearningParams,
                  seed: int = 0, cache: dict | None = None):
-        if world.rig.board_z is None and any(t.start_state is None for t in tasks):
+        if world.rig.board_z is None and any(t.goals is None for t in tasks):
             raise ArmatureRLError(
                 f"rig {world.rig.id!r} has no board (board_z); it learns reach tasks only"
             )
-        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed <= MAX_SEED:
-            raise ArmatureRLError(f"seed must be a whole number from 0 to {MAX_SEED}, got {seed!r}")
         self.world = world
         self.params = params.validate()
-        self.seed = int(seed)
+        self.seed = SEED_SPEC.check(seed)
         self.cache = {} if cache is None else cache
         self.tasks = list(tasks)
-        board_z = world.rig.board_z if world.rig.board_z is not None else 0.0
         self._prepared = []
         for task in self.tasks:
-            vertices = task.figure.vertices(board_z) if task.start_state is None else \
-                np.asarray([list(p) for p in task.figure.points], dtype=float)
+            vertices = task.vertices(world.rig.board_z)
             limits = vertex_grid_limits(world, vertices)
             if task.start_state is None:
                 check_reachable(world, task.figure.name, vertices, limits, self.params.tolerance)
@@ -121,6 +138,7 @@ class LearningJob:
 
     @property
     def estimated_seconds(self) -> float:
+        """A rough duration of the whole job, to announce long runs."""
         if self.params.solver == "planner":  # a breadth-first search: episodes do not matter
             visits = self.world.state_count * self.world.action_count
             return self.total_segments * visits / ESTIMATED_PLANNER_VISITS_PER_SECOND
@@ -133,6 +151,7 @@ class LearningJob:
 
     @property
     def progress(self) -> float:
+        """The share of the job done, from 0 to 1."""
         if self.finished:
             return 1.0
         inner = min(self._episode / max(self.params.episodes, 1), 1.0)
@@ -211,6 +230,7 @@ class LearningJob:
 
     def run(self, progress: Callable[["LearningJob"], None] | None = None,
             every: float = 0.25) -> list[FigureResult]:
+        """Run to the end, calling ``progress`` about every ``every`` seconds."""
         while not self.advance(every):
             if progress is not None:
                 progress(self)
@@ -221,6 +241,7 @@ class LearningJob:
 
 def learn_figures(world: GridWorld, figures: Iterable[Figure], params: LearningParams,
                   seed: int = 0, cache: dict | None = None) -> list[FigureResult]:
+    """Learn board figures to the end, in order."""
     return LearningJob(world, [Task(f) for f in figures], params, seed, cache).run()
 
 
@@ -234,8 +255,9 @@ def reach_task(world: GridWorld, start_pose: Sequence[float], goal: Sequence[flo
     if len(goal) != 3 or not all(math.isfinite(float(g)) for g in goal):
         raise ArmatureRLError(f"a goal is three numbers X,Y,Z, got {list(goal)!r}")
     start = world.rig.state_of_pose(start_pose)
-    hand = world.hands[start]
-    points = ((float(hand[0]), float(hand[1]), float(hand[2])),
-              (float(goal[0]), float(goal[1]), float(goal[2])))
-    return Task(Figure("reach", points, {"name": "reach", "kind": "reach",
-                                         "goal": [float(g) for g in goal]}), start)
+    hand = tuple(float(c) for c in world.hands[start])
+    target = tuple(float(g) for g in goal)
+    # The figure's points are the vertices seen from above, (x, y); the
+    # task's goals are the true 3D points.
+    figure = Figure("reach", (hand[:2], target[:2]), {"name": "reach", "kind": "reach", "goal": list(target)})
+    return Task(figure, start, (hand, target))

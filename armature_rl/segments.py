@@ -1,0 +1,114 @@
+"""One learning task: move the hand from a start pose to a goal point.
+
+All randomness comes from one seeded ``numpy.random.Generator`` per attempt,
+derived from (seed, start state, goal, attempt): the same inputs give the
+same action string, and a segment shared by two figures is learned once.
+"""
+
+from __future__ import annotations
+
+import zlib
+from dataclasses import dataclass, field
+from typing import Generator, Sequence
+
+import numpy as np
+
+from .params import LearningParams
+from .planner import shortest_path
+from .qlearning import greedy_path, q_learning_episodes
+from .world import GridWorld, Goal
+
+
+@dataclass
+class SegmentResult:
+    """What one learning task (I to G) produced."""
+
+    start_state: int
+    goal: tuple  # the goal point (x, y, z) in the thesis frame
+    actions: str
+    states: list
+    reached: bool
+    error: float
+    optimal_steps: int | None
+    train_steps: int
+    attempts: int
+    solver: str
+    goal_radius: float = 0.0
+    # Per episode over every attempt, in order (empty for the planner).
+    episode_returns: list = field(default_factory=list)
+    episode_steps: list = field(default_factory=list)
+
+    @property
+    def end_state(self) -> int:
+        return self.states[-1]
+
+
+def attempt_rng(seed: int, start_state: int, goal: Sequence[float], attempt: int) -> np.random.Generator:
+    """The generator of one attempt at one segment."""
+    goal_key = zlib.crc32(repr(tuple(round(float(g), 9) for g in goal)).encode())
+    sequence = np.random.SeedSequence(entropy=int(seed), spawn_key=(int(start_state), goal_key, int(attempt)))
+    return np.random.Generator(np.random.PCG64(sequence))
+
+
+def learn_segment_steps(world: GridWorld, start_state: int, goal_point: Sequence[float],
+                        params: LearningParams, seed: int,
+                        variant: int = 0) -> Generator[None, None, SegmentResult]:
+    """Learn to move the hand from ``start_state`` to ``goal_point``, yielding per episode.
+
+    ``params`` must be validated.  Restarts (``params.restarts``) retry an
+    unreached segment with fresh generators; the first attempt that reaches
+    wins, else the closest.  ``variant`` k draws from the generators of
+    attempts after the k-th round, so a backtracked segment is learned
+    afresh, yet reproducibly.
+    """
+    goal = Goal(world, goal_point, params)
+    start_state = int(start_state)
+    optimum = shortest_path(world, start_state, goal)
+    optimal_steps = None if optimum is None else len(optimum[0])
+    # A pause after the setup (distances and the optimum over the whole
+    # grid), so a caller slicing time, such as the panel's timer, can return
+    # to the interface before the episodes begin.
+    yield
+    if params.solver == "planner":
+        if optimum is None:
+            return SegmentResult(start_state, goal.point, "", [start_state], False,
+                                 float(goal.distance[start_state]), None, 0, 0, "planner", goal.radius)
+        actions, states = optimum
+        return SegmentResult(start_state, goal.point, actions, states, True, float(goal.distance[states[-1]]),
+                             optimal_steps, 0, 0, "planner", goal.radius)
+    best: SegmentResult | None = None
+    returns: list = []
+    steps: list = []
+    attempts = params.restarts + 1
+    for attempt in range(attempts):
+        rng = attempt_rng(seed, start_state, goal.point, variant * attempts + attempt)
+        learned = yield from q_learning_episodes(world, start_state, goal, params, rng)
+        returns += learned.returns
+        steps += learned.steps
+        actions, states, reached = greedy_path(world, start_state, learned.table, goal, params, rng)
+        result = SegmentResult(start_state, goal.point, actions, states, reached,
+                               float(goal.distance[states[-1]]), optimal_steps, 0, 0, "qlearning",
+                               goal.radius)
+        if best is None or (result.reached, -result.error) > (best.reached, -best.error):
+            best = result
+        if reached:
+            break
+    best.train_steps = int(sum(steps))
+    best.attempts = attempt + 1
+    best.episode_returns, best.episode_steps = returns, steps
+    return best
+
+
+def drain(generator: Generator) -> object:
+    """Run a stepping generator to its end and return its value."""
+    while True:
+        try:
+            next(generator)
+        except StopIteration as stop:
+            return stop.value
+
+
+def learn_segment(world: GridWorld, start_state: int, goal_point: Sequence[float],
+                  params: LearningParams, seed: int = 0) -> SegmentResult:
+    """`learn_segment_steps` run to the end, with ``params`` validated first."""
+    return drain(learn_segment_steps(world, start_state, goal_point, params.validate(), seed))
