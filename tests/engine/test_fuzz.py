@@ -20,11 +20,11 @@ import pytest
 
 from armature_rl import cli
 from armature_rl.actions import default_action_map, parse_action_map, parse_actions, replay
-from armature_rl.alphabet import LearningJob, Task
 from armature_rl.errors import ActionStringError, AlphabetFormatError, ArmatureRLError
 from armature_rl.figures import Figure, figure_from_dict, load_figure
-from armature_rl.knowledge import alphabet_document, dumps, figure_record, load_alphabet, parse_alphabet
-from armature_rl.learning import LearningParams
+from armature_rl.job import LearningJob, Task
+from armature_rl.params import LearningParams
+from armature_rl.records import alphabet_document, dumps, figure_record, load_alphabet, parse_alphabet
 
 UNICODE = "0123456789abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ+-=,._ \t\n\r\x00\x1f\x7f" \
           "\u00e9\u2028\u2029\ufeff\U0001F600\ud800"
@@ -252,12 +252,12 @@ def test_fuzz_figures():
 # -- the command line ---------------------------------------------------------------------
 COMMANDS = ["rigs", "figures", "learn", "reach", "replay", "nope", "", "--help", "--version"]
 OPTIONS = ["--rig", "--links", "--step", "--preset", "--alpha", "--gamma", "--episodes", "--tolerance",
-           "--step-cap", "--goal-reward", "--restarts", "--solver", "--seed", "--figures", "--figure",
+           "--step-cap", "--goal-reward", "--restarts", "--backtracks", "--q-init", "--slack", "--solver", "--seed", "--figures", "--figure",
            "--figure-file", "--alphabet", "--json", "--out", "--force", "--goal", "--start", "--actions",
            "--action-map", "--help", "-h", "--version", "--"]
 VALUES = ["arm4", "arm2", "nope", "0", "-1", "1", "1e-320", "1e309", "nan", "inf", "-inf", "0.5", "7", "30",
           "85,55", "0,1", "0,0,0,0", "0,90,10,100", "0,0", "a,b", ",", "", "0123", "01x9", "\x00", "\u00e9",
-          "planner", "qlearning", "circle", "quartercircle", "quartercircle,nope", "hline,vline", "thesis",
+          "planner", "qlearning", "zero", "distance", "none", "circle", "quartercircle", "quartercircle,nope", "hline,vline", "thesis",
           "tuned", "1,2,3", "10,-120,63", "0=shRoll+", "0=zz+,", "0=shRoll+,0=shRoll-", str(10**30), "-",
           "out.json", "sub/out.json", "missing/x.json", "figure.json", "broken.json", ".", "-x", "=", "3e3",
           "\u2028", "a\nb"]

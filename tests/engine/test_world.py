@@ -1,9 +1,8 @@
 import numpy as np
-
-from armature_rl.actions import parse_action_map, replay
-from armature_rl.errors import ActionStringError
-
 import pytest
+
+from armature_rl.params import LearningParams
+from armature_rl.world import Goal
 
 
 def test_action_digits_move_their_joint(arm4, world4):
@@ -24,29 +23,29 @@ def test_moves_past_a_limit_leave_the_arm_in_place(arm4, world4):
         assert (state == corner) == stays, action
     neighbours = world4.neighbours(np.array([corner]))[0]
     assert list(neighbours == corner) == [False, True, True, False, False, True, True, False]
+    table = world4.next_state_table
+    assert list(table[corner * 8:(corner + 1) * 8]) == neighbours.tolist()
 
 
-def test_replay_matches_stepping(arm4, world4):
-    start_pose = [0, 90, 10, 100]
-    poses, hand = replay(arm4, start_pose, "0246135701")
-    state = arm4.state_of_pose(start_pose)
-    coordinates = world4.coordinates(state)
-    for k, action in enumerate("0246135701", start=1):
-        state = world4.step(state, coordinates, int(action))
-        assert tuple(poses[k]) == arm4.pose_of_state(state)
-    np.testing.assert_allclose(hand, arm4.forward_kinematics(poses))
+def test_distances_and_nearest_state(arm4, world4):
+    state = arm4.state_of_pose([30, 60, 100, 40])
+    point = world4.hands[state] + [0.0, 0.0, 0.5]
+    np.testing.assert_allclose(world4.distances(point), np.linalg.norm(world4.hands - point, axis=1))
+    nearest, distance = world4.nearest_state(point)
+    assert distance == pytest.approx(0.5) and np.allclose(world4.hands[nearest], world4.hands[state])
 
 
-def test_replay_with_another_convention_and_links(arm4):
-    mapping = parse_action_map("0=elPitch+,1=elPitch-,2=shPitch+", arm4)
-    poses, _ = replay(arm4, [0, 0, 0, 0], "0002", mapping)
-    assert poses[-1].tolist() == [0, 0, 10, 30]
-    _, hand = replay(arm4.with_links([70, 55]), [0, 0, 0, 0], "")
-    np.testing.assert_allclose(hand, [[0, -125, 0]], atol=1e-9)
-
-
-def test_bad_action_strings_name_position_and_character(arm4):
-    with pytest.raises(ActionStringError, match=r"position 3: '9'"):
-        replay(arm4, [0, 0, 0, 0], "019")
-    with pytest.raises(ActionStringError, match=r"position 2: 'x'"):
-        replay(arm4, [0, 0, 0, 0], "0x")
+def test_goal_region_reward_and_terminal(arm4, world4):
+    point = world4.hands[arm4.state_of_pose([30, 60, 100, 40])] + [0.0, 3.0, 0.0]
+    plain = Goal(world4, point, LearningParams(tolerance=5.0, goal_reward=100.0))
+    assert plain.radius == 5.0 and plain.grid_limit <= 3.0
+    assert plain.is_terminal(5.0) and not plain.is_terminal(5.01)
+    assert plain.reward(4.0) == 96.0 and plain.reward(6.0) == -6.0
+    d = plain.distance
+    assert plain.region.tolist() == (d <= 5.0).tolist()
+    assert list(plain.terminal) == (d <= 5.0).astype(int).tolist()
+    assert plain.rewards == [100.0 - x if x <= 5.0 else -x for x in d.tolist()]
+    # With a slack the region shrinks to the grid limit plus the slack, never beyond the tolerance.
+    tight = Goal(world4, point, LearningParams(tolerance=5.0, slack=0.5))
+    assert tight.radius == pytest.approx(tight.grid_limit + 0.5) and tight.region.sum() < plain.region.sum()
+    assert Goal(world4, point, LearningParams(tolerance=5.0, slack=100.0)).radius == 5.0

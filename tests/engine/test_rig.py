@@ -81,3 +81,27 @@ def test_bad_rig_data_is_named():
                        "base": [[2, 0, 0], [0, 1, 0], [0, 0, 1]]})
     with pytest.raises(ArmatureRLError, match="known: arm2, arm4"):
         load_rig("arm9")
+
+
+def test_dh_is_resolved_from_the_rows_as_written(arm4):
+    rows = arm4.to_dict()["dh"]
+    assert [row["a"] for row in rows] == [0.0, 0.0, "a1", "a2"]
+    assert [link.a for link in arm4.dh] == [0.0, 0.0, 85.0, 55.0]
+    moved = arm4.with_links([70, 50])
+    assert moved.dh_rows == arm4.dh_rows and [link.a for link in moved.dh][2:] == [70.0, 50.0]
+    assert moved.reach == pytest.approx(120.0)
+
+
+def test_state_space_too_large_is_refused_with_its_memory(arm4):
+    with pytest.raises(ArmatureRLError, match=r"9,460,135,321 states \(181 x 361 x 481 x 301\); .* GiB"):
+        arm4.with_step(0.5)
+    with pytest.raises(ArmatureRLError, match="coarser step"):
+        arm4.with_step(1e-320)
+    # Many joints: counts too big for a 64-bit product are still refused.
+    for count in (8, 12, 18):
+        joints = [{"name": f"j{k}", "min": 0, "max": 180, "step": 1} for k in range(count)]
+        with pytest.raises(ArmatureRLError, match="GiB"):
+            rig_from_dict({"id": "many", "joints": joints, "dh": [{"a": 1}] * count})
+    joints = [{"name": f"j{k}", "min": 0, "max": 10, "step": 10} for k in range(19)]
+    with pytest.raises(ArmatureRLError, match="at most 18"):
+        rig_from_dict({"id": "many", "joints": joints, "dh": [{"a": 1}] * 19})

@@ -1,0 +1,71 @@
+"""The package as a whole: no code-loading or network modules, no bpy, no
+import cycles between the engine's modules."""
+
+from __future__ import annotations
+
+import ast
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+FORBIDDEN = re.compile(
+    r"^\s*(import|from)\s+(pickle|cPickle|dill|marshal|shelve|urllib|socket|http|requests|ftplib)\b"
+    r"|\b(pickle|marshal|shelve|socket|urllib)\.|\b(eval|exec|compile|__import__)\("
+)
+
+
+def test_sources_use_no_code_loading_or_network_modules():
+    sources = sorted((ROOT / "armature_rl").rglob("*.py")) + sorted((ROOT / "operators").rglob("*.py"))
+    sources += sorted((ROOT / "ui").rglob("*.py")) + [ROOT / "__init__.py"]
+    assert len(sources) > 15
+    found = []
+    for path in sources:
+        for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), start=1):
+            code = line.split("#", 1)[0]
+            if FORBIDDEN.search(code):
+                found.append(f"{path.relative_to(ROOT)}:{number}: {line.strip()}")
+    assert found == []
+
+
+def test_engine_never_imports_bpy():
+    # (numpy itself imports pickle, so the data-loader check is the source scan above.)
+    names = sorted(p.stem for p in (ROOT / "armature_rl").glob("*.py") if p.stem not in ("__init__", "__main__"))
+    script = (
+        "import importlib, sys\n"
+        f"for name in {names!r}:\n"
+        "    importlib.import_module('armature_rl.' + name)\n"
+        "bad = sorted(m for m in sys.modules if m.split('.')[0] in ('bpy', '_bpy', 'bpy_extras', 'mathutils',"
+        " 'addon_utils', 'socket', 'http'))\n"
+        "print(repr(bad))\n"
+    )
+    done = subprocess.run([sys.executable, "-I", "-c", f"import sys; sys.path.insert(0, {str(ROOT)!r})\n" + script],
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "[]"
+    assert len(names) >= 10
+
+
+def test_engine_modules_import_without_cycles():
+    modules = {p.stem: p for p in (ROOT / "armature_rl").glob("*.py") if p.stem not in ("__init__", "__main__")}
+    imports = {}
+    for name, path in modules.items():
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        found = set()
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom) and node.level == 1:
+                found.update([node.module] if node.module else [a.name for a in node.names])
+            assert not (isinstance(node, ast.ImportFrom) and node.level > 1), f"{name} imports from its parent"
+        imports[name] = found & set(modules)
+
+    def visit(name, path):
+        assert name not in path, " -> ".join(path + [name])
+        for other in imports[name]:
+            visit(other, path + [name])
+
+    for name in modules:
+        visit(name, [])
+    assert "learning" not in modules and "alphabet" not in modules and "knowledge" not in modules

@@ -1,0 +1,22 @@
+from armature_rl.figures import load_figure
+from armature_rl.job import learn_figures
+from armature_rl.params import LearningParams
+from armature_rl.records import figure_record
+from armature_rl.report import figure_curves, learning_curves_svg, markdown_table, plain_table
+
+
+def test_tables_and_curves_of_learned_figures(world4, arm4):
+    results = learn_figures(world4, [load_figure("quartercircle"), load_figure("vline")],
+                            LearningParams(episodes=30), 0)
+    records = [figure_record(r, arm4) for r in results]
+    table = plain_table(records).splitlines()
+    assert table[0].split()[:3] == ["figure", "done", "max"] and len(table) == 3
+    assert table[1].startswith("quartercircle") and table[1].endswith(records[0]["actions"] or "-")
+    markdown = markdown_table(records).splitlines()
+    assert len(markdown) == 4 and "`6606006`" in markdown[2]  # the thesis's own string beside ours
+    curves = figure_curves(results)
+    assert [name for name, _, _ in curves] == ["quartercircle", "vline"]
+    # One value per episode over the figure's segments (each learned once here).
+    assert len(curves[0][1]) == len(curves[0][2]) == 3 * 30
+    svg = learning_curves_svg(curves)
+    assert svg.startswith("<svg") and svg.count("<polyline") == 4
