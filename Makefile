@@ -5,16 +5,19 @@
 PYTHON     ?= python3.11
 VENV       := .venv
 VENV_50    := .venv-bpy50
+VENV_42    := .venv-bpy42
 BPY        := bpy==4.5.17
 BPY_50     := bpy==5.0.1
+BPY_42     := bpy==4.2.23 numpy==1.26.4
 PYTEST     := pytest==9.2.0
 PY         := $(VENV)/bin/python
 PY_50      := $(VENV_50)/bin/python
+PY_42      := $(VENV_42)/bin/python
 OUT        := out
 BUILD      := build
 BLENDER_EXT = $(shell $(1) -c "import pathlib, bpy; print(pathlib.Path(bpy.__file__).parents[2] / 'addons_core/bl_pkg/cli/blender_ext.py')")
 
-.PHONY: demo test test-engine test-blender test-blender-50 validate build bench clean
+.PHONY: demo test test-engine test-blender test-blender-42 test-blender-50 validate build bench clean
 
 $(VENV)/.installed:
 	$(PYTHON) -m venv $(VENV)
@@ -26,21 +29,27 @@ $(VENV_50)/.installed:
 	$(VENV_50)/bin/pip install --quiet --disable-pip-version-check $(BPY_50) $(PYTEST)
 	touch $@
 
+$(VENV_42)/.installed:
+	$(PYTHON) -m venv $(VENV_42)
+	$(VENV_42)/bin/pip install --quiet --disable-pip-version-check $(BPY_42) $(PYTEST)
+	touch $@
+
 # The main job: learn the seven-figure alphabet and draw it in Blender.
 demo: $(VENV)/.installed
 	mkdir -p $(OUT)
-	$(PY) operators/launcher.py draw --rig arm4 --alphabet --preset tuned --seed 0 \
+	$(PY) tools/launcher.py draw --rig arm4 --alphabet --preset tuned --seed 0 \
 	  --blend $(OUT)/alphabet.blend --fbx $(OUT)/alphabet.fbx --glb $(OUT)/alphabet.glb \
 	  --save-alphabet $(OUT)/alphabet.json --report $(OUT)/report.json --report-md $(OUT)/report.md \
 	  --curves $(OUT)/learning_curves.svg --render $(OUT)/preview.png --width 960 --height 720 \
 	  --force
 
-test: test-engine validate test-blender test-blender-50
+test: test-engine validate test-blender-42 test-blender test-blender-50
 
 test-engine: $(VENV)/.installed
 	$(PY) -m pytest tests/engine -q -p no:cacheprovider
 
-validate: $(VENV)/.installed $(VENV_50)/.installed
+validate: $(VENV)/.installed $(VENV_50)/.installed $(VENV_42)/.installed
+	$(PY_42) "$(call BLENDER_EXT,$(PY_42))" validate .
 	$(PY) "$(call BLENDER_EXT,$(PY))" validate .
 	$(PY_50) "$(call BLENDER_EXT,$(PY_50))" validate .
 	rm -rf $(BUILD)/validate && mkdir -p $(BUILD)/validate
@@ -49,6 +58,9 @@ validate: $(VENV)/.installed $(VENV_50)/.installed
 
 test-blender: $(VENV)/.installed
 	$(PY) -m pytest tests/blender -q -p no:cacheprovider
+
+test-blender-42: $(VENV_42)/.installed
+	$(PY_42) -m pytest tests/blender -q -p no:cacheprovider
 
 test-blender-50: $(VENV_50)/.installed
 	$(PY_50) -m pytest tests/blender -q -p no:cacheprovider

@@ -7,25 +7,14 @@ touch no Blender state.
 """
 
 
-def _cli_module():
-    """`operators/batch.py` (command-line commands), or None while it does not exist."""
-    try:
-        from .operators import batch
-    except ModuleNotFoundError as error:
-        if error.name != f"{__package__}.operators.batch":
-            raise
-        return None
-    return batch
-
-
 def _stages():
     """(register, unregister) pairs in registration order."""
-    from . import operators, ui
-    from .operators import properties
+    from . import batch, operators, properties, ui
 
     return [(properties.register, properties.unregister),
             (operators.register, operators.unregister),
-            (ui.register, ui.unregister)]
+            (ui.register, ui.unregister),
+            (batch.register_cli, batch.unregister_cli)]
 
 
 def register():
@@ -34,12 +23,6 @@ def register():
         for do, undo in _stages():
             do()
             done.append(undo)
-        # --- CLI hook: command-line commands live in operators/batch.py
-        # (register_cli / unregister_cli); skipped while that module does not exist. ---
-        batch = _cli_module()
-        if batch is not None:
-            batch.register_cli()
-        # --- end of CLI hook ---
     except BaseException:
         # Leave nothing half registered (a class left behind also makes Blender
         # hang at exit), then let Blender report the error.
@@ -53,11 +36,6 @@ def register():
 
 
 def unregister():
-    # --- CLI hook (see register) ---
-    batch = _cli_module()
-    if batch is not None:
-        batch.unregister_cli()
-    # --- end of CLI hook ---
     for _do, undo in reversed(_stages()):
         undo()
 
@@ -66,8 +44,7 @@ def _unregister_leftovers():
     """Unregister any class of ours a failed stage registered before failing."""
     import bpy
 
-    from . import operators, ui
-    from .operators import properties
+    from . import operators, properties, ui
 
     for cls in reversed(properties.CLASSES + operators.CLASSES + ui.CLASSES):
         if getattr(cls, "is_registered", False):

@@ -72,11 +72,22 @@ def option_type(spec: ParamSpec) -> Callable[[str], object]:
     return parse
 
 
-def option_help(spec: ParamSpec) -> str:
+def option_help(spec: ParamSpec, default: object = None) -> str:
+    shown = "the preset's" if default is None else str(default)
     if spec.kind == "choice":
         meanings = "; ".join(f"{value}: {meaning}" for value, _, meaning in spec.choices)
-        return f"{spec.help} ({meanings}; default: the preset's)"
-    return f"{spec.help}; {spec.allowed} (default: the preset's)"
+        return f"{spec.help} ({meanings}; default: {shown})"
+    return f"{spec.help}; {spec.allowed} (default: {shown})"
+
+
+def add_spec_option(parser: argparse.ArgumentParser, spec: ParamSpec, default: object = None) -> None:
+    """The option of one spec; without ``default`` the value is None unless given (the preset decides)."""
+    if spec.kind == "choice":
+        parser.add_argument(spec.cli, dest=spec.name, choices=[value for value, _, _ in spec.choices],
+                            default=default, help=option_help(spec, default))
+    else:
+        parser.add_argument(spec.cli, dest=spec.name, type=option_type(spec), default=default,
+                            help=option_help(spec, default))
 
 
 def add_learning_options(parser: argparse.ArgumentParser) -> None:
@@ -85,13 +96,8 @@ def add_learning_options(parser: argparse.ArgumentParser) -> None:
     add_rig_options(parser)
     parser.add_argument("--preset", default="tuned", help="learning preset: thesis or tuned (default)")
     for spec in PARAM_SPECS:
-        if spec.kind == "choice":
-            parser.add_argument(spec.cli, dest=spec.name, choices=[value for value, _, _ in spec.choices],
-                                help=option_help(spec))
-        else:
-            parser.add_argument(spec.cli, dest=spec.name, type=option_type(spec), help=option_help(spec))
-    parser.add_argument(SEED_SPEC.cli, type=int, default=SEED_SPEC.default,
-                        help=f"{SEED_SPEC.help}; {SEED_SPEC.allowed} (default {SEED_SPEC.default})")
+        add_spec_option(parser, spec)
+    add_spec_option(parser, SEED_SPEC, default=SEED_SPEC.default)
 
 
 def learning_setup(args: argparse.Namespace) -> tuple[GridWorld, LearningParams]:

@@ -1,21 +1,11 @@
-"""The add-on's operators (``armrl.*``); the state they use is in `properties`.
-
-`properties` registers on its own (before the operators, see the root
-``__init__.py``); `scene` holds the plain bpy functions that build the rig,
-bake and export, which the operators call.
-"""
+"""The add-on's operators (``armrl.*``): each gathers its arguments and calls the scene library."""
 
 import bpy
 
-from . import alphabet_ops, bake_ops, export_ops, rig_ops, train
+from ..scene.training import cancel_all
+from . import alphabet, bake, export, rig, train
 
-CLASSES = (
-    rig_ops.CLASSES
-    + train.CLASSES
-    + bake_ops.CLASSES
-    + alphabet_ops.CLASSES
-    + export_ops.CLASSES
-)
+CLASSES = rig.CLASSES + train.CLASSES + bake.CLASSES + alphabet.CLASSES + export.CLASSES
 
 _register_classes, _unregister_classes = bpy.utils.register_classes_factory(CLASSES)
 
@@ -26,5 +16,5 @@ def register() -> None:
 
 def unregister() -> None:
     # A training still running would call into unregistered classes: stop it first.
-    train.cancel_all()
+    cancel_all()
     _unregister_classes()

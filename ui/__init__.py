@@ -1,9 +1,9 @@
-"""The sidebar panels (View3D > Sidebar > Armature RL) and the alphabet list."""
+"""The sidebar panels (View3D > Sidebar > Armature RL), the alphabet list and the presets menu."""
 
 import bpy
 
-from . import lists, panels
+from . import lists, menus, panels
 
-CLASSES = lists.CLASSES + panels.CLASSES
+CLASSES = lists.CLASSES + menus.CLASSES + panels.CLASSES
 
 register, unregister = bpy.utils.register_classes_factory(CLASSES)

@@ -1,10 +1,20 @@
-"""View3D > Sidebar > Armature RL: Rig, Task & Learning, Alphabet, Bake, Export."""
+"""View3D > Sidebar > Armature RL: Rig, Task & Learning, Alphabet, Bake, Export.
+
+The learning and bake fields are drawn from their specs, in spec order, so
+a new parameter appears here without an edit.
+"""
 
 from __future__ import annotations
 
 import bpy
 
-from ..operators.train import session_of
+from ..armature_rl.params import PARAM_SPECS, SEED_SPEC
+from ..scene.store import active_item
+from ..scene.timeline import BAKE_SPECS
+from ..scene.training import session_of
+
+# Shown under the Q-learning settings, greyed out for the planner: they do not apply to it.
+PLANNER_FIELDS = ("tolerance", "step_cap", "solver")
 
 
 class ARMRL_PanelMixin:
@@ -12,34 +22,25 @@ class ARMRL_PanelMixin:
     bl_region_type = 'UI'
     bl_category = 'Armature RL'
 
-
-def _has_progress_widget(layout) -> bool:
-    # UILayout.progress exists since Blender 4.0 (RNA functions are not
-    # attributes of the type, so ask the RNA description).
-    return bpy.types.UILayout.bl_rna.functions.get("progress") is not None
+    @classmethod
+    def poll(cls, context):
+        return context.scene is not None and hasattr(context.scene, "armrl")
 
 
-def draw_progress(layout, props, running: bool) -> None:
-    if running:
-        if _has_progress_widget(layout):
-            layout.progress(factor=props.progress, type='BAR', text=f"{props.progress * 100:.0f}%")
-        else:
-            row = layout.row()
-            row.enabled = False
-            row.prop(props, "progress", slider=True)
-    if props.status:
-        box = layout.box()
-        box.scale_y = 0.8
-        box.label(text=props.status, icon='TIME' if running else 'INFO')
+def draw_spec(layout, props, spec) -> None:
+    if spec.kind == "optional_float":
+        row = layout.row(align=True)
+        row.prop(props, "use_" + spec.name, text="")
+        sub = row.row(align=True)
+        sub.active = getattr(props, "use_" + spec.name)
+        sub.prop(props, spec.name)
+    else:
+        layout.prop(props, spec.name)
 
 
 class ARMRL_PT_main(ARMRL_PanelMixin, bpy.types.Panel):
     bl_idname = "ARMRL_PT_main"
     bl_label = "Armature RL"
-
-    @classmethod
-    def poll(cls, context):
-        return context.scene is not None and hasattr(context.scene, "armrl")
 
     def draw(self, context):
         props = context.scene.armrl
@@ -49,17 +50,17 @@ class ARMRL_PT_main(ARMRL_PanelMixin, bpy.types.Panel):
         row.scale_y = 1.3
         if running:
             row.operator("armrl.cancel_train", text="Cancel", icon='CANCEL')
+            layout.progress(factor=props.progress, type='BAR', text=f"{props.progress * 100:.0f}%")
         else:
             row.operator("armrl.train", text="Train", icon='PLAY')
-        draw_progress(layout, props, running)
+        if props.status:
+            box = layout.box()
+            box.scale_y = 0.8
+            box.label(text=props.status, icon='TIME' if running else 'INFO')
 
 
 class _SubPanel(ARMRL_PanelMixin):
     bl_parent_id = "ARMRL_PT_main"
-
-    @classmethod
-    def poll(cls, context):
-        return context.scene is not None and hasattr(context.scene, "armrl")
 
 
 class ARMRL_PT_rig(_SubPanel, bpy.types.Panel):
@@ -99,24 +100,14 @@ class ARMRL_PT_task(_SubPanel, bpy.types.Panel):
             layout.prop(props, "target")
         layout.menu("ARMRL_MT_learning_presets", text="Learning Preset", icon='PRESET')
         layout.prop(props, "solver")
-        col = layout.column(align=True)
-        col.active = props.solver == 'qlearning'
-        col.prop(props, "alpha")
-        col.prop(props, "gamma")
-        col.prop(props, "episodes")
-        col.prop(props, "goal_reward")
-        col.prop(props, "restarts")
-        col.prop(props, "backtracks")
-        col.prop(props, "q_init")
-        row = col.row(align=True)
-        row.prop(props, "use_slack", text="")
-        sub = row.row(align=True)
-        sub.active = props.use_slack
-        sub.prop(props, "slack")
-        col = layout.column(align=True)
-        col.prop(props, "tolerance")
-        col.prop(props, "step_cap")
-        col.prop(props, "seed")
+        learning = layout.column(align=True)
+        learning.active = props.solver == 'qlearning'
+        general = layout.column(align=True)
+        for spec in PARAM_SPECS:
+            if spec.name == "solver":
+                continue
+            draw_spec(general if spec.name in PLANNER_FIELDS else learning, props, spec)
+        draw_spec(general, props, SEED_SPEC)
 
 
 class ARMRL_PT_alphabet(_SubPanel, bpy.types.Panel):
@@ -138,7 +129,7 @@ class ARMRL_PT_alphabet(_SubPanel, bpy.types.Panel):
         col.separator()
         col.operator("armrl.import_alphabet", text="", icon='IMPORT')
         col.operator("armrl.export_alphabet", text="", icon='EXPORT')
-        item = props.active_item()
+        item = active_item(props)
         if item is not None:
             box = layout.box()
             box.label(text=f"{item.name} on {item.rig_id or '?'}: {item.steps} actions", icon='ACTION')
@@ -157,13 +148,14 @@ class ARMRL_PT_bake(_SubPanel, bpy.types.Panel):
         layout = self.layout
         layout.use_property_split = True
         layout.use_property_decorate = False
-        layout.prop(props, "frames_per_action")
-        layout.prop(props, "interpolation")
-        layout.prop(props, "start_frame")
-        layout.prop(props, "bake_all")
-        sub = layout.row()
-        sub.active = props.bake_all
-        sub.prop(props, "gap_frames")
+        for spec in BAKE_SPECS:
+            if spec.name == "gap_frames":
+                layout.prop(props, "bake_all")
+                sub = layout.row()
+                sub.active = props.bake_all
+                sub.prop(props, spec.name)
+            else:
+                draw_spec(layout, props, spec)
         layout.prop(props, "build_traces")
         op = layout.operator("armrl.bake", icon='KEYTYPE_KEYFRAME_VEC',
                              text="Bake Alphabet" if props.bake_all else "Bake Figure")

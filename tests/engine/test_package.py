@@ -1,5 +1,5 @@
-"""The package as a whole: no code-loading or network modules, no bpy, no
-import cycles between the engine's modules."""
+"""The package as a whole: no code-loading or network modules, no bpy in the engine
+(the layout and its import cycles: test_layout.py)."""
 
 from __future__ import annotations
 
@@ -19,8 +19,8 @@ FORBIDDEN = re.compile(
 
 
 def test_sources_use_no_code_loading_or_network_modules():
-    sources = sorted((ROOT / "armature_rl").rglob("*.py")) + sorted((ROOT / "operators").rglob("*.py"))
-    sources += sorted((ROOT / "ui").rglob("*.py")) + [ROOT / "__init__.py"]
+    sources = [path for folder in ("armature_rl", "scene", "operators", "ui") for path in sorted((ROOT / folder).rglob("*.py"))]
+    sources += [ROOT / "__init__.py", ROOT / "properties.py", ROOT / "batch.py"]
     assert len(sources) > 15
     found = []
     for path in sources:
@@ -49,23 +49,7 @@ def test_engine_never_imports_bpy():
     assert len(names) >= 10
 
 
-def test_engine_modules_import_without_cycles():
-    modules = {p.stem: p for p in (ROOT / "armature_rl").glob("*.py") if p.stem not in ("__init__", "__main__")}
-    imports = {}
-    for name, path in modules.items():
-        tree = ast.parse(path.read_text(encoding="utf-8"))
-        found = set()
-        for node in ast.walk(tree):
-            if isinstance(node, ast.ImportFrom) and node.level == 1:
-                found.update([node.module] if node.module else [a.name for a in node.names])
-            assert not (isinstance(node, ast.ImportFrom) and node.level > 1), f"{name} imports from its parent"
-        imports[name] = found & set(modules)
-
-    def visit(name, path):
-        assert name not in path, " -> ".join(path + [name])
-        for other in imports[name]:
-            visit(other, path + [name])
-
-    for name in modules:
-        visit(name, [])
-    assert "learning" not in modules and "alphabet" not in modules and "knowledge" not in modules
+def test_engine_never_imports_from_its_parent():
+    for path in (ROOT / "armature_rl").glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            assert not (isinstance(node, ast.ImportFrom) and node.level > 1), f"{path.name} imports from its parent"

@@ -1,17 +1,19 @@
 """Run the batch command with the bpy module from PyPI, which has no Blender binary.
 
-    python operators/launcher.py draw --alphabet --blend out/alphabet.blend
+    python tools/launcher.py draw --alphabet --blend out/alphabet.blend
 
 does what ``blender --background --command armature_rl draw ...`` does:
 it enables this checkout as a real extension (a custom extension
 repository whose folder links to the checkout as ``armature_rl``) and calls
-the same handler, `operators.batch.main`.  Run as a file, not imported by
+the same handler, `batch.main`.  Run as a file, not imported by
 the extension.  BLENDER_USER_RESOURCES points at a temporary folder unless
 set, so the user's own Blender settings are never touched.
 """
 
 from __future__ import annotations
 
+import atexit
+import ctypes
 import importlib
 import os
 import shutil
@@ -89,6 +91,30 @@ def unregister_leftovers(module: str) -> None:
                     pass
 
 
+def leave_if_exit_crashes(status: int) -> None:
+    """On a bpy that crashes at interpreter exit, end the process now with ``status``.
+
+    The bpy 4.2 module (4.2.23 LTS from PyPI) crashes with SIGSEGV after the
+    interpreter has finalised whenever a class with a Python callback property
+    (``update=``, ``items=``, ``poll=``) was ever registered, even if it was
+    unregistered since: its C++ static destructors (SpaceType) call into the
+    finalised interpreter.  Blender's own Rigify does the same.  4.5 and 5.0
+    exit cleanly, and there this returns; 4.3 and 4.4 were not tried.  Where it
+    crashes, the atexit handlers (which close Blender down) run now, the
+    buffers are flushed, and the process ends without the static destructors.
+    A Blender binary is not affected.
+    """
+    import bpy
+
+    if bpy.app.version >= (4, 5):
+        return
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        stream.flush()
+    ctypes.CDLL(None).fflush(None)  # Blender's own printf output, which os._exit would drop
+    os._exit(status)
+
+
 def main(argv: list[str]) -> int:
     own_resources = None
     if "BLENDER_USER_RESOURCES" not in os.environ:
@@ -98,7 +124,7 @@ def main(argv: list[str]) -> int:
 
     module, folder = enable_checkout()
     try:
-        return importlib.import_module(f"{module}.operators.batch").main(argv)
+        return importlib.import_module(f"{module}.batch").main(argv)
     finally:
         # A class still registered at exit makes the bpy module hang.
         disable_checkout(module, folder)
@@ -107,4 +133,6 @@ def main(argv: list[str]) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
+    status = main(sys.argv[1:])
+    leave_if_exit_crashes(status)
+    sys.exit(status)

@@ -1,7 +1,7 @@
 """Export the animated rig (FBX, glTF) and save a copy of the .blend file.
 
 Each opens a file browser; an existing file is kept unless Overwrite is
-ticked.  The writing itself is `operators/scene.py`'s.
+ticked.  The writing itself is `scene.export`'s.
 """
 
 from __future__ import annotations
@@ -9,8 +9,9 @@ from __future__ import annotations
 import bpy
 from bpy_extras.io_utils import ExportHelper
 
-from . import scene as scene_ops
-from .rig_ops import poll_armature_set, poll_scene, require_armature, user_errors
+from ..scene.export import export_fbx, export_glb, save_blend_copy
+from ..scene.rig import require_rig
+from .common import poll_rig_chosen, poll_scene, user_errors
 
 _FORCE_DESCRIPTION = "Replace the file if it exists (otherwise an existing file is kept and nothing is written)"
 
@@ -26,18 +27,18 @@ class _ExportBase(ExportHelper):
 
 
 class _RigExport(_ExportBase):
-    """An export of the scene's rig; subclasses name the format and `scene.py`'s writer."""
+    """An export of the scene's rig; subclasses name the format and its writer."""
 
     # Undo off (bl_options without UNDO): writes a file; the scene is left as it was.
     bl_options = {'REGISTER'}
 
     @classmethod
     def poll(cls, context):
-        return poll_armature_set(cls, context)
+        return poll_rig_chosen(cls, context)
 
     @user_errors
     def execute(self, context):
-        obj, _rig = require_armature(context)
+        obj, _rig = require_rig(context.scene)
         path = self.writer(bpy.path.abspath(self.filepath), obj, force=self.force)
         self.report({'INFO'}, f"Wrote {path}")
         return {'FINISHED'}
@@ -50,7 +51,7 @@ class ARMRL_OT_export_fbx(_RigExport, bpy.types.Operator):
     bl_label = "Export FBX"
     filename_ext = ".fbx"
     filter_glob: bpy.props.StringProperty(default="*.fbx", options={'HIDDEN'})
-    writer = staticmethod(scene_ops.export_fbx)
+    writer = staticmethod(export_fbx)
 
 
 class ARMRL_OT_export_glb(_RigExport, bpy.types.Operator):
@@ -60,7 +61,7 @@ class ARMRL_OT_export_glb(_RigExport, bpy.types.Operator):
     bl_label = "Export glTF"
     filename_ext = ".glb"
     filter_glob: bpy.props.StringProperty(default="*.glb", options={'HIDDEN'})
-    writer = staticmethod(scene_ops.export_glb)
+    writer = staticmethod(export_glb)
 
 
 class ARMRL_OT_save_blend_copy(_ExportBase, bpy.types.Operator):
@@ -80,7 +81,7 @@ class ARMRL_OT_save_blend_copy(_ExportBase, bpy.types.Operator):
 
     @user_errors
     def execute(self, context):
-        path = scene_ops.save_blend_copy(bpy.path.abspath(self.filepath), force=self.force)
+        path = save_blend_copy(bpy.path.abspath(self.filepath), force=self.force)
         self.report({'INFO'}, f"Saved a copy as {path}")
         return {'FINISHED'}
 

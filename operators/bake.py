@@ -1,21 +1,16 @@
-"""Bake: turn learned action strings into keyframes (and chalk traces).
-
-One figure (the active item) becomes the rig's active action; the whole
-alphabet becomes one action per figure, played one after the other with a
-gap on the "Armature RL" NLA track.  The baking itself is
-`operators/scene.py`'s `bake_figures`, the same function the command line's
-``bake`` and ``draw`` use.
-"""
+"""Bake: the active figure as the rig's action, or the whole alphabet on the NLA track."""
 
 from __future__ import annotations
 
 import bpy
 
 from ..armature_rl.errors import ArmatureRLError
-from ..armature_rl.knowledge import check_record_fits
-from . import scene as scene_ops
-from .alphabet_ops import item_record, poll_alphabet, scene_records
-from .rig_ops import require_armature, user_errors
+from ..armature_rl.records import check_record_fits
+from ..scene.bake import bake
+from ..scene.rig import require_rig
+from ..scene.store import active_item, item_record, scene_records
+from ..scene.timeline import BakeOptions
+from .common import poll_alphabet, user_errors
 
 
 class ARMRL_OT_bake(bpy.types.Operator):
@@ -33,35 +28,32 @@ class ARMRL_OT_bake(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        if not poll_alphabet(cls, context, idle=True):
-            return False
-        return True
+        return poll_alphabet(cls, context, idle=True)
 
     @user_errors
     def execute(self, context):
         scene = context.scene
         props = scene.armrl
-        obj, rig = require_armature(context)
+        obj, rig = require_rig(scene)
         if self.all_figures:
             items = list(props.alphabet)
-            records = scene_records(props)  # each item's own record, checked; names unique
+            records = scene_records(props)
         else:
-            item = props.active_item()
+            item = active_item(props)
             if item is None:
                 raise ArmatureRLError("no figure is selected in the alphabet list")
-            items = [item]
-            records = [item_record(item)]
+            items, records = [item], [item_record(item)]
         for record in records:
             check_record_fits(record, rig)
-        baked = scene_ops.bake_figures(
-            scene, obj, rig, records, start_frame=int(props.start_frame),
-            frames_per_action=int(props.frames_per_action), gap_frames=int(props.gap_frames),
-            interpolation=props.interpolation, traces=props.build_traces and rig.board_z is not None,
-            active_action=not self.all_figures)
+        options = BakeOptions(frames_per_action=props.frames_per_action, start_frame=props.start_frame,
+                              gap_frames=props.gap_frames, interpolation=props.interpolation,
+                              traces=props.build_traces and rig.board_z is not None,
+                              active_action=not self.all_figures)
+        baked = bake(scene, obj, rig, records, options)
         for item, (first, last) in zip(items, baked.frames):
             item.frame_start, item.frame_end = first, last
         first_frame, last_frame = baked.frames[0][0], baked.frames[-1][1]
-        scene.frame_set(first_frame)  # the bake set the scene's frame range
+        scene.frame_set(first_frame)
         self.report({'INFO'}, f"Baked {len(records)} figure(s) into {len(baked.actions)} action(s), "
                               f"frames {first_frame}-{last_frame}")
         return {'FINISHED'}

@@ -1,9 +1,7 @@
-"""The alphabet in the scene: remove a figure, import and export JSON files,
-apply a learning preset.
+"""The scene's alphabet: remove a figure, import and export alphabet JSON, apply a learning preset.
 
 Import reads the whole file through the engine's strict loader before it
-touches the scene: a bad file is reported with the engine's message and the
-alphabet keeps every item it had.
+touches the scene: a bad file is reported and the alphabet keeps every item.
 """
 
 from __future__ import annotations
@@ -11,47 +9,12 @@ from __future__ import annotations
 import bpy
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
-from ..armature_rl import knowledge
 from ..armature_rl.errors import ArmatureRLError
-from ..armature_rl.learning import load_params, params_names
-from .properties import preset_folders
-from .rig_ops import poll_scene, user_errors
-from .train import store_records
-
-
-def poll_alphabet(cls, context, idle: bool = False) -> bool:
-    """A scene whose alphabet has figures (and, with ``idle``, no training running)."""
-    if not poll_scene(cls, context, idle):
-        return False
-    if len(context.scene.armrl.alphabet) == 0:
-        cls.poll_message_set("The alphabet is empty: train a figure or import an alphabet first")
-        return False
-    return True
-
-
-def item_record(item) -> dict:
-    """One alphabet item's own record (under the item's current name), checked by the engine."""
-    try:
-        record = item.record()
-    except ValueError as error:
-        raise ArmatureRLError(f"figure {item.name!r}: its stored record is damaged ({error})") from None
-    return knowledge.validate_record(record, f"figure {item.name!r}")
-
-
-def scene_records(props) -> list:
-    """Every record of the scene's alphabet, checked by the engine, in list order.
-
-    Two items renamed to one name are refused: the figures' actions and
-    traces are found by name, and an alphabet file must not repeat one.
-    """
-    records, seen = [], {}
-    for index, item in enumerate(props.alphabet):
-        if item.name in seen:
-            raise ArmatureRLError(f"figures {seen[item.name] + 1} and {index + 1} of the alphabet are both "
-                                  f"named {item.name!r}: rename one (double-click its name)")
-        seen[item.name] = index
-        records.append(item_record(item))
-    return records
+from ..armature_rl.params import load_params
+from ..armature_rl.records import load_alphabet, save_alphabet
+from ..scene.presets import preset_folders
+from ..scene.store import active_item, scene_records, store_records
+from .common import poll_alphabet, poll_scene, user_errors
 
 
 class ARMRL_OT_remove_figure(bpy.types.Operator):
@@ -65,7 +28,7 @@ class ARMRL_OT_remove_figure(bpy.types.Operator):
     def poll(cls, context):
         if not poll_alphabet(cls, context):
             return False
-        if context.scene.armrl.active_item() is None:
+        if active_item(context.scene.armrl) is None:
             cls.poll_message_set("No figure is selected in the list")
             return False
         return True
@@ -103,7 +66,7 @@ class ARMRL_OT_import_alphabet(ImportHelper, bpy.types.Operator):
     def execute(self, context):
         if not self.filepath:
             raise ArmatureRLError("choose an alphabet file to import")
-        records = knowledge.load_alphabet(bpy.path.abspath(self.filepath))  # everything checked before any change
+        records = load_alphabet(bpy.path.abspath(self.filepath))  # everything checked before any change
         names = store_records(context.scene.armrl, records, replace_all=self.replace_all)
         self.report({'INFO'}, f"Imported {len(names)} figure(s): {', '.join(names)}")
         return {'FINISHED'}
@@ -137,7 +100,7 @@ class ARMRL_OT_export_alphabet(ExportHelper, bpy.types.Operator):
     @user_errors
     def execute(self, context):
         records = scene_records(context.scene.armrl)
-        path = knowledge.save_alphabet(bpy.path.abspath(self.filepath), records, force=self.force)
+        path = save_alphabet(bpy.path.abspath(self.filepath), records, force=self.force)
         self.report({'INFO'}, f"Wrote {len(records)} figure(s) to {path}")
         return {'FINISHED'}
 
@@ -167,27 +130,9 @@ class ARMRL_OT_apply_preset(bpy.types.Operator):
         return {'FINISHED'}
 
 
-class ARMRL_MT_learning_presets(bpy.types.Menu):
-    """Learning presets: shipped ones and those in the user preset folder"""
-
-    bl_idname = "ARMRL_MT_learning_presets"
-    bl_label = "Learning Presets"
-
-    def draw(self, context):
-        layout = self.layout
-        try:
-            names = params_names(preset_folders())
-        except ArmatureRLError as error:
-            layout.label(text=str(error), icon='ERROR')
-            return
-        for name in names:
-            layout.operator(ARMRL_OT_apply_preset.bl_idname, text=name.title()).preset = name
-
-
 CLASSES = (
     ARMRL_OT_remove_figure,
     ARMRL_OT_import_alphabet,
     ARMRL_OT_export_alphabet,
     ARMRL_OT_apply_preset,
-    ARMRL_MT_learning_presets,
 )

@@ -1,7 +1,7 @@
 """The batch command line: ``blender --background --command armature_rl ...``.
 
 The extension registers it with `bpy.utils.register_cli_command`; the same
-parser and handler (`main`) serve `operators/launcher.py` for the bpy module
+parser and handler (`main`) serve `tools/launcher.py` for the bpy module
 from PyPI, which has no Blender binary.  The engine's own commands (learn,
 reach, replay, rigs, figures) come along unchanged; this adds the ones that
 need Blender: draw, bake and render.
@@ -18,14 +18,20 @@ from pathlib import Path
 
 import bpy
 
-from ..armature_rl import cli as engine_cli
-from ..armature_rl.alphabet import Task
-from ..armature_rl.errors import ArmatureRLError
-from ..armature_rl.knowledge import (alphabet_document, check_record_fits, dumps, load_alphabet,
-                                     write_text_safely)
-from ..armature_rl.report import figure_curves, learning_curves_svg, markdown_table, plain_table
-from ..armature_rl.rig import Rig, load_rig
-from . import scene as scene_tools
+from .armature_rl import cli as engine_cli
+from .armature_rl.errors import ArmatureRLError, one_line
+from .armature_rl.job import Task
+from .armature_rl.records import alphabet_document, check_record_fits, dumps, load_alphabet
+from .armature_rl.report import figure_curves, learning_curves_svg, markdown_table, plain_table
+from .armature_rl.rig import Rig, load_rig
+from .armature_rl.safe_io import write_text_safely
+from .scene.bake import bake
+from .scene.board import build_board
+from .scene.convention import check_output, find_rig_object, scene_of
+from .scene.export import export_fbx, export_glb, save_blend_copy
+from .scene.render import frame_camera, render_still
+from .scene.rig import build_rig, rig_of_object
+from .scene.timeline import BAKE_SPECS, BakeOptions
 
 COMMAND = "armature_rl"
 _handle = None
@@ -35,11 +41,31 @@ def say(text: str) -> None:
     print(text, flush=True)
 
 
+def _whole_number(spec):
+    """Option text -> a whole number in the spec's range, refused while parsing (before any work)."""
+    def parse(text: str) -> int:
+        try:
+            return spec.check(int(text))
+        except (ValueError, ArmatureRLError):
+            raise argparse.ArgumentTypeError(f"expected {spec.allowed}, got {text!r:.40}") from None
+    parse.__name__ = spec.kind  # what argparse names in its own messages
+    return parse
+
+
 def add_scene_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--frames-per-action", type=int, default=6, help="frames between two keys (default 6)")
-    parser.add_argument("--gap-frames", type=int, default=12, help="frames between two figures (default 12)")
-    parser.add_argument("--interpolation", choices=("CONSTANT", "LINEAR", "BEZIER"), default="LINEAR")
+    """One option per bake spec (the panel's Bake settings), then ``--force``."""
+    for spec in BAKE_SPECS:
+        if spec.kind == "choice":
+            parser.add_argument(spec.cli, dest=spec.name, choices=[value for value, _, _ in spec.choices],
+                                default=spec.default, help=f"{spec.help} (default {spec.default})")
+        else:
+            parser.add_argument(spec.cli, dest=spec.name, type=_whole_number(spec), default=spec.default,
+                                help=f"{spec.help}; {spec.allowed} (default {spec.default})")
     parser.add_argument("--force", action="store_true", help="overwrite existing output files")
+
+
+def bake_options(args: argparse.Namespace) -> BakeOptions:
+    return BakeOptions(**{spec.name: getattr(args, spec.name) for spec in BAKE_SPECS}).validate()
 
 
 def add_output_options(parser: argparse.ArgumentParser) -> None:
@@ -106,24 +132,16 @@ def _blender_failures(handler):
         except (NotImplementedError, RecursionError):
             raise  # our own bugs: keep the traceback
         except RuntimeError as error:
-            print(f"{COMMAND}: Blender failed: {_blender_message(error)}", file=sys.stderr)
+            print(f"{COMMAND}: Blender failed: {one_line(str(error))}", file=sys.stderr)
             return engine_cli.EXIT_FAILED
     return run
 
 
-def _blender_message(error: BaseException) -> str:
-    """A bpy error on one line (operator errors come as "Error: ...\n" lines)."""
-    lines = [line.strip() for line in str(error).splitlines() if line.strip()]
-    return "; ".join(lines) or type(error).__name__
-
-
 def check_numbers(args) -> None:
-    for name, least in (("frames_per_action", 1), ("width", 4), ("height", 4), ("samples", 1)):
+    for name, least in (("width", 4), ("height", 4), ("samples", 1)):
         value = getattr(args, name, None)
         if value is not None and value < least:
             raise engine_cli.UsageError(f"--{name.replace('_', '-')} must be at least {least}, got {value}")
-    if getattr(args, "gap_frames", 0) < 0:
-        raise engine_cli.UsageError(f"--gap-frames must be 0 or more, got {args.gap_frames}")
 
 
 # The files the scene layer writes, by option, with the suffix each needs.
@@ -146,7 +164,7 @@ def check_outputs(args, scene_options: dict, text_options: tuple = ()) -> None:
     for option, suffixes in scene_options.items():
         value = getattr(args, option, None)
         if value is not None:
-            scene_tools.check_output(value, force=args.force, suffixes=suffixes)
+            check_output(value, force=args.force, suffixes=suffixes)
 
 
 def open_blend(path: str) -> None:
@@ -156,7 +174,7 @@ def open_blend(path: str) -> None:
     try:
         bpy.ops.wm.open_mainfile(filepath=str(source), load_ui=False)
     except RuntimeError as error:
-        raise ArmatureRLError(f"{source}: cannot be opened as a .blend ({_blender_message(error)})") from None
+        raise ArmatureRLError(f"{source}: cannot be opened as a .blend ({one_line(str(error))})") from None
 
 
 def select_records(records: list[dict], names: str | None) -> list[dict]:
@@ -198,10 +216,10 @@ def check_records_fit(records: list[dict], rig: Rig) -> None:
 def build_and_bake(scene: bpy.types.Scene, rig: Rig, records: list[dict], args: argparse.Namespace,
                    guides: bool = True) -> bpy.types.Object:
     """A new rig (and its board with the figures' guides) in ``scene``, the records baked onto it."""
-    arm_obj = scene_tools.build_rig(scene, rig)
+    arm_obj = build_rig(scene, rig)
     if guides:
         board_guides = [(r["figure"]["name"], r["figure"]["vertices"]) for r in records]
-        scene_tools.build_board(scene, rig, arm_obj, guides=board_guides)
+        build_board(scene, rig, arm_obj, guides=board_guides)
     bake_onto(scene, arm_obj, rig, records, args)
     return arm_obj
 
@@ -210,9 +228,7 @@ def bake_onto(scene: bpy.types.Scene, arm_obj: bpy.types.Object, rig: Rig, recor
               args: argparse.Namespace) -> None:
     """The records baked one after another from frame 1, with their chalk traces (the panel's bake)."""
     say(f"baking {len(records)} figure(s) onto {arm_obj.name!r}, {args.frames_per_action} frames per action")
-    baked = scene_tools.bake_figures(scene, arm_obj, rig, records, start_frame=1,
-                                     frames_per_action=args.frames_per_action, gap_frames=args.gap_frames,
-                                     interpolation=args.interpolation, traces=True)
+    baked = bake(scene, arm_obj, rig, records, bake_options(args))
     for record, (first, last) in zip(records, baked.frames):
         say(f"  {record['figure']['name']}: {len(record['actions'])} actions, frames {first}-{last}")
     if baked.removed_traces:
@@ -225,7 +241,7 @@ def _write(kind: str, written: dict, failed: list, write) -> None:
     try:
         written[kind] = str(write())
     except (ArmatureRLError, OSError, RuntimeError) as error:
-        message = _blender_message(error) if isinstance(error, RuntimeError) else str(error)
+        message = one_line(str(error)) if isinstance(error, RuntimeError) else str(error)
         print(f"{COMMAND}: could not write the {kind}: {message}", file=sys.stderr)
         failed.append(kind)
 
@@ -260,18 +276,18 @@ def command_draw(args) -> int:
     scene = bpy.context.scene
     say("building the rig and the board")
     arm_obj = build_and_bake(scene, rig, records, args)
-    scene_tools.frame_camera(scene, arm_obj, rig)
+    frame_camera(scene, arm_obj, rig)
     scene.frame_set(scene.frame_end)
 
     written, failed = {}, []
-    _write("blend", written, failed, lambda: scene_tools.save_blend_copy(args.blend, force=args.force))
+    _write("blend", written, failed, lambda: save_blend_copy(args.blend, force=args.force))
     if args.fbx:
-        _write("fbx", written, failed, lambda: scene_tools.export_fbx(args.fbx, arm_obj, force=args.force))
+        _write("fbx", written, failed, lambda: export_fbx(args.fbx, arm_obj, force=args.force))
     if args.glb:
-        _write("glb", written, failed, lambda: scene_tools.export_glb(args.glb, arm_obj, force=args.force))
+        _write("glb", written, failed, lambda: export_glb(args.glb, arm_obj, force=args.force))
     if args.render:
         say(f"rendering {args.render} ({args.engine}, {args.width}x{args.height})")
-        _write("render", written, failed, lambda: scene_tools.render_still(
+        _write("render", written, failed, lambda: render_still(
             scene, args.render, args.width, args.height, frame=scene.frame_end, engine=args.engine,
             samples=args.samples, arm_obj=arm_obj, force=args.force))
     if args.save_alphabet:
@@ -310,14 +326,14 @@ def command_bake(args) -> int:
     records = load_records(args.source, args.figures)
     open_blend(args.blend)
     try:
-        arm_obj = scene_tools.find_rig_object(None, args.rig_object, hint="choose one with --rig-object")
+        arm_obj = find_rig_object(None, args.rig_object, hint="choose one with --rig-object")
     except ArmatureRLError as error:
         raise ArmatureRLError(f"{args.blend}: {error}") from None
-    rig = scene_tools.rig_of_object(arm_obj)
+    rig = rig_of_object(arm_obj)
     check_records_fit(records, rig)
-    scene = scene_tools.scene_of(arm_obj)
+    scene = scene_of(arm_obj)
     bake_onto(scene, arm_obj, rig, records, args)
-    path = scene_tools.save_blend_copy(args.out, force=args.force)
+    path = save_blend_copy(args.out, force=args.force)
     say(f"wrote blend: {path}")
     return engine_cli.finish(records)
 
@@ -328,12 +344,12 @@ def command_render(args) -> int:
     open_blend(args.blend)
     scene = bpy.context.scene
     try:
-        arm_obj = scene_tools.find_rig_object(scene, several="first")
+        arm_obj = find_rig_object(scene, several="first")
     except ArmatureRLError as error:
         raise ArmatureRLError(f"{args.blend}: {error}") from None
     frame = args.frame if args.frame is not None else scene.frame_end
     say(f"rendering {args.out} at frame {frame} ({args.engine}, {args.width}x{args.height})")
-    path = scene_tools.render_still(scene, args.out, args.width, args.height, frame=frame, engine=args.engine,
+    path = render_still(scene, args.out, args.width, args.height, frame=frame, engine=args.engine,
                                     samples=args.samples, arm_obj=arm_obj, force=args.force)
     say(f"wrote render: {path}")
     return engine_cli.EXIT_OK

@@ -1,0 +1,113 @@
+"""Create the rig and its board; preview a learned figure."""
+
+from __future__ import annotations
+
+import bpy
+
+from ..armature_rl.errors import ArmatureRLError
+from ..armature_rl.figures import figure_names, load_figure
+from ..armature_rl.records import check_record_fits
+from ..armature_rl.rig import load_rig
+from ..scene.board import build_board
+from ..scene.presets import addon_preferences, preset_folders
+from ..scene.rig import build_rig, require_rig, set_pose
+from ..scene.store import active_item, item_record
+from ..scene.timeline import replay_record
+from .common import poll_rig_chosen, poll_scene, user_errors
+
+
+class ARMRL_OT_create_rig(bpy.types.Operator):
+    """Build the arm of the chosen rig preset, and its blackboard with the figure guides"""
+
+    bl_idname = "armrl.create_rig"
+    bl_label = "Create Rig"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    with_board: bpy.props.BoolProperty(
+        name="Board",
+        description="Also build the blackboard (rigs with a board only) with faint guides of the figures",
+        default=True,
+    )
+
+    @classmethod
+    def poll(cls, context):
+        if not poll_scene(cls, context):
+            return False
+        if context.mode != 'OBJECT':
+            cls.poll_message_set("Switch to Object Mode first")
+            return False
+        return True
+
+    @user_errors
+    def execute(self, context):
+        scene = context.scene
+        props = scene.armrl
+        if props.rig_preset == 'NONE':
+            raise ArmatureRLError("no rig preset found (presets/rigs is empty)")
+        first_rig = props.armature is None
+        extra = preset_folders()
+        rig = load_rig(props.rig_preset, extra=extra)
+        obj = build_rig(scene, rig)
+        if self.with_board and rig.board_z is not None:
+            guides = [(name, load_figure(name, extra).vertices(rig.board_z)) for name in figure_names(extra)]
+            build_board(scene, rig, obj, guides=guides)
+        props.armature = obj
+        if first_rig:
+            prefs = addon_preferences(context)
+            if prefs is not None:
+                props.frames_per_action = prefs.frames_per_action
+        if rig.board_z is None and props.task in {'FIGURE', 'ALPHABET'}:
+            props.task = 'CURSOR'
+            self.report({'INFO'}, f"{rig.id} has no board: it learns reach tasks (task set to Reach 3D Cursor)")
+        else:
+            self.report({'INFO'}, f"Created {obj.name} ({rig.id})")
+        return {'FINISHED'}
+
+
+class ARMRL_OT_preview(bpy.types.Operator):
+    """Show where the active figure ends (or starts): its baked frame if baked, else set the pose"""
+
+    bl_idname = "armrl.preview"
+    bl_label = "Preview Figure"
+    # Undo on: it may change the rig's pose.
+    bl_options = {'REGISTER', 'UNDO'}
+
+    at: bpy.props.EnumProperty(
+        name="At",
+        description="Which end of the figure to show",
+        items=(('END', "End", "The pose after the last action"),
+               ('START', "Start", "The start pose, at the first vertex")),
+        default='END',
+    )
+
+    @classmethod
+    def poll(cls, context):
+        if not poll_rig_chosen(cls, context):
+            return False
+        if active_item(context.scene.armrl) is None:
+            cls.poll_message_set("The alphabet is empty: train a figure first")
+            return False
+        return True
+
+    @user_errors
+    def execute(self, context):
+        scene = context.scene
+        obj, rig = require_rig(scene)
+        item = active_item(scene.armrl)
+        record = item_record(item)
+        check_record_fits(record, rig)
+        animated = obj.animation_data is not None and (
+            obj.animation_data.action is not None or len(obj.animation_data.nla_tracks) > 0)
+        if item.frame_end > 0 and animated:
+            scene.frame_set(item.frame_end if self.at == 'END' else item.frame_start)
+        else:
+            poses = replay_record(rig, record)
+            set_pose(obj, rig, poses[-1] if self.at == 'END' else poses[0])
+            context.view_layer.update()
+        return {'FINISHED'}
+
+
+CLASSES = (
+    ARMRL_OT_create_rig,
+    ARMRL_OT_preview,
+)

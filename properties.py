@@ -1,0 +1,323 @@
+"""The add-on's state: `Scene.armrl` (settings, training status, the learned
+alphabet) and the add-on preferences.
+
+The learning settings and the bake settings are generated from the engine's
+parameter metadata (`armature_rl.params.PARAM_SPECS`) and the bake's
+(`scene.timeline.BAKE_SPECS`): name, default, range, precision and help come
+from there, so the command line and the panel offer the same options.  The
+alphabet lives in the scene, so it is saved in the .blend file and is part
+of undo.
+"""
+
+from __future__ import annotations
+
+import zlib
+
+import bpy
+from bpy.props import (
+    BoolProperty,
+    CollectionProperty,
+    EnumProperty,
+    FloatProperty,
+    IntProperty,
+    PointerProperty,
+    StringProperty,
+)
+
+from .armature_rl import figures as engine_figures
+from .armature_rl import rig as engine_rig
+from .armature_rl.errors import ArmatureRLError
+from .armature_rl.params import PARAM_SPECS, SEED_SPEC, LearningParams, ParamSpec, load_params
+from .scene.convention import is_rig_object
+from .scene.presets import ADDON_PACKAGE, preset_folders, user_preset_folder
+from .scene.timeline import BAKE_SPECS
+
+# The panel starts at this learning preset.
+DEFAULT_PRESET = "tuned"
+# Listed first: the thesis's drawing arm and the figure of its sec. 6.3.3.
+DEFAULT_RIGS = ("arm4",)
+DEFAULT_FIGURE = "quartercircle"
+
+
+# -- properties from parameter metadata ------------------------------------------
+def spec_property(spec: ParamSpec, default=None):
+    """The Blender property of one parameter spec (``default`` overrides the spec's)."""
+    value = spec.default if default is None else default
+    common = {"name": spec.label, "description": spec.help}
+    if spec.kind == "choice":
+        return EnumProperty(items=[(v, label, text) for v, label, text in spec.choices], default=value, **common)
+    if spec.kind == "int":
+        bounds = {"min": int(spec.minimum), "max": int(spec.maximum)}
+        if spec.soft_maximum is not None:
+            bounds["soft_max"] = int(spec.soft_maximum)
+        return IntProperty(default=int(value), **bounds, **common)
+    minimum = float(spec.minimum)
+    if spec.exclusive_minimum:
+        minimum += 10.0 ** -(spec.precision or 6)
+    bounds = {"min": minimum, "max": float(spec.maximum)}
+    if spec.soft_minimum is not None:
+        bounds["soft_min"] = float(spec.soft_minimum)
+    if spec.soft_maximum is not None:
+        bounds["soft_max"] = float(spec.soft_maximum)
+    fallback = value if value is not None else max(minimum, 0.0)
+    return FloatProperty(default=float(fallback), precision=spec.precision or 3, step=5, **bounds, **common)
+
+
+def spec_annotations(specs, defaults: dict) -> dict:
+    """Annotations of a PropertyGroup holding ``specs`` (an optional float adds its ``use_`` switch)."""
+    annotations = {}
+    for spec in specs:
+        value = defaults.get(spec.name, spec.default)
+        annotations[spec.name] = spec_property(spec, value)
+        if spec.kind == "optional_float":
+            annotations["use_" + spec.name] = BoolProperty(
+                name=f"Use {spec.label}", description=f"Off: no {spec.label.lower()} ({spec.help})",
+                default=value is not None)
+    return annotations
+
+
+# -- dynamic enum items -----------------------------------------------------------
+# Blender keeps only pointers to the strings of dynamic enum items: the lists
+# must stay referenced from Python, hence the module-level caches.
+_rig_items_cache: list = []
+_figure_items_cache: list = []
+
+
+def _enum_number(name: str) -> int:
+    """A stable number per preset name, so a saved choice keeps its meaning
+    when presets are added or removed (Blender stores the number)."""
+    return zlib.crc32(name.encode("utf-8")) & 0x7FFFFFFF
+
+
+def _preset_names(loader, first: tuple) -> list[str]:
+    try:
+        names = loader(preset_folders())
+    except (ArmatureRLError, OSError):  # a broken user folder must never break drawing
+        return []
+    ordered = [n for n in first if n in names]
+    return ordered + [n for n in names if n not in ordered]
+
+
+def rig_items(self, context) -> list[tuple[str, str, str, int]]:
+    global _rig_items_cache
+    names = _preset_names(engine_rig.rig_names, DEFAULT_RIGS)
+    _rig_items_cache = [(n, n, f"Rig preset {n!r} (presets/rigs/{n}.json)", _enum_number(n))
+                        for n in names] or [("NONE", "No rig presets", "No rig preset was found", 0)]
+    return _rig_items_cache
+
+
+def figure_items(self, context) -> list[tuple[str, str, str, int]]:
+    global _figure_items_cache
+    names = _preset_names(engine_figures.figure_names, engine_figures.THESIS_FIGURES)
+    _figure_items_cache = [(n, n, f"Figure preset {n!r} (presets/figures/{n}.json)", _enum_number(n))
+                           for n in names] or [("NONE", "No figure presets", "No figure preset was found", 0)]
+    return _figure_items_cache
+
+
+def _poll_rig_object(self, obj) -> bool:
+    return is_rig_object(obj)
+
+
+def _poll_empty(self, obj) -> bool:
+    return obj.type == 'EMPTY'
+
+
+# -- property groups --------------------------------------------------------------
+class ARMRL_PG_figure(bpy.types.PropertyGroup):
+    """One learned figure of the alphabet (the engine's record, plus copies for the list)."""
+
+    # `name` is the figure's name (PropertyGroup's own name property).
+    actions: StringProperty(
+        name="Actions",
+        description="The learned action string: one digit per action (joint k up = 2k, down = 2k+1)",
+        default="",
+    )
+    record_json: StringProperty(
+        name="Record",
+        description="The engine's whole record of this figure, as JSON (what Export Alphabet writes)",
+        default="",
+    )
+    rig_id: StringProperty(
+        name="Rig",
+        description="Id of the rig preset the figure was learned on",
+        default="",
+    )
+    max_vertex_error: FloatProperty(
+        name="Max Vertex Error",
+        description="Largest distance from a figure vertex to where the hand is when it should be there "
+                    "(thesis units)",
+        default=0.0, min=0.0,
+    )
+    steps: IntProperty(
+        name="Steps",
+        description="Number of actions in the learned string",
+        default=0, min=0,
+    )
+    optimal_steps: IntProperty(
+        name="Optimal Steps",
+        description="Fewest actions that reach every vertex on the same grid (-1: unknown, "
+                    "a vertex has no grid pose within the tolerance)",
+        default=-1, min=-1,
+    )
+    complete: BoolProperty(
+        name="Complete",
+        description="Every segment reached its vertex within the tolerance",
+        default=False,
+    )
+    frame_start: IntProperty(
+        name="First Frame",
+        description="First frame of this figure's baked action (0: not baked)",
+        default=0, min=0,
+    )
+    frame_end: IntProperty(
+        name="Last Frame",
+        description="Last frame of this figure's baked action (0: not baked)",
+        default=0, min=0,
+    )
+
+
+TASKS = (
+    ('FIGURE', "Figure", "Learn one figure, segment by segment", 'CURVE_BEZCURVE', 0),
+    ('ALPHABET', "Whole Alphabet", "Learn the thesis's seven figures, in its order", 'LINENUMBERS_ON', 1),
+    ('CURSOR', "Reach 3D Cursor", "Move the hand from the current pose to the 3D cursor "
+                                  "(the thesis's own task, sec. 5.3)", 'PIVOT_CURSOR', 2),
+    ('EMPTY', "Reach Empty", "Move the hand from the current pose to an Empty object", 'EMPTY_AXIS', 3),
+)
+
+
+class ARMRL_PG_scene(bpy.types.PropertyGroup):
+    """Armature RL settings and alphabet of one scene (`scene.armrl`).
+
+    The learning and bake settings are added from their specs below the class.
+    """
+
+    rig_preset: EnumProperty(
+        name="Rig Preset",
+        description="Which arm Create Rig builds: arm4 (thesis ch. 5, draws on the board) "
+                    "or arm2 (ch. 4, reach tasks only)",
+        items=rig_items,
+        default=_enum_number(DEFAULT_RIGS[0]),
+    )
+    armature: PointerProperty(
+        name="Rig",
+        description="The Armature RL rig that learns, is posed and gets the keyframes",
+        type=bpy.types.Object,
+        poll=_poll_rig_object,
+    )
+    task: EnumProperty(
+        name="Task",
+        description="What Train learns",
+        items=TASKS,
+        default='FIGURE',
+    )
+    figure: EnumProperty(
+        name="Figure",
+        description="The figure to learn",
+        items=figure_items,
+        default=_enum_number(DEFAULT_FIGURE),
+    )
+    target: PointerProperty(
+        name="Target",
+        description="The Empty whose location the hand learns to reach",
+        type=bpy.types.Object,
+        poll=_poll_empty,
+    )
+    build_traces: BoolProperty(
+        name="Traces",
+        description="Also build a growing chalk trace of the hand for every baked figure",
+        default=True,
+    )
+    bake_all: BoolProperty(
+        name="All Figures",
+        description="Bake every figure of the alphabet one after the other, not only the active one",
+        default=False,
+    )
+    progress: FloatProperty(
+        name="Progress",
+        description="Progress of the running training (read-only)",
+        default=0.0, min=0.0, max=1.0, subtype='FACTOR',
+    )
+    status: StringProperty(
+        name="Status",
+        description="What the last training did or is doing",
+        default="",
+    )
+    alphabet: CollectionProperty(
+        name="Alphabet",
+        description="The learned figures (the Alphabet of Movement), saved with the .blend file",
+        type=ARMRL_PG_figure,
+    )
+    alphabet_index: IntProperty(
+        name="Active Figure",
+        description="The figure of the alphabet that Bake, Preview and Remove act on",
+        default=0, min=0,
+    )
+
+    def learning_params(self) -> LearningParams:
+        """The panel's learning settings, rounded to their declared precision and checked by the engine.
+
+        Blender stores floats in 32 bits (gamma 0.9 reads back as
+        0.8999999761581421); rounding makes the panel learn the command line's strings.
+        """
+        values = {}
+        for spec in PARAM_SPECS:
+            value = getattr(self, spec.name)
+            if spec.kind == "optional_float" and not getattr(self, "use_" + spec.name):
+                value = None
+            values[spec.name] = value
+        return LearningParams.from_dict(values).rounded()
+
+    def apply_params(self, params: LearningParams) -> None:
+        for spec in PARAM_SPECS:
+            value = getattr(params, spec.name)
+            if spec.kind == "optional_float":
+                setattr(self, "use_" + spec.name, value is not None)
+                if value is None:
+                    continue
+            setattr(self, spec.name, value)
+
+
+ARMRL_PG_scene.__annotations__.update(spec_annotations(PARAM_SPECS, load_params(DEFAULT_PRESET).to_dict()))
+ARMRL_PG_scene.__annotations__.update(spec_annotations((SEED_SPEC,), {}))
+ARMRL_PG_scene.__annotations__.update(spec_annotations(BAKE_SPECS, {}))
+
+
+class ARMRL_AddonPreferences(bpy.types.AddonPreferences):
+    bl_idname = ADDON_PACKAGE
+
+    def draw(self, context):
+        layout = self.layout
+        layout.prop(self, "frames_per_action")
+        folder = user_preset_folder(create=True)
+        col = layout.column(align=True)
+        col.label(text="User presets (rigs/, figures/, learning/ with JSON files; shadow shipped ones):")
+        row = col.row(align=True)
+        row.label(text=folder or "(no user folder: the add-on is not installed as an extension)",
+                  icon='FILE_FOLDER')
+        if folder:
+            row.operator("wm.path_open", text="", icon='FILEBROWSER').filepath = folder
+
+
+# The default a scene gets when its first rig is created: the bake spec's range and help.
+ARMRL_AddonPreferences.__annotations__.update(
+    spec_annotations([spec for spec in BAKE_SPECS if spec.name == "frames_per_action"], {}))
+
+CLASSES = (
+    ARMRL_PG_figure,
+    ARMRL_PG_scene,
+    ARMRL_AddonPreferences,
+)
+
+_register_classes, _unregister_classes = bpy.utils.register_classes_factory(CLASSES)
+
+
+def register() -> None:
+    _register_classes()
+    bpy.types.Scene.armrl = PointerProperty(type=ARMRL_PG_scene, name="Armature RL",
+                                            description="Armature RL settings and alphabet")
+
+
+def unregister() -> None:
+    if hasattr(bpy.types.Scene, "armrl"):
+        del bpy.types.Scene.armrl
+    _unregister_classes()

@@ -1,0 +1,156 @@
+"""Bake: learned action strings become keyframes on the rig, through one public `bake`.
+
+The figures go one after another as strips of ONE NLA track "Armature RL"
+(strips default to HOLD, and an upper track's strip would cover every other
+frame), or, with ``active_action``, the only figure becomes the rig's
+active action.  Everything is laid out (`timeline.lay_out`) before the
+scene changes.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from typing import Sequence
+
+import bpy
+import numpy as np
+
+from ..armature_rl.errors import ArmatureRLError, one_line
+from ..armature_rl.rig import Rig
+from .convention import is_ours, mark, scene_of
+from .keys import assign, fill, interpolation_value, new_channels
+from .timeline import BakeOptions, LaidFigure, action_string, lay_out
+from .traces import build_trace, remove_traces, traces_collection
+
+TRACK_NAME = "Armature RL"
+
+
+@dataclass
+class Baked:
+    """What `bake` made: the actions, each figure's (first, last) frame, the traces."""
+
+    actions: list
+    frames: list
+    traces: list
+    removed_traces: list
+
+
+def _action_name(figure: str) -> str:
+    return f"ArmRL {figure}"
+
+
+def _make_action(arm_obj, rig: Rig, figure: LaidFigure, options: BakeOptions):
+    """A new action with one key per pose on each joint's Z rotation: (action, slot).
+
+    Nothing else changes: the figure's earlier action stays until
+    `_retire_old_actions` (so a failure later leaves the scene as it was).
+    """
+    record = figure.record
+    action = bpy.data.actions.new(_action_name(figure.name))  # named properly by _retire_old_actions
+    mark(action, "action", armrl_figure=figure.name, armrl_object=arm_obj.name,
+         armrl_actions=action_string(record), armrl_start_frame=int(figure.first),
+         armrl_frames_per_action=options.frames_per_action, armrl_seed=int(record.get("seed", 0) or 0),
+         armrl_params=json.dumps(record.get("params", {})), armrl_interpolation=options.interpolation)
+    action.use_fake_user = True
+    channels = [(f'pose.bones["{bpy.utils.escape_identifier(j.bone)}"].rotation_euler', 2, j.bone)
+                for j in rig.joints]
+    slot, curves = new_channels(action, arm_obj, 'OBJECT', channels)
+    frames = figure.first + options.frames_per_action * np.arange(len(figure.poses), dtype=float)
+    interpolation = interpolation_value(options.interpolation)
+    for k, curve in enumerate(curves):
+        fill(curve, frames, np.radians(figure.poses[:, k]), interpolation)
+    return action, slot
+
+
+def _retire_old_actions(arm_obj, new_actions: Sequence) -> None:
+    """Remove the actions we made earlier for these figures on this armature; name the new ones."""
+    for action in new_actions:
+        figure = action["armrl_figure"]
+        for old in list(bpy.data.actions):
+            if (old not in new_actions and is_ours(old, "action") and old.get("armrl_figure") == figure
+                    and old.get("armrl_object") == arm_obj.name):
+                bpy.data.actions.remove(old)
+        action.name = _action_name(figure)  # a user's action of that name makes ours .001
+    animation = arm_obj.animation_data
+    if animation is not None:
+        for track in animation.nla_tracks:
+            if track.name == TRACK_NAME:
+                for strip in list(track.strips):
+                    if strip.action is None:
+                        track.strips.remove(strip)
+
+
+def _set_frame_range(arm_obj, laid: Sequence[LaidFigure]) -> None:
+    scene = scene_of(arm_obj)
+    first, last = laid[0].first, laid[-1].last
+    scene.frame_start, scene.frame_end = first, max(last, first + 1)
+
+
+def _bake_active(arm_obj, rig: Rig, figure: LaidFigure, options: BakeOptions) -> list:
+    action, slot = _make_action(arm_obj, rig, figure, options)
+    assign(arm_obj, action, slot)
+    _retire_old_actions(arm_obj, [action])
+    return [action]
+
+
+def _bake_track(arm_obj, rig: Rig, laid: Sequence[LaidFigure], options: BakeOptions) -> list:
+    """The figures as strips of ONE new NLA track; the old track and actions go only once it is made."""
+    had_animation = arm_obj.animation_data is not None
+    animation = arm_obj.animation_data_create()
+    made, track = [], None
+    try:
+        for figure in laid:
+            made.append(_make_action(arm_obj, rig, figure, options))
+        track = animation.nla_tracks.new()
+        track.name = TRACK_NAME  # "Armature RL.001" while the old track is there
+        for i, ((action, slot), figure) in enumerate(zip(made, laid)):
+            strip = track.strips.new(action.name, int(figure.first), action)
+            if slot is not None and hasattr(strip, "action_slot"):
+                strip.action_slot = slot
+            strip.blend_type = 'REPLACE'
+            # The first strip holds its start pose before it; later ones hold
+            # their last pose through the gap (HOLD is only legal on the first).
+            strip.extrapolation = 'HOLD' if i == 0 else 'HOLD_FORWARD'
+    except RuntimeError as error:  # Blender refused a strip: put everything back as it was
+        if track is not None:
+            animation.nla_tracks.remove(track)
+        for action, _slot in made:
+            bpy.data.actions.remove(action)
+        if not had_animation:
+            arm_obj.animation_data_clear()
+        raise ArmatureRLError(f"Blender refused the figures' NLA strips ({one_line(str(error))}); "
+                              f"nothing was changed") from None
+    for old in [t for t in animation.nla_tracks if t.name == TRACK_NAME and t != track]:
+        animation.nla_tracks.remove(old)
+    actions = [action for action, _slot in made]
+    _retire_old_actions(arm_obj, actions)
+    track.name = TRACK_NAME
+    for strip, action in zip(track.strips, actions):
+        strip.name = action.name
+    animation.action = None  # an active action would play over the strips
+    return actions
+
+
+def bake(scene, arm_obj, rig: Rig, records: Sequence[dict], options: BakeOptions = BakeOptions()) -> Baked:
+    """The bake, for the panel, the command line and the tests: keys, then chalk traces.
+
+    Traces of figures not baked now would grow while the arm draws
+    something else, so they are removed; with ``options.traces`` False every
+    trace of this rig goes (they would no longer match the new timing),
+    otherwise each baked figure gets its trace anew.
+    """
+    laid = lay_out(rig, records, options)
+    if options.active_action:
+        if len(laid) != 1:
+            raise ArmatureRLError(f"an active action holds one figure, got {len(laid)}")
+        actions = _bake_active(arm_obj, rig, laid[0], options)
+    else:
+        actions = _bake_track(arm_obj, rig, laid, options)
+    _set_frame_range(arm_obj, laid)
+    removed = remove_traces(arm_obj, keep=[figure.name for figure in laid] if options.traces else ())
+    made = []
+    if options.traces:
+        collection = traces_collection(scene)
+        made = [build_trace(scene, arm_obj, rig, figure, collection) for figure in laid]
+    return Baked(actions, [(figure.first, figure.last) for figure in laid], made, removed)

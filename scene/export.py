@@ -1,0 +1,183 @@
+"""Files: FBX and glTF of the rig with its animation, and a copy of the .blend."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import bpy
+
+from ..armature_rl.errors import ArmatureRLError
+from .convention import check_output, ensure_object_mode, is_ours, scene_of, view_layer_of
+
+
+def _rig_family(arm_obj) -> list:
+    """The armature and every object we made under it (body, board, guides, traces, ...)."""
+    return [arm_obj] + [o for o in bpy.data.objects if o.parent == arm_obj and is_ours(o)
+                        and o.get("armrl_role") not in ("camera", "light")]
+
+
+def _select_only(scene, objects) -> None:
+    view_layer = view_layer_of(scene)
+    for obj in view_layer.objects:
+        obj.select_set(False)
+    for obj in objects:
+        if obj.name in view_layer.objects:
+            obj.hide_select = False  # select_set is ignored on unselectable objects
+            obj.select_set(True)
+    view_layer.objects.active = objects[0]
+
+
+def _finished_mesh(obj, scene):
+    """A new mesh of curve object ``obj`` as it looks when finished: a trace at full length.
+
+    The curve is copied without its animation (a trace's ``bevel_factor_end``
+    is keyed from 0 to 1), the copy evaluated on a temporary object and
+    meshed; the copy and the temporary object are removed again.
+    """
+    data = obj.data.copy()
+    temporary = None
+    try:
+        if data.animation_data is not None:
+            data.animation_data_clear()
+        if is_ours(obj, "trace"):
+            data.bevel_factor_start, data.bevel_factor_end = 0.0, 1.0
+        temporary = bpy.data.objects.new("ArmRL export stand-in", data)
+        scene.collection.objects.link(temporary)
+        layer = view_layer_of(scene)
+        layer.update()
+        depsgraph = layer.depsgraph
+        mesh = bpy.data.meshes.new_from_object(temporary.evaluated_get(depsgraph), depsgraph=depsgraph)
+    finally:
+        if temporary is not None:
+            bpy.data.objects.remove(temporary, do_unlink=True)
+        bpy.data.curves.remove(data)
+    mesh.name = obj.data.name
+    if len(mesh.materials) == 0:
+        for material in obj.data.materials:
+            mesh.materials.append(material)
+    return mesh
+
+
+class _Exporting:
+    """Select what we export and show the finished figures; put it all back after.
+
+    The exporters take curves as they are at the exported frame (glTF drops a
+    trace whose bevel is empty there), so every curve object among the
+    exported ones goes out as a static mesh stand-in of its finished shape,
+    under the curve object's own name (the curve is renamed meanwhile); the
+    stand-ins are removed and the names, selection and frame put back after.
+    """
+
+    def __init__(self, arm_obj, objects, frame):
+        self.scene = scene_of(arm_obj)
+        self.objects = [arm_obj] + [o for o in (objects if objects is not None else _rig_family(arm_obj)[1:])
+                                    if o != arm_obj]
+        self.frame = frame
+        self.stand_ins = []  # (curve object, its name, the mesh object standing in for it)
+
+    def __enter__(self):
+        ensure_object_mode()
+        layer = view_layer_of(self.scene)
+        self.saved = ([o for o in layer.objects if o.select_get()], layer.objects.active,
+                      {o: o.hide_select for o in self.objects}, self.scene.frame_current)
+        try:
+            # The exporters take geometry at the current frame: at the last one
+            # the arm has finished (the stand-ins do not depend on it).
+            self.scene.frame_set(int(self.frame if self.frame is not None else self.scene.frame_end))
+            exported = [self._stand_in(o) if o.type == 'CURVE' else o for o in self.objects]
+            _select_only(self.scene, exported)
+        except BaseException:
+            self.__exit__(None, None, None)
+            raise
+        return self
+
+    def _stand_in(self, obj):
+        mesh = _finished_mesh(obj, self.scene)
+        name = obj.name
+        obj.name = "ArmRL exporting " + name[:40]  # frees the name for the stand-in
+        stand_in = bpy.data.objects.new(name, mesh)
+        self.stand_ins.append((obj, name, stand_in))
+        stand_in.parent = obj.parent
+        stand_in.parent_type = obj.parent_type
+        if obj.parent_type == 'BONE':
+            stand_in.parent_bone = obj.parent_bone
+        stand_in.matrix_parent_inverse = obj.matrix_parent_inverse.copy()
+        stand_in.matrix_basis = obj.matrix_basis.copy()
+        for collection in obj.users_collection or (self.scene.collection,):
+            collection.objects.link(stand_in)
+        return stand_in
+
+    def __exit__(self, *exc):
+        selected, active, hide, frame = self.saved
+        for obj, name, stand_in in reversed(self.stand_ins):
+            mesh = stand_in.data
+            bpy.data.objects.remove(stand_in, do_unlink=True)
+            if mesh is not None and mesh.users == 0:
+                bpy.data.meshes.remove(mesh)
+            obj.name = name
+        self.stand_ins = []
+        layer = view_layer_of(self.scene)
+        layer.update()  # the layer's object list still holds the removed stand-ins until synced
+        for obj in layer.objects:
+            if obj is not None:
+                obj.select_set(False)
+        for obj, value in hide.items():
+            obj.hide_select = value
+        for obj in selected:
+            obj.select_set(True)
+        layer.objects.active = active
+        self.scene.frame_set(frame)
+        return False
+
+
+def export_fbx(path, arm_obj, objects=None, force: bool = False, frame: int | None = None,
+               all_actions: bool = True) -> Path:
+    """FBX of the rig with its baked animation; curves (traces, guides) go as finished static meshes.
+
+    ``all_actions`` writes every action of this armature as a take;
+    otherwise only the current animation (the NLA or the active action).
+    """
+    path = check_output(path, force, (".fbx",))
+    with _Exporting(arm_obj, objects, frame):
+        result = bpy.ops.export_scene.fbx(
+            filepath=str(path), use_selection=True, add_leaf_bones=False, bake_anim=True,
+            bake_anim_use_all_actions=all_actions, bake_anim_use_nla_strips=not all_actions,
+            bake_anim_force_startend_keying=True, object_types={'ARMATURE', 'MESH', 'OTHER', 'EMPTY'},
+            axis_forward='-Z', axis_up='Y')
+    if 'FINISHED' not in result or not path.exists():
+        raise ArmatureRLError(f"{path}: the FBX exporter did not write the file")
+    return path
+
+
+def export_glb(path, arm_obj, objects=None, force: bool = False, frame: int | None = None) -> Path:
+    """glTF binary of the rig, its animation and the finished traces (static meshes).
+
+    The animation is the scene's whole timeline as ONE glTF animation
+    (``export_animation_mode='SCENE'``): the alphabet plays in order, as in
+    Blender.  The default 'ACTIONS' mode wrote one animation per strip at its
+    absolute offset and warned that a track of several strips is not supported.
+    """
+    path = check_output(path, force, (".glb",))
+    with _Exporting(arm_obj, objects, frame):
+        result = bpy.ops.export_scene.gltf(filepath=str(path), export_format='GLB', use_selection=True,
+                                           export_animations=True, export_animation_mode='SCENE',
+                                           export_apply=False)
+    if 'FINISHED' not in result or not path.exists():
+        raise ArmatureRLError(f"{path}: the glTF exporter did not write the file")
+    return path
+
+
+def save_blend_copy(path, force: bool = False) -> Path:
+    """A copy of the current file at ``path``; the open file keeps its own name."""
+    path = check_output(path, force, (".blend",))
+    filepaths = bpy.context.preferences.filepaths
+    versions = filepaths.save_version
+    filepaths.save_version = 0  # no .blend1 beside an overwritten copy
+    try:
+        result = bpy.ops.wm.save_as_mainfile(filepath=str(path), copy=True, check_existing=False)
+    finally:
+        filepaths.save_version = versions
+    if 'FINISHED' not in result:
+        raise ArmatureRLError(f"{path}: Blender could not save the file")
+    return path
+

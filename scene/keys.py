@@ -1,0 +1,69 @@
+"""Keyframes through either animation system: the one place that knows both.
+
+Blender 4.4 made actions layered (slot -> layer -> keyframe strip ->
+channelbag) and 5.0 removed the legacy ``Action.fcurves``; 4.2 and 4.3
+only have the legacy one.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import bpy
+import numpy as np
+
+from ..armature_rl.errors import ArmatureRLError
+
+LAYERED_ACTIONS = bpy.app.version >= (4, 4)
+INTERPOLATIONS = ("CONSTANT", "LINEAR", "BEZIER")
+
+
+def interpolation_value(name: str) -> int:
+    if name not in INTERPOLATIONS:
+        raise ArmatureRLError(f"interpolation must be one of {', '.join(INTERPOLATIONS)}, got {name!r}")
+    return bpy.types.Keyframe.bl_rna.properties["interpolation"].enum_items[name].value
+
+
+def new_channels(action, owner, id_type: str, channels: Sequence[tuple[str, int, str]]):
+    """F-curves (data_path, index, group) in ``action`` for ``owner``: (slot, fcurves)."""
+    if not LAYERED_ACTIONS:
+        curves = [action.fcurves.new(path, index=index, action_group=group) if group else
+                  action.fcurves.new(path, index=index) for path, index, group in channels]
+        return None, curves
+    from bpy_extras import anim_utils
+
+    slot = action.slots.new(id_type=id_type, name=owner.name)
+    layer = action.layers[0] if len(action.layers) else action.layers.new("Armature RL")
+    strip = layer.strips[0] if len(layer.strips) else layer.strips.new(type='KEYFRAME')
+    bag = anim_utils.action_get_channelbag_for_slot(action, slot)
+    if bag is None:
+        bag = strip.channelbag(slot, ensure=True)
+    groups = {}
+    curves = []
+    for path, index, group in channels:
+        curve = bag.fcurves.new(path, index=index)
+        if group:
+            # fcurves.new(group_name=...) is refused on a channelbag.
+            if group not in groups:
+                groups[group] = bag.groups.new(group)
+            curve.group = groups[group]
+        curves.append(curve)
+    return slot, curves
+
+
+def fill(curve, frames: np.ndarray, values: np.ndarray, interpolation: int) -> None:
+    """All keys of one F-curve at once (keyframe_insert grows with the key count)."""
+    count = len(frames)
+    curve.keyframe_points.add(count)
+    co = np.column_stack([frames, values]).astype(np.float32).ravel()
+    curve.keyframe_points.foreach_set("co", co)
+    curve.keyframe_points.foreach_set("interpolation", [interpolation] * count)
+    curve.update()
+
+
+def assign(block, action, slot) -> None:
+    """Make ``action`` (and its ``slot``, on layered actions) the active action of ``block``."""
+    animation = block.animation_data_create()
+    animation.action = action
+    if slot is not None:
+        animation.action_slot = slot

@@ -1,0 +1,190 @@
+"""Render: our camera and light in front of the board, and a still through Cycles or Workbench."""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+import bpy
+
+from ..armature_rl.errors import ArmatureRLError
+from ..armature_rl.rig import Rig
+from .board import BOARD_SIZE, drawing_local_y
+from .convention import check_output, find_rig_object, is_ours, link, mark, our_children, parent_local
+from .rig import rig_of_object
+
+
+def _our_scene_object(scene, role: str, arm_obj, make):
+    for obj in scene.objects:
+        if is_ours(obj, role) and obj.parent == arm_obj:
+            return obj
+    obj = make()
+    mark(obj, role)
+    parent_local(obj, arm_obj)
+    link(obj, scene.collection)
+    return obj
+
+
+def frame_camera(scene, arm_obj, rig: Rig | None = None) -> bpy.types.Object:
+    """Our camera facing the board from the front, framing it whole.
+
+    Blender's front view: the camera is on the -Y side looking +Y, so
+    armature +X (thesis x) is right and +Z (thesis y) is up: the drawing
+    reads unmirrored.  The arm is behind the board seen from there (arm4);
+    the planar arm2 is in front of its board.
+    """
+    rig = rig if rig is not None else rig_of_object(arm_obj)
+    board = next(iter(our_children(arm_obj, "board")), None)
+    if board is not None and "armrl_bounds" in board:
+        x0, x1, y0, y1 = (float(v) for v in board["armrl_bounds"])
+    else:
+        x0, x1, y0, y1 = -BOARD_SIZE[0] / 2, BOARD_SIZE[0] / 2, -BOARD_SIZE[1] / 2, BOARD_SIZE[1] / 2
+    u = rig.unit
+
+    def make():
+        data = bpy.data.cameras.new("ArmRL camera")
+        mark(data, "camera")
+        return bpy.data.objects.new("ArmRL camera", data)
+
+    camera = _our_scene_object(scene, "camera", arm_obj, make)
+    width, height = (x1 - x0) * u, (y1 - y0) * u
+    aspect = scene.render.resolution_x / max(scene.render.resolution_y, 1)
+    camera.data.type = 'ORTHO'
+    camera.data.ortho_scale = max(width, height * aspect) * 1.02
+    camera.data.clip_start = 0.01
+    distance = max(width, height) * 2 + 1.0
+    camera.data.clip_end = distance * 4
+    camera.location = ((x0 + x1) / 2 * u, drawing_local_y(rig) - distance, (y0 + y1) / 2 * u)
+    camera.rotation_mode = 'XYZ'
+    camera.rotation_euler = (math.pi / 2, 0.0, 0.0)  # looks along +Y, up is +Z
+    scene.camera = camera
+
+    def make_light():
+        data = bpy.data.lights.new("ArmRL light", 'SUN')
+        mark(data, "light")
+        return bpy.data.objects.new("ArmRL light", data)
+
+    light = _our_scene_object(scene, "light", arm_obj, make_light)
+    light.data.energy = 3.0
+    light.rotation_mode = 'XYZ'
+    light.rotation_euler = (math.radians(70), 0.0, math.radians(-20))  # from the front, above
+    return camera
+
+
+class _ShortRenderLog:
+    """Keep a background render's log short: drop Blender 4.x's status lines.
+
+    Blender 4.x run in background prints a ``Fra:1 Mem:... | Sample 3/16``
+    line on stdout for every status update of a render (dozens per still) and
+    has no setting to stop it; 5.0 sends them to its log, which is quiet by
+    default.  So with 4.x in background, stdout's file descriptor goes to a
+    temporary file during the render, and afterwards every other line
+    (``Saved:``, ``Time:``, warnings, errors) is passed on unchanged.  Where
+    any of that is not possible (no POSIX, no file descriptor 1) nothing is
+    filtered.
+    """
+
+    def __init__(self, enabled: bool = True):
+        self.enabled = (enabled and bpy.app.background and bpy.app.version < (5, 0) and os.name == "posix")
+        self.original = None
+
+    @staticmethod
+    def _flush() -> None:
+        for stream in (sys.stdout, sys.__stdout__):
+            try:
+                stream.flush()
+            except (AttributeError, ValueError, OSError):
+                pass
+        try:
+            import ctypes
+
+            ctypes.CDLL(None).fflush(None)  # Blender's own printf buffer
+        except (OSError, AttributeError, TypeError):
+            pass
+
+    def __enter__(self):
+        if not self.enabled:
+            return self
+        try:
+            self.log = tempfile.TemporaryFile()
+            self._flush()
+            self.original = os.dup(1)
+            os.dup2(self.log.fileno(), 1)
+        except (OSError, ValueError):
+            if self.original is not None:
+                os.close(self.original)
+            self.original = None
+        return self
+
+    def __exit__(self, *exc):
+        if self.original is None:
+            return False
+        self._flush()
+        os.dup2(self.original, 1)
+        os.close(self.original)
+        self.original = None
+        self.log.seek(0)
+        kept = [line for line in self.log.read().splitlines(keepends=True) if not line.startswith(b"Fra:")]
+        self.log.close()
+        if kept:
+            os.write(1, b"".join(kept))
+        return False
+
+
+def render_still(scene, path, width: int = 640, height: int = 480, frame: int | None = None,
+                 engine: str = 'CYCLES', samples: int = 16, arm_obj=None, force: bool = False,
+                 short_log: bool = True) -> Path:
+    """Render one PNG of the board from the front with our camera and light.
+
+    Cycles runs on the CPU and Workbench works headless; EEVEE is accepted
+    but slow without a GPU.  The scene's render settings and frame are put
+    back afterwards; the camera becomes the scene camera.  ``short_log``
+    drops Blender 4.x's per-sample status lines from a background run's
+    stdout (see `_ShortRenderLog`).
+    """
+    path = check_output(path, force, (".png",))
+    # The engine list is dynamic (add-ons register engines): ask the scene.
+    engine = {"WORKBENCH": "BLENDER_WORKBENCH",
+              "EEVEE": "BLENDER_EEVEE_NEXT" if bpy.app.version < (5, 0) else "BLENDER_EEVEE"}.get(engine, engine)
+    previous_engine = scene.render.engine
+    try:
+        scene.render.engine = engine
+    except TypeError:
+        raise ArmatureRLError(f"render engine {engine!r} is not available here "
+                              f"(try 'CYCLES' or 'BLENDER_WORKBENCH')") from None
+    finally:
+        scene.render.engine = previous_engine
+    if width < 4 or height < 4:
+        raise ArmatureRLError(f"image size {width}x{height} is too small")
+    arm_obj = arm_obj if arm_obj is not None else find_rig_object(scene, several="first")
+    render = scene.render
+    saved = (render.engine, render.resolution_x, render.resolution_y, render.resolution_percentage,
+             render.filepath, render.image_settings.file_format, scene.frame_current)
+    try:
+        render.engine = engine
+        render.resolution_x, render.resolution_y, render.resolution_percentage = int(width), int(height), 100
+        render.image_settings.file_format = 'PNG'
+        render.filepath = str(path)
+        if engine == 'CYCLES':
+            scene.cycles.device = 'CPU'
+            scene.cycles.samples = int(samples)
+            scene.cycles.use_denoising = False
+        if scene.world is None:
+            world = bpy.data.worlds.new("ArmRL world")
+            mark(world, "world")
+            world.color = (0.05, 0.05, 0.05)
+            scene.world = world
+        frame_camera(scene, arm_obj)
+        scene.frame_set(int(frame if frame is not None else scene.frame_end))
+        with _ShortRenderLog(short_log):
+            bpy.ops.render.render(write_still=True, scene=scene.name)
+    finally:
+        (render.engine, render.resolution_x, render.resolution_y, render.resolution_percentage,
+         render.filepath, render.image_settings.file_format, frame_now) = saved
+        scene.frame_set(frame_now)
+    if not path.exists():
+        raise ArmatureRLError(f"{path}: the render did not write an image")
+    return path

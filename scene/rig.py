@@ -1,0 +1,253 @@
+"""The rig as an armature: bones from the engine's DH frames, a simple body, poses.
+
+Each joint is one bone whose local Z axis is the joint's DH z axis; the
+joint angle is the bone's Z Euler rotation, so Blender's evaluated pose is
+the engine's forward kinematics.  The engine rig travels with the object as
+the ``armrl_rig`` custom property (JSON of `Rig.to_dict()`).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Sequence
+
+import bmesh
+import bpy
+import numpy as np
+from mathutils import Matrix
+
+from ..armature_rl.errors import ArmatureRLError
+from ..armature_rl.rig import Rig, rig_from_dict
+from .convention import (C, chalk_material, ensure_object_mode, is_ours, is_rig_object, link, mark, material,
+                         object_in_scene, our_children, remove_object, to_thesis, update, view_layer_of)
+
+STUB_LENGTH = 6.0  # thesis units: bones of links with a = 0 (shoulder roll and yaw)
+
+
+def _bone_rest_matrices(rig: Rig) -> list[tuple[str, Matrix, float]]:
+    """(bone name, armature-local rest matrix, length) per joint, from the zero pose."""
+    frames = rig.dh_frames(np.zeros((1, len(rig.joints))))[0]
+    bones = []
+    for k, joint in enumerate(rig.joints):
+        head = rig.unit * (C @ frames[k][:3, 3])
+        z_axis = C @ frames[k][:3, 2]          # the joint axis
+        y_axis = C @ frames[k + 1][:3, 0]      # the link direction
+        x_axis = np.cross(y_axis, z_axis)
+        matrix = Matrix.Identity(4)
+        for row in range(3):
+            matrix[row][0], matrix[row][1], matrix[row][2] = x_axis[row], y_axis[row], z_axis[row]
+            matrix[row][3] = head[row]
+        a = rig.dh[k].a
+        length = rig.unit * (a if a > 1e-9 else STUB_LENGTH)
+        bones.append((joint.bone, matrix, length))
+    return bones
+
+
+def _rig_to_rebuild(name: str):
+    """Our rig made earlier under ``name`` (by `build_rig`, to reuse), or None; never a user's object."""
+    obj = bpy.data.objects.get(name)
+    if obj is not None and obj.type == 'ARMATURE' and is_ours(obj, "rig"):
+        return obj
+    # A user's object took the name earlier: ours was suffixed, find it by tag.
+    for obj in bpy.data.objects:
+        if obj.type == 'ARMATURE' and is_ours(obj, "rig") and obj.get("armrl_name") == name:
+            return obj
+    return None
+
+
+def build_rig(scene, rig: Rig, name: str = "ArmatureRL") -> bpy.types.Object:
+    """The rig as an armature object in ``scene``, with a simple visible body.
+
+    An armature this extension made earlier under ``name`` is reused (its
+    animation and any user children survive) and its bones and body rebuilt;
+    a user's object of that name is never touched.
+    """
+    ensure_object_mode()
+    obj = _rig_to_rebuild(name)
+    armature = bpy.data.armatures.new(name)
+    mark(armature, "rig")
+    armature.display_type = 'OCTAHEDRAL'
+    if obj is None:
+        obj = bpy.data.objects.new(name, armature)
+    else:
+        old = obj.data
+        obj.data = armature
+        if old is not None and old.users == 0:
+            bpy.data.armatures.remove(old)
+        for child in our_children(obj, "body"):
+            remove_object(child)
+    mark(obj, "rig", armrl_name=name)
+    obj["armrl_unit"] = float(rig.unit)
+    obj["armrl_rig"] = json.dumps(rig.to_dict())
+    obj.show_in_front = True
+    link(obj, scene.collection)
+
+    view_layer = view_layer_of(scene)
+    previous = view_layer.objects.active
+    view_layer.objects.active = obj
+    rest = _bone_rest_matrices(rig)
+    bpy.ops.object.mode_set(mode='EDIT')
+    try:
+        parent = None
+        for bone_name, matrix, length in rest:
+            ebone = armature.edit_bones.new(bone_name)
+            ebone.head = (0.0, 0.0, 0.0)
+            ebone.tail = (0.0, length, 0.0)
+            # The matrix setter keeps the length and sets head, direction and roll.
+            ebone.matrix = matrix
+            ebone.parent = parent
+            ebone.use_connect = False  # stub bones' tails are not the next head
+            parent = ebone
+    finally:
+        bpy.ops.object.mode_set(mode='OBJECT')
+    if previous is not None and previous != obj:
+        view_layer.objects.active = previous
+
+    for joint in rig.joints:
+        pbone = obj.pose.bones[joint.bone]
+        pbone.rotation_mode = 'XYZ'
+        pbone.rotation_euler = (0.0, 0.0, 0.0)
+        pbone.lock_rotation = (True, True, False)
+        pbone.lock_location = (True, True, True)
+        pbone.lock_scale = (True, True, True)
+        # Limit Rotation's non-legacy behaviour (the default since 4.2) keeps
+        # ranges wider than 180 degrees: measured on 4.5 and 5.0, every grid
+        # angle of shPitch 0..240 evaluates unchanged, while legacy mode folds
+        # 180..240 to 0.  So every joint gets its full range here.
+        limit = pbone.constraints.new('LIMIT_ROTATION')
+        limit.name = "Armature RL range"
+        limit.owner_space = 'LOCAL'
+        if hasattr(limit, "use_legacy_behavior"):
+            limit.use_legacy_behavior = False
+        limit.use_limit_x = limit.use_limit_y = limit.use_limit_z = True
+        limit.min_x = limit.max_x = limit.min_y = limit.max_y = 0.0
+        limit.min_z = math.radians(joint.minimum)
+        limit.max_z = math.radians(joint.maximum)
+    _build_body(scene, obj, rig, rest)
+    update(obj)
+    return obj
+
+
+def _mesh_object(name: str, build, skin, arm_obj, bone: str, basis: Matrix, collection):
+    mesh = bpy.data.meshes.new(name)
+    geometry = bmesh.new()
+    try:
+        build(geometry)
+        geometry.to_mesh(mesh)
+    finally:
+        geometry.free()
+    for polygon in mesh.polygons:
+        polygon.use_smooth = True
+    mesh.materials.append(skin)
+    mark(mesh, "body")
+    obj = bpy.data.objects.new(name, mesh)
+    mark(obj, "body")
+    obj.parent = arm_obj
+    obj.parent_type = 'BONE'
+    obj.parent_bone = bone
+    # A bone child sits at the bone's tail in the bone's frame (Y along the
+    # bone); ``basis`` places the mesh relative to that.
+    obj.matrix_parent_inverse = Matrix.Identity(4)
+    obj.matrix_basis = basis
+    obj.hide_select = True  # clicks select the rig, not its skin
+    link(obj, collection)
+    return obj
+
+
+def _build_body(scene, arm_obj, rig: Rig, rest) -> None:
+    unit = rig.unit
+    skin = material("ArmRL skin", (0.80, 0.58, 0.46), roughness=0.7)
+    chalk = chalk_material()
+    along_y = Matrix.Rotation(-math.pi / 2, 4, 'X')  # a cone's Z onto the bone's Y
+    first_bone, _, first_length = rest[0]
+    _mesh_object(f"{arm_obj.name} shoulder",
+                 lambda geometry: bmesh.ops.create_uvsphere(geometry, u_segments=16, v_segments=8, radius=9 * unit),
+                 skin, arm_obj, first_bone, Matrix.Translation((0, -first_length, 0)), scene.collection)
+    radii = [(7.0, 5.0), (5.0, 3.5)]
+    links = [(bone, length) for (bone, _, length), link in zip(rest, rig.dh) if link.a > 1e-9]
+    for i, (bone, length) in enumerate(links):
+        r1, r2 = radii[min(i, len(radii) - 1)]
+        _mesh_object(f"{arm_obj.name} {bone}",
+                     lambda geometry, r1=r1, r2=r2, length=length: bmesh.ops.create_cone(
+                         geometry, cap_ends=True, segments=16, radius1=r1 * unit, radius2=r2 * unit, depth=length),
+                     skin, arm_obj, bone, Matrix.Translation((0, -length / 2, 0)) @ along_y, scene.collection)
+    last_bone = rest[-1][0]
+    chalk_length = 8 * unit
+    _mesh_object(f"{arm_obj.name} chalk",
+                 lambda geometry: bmesh.ops.create_cone(geometry, cap_ends=True, segments=12, radius1=1.6 * unit,
+                                                  radius2=0.7 * unit, depth=chalk_length),
+                 chalk, arm_obj, last_bone, Matrix.Translation((0, -chalk_length / 2, 0)) @ along_y,
+                 scene.collection)
+
+
+def rig_of_object(obj) -> Rig:
+    """The engine rig stored on an armature built by `build_rig`."""
+    text = obj.get("armrl_rig") if obj is not None else None
+    name = getattr(obj, "name", None)
+    if not isinstance(text, str):
+        raise ArmatureRLError(
+            f"{name!r} is not an Armature RL rig (it has no armrl_rig property); build one first"
+            if obj is not None else "no object given: select an Armature RL rig")
+    try:
+        data = json.loads(text)
+    except ValueError as error:
+        raise ArmatureRLError(f"{name!r}: its armrl_rig property is not valid JSON ({error})") from None
+    return rig_from_dict(data)
+
+
+def set_pose(obj, rig: Rig, pose_degrees: Sequence[float]) -> None:
+    """Put the joints at ``pose_degrees`` (one angle per joint) and update the view layer."""
+    pose = [float(a) for a in pose_degrees]
+    if len(pose) != len(rig.joints):
+        raise ArmatureRLError(
+            f"a {rig.id} pose has {len(rig.joints)} angles "
+            f"({', '.join(j.name for j in rig.joints)}), got {len(pose)}")
+    for joint, angle in zip(rig.joints, pose):
+        obj.pose.bones[joint.bone].rotation_euler = (0.0, 0.0, math.radians(angle))
+    update(obj)
+
+
+def evaluated_hand(obj, depsgraph=None) -> np.ndarray:
+    """The hand (tail of the last bone) as Blender evaluates it, in the thesis frame."""
+    rig = rig_of_object(obj)
+    update(obj)
+    source = obj.evaluated_get(depsgraph) if depsgraph is not None else obj
+    tail = source.pose.bones[rig.joints[-1].bone].tail
+    return to_thesis([tuple(tail)], float(obj.get("armrl_unit", rig.unit)))[0]
+
+
+def require_rig(scene) -> tuple[bpy.types.Object, Rig]:
+    """The scene's chosen Armature RL rig and its engine rig, or a user error saying why not."""
+    obj = scene.armrl.armature
+    if obj is None:
+        raise ArmatureRLError("this scene has no Armature RL rig: press Create Rig in the Rig panel")
+    if not object_in_scene(obj, scene):
+        raise ArmatureRLError(
+            f"the rig {obj.name!r} is no longer in scene {scene.name!r} (was it deleted?): "
+            f"press Create Rig, or pick a rig in the Rig panel"
+        )
+    if not is_rig_object(obj):
+        raise ArmatureRLError(f"{obj.name!r} is not an Armature RL rig (it has no 'armrl_rig' property)")
+    return obj, rig_of_object(obj)
+
+
+def current_pose(obj, rig: Rig) -> list[float]:
+    """The rig's current pose in degrees, snapped to the learning grid."""
+    pose = []
+    for joint in rig.joints:
+        bone = obj.pose.bones.get(joint.bone)
+        if bone is None:
+            raise ArmatureRLError(f"the rig {obj.name!r} has no bone {joint.bone!r} (joint {joint.name})")
+        angle = math.degrees(bone.rotation_euler[2])
+        k = round((angle - joint.minimum) / joint.step)
+        k = min(max(k, 0), joint.count - 1)
+        pose.append(joint.minimum + k * joint.step)
+    return pose
+
+
+def thesis_point(obj, rig: Rig, world_point) -> tuple[float, float, float]:
+    """A world-space point in the rig's thesis frame (inverse of local = unit * (x, -z, y))."""
+    local = obj.matrix_world.inverted_safe() @ world_point
+    x, y, z = to_thesis([tuple(local)], float(obj.get("armrl_unit", rig.unit)))[0]
+    return (float(x), float(y), float(z))

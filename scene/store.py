@@ -1,0 +1,108 @@
+"""The alphabet stored in the scene (`scene.armrl.alphabet`): items and their records.
+
+Each item keeps the engine's whole record as JSON (``record_json``); its
+other fields are copies for the list.  The list lets a user rename an item:
+the item's current name is the figure's name wherever its record is used.
+"""
+
+from __future__ import annotations
+
+import json
+
+from ..armature_rl.errors import ArmatureRLError
+from ..armature_rl.records import validate_record
+
+# Blender cuts an item's name at 63 bytes; a longer one would not be found again.
+MAX_NAME_BYTES = 63
+
+
+def item_values(record: dict) -> dict:
+    """The alphabet item's fields of a record; raises ArmatureRLError for a bad one."""
+    validate_record(record)
+    name = record["figure"]["name"]
+    if len(name.encode("utf-8")) > MAX_NAME_BYTES:
+        raise ArmatureRLError(f"figure name {name[:20]!r}... is longer than Blender's {MAX_NAME_BYTES} bytes")
+    metrics = record.get("metrics", {})
+    optimal = metrics.get("optimal_steps")
+    return {
+        "name": name,
+        "actions": record["actions"],
+        "record_json": json.dumps(record, ensure_ascii=False, separators=(",", ":"), allow_nan=False),
+        "rig_id": str(record.get("rig", {}).get("id", "")),
+        "max_vertex_error": float(metrics.get("max_vertex_error", 0.0)),
+        "steps": int(metrics.get("steps", len(record["actions"]))),
+        "optimal_steps": -1 if optimal is None else int(optimal),
+        "complete": bool(metrics.get("complete", False)),
+        "frame_start": 0,
+        "frame_end": 0,
+    }
+
+
+def store_records(props, records: list, replace_all: bool = False) -> list:
+    """Put records into the scene's alphabet, replacing same-named items (or,
+    with ``replace_all``, every item); their names.
+
+    Every record is checked and turned into item values first, so a bad one
+    leaves the alphabet exactly as it was (all or nothing)."""
+    values = [item_values(record) for record in records]
+    if replace_all:
+        props.alphabet.clear()
+    names = []
+    for fields in values:
+        name = fields["name"]
+        index = props.alphabet.find(name)
+        item = props.alphabet[index] if index >= 0 else props.alphabet.add()
+        for key, value in fields.items():
+            setattr(item, key, value)
+        names.append(name)
+        props.alphabet_index = props.alphabet.find(name)
+    return names
+
+
+def item_record(item) -> dict:
+    """One item's own record under the item's current name, checked by the engine."""
+    try:
+        record = json.loads(item.record_json)
+    except ValueError as error:
+        raise ArmatureRLError(f"figure {item.name!r}: its stored record is damaged ({error})") from None
+    figure = record.get("figure") if isinstance(record, dict) else None
+    if isinstance(figure, dict) and figure.get("name") != item.name:
+        figure["name"] = item.name
+        if isinstance(figure.get("definition"), dict) and "name" in figure["definition"]:
+            figure["definition"]["name"] = item.name
+    return validate_record(record, f"figure {item.name!r}")
+
+
+def scene_records(props) -> list:
+    """Every record of the scene's alphabet, checked by the engine, in list order.
+
+    Two items renamed to one name are refused: the figures' actions and
+    traces are found by name, and an alphabet file must not repeat one.
+    """
+    records, seen = [], {}
+    for index, item in enumerate(props.alphabet):
+        if item.name in seen:
+            raise ArmatureRLError(f"figures {seen[item.name] + 1} and {index + 1} of the alphabet are both "
+                                  f"named {item.name!r}: rename one (double-click its name)")
+        seen[item.name] = index
+        records.append(item_record(item))
+    return records
+
+
+def active_item(props):
+    """The alphabet item the list has selected, or None."""
+    if 0 <= props.alphabet_index < len(props.alphabet):
+        return props.alphabet[props.alphabet_index]
+    return None
+
+
+def summary_text(props, names: list) -> str:
+    parts = []
+    for name in names:
+        item = props.alphabet.get(name)
+        if item is None:
+            continue
+        optimum = "?" if item.optimal_steps < 0 else str(item.optimal_steps)
+        parts.append(f"{name}: {item.steps} actions (optimum {optimum}), max error {item.max_vertex_error:.2f}"
+                     + ("" if item.complete else ", incomplete"))
+    return "Learned " + "; ".join(parts) if parts else "Nothing learned"

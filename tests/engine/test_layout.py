@@ -1,0 +1,86 @@
+"""The layout the README describes: layers, no import cycle, small files, no UI in the library."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+LAYERS = ("armature_rl", "scene", "operators", "ui")
+TOP_LEVEL = ("__init__.py", "properties.py", "batch.py")
+
+
+def extension_modules() -> dict[str, Path]:
+    """Module name (dotted, relative to the extension root) -> file, for every file of the zip."""
+    modules = {}
+    for name in TOP_LEVEL:
+        modules[name[:-3] if name != "__init__.py" else ""] = ROOT / name
+    for layer in LAYERS:
+        for path in sorted((ROOT / layer).glob("*.py")):
+            stem = path.stem
+            modules[layer if stem == "__init__" else f"{layer}.{stem}"] = path
+    return modules
+
+
+def imports_of(module: str, path: Path, known: set) -> set:
+    """The extension's own modules that ``module`` imports (relative imports resolved)."""
+    package = module if path.name == "__init__.py" else module.rpartition(".")[0]
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.ImportFrom) and node.level:
+            parts = package.split(".") if package else []
+            base_parts = parts[: len(parts) - (node.level - 1)] if node.level > 1 else parts
+            base = ".".join(p for p in base_parts + ([node.module] if node.module else []) if p)
+            for alias in node.names:
+                candidate = f"{base}.{alias.name}" if base else alias.name
+                if candidate in known:
+                    found.add(candidate)
+                elif base in known:
+                    found.add(base)
+    found.discard(module)
+    return found
+
+
+def test_no_import_cycle():
+    modules = extension_modules()
+    graph = {m: imports_of(m, p, set(modules)) for m, p in modules.items()}
+    state: dict = {}
+
+    def visit(node, trail):
+        state[node] = "open"
+        for nxt in sorted(graph[node]):
+            if state.get(nxt) == "open":
+                raise AssertionError("import cycle: " + " -> ".join(trail + [node, nxt]))
+            if nxt not in state:
+                visit(nxt, trail + [node])
+        state[node] = "done"
+
+    for module in sorted(graph):
+        if module not in state:
+            visit(module, [])
+
+
+def test_layers_import_only_downwards():
+    modules = extension_modules()
+    rank = {"armature_rl": 0, "scene": 1, "properties": 2, "operators": 3, "ui": 3, "batch": 3, "": 4}
+    for module, path in modules.items():
+        mine = rank[module.split(".")[0]]
+        for target in imports_of(module, path, set(modules)):
+            theirs = rank[target.split(".")[0]]
+            assert theirs < mine or target.split(".")[0] == module.split(".")[0], f"{module} imports {target}"
+
+
+def test_bpy_layer_files_are_small():
+    for module, path in extension_modules().items():
+        if not module.startswith("armature_rl"):
+            lines = len(path.read_text(encoding="utf-8").splitlines())
+            assert lines <= 400, f"{path.relative_to(ROOT)} has {lines} lines"
+
+
+def test_the_scene_library_defines_no_operator_or_panel():
+    for path in (ROOT / "scene").glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ClassDef):
+                bases = {ast.unparse(b) for b in node.bases}
+                assert not bases & {"bpy.types.Operator", "bpy.types.Panel", "bpy.types.UIList",
+                                    "bpy.types.Menu"}, f"{path.name}: {node.name}"
