@@ -47,10 +47,13 @@ def numbers(text: str) -> list[float]:
         raise argparse.ArgumentTypeError(f"expected numbers separated by commas, got {text!r}") from None
 
 
-def add_rig_options(parser: argparse.ArgumentParser) -> None:
+def add_rig_options(parser: argparse.ArgumentParser, step: bool = True) -> None:
+    """--rig and --links, and --step where the learning options do not bring it (as the grid_step spec)."""
     parser.add_argument("--rig", default="arm4", help="rig preset (see 'rigs'); default arm4")
     parser.add_argument("--links", type=numbers, help="link lengths a1,a2 in thesis units")
-    parser.add_argument("--step", type=float, help="grid step in degrees for every joint (default: the preset's)")
+    if step:
+        parser.add_argument("--step", type=float, dest="grid_step",
+                            help="grid step in degrees for every joint (default: the rig preset's)")
 
 
 # `--slack none` turns the slack off (the preset's value is kept without the option).
@@ -93,7 +96,7 @@ def add_spec_option(parser: argparse.ArgumentParser, spec: ParamSpec, default: o
 def add_learning_options(parser: argparse.ArgumentParser) -> None:
     """The rig options, ``--preset``, one option per learning parameter
     (from PARAM_SPECS) and ``--seed`` (from SEED_SPEC)."""
-    add_rig_options(parser)
+    add_rig_options(parser, step=False)
     parser.add_argument("--preset", default="tuned", help="learning preset: thesis or tuned (default)")
     for spec in PARAM_SPECS:
         add_spec_option(parser, spec)
@@ -102,14 +105,15 @@ def add_learning_options(parser: argparse.ArgumentParser) -> None:
 
 def learning_setup(args: argparse.Namespace) -> tuple[GridWorld, LearningParams]:
     """The world and the validated parameters: the preset, then the options given."""
-    rig = load_rig(args.rig, links=args.links, step=args.step)
     params = load_params(args.preset)
     overrides = {}
     for spec in PARAM_SPECS:
         value = getattr(args, spec.name, None)
         if value is not None:
             overrides[spec.name] = None if value == NONE else value
-    return GridWorld(rig), LearningParams.from_dict(params.to_dict() | overrides)
+    params = LearningParams.from_dict(params.to_dict() | overrides)
+    rig = load_rig(args.rig, links=args.links, step=params.grid_step)
+    return GridWorld(rig), params
 
 
 def figures_from_args(args: argparse.Namespace) -> list:
@@ -241,7 +245,7 @@ def command_reach(args: argparse.Namespace) -> int:
 
 def command_replay(args: argparse.Namespace) -> int:
     refuse_existing([args.json], args.force)
-    rig = load_rig(args.rig, links=args.links, step=args.step)
+    rig = load_rig(args.rig, links=args.links, step=args.grid_step)
     mapping = parse_action_map(args.action_map, rig) if args.action_map else None
     poses, hand = replay(rig, args.start, args.actions, mapping)
     document = {"poses": poses.round(6).tolist(), "hand": hand.round(6).tolist()}

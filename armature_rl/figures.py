@@ -21,18 +21,69 @@ from .presets import load_preset, preset_names
 THESIS_FIGURES = ("circle", "semicircle", "quartercircle", "hline", "vline", "sline", "bsline")
 # Each vertex is a learning task: more is a mistake (and would fill memory).
 MAX_VERTICES = 10_000
+# Thesis units between the points of an ideal figure's outline (what metrics measure against).
+OUTLINE_SPACING = 0.25
 
 
 @dataclass(frozen=True)
 class Figure:
     name: str
-    points: tuple  # ((x, y), ...) on the board
+    points: tuple  # ((x, y), ...) on the board: the vertices the learner chains
     definition: dict
 
     def vertices(self, board_z: float) -> np.ndarray:
         """The vertices in the thesis frame, (n, 3), on the plane z = board_z."""
         xy = np.asarray(self.points, dtype=float)
         return np.column_stack([xy, np.full(len(xy), float(board_z))])
+
+    def outline(self, spacing: float = OUTLINE_SPACING) -> np.ndarray:
+        """The ideal figure as a dense polyline (m, 2) on the board, from its definition:
+        an arc's true curve (not the chords between its vertices), a line, or the polyline."""
+        kind = self.definition.get("kind")
+        if kind == "arc":
+            cx, cy = self.definition.get("center", (0, 0))
+            radius = float(self.definition["radius"])
+            start, end = float(self.definition["start_deg"]), float(self.definition["end_deg"])
+            count = max(int(math.ceil(abs(math.radians(end - start)) * radius / spacing)), 1) + 1
+            angles = np.radians(np.linspace(start, end, count))
+            return np.column_stack([cx + radius * np.cos(angles), cy + radius * np.sin(angles)])
+        return densify(np.asarray(self.points, dtype=float), spacing)
+
+    def length(self) -> float:
+        """The length of the ideal figure on the board."""
+        outline = self.outline()
+        return float(np.linalg.norm(np.diff(outline, axis=0), axis=1).sum())
+
+    def with_spacing(self, spacing: float) -> "Figure":
+        """The same figure with a vertex about every ``spacing`` units along it (sec. 6.2's
+        chaining, with more vertices); an arc's vertices lie on the arc, a polyline keeps its corners."""
+        if not (math.isfinite(spacing) and spacing > 0):
+            raise ArmatureRLError(f"vertex spacing must be a positive length, got {spacing}")
+        kind = self.definition.get("kind")
+        if kind in ("arc", "line"):
+            count = max(int(round(self.length() / spacing)), 1) + 1
+            if count > MAX_VERTICES:
+                raise ArmatureRLError(f"figure {self.name!r} would get {count} vertices at spacing "
+                                      f"{spacing:g}; at most {MAX_VERTICES}: use a larger spacing")
+            return figure_from_dict(dict(self.definition, vertices=count))
+        corners = np.asarray(self.points, dtype=float)
+        points = [corners[0]]
+        for a, b in zip(corners[:-1], corners[1:]):
+            pieces = max(int(round(np.linalg.norm(b - a) / spacing)), 1)
+            points.extend(a + (b - a) * (k / pieces) for k in range(1, pieces + 1))
+        if len(points) > MAX_VERTICES:
+            raise ArmatureRLError(f"figure {self.name!r} would get {len(points)} vertices at spacing "
+                                  f"{spacing:g}; at most {MAX_VERTICES}: use a larger spacing")
+        return figure_from_dict(dict(self.definition, points=[[float(x), float(y)] for x, y in points]))
+
+
+def densify(points: np.ndarray, spacing: float) -> np.ndarray:
+    """A polyline (n, d) with points added so no two consecutive are farther apart than ``spacing``."""
+    out = [points[:1]]
+    for a, b in zip(points[:-1], points[1:]):
+        count = max(int(math.ceil(np.linalg.norm(b - a) / spacing)), 1)
+        out.append(a + (b - a) * (np.arange(1, count + 1) / count)[:, None])
+    return np.concatenate(out)
 
 
 def _real(value) -> bool:

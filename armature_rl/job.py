@@ -118,7 +118,10 @@ class LearningJob:
         self.params = params.validate()
         self.seed = SEED_SPEC.check(seed)
         self.cache = {} if cache is None else cache
-        self.tasks = list(tasks)
+        spacing = self.params.vertex_spacing
+        # Figures on the board get their vertices every `vertex_spacing` units; reach goals stay as given.
+        self.tasks = [Task(t.figure.with_spacing(spacing), t.start_state) if spacing and t.goals is None else t
+                      for t in tasks]
         self._prepared = []
         for task in self.tasks:
             vertices = task.vertices(world.rig.board_z)

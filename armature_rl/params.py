@@ -139,6 +139,16 @@ PARAM_SPECS: tuple[ParamSpec, ...] = (
               "float", 5.0, 0.0, 1000.0, soft_maximum=50.0, precision=4, cli="--tolerance"),
     ParamSpec("step_cap", "Step Cap", "most actions in one episode, and in the learned string of one segment",
               "int", 60, 1, 100_000, soft_maximum=500, cli="--step-cap"),
+    ParamSpec("vertex_spacing", "Vertex Spacing",
+              "a vertex about every this many units along each figure, chained as in sec. 6.2 (thesis units; "
+              "none: the figure's own vertices, 13, 7, 4 and 5 in the thesis)", "optional_float", None, 0.25,
+              1000.0, soft_maximum=50.0, precision=4, cli="--vertex-spacing"),
+    ParamSpec("grid_step", "Grid Step",
+              "the joint grid's step in degrees for every joint (none: the rig preset's, 10 for the thesis's arms)",
+              "optional_float", None, 0.25, 90.0, soft_maximum=30.0, precision=4, cli="--step"),
+    ParamSpec("contact", "Contact Distance",
+              "the tip draws where it is this close to the board plane (thesis units; 1 is 5 mm at the presets' "
+              "scale)", "float", 1.0, 0.01, 100.0, soft_maximum=10.0, precision=4, cli="--contact"),
 )
 
 # Seeds are stored in Blender's 32-bit integer properties (the panel's Seed).
@@ -178,6 +188,9 @@ class LearningParams:
     # A figure's segment not reached makes the one before it learn again
     # with new seeds (it may end elsewhere), up to this many times per figure.
     backtracks: int = _BY_NAME["backtracks"].default
+    vertex_spacing: float | None = _BY_NAME["vertex_spacing"].default
+    grid_step: float | None = _BY_NAME["grid_step"].default
+    contact: float = _BY_NAME["contact"].default
 
     def validate(self) -> "LearningParams":
         """These parameters checked against their specs (in panel order, so the

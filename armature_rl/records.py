@@ -18,6 +18,7 @@ import numpy as np
 
 from . import __version__
 from .actions import allowed_digits, replay
+from .drawing import path_metrics
 from .errors import AlphabetFormatError, ArmatureRLError
 from .job import FigureResult
 from .params import SEED_SPEC
@@ -90,8 +91,17 @@ def figure_record(result: FigureResult, rig: Rig) -> dict:
             "reused_segments": result.reused,
             "backtracks": result.backtracks,
             "seconds": _round(result.seconds),
+            "drawing": drawing_of(result, rig, poses),
         },
     }
+
+
+def drawing_of(result: FigureResult, rig: Rig, poses: np.ndarray) -> dict | None:
+    """The chalk's metrics of a figure drawn on the board (None for a reach task)."""
+    if rig.board_z is None or result.figure.definition.get("kind") == "reach":
+        return None
+    metrics = path_metrics(rig, poses, result.figure.outline(), contact=result.params.contact)
+    return {key: None if value is None else _round(value) for key, value in metrics.items()}
 
 
 def check_record_fits(record: dict, rig: Rig) -> None:

@@ -55,3 +55,27 @@ def test_user_figures_and_their_mistakes():
     ):
         with pytest.raises(ArmatureRLError, match=message):
             figure_from_dict(bad)
+
+
+def test_outline_follows_the_true_arc_not_its_chords():
+
+
+    circle = load_figure("circle")
+    outline = circle.outline()
+    radii = np.hypot(outline[:, 0], outline[:, 1])
+    assert np.allclose(radii, 65.0) and circle.length() == pytest.approx(2 * np.pi * 65, rel=1e-4)
+    assert np.linalg.norm(np.diff(outline, axis=0), axis=1).max() <= 0.25 + 1e-9
+
+
+def test_vertex_spacing_resamples_along_the_figure():
+    from armature_rl.figures import polyline_figure
+
+    hline = load_figure("hline").with_spacing(2.0)
+    gaps = np.linalg.norm(np.diff(np.asarray(hline.points), axis=0), axis=1)
+    assert len(hline.points) == 79 and np.allclose(gaps, 155 / 78)
+    circle = load_figure("circle").with_spacing(2.0)
+    assert np.allclose(np.hypot(*np.asarray(circle.points).T), 65.0) and len(circle.points) == 205
+    z = polyline_figure("z", [[0, 0], [10, 0], [0, -10], [10, -10]]).with_spacing(2.0)
+    assert [0.0, -10.0] in [list(p) for p in z.points]  # the corners are kept
+    with pytest.raises(ArmatureRLError, match="at most"):
+        load_figure("circle").with_spacing(0.01)

@@ -14,7 +14,8 @@ def test_every_field_has_one_spec_with_its_default_and_a_finite_range():
     defaults = LearningParams()
     for s in PARAM_SPECS:
         assert getattr(defaults, s.name) == s.default, s.name
-        assert s.cli == "--" + s.name.replace("_", "-") and s.label and s.help
+        # --step is the option's name since before the grid step was a learning parameter.
+        assert s.cli == {"grid_step": "--step"}.get(s.name, "--" + s.name.replace("_", "-")) and s.label and s.help
         if s.kind == "choice":
             assert s.default in [value for value, _, _ in s.choices]
             continue

@@ -1,0 +1,114 @@
+"""How well a path draws its figure: the chalk's metrics (pen down, contact, penetration).
+
+The hand's path is the poses with the joint angles interpolated linearly
+between consecutive poses (as a LINEAR bake plays them), sampled
+``samples_per_step`` times per action.  The tip draws (the pen is down)
+where it is within ``contact`` of the board plane z = c; "deeper" is z
+beyond c, into the board, away from the shoulder.
+
+Measured over the drawing interval (the first pose to the last):
+- ``path_to_figure_max`` / ``_mean``: distance in the board plane from each
+  pen-down point to the ideal figure;
+- ``figure_to_path_max``: distance from each point of the ideal figure to
+  the pen-down path (a path that stops short or skips a part is caught);
+- ``contact_share``: the share of the interval's samples in contact;
+- ``deepest``: how far the tip goes into the board (0 if never).
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from .figures import densify
+from .rig import Rig
+
+DEFAULT_CONTACT = 1.0  # thesis units (5 mm at the presets' unit)
+SAMPLES_PER_STEP = 8
+
+
+def interpolated_poses(poses: np.ndarray, samples_per_step: int = SAMPLES_PER_STEP) -> np.ndarray:
+    """Poses (N+1, J) to ((N * k) + 1, J): k samples per step, the last pose included."""
+    poses = np.atleast_2d(np.asarray(poses, dtype=float))
+    if len(poses) == 1:
+        return poses.copy()
+    t = np.arange(samples_per_step) / samples_per_step
+    starts, ends = poses[:-1], poses[1:]
+    inner = starts[:, None, :] + (ends - starts)[:, None, :] * t[None, :, None]
+    return np.concatenate([inner.reshape(-1, poses.shape[1]), poses[-1:]])
+
+
+def distances_to_segments(points: np.ndarray, starts: np.ndarray, ends: np.ndarray,
+                          chunk: int = 2048) -> np.ndarray:
+    """For each point (n, 2), the distance to the nearest of the segments starts[i]..ends[i]."""
+    points = np.atleast_2d(np.asarray(points, dtype=float))
+    if len(starts) == 0:
+        return np.full(len(points), np.inf)
+    direction = ends - starts
+    length2 = np.einsum("ij,ij->i", direction, direction)
+    length2 = np.where(length2 > 0, length2, 1.0)
+    result = np.empty(len(points))
+    for begin in range(0, len(points), chunk):
+        block = points[begin:begin + chunk]
+        rel = block[:, None, :] - starts[None, :, :]
+        t = np.clip(np.einsum("pij,ij->pi", rel, direction) / length2, 0.0, 1.0)
+        nearest = starts[None, :, :] + t[..., None] * direction[None, :, :]
+        result[begin:begin + chunk] = np.sqrt(((block[:, None, :] - nearest) ** 2).sum(-1)).min(axis=1)
+    return result
+
+
+def drawing_metrics(hand: np.ndarray, ideal: np.ndarray, board_z: float,
+                    contact: float = DEFAULT_CONTACT) -> dict:
+    """The metrics of a sampled hand path (m, 3) against an ideal figure polyline (n, 2) on z = board_z."""
+    hand = np.atleast_2d(np.asarray(hand, dtype=float))
+    ideal = densify(np.atleast_2d(np.asarray(ideal, dtype=float))[:, :2], 0.25)
+    offset = hand[:, 2] - float(board_z)
+    down = np.abs(offset) <= contact
+    planar = hand[:, :2]
+    figure_starts, figure_ends = ideal[:-1], ideal[1:]
+    if len(ideal) == 1:
+        figure_starts = figure_ends = ideal
+    if down.any():
+        to_figure = distances_to_segments(planar[down], figure_starts, figure_ends)
+        both = down[:-1] & down[1:]
+        strokes = (planar[:-1][both], planar[1:][both])
+        if not both.any():  # isolated contact points: the path is those points
+            strokes = (planar[down], planar[down])
+        to_path = distances_to_segments(ideal, *strokes)
+        path_max, path_mean, figure_max = float(to_figure.max()), float(to_figure.mean()), float(to_path.max())
+    else:
+        path_max = path_mean = figure_max = None
+    return {
+        "contact": float(contact),
+        "path_to_figure_max": path_max,
+        "path_to_figure_mean": path_mean,
+        "figure_to_path_max": figure_max,
+        "contact_share": float(down.mean()),
+        "deepest": float(max(offset.max(), 0.0)),
+        "farthest_off_board": float(max(-offset.min(), 0.0)),
+    }
+
+
+def path_metrics(rig: Rig, poses: np.ndarray, ideal: np.ndarray, contact: float = DEFAULT_CONTACT,
+                 samples_per_step: int = SAMPLES_PER_STEP) -> dict:
+    """`drawing_metrics` of the poses (N+1, J) of a rig with a board, joints interpolated linearly."""
+    hand = rig.forward_kinematics(interpolated_poses(poses, samples_per_step))
+    return drawing_metrics(hand, ideal, rig.board_z, contact)
+
+
+def pen_mask(hand: np.ndarray, board_z: float, contact: float = DEFAULT_CONTACT) -> np.ndarray:
+    """True where the tip at ``hand`` (m, 3) touches the board (within ``contact`` of z = c)."""
+    hand = np.atleast_2d(np.asarray(hand, dtype=float))
+    return np.abs(hand[:, 2] - float(board_z)) <= contact
+
+
+def contact_runs(mask: Sequence[bool]) -> list[tuple[int, int]]:
+    """The (first, last) indices of each run of True in ``mask``."""
+    mask = np.asarray(mask, dtype=bool)
+    if not mask.any():
+        return []
+    edges = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
+    starts = np.flatnonzero(edges == 1)
+    ends = np.flatnonzero(edges == -1) - 1
+    return list(zip(starts.tolist(), ends.tolist()))
