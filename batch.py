@@ -14,6 +14,7 @@ import functools
 import json
 import sys
 import time
+from dataclasses import asdict
 from pathlib import Path
 
 import bpy
@@ -204,7 +205,7 @@ def rig_of_records(records: list[dict], args: argparse.Namespace) -> Rig:
     """
     learned = records[0]["rig"]
     links = args.links if args.links is not None else learned.get("links")
-    step = args.step if args.step is not None else learned.get("step_deg")
+    step = args.grid_step if args.grid_step is not None else learned.get("step_deg")
     return load_rig(learned["id"], links=links, step=step)
 
 
@@ -227,8 +228,11 @@ def build_and_bake(scene: bpy.types.Scene, rig: Rig, records: list[dict], args: 
 def bake_onto(scene: bpy.types.Scene, arm_obj: bpy.types.Object, rig: Rig, records: list[dict],
               args: argparse.Namespace) -> None:
     """The records baked one after another from frame 1, with their chalk traces (the panel's bake)."""
-    say(f"baking {len(records)} figure(s) onto {arm_obj.name!r}, {args.frames_per_action} frames per action")
-    baked = bake(scene, arm_obj, rig, records, bake_options(args))
+    options = bake_options(args)
+    timing = (f"the hand at {options.speed:g} units/s" if options.timing == "SPEED"
+              else f"{options.frames_per_action} frames per action")
+    say(f"baking {len(records)} figure(s) onto {arm_obj.name!r}, {timing}")
+    baked = bake(scene, arm_obj, rig, records, options)
     for record, (first, last) in zip(records, baked.frames):
         say(f"  {record['figure']['name']}: {len(record['actions'])} actions, frames {first}-{last}")
     if baked.removed_traces:
@@ -303,8 +307,7 @@ def command_draw(args) -> int:
         report = {
             "command": "draw",
             "rig": rig.summary(),
-            "frames_per_action": args.frames_per_action,
-            "gap_frames": args.gap_frames,
+            "bake": asdict(bake_options(args)),
             "frame_end": scene.frame_end,
             "learning_seconds": round(learned_seconds, 4),
             "total_seconds": round(time.perf_counter() - began, 4),

@@ -9,7 +9,7 @@ from ..armature_rl.records import check_record_fits
 from ..scene.bake import bake
 from ..scene.rig import require_rig
 from ..scene.store import active_item, item_record, scene_records
-from ..scene.timeline import BakeOptions
+from ..scene.timeline import BAKE_SPECS, BakeOptions
 from .common import poll_alphabet, user_errors
 
 
@@ -45,8 +45,7 @@ class ARMRL_OT_bake(bpy.types.Operator):
             items, records = [item], [item_record(item)]
         for record in records:
             check_record_fits(record, rig)
-        options = BakeOptions(frames_per_action=props.frames_per_action, start_frame=props.start_frame,
-                              gap_frames=props.gap_frames, interpolation=props.interpolation,
+        options = BakeOptions(**{spec.name: getattr(props, spec.name) for spec in BAKE_SPECS},
                               traces=props.build_traces and rig.board_z is not None,
                               active_action=not self.all_figures)
         baked = bake(scene, obj, rig, records, options)

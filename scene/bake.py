@@ -19,7 +19,7 @@ import numpy as np
 from ..armature_rl.errors import ArmatureRLError, one_line
 from ..armature_rl.rig import Rig
 from .convention import is_ours, mark, scene_of
-from .keys import assign, fill, interpolation_value, new_channels
+from .keys import assign, fill, interpolation_value, new_channels, thin_keys
 from .timeline import BakeOptions, LaidFigure, action_string, lay_out
 from .traces import build_trace, remove_traces, traces_collection
 
@@ -41,26 +41,29 @@ def _action_name(figure: str) -> str:
 
 
 def _make_action(arm_obj, rig: Rig, figure: LaidFigure, options: BakeOptions):
-    """A new action with one key per pose on each joint's Z rotation: (action, slot).
+    """A new action keying each joint's Z rotation at the figure's pose frames: (action, slot, curves).
 
-    Nothing else changes: the figure's earlier action stays until
+    Keys are thinned by ``options.thinning`` (every vertex's pose keeps its
+    key).  Nothing else changes: the figure's earlier action stays until
     `_retire_old_actions` (so a failure later leaves the scene as it was).
     """
     record = figure.record
     action = bpy.data.actions.new(_action_name(figure.name))  # named properly by _retire_old_actions
     mark(action, "action", armrl_figure=figure.name, armrl_object=arm_obj.name,
          armrl_actions=action_string(record), armrl_start_frame=int(figure.first),
+         armrl_timing=options.timing, armrl_speed=options.speed,
          armrl_frames_per_action=options.frames_per_action, armrl_seed=int(record.get("seed", 0) or 0),
          armrl_params=json.dumps(record.get("params", {})), armrl_interpolation=options.interpolation)
     action.use_fake_user = True
     channels = [(f'pose.bones["{bpy.utils.escape_identifier(j.bone)}"].rotation_euler', 2, j.bone)
                 for j in rig.joints]
     slot, curves = new_channels(action, arm_obj, 'OBJECT', channels)
-    frames = figure.first + options.frames_per_action * np.arange(len(figure.poses), dtype=float)
     interpolation = interpolation_value(options.interpolation)
     for k, curve in enumerate(curves):
-        fill(curve, frames, np.radians(figure.poses[:, k]), interpolation)
-    return action, slot
+        angles = figure.poses[:, k]
+        kept = thin_keys(figure.frames, angles, options.thinning, figure.vertex_poses, options.interpolation)
+        fill(curve, figure.frames[kept], np.radians(angles[kept]), interpolation)
+    return action, slot, curves
 
 
 def _retire_old_actions(arm_obj, new_actions: Sequence) -> None:
@@ -87,24 +90,21 @@ def _set_frame_range(arm_obj, laid: Sequence[LaidFigure]) -> None:
     scene.frame_start, scene.frame_end = first, max(last, first + 1)
 
 
-def _bake_active(arm_obj, rig: Rig, figure: LaidFigure, options: BakeOptions) -> list:
-    action, slot = _make_action(arm_obj, rig, figure, options)
+def _bake_active(arm_obj, made: Sequence) -> None:
+    (action, slot, _curves), = made
     assign(arm_obj, action, slot)
     _retire_old_actions(arm_obj, [action])
-    return [action]
 
 
-def _bake_track(arm_obj, rig: Rig, laid: Sequence[LaidFigure], options: BakeOptions) -> list:
-    """The figures as strips of ONE new NLA track; the old track and actions go only once it is made."""
+def _bake_track(arm_obj, laid: Sequence[LaidFigure], made: Sequence) -> None:
+    """The figures' actions as strips of ONE new NLA track; the old track and actions go only once it is made."""
     had_animation = arm_obj.animation_data is not None
     animation = arm_obj.animation_data_create()
-    made, track = [], None
+    track = None
     try:
-        for figure in laid:
-            made.append(_make_action(arm_obj, rig, figure, options))
         track = animation.nla_tracks.new()
         track.name = TRACK_NAME  # "Armature RL.001" while the old track is there
-        for i, ((action, slot), figure) in enumerate(zip(made, laid)):
+        for i, ((action, slot, _curves), figure) in enumerate(zip(made, laid)):
             strip = track.strips.new(action.name, int(figure.first), action)
             if slot is not None and hasattr(strip, "action_slot"):
                 strip.action_slot = slot
@@ -115,7 +115,7 @@ def _bake_track(arm_obj, rig: Rig, laid: Sequence[LaidFigure], options: BakeOpti
     except RuntimeError as error:  # Blender refused a strip: put everything back as it was
         if track is not None:
             animation.nla_tracks.remove(track)
-        for action, _slot in made:
+        for action, _slot, _curves in made:
             bpy.data.actions.remove(action)
         if not had_animation:
             arm_obj.animation_data_clear()
@@ -123,13 +123,12 @@ def _bake_track(arm_obj, rig: Rig, laid: Sequence[LaidFigure], options: BakeOpti
                               f"nothing was changed") from None
     for old in [t for t in animation.nla_tracks if t.name == TRACK_NAME and t != track]:
         animation.nla_tracks.remove(old)
-    actions = [action for action, _slot in made]
+    actions = [action for action, _slot, _curves in made]
     _retire_old_actions(arm_obj, actions)
     track.name = TRACK_NAME
     for strip, action in zip(track.strips, actions):
         strip.name = action.name
     animation.action = None  # an active action would play over the strips
-    return actions
 
 
 def bake(scene, arm_obj, rig: Rig, records: Sequence[dict], options: BakeOptions = BakeOptions()) -> Baked:
@@ -138,19 +137,30 @@ def bake(scene, arm_obj, rig: Rig, records: Sequence[dict], options: BakeOptions
     Traces of figures not baked now would grow while the arm draws
     something else, so they are removed; with ``options.traces`` False every
     trace of this rig goes (they would no longer match the new timing),
-    otherwise each baked figure gets its trace anew.
+    otherwise each baked figure gets its trace anew, sampled from the keys
+    just made.
     """
-    laid = lay_out(rig, records, options)
+    laid = lay_out(rig, records, options, fps=scene.render.fps / scene.render.fps_base)
+    if options.active_action and len(laid) != 1:
+        raise ArmatureRLError(f"an active action holds one figure, got {len(laid)}")
+    made = []
+    try:
+        for figure in laid:
+            made.append(_make_action(arm_obj, rig, figure, options))
+    except BaseException:
+        for action, _slot, _curves in made:
+            bpy.data.actions.remove(action)
+        raise
     if options.active_action:
-        if len(laid) != 1:
-            raise ArmatureRLError(f"an active action holds one figure, got {len(laid)}")
-        actions = _bake_active(arm_obj, rig, laid[0], options)
+        _bake_active(arm_obj, made)
     else:
-        actions = _bake_track(arm_obj, rig, laid, options)
+        _bake_track(arm_obj, laid, made)
     _set_frame_range(arm_obj, laid)
     removed = remove_traces(arm_obj, keep=[figure.name for figure in laid] if options.traces else ())
-    made = []
+    traces = []
     if options.traces:
         collection = traces_collection(scene)
-        made = [build_trace(scene, arm_obj, rig, figure, collection) for figure in laid]
-    return Baked(actions, [(figure.first, figure.last) for figure in laid], made, removed)
+        for figure, (_action, _slot, curves) in zip(laid, made):
+            traces.extend(build_trace(scene, arm_obj, figure, curves, collection))
+    return Baked([action for action, _slot, _curves in made], [(figure.first, figure.last) for figure in laid],
+                 traces, removed)

@@ -67,3 +67,42 @@ def assign(block, action, slot) -> None:
     animation.action = action
     if slot is not None:
         animation.action_slot = slot
+
+
+def thin_keys(times: np.ndarray, values: np.ndarray, tolerance: float, keep: Sequence[int],
+              interpolation: str) -> np.ndarray:
+    """Which keys of one curve to keep (a bool mask), as Blender's Clean Keyframes would.
+
+    LINEAR: a run of keys goes where the straight line between the keys kept
+    around it passes within ``tolerance`` of each; CONSTANT: a key that holds
+    the value before it (within ``tolerance``) goes; BEZIER keeps every key,
+    since its easing depends on its neighbours.  The first and last keys and
+    those in ``keep`` always stay.
+    """
+    count = len(times)
+    mask = np.zeros(count, dtype=bool)
+    mask[[0, count - 1]] = True
+    mask[list(keep)] = True
+    if tolerance <= 0 or interpolation == "BEZIER" or count < 3:
+        return np.ones(count, dtype=bool)
+    if interpolation == "CONSTANT":
+        held = values[0]
+        for k in range(1, count):
+            if mask[k] or abs(values[k] - held) > tolerance:
+                mask[k] = True
+                held = values[k]
+        return mask
+    start = 0
+    while start < count - 1:
+        end = start + 1
+        while end < count - 1 and not mask[end]:
+            candidate = end + 1
+            span_t, span_v = times[start:candidate + 1], values[start:candidate + 1]
+            line = values[start] + (values[candidate] - values[start]) * (span_t - times[start]) / (
+                times[candidate] - times[start])
+            if np.abs(line - span_v).max() > tolerance:
+                break
+            end = candidate
+        mask[end] = True
+        start = end
+    return mask

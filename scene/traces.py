@@ -2,21 +2,20 @@
 
 from __future__ import annotations
 
-from typing import Iterable
+from typing import Iterable, Sequence
 
 import bpy
 import numpy as np
 
-from ..armature_rl.rig import Rig
-from .board import drawing_local_y
+from ..armature_rl.drawing import DEFAULT_CONTACT, contact_runs, pen_mask
 from .convention import (chalk_material, is_ours, link, mark, our_children, parent_local, poly_curve,
                          remove_object, to_local)
 from .keys import assign, fill, interpolation_value, new_channels
-from .rig import evaluated_hand
 from .timeline import LaidFigure
 
 TRACES_COLLECTION = "Armature RL traces"
 CHALK_WIDTH = 1.2  # thesis units
+SAMPLES_PER_FRAME = 4
 
 
 def traces_collection(scene):
@@ -30,58 +29,70 @@ def traces_collection(scene):
     return collection
 
 
-def build_trace(scene, arm_obj, rig: Rig, figure: LaidFigure, collection=None,
-                chalk_width: float = CHALK_WIDTH) -> bpy.types.Object:
-    """The chalk line of one laid-out figure, growing with the animation.
+def sample_tip(figure: LaidFigure, curves: Sequence, samples_per_frame: int = SAMPLES_PER_FRAME) -> tuple:
+    """The tip from the figure's first frame to its last as Blender plays the keys: (frames, hand (m, 3)).
 
-    The hand is sampled every frame from Blender's own evaluation (so the
-    line follows the interpolated joints, not straight segments) and laid
-    on the drawing plane in front of the board.  ``bevel_factor_end`` is
-    keyed LINEAR from 0 at the figure's first frame to 1 at its last, with
-    'RESOLUTION' mapping: the factor is then a fraction of the points, one
-    per frame, so the line ends at the hand's point of the current frame.
-    ('SPLINE' maps it to arc length, which the hand does not cover at a
-    steady speed.)
+    The joint angles are the F-curves' own evaluation (any interpolation,
+    thinned keys included) and the hand their forward kinematics, which
+    equals Blender's evaluated bone tail (tested); sampled
+    ``samples_per_frame`` times per frame.
     """
-    name_of_figure, first, last = figure.name, figure.first, figure.last
+    count = max(int(round((figure.last - figure.first) * samples_per_frame)), 1) + 1
+    frames = np.linspace(figure.first, figure.last, count)
+    angles = np.array([[curve.evaluate(frame) for curve in curves] for frame in frames])
+    return frames, figure.rig.forward_kinematics(np.degrees(angles))
+
+
+def build_trace(scene, arm_obj, figure: LaidFigure, curves: Sequence, collection=None,
+                chalk_width: float = CHALK_WIDTH) -> list:
+    """The chalk of one baked figure: a stroke where the tip touches the board, growing as it draws.
+
+    The tip draws only while it is within the record's contact distance of
+    the board plane (``params.contact``, 1 unit by default); each run of
+    contact is one stroke, a curve through the tip's real positions, not a
+    projection.  A stroke's ``bevel_factor_end`` is keyed LINEAR from 0 at
+    its first frame to 1 at its last, with 'RESOLUTION' mapping: the factor
+    is then a fraction of the points, sampled evenly in time, so the stroke
+    ends where the tip is.  ('SPLINE' maps it to arc length, which the hand
+    does not cover at a steady speed.)
+    """
+    rig = figure.rig
     collection = collection if collection is not None else traces_collection(scene)
     for old in our_children(arm_obj, "trace"):
-        if old.get("armrl_figure") == name_of_figure:
+        if old.get("armrl_figure") == figure.name:
             remove_object(old)
-    _remove_trace_actions(name_of_figure, arm_obj.name)
-
-    previous = scene.frame_current
-    hands = []
-    try:
-        for frame in range(first, last + 1):
-            scene.frame_set(frame)
-            hands.append(evaluated_hand(arm_obj))
-    finally:
-        scene.frame_set(previous)
-    points = to_local(np.asarray(hands), rig.unit)
-    points[:, 1] = drawing_local_y(rig)
-    if np.ptp(points, axis=0).max() < 1e-9:  # a hand that never moves still shows a dot
-        points[-1] += [1e-4 * rig.unit, 0, 0]
-
-    name = f"{arm_obj.name} trace {name_of_figure}"
-    curve = poly_curve(name, points, 0.5 * chalk_width * rig.unit)
-    curve.bevel_factor_mapping_end = 'RESOLUTION'
-    curve.bevel_factor_start = 0.0
-    curve.bevel_factor_end = 1.0
-    curve.materials.append(chalk_material())
-    mark(curve, "trace", armrl_figure=name_of_figure)
-    obj = bpy.data.objects.new(name, curve)
-    mark(obj, "trace", armrl_figure=name_of_figure, armrl_first_frame=first, armrl_last_frame=last)
-    parent_local(obj, arm_obj)
-    obj.hide_select = True
-    link(obj, collection)
-
-    action = bpy.data.actions.new(f"ArmRL trace {name_of_figure}")
-    mark(action, "trace_action", armrl_figure=name_of_figure, armrl_object=arm_obj.name)
-    slot, (fcurve,) = new_channels(action, curve, 'CURVE', [("bevel_factor_end", 0, "")])
-    fill(fcurve, np.array([first, last], dtype=float), np.array([0.0, 1.0]), interpolation_value('LINEAR'))
-    assign(curve, action, slot)
-    return obj
+    _remove_trace_actions(figure.name, arm_obj.name)
+    frames, hand = sample_tip(figure, curves)
+    contact = float((figure.record.get("params") or {}).get("contact") or DEFAULT_CONTACT)
+    strokes = []
+    for number, (begin, end) in enumerate(contact_runs(pen_mask(hand, rig.board_z, contact))):
+        points = to_local(hand[begin:end + 1], rig.unit)
+        if len(points) == 1 or np.ptp(points, axis=0).max() < 1e-9:  # a touch still shows a dot
+            points = np.vstack([points[:1], points[:1] + [1e-4 * rig.unit, 0, 0]])
+        name = f"{arm_obj.name} trace {figure.name} {number + 1}"
+        curve = poly_curve(name, points, 0.5 * chalk_width * rig.unit)
+        curve.bevel_factor_mapping_end = 'RESOLUTION'
+        curve.bevel_factor_start = 0.0
+        curve.bevel_factor_end = 1.0
+        curve.materials.append(chalk_material())
+        mark(curve, "trace", armrl_figure=figure.name)
+        obj = bpy.data.objects.new(name, curve)
+        first, last = float(frames[begin]), float(frames[end])
+        mark(obj, "trace", armrl_figure=figure.name, armrl_stroke=number, armrl_first_frame=first,
+             armrl_last_frame=last)
+        parent_local(obj, arm_obj)
+        obj.hide_select = True
+        link(obj, collection)
+        action = bpy.data.actions.new(f"ArmRL trace {figure.name} {number + 1}")
+        mark(action, "trace_action", armrl_figure=figure.name, armrl_object=arm_obj.name)
+        slot, (fcurve,) = new_channels(action, curve, 'CURVE', [("bevel_factor_end", 0, "")])
+        if last > first:
+            fill(fcurve, np.array([first, last]), np.array([0.0, 1.0]), interpolation_value('LINEAR'))
+        else:
+            fill(fcurve, np.array([first - 1.0, first]), np.array([0.0, 1.0]), interpolation_value('CONSTANT'))
+        assign(curve, action, slot)
+        strokes.append(obj)
+    return strokes
 
 
 def _remove_trace_actions(figure: str, owner_name: str) -> None:

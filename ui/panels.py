@@ -148,14 +148,18 @@ class ARMRL_PT_bake(_SubPanel, bpy.types.Panel):
         layout = self.layout
         layout.use_property_split = True
         layout.use_property_decorate = False
+        # Fields a setting above turns off are greyed out, not hidden, so the panel keeps its shape.
+        inactive = {"frames_per_action" if props.timing == 'SPEED' else "speed"}
+        if not props.bake_all:
+            inactive.add("gap_frames")
+        if props.interpolation == 'BEZIER':
+            inactive.add("thinning")
         for spec in BAKE_SPECS:
             if spec.name == "gap_frames":
                 layout.prop(props, "bake_all")
-                sub = layout.row()
-                sub.active = props.bake_all
-                sub.prop(props, spec.name)
-            else:
-                draw_spec(layout, props, spec)
+            row = layout.row()
+            row.active = spec.name not in inactive
+            draw_spec(row, props, spec)
         layout.prop(props, "build_traces")
         op = layout.operator("armrl.bake", icon='KEYTYPE_KEYFRAME_VEC',
                              text="Bake Alphabet" if props.bake_all else "Bake Figure")
