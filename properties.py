@@ -159,6 +159,17 @@ class ARMRL_PG_figure(bpy.types.PropertyGroup):
                     "a vertex has no grid pose within the tolerance)",
         default=-1, min=-1,
     )
+    chalk_error: FloatProperty(
+        name="Chalk Error",
+        description="Largest distance between the chalk line and the ideal figure, either way "
+                    "(thesis units; -1: nothing drawn, or not a figure)",
+        default=-1.0, min=-1.0,
+    )
+    contact_share: FloatProperty(
+        name="Contact",
+        description="Share of the drawing the chalk touches the board (-1: not a figure)",
+        default=-1.0, min=-1.0, max=1.0, subtype='FACTOR',
+    )
     complete: BoolProperty(
         name="Complete",
         description="Every segment reached its vertex within the tolerance",

@@ -24,6 +24,10 @@ def item_values(record: dict) -> dict:
         raise ArmatureRLError(f"figure name {name[:20]!r}... is longer than Blender's {MAX_NAME_BYTES} bytes")
     metrics = record.get("metrics", {})
     optimal = metrics.get("optimal_steps")
+    drawing = metrics.get("drawing") if isinstance(metrics.get("drawing"), dict) else {}
+    errors = [drawing.get(k) for k in ("path_to_figure_max", "figure_to_path_max")]
+    chalk_error = max(errors) if all(isinstance(e, (int, float)) for e in errors) else -1.0
+    contact = drawing.get("contact_share")
     return {
         "name": name,
         "actions": record["actions"],
@@ -32,6 +36,8 @@ def item_values(record: dict) -> dict:
         "max_vertex_error": float(metrics.get("max_vertex_error", 0.0)),
         "steps": int(metrics.get("steps", len(record["actions"]))),
         "optimal_steps": -1 if optimal is None else int(optimal),
+        "chalk_error": float(chalk_error),
+        "contact_share": float(contact) if isinstance(contact, (int, float)) else -1.0,
         "complete": bool(metrics.get("complete", False)),
         "frame_start": 0,
         "frame_end": 0,

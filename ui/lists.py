@@ -4,15 +4,17 @@ from __future__ import annotations
 
 import bpy
 
-ACTIONS_SHOWN = 12
 
-
-def truncated(text: str, limit: int = ACTIONS_SHOWN) -> str:
-    return text if len(text) <= limit else text[: limit - 1] + "\u2026"
+def chalk_text(item) -> str:
+    """The chalk's error and how much of the drawing touches the board, e.g. "1.2 98%"."""
+    if item.contact_share < 0:
+        return "-"
+    error = "none" if item.chalk_error < 0 else f"{item.chalk_error:.1f}"
+    return f"{error} {item.contact_share * 100:.0f}%"
 
 
 class ARMRL_UL_alphabet(bpy.types.UIList):
-    """Learned figures: name, action string, max vertex error, steps / optimum"""
+    """Learned figures: name, chalk error and contact, max vertex error, steps / optimum"""
 
     bl_idname = "ARMRL_UL_alphabet"
 
@@ -23,7 +25,7 @@ class ARMRL_UL_alphabet(bpy.types.UIList):
             split.prop(item, "name", text="", emboss=False,
                        icon='CHECKMARK' if item.complete else 'ERROR')
             split = split.split(factor=0.45, align=True)
-            split.label(text=truncated(item.actions) or "(empty)")
+            split.label(text=chalk_text(item))
             split = split.split(factor=0.5, align=True)
             split.label(text=f"{item.max_vertex_error:.1f}")
             optimum = "?" if item.optimal_steps < 0 else str(item.optimal_steps)

@@ -119,8 +119,8 @@ class ARMRL_PT_alphabet(_SubPanel, bpy.types.Panel):
         layout = self.layout
         header = layout.row()
         header.label(text="Figure")
-        header.label(text="Actions")
-        header.label(text="Error")
+        header.label(text="Chalk")
+        header.label(text="Vertex")
         header.label(text="Steps/Opt")
         row = layout.row()
         row.template_list("ARMRL_UL_alphabet", "", props, "alphabet", props, "alphabet_index", rows=4)
