@@ -22,16 +22,19 @@ import bpy
 from .armature_rl import cli as engine_cli
 from .armature_rl.errors import ArmatureRLError, one_line
 from .armature_rl.job import Task
+from .armature_rl.params import LearningParams
 from .armature_rl.records import alphabet_document, check_record_fits, dumps, load_alphabet
 from .armature_rl.report import figure_curves, learning_curves_svg, markdown_table, plain_table
 from .armature_rl.rig import Rig, load_rig
 from .armature_rl.safe_io import write_text_safely
+from .armature_rl.vector import drawing_svg
 from .scene.bake import bake
-from .scene.board import build_board
-from .scene.convention import check_output, find_rig_object, scene_of
-from .scene.export import export_fbx, export_glb, save_blend_copy
+from .scene.board import add_guides, build_board, guide_of_record
+from .scene.convention import check_output, find_rig_object, is_ours, scene_of
+from .scene.export import FBX_TAKES, export_fbx, export_glb, save_blend_copy
 from .scene.render import frame_camera, render_still
 from .scene.rig import build_rig, rig_of_object
+from .scene.store import adopt_bake
 from .scene.timeline import BAKE_SPECS, BakeOptions
 
 COMMAND = "armature_rl"
@@ -71,8 +74,11 @@ def bake_options(args: argparse.Namespace) -> BakeOptions:
 
 def add_output_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fbx", help="export FBX with the baked animation")
+    parser.add_argument("--fbx-takes", choices=FBX_TAKES, default="SCENE",
+                        help="SCENE: one take of the whole timeline (default); FIGURES: a take per figure")
     parser.add_argument("--glb", help="export glTF binary")
     parser.add_argument("--render", help="render a PNG of the board at the last frame")
+    parser.add_argument("--svg", help="write what the chalk drew (the pen-down path) as SVG")
     parser.add_argument("--width", type=int, default=960)
     parser.add_argument("--height", type=int, default=720)
     parser.add_argument("--engine", choices=("CYCLES", "WORKBENCH"), default="CYCLES")
@@ -146,7 +152,8 @@ def check_numbers(args) -> None:
 
 
 # The files the scene layer writes, by option, with the suffix each needs.
-SCENE_OUTPUTS = {"blend": (".blend",), "out": (".blend",), "fbx": (".fbx",), "glb": (".glb",), "render": (".png",)}
+OUTPUT_SUFFIXES = {"blend": (".blend",), "out": (".blend",), "fbx": (".fbx",), "glb": (".glb",), "render": (".png",),
+                   "svg": (".svg",)}
 
 
 def check_outputs(args, scene_options: dict, text_options: tuple = ()) -> None:
@@ -214,25 +221,36 @@ def check_records_fit(records: list[dict], rig: Rig) -> None:
         check_record_fits(record, rig)
 
 
+def shared_settings(records: list[dict]) -> tuple:
+    """(LearningParams, seed) the records were all learned with, or (None, None)."""
+    settings = {json.dumps([r.get("params"), r.get("seed")], sort_keys=True) for r in records}
+    if len(settings) != 1:
+        return None, None
+    try:
+        return LearningParams.from_dict(records[0]["params"]), int(records[0]["seed"])
+    except (ArmatureRLError, TypeError, ValueError):
+        return None, None
+
+
 def build_and_bake(scene: bpy.types.Scene, rig: Rig, records: list[dict], args: argparse.Namespace,
-                   guides: bool = True) -> bpy.types.Object:
+                   params=None, seed: int | None = None) -> bpy.types.Object:
     """A new rig (and its board with the figures' guides) in ``scene``, the records baked onto it."""
     arm_obj = build_rig(scene, rig)
-    if guides:
-        board_guides = [(r["figure"]["name"], r["figure"]["vertices"]) for r in records]
-        build_board(scene, rig, arm_obj, guides=board_guides)
-    bake_onto(scene, arm_obj, rig, records, args)
+    build_board(scene, rig, arm_obj, guides=[guide_of_record(r) for r in records])
+    bake_onto(scene, arm_obj, rig, records, args, params, seed, replace_all=True)
     return arm_obj
 
 
 def bake_onto(scene: bpy.types.Scene, arm_obj: bpy.types.Object, rig: Rig, records: list[dict],
-              args: argparse.Namespace) -> None:
-    """The records baked one after another from frame 1, with their chalk traces (the panel's bake)."""
+              args: argparse.Namespace, params=None, seed: int | None = None, replace_all: bool = False) -> None:
+    """The records baked one after another, with their chalk traces (the panel's bake), and the
+    scene left as the panel leaves it: the rig chosen, the alphabet filled, the settings used."""
     options = bake_options(args)
     timing = (f"the hand at {options.speed:g} units/s" if options.timing == "SPEED"
               else f"{options.frames_per_action} frames per action")
     say(f"baking {len(records)} figure(s) onto {arm_obj.name!r}, {timing}")
     baked = bake(scene, arm_obj, rig, records, options)
+    adopt_bake(scene, arm_obj, records, baked.frames, params, seed, options, replace_all)
     for record, (first, last) in zip(records, baked.frames):
         say(f"  {record['figure']['name']}: {len(record['actions'])} actions, frames {first}-{last}")
     if baked.removed_traces:
@@ -257,7 +275,7 @@ def command_draw(args) -> int:
                                     "choose among them with --figures, not --alphabet or --figure-file")
     if args.source and args.curves:
         raise engine_cli.UsageError("--curves needs learning in this run, not --from")
-    check_outputs(args, {k: SCENE_OUTPUTS[k] for k in ("blend", "fbx", "glb", "render")},
+    check_outputs(args, {k: OUTPUT_SUFFIXES[k] for k in ("blend", "fbx", "glb", "render", "svg")},
                   ("report", "report_md", "curves", "save_alphabet"))
     began = time.perf_counter()
     results = []
@@ -279,14 +297,18 @@ def command_draw(args) -> int:
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
     say("building the rig and the board")
-    arm_obj = build_and_bake(scene, rig, records, args)
+    if args.source:  # the settings the records were learned with, when they share them
+        params, seed = shared_settings(records)
+    else:
+        seed = args.seed
+    arm_obj = build_and_bake(scene, rig, records, args, params, seed)
     frame_camera(scene, arm_obj, rig)
     scene.frame_set(scene.frame_end)
 
     written, failed = {}, []
     _write("blend", written, failed, lambda: save_blend_copy(args.blend, force=args.force))
     if args.fbx:
-        _write("fbx", written, failed, lambda: export_fbx(args.fbx, arm_obj, force=args.force))
+        _write("fbx", written, failed, lambda: export_fbx(args.fbx, arm_obj, force=args.force, takes=args.fbx_takes))
     if args.glb:
         _write("glb", written, failed, lambda: export_glb(args.glb, arm_obj, force=args.force))
     if args.render:
@@ -294,6 +316,8 @@ def command_draw(args) -> int:
         _write("render", written, failed, lambda: render_still(
             scene, args.render, args.width, args.height, frame=scene.frame_end, engine=args.engine,
             samples=args.samples, arm_obj=arm_obj, force=args.force))
+    if args.svg:
+        _write("svg", written, failed, lambda: write_text_safely(args.svg, drawing_svg(records, rig), args.force))
     if args.save_alphabet:
         _write("alphabet", written, failed, lambda: write_text_safely(
             args.save_alphabet, dumps(alphabet_document(records)), args.force))
@@ -325,7 +349,7 @@ def command_draw(args) -> int:
 
 def command_bake(args) -> int:
     check_numbers(args)
-    check_outputs(args, {"out": SCENE_OUTPUTS["out"]})
+    check_outputs(args, {"out": OUTPUT_SUFFIXES["out"]})
     records = load_records(args.source, args.figures)
     open_blend(args.blend)
     try:
@@ -335,7 +359,10 @@ def command_bake(args) -> int:
     rig = rig_of_object(arm_obj)
     check_records_fit(records, rig)
     scene = scene_of(arm_obj)
-    bake_onto(scene, arm_obj, rig, records, args)
+    if any(is_ours(child, "board") for child in arm_obj.children):
+        add_guides(scene, rig, arm_obj, [guide_of_record(r) for r in records])
+    params, seed = shared_settings(records)
+    bake_onto(scene, arm_obj, rig, records, args, params, seed)
     path = save_blend_copy(args.out, force=args.force)
     say(f"wrote blend: {path}")
     return engine_cli.finish(records)
@@ -343,7 +370,7 @@ def command_bake(args) -> int:
 
 def command_render(args) -> int:
     check_numbers(args)
-    check_outputs(args, {"out": SCENE_OUTPUTS["render"]})
+    check_outputs(args, {"out": OUTPUT_SUFFIXES["render"]})
     open_blend(args.blend)
     scene = bpy.context.scene
     try:

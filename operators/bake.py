@@ -8,7 +8,7 @@ from ..armature_rl.errors import ArmatureRLError
 from ..armature_rl.records import check_record_fits
 from ..scene.bake import bake
 from ..scene.rig import require_rig
-from ..scene.store import active_item, item_record, scene_records
+from ..scene.store import active_item, item_record, scene_records, set_baked_frames
 from ..scene.timeline import BAKE_SPECS, BakeOptions
 from .common import poll_alphabet, user_errors
 
@@ -49,8 +49,7 @@ class ARMRL_OT_bake(bpy.types.Operator):
                               traces=props.build_traces and rig.board_z is not None,
                               active_action=not self.all_figures)
         baked = bake(scene, obj, rig, records, options)
-        for item, (first, last) in zip(items, baked.frames):
-            item.frame_start, item.frame_end = first, last
+        set_baked_frames(props, [item.name for item in items], baked.frames)
         first_frame, last_frame = baked.frames[0][0], baked.frames[-1][1]
         scene.frame_set(first_frame)
         self.report({'INFO'}, f"Baked {len(records)} figure(s) into {len(baked.actions)} action(s), "

@@ -9,9 +9,14 @@ from __future__ import annotations
 import bpy
 from bpy_extras.io_utils import ExportHelper
 
+from ..armature_rl.records import check_record_fits
+from ..armature_rl.safe_io import write_text_safely
+from ..armature_rl.vector import drawing_svg
+from ..scene.convention import check_output
 from ..scene.export import export_fbx, export_glb, save_blend_copy
 from ..scene.rig import require_rig
-from .common import poll_rig_chosen, poll_scene, user_errors
+from ..scene.store import scene_records
+from .common import poll_alphabet, poll_rig_chosen, poll_scene, user_errors
 
 _FORCE_DESCRIPTION = "Replace the file if it exists (otherwise an existing file is kept and nothing is written)"
 
@@ -36,10 +41,14 @@ class _RigExport(_ExportBase):
     def poll(cls, context):
         return poll_rig_chosen(cls, context)
 
+    def writer_options(self) -> dict:
+        """The format's own options, passed to its writer."""
+        return {}
+
     @user_errors
     def execute(self, context):
         obj, _rig = require_rig(context.scene)
-        path = self.writer(bpy.path.abspath(self.filepath), obj, force=self.force)
+        path = self.writer(bpy.path.abspath(self.filepath), obj, force=self.force, **self.writer_options())
         self.report({'INFO'}, f"Wrote {path}")
         return {'FINISHED'}
 
@@ -51,7 +60,17 @@ class ARMRL_OT_export_fbx(_RigExport, bpy.types.Operator):
     bl_label = "Export FBX"
     filename_ext = ".fbx"
     filter_glob: bpy.props.StringProperty(default="*.fbx", options={'HIDDEN'})
+    takes: bpy.props.EnumProperty(
+        name="Takes",
+        description="How the animation goes into the file",
+        items=(('SCENE', "Whole Timeline", "One take of the whole timeline as Blender plays it, figure after figure"),
+               ('FIGURES', "One per Figure", "A take for each figure's action")),
+        default='SCENE',
+    )
     writer = staticmethod(export_fbx)
+
+    def writer_options(self) -> dict:
+        return {"takes": self.takes}
 
 
 class ARMRL_OT_export_glb(_RigExport, bpy.types.Operator):
@@ -86,8 +105,36 @@ class ARMRL_OT_save_blend_copy(_ExportBase, bpy.types.Operator):
         return {'FINISHED'}
 
 
+class ARMRL_OT_export_svg(_ExportBase, bpy.types.Operator):
+    """Write what the chalk drew (the pen-down path of every figure of the alphabet) as SVG"""
+
+    bl_idname = "armrl.export_svg"
+    bl_label = "Export Drawing (SVG)"
+    # Undo off: writes a file; the scene is left as it was.
+    bl_options = {'REGISTER'}
+
+    filename_ext = ".svg"
+    filter_glob: bpy.props.StringProperty(default="*.svg", options={'HIDDEN'})
+
+    @classmethod
+    def poll(cls, context):
+        return poll_rig_chosen(cls, context) and poll_alphabet(cls, context)
+
+    @user_errors
+    def execute(self, context):
+        _obj, rig = require_rig(context.scene)
+        records = scene_records(context.scene.armrl)
+        for record in records:
+            check_record_fits(record, rig)
+        path = check_output(bpy.path.abspath(self.filepath), self.force, (".svg",))
+        write_text_safely(path, drawing_svg(records, rig), force=self.force)
+        self.report({'INFO'}, f"Wrote {path}")
+        return {'FINISHED'}
+
+
 CLASSES = (
     ARMRL_OT_export_fbx,
     ARMRL_OT_export_glb,
     ARMRL_OT_save_blend_copy,
+    ARMRL_OT_export_svg,
 )

@@ -49,7 +49,7 @@ class ARMRL_OT_create_rig(bpy.types.Operator):
         rig = load_rig(props.rig_preset, extra=extra)
         obj = build_rig(scene, rig)
         if self.with_board and rig.board_z is not None:
-            guides = [(name, load_figure(name, extra).vertices(rig.board_z)) for name in figure_names(extra)]
+            guides = [(name, load_figure(name, extra).outline()) for name in figure_names(extra)]
             build_board(scene, rig, obj, guides=guides)
         props.armature = obj
         if first_rig:

@@ -7,6 +7,8 @@ from typing import Iterable
 import bpy
 import numpy as np
 
+from ..armature_rl.errors import ArmatureRLError
+from ..armature_rl.figures import figure_from_dict
 from ..armature_rl.rig import Rig
 from .convention import link, mark, material, our_children, parent_local, poly_curve, remove_object, to_local
 
@@ -33,22 +35,32 @@ def drawing_local_y(rig: Rig) -> float:
     return -rig.unit * board_z
 
 
-def build_board(scene, rig: Rig, arm_obj, guides: Iterable = ()) -> bpy.types.Object:
-    """The blackboard behind the drawing plane, with optional faint guides.
+def guide_of_record(record: dict) -> tuple[str, np.ndarray]:
+    """(name, outline (m, 2) on the board) of a record's figure, from its definition."""
+    figure = record["figure"]
+    try:
+        outline = figure_from_dict(dict(figure.get("definition") or {}, name=figure["name"])).outline()
+    except ArmatureRLError:  # a definition this version cannot read: the vertices still show the figure
+        outline = np.asarray(figure["vertices"], dtype=float)[:, :2]
+    return str(figure["name"]), outline
 
-    ``guides`` is a list of (name, vertices (n,3) in the thesis frame), e.g.
-    the ideal figures; the board is 360x300 thesis units centred on the
-    shoulder, grown to hold the guides plus a margin.
+
+def build_board(scene, rig: Rig, arm_obj, guides: Iterable = ()) -> bpy.types.Object:
+    """The blackboard behind the drawing plane, with faint guides of the figures.
+
+    ``guides`` is a list of (name, points (m, 2) on the board), e.g. the ideal
+    figures' outlines; the board is 360x300 thesis units centred on the
+    shoulder, grown to hold the guides plus a margin.  Every earlier guide goes.
     """
-    guides = [(str(n), np.atleast_2d(np.asarray(v, dtype=float))) for n, v in guides]
+    guides = [(str(n), np.atleast_2d(np.asarray(v, dtype=float))[:, :2]) for n, v in guides]
     half_w, half_h = BOARD_SIZE[0] / 2, BOARD_SIZE[1] / 2
     x0, x1, y0, y1 = -half_w, half_w, -half_h, half_h
-    for _, vertices in guides:
-        if len(vertices):
-            x0 = min(x0, vertices[:, 0].min() - BOARD_MARGIN)
-            x1 = max(x1, vertices[:, 0].max() + BOARD_MARGIN)
-            y0 = min(y0, vertices[:, 1].min() - BOARD_MARGIN)
-            y1 = max(y1, vertices[:, 1].max() + BOARD_MARGIN)
+    for _, points in guides:
+        if len(points):
+            x0 = min(x0, points[:, 0].min() - BOARD_MARGIN)
+            x1 = max(x1, points[:, 0].max() + BOARD_MARGIN)
+            y0 = min(y0, points[:, 1].min() - BOARD_MARGIN)
+            y1 = max(y1, points[:, 1].max() + BOARD_MARGIN)
     u, y = rig.unit, board_local_y(rig)
     # Counter-clockwise seen from -y, so the face normal points at the camera.
     corners = [(x0 * u, y, y0 * u), (x1 * u, y, y0 * u), (x1 * u, y, y1 * u), (x0 * u, y, y1 * u)]
@@ -72,16 +84,28 @@ def build_board(scene, rig: Rig, arm_obj, guides: Iterable = ()) -> bpy.types.Ob
     mark(board, "board", armrl_bounds=[x0, x1, y0, y1])
     parent_local(board, arm_obj)
     link(board, scene.collection)
-
     for child in our_children(arm_obj, "guide"):
         remove_object(child)
+    add_guides(scene, rig, arm_obj, guides)
+    return board
+
+
+def add_guides(scene, rig: Rig, arm_obj, guides: Iterable) -> list:
+    """A faint guide on the board for each (name, points (m, 2)); a guide of the same name is replaced,
+    the others stay."""
+    made = []
     guide_material = material("ArmRL guide", (0.25, 0.4, 0.3), roughness=1.0)
-    for name, vertices in guides:
-        if len(vertices) < 2:
+    u = rig.unit
+    for name, points in guides:
+        points = np.atleast_2d(np.asarray(points, dtype=float))[:, :2]
+        if len(points) < 2:
             continue
-        points = to_local(vertices, u)
-        points[:, 1] = (y + drawing_local_y(rig)) / 2  # between board and chalk
-        curve = poly_curve(f"{arm_obj.name} guide {name}", points, 0.25 * u)
+        for old in our_children(arm_obj, "guide"):
+            if old.get("armrl_figure") == name:
+                remove_object(old)
+        local = to_local(np.column_stack([points, np.zeros(len(points))]), u)
+        local[:, 1] = (board_local_y(rig) + drawing_local_y(rig)) / 2  # between the board and the chalk
+        curve = poly_curve(f"{arm_obj.name} guide {name}", local, 0.25 * u)
         curve.materials.append(guide_material)
         mark(curve, "guide")
         guide = bpy.data.objects.new(f"{arm_obj.name} guide {name}", curve)
@@ -89,5 +113,5 @@ def build_board(scene, rig: Rig, arm_obj, guides: Iterable = ()) -> bpy.types.Ob
         parent_local(guide, arm_obj)
         guide.hide_select = True
         link(guide, scene.collection)
-    return board
-
+        made.append(guide)
+    return made

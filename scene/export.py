@@ -9,6 +9,8 @@ import bpy
 from ..armature_rl.errors import ArmatureRLError
 from .convention import check_output, ensure_object_mode, is_ours, scene_of, view_layer_of
 
+FBX_TAKES = ("SCENE", "FIGURES")
+
 
 def _rig_family(arm_obj) -> list:
     """The armature and every object we made under it (body, board, guides, traces, ...)."""
@@ -131,19 +133,24 @@ class _Exporting:
 
 
 def export_fbx(path, arm_obj, objects=None, force: bool = False, frame: int | None = None,
-               all_actions: bool = True) -> Path:
+               takes: str = "SCENE") -> Path:
     """FBX of the rig with its baked animation; curves (traces, guides) go as finished static meshes.
 
-    ``all_actions`` writes every action of this armature as a take;
-    otherwise only the current animation (the NLA or the active action).
+    ``takes`` "SCENE" writes ONE take of the whole timeline as Blender plays
+    it (the NLA track, figure after figure, as the .blend and the glTF play);
+    "FIGURES" writes every action of this armature as a take of its own.
+    Curves are written unsimplified, key for key.  (Blender's FBX importer
+    shifts an animation by its Animation Offset, 1 frame by default.)
     """
+    if takes not in FBX_TAKES:
+        raise ArmatureRLError(f"FBX takes must be one of {', '.join(FBX_TAKES)}, got {takes!r}")
     path = check_output(path, force, (".fbx",))
     with _Exporting(arm_obj, objects, frame):
         result = bpy.ops.export_scene.fbx(
             filepath=str(path), use_selection=True, add_leaf_bones=False, bake_anim=True,
-            bake_anim_use_all_actions=all_actions, bake_anim_use_nla_strips=not all_actions,
-            bake_anim_force_startend_keying=True, object_types={'ARMATURE', 'MESH', 'OTHER', 'EMPTY'},
-            axis_forward='-Z', axis_up='Y')
+            bake_anim_use_all_actions=takes == "FIGURES", bake_anim_use_nla_strips=False,
+            bake_anim_force_startend_keying=True, bake_anim_simplify_factor=0.0,
+            object_types={'ARMATURE', 'MESH', 'OTHER', 'EMPTY'}, axis_forward='-Z', axis_up='Y')
     if 'FINISHED' not in result or not path.exists():
         raise ArmatureRLError(f"{path}: the FBX exporter did not write the file")
     return path
@@ -158,10 +165,17 @@ def export_glb(path, arm_obj, objects=None, force: bool = False, frame: int | No
     absolute offset and warned that a track of several strips is not supported.
     """
     path = check_output(path, force, (".glb",))
-    with _Exporting(arm_obj, objects, frame):
-        result = bpy.ops.export_scene.gltf(filepath=str(path), export_format='GLB', use_selection=True,
-                                           export_animations=True, export_animation_mode='SCENE',
-                                           export_apply=False)
+    # The exporter logs every primitive at INFO unless Blender's debug value says
+    # otherwise (1: warnings and errors only); its own log level option is unusable.
+    debug_value = bpy.app.debug_value
+    bpy.app.debug_value = 1 if debug_value == 0 else debug_value
+    try:
+        with _Exporting(arm_obj, objects, frame):
+            result = bpy.ops.export_scene.gltf(filepath=str(path), export_format='GLB', use_selection=True,
+                                               export_animations=True, export_animation_mode='SCENE',
+                                               export_apply=False)
+    finally:
+        bpy.app.debug_value = debug_value
     if 'FINISHED' not in result or not path.exists():
         raise ArmatureRLError(f"{path}: the glTF exporter did not write the file")
     return path

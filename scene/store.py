@@ -11,6 +11,7 @@ import json
 
 from ..armature_rl.errors import ArmatureRLError
 from ..armature_rl.records import validate_record
+from .timeline import BAKE_SPECS
 
 # Blender cuts an item's name at 63 bytes; a longer one would not be found again.
 MAX_NAME_BYTES = 63
@@ -112,3 +113,32 @@ def summary_text(props, names: list) -> str:
         parts.append(f"{name}: {item.steps} actions (optimum {optimum}), max error {item.max_vertex_error:.2f}"
                      + ("" if item.complete else ", incomplete"))
     return "Learned " + "; ".join(parts) if parts else "Nothing learned"
+
+
+def set_baked_frames(props, names: list, frames: list) -> None:
+    """Record each named item's baked (first, last) frame, for Preview."""
+    for name, (first, last) in zip(names, frames):
+        item = props.alphabet.get(name)
+        if item is not None:
+            item.frame_start, item.frame_end = int(first), int(last)
+
+
+def adopt_bake(scene, arm_obj, records: list, frames: list, params=None, seed: int | None = None,
+               options=None, replace_all: bool = False) -> list:
+    """Leave the scene as the panel leaves it after training ``records`` and baking them:
+    the rig chosen, the alphabet filled with the records and their frames, and the
+    settings used (learning ``params`` and ``seed``, bake ``options``) in the panel."""
+    props = scene.armrl
+    props.armature = arm_obj
+    names = store_records(props, records, replace_all=replace_all)
+    set_baked_frames(props, names, frames)
+    if params is not None:
+        props.apply_params(params)
+    if seed is not None:
+        props.seed = int(seed)
+    if options is not None:
+        for spec in BAKE_SPECS:
+            setattr(props, spec.name, getattr(options, spec.name))
+        props.build_traces = bool(options.traces)
+        props.bake_all = not options.active_action
+    return names

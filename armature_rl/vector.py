@@ -1,0 +1,60 @@
+"""What the chalk drew, as SVG: the pen-down path of each figure, for a web page or a pen plotter.
+
+The path is the one the metrics measure (`drawing`): the joints interpolated
+linearly between poses, the tip drawing where it is within the record's
+contact distance of the board.  One ``<g>`` per figure, one ``<polyline>``
+per stroke, in board units (thesis x to the right, y up, so the SVG's y is
+flipped); the document's width and height are in millimetres at the rig's
+unit, so a plotter draws it at the size the arm did.
+"""
+
+from __future__ import annotations
+
+import html
+from typing import Sequence
+
+import numpy as np
+
+from .actions import replay
+from .drawing import DEFAULT_CONTACT, SAMPLES_PER_STEP, contact_runs, interpolated_poses, pen_mask
+from .records import record_rig
+from .rig import Rig
+
+MARGIN = 10.0  # board units around the drawing
+STROKE_WIDTH = 1.2  # the chalk's width in board units
+
+
+def pen_down_strokes(record: dict, rig: Rig) -> list[np.ndarray]:
+    """The strokes (each (m, 2) on the board) the tip draws along a record's string."""
+    replay_on = record_rig(record, rig)
+    poses, _hand = replay(replay_on, record["start_pose"], record["actions"])
+    hand = replay_on.forward_kinematics(interpolated_poses(poses, SAMPLES_PER_STEP))
+    contact = float((record.get("params") or {}).get("contact") or DEFAULT_CONTACT)
+    return [hand[first:last + 1, :2] for first, last in contact_runs(pen_mask(hand, replay_on.board_z, contact))]
+
+
+def drawing_svg(records: Sequence[dict], rig: Rig) -> str:
+    """The SVG document of the records' pen-down paths."""
+    groups = [(str(r["figure"]["name"]), pen_down_strokes(r, rig)) for r in records]
+    points = [p for _name, strokes in groups for stroke in strokes for p in stroke]
+    if points:
+        xy = np.asarray(points)
+        x0, y0 = xy.min(axis=0) - MARGIN
+        x1, y1 = xy.max(axis=0) + MARGIN
+    else:
+        x0, y0, x1, y1 = -MARGIN, -MARGIN, MARGIN, MARGIN
+    width, height = x1 - x0, y1 - y0
+    millimetres = rig.unit * 1000.0
+    out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{width * millimetres:.2f}mm" '
+           f'height="{height * millimetres:.2f}mm" viewBox="{x0:.3f} {-y1:.3f} {width:.3f} {height:.3f}">',
+           "<title>Armature RL: what the chalk drew</title>"]
+    for name, strokes in groups:
+        out.append(f'<g id="{html.escape(name, quote=True)}" fill="none" stroke="black" '
+                   f'stroke-width="{STROKE_WIDTH}" stroke-linecap="round" stroke-linejoin="round">')
+        out.append(f"<title>{html.escape(name)}</title>")
+        for stroke in strokes:
+            coordinates = " ".join(f"{x:.3f},{-y:.3f}" for x, y in stroke)
+            out.append(f'<polyline points="{coordinates}"/>')
+        out.append("</g>")
+    out.append("</svg>")
+    return "\n".join(out) + "\n"
