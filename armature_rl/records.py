@@ -104,19 +104,28 @@ def drawing_of(result: FigureResult, rig: Rig, poses: np.ndarray) -> dict | None
     return {key: None if value is None else _round(value) for key, value in metrics.items()}
 
 
-def check_record_fits(record: dict, rig: Rig) -> None:
-    """Refuse a string learned on another rig (id, links, board, grid, joint
-    ranges): replayed here it would draw something else."""
+def record_rig(record: dict, rig: Rig) -> Rig:
+    """The rig a record's string replays on: ``rig`` (the same arm: id, links, board
+    and joint ranges) on the grid step the record was learned on.  A string learned
+    on another arm is refused: replayed here it would draw something else."""
     theirs, mine = record.get("rig", {}), rig.summary()
     name = record.get("figure", {}).get("name")
-
-    if _rounded(theirs) != _rounded(mine):
+    arm = {key: value for key, value in theirs.items() if key != "step_deg"} if isinstance(theirs, dict) else theirs
+    if _rounded(arm) != _rounded({key: value for key, value in mine.items() if key != "step_deg"}):
         raise ArmatureRLError(
-            f"figure {name!r} was learned on rig {theirs.get('id')!r} with links {theirs.get('links')}, "
-            f"board {theirs.get('board_z')} and step {theirs.get('step_deg')}, not on this rig "
-            f"{mine['id']!r} with links {mine['links']}, board {mine['board_z']} and step "
-            f"{mine['step_deg']} (or its joint ranges differ): learn it again on this rig"
+            f"figure {name!r} was learned on rig {theirs.get('id')!r} with links {theirs.get('links')} and "
+            f"board {theirs.get('board_z')}, not on this rig {mine['id']!r} with links {mine['links']} and "
+            f"board {mine['board_z']} (or its joint ranges differ): learn it again on this rig"
         )
+    step = theirs.get("step_deg")
+    if step is None or _rounded(step) == _rounded(mine["step_deg"]):
+        return rig
+    return rig.with_step(float(step))
+
+
+def check_record_fits(record: dict, rig: Rig) -> None:
+    """Refuse a string learned on another arm (see `record_rig`)."""
+    record_rig(record, rig)
 
 
 def _rounded(value):
