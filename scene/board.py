@@ -14,19 +14,20 @@ from .convention import link, mark, material, our_children, parent_local, poly_c
 
 # Sizes in thesis units, chosen for arms of about the presets' size (links of 85 and 55).
 BOARD_SIZE = (360.0, 300.0)
-BOARD_MARGIN = 20.0
-# The board sits this far behind the drawing plane (away from the camera) so
-# the trace in front of it is never inside it.  arm2 draws in the plane of
-# its own body, so its board goes behind the arm's meshes.
+BOARD_MARGIN = 30.0
+# The board's surface is this far beyond the drawing plane z = c, seen from the shoulder:
+# the contact distance, so the chalk, drawn within it of the plane, lies on the
+# board and the tip never goes through it.  arm2 draws in the plane of its own
+# body, so its board stands behind the arm, away from a camera in front.
 BOARD_GAP_BOARD = 1.0
 BOARD_GAP_PLANAR = 12.0
 
 
 def board_local_y(rig: Rig) -> float:
-    board_z = rig.board_z if rig.board_z is not None else 0.0
-    gap = BOARD_GAP_BOARD if rig.board_z is not None else BOARD_GAP_PLANAR
-    # Local y = -unit * z; the camera looks from -y, so "behind" is +y.
-    return rig.unit * (-board_z + gap)
+    """Armature-local y of the board's surface (local y = -unit * z)."""
+    if rig.board_z is None:
+        return rig.unit * BOARD_GAP_PLANAR
+    return -rig.unit * (rig.board_z + BOARD_GAP_BOARD)
 
 
 def drawing_local_y(rig: Rig) -> float:
@@ -53,17 +54,17 @@ def build_board(scene, rig: Rig, arm_obj, guides: Iterable = ()) -> bpy.types.Ob
     shoulder, grown to hold the guides plus a margin.  Every earlier guide goes.
     """
     guides = [(str(n), np.atleast_2d(np.asarray(v, dtype=float))[:, :2]) for n, v in guides]
-    half_w, half_h = BOARD_SIZE[0] / 2, BOARD_SIZE[1] / 2
-    x0, x1, y0, y1 = -half_w, half_w, -half_h, half_h
-    for _, points in guides:
-        if len(points):
-            x0 = min(x0, points[:, 0].min() - BOARD_MARGIN)
-            x1 = max(x1, points[:, 0].max() + BOARD_MARGIN)
-            y0 = min(y0, points[:, 1].min() - BOARD_MARGIN)
-            y1 = max(y1, points[:, 1].max() + BOARD_MARGIN)
+    drawn = [points for _, points in guides if len(points)]
+    if drawn:  # the figures and a margin around them
+        every = np.concatenate(drawn)
+        (x0, y0), (x1, y1) = every.min(axis=0) - BOARD_MARGIN, every.max(axis=0) + BOARD_MARGIN
+    else:
+        x0, x1, y0, y1 = -BOARD_SIZE[0] / 2, BOARD_SIZE[0] / 2, -BOARD_SIZE[1] / 2, BOARD_SIZE[1] / 2
     u, y = rig.unit, board_local_y(rig)
-    # Counter-clockwise seen from -y, so the face normal points at the camera.
+    # The face's normal points at the arm (+y) on a board in front of it, at a camera in front (-y) for arm2.
     corners = [(x0 * u, y, y0 * u), (x1 * u, y, y0 * u), (x1 * u, y, y1 * u), (x0 * u, y, y1 * u)]
+    if rig.board_z is not None:
+        corners.reverse()
     mesh = bpy.data.meshes.new(f"{arm_obj.name} board")
     mesh.from_pydata(corners, [], [(0, 1, 2, 3)])
     mesh.update()

@@ -9,6 +9,7 @@ import tempfile
 from pathlib import Path
 
 import bpy
+from mathutils import Vector
 
 from ..armature_rl.errors import ArmatureRLError
 from ..armature_rl.rig import Rig
@@ -28,20 +29,30 @@ def _our_scene_object(scene, role: str, arm_obj, make):
     return obj
 
 
-def frame_camera(scene, arm_obj, rig: Rig | None = None) -> bpy.types.Object:
-    """Our camera facing the board from the front, framing it whole.
-
-    Blender's front view: the camera is on the -Y side looking +Y, so
-    armature +X (thesis x) is right and +Z (thesis y) is up: the drawing
-    reads unmirrored.  The arm is behind the board seen from there (arm4);
-    the planar arm2 is in front of its board.
-    """
-    rig = rig if rig is not None else rig_of_object(arm_obj)
+def _board_bounds(arm_obj) -> tuple[float, float, float, float]:
     board = next(iter(our_children(arm_obj, "board")), None)
     if board is not None and "armrl_bounds" in board:
-        x0, x1, y0, y1 = (float(v) for v in board["armrl_bounds"])
-    else:
-        x0, x1, y0, y1 = -BOARD_SIZE[0] / 2, BOARD_SIZE[0] / 2, -BOARD_SIZE[1] / 2, BOARD_SIZE[1] / 2
+        return tuple(float(v) for v in board["armrl_bounds"])
+    return -BOARD_SIZE[0] / 2, BOARD_SIZE[0] / 2, -BOARD_SIZE[1] / 2, BOARD_SIZE[1] / 2
+
+
+# From the board's centre towards the camera, armature-local: behind the character (+y),
+# past its right shoulder (-x) and above it (+z).
+OVER_THE_SHOULDER = Vector((-0.8, 1.0, 0.5)).normalized()
+LENS_MM = 35.0
+
+
+def frame_camera(scene, arm_obj, rig: Rig | None = None) -> bpy.types.Object:
+    """Our camera and lights, framing the character, its arm and the whole board.
+
+    A rig with a board is seen over its right shoulder from behind, as a
+    class sees its teacher: the arm, the body and the board together.  The
+    drawing then reads as the character sees it (thesis x points to the
+    character's left, so to the viewer's left).  The planar arm2 is seen
+    from the front, its board behind it.
+    """
+    rig = rig if rig is not None else rig_of_object(arm_obj)
+    x0, x1, y0, y1 = _board_bounds(arm_obj)
     u = rig.unit
 
     def make():
@@ -52,14 +63,28 @@ def frame_camera(scene, arm_obj, rig: Rig | None = None) -> bpy.types.Object:
     camera = _our_scene_object(scene, "camera", arm_obj, make)
     width, height = (x1 - x0) * u, (y1 - y0) * u
     aspect = scene.render.resolution_x / max(scene.render.resolution_y, 1)
-    camera.data.type = 'ORTHO'
-    camera.data.ortho_scale = max(width, height * aspect) * 1.02
     camera.data.clip_start = 0.01
-    distance = max(width, height) * 2 + 1.0
-    camera.data.clip_end = distance * 4
-    camera.location = ((x0 + x1) / 2 * u, drawing_local_y(rig) - distance, (y0 + y1) / 2 * u)
-    camera.rotation_mode = 'XYZ'
-    camera.rotation_euler = (math.pi / 2, 0.0, 0.0)  # looks along +Y, up is +Z
+    if rig.board_z is None:
+        camera.data.type = 'ORTHO'
+        camera.data.ortho_scale = max(width, height * aspect) * 1.02
+        distance = max(width, height) * 2 + 1.0
+        camera.data.clip_end = distance * 4
+        camera.location = ((x0 + x1) / 2 * u, drawing_local_y(rig) - distance, (y0 + y1) / 2 * u)
+        camera.rotation_mode = 'XYZ'
+        camera.rotation_euler = (math.pi / 2, 0.0, 0.0)  # looks along +Y, up is +Z
+    else:
+        camera.data.type = 'PERSP'
+        camera.data.lens = LENS_MM
+        camera.data.sensor_fit = 'AUTO'
+        target = Vector(((x0 + x1) / 2 * u, drawing_local_y(rig), (y0 + y1) / 2 * u))
+        # Far enough that the board's longer side fills about nine tenths of the view.
+        field = 2 * math.atan(camera.data.sensor_width / (2 * LENS_MM))
+        span = max(width / min(aspect, 1.0) if aspect < 1 else width, height * aspect) * 1.0
+        distance = 0.5 * span / math.tan(field / 2) / 0.9
+        camera.location = target + OVER_THE_SHOULDER * distance
+        camera.rotation_mode = 'QUATERNION'
+        camera.rotation_quaternion = (target - camera.location).to_track_quat('-Z', 'Y')
+        camera.data.clip_end = distance * 4
     scene.camera = camera
 
     def make_light():
@@ -70,7 +95,9 @@ def frame_camera(scene, arm_obj, rig: Rig | None = None) -> bpy.types.Object:
     light = _our_scene_object(scene, "light", arm_obj, make_light)
     light.data.energy = 3.0
     light.rotation_mode = 'XYZ'
-    light.rotation_euler = (math.radians(70), 0.0, math.radians(-20))  # from the front, above
+    # From above the camera's side, so the board and the chalk on it are lit where the camera looks.
+    light.rotation_euler = ((math.radians(50), 0.0, math.radians(200)) if rig.board_z is not None
+                            else (math.radians(70), 0.0, math.radians(-20)))
     return camera
 
 
@@ -175,7 +202,7 @@ def render_still(scene, path, width: int = 640, height: int = 480, frame: int | 
         if scene.world is None:
             world = bpy.data.worlds.new("ArmRL world")
             mark(world, "world")
-            world.color = (0.05, 0.05, 0.05)
+            world.color = (0.16, 0.16, 0.17)
             scene.world = world
         frame_camera(scene, arm_obj)
         scene.frame_set(int(frame if frame is not None else scene.frame_end))

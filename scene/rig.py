@@ -20,7 +20,7 @@ from mathutils import Matrix
 from ..armature_rl.errors import ArmatureRLError
 from ..armature_rl.rig import Rig, rig_from_dict
 from .convention import (C, chalk_material, ensure_object_mode, is_ours, is_rig_object, link, mark, material,
-                         object_in_scene, our_children, remove_object, to_thesis, update, view_layer_of)
+                         object_in_scene, our_children, remove_object, to_local, to_thesis, update, view_layer_of)
 
 STUB_LENGTH = 6.0  # thesis units: bones of links with a = 0 (shoulder roll and yaw)
 
@@ -129,7 +129,9 @@ def build_rig(scene, rig: Rig, name: str = "ArmatureRL") -> bpy.types.Object:
     return obj
 
 
-def _mesh_object(name: str, build, skin, arm_obj, bone: str, basis: Matrix, collection):
+def _mesh_object(name: str, build, skin, arm_obj, bone: str | None, basis: Matrix, collection):
+    """A smooth mesh of our body, parented to ``bone`` (at its tail, in its frame) or, with no
+    bone, to the armature object (in armature-local coordinates)."""
     mesh = bpy.data.meshes.new(name)
     geometry = bmesh.new()
     try:
@@ -144,10 +146,11 @@ def _mesh_object(name: str, build, skin, arm_obj, bone: str, basis: Matrix, coll
     obj = bpy.data.objects.new(name, mesh)
     mark(obj, "body")
     obj.parent = arm_obj
-    obj.parent_type = 'BONE'
-    obj.parent_bone = bone
-    # A bone child sits at the bone's tail in the bone's frame (Y along the
-    # bone); ``basis`` places the mesh relative to that.
+    if bone is not None:
+        # A bone child sits at the bone's tail in the bone's frame (Y along the
+        # bone); ``basis`` places the mesh relative to that.
+        obj.parent_type = 'BONE'
+        obj.parent_bone = bone
     obj.matrix_parent_inverse = Matrix.Identity(4)
     obj.matrix_basis = basis
     obj.hide_select = True  # clicks select the rig, not its skin
@@ -179,6 +182,48 @@ def _build_body(scene, arm_obj, rig: Rig, rest) -> None:
                                                   radius2=0.7 * unit, depth=chalk_length),
                  chalk, arm_obj, last_bone, Matrix.Translation((0, -chalk_length / 2, 0)) @ along_y,
                  scene.collection)
+    if rig.board_z is not None:
+        _build_torso(scene, arm_obj, unit, skin)
+
+
+# The rest of the character, in thesis units and frame: the drawing arm is its right arm
+# (thesis x points to the character's left), the shoulder at the origin, the board in front (+z).
+TORSO = ((40.0, -62.0, -8.0), (36.0, 62.0, 15.0))  # centre, semi-axes
+NECK = ((40.0, 8.0, -6.0), 7.0, 26.0)  # centre, radius, length
+HEAD = ((40.0, 34.0, -5.0), 15.0)  # centre, radius
+OTHER_ARM = ((80.0, -4.0, -8.0), 135.0)  # the left shoulder, the arm's length hanging down
+
+
+def _build_torso(scene, arm_obj, unit: float, skin) -> None:
+    """A simple trunk, head and hanging left arm, so a render reads as a person at the board."""
+    cloth = material("ArmRL shirt", (0.16, 0.22, 0.42), roughness=0.8)
+
+    def placed(centre, scale=(1.0, 1.0, 1.0)) -> Matrix:
+        x, y, z = to_local([centre], 1.0)[0] * unit
+        sx, sy, sz = scale
+        # thesis (x, y, z) semi-axes are local (x, z, y)
+        return Matrix.Translation((x, y, z)) @ Matrix.Diagonal((sx, sz, sy, 1.0))
+
+    (centre, axes) = TORSO
+    _mesh_object(f"{arm_obj.name} torso",
+                 lambda geometry: bmesh.ops.create_uvsphere(geometry, u_segments=24, v_segments=12, radius=unit),
+                 cloth, arm_obj, None, placed(centre, axes), scene.collection)
+    (centre, radius, length) = NECK
+    _mesh_object(f"{arm_obj.name} neck",
+                 lambda geometry: bmesh.ops.create_cone(geometry, cap_ends=True, segments=16, radius1=radius * unit,
+                                                        radius2=radius * unit, depth=length * unit),
+                 skin, arm_obj, None, placed(centre), scene.collection)
+    (centre, radius) = HEAD
+    _mesh_object(f"{arm_obj.name} head",
+                 lambda geometry: bmesh.ops.create_uvsphere(geometry, u_segments=20, v_segments=10,
+                                                            radius=radius * unit),
+                 skin, arm_obj, None, placed(centre), scene.collection)
+    (shoulder, length) = OTHER_ARM
+    hang = (shoulder[0], shoulder[1] - length / 2, shoulder[2])
+    _mesh_object(f"{arm_obj.name} left arm",
+                 lambda geometry: bmesh.ops.create_cone(geometry, cap_ends=True, segments=16, radius1=7 * unit,
+                                                        radius2=4 * unit, depth=length * unit),
+                 cloth, arm_obj, None, placed(hang), scene.collection)
 
 
 def rig_of_object(obj) -> Rig:

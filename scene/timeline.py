@@ -122,13 +122,17 @@ def replay_record(rig: Rig, record: dict) -> np.ndarray:
 
 
 def vertex_poses(record: dict) -> tuple:
-    """Indices of the poses where the hand is at a vertex: the start and each segment's end."""
+    """Indices of the poses where the hand is at a vertex: the start and each segment's end.
+
+    The string is the truth: segments of an edited record that add up to more
+    actions than it has name no pose past its last."""
     ends, count = [0], 0
     for segment in record.get("segments") or []:
         actions = segment.get("actions") if isinstance(segment, dict) else None
         count += len(actions) if isinstance(actions, str) else 0
         ends.append(count)
-    return tuple(sorted(set(ends) | {len(action_string(record))}))
+    last = len(action_string(record))
+    return tuple(sorted({end for end in ends if end <= last} | {last}))
 
 
 def pose_frames(rig: Rig, poses: np.ndarray, options: BakeOptions, fps: float) -> np.ndarray:

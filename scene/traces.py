@@ -14,7 +14,7 @@ from .keys import assign, fill, interpolation_value, new_channels
 from .timeline import LaidFigure
 
 TRACES_COLLECTION = "Armature RL traces"
-CHALK_WIDTH = 1.2  # thesis units
+CHALK_WIDTH = 2.0  # thesis units (1 cm at the presets' scale)
 SAMPLES_PER_FRAME = 4
 
 
