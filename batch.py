@@ -33,6 +33,7 @@ from .scene.board import add_guides, build_board, guide_of_record
 from .scene.convention import check_output, find_rig_object, is_ours, scene_of
 from .scene.export import FBX_TAKES, export_fbx, export_glb, save_blend_copy
 from .scene.render import frame_camera, render_still
+from .scene.sheet import render_sheet, render_video
 from .scene.rig import build_rig, rig_of_object
 from .scene.store import adopt_bake
 from .scene.timeline import BAKE_SPECS, BakeOptions
@@ -45,31 +46,24 @@ def say(text: str) -> None:
     print(text, flush=True)
 
 
-def _whole_number(spec):
-    """Option text -> a whole number in the spec's range, refused while parsing (before any work)."""
-    def parse(text: str) -> int:
-        try:
-            return spec.check(int(text))
-        except (ValueError, ArmatureRLError):
-            raise argparse.ArgumentTypeError(f"expected {spec.allowed}, got {text!r:.40}") from None
-    parse.__name__ = spec.kind  # what argparse names in its own messages
-    return parse
-
-
 def add_scene_options(parser: argparse.ArgumentParser) -> None:
     """One option per bake spec (the panel's Bake settings), then ``--force``."""
     for spec in BAKE_SPECS:
-        if spec.kind == "choice":
-            parser.add_argument(spec.cli, dest=spec.name, choices=[value for value, _, _ in spec.choices],
-                                default=spec.default, help=f"{spec.help} (default {spec.default})")
-        else:
-            parser.add_argument(spec.cli, dest=spec.name, type=_whole_number(spec), default=spec.default,
-                                help=f"{spec.help}; {spec.allowed} (default {spec.default})")
+        engine_cli.add_spec_option(parser, spec, default=spec.default)
+    parser.add_argument("--no-wipe", dest="wipe", action="store_false",
+                        help="keep every figure's chalk on the board (default: wipe it when the next starts)")
     parser.add_argument("--force", action="store_true", help="overwrite existing output files")
 
 
 def bake_options(args: argparse.Namespace) -> BakeOptions:
-    return BakeOptions(**{spec.name: getattr(args, spec.name) for spec in BAKE_SPECS}).validate()
+    """The bake's options from the command line, checked against their specs."""
+    for spec in BAKE_SPECS:
+        try:
+            spec.check(getattr(args, spec.name))
+        except ArmatureRLError:
+            raise engine_cli.UsageError(f"{spec.cli} {getattr(args, spec.name)!r:.40} is out of range: "
+                                        f"allowed {spec.allowed}") from None
+    return BakeOptions(**{spec.name: getattr(args, spec.name) for spec in BAKE_SPECS}, wipe=args.wipe).validate()
 
 
 def add_output_options(parser: argparse.ArgumentParser) -> None:
@@ -79,6 +73,11 @@ def add_output_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--glb", help="export glTF binary")
     parser.add_argument("--render", help="render a PNG of the board at the last frame")
     parser.add_argument("--svg", help="write what the chalk drew (the pen-down path) as SVG")
+    parser.add_argument("--sheet", help="render a PNG contact sheet: a tile per figure with its name")
+    parser.add_argument("--video", help="render an MP4 video of the drawing (Workbench)")
+    parser.add_argument("--video-step", type=int, default=2,
+                        help="render every Nth frame of the video, played in real time (default 2)")
+    parser.add_argument("--video-figure", help="the video shows only this figure (default: all of them)")
     parser.add_argument("--width", type=int, default=960)
     parser.add_argument("--height", type=int, default=720)
     parser.add_argument("--engine", choices=("CYCLES", "WORKBENCH"), default="CYCLES")
@@ -145,7 +144,10 @@ def _blender_failures(handler):
 
 
 def check_numbers(args) -> None:
-    for name, least in (("width", 4), ("height", 4), ("samples", 1)):
+    """Refuse, before any work, a number out of its range."""
+    if hasattr(args, "timing"):
+        bake_options(args)
+    for name, least in (("width", 4), ("height", 4), ("samples", 1), ("video_step", 1)):
         value = getattr(args, name, None)
         if value is not None and value < least:
             raise engine_cli.UsageError(f"--{name.replace('_', '-')} must be at least {least}, got {value}")
@@ -153,7 +155,7 @@ def check_numbers(args) -> None:
 
 # The files the scene layer writes, by option, with the suffix each needs.
 OUTPUT_SUFFIXES = {"blend": (".blend",), "out": (".blend",), "fbx": (".fbx",), "glb": (".glb",), "render": (".png",),
-                   "svg": (".svg",)}
+                   "svg": (".svg",), "sheet": (".png",), "video": (".mp4",)}
 
 
 def check_outputs(args, scene_options: dict, text_options: tuple = ()) -> None:
@@ -233,16 +235,17 @@ def shared_settings(records: list[dict]) -> tuple:
 
 
 def build_and_bake(scene: bpy.types.Scene, rig: Rig, records: list[dict], args: argparse.Namespace,
-                   params=None, seed: int | None = None) -> bpy.types.Object:
-    """A new rig (and its board with the figures' guides) in ``scene``, the records baked onto it."""
+                   params=None, seed: int | None = None) -> tuple:
+    """A new rig (and its board with the figures' guides) in ``scene``, the records baked onto it:
+    (the armature object, what `bake` made)."""
     arm_obj = build_rig(scene, rig)
     build_board(scene, rig, arm_obj, guides=[guide_of_record(r) for r in records])
-    bake_onto(scene, arm_obj, rig, records, args, params, seed, replace_all=True)
-    return arm_obj
+    baked = bake_onto(scene, arm_obj, rig, records, args, params, seed, replace_all=True)
+    return arm_obj, baked
 
 
 def bake_onto(scene: bpy.types.Scene, arm_obj: bpy.types.Object, rig: Rig, records: list[dict],
-              args: argparse.Namespace, params=None, seed: int | None = None, replace_all: bool = False) -> None:
+              args: argparse.Namespace, params=None, seed: int | None = None, replace_all: bool = False):
     """The records baked one after another, with their chalk traces (the panel's bake), and the
     scene left as the panel leaves it: the rig chosen, the alphabet filled, the settings used."""
     options = bake_options(args)
@@ -255,7 +258,8 @@ def bake_onto(scene: bpy.types.Scene, arm_obj: bpy.types.Object, rig: Rig, recor
         say(f"  {record['figure']['name']}: {len(record['actions'])} actions, frames {first}-{last}")
     if baked.removed_traces:
         say(f"removed the traces of figures no longer baked: {', '.join(baked.removed_traces)}")
-    say(f"drew {len(baked.traces)} chalk trace(s)")
+    say(f"drew {len(baked.traces)} chalk stroke(s)")
+    return baked
 
 
 def _write(kind: str, written: dict, failed: list, write) -> None:
@@ -268,14 +272,22 @@ def _write(kind: str, written: dict, failed: list, write) -> None:
         failed.append(kind)
 
 
+def check_video_figure(args, names: list) -> None:
+    if args.video_figure and args.video_figure not in names:
+        raise engine_cli.UsageError(f"--video-figure {args.video_figure!r} is not among the figures drawn: "
+                                    f"{', '.join(names)}")
+
+
 def command_draw(args) -> int:
     check_numbers(args)
     if args.source and (args.alphabet or args.figure_file):
         raise engine_cli.UsageError("--from takes the figures from the alphabet file: "
                                     "choose among them with --figures, not --alphabet or --figure-file")
+    if args.video_figure and not args.video:
+        raise engine_cli.UsageError("--video-figure chooses what --video shows: name the video too")
     if args.source and args.curves:
         raise engine_cli.UsageError("--curves needs learning in this run, not --from")
-    check_outputs(args, {k: OUTPUT_SUFFIXES[k] for k in ("blend", "fbx", "glb", "render", "svg")},
+    check_outputs(args, {k: OUTPUT_SUFFIXES[k] for k in ("blend", "fbx", "glb", "render", "svg", "sheet", "video")},
                   ("report", "report_md", "curves", "save_alphabet"))
     began = time.perf_counter()
     results = []
@@ -283,6 +295,7 @@ def command_draw(args) -> int:
         records = load_records(args.source, args.figures)
         rig = rig_of_records(records, args)
         check_records_fit(records, rig)
+        check_video_figure(args, [r["figure"]["name"] for r in records])
         say(f"loaded {len(records)} figure(s) from {args.source}")
     else:
         world, params = engine_cli.learning_setup(args)
@@ -290,6 +303,7 @@ def command_draw(args) -> int:
         if rig.board_z is None:
             raise engine_cli.UsageError(f"rig {rig.id!r} has no board: draw needs a rig with board_z (arm4)")
         tasks = [Task(figure) for figure in engine_cli.figures_from_args(args)]
+        check_video_figure(args, [task.figure.name for task in tasks])
         records, results = engine_cli.run_learning(world, tasks, params, args.seed)
     learned_seconds = time.perf_counter() - began
     print(plain_table(records), end="", flush=True)
@@ -301,7 +315,8 @@ def command_draw(args) -> int:
         params, seed = shared_settings(records)
     else:
         seed = args.seed
-    arm_obj = build_and_bake(scene, rig, records, args, params, seed)
+    arm_obj, baked = build_and_bake(scene, rig, records, args, params, seed)
+    frames = baked.frames
     frame_camera(scene, arm_obj, rig)
     scene.frame_set(scene.frame_end)
 
@@ -316,6 +331,18 @@ def command_draw(args) -> int:
         _write("render", written, failed, lambda: render_still(
             scene, args.render, args.width, args.height, frame=scene.frame_end, engine=args.engine,
             samples=args.samples, arm_obj=arm_obj, force=args.force))
+    if args.sheet:
+        say(f"rendering the contact sheet {args.sheet}")
+        tiles = [(name, last) for name, (_first, last) in zip([r["figure"]["name"] for r in records], frames)]
+        _write("sheet", written, failed, lambda: render_sheet(
+            scene, args.sheet, arm_obj, rig, tiles, (args.width // 3, args.height // 3), engine=args.engine,
+            samples=args.samples, force=args.force))
+    if args.video:
+        say(f"rendering the video {args.video}")
+        span = dict(zip([r["figure"]["name"] for r in records], frames)).get(args.video_figure) \
+            if args.video_figure else None
+        _write("video", written, failed, lambda: render_video(
+            scene, args.video, arm_obj, frame_step=args.video_step, frames=span, force=args.force))
     if args.svg:
         _write("svg", written, failed, lambda: write_text_safely(args.svg, drawing_svg(records, rig), args.force))
     if args.save_alphabet:

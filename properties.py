@@ -238,6 +238,11 @@ class ARMRL_PG_scene(bpy.types.PropertyGroup):
         description="Also build a growing chalk trace of the hand for every baked figure",
         default=True,
     )
+    wipe: BoolProperty(
+        name="Wipe Between Figures",
+        description="Wipe each figure's chalk off the board when the next figure starts",
+        default=True,
+    )
     bake_all: BoolProperty(
         name="All Figures",
         description="Bake every figure of the alphabet one after the other, not only the active one",

@@ -46,7 +46,7 @@ class ARMRL_OT_bake(bpy.types.Operator):
         for record in records:
             check_record_fits(record, rig)
         options = BakeOptions(**{spec.name: getattr(props, spec.name) for spec in BAKE_SPECS},
-                              traces=props.build_traces and rig.board_z is not None,
+                              traces=props.build_traces and rig.board_z is not None, wipe=props.wipe,
                               active_action=not self.all_figures)
         baked = bake(scene, obj, rig, records, options)
         set_baked_frames(props, [item.name for item in items], baked.frames)

@@ -160,7 +160,8 @@ def bake(scene, arm_obj, rig: Rig, records: Sequence[dict], options: BakeOptions
     traces = []
     if options.traces:
         collection = traces_collection(scene)
-        for figure, (_action, _slot, curves) in zip(laid, made):
-            traces.extend(build_trace(scene, arm_obj, figure, curves, collection))
+        for index, (figure, (_action, _slot, curves)) in enumerate(zip(laid, made)):
+            following = laid[index + 1].first if options.wipe and index + 1 < len(laid) else None
+            traces.extend(build_trace(scene, arm_obj, figure, curves, collection, wiped_at=following))
     return Baked([action for action, _slot, _curves in made], [(figure.first, figure.last) for figure in laid],
                  traces, removed)

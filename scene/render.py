@@ -161,10 +161,77 @@ class _ShortRenderLog:
         return False
 
 
+ENGINES = {"CYCLES": "CYCLES", "WORKBENCH": "BLENDER_WORKBENCH",
+           "EEVEE": "BLENDER_EEVEE_NEXT" if bpy.app.version < (5, 0) else "BLENDER_EEVEE"}
+
+
+def engine_name(engine: str) -> str:
+    """Blender's name of a render engine (CYCLES, WORKBENCH, EEVEE or Blender's own name)."""
+    name = ENGINES.get(engine, engine)
+    # The engine list is dynamic (add-ons register engines): ask the scene.
+    scene = bpy.context.scene
+    previous = scene.render.engine
+    try:
+        scene.render.engine = name
+    except TypeError:
+        raise ArmatureRLError(f"render engine {engine!r} is not available here "
+                              f"(try CYCLES or WORKBENCH)") from None
+    finally:
+        scene.render.engine = previous
+    return name
+
+
+class RenderSettings:
+    """Our camera, lights and world, the size, engine and samples, for the renders
+    made inside; the scene's own render settings and frame are put back after."""
+
+    def __init__(self, scene, arm_obj, width: int, height: int, engine: str = "CYCLES", samples: int = 16,
+                 short_log: bool = True):
+        if width < 4 or height < 4:
+            raise ArmatureRLError(f"image size {width}x{height} is too small")
+        self.scene, self.arm_obj = scene, arm_obj
+        self.width, self.height, self.engine, self.samples = int(width), int(height), engine_name(engine), samples
+        self.short_log = short_log
+
+    def __enter__(self):
+        scene, render = self.scene, self.scene.render
+        self.saved = (render.engine, render.resolution_x, render.resolution_y, render.resolution_percentage,
+                      render.filepath, render.image_settings.file_format, scene.frame_current,
+                      scene.frame_start, scene.frame_end, scene.frame_step)
+        render.engine = self.engine
+        render.resolution_x, render.resolution_y, render.resolution_percentage = self.width, self.height, 100
+        if self.engine == 'CYCLES':
+            scene.cycles.device = 'CPU'
+            scene.cycles.samples = int(self.samples)
+            scene.cycles.use_denoising = False
+        if scene.world is None:
+            world = bpy.data.worlds.new("ArmRL world")
+            mark(world, "world")
+            world.color = (0.16, 0.16, 0.17)
+            scene.world = world
+        frame_camera(scene, self.arm_obj)
+        return self
+
+    def render(self, path: Path, frame: int | None = None, animation: bool = False) -> None:
+        self.scene.render.filepath = str(path)
+        if frame is not None:
+            self.scene.frame_set(int(frame))
+        with _ShortRenderLog(self.short_log):
+            bpy.ops.render.render(write_still=not animation, animation=animation, scene=self.scene.name)
+
+    def __exit__(self, *exc):
+        scene, render = self.scene, self.scene.render
+        (render.engine, render.resolution_x, render.resolution_y, render.resolution_percentage,
+         render.filepath, render.image_settings.file_format, frame_now,
+         scene.frame_start, scene.frame_end, scene.frame_step) = self.saved
+        scene.frame_set(frame_now)
+        return False
+
+
 def render_still(scene, path, width: int = 640, height: int = 480, frame: int | None = None,
                  engine: str = 'CYCLES', samples: int = 16, arm_obj=None, force: bool = False,
                  short_log: bool = True) -> Path:
-    """Render one PNG of the board from the front with our camera and light.
+    """Render one PNG over the character's shoulder with our camera and light (see `frame_camera`).
 
     Cycles runs on the CPU and Workbench works headless; EEVEE is accepted
     but slow without a GPU.  The scene's render settings and frame are put
@@ -173,45 +240,18 @@ def render_still(scene, path, width: int = 640, height: int = 480, frame: int | 
     stdout (see `_ShortRenderLog`).
     """
     path = check_output(path, force, (".png",))
-    # The engine list is dynamic (add-ons register engines): ask the scene.
-    engine = {"WORKBENCH": "BLENDER_WORKBENCH",
-              "EEVEE": "BLENDER_EEVEE_NEXT" if bpy.app.version < (5, 0) else "BLENDER_EEVEE"}.get(engine, engine)
-    previous_engine = scene.render.engine
-    try:
-        scene.render.engine = engine
-    except TypeError:
-        raise ArmatureRLError(f"render engine {engine!r} is not available here "
-                              f"(try 'CYCLES' or 'BLENDER_WORKBENCH')") from None
-    finally:
-        scene.render.engine = previous_engine
-    if width < 4 or height < 4:
-        raise ArmatureRLError(f"image size {width}x{height} is too small")
+    frame = int(frame if frame is not None else scene.frame_end)
+    check_frame(scene, frame)
     arm_obj = arm_obj if arm_obj is not None else find_rig_object(scene, several="first")
-    render = scene.render
-    saved = (render.engine, render.resolution_x, render.resolution_y, render.resolution_percentage,
-             render.filepath, render.image_settings.file_format, scene.frame_current)
-    try:
-        render.engine = engine
-        render.resolution_x, render.resolution_y, render.resolution_percentage = int(width), int(height), 100
-        render.image_settings.file_format = 'PNG'
-        render.filepath = str(path)
-        if engine == 'CYCLES':
-            scene.cycles.device = 'CPU'
-            scene.cycles.samples = int(samples)
-            scene.cycles.use_denoising = False
-        if scene.world is None:
-            world = bpy.data.worlds.new("ArmRL world")
-            mark(world, "world")
-            world.color = (0.16, 0.16, 0.17)
-            scene.world = world
-        frame_camera(scene, arm_obj)
-        scene.frame_set(int(frame if frame is not None else scene.frame_end))
-        with _ShortRenderLog(short_log):
-            bpy.ops.render.render(write_still=True, scene=scene.name)
-    finally:
-        (render.engine, render.resolution_x, render.resolution_y, render.resolution_percentage,
-         render.filepath, render.image_settings.file_format, frame_now) = saved
-        scene.frame_set(frame_now)
+    with RenderSettings(scene, arm_obj, width, height, engine, samples, short_log) as settings:
+        scene.render.image_settings.file_format = 'PNG'
+        settings.render(path, frame)
     if not path.exists():
         raise ArmatureRLError(f"{path}: the render did not write an image")
     return path
+
+
+def check_frame(scene, frame: int) -> None:
+    """Refuse a frame outside the scene's animation (a render there shows nothing that was baked)."""
+    if not scene.frame_start <= frame <= scene.frame_end:
+        raise ArmatureRLError(f"frame {frame} is outside the scene's frames {scene.frame_start}-{scene.frame_end}")

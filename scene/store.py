@@ -140,5 +140,6 @@ def adopt_bake(scene, arm_obj, records: list, frames: list, params=None, seed: i
         for spec in BAKE_SPECS:
             setattr(props, spec.name, getattr(options, spec.name))
         props.build_traces = bool(options.traces)
+        props.wipe = bool(options.wipe)
         props.bake_all = not options.active_action
     return names

@@ -65,13 +65,15 @@ class BakeOptions:
     interpolation: str = "LINEAR"
     thinning: float = 0.05
     traces: bool = True
+    wipe: bool = True  # each figure's chalk goes when the next figure starts
     active_action: bool = False
 
     def validate(self) -> "BakeOptions":
         """These options checked against their specs (the first bad one is named)."""
         specs = {spec.name: spec for spec in BAKE_SPECS}
         checked = {f.name: specs[f.name].check(getattr(self, f.name)) for f in fields(self) if f.name in specs}
-        return replace(self, **checked, traces=bool(self.traces), active_action=bool(self.active_action))
+        return replace(self, **checked, traces=bool(self.traces), wipe=bool(self.wipe),
+                       active_action=bool(self.active_action))
 
 
 @dataclass(frozen=True)

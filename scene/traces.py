@@ -44,7 +44,7 @@ def sample_tip(figure: LaidFigure, curves: Sequence, samples_per_frame: int = SA
 
 
 def build_trace(scene, arm_obj, figure: LaidFigure, curves: Sequence, collection=None,
-                chalk_width: float = CHALK_WIDTH) -> list:
+                wiped_at: float | None = None, chalk_width: float = CHALK_WIDTH) -> list:
     """The chalk of one baked figure: a stroke where the tip touches the board, growing as it draws.
 
     The tip draws only while it is within the record's contact distance of
@@ -54,7 +54,9 @@ def build_trace(scene, arm_obj, figure: LaidFigure, curves: Sequence, collection
     its first frame to 1 at its last, with 'RESOLUTION' mapping: the factor
     is then a fraction of the points, sampled evenly in time, so the stroke
     ends where the tip is.  ('SPLINE' maps it to arc length, which the hand
-    does not cover at a steady speed.)
+    does not cover at a steady speed.)  With ``wiped_at``, the chalk is wiped
+    off at that frame (``bevel_factor_start`` keyed to 1), so the next figure
+    starts on a clean board.
     """
     rig = figure.rig
     collection = collection if collection is not None else traces_collection(scene)
@@ -85,11 +87,15 @@ def build_trace(scene, arm_obj, figure: LaidFigure, curves: Sequence, collection
         link(obj, collection)
         action = bpy.data.actions.new(f"ArmRL trace {figure.name} {number + 1}")
         mark(action, "trace_action", armrl_figure=figure.name, armrl_object=arm_obj.name)
-        slot, (fcurve,) = new_channels(action, curve, 'CURVE', [("bevel_factor_end", 0, "")])
+        channels = [("bevel_factor_end", 0, "")] + ([("bevel_factor_start", 0, "")] if wiped_at else [])
+        slot, fcurves = new_channels(action, curve, 'CURVE', channels)
         if last > first:
-            fill(fcurve, np.array([first, last]), np.array([0.0, 1.0]), interpolation_value('LINEAR'))
+            fill(fcurves[0], np.array([first, last]), np.array([0.0, 1.0]), interpolation_value('LINEAR'))
         else:
-            fill(fcurve, np.array([first - 1.0, first]), np.array([0.0, 1.0]), interpolation_value('CONSTANT'))
+            fill(fcurves[0], np.array([first - 1.0, first]), np.array([0.0, 1.0]), interpolation_value('CONSTANT'))
+        if wiped_at:
+            fill(fcurves[1], np.array([first, float(wiped_at)]), np.array([0.0, 1.0]),
+                 interpolation_value('CONSTANT'))
         assign(curve, action, slot)
         strokes.append(obj)
     return strokes

@@ -161,6 +161,9 @@ class ARMRL_PT_bake(_SubPanel, bpy.types.Panel):
             row.active = spec.name not in inactive
             draw_spec(row, props, spec)
         layout.prop(props, "build_traces")
+        row = layout.row()
+        row.active = props.build_traces and props.bake_all
+        row.prop(props, "wipe")
         op = layout.operator("armrl.bake", icon='KEYTYPE_KEYFRAME_VEC',
                              text="Bake Alphabet" if props.bake_all else "Bake Figure")
         op.all_figures = props.bake_all

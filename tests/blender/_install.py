@@ -33,9 +33,9 @@ if "bpy" not in sys.modules and "BLENDER_USER_RESOURCES" not in os.environ:
     _state["resources"] = _resources
 
 
-def _launcher():
-    """operators/launcher.py, which enables a checkout the same way for `make demo`."""
-    spec = importlib.util.spec_from_file_location("armrl_launcher", ROOT / "operators" / "launcher.py")
+def load_launcher():
+    """tools/launcher.py, which enables a checkout the same way for `make demo`."""
+    spec = importlib.util.spec_from_file_location("armrl_launcher", ROOT / "tools" / "launcher.py")
     launcher = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(launcher)
     return launcher
@@ -47,7 +47,7 @@ def install_extension() -> str:
         return MODULE
     import bpy  # noqa: F401 - first: it puts Blender's scripts/modules on sys.path
 
-    launcher = _launcher()
+    launcher = load_launcher()
     module, folder = launcher.enable_checkout(ROOT, REPO)
     assert module == MODULE
     _state.update(enabled=True, folder=folder, launcher=launcher)

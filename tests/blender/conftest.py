@@ -2,6 +2,8 @@
 
 BLENDER_USER_RESOURCES must point at a temporary folder before bpy is first
 imported, so no test reads or writes a home directory: set it first thing.
+Learning is the slow part, so the records the scene tests bake are learned
+once per session; every test gets its own deep copy.
 """
 
 import os
@@ -11,6 +13,7 @@ import tempfile
 if "bpy" not in sys.modules:
     os.environ["BLENDER_USER_RESOURCES"] = tempfile.mkdtemp(prefix="armrl_user_")
 
+import copy  # noqa: E402
 import importlib  # noqa: E402
 from pathlib import Path  # noqa: E402
 
@@ -20,6 +23,21 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _install  # noqa: E402
 
 import bpy  # noqa: E402
+
+
+_STATUS = pytest.StashKey[int]()
+
+
+def pytest_sessionfinish(session, exitstatus):
+    session.config.stash[_STATUS] = int(exitstatus)
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_unconfigure(config):
+    """bpy 4.2 crashes at interpreter exit once an export ran (see tools/launcher.py's
+    `leave_if_exit_crashes`): there the run ends now, after pytest's summary, with its status."""
+    if _STATUS in config.stash:
+        _install.load_launcher().leave_if_exit_crashes(config.stash[_STATUS])
 
 
 @pytest.fixture(scope="session")
@@ -43,21 +61,79 @@ def ext(addon):
     return Installed(addon)
 
 
+class Modules:
+    """``modules.name``: the package's own attribute (``CLASSES``), else its submodule ``name``."""
+
+    def __init__(self, package: str):
+        self._package = package
+
+    def __getattr__(self, name: str):
+        if name.startswith("_"):
+            raise AttributeError(name)
+        package = importlib.import_module(self._package)
+        if hasattr(package, name):
+            return getattr(package, name)
+        return importlib.import_module(f"{self._package}.{name}")
+
+
 class Installed:
-    """The modules of the installed copy (not the one pytest imported)."""
+    """The modules of the installed copy (not the one pytest imported).
+
+    ``ext.rig``, ``ext.bake``, ... are the scene library's modules
+    (``scene/<name>.py``); ``ext.properties`` and ``ext.batch`` the top-level
+    ones; ``ext.engine.<name>``, ``ext.operators.<name>`` and ``ext.ui.<name>``
+    the packages' modules; ``ext.errors`` the engine's errors.
+    """
+
+    SCENE = ("convention", "rig", "board", "keys", "timeline", "bake", "traces", "export", "render", "store",
+             "training", "presets")
+    TOP = ("properties", "batch")
 
     def __init__(self, module: str):
         self.module = module
+        self.engine = Modules(f"{module}.armature_rl")
+        self.operators = Modules(f"{module}.operators")
+        self.ui = Modules(f"{module}.ui")
 
     def __getattr__(self, name: str):
-        dotted = {
-            "train": "operators.train",
-            "scene_ops": "operators.scene",
-            "properties": "operators.properties",
-            "bake_ops": "operators.bake_ops",
-            "actions": "armature_rl.actions",
-            "knowledge": "armature_rl.knowledge",
-            "errors": "armature_rl.errors",
-        }[name]
-        return importlib.import_module(f"{self.module}.{dotted}")
+        if name in self.SCENE:
+            return importlib.import_module(f"{self.module}.scene.{name}")
+        if name in self.TOP:
+            return importlib.import_module(f"{self.module}.{name}")
+        if name == "errors":
+            return importlib.import_module(f"{self.module}.armature_rl.errors")
+        raise AttributeError(name)
 
+
+def _learn(ext: Installed, names, params, seed: int) -> list:
+    engine = ext.engine
+    rig = engine.rig.load_rig("arm4")
+    job = engine.job.LearningJob(engine.world.GridWorld(rig),
+                                 [engine.job.Task(engine.figures.load_figure(n)) for n in names], params, seed=seed)
+    job.run()
+    return [engine.records.figure_record(result, rig) for result in job.results]
+
+
+@pytest.fixture(scope="session")
+def _learned(addon):
+    """Two arm4 figures learned with the tuned preset (quarter circle, vertical line)."""
+    ext = Installed(addon)
+    return _learn(ext, ("quartercircle", "vline"), ext.engine.params.load_params("tuned"), seed=3)
+
+
+@pytest.fixture
+def records(_learned):
+    """Copies of the session's two learned records (quartercircle, vline), free to change."""
+    return copy.deepcopy(_learned)
+
+
+@pytest.fixture(scope="session")
+def _planned(addon):
+    ext = Installed(addon)
+    return _learn(ext, ("hline",), ext.engine.params.LearningParams(solver="planner"), seed=0)
+
+
+@pytest.fixture
+def hline(_planned):
+    """The horizontal line on arm4, planned (exact and quick): the hand's speed along it varies."""
+    return copy.deepcopy(_planned[0])

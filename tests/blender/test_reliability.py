@@ -1,15 +1,14 @@
 """Reliability of the add-on in real Blender: bad input is a report and loses
-nothing; cancel, errors half way, undo and reload are safe; big alphabets and
-long strings stay within memory.
+nothing; undo and reload are safe; big alphabets and long strings stay within memory.
 
 Through the installed copy (`bpy.ops.armrl.*`, ``bl_ext.<repo>.armature_rl``).
-What tests/blender/test_addon.py already checks (Esc and Cancel, a deleted
-rig or board, the basic bad alphabet files, undo of a bake) is not repeated.
+What test_operators.py already checks (a deleted rig or board, the basic bad
+alphabet files, undo of a bake and a training) and test_training.py (cancel,
+errors half way, a deleted rig during training) is not repeated.
 """
 
 from __future__ import annotations
 
-import importlib
 import json
 import random
 from pathlib import Path
@@ -18,62 +17,8 @@ import addon_utils
 import bpy
 import numpy as np
 import pytest
-
-MB = 1024 * 1024
-
-
-# -- helpers ------------------------------------------------------------------------
-def props():
-    return bpy.context.scene.armrl
-
-
-def create_rig(preset="arm4"):
-    props().rig_preset = preset
-    assert bpy.ops.armrl.create_rig() == {'FINISHED'}
-    return props().armature
-
-
-def train(figure="quartercircle", solver="planner", episodes=10):
-    p = props()
-    p.task, p.figure, p.solver, p.episodes = 'FIGURE', figure, solver, episodes
-    assert bpy.ops.armrl.train() == {'FINISHED'}
-    return p.alphabet[figure]
-
-
-def alphabet_state():
-    return [(item.name, item.record_json, item.frame_start, item.frame_end) for item in props().alphabet]
-
-
-def scene_state():
-    """What a user would see change: objects, data blocks, animation, frames, pose."""
-    scene = bpy.context.scene
-    obj = props().armature
-    state = {
-        "objects": sorted(o.name for o in scene.objects),
-        "actions": sorted(bpy.data.actions.keys()),
-        "curves": sorted(bpy.data.curves.keys()),
-        "collections": sorted(bpy.data.collections.keys()),
-        "frames": (scene.frame_start, scene.frame_end, scene.frame_current),
-        "alphabet": alphabet_state(),
-    }
-    if obj is not None:
-        animation = obj.animation_data
-        state["active_action"] = None if animation is None or animation.action is None else animation.action.name
-        state["tracks"] = [] if animation is None else [(t.name, [s.name for s in t.strips])
-                                                        for t in animation.nla_tracks]
-        state["pose"] = [tuple(round(v, 6) for v in b.rotation_euler) for b in obj.pose.bones]
-    return state
-
-
-def op_error(call, **kwargs) -> str:
-    with pytest.raises(RuntimeError) as info:
-        call(**kwargs)
-    return str(info.value)
-
-
-def installed(ext, dotted):
-    return importlib.import_module(f"{ext.module}.{dotted}")
-
+from _helpers import (create_rig, is_training, op_error, our_actions, props, reenable, scene_state,
+                      traces_of_scene, train)
 
 def rss_mb() -> float:
     for line in Path("/proc/self/status").read_text().splitlines():
@@ -104,7 +49,7 @@ def user_presets(ext):
 def test_a_vanished_user_preset_is_a_message_listing_the_known_ones(ext, user_presets):
     figure = user_presets("figures", "mine", {"name": "mine", "kind": "polyline", "points": [[0, -90], [20, -90]]})
     rig = user_presets("rigs", "myarm", json.loads(json.dumps(
-        installed(ext, "armature_rl.rig").load_rig("arm4").to_dict() | {"id": "myarm"})))
+        ext.engine.rig.load_rig("arm4").to_dict() | {"id": "myarm"})))
     create_rig()
     props().figure = "mine"
     props().solver = 'planner'
@@ -112,7 +57,8 @@ def test_a_vanished_user_preset_is_a_message_listing_the_known_ones(ext, user_pr
     figure.unlink()  # removed from the user folder while the file still names it
     error = op_error(bpy.ops.armrl.train)
     assert "unknown figure" in error and "known: bsline, circle, hline" in error, error
-    assert "Traceback" not in error and len(props().alphabet) == 0 and not props().is_training
+    assert "Traceback" not in error and len(props().alphabet) == 0
+    assert not is_training(ext)
     props().rig_preset = "myarm"
     rig.unlink()
     error = op_error(bpy.ops.armrl.create_rig)
@@ -127,37 +73,12 @@ def test_out_of_reach_user_figure_is_refused_before_training(ext, user_presets):
     p = props()
     p.figure, p.solver = "far", 'qlearning'
     error = op_error(bpy.ops.armrl.train)
-    world = installed(ext, "armature_rl.world").GridWorld(installed(ext, "operators.scene").rig_of_object(p.armature))
+    world = ext.engine.world.GridWorld(ext.rig.rig_of_object(p.armature))
     distance = world.nearest_state([400, 0, 63])[1]
     assert "figure 'far' vertex 2 (400, 0, 63) is out of reach" in error, error
     assert f"{distance:.2f} away" in error and "reaches 140" in error, error
     assert scene_state() == before
-    assert not p.is_training and installed(ext, "operators.train").session_of(bpy.context.scene) is None
-
-
-def test_panel_settings_are_clamped_to_their_ranges(ext):
-    p = props()
-    p.alpha, p.gamma, p.episodes, p.tolerance, p.step_cap, p.restarts = 0.0, 2.0, 0, -1.0, 0, 500
-    assert 0 < p.alpha <= 1 and p.gamma == 1.0 and p.episodes == 1 and p.tolerance == 0.0
-    assert p.step_cap == 1 and p.restarts == 100
-    p.learning_params()  # what the clamped settings give is always valid
-
-
-def test_a_long_training_is_announced(ext, monkeypatch, capfd):
-    create_rig()
-    alphabet = installed(ext, "armature_rl.alphabet")
-    monkeypatch.setattr(alphabet, "LONG_RUN_SECONDS", -1.0)  # every run counts as long
-    capfd.readouterr()
-    train("quartercircle")
-    out = capfd.readouterr().out
-    assert "Warning: This training may take about" in out, out
-    # The modal path says it in the status line too.
-    train_ops = ext.train
-    session = train_ops.start_session(bpy.context)
-    try:
-        assert "about" in props().status and props().status.endswith(" s")
-    finally:
-        train_ops.cancel_session(session)
+    assert not is_training(ext)
 
 
 # -- alphabet files ---------------------------------------------------------------------------
@@ -225,109 +146,22 @@ def test_exports_to_unwritable_places_are_messages(ext, tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]
 
 
-# -- cancel and errors half way ---------------------------------------------------------------
-class Boom(Exception):
-    """Stands for a bug that breaks a training half way."""
-
-
-@pytest.mark.parametrize("error", [Boom("a bug"), "user"], ids=["bug", "user-error"])
-def test_an_error_half_way_leaves_nothing(ext, monkeypatch, error):
-    train_ops = ext.train
-    create_rig()
-    kept = train("hline")
-    p = props()
-    p.task, p.figure, p.solver, p.episodes = 'FIGURE', "quartercircle", 'qlearning', 3000
-    before = scene_state()
-    session = train_ops.start_session(bpy.context)
-    assert train_ops.handle_event(session, 'TIMER') == {'RUNNING_MODAL'}
-    assert 0 < p.progress < 1
-    raised = error if isinstance(error, Exception) else ext.errors.ArmatureRLError("the rig went away")
-
-    def broken(seconds=0.03):
-        raise raised
-
-    monkeypatch.setattr(session.job, "advance", broken)
-    with pytest.raises(type(raised)):
-        train_ops.handle_event(session, 'TIMER')
-    assert train_ops.session_of(bpy.context.scene) is None
-    assert not p.is_training and p.progress == 0 and "failed" in p.status
-    assert scene_state() | {"alphabet": None} == before | {"alphabet": None}
-    assert alphabet_state() == before["alphabet"] and p.alphabet["hline"].record_json == kept.record_json
-    assert bpy.ops.armrl.train.poll()
-
-
-def test_an_error_while_storing_or_in_execute_leaves_nothing(ext, monkeypatch):
-    train_ops = ext.train
-    create_rig()
-    train("hline")
-    before = scene_state()
-    p = props()
-    p.figure = "quartercircle"
-    # The job finishes, then turning its results into records fails.
-    session = train_ops.start_session(bpy.context)
-    monkeypatch.setattr(train_ops, "records_of", lambda session: (_ for _ in ()).throw(Boom("records")))
-    with pytest.raises(Boom):
-        for _ in range(10_000):
-            train_ops.step_session(session, 1.0)
-    monkeypatch.undo()
-    assert train_ops.session_of(bpy.context.scene) is None and not p.is_training
-    assert scene_state() == before
-    # The operator's own (blocking) path: a failure half way through the run.
-    alphabet = installed(ext, "armature_rl.alphabet")
-    calls = {"n": 0}
-    original = alphabet.LearningJob.advance
-
-    def fail_later(self, seconds=0.03):
-        calls["n"] += 1
-        if calls["n"] > 2:
-            raise ext.errors.ArmatureRLError("stopped half way")
-        return original(self, 0.0)
-
-    monkeypatch.setattr(alphabet.LearningJob, "advance", fail_later)
-    p.solver, p.episodes = 'qlearning', 3000
-    assert "stopped half way" in op_error(bpy.ops.armrl.train)
-    assert calls["n"] == 3
-    assert train_ops.session_of(bpy.context.scene) is None and not p.is_training
-    assert scene_state() == before
-
-
-def test_rig_deleted_during_training(ext):
-    train_ops = ext.train
-    obj = create_rig()
-    p = props()
-    p.figure, p.solver = "quartercircle", 'planner'
-    session = train_ops.start_session(bpy.context)
-    bpy.data.objects.remove(obj)
-    for _ in range(1000):
-        state = train_ops.step_session(session)
-        if state != 'RUNNING':
-            break
-    assert state == 'FINISHED' and [i.name for i in p.alphabet] == ["quartercircle"]
-    assert "no Armature RL rig" in op_error(bpy.ops.armrl.bake)
-    assert "Create Rig" in op_error(bpy.ops.armrl.train)
-    assert bpy.ops.armrl.preview.poll() is False
-
-
 def test_traces_deleted_by_hand_then_bake_again(ext):
     create_rig()
-    train("quartercircle")
+    train("vline")
     assert bpy.ops.armrl.bake() == {'FINISHED'}
     traces = [o for o in bpy.context.scene.objects if "trace" in o.name]
-    assert traces
+    count = len(traces)
+    assert count
     for obj in traces:
         bpy.data.objects.remove(obj)
     for collection in [c for c in bpy.data.collections if "trace" in c.name.lower()]:
         bpy.data.collections.remove(collection)
     assert bpy.ops.armrl.bake() == {'FINISHED'}
-    assert len([o for o in bpy.context.scene.objects if "trace" in o.name]) == len(traces)
+    assert len([o for o in bpy.context.scene.objects if "trace" in o.name]) == count
 
 
 # -- bake, undo, rebake -------------------------------------------------------------------------
-def our_actions(figure=None):
-    return [a for a in bpy.data.actions if a.get("armrl_role") == "action"
-            and (figure is None or a.get("armrl_figure") == figure)]
-
-
 def test_bake_then_undo_restores_the_scene(ext):
     create_rig()
     train("quartercircle")
@@ -343,7 +177,7 @@ def test_bake_then_undo_restores_the_scene(ext):
 
 def test_baking_twice_leaves_one_action_per_figure(ext):
     create_rig()
-    train("quartercircle")
+    train("vline")
     train("hline")
     props().alphabet_index = props().alphabet.find("hline")
     for _ in range(2):
@@ -351,9 +185,8 @@ def test_baking_twice_leaves_one_action_per_figure(ext):
     assert len(our_actions("hline")) == 1 and len(our_actions()) == 1
     for _ in range(2):
         assert bpy.ops.armrl.bake(all_figures=True) == {'FINISHED'}
-    assert sorted(a["armrl_figure"] for a in our_actions()) == ["hline", "quartercircle"]
-    traces = sorted(o.get("armrl_figure") for o in bpy.context.scene.objects if o.get("armrl_role") == "trace")
-    assert traces == ["hline", "quartercircle"]
+    assert sorted(a["armrl_figure"] for a in our_actions()) == ["hline", "vline"]
+    assert traces_of_scene() == ["hline", "vline"]
     assert [t.name for t in props().armature.animation_data.nla_tracks] == ["Armature RL"]
 
 
@@ -387,16 +220,14 @@ def test_blend_opens_with_the_extension_disabled_and_again_enabled(ext, tmp_path
         assert record["figure"]["name"] == "quartercircle"
         bpy.ops.wm.save_as_mainfile(filepath=str(again))  # saved by someone without the extension
     finally:
-        def fail(error):
-            raise error
-        addon_utils.enable(module, default_set=True, handle_error=fail)
+        reenable(module)
     output = capfd.readouterr()
     assert "Traceback" not in output.out + output.err
 
     for file in (path, again):
         bpy.ops.wm.open_mainfile(filepath=str(file))
         assert scene_state() == before, file
-        records = [item.record() for item in props().alphabet]
+        records = [ext.store.item_record(item) for item in props().alphabet]
         assert [r["figure"]["name"] for r in records] == ["quartercircle", "hline"]
     assert bpy.ops.armrl.bake(all_figures=True) == {'FINISHED'}  # and it works on
 
@@ -404,19 +235,19 @@ def test_blend_opens_with_the_extension_disabled_and_again_enabled(ext, tmp_path
 # -- load ---------------------------------------------------------------------------------------------
 def random_records(ext, count):
     """``count`` records: ten planned on random reachable polylines, then renamed copies."""
-    engine = {name: installed(ext, f"armature_rl.{name}") for name in
-              ("rig", "world", "figures", "alphabet", "learning", "knowledge")}
-    rig = engine["rig"].load_rig("arm4")
-    world = engine["world"].GridWorld(rig)
-    on_board = np.flatnonzero(np.abs(world.hands[:, 2] - rig.board_z) < 2.0)
+    engine = ext.engine
+    rig = engine.rig.load_rig("arm4")
+    world = engine.world.GridWorld(rig)
+    hands = rig.hand_positions()  # every grid pose: 76,000 on this rig
+    on_board = np.flatnonzero(np.abs(hands[:, 2] - rig.board_z) < 2.0)
     rng = np.random.default_rng(17)
     figures = []
     for k in range(10):
-        points = world.hands[rng.choice(on_board, size=3, replace=False)][:, :2]
-        figures.append(engine["figures"].polyline_figure(f"random{k}", points.tolist()))
-    job = engine["alphabet"].LearningJob(world, [engine["alphabet"].Task(f) for f in figures],
-                                         engine["learning"].LearningParams(solver="planner"), 0)
-    learned = [engine["knowledge"].figure_record(r, rig) for r in job.run()]
+        points = hands[rng.choice(on_board, size=3, replace=False)][:, :2]
+        figures.append(engine.figures.polyline_figure(f"random{k}", points.tolist()))
+    job = engine.job.LearningJob(world, [engine.job.Task(f) for f in figures],
+                                 engine.params.LearningParams(solver="planner"), 0)
+    learned = [engine.records.figure_record(r, rig) for r in job.run()]
     records = []
     for k in range(count):
         record = json.loads(json.dumps(learned[k % len(learned)]))
@@ -428,7 +259,7 @@ def random_records(ext, count):
 def test_an_alphabet_of_200_figures_bakes_saves_and_reloads(ext, tmp_path):
     create_rig()
     engine, records = random_records(ext, 200)
-    path = engine["knowledge"].save_alphabet(tmp_path / "big.json", records)
+    path = engine.records.save_alphabet(tmp_path / "big.json", records)
     rss = rss_mb()
     assert bpy.ops.armrl.import_alphabet(filepath=str(path)) == {'FINISHED'}
     assert len(props().alphabet) == 200
@@ -448,20 +279,21 @@ def test_an_alphabet_of_200_figures_bakes_saves_and_reloads(ext, tmp_path):
 
 def test_a_string_of_100000_actions_replays_and_bakes(ext):
     obj = create_rig()
-    S = ext.scene_ops
-    rig = S.rig_of_object(obj)
+    rig = ext.rig.rig_of_object(obj)
     rng = random.Random(5)
     actions = "".join(rng.choice("01234567") for _ in range(100_000))
     rss = rss_mb()
     start = [j.minimum for j in rig.joints]
-    poses, hand = ext.actions.replay(rig, start, actions)
+    poses, hand = ext.engine.actions.replay(rig, start, actions)
     assert poses.shape == (100_001, 4)
-    record = {"figure": {"name": "long"}, "actions": actions, "start_pose": start,
+    record = {"figure": {"name": "long"}, "rig": rig.summary(), "actions": actions, "start_pose": start,
               "poses": poses.tolist(), "hand": hand.tolist(), "seed": 0, "params": {}}
-    action = S.bake_action(obj, rig, record, start_frame=1, frames_per_action=1)
+    options = ext.timeline.BakeOptions(timing="FRAMES", start_frame=1, frames_per_action=1, thinning=0.0,
+                                       active_action=True, traces=False)
+    (action,) = ext.bake.bake(bpy.context.scene, obj, rig, [record], options).actions
     assert bpy.context.scene.frame_end == 100_001
     bpy.context.scene.frame_set(50_001)
-    np.testing.assert_allclose(S.evaluated_hand(obj), hand[50_000], atol=1e-3)
+    np.testing.assert_allclose(ext.rig.evaluated_hand(obj), hand[50_000], atol=1e-3)
     assert action.get("armrl_figure") == "long"
     assert rss_mb() - rss < 500
 
@@ -471,50 +303,26 @@ def test_bake_all_replays_records_without_or_with_wrong_poses(ext, tmp_path):
     obj = create_rig()
     train("quartercircle")
     train("hline")
-    good = [item.record() for item in props().alphabet]
+    good = [ext.store.item_record(item) for item in props().alphabet]
     missing, wrong = json.loads(json.dumps(good))
     del missing["poses"]
     wrong["poses"] = wrong["poses"][::-1]  # contradicts its actions
-    path = installed(ext, "armature_rl.knowledge").save_alphabet(tmp_path / "edited.json", [missing, wrong])
+    path = ext.engine.records.save_alphabet(tmp_path / "edited.json", [missing, wrong])
     assert bpy.ops.armrl.import_alphabet(filepath=str(path), replace_all=True) == {'FINISHED'}
+    props().timing, props().thinning = 'FRAMES', 0.0  # a key per pose, every fpa frames: checked below
     assert bpy.ops.armrl.bake(all_figures=True) == {'FINISHED'}
-    S = ext.scene_ops
     fpa = props().frames_per_action
     for item, record in zip(props().alphabet, good):
         for k, hand in enumerate(record["hand"]):
             bpy.context.scene.frame_set(item.frame_start + fpa * k)
-            np.testing.assert_allclose(S.evaluated_hand(obj), hand, atol=1e-3)
+            np.testing.assert_allclose(ext.rig.evaluated_hand(obj), hand, atol=1e-3)
     # A start pose off the grid (the file is well formed): refused before anything changes.
     off = json.loads(json.dumps(good[1]))
     off["start_pose"][0] += 1.5
-    train_ops = ext.train
-    train_ops.fill_item(props().alphabet[1], off)
+    for key, value in ext.store.item_values(off).items():
+        setattr(props().alphabet[1], key, value)
     before = scene_state()
     error = op_error(bpy.ops.armrl.bake, all_figures=True)
     assert "not on the grid" in error and "hline" in error and "Traceback" not in error
     assert scene_state() == before
     assert [t.name for t in obj.animation_data.nla_tracks] == ["Armature RL"]
-
-
-def test_a_user_error_in_the_modal_reports_only_that_error(ext, monkeypatch):
-    train_ops = ext.train
-    create_rig()
-    p = props()
-    p.task, p.figure, p.solver, p.episodes = 'FIGURE', "quartercircle", 'qlearning', 3000
-    session = train_ops.start_session(bpy.context)
-    result, reports = train_ops.modal_outcome(session, 'TIMER')
-    assert result == {'RUNNING_MODAL'} and reports == []
-    assert train_ops.modal_outcome(session, 'MOUSEMOVE') == ({'PASS_THROUGH'}, [])
-
-    def broken(seconds=0.03):
-        raise ext.errors.ArmatureRLError("the rig went away")
-
-    monkeypatch.setattr(session.job, "advance", broken)
-    result, reports = train_ops.modal_outcome(session, 'TIMER')
-    assert result == {'CANCELLED'} and reports == [('ERROR', "the rig went away")]
-    assert train_ops.session_of(bpy.context.scene) is None and not p.is_training
-    # Cancelled by the user: the warning, and only it.
-    session = train_ops.start_session(bpy.context)
-    session.cancel_requested = True
-    assert train_ops.modal_outcome(session, 'TIMER') == (
-        {'CANCELLED'}, [('WARNING', "Training cancelled: the alphabet was not changed")])

@@ -35,18 +35,20 @@ def main(zip_path: str) -> int:
         assert bpy.ops.armrl.create_rig() == {'FINISHED'}
         props = scene.armrl
         props.episodes = 120
+        props.timing = 'FRAMES'  # every action the same frames: pose k is at start + k * frames_per_action
         assert bpy.ops.armrl.train() == {'FINISHED'}
         assert len(props.alphabet) == 1, "training stored no figure"
         assert bpy.ops.armrl.bake() == {'FINISHED'}
-        scene_module = sys.modules[MODULE + ".operators.scene"]
+        rig_module = sys.modules[MODULE + ".scene.rig"]
+        store = sys.modules[MODULE + ".scene.store"]
         arm_obj = props.armature
-        scene_module.rig_of_object(arm_obj)  # the rig is readable back from the object
-        record = props.alphabet[0].record()
+        rig_module.rig_of_object(arm_obj)  # the rig is readable back from the object
+        record = store.item_record(props.alphabet[0])
         frames_per_action = props.frames_per_action
         start = props.start_frame
         for k, expected in enumerate(record["hand"]):
             scene.frame_set(start + k * frames_per_action)
-            hand = scene_module.evaluated_hand(arm_obj)
+            hand = rig_module.evaluated_hand(arm_obj)
             assert np.allclose(hand, expected, atol=1e-3), (k, hand, expected)
         print("zip install check: ok,", record["figure"]["name"], record["actions"])
         return 0

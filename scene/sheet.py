@@ -1,0 +1,148 @@
+"""Pictures a person looks at: a contact sheet of the figures, and a video of the drawing.
+
+The contact sheet has one tile per figure, rendered over the character's
+shoulder at the figure's last frame, with only that figure's chalk shown and
+its name on the board (the semicircle and quarter circle lie under the
+circle: stacked, they would read as one).  The video renders the timeline
+as Blender plays it, through FFmpeg (the bpy wheel is built with it).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Sequence
+
+import bpy
+import numpy as np
+from mathutils import Euler
+
+from ..armature_rl.errors import ArmatureRLError
+from ..armature_rl.rig import Rig
+from .board import drawing_local_y
+from .convention import check_output, link, mark, material, our_children, parent_local, remove_object
+from .render import RenderSettings, check_frame
+
+LABEL_SIZE = 14.0  # thesis units (7 cm at the presets' scale)
+SHEET_BACKGROUND = (0.1, 0.1, 0.1, 1.0)
+
+
+def _label(scene, arm_obj, rig: Rig, text: str, bounds) -> bpy.types.Object:
+    """The figure's name written on the board's upper corner as the camera sees it."""
+    x0, x1, _y0, y1 = bounds
+    curve = bpy.data.curves.new("ArmRL label", 'FONT')
+    curve.body = text
+    curve.size = LABEL_SIZE * rig.unit
+    curve.materials.append(material("ArmRL label", (0.95, 0.85, 0.3), roughness=0.9, emission=1.0))
+    mark(curve, "label")
+    obj = bpy.data.objects.new("ArmRL label", curve)
+    mark(obj, "label")
+    parent_local(obj, arm_obj)
+    # On the board, facing the arm's side (+y), reading left to right from there:
+    # the viewer's left is the thesis +x side.
+    u = rig.unit
+    obj.location = ((x1 - 8.0) * u, drawing_local_y(rig) + 0.3 * u, (y1 - 8.0 - LABEL_SIZE) * u)
+    obj.rotation_euler = Euler((math.pi / 2, 0.0, math.pi), 'XYZ')
+    link(obj, scene.collection)
+    return obj
+
+
+def _pixels(path: Path) -> np.ndarray:
+    image = bpy.data.images.load(str(path), check_existing=False)
+    try:
+        width, height = image.size
+        pixels = np.empty(width * height * 4, dtype=np.float32)
+        image.pixels.foreach_get(pixels)
+        return pixels.reshape(height, width, 4)
+    finally:
+        bpy.data.images.remove(image)
+
+
+def _save_png(pixels: np.ndarray, path: Path) -> None:
+    height, width = pixels.shape[:2]
+    image = bpy.data.images.new("ArmRL sheet", width, height, alpha=True)
+    try:
+        image.pixels.foreach_set(pixels.astype(np.float32).ravel())
+        image.filepath_raw = str(path)
+        image.file_format = 'PNG'
+        image.save()
+    finally:
+        bpy.data.images.remove(image)
+
+
+def render_sheet(scene, path, arm_obj, rig: Rig, figures: Sequence[tuple[str, int]], tile: tuple = (320, 240),
+                 columns: int = 4, engine: str = "CYCLES", samples: int = 16, force: bool = False) -> Path:
+    """A PNG with one tile per (figure name, frame): the figure's own chalk at that frame, and its name."""
+    path = check_output(path, force, (".png",))
+    if not figures:
+        raise ArmatureRLError("no figures for a contact sheet: bake some first")
+    for _name, frame in figures:
+        check_frame(scene, frame)
+    columns = max(1, min(int(columns), len(figures)))
+    rows = math.ceil(len(figures) / columns)
+    width, height = int(tile[0]), int(tile[1])
+    sheet = np.empty((rows * height, columns * width, 4), dtype=np.float32)
+    sheet[:] = SHEET_BACKGROUND
+    strokes = our_children(arm_obj, "trace")
+    hidden = {obj: obj.hide_render for obj in strokes}
+    board = next(iter(our_children(arm_obj, "board")), None)
+    bounds = tuple(board["armrl_bounds"]) if board is not None and "armrl_bounds" in board else (-90, 90, -110, 80)
+    with tempfile.TemporaryDirectory(prefix="armrl-sheet-") as folder:
+        try:
+            with RenderSettings(scene, arm_obj, width, height, engine, samples) as settings:
+                scene.render.image_settings.file_format = 'PNG'
+                for index, (name, frame) in enumerate(figures):
+                    for obj in strokes:
+                        obj.hide_render = obj.get("armrl_figure") != name
+                    label = _label(scene, arm_obj, rig, name, bounds)
+                    try:
+                        tile_path = Path(folder) / f"tile{index}.png"
+                        settings.render(tile_path, frame)
+                    finally:
+                        remove_object(label)
+                    row, column = divmod(index, columns)
+                    top = (rows - 1 - row) * height  # Blender's pixel rows run bottom to top
+                    sheet[top:top + height, column * width:(column + 1) * width] = _pixels(tile_path)
+        finally:
+            for obj, value in hidden.items():
+                obj.hide_render = value
+        _save_png(sheet, path)
+    if not path.exists():
+        raise ArmatureRLError(f"{path}: the contact sheet was not written")
+    return path
+
+
+def render_video(scene, path, arm_obj, width: int = 360, height: int = 270, frame_step: int = 2,
+                 frames: tuple | None = None, engine: str = "WORKBENCH", samples: int = 8,
+                 force: bool = False) -> Path:
+    """An MP4 (H.264) of the timeline, or of ``frames`` (first, last), every ``frame_step``-th frame,
+    played back in real time.  Workbench by default: about twice as fast as Cycles on the CPU."""
+    path = check_output(path, force, (".mp4",))
+    if not bpy.app.build_options.codec_ffmpeg:
+        raise ArmatureRLError("this Blender has no FFmpeg: it cannot write a video")
+    first, last = frames if frames is not None else (scene.frame_start, scene.frame_end)
+    check_frame(scene, first)
+    check_frame(scene, last)
+    step = max(int(frame_step), 1)
+    render = scene.render
+    fps = (render.fps, render.fps_base)
+    # H.264 wants an even size.
+    with RenderSettings(scene, arm_obj, width - width % 2, height - height % 2, engine, samples) as settings:
+        try:
+            render.image_settings.file_format = 'FFMPEG'
+            render.ffmpeg.format = 'MPEG4'
+            render.ffmpeg.codec = 'H264'
+            render.ffmpeg.constant_rate_factor = 'MEDIUM'
+            render.fps, render.fps_base = max(round(fps[0] / fps[1] / step), 1), 1.0
+            scene.frame_start, scene.frame_end, scene.frame_step = first, last, step
+            with tempfile.TemporaryDirectory(prefix="armrl-video-", dir=path.parent) as folder:
+                temporary = Path(folder) / "video.mp4"
+                settings.render(temporary, animation=True)
+                if not temporary.exists():
+                    raise ArmatureRLError(f"{path}: the video was not written")
+                os.replace(temporary, path)
+        finally:
+            render.fps, render.fps_base = fps
+    return path

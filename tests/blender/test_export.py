@@ -1,0 +1,109 @@
+"""scene/export.py (and the output check of scene/convention.py) against real Blender:
+files are written, read back, and existing ones are kept without ``force``."""
+
+from __future__ import annotations
+
+import json
+import struct
+from pathlib import Path
+
+import bpy
+import numpy as np
+import pytest
+from _helpers import fcurves_of
+
+
+def scene_with_alphabet(ext, records, guides=True):
+    scene = bpy.context.scene
+    rig = ext.engine.rig.load_rig("arm4")
+    obj = ext.rig.build_rig(scene, rig)
+    ext.board.build_board(scene, rig, obj, [(r["figure"]["name"], np.array(r["figure"]["vertices"]))
+                                            for r in records] if guides else ())
+    ext.bake.bake(scene, obj, rig, records, ext.timeline.BakeOptions(frames_per_action=3, gap_frames=6))
+    return scene, rig, obj
+
+
+def glb_json(path):
+    data = Path(path).read_bytes()
+    length = struct.unpack_from("<I", data, 12)[0]
+    return json.loads(data[20:20 + length])
+
+
+def test_fbx_round_trip(ext, records, tmp_path):
+    scene, rig, obj = scene_with_alphabet(ext, records)
+    strokes = sorted(o.name for o in scene.objects if o.get("armrl_role") == "trace")
+    assert strokes  # the vertical line touches the board
+    frame_end = scene.frame_end
+    X = ext.export
+    path = X.export_fbx(tmp_path / "arm.fbx", obj)
+    assert path.stat().st_size > 1000
+    with pytest.raises(ext.errors.ArmatureRLError, match="exists"):
+        X.export_fbx(tmp_path / "arm.fbx", obj)
+    with pytest.raises(ext.errors.ArmatureRLError, match="does not exist"):
+        X.export_fbx(tmp_path / "missing" / "arm.fbx", obj)
+    with pytest.raises(ext.errors.ArmatureRLError, match="takes"):
+        X.export_fbx(tmp_path / "other.fbx", obj, takes="ALL")
+    figures = X.export_fbx(tmp_path / "figures.fbx", obj, takes="FIGURES")
+    X.export_fbx(tmp_path / "arm.fbx", obj, force=True)
+
+    bpy.ops.wm.read_homefile(use_empty=True)
+    bpy.ops.import_scene.fbx(filepath=str(path))
+    (armature,) = [o for o in bpy.data.objects if o.type == 'ARMATURE']
+    assert {b.name for b in armature.data.bones} >= {j.bone for j in rig.joints}
+    # One take of the whole timeline, the figures one after another as Blender plays them.
+    keyed = [p.co[0] for c in fcurves_of(armature.animation_data.action) for p in c.keyframe_points]
+    assert max(keyed) - min(keyed) >= frame_end - 2
+    assert sorted(o.name for o in bpy.data.objects if "trace" in o.name) == strokes
+    assert all(o.type == 'MESH' and len(o.data.vertices) > 0 for o in bpy.data.objects if "trace" in o.name)
+    guides = [o for o in bpy.data.objects if "guide" in o.name]
+    assert len(guides) == 2 and all(o.type == 'MESH' for o in guides)
+
+    bpy.ops.wm.read_homefile(use_empty=True)
+    bpy.ops.import_scene.fbx(filepath=str(figures))
+    for record in records:  # a take of its own per figure
+        name = f"ArmRL {record['figure']['name']}"
+        takes = [a for a in bpy.data.actions if name in a.name]
+        assert takes, f"no take for {name}: {[a.name for a in bpy.data.actions]}"
+        assert any(len(c.keyframe_points) >= len(record["poses"]) for c in fcurves_of(takes[0]))
+
+
+def test_glb_and_blend_copy(ext, records, tmp_path):
+    scene, rig, obj = scene_with_alphabet(ext, records, guides=False)
+    glb = ext.export.export_glb(tmp_path / "arm.glb", obj)
+    assert glb.read_bytes()[:4] == b"glTF" and glb.stat().st_size > 1000
+    assert scene.frame_current == 1  # put back
+    blend = ext.export.save_blend_copy(tmp_path / "copy.blend")
+    ext.export.save_blend_copy(tmp_path / "copy.blend", force=True)
+    assert blend.stat().st_size > 0 and not (tmp_path / "copy.blend1").exists()
+    assert bpy.data.filepath == ""  # a copy: the session file keeps its name
+    with pytest.raises(ext.errors.ArmatureRLError):
+        ext.export.save_blend_copy(tmp_path / "copy.blend")
+
+
+def test_glb_is_one_animation_of_the_whole_timeline(ext, records, tmp_path, capfd):
+    scene, rig, obj = scene_with_alphabet(ext, records, guides=False)
+    capfd.readouterr()
+    ext.export.export_glb(tmp_path / "arm.glb", obj)
+    output = capfd.readouterr()
+    assert "single-strip" not in output.out + output.err
+    document = glb_json(tmp_path / "arm.glb")
+    (animation,) = document["animations"]
+    ends = [document["accessors"][sampler["input"]]["max"][0] for sampler in animation["samplers"]]
+    fps = scene.render.fps / scene.render.fps_base
+    assert max(ends) == pytest.approx(scene.frame_end / fps, abs=1.5 / fps)  # the alphabet plays in order
+
+
+def test_output_checks_are_the_engines(ext, tmp_path):
+    check = ext.convention.check_output
+    error = ext.errors.ArmatureRLError
+    with pytest.raises(error, match="NUL"):
+        check(str(tmp_path / "a\x00b.blend"))
+    with pytest.raises(error, match="must end with"):
+        check(tmp_path / "a.txt")
+    (tmp_path / "dir.blend").mkdir()
+    with pytest.raises(error, match="is a folder"):
+        check(tmp_path / "dir.blend")
+    with pytest.raises(error, match="does not exist"):
+        check(tmp_path / "missing" / "a.blend")
+    assert check(tmp_path / "new.blend") == (tmp_path / "new.blend").resolve()
+    assert check(tmp_path / "new.png", suffixes=(".png",)) == (tmp_path / "new.png").resolve()

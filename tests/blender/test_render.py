@@ -1,0 +1,67 @@
+"""scene/render.py against real Blender: our camera frames the arm and its board, the still reads
+as the character sees the board."""
+
+from __future__ import annotations
+
+import math
+
+import bpy
+import numpy as np
+import pytest
+from mathutils import Vector
+
+
+def test_render_still_reads_unmirrored(ext, records, tmp_path):
+    scene = bpy.context.scene
+    rig = ext.engine.rig.load_rig("arm4")
+    obj = ext.rig.build_rig(scene, rig)
+    vline = records[1]  # its tip touches the board: there is chalk to see
+    ext.board.build_board(scene, rig, obj, [(vline["figure"]["name"], vline["figure"]["vertices"])])
+    assert ext.bake.bake(scene, obj, rig, [vline]).traces
+    engine, size = scene.render.engine, (scene.render.resolution_x, scene.render.resolution_y)
+    path = ext.render.render_still(scene, tmp_path / "still.png", width=160, height=120, samples=4)
+    assert (scene.render.engine, (scene.render.resolution_x, scene.render.resolution_y)) == (engine, size)
+    image = bpy.data.images.load(str(path))
+    try:
+        assert tuple(image.size) == (160, 120)
+        pixels = np.empty(160 * 120 * 4, dtype=np.float32)
+        image.pixels.foreach_get(pixels)
+    finally:
+        bpy.data.images.remove(image)
+    rgb = pixels.reshape(120, 160, 4)[..., :3]  # rows bottom to top
+    assert rgb.std() > 0.02
+    # Seen from behind the character, thesis x points to the viewer's left: the vertical
+    # line at x = 55 is in the left half.
+    bright = rgb.mean(axis=2) > 0.6
+    assert bright.sum() > 5
+    _rows, cols = np.nonzero(bright)
+    assert cols.mean() < 80
+    assert scene.camera is not None and scene.camera.get("armrl_made")
+    with pytest.raises(ext.errors.ArmatureRLError, match="exists"):
+        ext.render.render_still(scene, path, width=160, height=120)
+    with pytest.raises(ext.errors.ArmatureRLError, match="too small"):
+        ext.render.render_still(scene, tmp_path / "tiny.png", width=2, height=2)
+
+
+def test_frame_camera_is_one_camera_looking_at_the_board(ext):
+    scene = bpy.context.scene
+    rig = ext.engine.rig.load_rig("arm4")
+    obj = ext.rig.build_rig(scene, rig)
+    board = ext.board.build_board(scene, rig, obj)
+    camera = ext.render.frame_camera(scene, obj)
+    assert ext.render.frame_camera(scene, obj, rig) == camera == scene.camera
+    assert len([o for o in scene.objects if o.get("armrl_role") == "camera"]) == 1
+    assert camera.parent == obj and camera.data.type == 'PERSP'
+    # From behind the shoulder (the board is at -y), looking at the board's centre.
+    assert camera.location.y > 0 > ext.board.drawing_local_y(rig)
+    x0, x1, y0, y1 = board["armrl_bounds"]
+    centre = Vector(((x0 + x1) / 2 * rig.unit, ext.board.drawing_local_y(rig), (y0 + y1) / 2 * rig.unit))
+    looks = camera.rotation_quaternion @ Vector((0.0, 0.0, -1.0))
+    assert looks.angle(centre - camera.location) < 1e-4
+    # arm2 draws in its own plane: seen from the front, orthographic, looking along +Y.
+    arm2 = ext.engine.rig.load_rig("arm2")
+    flat = ext.rig.build_rig(scene, arm2, name="Arm2")
+    ext.board.build_board(scene, arm2, flat)
+    front = ext.render.frame_camera(scene, flat, arm2)
+    assert front != camera and front.data.type == 'ORTHO'
+    assert tuple(front.rotation_euler) == pytest.approx((math.pi / 2, 0, 0))
