@@ -18,7 +18,7 @@ import numpy as np
 
 from ..armature_rl.errors import ArmatureRLError, one_line
 from ..armature_rl.rig import Rig
-from .convention import is_ours, mark, scene_of
+from .convention import belongs_to, is_ours, mark, owner_key, scene_of
 from .keys import assign, fill, interpolation_value, new_channels, thin_keys
 from .timeline import BakeOptions, LaidFigure, action_string, lay_out
 from .traces import build_trace, remove_traces, traces_collection
@@ -49,7 +49,7 @@ def _make_action(arm_obj, rig: Rig, figure: LaidFigure, options: BakeOptions):
     """
     record = figure.record
     action = bpy.data.actions.new(_action_name(figure.name))  # named properly by _retire_old_actions
-    mark(action, "action", armrl_figure=figure.name, armrl_object=arm_obj.name,
+    mark(action, "action", armrl_figure=figure.name, armrl_owner=owner_key(arm_obj),
          armrl_actions=action_string(record), armrl_start_frame=int(figure.first),
          armrl_timing=options.timing, armrl_speed=options.speed,
          armrl_frames_per_action=options.frames_per_action, armrl_seed=int(record.get("seed", 0) or 0),
@@ -72,16 +72,44 @@ def _retire_old_actions(arm_obj, new_actions: Sequence) -> None:
         figure = action["armrl_figure"]
         for old in list(bpy.data.actions):
             if (old not in new_actions and is_ours(old, "action") and old.get("armrl_figure") == figure
-                    and old.get("armrl_object") == arm_obj.name):
+                    and belongs_to(old, arm_obj)):
                 bpy.data.actions.remove(old)
         action.name = _action_name(figure)  # a user's action of that name makes ours .001
     animation = arm_obj.animation_data
     if animation is not None:
         for track in animation.nla_tracks:
-            if track.name == TRACK_NAME:
+            if is_our_track(track):
                 for strip in list(track.strips):
                     if strip.action is None:
                         track.strips.remove(strip)
+
+
+def is_our_track(track) -> bool:
+    """A track this extension made: its name, and every strip playing one of our actions (a
+    user's track that happens to share the name holds other actions, or none, and is kept)."""
+    strips = list(track.strips)
+    return (track.name.startswith(TRACK_NAME) and bool(strips)
+            and all(strip.action is None or is_ours(strip.action, "action") for strip in strips)
+            and any(strip.action is not None for strip in strips))
+
+
+def keep_user_action(arm_obj) -> str | None:
+    """Move a user's active action (not one of ours) onto a muted NLA track of its own, so a bake
+    never leaves it with no user; its name, or None when there was none."""
+    animation = arm_obj.animation_data
+    action = animation.action if animation is not None else None
+    if action is None or is_ours(action):
+        return None
+    track = animation.nla_tracks.new()
+    track.name = f"{action.name} (kept)"
+    start = int(action.frame_range[0])
+    strip = track.strips.new(action.name[:60], start, action)
+    if hasattr(animation, "action_slot") and hasattr(strip, "action_slot") and animation.action_slot is not None:
+        strip.action_slot = animation.action_slot
+    track.mute = True
+    track.lock = False
+    animation.action = None
+    return action.name
 
 
 def _set_frame_range(arm_obj, laid: Sequence[LaidFigure]) -> None:
@@ -92,6 +120,7 @@ def _set_frame_range(arm_obj, laid: Sequence[LaidFigure]) -> None:
 
 def _bake_active(arm_obj, made: Sequence) -> None:
     (action, slot, _curves), = made
+    keep_user_action(arm_obj)
     assign(arm_obj, action, slot)
     _retire_old_actions(arm_obj, [action])
 
@@ -121,13 +150,14 @@ def _bake_track(arm_obj, laid: Sequence[LaidFigure], made: Sequence) -> None:
             arm_obj.animation_data_clear()
         raise ArmatureRLError(f"Blender refused the figures' NLA strips ({one_line(str(error))}); "
                               f"nothing was changed") from None
-    for old in [t for t in animation.nla_tracks if t.name == TRACK_NAME and t != track]:
+    for old in [t for t in animation.nla_tracks if t != track and is_our_track(t)]:
         animation.nla_tracks.remove(old)
     actions = [action for action, _slot, _curves in made]
     _retire_old_actions(arm_obj, actions)
     track.name = TRACK_NAME
     for strip, action in zip(track.strips, actions):
         strip.name = action.name
+    keep_user_action(arm_obj)
     animation.action = None  # an active action would play over the strips
 
 

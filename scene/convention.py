@@ -11,6 +11,7 @@
 
 from __future__ import annotations
 
+import uuid
 from pathlib import Path
 from typing import Sequence
 
@@ -46,6 +47,21 @@ def mark(block, role: str, **props) -> None:
 
 def is_ours(block, role: str | None = None) -> bool:
     return bool(block.get("armrl_made")) and (role is None or block.get("armrl_role") == role)
+
+
+def owner_key(arm_obj) -> str:
+    """A key of the armature that survives renaming it, given on first use: what this
+    extension makes for a rig (actions, traces) is tagged with it, never found by name."""
+    key = arm_obj.get("armrl_uid")
+    if not isinstance(key, str) or not key:
+        key = uuid.uuid4().hex
+        arm_obj["armrl_uid"] = key
+    return key
+
+
+def belongs_to(block, arm_obj) -> bool:
+    """Whether ``block`` was made by this extension for ``arm_obj``."""
+    return is_ours(block) and block.get("armrl_owner") == owner_key(arm_obj)
 
 
 def view_layer_of(scene) -> bpy.types.ViewLayer:

@@ -78,7 +78,6 @@ def build_rig(scene, rig: Rig, name: str = "ArmatureRL") -> bpy.types.Object:
         for child in our_children(obj, "body"):
             remove_object(child)
     mark(obj, "rig", armrl_name=name)
-    obj["armrl_unit"] = float(rig.unit)
     obj["armrl_rig"] = json.dumps(rig.to_dict())
     obj.show_in_front = True
     link(obj, scene.collection)
@@ -227,7 +226,12 @@ def _build_torso(scene, arm_obj, unit: float, skin) -> None:
 
 
 def rig_of_object(obj) -> Rig:
-    """The engine rig stored on an armature built by `build_rig`."""
+    """The engine rig stored on an armature built by `build_rig`, checked against the armature.
+
+    Everything that poses, bakes or measures the rig comes through here
+    first, so a property edited by hand, a renamed or deleted bone, or an
+    armature with no bones is refused before anything in the scene changes.
+    """
     text = obj.get("armrl_rig") if obj is not None else None
     name = getattr(obj, "name", None)
     if not isinstance(text, str):
@@ -236,9 +240,19 @@ def rig_of_object(obj) -> Rig:
             if obj is not None else "no object given: select an Armature RL rig")
     try:
         data = json.loads(text)
-    except ValueError as error:
+    except (ValueError, RecursionError) as error:
         raise ArmatureRLError(f"{name!r}: its armrl_rig property is not valid JSON ({error})") from None
-    return rig_from_dict(data)
+    try:
+        rig = rig_from_dict(data)
+    except ArmatureRLError as error:
+        raise ArmatureRLError(f"{name!r}: its armrl_rig property is not a rig: {error}") from None
+    if obj.type != 'ARMATURE':
+        raise ArmatureRLError(f"{name!r} is a {obj.type.lower()}, not an armature")
+    missing = [j.bone for j in rig.joints if obj.pose is None or obj.pose.bones.get(j.bone) is None]
+    if missing:
+        raise ArmatureRLError(f"{name!r} has no bone {', '.join(map(repr, missing))} for the rig's joints "
+                              f"(renamed or deleted?): rename it back, or press Create Rig for a new arm")
+    return rig
 
 
 def set_pose(obj, rig: Rig, pose_degrees: Sequence[float]) -> None:
@@ -259,7 +273,7 @@ def evaluated_hand(obj, depsgraph=None) -> np.ndarray:
     update(obj)
     source = obj.evaluated_get(depsgraph) if depsgraph is not None else obj
     tail = source.pose.bones[rig.joints[-1].bone].tail
-    return to_thesis([tuple(tail)], float(obj.get("armrl_unit", rig.unit)))[0]
+    return to_thesis([tuple(tail)], rig.unit)[0]
 
 
 def require_rig(scene) -> tuple[bpy.types.Object, Rig]:
@@ -294,5 +308,5 @@ def current_pose(obj, rig: Rig) -> list[float]:
 def thesis_point(obj, rig: Rig, world_point) -> tuple[float, float, float]:
     """A world-space point in the rig's thesis frame (inverse of local = unit * (x, -z, y))."""
     local = obj.matrix_world.inverted_safe() @ world_point
-    x, y, z = to_thesis([tuple(local)], float(obj.get("armrl_unit", rig.unit)))[0]
+    x, y, z = to_thesis([tuple(local)], rig.unit)[0]
     return (float(x), float(y), float(z))

@@ -8,8 +8,8 @@ import bpy
 import numpy as np
 
 from ..armature_rl.drawing import DEFAULT_CONTACT, contact_runs, pen_mask
-from .convention import (chalk_material, is_ours, link, mark, our_children, parent_local, poly_curve,
-                         remove_object, to_local)
+from .convention import (belongs_to, chalk_material, is_ours, link, mark, our_children, owner_key, parent_local,
+                         poly_curve, remove_object, to_local)
 from .keys import assign, fill, interpolation_value, new_channels
 from .timeline import LaidFigure
 
@@ -63,7 +63,7 @@ def build_trace(scene, arm_obj, figure: LaidFigure, curves: Sequence, collection
     for old in our_children(arm_obj, "trace"):
         if old.get("armrl_figure") == figure.name:
             remove_object(old)
-    _remove_trace_actions(figure.name, arm_obj.name)
+    _remove_trace_actions(figure.name, arm_obj)
     frames, hand = sample_tip(figure, curves)
     contact = float((figure.record.get("params") or {}).get("contact") or DEFAULT_CONTACT)
     strokes = []
@@ -86,7 +86,7 @@ def build_trace(scene, arm_obj, figure: LaidFigure, curves: Sequence, collection
         obj.hide_select = True
         link(obj, collection)
         action = bpy.data.actions.new(f"ArmRL trace {figure.name} {number + 1}")
-        mark(action, "trace_action", armrl_figure=figure.name, armrl_object=arm_obj.name)
+        mark(action, "trace_action", armrl_figure=figure.name, armrl_owner=owner_key(arm_obj))
         channels = [("bevel_factor_end", 0, "")] + ([("bevel_factor_start", 0, "")] if wiped_at else [])
         slot, fcurves = new_channels(action, curve, 'CURVE', channels)
         if last > first:
@@ -101,10 +101,9 @@ def build_trace(scene, arm_obj, figure: LaidFigure, curves: Sequence, collection
     return strokes
 
 
-def _remove_trace_actions(figure: str, owner_name: str) -> None:
+def _remove_trace_actions(figure: str, arm_obj) -> None:
     for action in list(bpy.data.actions):
-        if (is_ours(action, "trace_action") and action.get("armrl_figure") == figure
-                and action.get("armrl_object") == owner_name):
+        if is_ours(action, "trace_action") and action.get("armrl_figure") == figure and belongs_to(action, arm_obj):
             bpy.data.actions.remove(action)
 
 
@@ -119,6 +118,6 @@ def remove_traces(arm_obj, keep: Iterable[str] = ()) -> list[str]:
         figure = obj.get("armrl_figure")
         if figure not in keep:
             remove_object(obj)
-            _remove_trace_actions(figure, arm_obj.name)
+            _remove_trace_actions(figure, arm_obj)
             removed.append(str(figure))
     return removed

@@ -21,7 +21,7 @@ def test_evaluated_hand_matches_forward_kinematics(ext, rig_id):
     assert obj.type == 'ARMATURE' and obj.name in bpy.context.scene.objects
     assert [b.name for b in obj.data.bones] == [j.bone for j in rig.joints]
     assert R.rig_of_object(obj).to_dict() == rig.to_dict()
-    assert obj["armrl_unit"] == pytest.approx(rig.unit)
+    assert "armrl_unit" not in obj  # the unit is the stored rig's, one source
     rng = np.random.default_rng(7)
     poses = [[j.minimum + j.step * rng.integers(0, j.count) for j in rig.joints] for _ in range(30)]
     if rig_id == "arm4":
