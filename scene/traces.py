@@ -32,14 +32,30 @@ def traces_collection(scene):
 def sample_tip(figure: LaidFigure, curves: Sequence, samples_per_frame: int = SAMPLES_PER_FRAME) -> tuple:
     """The tip from the figure's first frame to its last as Blender plays the keys: (frames, hand (m, 3)).
 
-    The joint angles are the F-curves' own evaluation (any interpolation,
-    thinned keys included) and the hand their forward kinematics, which
-    equals Blender's evaluated bone tail (tested); sampled
-    ``samples_per_frame`` times per frame.
+    The joint angles are the F-curves' values between their keys (thinned
+    keys included) and the hand their forward kinematics, which equals
+    Blender's evaluated bone tail (tested); sampled ``samples_per_frame``
+    times per frame.  LINEAR and CONSTANT curves are interpolated here as
+    Blender does, in one numpy call per curve, so a long bake stays linear in
+    its length; BEZIER ones are evaluated by Blender key by key.
     """
     count = max(int(round((figure.last - figure.first) * samples_per_frame)), 1) + 1
     frames = np.linspace(figure.first, figure.last, count)
-    angles = np.array([[curve.evaluate(frame) for curve in curves] for frame in frames])
+    angles = np.empty((count, len(curves)))
+    for k, curve in enumerate(curves):
+        points = curve.keyframe_points
+        keys = np.empty(2 * len(points), dtype=np.float32)
+        points.foreach_get("co", keys)
+        times, values = keys[0::2].astype(float), keys[1::2].astype(float)
+        modes = np.empty(len(points), dtype=np.int32)
+        points.foreach_get("interpolation", modes)
+        kinds = set(np.unique(modes).tolist())
+        if kinds == {interpolation_value('LINEAR')}:
+            angles[:, k] = np.interp(frames, times, values)
+        elif kinds == {interpolation_value('CONSTANT')}:
+            angles[:, k] = values[np.clip(np.searchsorted(times, frames, side="right") - 1, 0, len(values) - 1)]
+        else:
+            angles[:, k] = [curve.evaluate(frame) for frame in frames]
     return frames, figure.rig.forward_kinematics(np.degrees(angles))
 
 

@@ -117,3 +117,19 @@ def test_build_trace_replaces_its_figures_strokes_and_remove_traces_keeps_some(e
     assert {a["armrl_figure"] for a in bpy.data.actions if a.get("armrl_role") == "trace_action"} == {"vline"}
     assert set(ext.traces.remove_traces(obj)) == {"vline"}
     assert not [a for a in bpy.data.actions if a.get("armrl_role") == "trace_action"]
+
+
+@pytest.mark.parametrize("interpolation", ["LINEAR", "CONSTANT", "BEZIER"])
+def test_the_sampled_tip_is_blenders_playback(ext, hline, interpolation):
+    """sample_tip (numpy on the keys, or Blender's evaluate for Bezier) against Blender's own
+    evaluated bone tail, at whole and in-between frames, with thinned keys."""
+    scene, rig, obj, _baked = baked_arm4(ext, [hline], interpolation=interpolation, active_action=True)
+    laid = ext.timeline.lay_out(rig, [hline], ext.timeline.BakeOptions(interpolation=interpolation))[0]
+    curves = fcurves_of(obj.animation_data.action)
+    frames, hand = ext.traces.sample_tip(laid, curves, samples_per_frame=4)
+    worst = 0.0
+    for index in range(0, len(frames), 7):
+        frame = frames[index]
+        scene.frame_set(int(np.floor(frame)), subframe=float(frame - np.floor(frame)))
+        worst = max(worst, float(np.linalg.norm(ext.rig.evaluated_hand(obj) - hand[index])))
+    assert worst < 1e-3, f"{interpolation}: the sampled tip is {worst:.2e} from Blender's"
