@@ -11,23 +11,30 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable, Iterable, Sequence
 
 import numpy as np
 
 from .errors import ArmatureRLError
 from .figures import Figure
-from .params import SEED_SPEC, LearningParams
+from .fine import build_corridor
+from .params import SEED_SPEC, LearningParams, load_params
+from .planner import SEARCH_BUDGET
 from .segments import learn_segment_steps
-from .world import GridWorld
+from .world import GridWorld, Goal
 
 # Transitions per second of the shipped learner, measured on a 2-core
 # machine (bench/results.md); only used to announce long runs.
 ESTIMATED_TRANSITIONS_PER_SECOND = 1_000_000
-# The planner's breadth-first search is vectorised: (state, action) pairs per
-# second, conservatively (about 6e8 measured on arm4, where it stops early).
-ESTIMATED_PLANNER_VISITS_PER_SECOND = 100_000_000
+# A*'s states expanded per second (Python), conservatively.
+ESTIMATED_PLANNER_EXPANSIONS_PER_SECOND = 100_000
+# What a direct run may hold: the states it can visit (each segment enters at
+# most its transitions; the hands are kept per block of `world.TILE` steps)
+# at about `BYTES_PER_VISITED_STATE` bytes each (measured: 162 MiB peak for
+# the 5 degree alphabet, 5 x 10^5 states kept).
+MEMORY_BUDGET_BYTES = 4 * 2**30
+BYTES_PER_VISITED_STATE = 300
 LONG_RUN_SECONDS = 60.0
 MAX_SEED = SEED_SPEC.maximum
 
@@ -46,6 +53,10 @@ class FigureResult:
     seconds: float = 0.0
     reused: int = 0
     backtracks: int = 0
+    # Where grid_limits come from: "grid" (every pose searched), "estimate"
+    # (IK on a fine grid: an upper bound) or "corridor" (the nearest corridor state).
+    limits_source: str = "grid"
+    corridor_states: int | None = None
 
     @property
     def actions(self) -> str:
@@ -64,8 +75,9 @@ class FigureResult:
 
 
 def vertex_grid_limits(world: GridWorld, vertices: np.ndarray) -> list:
-    """Distance from each vertex to the nearest grid pose's hand (exhaustive)."""
-    return [world.nearest_state(v)[1] for v in vertices]
+    """Distance from each vertex to the nearest grid pose's hand (an estimate on fine
+    grids: `GridWorld.limits_estimated`)."""
+    return world.grid_limits(vertices)[1]
 
 
 def check_reachable(world: GridWorld, figure_name: str, vertices: np.ndarray,
@@ -79,6 +91,21 @@ def check_reachable(world: GridWorld, figure_name: str, vertices: np.ndarray,
                 f"puts the hand {limit:.2f} away, over the tolerance {tolerance:g} "
                 f"(rig {world.rig.id!r} reaches {world.rig.reach:g} from the shoulder)"
             )
+
+
+def check_budget(world: GridWorld, params: LearningParams, segments: int, figures: int) -> None:
+    """Refuse, before any work, a direct run whose visited states could exceed the memory budget:
+    at most min(grid, the transitions of every segment, backtracks included) states."""
+    transitions = (segments + params.backtracks * figures) * params.budget_transitions()
+    visited = min(world.state_count, transitions + segments + 1)
+    need = visited * BYTES_PER_VISITED_STATE
+    if need > MEMORY_BUDGET_BYTES:
+        raise ArmatureRLError(
+            f"this run may visit up to {visited:,} of the {world.state_count:,} grid states "
+            f"({segments} segments of up to {params.budget_transitions():,} transitions); that would need about "
+            f"{need / 2**30:.1f} GiB, over the budget of {MEMORY_BUDGET_BYTES / 2**30:.0f} GiB: use fewer "
+            f"episodes, a coarser step or the corridor method"
+        )
 
 
 @dataclass(frozen=True)
@@ -106,7 +133,13 @@ class Task:
 
 
 class LearningJob:
-    """Learn figures one segment at a time; advance in slices or run to the end."""
+    """Learn figures one segment at a time; advance in slices or run to the end.
+
+    With the ``corridor`` method (`fine`) each figure is first learned on
+    the coarse grid (its own vertices), then on this world's grid inside
+    the corridor around that solution (its vertices every
+    ``vertex_spacing``); both passes are slices of the same job.
+    """
 
     def __init__(self, world: GridWorld, tasks: Sequence[Task], params: LearningParams,
                  seed: int = 0, cache: dict | None = None):
@@ -118,33 +151,55 @@ class LearningJob:
         self.params = params.validate()
         self.seed = SEED_SPEC.check(seed)
         self.cache = {} if cache is None else cache
+        self.corridor = self.params.method == "corridor"
+        if self.corridor and any(t.goals is not None or t.start_state is not None for t in tasks):
+            raise ArmatureRLError("the corridor method draws figures on the board; learn reach tasks with "
+                                  "the direct method")
         spacing = self.params.vertex_spacing
         # Figures on the board get their vertices every `vertex_spacing` units; reach goals stay as given.
         self.tasks = [Task(t.figure.with_spacing(spacing), t.start_state) if spacing and t.goals is None else t
                       for t in tasks]
+        self._originals = [t.figure for t in tasks]
+        self.coarse_world = self.coarse_params = None
+        if self.corridor:
+            self.coarse_params = replace(load_params(self.params.coarse_preset),
+                                         grid_step=self.params.coarse_step).validate()
+            self.coarse_world = GridWorld(world.rig.with_step(self.params.coarse_step))
+        # Where the vertices are checked for reach: the coarse grid's own vertices for the corridor method.
+        checked = self.coarse_world if self.corridor else world
+        tolerance = self.coarse_params.tolerance if self.corridor else self.params.tolerance
+        own = [(t.figure if not self.corridor else o).vertices(world.rig.board_z) if t.goals is None
+               else t.vertices(None) for t, o in zip(self.tasks, self._originals)]
+        if own:  # every vertex at once: one pass over the grid where the limits are exact
+            checked.grid_limits(np.concatenate(own))
         self._prepared = []
-        for task in self.tasks:
-            vertices = task.vertices(world.rig.board_z)
-            limits = vertex_grid_limits(world, vertices)
+        for task, original, vertices in zip(self.tasks, self._originals, own):
+            limits = vertex_grid_limits(checked, vertices)
             if task.start_state is None:
-                check_reachable(world, task.figure.name, vertices, limits, self.params.tolerance)
+                check_reachable(checked, task.figure.name, vertices, limits, tolerance)
             else:
-                check_reachable(world, task.figure.name, vertices[1:], limits[1:], self.params.tolerance, 2)
-            self._prepared.append((task, vertices, limits))
-        self.total_segments = sum(len(v) - 1 for _, v, _ in self._prepared)
+                check_reachable(checked, task.figure.name, vertices[1:], limits[1:], tolerance, 2)
+            fine = task.vertices(world.rig.board_z) if self.corridor else vertices
+            self._prepared.append((task, original, fine, vertices, limits))
+        self.total_segments = sum(len(fine) - 1 + (len(own) - 1 if self.corridor else 0)
+                                  for _, _, fine, own, _ in self._prepared)
+        if not self.corridor:
+            check_budget(world, self.params, self.total_segments, len(self.tasks))
         self.done_segments = 0
         self.results: list[FigureResult] = []
         self.current_figure = ""
         self._episode = 0
+        self._episodes = self.params.episodes
+        self._progress = 0.0
         self._generator = self._run()
         self.finished = False
 
     @property
     def estimated_seconds(self) -> float:
         """A rough duration of the whole job, to announce long runs."""
-        if self.params.solver == "planner":  # a breadth-first search: episodes do not matter
-            visits = self.world.state_count * self.world.action_count
-            return self.total_segments * visits / ESTIMATED_PLANNER_VISITS_PER_SECOND
+        if self.params.solver == "planner":  # A*: at most its budget of expansions per segment
+            return self.total_segments * min(self.world.state_count, SEARCH_BUDGET) / \
+                ESTIMATED_PLANNER_EXPANSIONS_PER_SECOND
         return (self.total_segments + self.params.backtracks * len(self.tasks)) * \
             self.params.budget_transitions() / ESTIMATED_TRANSITIONS_PER_SECOND
 
@@ -154,20 +209,23 @@ class LearningJob:
 
     @property
     def progress(self) -> float:
-        """The share of the job done, from 0 to 1."""
+        """The share of the job done, from 0 to 1; it never goes back (a backtrack
+        relearns segments, and the share waits until it is passed again)."""
         if self.finished:
             return 1.0
-        inner = min(self._episode / max(self.params.episodes, 1), 1.0)
-        return min((self.done_segments + inner) / max(self.total_segments, 1), 1.0)
+        inner = min(self._episode / max(self._episodes, 1), 1.0)
+        self._progress = max(self._progress, min((self.done_segments + inner) / max(self.total_segments, 1), 1.0))
+        return self._progress
 
-    def _learn(self, state: int, goal, variant: int):
+    def _learn(self, world: GridWorld, params: LearningParams, state: int, goal, variant: int, where: tuple):
         """One segment, from the cache or learned episode by episode (yielding)."""
-        key = (state, tuple(np.round(goal, 9)), self.params, self.seed, variant)
+        point = goal.point if isinstance(goal, Goal) else goal
+        key = (state, tuple(np.round(point, 9)), params, self.seed, variant) + where
         result = self.cache.get(key)
         if result is not None:
             return result, True
-        self._episode = 0
-        generator = learn_segment_steps(self.world, state, goal, self.params, self.seed, variant)
+        self._episode, self._episodes = 0, params.episodes
+        generator = learn_segment_steps(world, state, goal, params, self.seed, variant)
         while True:
             try:
                 next(generator)
@@ -179,44 +237,62 @@ class LearningJob:
         self.cache[key] = result
         return result, False
 
+    def _chain(self, world: GridWorld, params: LearningParams, start: int, goals: Sequence, where: tuple = ()):
+        """Sec. 6.2: the segments start -> goals[0] -> goals[1] ..., each from where the
+        previous ended, with backtracking; returns (segments, reused, backtracks)."""
+        segments: list = []
+        reused = 0
+        # Where a segment ends decides how far the next one is: when a
+        # segment is not reached, learn the ones before it again with new
+        # seeds (a "variant"), one segment back the first time it fails,
+        # two the second, ..., up to `backtracks` times per figure.
+        variants = [0] * len(goals)
+        failures = [0] * len(goals)
+        backtracks = 0
+        index = 0
+        while index < len(goals):
+            state = start if index == 0 else segments[index - 1].end_state
+            result, cached = yield from self._learn(world, params, state, goals[index], variants[index], where)
+            reused += cached
+            del segments[index:]
+            segments.append(result)
+            if not result.reached and index > 0 and backtracks < params.backtracks:
+                backtracks += 1
+                failures[index] += 1
+                back = min(failures[index], index)
+                for earlier in range(index - back, index):
+                    variants[earlier] += 1
+                index -= back
+                self.done_segments -= back
+                continue
+            index += 1
+            self.done_segments += 1
+            self._episode = 0
+        return segments, reused, backtracks
+
     def _run(self):
-        backtrack_limit = self.params.backtracks
-        for task, vertices, limits in self._prepared:
+        for task, original, vertices, own, limits in self._prepared:
             self.current_figure = task.figure.name
             began = time.perf_counter()
-            start = task.start_state if task.start_state is not None else self.world.nearest_state(vertices[0])[0]
-            goals = vertices[1:]
-            segments: list = []
-            reused = 0
-            # Where a segment ends decides how far the next one is: when a
-            # segment is not reached, learn the ones before it again with new
-            # seeds (a "variant"), one segment back the first time it fails,
-            # two the second, ..., up to `backtracks` times per figure.
-            variants = [0] * len(goals)
-            failures = [0] * len(goals)
-            backtracks = 0
-            index = 0
-            while index < len(goals):
-                state = start if index == 0 else segments[index - 1].end_state
-                result, cached = yield from self._learn(state, goals[index], variants[index])
-                reused += cached
-                del segments[index:]
-                segments.append(result)
-                if not result.reached and index > 0 and backtracks < backtrack_limit:
-                    backtracks += 1
-                    failures[index] += 1
-                    back = min(failures[index], index)
-                    for earlier in range(index - back, index):
-                        variants[earlier] += 1
-                    index -= back
-                    self.done_segments -= back
-                    continue
-                index += 1
-                self.done_segments += 1
-                self._episode = 0
+            source = "estimate" if self.world.limits_estimated else "grid"
+            corridor_states = None
+            if self.corridor:
+                coarse = self.coarse_world
+                start = coarse.nearest_state(own[0])[0]
+                segments, _, _ = yield from self._chain(coarse, self.coarse_params, start, own[1:])
+                anchors = np.array([coarse.pose(s) for s in [start] + [s.end_state for s in segments]])
+                yield
+                corridor = build_corridor(self.world, original, vertices, anchors, self.params)
+                yield
+                world, start, goals, limits = corridor.world, corridor.start_state, corridor.goals, corridor.limits
+                source, corridor_states, where = "corridor", corridor.states, (task.figure.name,)
+            else:
+                world, goals, where = self.world, vertices[1:], ()
+                start = task.start_state if task.start_state is not None else world.nearest_state(vertices[0])[0]
+            segments, reused, backtracks = yield from self._chain(world, self.params, start, goals, where)
             self.results.append(FigureResult(task.figure, vertices, self.params, self.seed, start,
                                              segments, limits, time.perf_counter() - began, reused,
-                                             backtracks))
+                                             backtracks, source, corridor_states))
             yield
 
     def advance(self, seconds: float = 0.03) -> bool:
@@ -258,7 +334,7 @@ def reach_task(world: GridWorld, start_pose: Sequence[float], goal: Sequence[flo
     if len(goal) != 3 or not all(math.isfinite(float(g)) for g in goal):
         raise ArmatureRLError(f"a goal is three numbers X,Y,Z, got {list(goal)!r}")
     start = world.rig.state_of_pose(start_pose)
-    hand = tuple(float(c) for c in world.hands[start])
+    hand = world.hand(start)
     target = tuple(float(g) for g in goal)
     # The figure's points are the vertices seen from above, (x, y); the
     # task's goals are the true 3D points.

@@ -149,6 +149,29 @@ PARAM_SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("contact", "Contact Distance",
               "the tip draws where it is this close to the board plane (thesis units; 1 is 5 mm at the presets' "
               "scale)", "float", 1.0, 0.01, 100.0, soft_maximum=10.0, precision=4, cli="--contact"),
+    ParamSpec("method", "Method", "where the segments are learned", "choice", "direct",
+              choices=(("direct", "Direct", "each segment on the whole joint grid, as in the thesis"),
+                       ("corridor", "Coarse to Fine",
+                        "the figure learned first on the coarse grid; then each segment on this grid inside a "
+                        "corridor around that solution, the tip within the contact distance of the board")),
+              cli="--method"),
+    ParamSpec("coarse_preset", "Coarse Preset", "the learning preset of the coarse pass (corridor method)",
+              "choice", "tuned",
+              choices=(("tuned", "Tuned", "the tuned preset"), ("thesis", "Thesis", "the thesis preset")),
+              cli="--coarse-preset"),
+    ParamSpec("coarse_step", "Coarse Step", "the coarse pass's grid step in degrees (corridor method)", "float",
+              10.0, 0.25, 90.0, soft_maximum=30.0, precision=4, cli="--coarse-step"),
+    ParamSpec("corridor_width", "Corridor Width",
+              "grid steps per joint on each side of the reference path that the corridor holds (corridor method)",
+              "int", 2, 1, 10, cli="--corridor-width"),
+    ParamSpec("corridor_tube", "Corridor Tube",
+              "the corridor holds poses whose tip is within this of the figure in the board plane (thesis "
+              "units; corridor method)", "float", 1.2, 0.01, 100.0, soft_maximum=10.0, precision=4,
+              cli="--corridor-tube"),
+    ParamSpec("posture_weight", "Posture Weight",
+              "reward term: minus this times the degrees (summed over joints) of the pose from the goal "
+              "vertex's reference pose (0 in the thesis; corridor method)", "float", 0.0, 0.0, 1000.0,
+              soft_maximum=10.0, precision=4, cli="--posture-weight"),
 )
 
 # Seeds are stored in Blender's 32-bit integer properties (the panel's Seed).
@@ -191,6 +214,12 @@ class LearningParams:
     vertex_spacing: float | None = _BY_NAME["vertex_spacing"].default
     grid_step: float | None = _BY_NAME["grid_step"].default
     contact: float = _BY_NAME["contact"].default
+    method: str = _BY_NAME["method"].default
+    coarse_preset: str = _BY_NAME["coarse_preset"].default
+    coarse_step: float = _BY_NAME["coarse_step"].default
+    corridor_width: int = _BY_NAME["corridor_width"].default
+    corridor_tube: float = _BY_NAME["corridor_tube"].default
+    posture_weight: float = _BY_NAME["posture_weight"].default
 
     def validate(self) -> "LearningParams":
         """These parameters checked against their specs (in panel order, so the

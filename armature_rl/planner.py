@@ -1,53 +1,76 @@
-"""The exact optimum: breadth-first search on the grid the learner walks.
+"""The exact optimum: A* for the fewest actions on the graph the learner walks.
 
 It gives each segment's ``optimal_steps`` (what the learned strings are
 measured against) and is the ``planner`` solver, which learns nothing.
+The heuristic h(s) = ceil((d(s) - radius) / M), M an upper bound of how far
+one action moves the hand (`GridWorld.max_hand_move`), is admissible (each
+action brings the hand at most M closer to the goal region) and consistent,
+so the first goal state taken from the queue is optimal: the same length as
+breadth-first search finds (tests/engine/test_planner.py checks that).  The
+states expanded are bounded by a budget: where it runs out there is no
+optimum, and the result says why.
 """
 
 from __future__ import annotations
 
-import numpy as np
+import heapq
+import math
+from dataclasses import dataclass
 
 from .actions import encode_actions
 from .world import GridWorld, Goal
 
+# States expanded before the search gives up (about 2 s in Python; a 10
+# degree arm4 grid has 76,000 states, so there it always finishes).
+SEARCH_BUDGET = 200_000
 
-def shortest_path(world: GridWorld, start_state: int, goal: Goal) -> tuple[str, list] | None:
-    """The fewest actions from ``start_state`` into the goal's region, and
-    the states on the way (start first); None when no grid pose is in it."""
-    goal_region = goal.region
-    if not goal_region.any():
-        return None
-    parent = np.full(world.state_count, -1, dtype=np.int64)
-    parent_action = np.zeros(world.state_count, dtype=np.int8)
-    parent[start_state] = start_state
-    frontier = np.array([start_state], dtype=np.int64)
-    found = start_state if goal_region[start_state] else -1
-    while found < 0 and frontier.size:
-        neighbours = world.neighbours(frontier)
-        fresh_states = []
-        for action in range(world.action_count):
-            candidates = neighbours[:, action]
-            new = parent[candidates] < 0
-            if not new.any():
-                continue
-            chosen, first = np.unique(candidates[new], return_index=True)
-            parent[chosen] = frontier[new][first]
-            parent_action[chosen] = action
-            fresh_states.append(chosen)
-        if not fresh_states:
-            break
-        frontier = np.concatenate(fresh_states)
-        hits = frontier[goal_region[frontier]]
-        if hits.size:
-            found = int(hits.min())
-    if found < 0:
-        return None
-    path = [found]
-    actions = []
-    while path[-1] != start_state:
-        actions.append(int(parent_action[path[-1]]))
-        path.append(int(parent[path[-1]]))
-    path.reverse()
-    actions.reverse()
-    return encode_actions(actions), path
+
+@dataclass
+class Search:
+    """What A* found: the actions and states (start first), or why there are none."""
+
+    actions: str | None
+    states: list | None
+    expanded: int
+    reason: str | None = None  # None when found; else "unreachable" or "budget"
+
+    @property
+    def steps(self) -> int | None:
+        return None if self.actions is None else len(self.actions)
+
+
+def shortest_path(world: GridWorld, start_state: int, goal: Goal, budget: int = SEARCH_BUDGET) -> Search:
+    """The fewest actions from ``start_state`` into the goal's region, by A*."""
+    distance = goal.distance
+    move = world.max_hand_move()
+    radius = goal.radius
+    if goal.grid_limit is not None and goal.grid_limit > radius and not world.limits_estimated:
+        return Search(None, None, 0, "unreachable")
+
+    def h(state: int) -> int:
+        return max(0, math.ceil((distance[state] - radius) / move))
+
+    parent = {start_state: (start_state, -1)}
+    cost = {start_state: 0}
+    queue = [(h(start_state), 0, start_state)]
+    expanded = 0
+    while queue:
+        _, g, state = heapq.heappop(queue)
+        if g > cost[state]:
+            continue
+        if distance[state] <= radius:
+            actions, states = [], [state]
+            while states[-1] != start_state:
+                before, action = parent[states[-1]]
+                actions.append(action)
+                states.append(before)
+            return Search(encode_actions(actions[::-1]), states[::-1], expanded)
+        if expanded >= budget:
+            return Search(None, None, expanded, "budget")
+        expanded += 1
+        for action, nxt in enumerate(world.neighbours(state)):
+            if g + 1 < cost.get(nxt, math.inf):
+                cost[nxt] = g + 1
+                parent[nxt] = (state, action)
+                heapq.heappush(queue, (g + 1 + h(nxt), g + 1, nxt))
+    return Search(None, None, expanded, "unreachable")

@@ -4,8 +4,8 @@ An episode starts at the segment's start pose and ends when the hand enters
 the goal region (terminal: no bootstrap) or after ``step_cap`` steps
 (truncated).  epsilon is ``1 - elapsed / total`` at the start of each
 episode; rewards and the terminal test are the `world.Goal`'s.  Q rows are
-created on first visit, so memory grows with the states visited, not with
-the grid.  All randomness comes from the generator passed in.
+created on first visit (a dict by state), so memory grows with the states
+visited, not with the grid.  All randomness comes from the generator passed in.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from .world import GridWorld, Goal
 class Episodes:
     """What a run of episodes learned: the Q table and its per-episode curves."""
 
-    table: list  # indexed by state: a row of Q per action, None for states never visited
+    table: dict  # state -> a row of Q per action, for the states visited
     returns: list  # per episode, the sum of its rewards
     steps: list  # per episode, the steps taken
 
@@ -37,27 +37,30 @@ def q_learning_episodes(world: GridWorld, start_state: int, goal: Goal, params: 
     than the arithmetic it would replace (measured in bench/).
     """
     action_count = world.action_count
-    next_states = world.next_state_table
-    terminal, rewards = goal.terminal, goal.rewards
+    shape, allowed = world.shape, world.allowed
+    action_joint, action_direction, action_delta = world.action_joint, world.action_direction, world.action_delta
+    terminal, rewards, fill = goal.terminal, goal.rewards, goal.fill
     alpha, gamma = float(params.alpha), float(params.gamma)
     episodes, cap = params.episodes, params.step_cap
     # With "distance" a row starts at the return of staying put forever,
-    # -d * horizon (gamma = 1 would make that infinite, so the horizon is
+    # -cost * horizon (gamma = 1 would make that infinite, so the horizon is
     # then the step cap); with "zero" at 0.  A row made on entering a state
-    # outside the goal region starts at its reward (-d) * horizon.
-    rows: list = [None] * world.state_count
+    # outside the goal region starts at its reward (-cost) * horizon.
+    rows: dict = {}
     if params.q_init == "distance":
         horizon = 1.0 / (1.0 - gamma) if gamma < 1.0 else float(cap)
     else:
         horizon = 0.0
-    start_row = [-float(goal.distance[start_state]) * horizon] * action_count
+    start_row = [-goal.cost(start_state) * horizon] * action_count
+    start_coordinates = world.coordinates(start_state)
     returns, steps = [], []
     for episode in range(episodes):
         epsilon = 1.0 - episode / episodes
         draws = rng.random(2 * cap).tolist()
         explore, picks = draws[:cap], draws[cap:]
         state = start_state
-        row = rows[state]
+        coordinates = list(start_coordinates)
+        row = rows.get(state)
         if row is None:
             row = rows[state] = list(start_row)
         best = max(row)
@@ -72,14 +75,27 @@ def q_learning_episodes(world: GridWorld, start_state: int, goal: Goal, params: 
             else:
                 ties = [a for a in range(action_count) if row[a] == best]
                 action = ties[int(picks[t] * len(ties))]
-            next_state = next_states[state * action_count + action]
-            reward = rewards[next_state]
-            if terminal[next_state]:
+            # `GridWorld.step`, inlined: this loop is the learner's cost.
+            joint = action_joint[action]
+            moved = coordinates[joint] + action_direction[action]
+            next_state = state
+            if 0 <= moved < shape[joint]:
+                next_state = state + action_delta[action]
+                if allowed is None or next_state in allowed:
+                    coordinates[joint] = moved
+                else:
+                    next_state = state
+            try:
+                reward = rewards[next_state]
+            except KeyError:
+                fill(next_state)
+                reward = rewards[next_state]
+            if next_state in terminal:
                 row[action] += alpha * (reward - row[action])
                 total += reward
                 taken = t + 1
                 break
-            next_row = rows[next_state]
+            next_row = rows.get(next_state)
             if next_row is None:
                 next_row = rows[next_state] = [reward * horizon] * action_count
             next_best = max(next_row)
@@ -95,7 +111,7 @@ def q_learning_episodes(world: GridWorld, start_state: int, goal: Goal, params: 
     return Episodes(rows, returns, steps)
 
 
-def greedy_path(world: GridWorld, start_state: int, table: list, goal: Goal, params: LearningParams,
+def greedy_path(world: GridWorld, start_state: int, table: dict, goal: Goal, params: LearningParams,
                 rng: np.random.Generator) -> tuple[str, list, bool]:
     """Follow the learned greedy policy from the start (ties at random).
 
@@ -104,23 +120,22 @@ def greedy_path(world: GridWorld, start_state: int, table: list, goal: Goal, par
     Returns (action string, states visited, reached).
     """
     action_count = world.action_count
-    terminal = goal.terminal
+    distance = goal.distance
     state = start_state
     coordinates = world.coordinates(start_state)
     actions: list[int] = []
     states = [state]
-    if terminal[state]:
+    if goal.is_terminal(distance[state]):
         return "", states, True
     for _ in range(params.step_cap):
-        row = table[state] or [0.0] * action_count
+        row = table.get(state) or [0.0] * action_count
         best = max(row)
         ties = [a for a in range(action_count) if row[a] == best]
         action = ties[int(rng.random() * len(ties))] if len(ties) > 1 else ties[0]
         state = world.step(state, coordinates, action)
         actions.append(action)
         states.append(state)
-        if terminal[state]:
+        if goal.is_terminal(distance[state]):
             return encode_actions(actions), states, True
-    distance = goal.distance
     closest = min(range(len(states)), key=lambda i: (distance[states[i]], i))
     return encode_actions(actions[:closest]), states[: closest + 1], False

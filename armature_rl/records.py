@@ -71,6 +71,7 @@ def figure_record(result: FigureResult, rig: Rig) -> dict:
                 "error": _round(s.error),
                 "goal_radius": _round(s.goal_radius),
                 "optimal_steps": s.optimal_steps,
+                "optimal_reason": s.optimal_reason,
                 "train_steps": s.train_steps,
                 "attempts": s.attempts,
             }
@@ -85,8 +86,15 @@ def figure_record(result: FigureResult, rig: Rig) -> dict:
             "vertex_errors": [_round(e) for e in errors],
             "grid_limits": [_round(g) for g in result.grid_limits],
             "max_grid_limit": _round(max(result.grid_limits)),
+            # "grid": every pose searched; "estimate": IK on a fine grid (an upper bound of the true
+            # limit); "corridor": the nearest state of the figure's corridor (the corridor method).
+            "grid_limits_source": result.limits_source,
+            "grid_limit_estimated": result.limits_source == "estimate",
+            "corridor_states": result.corridor_states,
             "steps": len(result.actions),
+            # The sum of the segments' A* optima; null when a search did not finish (the reason says why).
             "optimal_steps": None if None in optimal else int(sum(optimal)),
+            "optimal_reason": next((s.optimal_reason for s in result.segments if s.optimal_steps is None), None),
             "train_steps": int(sum(s.train_steps for s in result.segments)),
             "reused_segments": result.reused,
             "backtracks": result.backtracks,

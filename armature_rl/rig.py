@@ -20,10 +20,11 @@ import numpy as np
 from .errors import ArmatureRLError
 from .presets import load_preset, preset_names
 
-# Grid states above which a rig is refused before any allocation: the
-# tables cost about 380 bytes per state (see `estimated_memory_bytes`), so
-# this bounds a learning run near 2 GB.
-MAX_STATES = 5_000_000
+# States are numbered in 64-bit integers (numpy's index arithmetic): a grid
+# with more poses cannot be numbered.  Nothing is allocated per grid state;
+# what a learning run may use is checked against the states it can visit
+# (`job.check_budget`).
+MAX_STATES = 2**62
 # One action digit per move, two per joint: 0-9 then a-z.
 MAX_JOINTS = 18
 # Grid values per joint above which a step is refused before any arithmetic
@@ -287,23 +288,12 @@ def arm4_closed_form(poses: np.ndarray, a1: float, a2: float) -> np.ndarray:
     return np.stack([x, y, z], axis=1)
 
 
-def estimated_memory_bytes(state_count: int, action_count: int) -> int:
-    """Peak bytes the tables of one learning run need, about 380 per state
-    with 8 actions (bench: 405 MiB for the 1,067,857 states of the 5 degree
-    arm4): hand positions and distances as numpy and as Python floats, the
-    next-state table, the Q rows' index, the planner's arrays and
-    temporaries; the Q rows themselves grow only with the states visited."""
-    return int(state_count * (300 + 10 * action_count))
-
-
 def check_state_space(rig: Rig) -> None:
     count = rig.state_count
     if count > MAX_STATES:
-        need = estimated_memory_bytes(count, rig.action_count)
         raise ArmatureRLError(
-            f"rig {rig.id!r} has {count:,} states ({' x '.join(map(str, rig.shape))}); "
-            f"its tables would need about {need / 2**30:.1f} GiB, over the limit of "
-            f"{MAX_STATES:,} states: use a coarser step or fewer joints"
+            f"rig {rig.id!r} has {count:.3g} grid states ({' x '.join(map(str, rig.shape))}), more than "
+            f"64-bit numbers can index: use a coarser step or fewer joints"
         )
 
 

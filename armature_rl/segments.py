@@ -29,11 +29,12 @@ class SegmentResult:
     states: list
     reached: bool
     error: float
-    optimal_steps: int | None
+    optimal_steps: int | None  # the fewest actions (A*), None when the search did not finish
     train_steps: int
     attempts: int
     solver: str
     goal_radius: float = 0.0
+    optimal_reason: str | None = None  # why optimal_steps is None: "unreachable" or "budget"
     # Per episode over every attempt, in order (empty for the planner).
     episode_returns: list = field(default_factory=list)
     episode_steps: list = field(default_factory=list)
@@ -50,32 +51,33 @@ def attempt_rng(seed: int, start_state: int, goal: Sequence[float], attempt: int
     return np.random.Generator(np.random.PCG64(sequence))
 
 
-def learn_segment_steps(world: GridWorld, start_state: int, goal_point: Sequence[float],
+def learn_segment_steps(world: GridWorld, start_state: int, goal_point: Sequence[float] | Goal,
                         params: LearningParams, seed: int,
                         variant: int = 0) -> Generator[None, None, SegmentResult]:
     """Learn to move the hand from ``start_state`` to ``goal_point``, yielding per episode.
 
-    ``params`` must be validated.  Restarts (``params.restarts``) retry an
+    ``goal_point`` is a point or a `Goal` made by the caller (its own radius
+    or posture term).  ``params`` must be validated.  Restarts (``params.restarts``) retry an
     unreached segment with fresh generators; the first attempt that reaches
     wins, else the closest.  ``variant`` k draws from the generators of
     attempts after the k-th round, so a backtracked segment is learned
     afresh, yet reproducibly.
     """
-    goal = Goal(world, goal_point, params)
+    goal = goal_point if isinstance(goal_point, Goal) else Goal(world, goal_point, params)
     start_state = int(start_state)
     optimum = shortest_path(world, start_state, goal)
-    optimal_steps = None if optimum is None else len(optimum[0])
-    # A pause after the setup (distances and the optimum over the whole
-    # grid), so a caller slicing time, such as the panel's timer, can return
-    # to the interface before the episodes begin.
+    optimal_steps, reason = optimum.steps, optimum.reason
+    # A pause after the setup (the A* optimum), so a caller slicing time,
+    # such as the panel's timer, can return to the interface before the
+    # episodes begin.
     yield
     if params.solver == "planner":
-        if optimum is None:
+        if optimum.actions is None:
             return SegmentResult(start_state, goal.point, "", [start_state], False,
-                                 float(goal.distance[start_state]), None, 0, 0, "planner", goal.radius)
-        actions, states = optimum
-        return SegmentResult(start_state, goal.point, actions, states, True, float(goal.distance[states[-1]]),
-                             optimal_steps, 0, 0, "planner", goal.radius)
+                                 float(goal.distance[start_state]), None, 0, 0, "planner", goal.radius, reason)
+        return SegmentResult(start_state, goal.point, optimum.actions, optimum.states, True,
+                             float(goal.distance[optimum.states[-1]]), optimal_steps, 0, 0, "planner",
+                             goal.radius)
     best: SegmentResult | None = None
     returns: list = []
     steps: list = []
@@ -88,7 +90,7 @@ def learn_segment_steps(world: GridWorld, start_state: int, goal_point: Sequence
         actions, states, reached = greedy_path(world, start_state, learned.table, goal, params, rng)
         result = SegmentResult(start_state, goal.point, actions, states, reached,
                                float(goal.distance[states[-1]]), optimal_steps, 0, 0, "qlearning",
-                               goal.radius)
+                               goal.radius, reason)
         if best is None or (result.reached, -result.error) > (best.reached, -best.error):
             best = result
         if reached:

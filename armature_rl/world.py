@@ -1,105 +1,162 @@
 """The finite MDP of a rig (thesis step 4): states, moves, goal and reward.
 
-States are the joint-grid poses in row-major order; actions follow the
-digit rule of `actions.action_move`.  A move past a joint's limit leaves the
-arm where it is: the action is still taken and rewarded like any other, so
-the learner sees the wall instead of the action vanishing (documented in
-the README).  A `Goal` is the one definition of the goal region, the reward
-and the terminal test that the learner, the greedy walk and the planner use.
+States are the joint-grid poses' row-major indices; actions follow the digit
+rule of `actions.action_move`.  A move past a joint's limit leaves the arm
+where it is: the action is still taken and rewarded like any other, so the
+learner sees the wall instead of the action vanishing (documented in the
+README).  A world may also have walls inside the grid (``allowed``, a set of
+states: a corridor): a move into any other state is a wall, as a limit is.
+
+Nothing is made over the whole grid, so the cost grows with the states the
+learner visits, not with the grid: next states are computed from a state's
+coordinates, hands are computed the first time a state of a block of
+``TILE`` grid steps per joint is needed (one batched forward-kinematics call
+per block, kept for the world's life), and a `Goal`'s distances, rewards
+and terminal flags are made per block on first use.  The results are the
+same numbers as tables over the whole grid would hold, bit for bit.
 """
 
 from __future__ import annotations
 
-from array import array
-from functools import cached_property
-from typing import Sequence
+import math
+from typing import Iterable, Sequence
 
 import numpy as np
 
+from . import kinematics
 from .actions import action_move
 from .params import LearningParams
 from .rig import Rig
 
+TILE = 4  # grid steps per joint in one block of hands (4^4 = 256 poses per FK call on arm4)
+
 
 class GridWorld:
-    """Tables of one rig shared by every learning task on it."""
+    """A rig's grid MDP with its lazily built caches; ``allowed`` None means no inner walls."""
 
-    def __init__(self, rig: Rig):
+    def __init__(self, rig: Rig, allowed: set | None = None, _caches: tuple | None = None):
         self.rig = rig
         self.shape = rig.shape
         self.state_count = rig.state_count
         self.action_count = rig.action_count
-        strides = rig.strides()
+        self.strides = rig.strides()
+        self.allowed = allowed
         # Per action: which joint, which way, and the change of state index.
         moves = [action_move(a) for a in range(self.action_count)]
         self.action_joint = tuple(joint for joint, _ in moves)
         self.action_direction = tuple(direction for _, direction in moves)
-        self.action_delta = tuple(d * strides[j] for j, d in zip(self.action_joint, self.action_direction))
+        self.action_delta = tuple(d * self.strides[j] for j, d in zip(self.action_joint, self.action_direction))
+        self._lo = np.array([j.minimum for j in rig.joints], dtype=float)
+        self._steps = np.array([j.step for j in rig.joints], dtype=float)
+        tiles = [math.ceil(count / TILE) for count in self.shape]
+        self._tile_strides = tuple(math.prod(tiles[k + 1:]) for k in range(len(tiles)))
+        # Shared with `restricted` views: hands do not depend on the walls.
+        self._tiles, self._limits = _caches if _caches is not None else ({}, {})
 
-    @cached_property
-    def hands(self) -> np.ndarray:
-        """Hand position of every state, (S, 3), computed once per rig."""
-        return self.rig.hand_positions()
+    def restricted(self, allowed: Sequence[int], hands: np.ndarray) -> "GridWorld":
+        """The same grid with every state outside ``allowed`` a wall; ``hands`` (N, 3) are
+        the allowed states' hands, kept in blocks of their own (only allowed states are entered)."""
+        states = np.asarray(allowed, dtype=np.int64)
+        coords = np.stack(np.unravel_index(states, self.shape), axis=1)
+        keys = (coords // TILE) @ np.array(self._tile_strides, dtype=np.int64)
+        order = np.argsort(keys, kind="stable")
+        keys, states, hands = keys[order], states[order], np.asarray(hands)[order]
+        bounds = np.flatnonzero(np.diff(keys)) + 1
+        tiles = {int(block_keys[0]): (block_states.tolist(), block_hands) for block_keys, block_states, block_hands
+                 in zip(np.split(keys, bounds), np.split(states, bounds), np.split(hands, bounds))}
+        return GridWorld(self.rig, set(states.tolist()), (tiles, self._limits))
 
-    @cached_property
-    def next_state_table(self) -> array:
-        """Next state of (state, action) at ``state * A + action``, flat.
-
-        An ``array`` of 32-bit ints, not a list: a list would hold a Python
-        int object per entry, about seven times the memory on large grids.
-        """
-        table = array("i")
-        chunk = 1 << 18
-        for begin in range(0, self.state_count, chunk):
-            states = np.arange(begin, min(begin + chunk, self.state_count), dtype=np.int64)
-            table.frombytes(self.neighbours(states).astype(np.int32).tobytes())
-        return table
-
-    @cached_property
-    def _hand_columns(self) -> tuple:
-        # Contiguous x, y and z columns: distances over the grid run per
-        # learning task, and column arithmetic is about twice as fast.
-        return tuple(np.ascontiguousarray(self.hands[:, k]) for k in range(3))
-
-    def distances(self, goal: Sequence[float]) -> np.ndarray:
-        """Distance from the hand at every state to ``goal``."""
-        x, y, z = self._hand_columns
-        gx, gy, gz = (float(g) for g in goal)
-        total = np.square(x - gx)
-        total += np.square(y - gy)
-        total += np.square(z - gz)
-        return np.sqrt(total, out=total)
-
+    # -- grid arithmetic ----------------------------------------------------
     def coordinates(self, state: int) -> list[int]:
         """The grid index of each joint at ``state`` (a list `step` changes in place)."""
-        return [int(i) for i in np.unravel_index(int(state), self.shape)]
+        return [(int(state) // stride) % count for stride, count in zip(self.strides, self.shape)]
+
+    def state_of(self, coordinates: Sequence[int]) -> int:
+        return sum(int(c) * s for c, s in zip(coordinates, self.strides))
+
+    def pose(self, state: int) -> tuple[float, ...]:
+        return tuple(float(v) for v in self._lo + self._steps * np.array(self.coordinates(state)))
 
     def step(self, state: int, coordinates: list[int], action: int) -> int:
         """Apply one action in place on ``coordinates``; returns the new state."""
         joint = self.action_joint[action]
         moved = coordinates[joint] + self.action_direction[action]
         if 0 <= moved < self.shape[joint]:
-            coordinates[joint] = moved
-            return state + self.action_delta[action]
+            new = state + self.action_delta[action]
+            if self.allowed is None or new in self.allowed:
+                coordinates[joint] = moved
+                return new
         return state
 
-    def neighbours(self, states: np.ndarray) -> np.ndarray:
-        """Next state of every state in ``states`` under every action, (N, A)."""
+    def neighbours(self, state: int) -> list[int]:
+        """The next state under every action."""
+        coordinates = self.coordinates(state)
+        return [self.step(state, list(coordinates), action) for action in range(self.action_count)]
+
+    # -- hands, per block -----------------------------------------------------
+    def tile(self, state: int) -> tuple[list, np.ndarray]:
+        """The states of the block holding ``state`` and their hands (T, 3), computed once."""
+        coordinates = self.coordinates(state)
+        key = sum((c // TILE) * s for c, s in zip(coordinates, self._tile_strides))
+        found = self._tiles.get(key)
+        if found is None:
+            axes = [np.arange((c // TILE) * TILE, min((c // TILE + 1) * TILE, count))
+                    for c, count in zip(coordinates, self.shape)]
+            grid = np.stack([g.ravel() for g in np.meshgrid(*axes, indexing="ij")], axis=1)
+            states = (grid @ np.array(self.strides, dtype=np.int64)).tolist()
+            found = self._tiles[key] = (states, self.rig.forward_kinematics(self._lo + self._steps * grid))
+        return found
+
+    def hand(self, state: int) -> tuple[float, float, float]:
+        """The hand at ``state`` in the thesis frame."""
+        states, hands = self.tile(state)
+        return tuple(float(c) for c in hands[states.index(state)])
+
+    def hands_of(self, states: Sequence[int]) -> np.ndarray:
+        """Hands (N, 3) of any states, in one FK call (not kept: for corridors and checks)."""
         states = np.asarray(states, dtype=np.int64)
-        coords = np.unravel_index(states, self.shape)
-        result = np.empty((states.size, self.action_count), dtype=np.int64)
-        for action in range(self.action_count):
-            joint = self.action_joint[action]
-            moved = coords[joint] + self.action_direction[action]
-            inside = (moved >= 0) & (moved < self.shape[joint])
-            result[:, action] = np.where(inside, states + self.action_delta[action], states)
-        return result
+        coordinates = np.stack(np.unravel_index(states, self.shape), axis=1) if states.size else \
+            np.zeros((0, len(self.shape)))
+        return self.rig.forward_kinematics(self._lo + self._steps * coordinates)
+
+    @property
+    def cached_states(self) -> int:
+        """How many states' hands are kept (the memory that grows with the states visited)."""
+        return sum(len(states) for states, _ in self._tiles.values())
+
+    def max_hand_move(self) -> float:
+        """An upper bound of how far one action moves the hand: per joint, the
+        hand's distance from the joint's axis (at most the links after it)
+        times the step in radians, the largest over the joints."""
+        return max(sum(math.hypot(link.a, link.d) for link in self.rig.dh[k:]) * math.radians(joint.step)
+                   for k, joint in enumerate(self.rig.joints))
+
+    # -- grid limits ------------------------------------------------------------
+    @property
+    def limits_estimated(self) -> bool:
+        """Whether `grid_limits` estimates (a fine grid) instead of searching every pose."""
+        return self.state_count > kinematics.EXACT_LIMIT_STATES
+
+    def grid_limits(self, points: Sequence[Sequence[float]]) -> tuple[list[int], list[float]]:
+        """The nearest grid state of each point and its hand's distance (see `kinematics`);
+        exact on grids up to `kinematics.EXACT_LIMIT_STATES` states, else an estimate."""
+        points = [tuple(float(c) for c in p) for p in points]
+        missing = [p for p in dict.fromkeys(points) if p not in self._limits]
+        if missing:
+            if self.limits_estimated:
+                coords, distances = kinematics.estimate_grid_limits(self.rig, missing)
+                states = (coords @ np.array(self.strides, dtype=np.int64)).tolist()
+            else:
+                states, distances = kinematics.exact_grid_limits(self.rig, missing)
+                states = states.tolist()
+            self._limits.update(zip(missing, zip(states, distances.tolist())))
+        found = [self._limits[p] for p in points]
+        return [s for s, _ in found], [d for _, d in found]
 
     def nearest_state(self, point: Sequence[float]) -> tuple[int, float]:
-        """The grid pose whose hand is closest to ``point``, and that distance."""
-        distances = self.distances(point)
-        state = int(np.argmin(distances))
-        return state, float(distances[state])
+        """The grid pose whose hand is closest to ``point`` (see `grid_limits`), and that distance."""
+        states, distances = self.grid_limits([point])
+        return states[0], distances[0]
 
 
 class Goal:
@@ -107,38 +164,93 @@ class Goal:
 
     The region is the states whose hand is within ``radius`` of ``point``:
     the tolerance, or with a slack, min(tolerance, grid limit + slack), the
-    grid limit being the nearest any grid pose's hand comes to the point.
-    Entering a state at distance d is rewarded -d, plus ``goal_reward`` when
-    the state is in the region, which ends the episode (terminal).
+    grid limit being the nearest any grid pose's hand comes to the point (a
+    caller may give the radius itself).  Entering a state at distance d is
+    rewarded -d, plus ``goal_reward`` when the state is in the region, which
+    ends the episode (terminal).  With a ``posture`` (reference pose,
+    weight) the reward is -(d + weight * the L1 distance in degrees of the
+    pose from the reference) instead: a departure from the thesis's reward
+    that the `corridor` method uses (see `fine`).
+
+    ``distance`` and ``rewards`` map states to numbers and ``terminal`` is
+    the set of states in the region, made a block of states at a time on
+    first use (`fill`; a lookup of ``distance`` fills its block itself).
     """
 
-    def __init__(self, world: GridWorld, point: Sequence[float], params: LearningParams):
+    def __init__(self, world: GridWorld, point: Sequence[float], params: LearningParams,
+                 radius: float | None = None, posture: tuple[Sequence[float], float] | None = None):
+        self.world = world
         self.point = tuple(float(g) for g in point)
-        self.distance = world.distances(self.point)  # per state, (S,)
-        self.grid_limit = float(self.distance.min())
+        self.grid_limit = world.nearest_state(self.point)[1] if radius is None else None
         tolerance = float(params.tolerance)
-        self.radius = tolerance if params.slack is None else min(tolerance, self.grid_limit + params.slack)
+        if radius is None:
+            radius = tolerance if params.slack is None else min(tolerance, self.grid_limit + params.slack)
+        self.radius = float(radius)
         self.goal_reward = float(params.goal_reward)
+        self.posture = None if posture is None or not posture[1] else \
+            (np.asarray(posture[0], dtype=float), float(posture[1]))
+        self.distance = _Tables(self)
+        self.rewards, self.terminal, self.fill = self.distance.rewards, self.distance.terminal, self.distance.fill
 
     def is_terminal(self, d):
         """Whether a hand at distance ``d`` (a number or an array) is in the goal region."""
         return d <= self.radius
 
-    def reward(self, d):
-        """The reward of entering a state at distance ``d`` (a number or an array)."""
-        return -d + self.goal_reward * self.is_terminal(d)
+    def reward(self, d, extra=0.0):
+        """The reward of entering a state at distance ``d`` (a number or an array),
+        ``extra`` its posture term."""
+        return self.distance.reward(d, extra)
 
-    @cached_property
-    def region(self) -> np.ndarray:
-        """Per state, whether it is in the goal region (the planner's target)."""
-        return self.is_terminal(self.distance)
+    def cost(self, state: int) -> float:
+        """What staying at ``state`` costs per step: the distance (plus the posture term)."""
+        d = self.distance[state]
+        if self.posture is None:
+            return d
+        reference, weight = self.posture
+        return d + weight * float(np.abs(np.asarray(self.world.pose(state)) - reference).sum())
 
-    @cached_property
-    def terminal(self) -> bytearray:
-        """`region` as one byte per state: indexing it is what the learner's loop does most."""
-        return bytearray(self.region.tobytes())
 
-    @cached_property
-    def rewards(self) -> list:
-        """The reward of entering each state, as Python floats for the learner's loop."""
-        return self.reward(self.distance).tolist()
+class _Tables(dict):
+    """A goal's state -> distance, with its rewards and terminal set, filled a block at a time.
+
+    It holds what it needs, not the `Goal`, so no reference cycle keeps a
+    finished goal's tables alive until the cyclic collector runs."""
+
+    def __init__(self, goal: Goal):
+        super().__init__()
+        self.world, self.point, self.radius = goal.world, goal.point, goal.radius
+        self.goal_reward, self.posture = goal.goal_reward, goal.posture
+        self.rewards: dict = {}
+        self.terminal: set = set()
+
+    def reward(self, d, extra=0.0):
+        if self.posture is None:
+            return -d + self.goal_reward * (d <= self.radius)
+        return -(d + extra) + self.goal_reward * (d <= self.radius)
+
+    def __missing__(self, state: int) -> float:
+        self.fill(state)
+        return dict.__getitem__(self, state)
+
+    def fill(self, state: int) -> None:
+        """Distances, rewards and terminal flags of the block holding ``state`` (in a world
+        with walls, of its allowed states: the others are never entered)."""
+        world = self.world
+        states, hands = world.tile(state)
+        gx, gy, gz = self.point
+        # Column arithmetic in the order the whole-grid tables used, so the numbers agree bit for bit.
+        total = np.square(hands[:, 0] - gx)
+        total += np.square(hands[:, 1] - gy)
+        total += np.square(hands[:, 2] - gz)
+        d = np.sqrt(total, out=total)
+        extra = 0.0
+        if self.posture is not None:
+            reference, weight = self.posture
+            poses = world._lo + world._steps * np.stack(
+                np.unravel_index(np.asarray(states, dtype=np.int64), world.shape), axis=1)
+            extra = weight * np.abs(poses - reference).sum(axis=1)
+        self.update(zip(states, d.tolist()))
+        self.rewards.update(zip(states, self.reward(d, extra).tolist()))
+        inside = d <= self.radius
+        if inside.any():
+            self.terminal.update(s for s, t in zip(states, inside.tolist()) if t)

@@ -26,8 +26,9 @@ compare like with like:
   shipped learner does, so the difference measured is the data structures,
   not the number of generator calls.
 
-It uses only numpy and the world's public tables (``hands``,
-``neighbours``); it knows nothing of the shipped learner's internals.
+It uses only numpy and the rig's whole-grid hands (``Rig.hand_positions``)
+and builds its own whole-grid next-state table: the dense tables the engine
+no longer makes; it knows nothing of the shipped learner's internals.
 """
 
 from __future__ import annotations
@@ -37,7 +38,15 @@ import numpy as np
 
 def next_state_table(world) -> np.ndarray:
     """(S, A) next state of every state under every action (computed once per world)."""
-    return world.neighbours(np.arange(world.state_count))
+    states = np.arange(world.state_count, dtype=np.int64)
+    coords = np.unravel_index(states, world.shape)
+    table = np.empty((world.state_count, world.action_count), dtype=np.int64)
+    for action in range(world.action_count):
+        joint = world.action_joint[action]
+        moved = coords[joint] + world.action_direction[action]
+        inside = (moved >= 0) & (moved < world.shape[joint])
+        table[:, action] = np.where(inside, states + world.action_delta[action], states)
+    return table
 
 
 def distances(hands: np.ndarray, goal) -> np.ndarray:

@@ -218,7 +218,7 @@ def section_throughput(cfg: dict) -> dict:
 
     # Precomputed once per world, outside the reference's timing.
     table_seconds, table = timed(reference.next_state_table, world)
-    hands = world.hands
+    hands = world.rig.hand_positions()
 
     def shipped():
         return [learn_segment(world, s, g, params, seed) for s, g in segments]
@@ -305,7 +305,7 @@ def section_alphabet(cfg: dict, records_by_seed: dict) -> dict:
         records_by_seed[seed] = [knowledge.figure_record(r, world.rig) for r in results]
 
     def fk_table():
-        return GridWorld(load_rig("arm4")).hands
+        return load_rig("arm4").hand_positions()
 
     fk_seconds = [timed(fk_table)[0] for _ in range(3)]
     median = statistics.median(r["seconds"] for r in runs)
@@ -389,7 +389,7 @@ def child_main(spec: dict) -> dict:
             gc.collect()
             began = time.perf_counter()
             world = GridWorld(load_rig("arm2"))
-            goal = world.hands[world.rig.state_of_pose(REACH_GOAL_POSE)] + np.asarray(REACH_GOAL_OFFSET)
+            goal = np.array(world.hand(world.rig.state_of_pose(REACH_GOAL_POSE))) + np.asarray(REACH_GOAL_OFFSET)
             task = alphabet.reach_task(world, REACH_START_POSE, goal)
             results = alphabet.LearningJob(world, [task], params, spec["seed"]).run()
             runs.append(time.perf_counter() - began)

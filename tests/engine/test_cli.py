@@ -52,7 +52,7 @@ def no_learning(monkeypatch):
 @pytest.fixture
 def no_tables(monkeypatch, no_learning):
     """Fail the test if the command line computes any grid's hand positions."""
-    monkeypatch.setattr(world_module.GridWorld, "hands", property(refuse))
+    monkeypatch.setattr(world_module.GridWorld, "tile", refuse)
 
 
 def test_learn_json_has_the_documented_fields(capsys):
@@ -225,7 +225,7 @@ def test_unknown_figure_and_preset_names_list_the_known_ones(capsys, no_learning
     line = usage_line(*run(capsys, "learn", "--figures", "nope")[::2])
     assert line == f"armature_rl: unknown figure 'nope'; known: {FIGURES}"
     line = usage_line(*run(capsys, "learn", "--figures", "circle", "--preset", "nope")[::2])
-    assert line == "armature_rl: unknown learning preset 'nope'; known: thesis, tuned"
+    assert line == "armature_rl: unknown learning preset 'nope'; known: fine, thesis, tuned"
     line = usage_line(*run(capsys, "learn", "--figures", "circle", "--rig", "arm9")[::2])
     assert line == "armature_rl: unknown rig 'arm9'; known: arm2, arm4"
     line = usage_line(*run(capsys, "replay", "--rig", "arm9", "--start", "0", "--actions", "0")[::2])
@@ -253,9 +253,9 @@ def test_vertex_out_of_reach_names_vertex_distance_and_reach(world4, tmp_path, c
 
 
 # -- state spaces too large for memory --------------------------------------------------------
-def test_state_space_too_large_is_refused_with_its_memory(capsys, no_learning):
-    line = usage_line(*run(capsys, "learn", "--figures", "circle", "--step", "0.5")[::2])
-    assert re.search(r"rig 'arm4' has 9,460,135,321 states \(181 x 361 x 481 x 301\); .* GiB", line)
+def test_a_run_over_the_visited_state_budget_is_refused_with_its_estimate(capsys, no_learning):
+    line = usage_line(*run(capsys, "learn", "--figures", "circle", "--step", "0.5", "--episodes", "100000")[::2])
+    assert re.search(r"may visit up to [\d,]+ of the 9,460,135,321 grid states .* GiB, over the budget", line)
     line = usage_line(*run(capsys, "replay", "--step", "1e-320", "--start", "0,0,0,0", "--actions", "")[::2])
     assert "coarser step" in line
 
@@ -328,7 +328,7 @@ def test_more_mistakes_are_one_line_and_exit_2(capsys, argv):
 def test_no_traceback_in_a_real_process(tmp_path):
     far = tmp_path / "far.json"
     far.write_text(json.dumps(FAR))
-    for argv in (["learn", "--figure-file", str(far)], ["learn", "--figures", "circle", "--step", "0.5"],
+    for argv in (["learn", "--figure-file", str(far)], ["learn", "--figures", "circle", "--step", "0.5", "--episodes", "100000"],
                  ["replay", "--start", "0,0,0,0", "--actions", "01x"]):
         done = subprocess.run([sys.executable, "-m", "armature_rl", *argv], cwd=ROOT, capture_output=True,
                               text=True, timeout=60, env=dict(os.environ, PYTHONPATH=str(ROOT)))

@@ -61,14 +61,14 @@ def test_seeds_outside_the_seed_spec_are_refused(world4, seed):
 
 
 def test_reach_task_of_the_thesis(world4, arm4):
-    goal = world4.hands[arm4.state_of_pose([30, 60, 100, 40])] + [2.0, -1.0, 1.0]
+    goal = np.array(world4.hand(arm4.state_of_pose([30, 60, 100, 40]))) + [2.0, -1.0, 1.0]
     task = reach_task(world4, [0, 90, 10, 100], goal)
     # The task's goals are 3D; its figure's points stay (x, y).
     assert np.allclose(task.goals[1], goal) and all(len(p) == 2 for p in task.figure.points)
-    assert np.allclose(task.vertices(None), [world4.hands[task.start_state], goal])
+    assert np.allclose(task.vertices(None), [np.array(world4.hand(task.start_state)), goal])
     result = LearningJob(world4, [task], load_params("tuned"), 0).run()[0]
     assert result.start_state == arm4.state_of_pose([0, 90, 10, 100])
-    assert np.linalg.norm(world4.hands[result.segments[-1].end_state] - goal) <= 5
+    assert np.linalg.norm(np.array(world4.hand(result.segments[-1].end_state)) - goal) <= 5
     with pytest.raises(ArmatureRLError, match="three numbers"):
         reach_task(world4, [0, 90, 10, 100], [1, 2])
 
@@ -77,7 +77,7 @@ def test_a_rig_without_a_board_learns_reach_tasks_only(arm2):
     world = GridWorld(arm2)
     with pytest.raises(ArmatureRLError, match="no board"):
         LearningJob(world, [Task(load_figure("hline"))], LearningParams(), 0)
-    task = reach_task(world, [0, 0], world.hands[arm2.state_of_pose([40, 30])])
+    task = reach_task(world, [0, 0], np.array(world.hand(arm2.state_of_pose([40, 30]))))
     assert LearningJob(world, [task], LearningParams(solver="planner"), 0).run()[0].complete
 
 

@@ -30,7 +30,7 @@ def test_every_field_has_one_spec_with_its_default_and_a_finite_range():
 
 
 def test_the_presets_are_valid_and_named():
-    assert params_names() == ["thesis", "tuned"]
+    assert params_names() == ["fine", "thesis", "tuned"]
     assert load_params("thesis") == LearningParams()
     tuned = load_params("tuned")
     assert (tuned.gamma, tuned.goal_reward, tuned.q_init, tuned.slack) == (0.9, 100.0, "distance", 2.0)

@@ -1,35 +1,72 @@
-from armature_rl.params import LearningParams
+"""A* against breadth-first search on the same graphs (BFS is this test's reference only)."""
+
+from collections import deque
+
+import numpy as np
+
+from armature_rl.figures import THESIS_FIGURES, load_figure
+from armature_rl.params import LearningParams, load_params
 from armature_rl.planner import shortest_path
 from armature_rl.segments import learn_segment
 from armature_rl.world import GridWorld, Goal
 
 
-def test_breadth_first_search_is_exact_on_a_small_grid(arm2):
+def breadth_first_steps(world: GridWorld, start: int, goal: Goal) -> int | None:
+    depth, queue = {start: 0}, deque([start])
+    while queue:
+        state = queue.popleft()
+        if goal.distance[state] <= goal.radius:
+            return depth[state]
+        for nxt in world.neighbours(state):
+            if nxt not in depth:
+                depth[nxt] = depth[state] + 1
+                queue.append(nxt)
+    return None
+
+
+def test_a_star_is_exact_on_a_small_grid(arm2):
     world = GridWorld(arm2)
     start = arm2.state_of_pose([0, 0])
     goal_state = arm2.state_of_pose([50, 30])
-    goal = Goal(world, world.hands[goal_state], LearningParams(tolerance=1e-6))
-    actions, path = shortest_path(world, start, goal)
+    goal = Goal(world, world.hand(goal_state), LearningParams(tolerance=1e-6))
+    found = shortest_path(world, start, goal)
     # Only the goal pose is within 1e-6, and the grid is a lattice: 5 + 3 moves.
-    assert len(actions) == 8 and path[0] == start and path[-1] == goal_state
-    assert sorted(actions) == sorted("00000" + "222")
+    assert found.steps == 8 and found.states[0] == start and found.states[-1] == goal_state
+    assert sorted(found.actions) == sorted("00000" + "222") and found.reason is None
 
 
-def test_no_path_when_no_grid_pose_is_in_the_region(arm2):
+def test_a_star_equals_breadth_first_search_on_every_thesis_segment(arm4, world4):
+    params = load_params("tuned")
+    compared = 0
+    for name in THESIS_FIGURES:
+        vertices = load_figure(name).vertices(arm4.board_z)
+        states = world4.grid_limits(vertices)[0]
+        for start, point in zip(states[:-1], vertices[1:]):
+            goal = Goal(world4, point, params)
+            found = shortest_path(world4, start, goal)
+            assert found.steps == breadth_first_steps(world4, start, goal), (name, start)
+            assert len(found.states) == found.steps + 1 and goal.distance[found.states[-1]] <= goal.radius
+            compared += 1
+    assert compared == 37
+
+
+def test_no_path_when_no_grid_pose_is_in_the_region_and_a_budget_says_so(arm2, world4, arm4):
     world = GridWorld(arm2)
-    goal = Goal(world, (500.0, 0.0, 0.0), LearningParams(tolerance=1.0))
-    assert shortest_path(world, 0, goal) is None
-    here = Goal(world, world.hands[7], LearningParams(tolerance=0.0))
-    assert shortest_path(world, 7, here) == ("", [7])
+    far = shortest_path(world, 0, Goal(world, (500.0, 0.0, 0.0), LearningParams(tolerance=1.0)))
+    assert far.actions is None and far.reason == "unreachable"
+    here = shortest_path(world, 7, Goal(world, world.hand(7), LearningParams(tolerance=0.0)))
+    assert (here.actions, here.states) == ("", [7])
+    start = arm4.state_of_pose([0, 90, 10, 100])
+    point = np.array(world4.hand(arm4.state_of_pose([90, 10, 200, 0])))
+    short = shortest_path(world4, start, Goal(world4, point, LearningParams(tolerance=1.0)), budget=10)
+    assert short.steps is None and short.reason == "budget" and short.expanded == 10
 
 
 def test_learned_path_reaches_and_is_no_shorter_than_the_optimum(world4, arm4):
     start = arm4.state_of_pose([0, 90, 10, 100])
-    point = world4.hands[arm4.state_of_pose([0, 110, 30, 80])] + [1.0, 0.0, 0.0]
+    point = np.array(world4.hand(arm4.state_of_pose([0, 110, 30, 80]))) + [1.0, 0.0, 0.0]
     params = LearningParams(gamma=0.9, goal_reward=100, episodes=200)
     result = learn_segment(world4, start, point, params, 0)
     assert result.reached and result.error <= 5.0
     assert len(result.actions) >= result.optimal_steps
-    actions, path = shortest_path(world4, start, Goal(world4, point, params))
-    assert len(actions) == result.optimal_steps and path[0] == start
-    assert world4.distances(point)[path[-1]] <= 5.0
+    assert shortest_path(world4, start, Goal(world4, point, params)).steps == result.optimal_steps

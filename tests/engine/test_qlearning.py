@@ -24,7 +24,7 @@ def test_one_episode_of_fig_3_2_by_hand():
     # Action 0 (+10) reaches it, action 1 (-10) hits the limit and stays.
     world = one_joint_world(2)
     params = LearningParams(alpha=0.5, gamma=0.5, episodes=1, tolerance=1.0, step_cap=50, goal_reward=10.0)
-    goal = Goal(world, world.hands[1], params)
+    goal = Goal(world, np.array(world.hand(1)), params)
     d0 = 20 * math.sin(math.radians(5))  # chord from 0 to 10 degrees
     assert goal.distance[0] == pytest.approx(d0) and goal.distance[1] == pytest.approx(0, abs=1e-12)
     draws = np.random.default_rng(7).random(100)  # 2 x step_cap
@@ -44,7 +44,7 @@ def test_one_episode_of_fig_3_2_by_hand():
 def test_two_steps_converge_to_the_bellman_fixed_point():
     world = one_joint_world(3)
     params = LearningParams(alpha=0.5, gamma=0.5, episodes=400, tolerance=1.0, step_cap=20, goal_reward=0.0)
-    goal = Goal(world, world.hands[2], params)
+    goal = Goal(world, np.array(world.hand(2)), params)
     table = drain(q_learning_episodes(world, 0, goal, params, np.random.default_rng(1))).table
     # Q(10, +) = -d(20) = 0 (terminal); Q(0, +) = -d(10) + gamma * Q(10, +).
     assert table[1][0] == pytest.approx(-goal.distance[2], abs=1e-6)
@@ -57,9 +57,10 @@ def test_two_steps_converge_to_the_bellman_fixed_point():
 def test_distance_initialisation_starts_rows_at_the_return_of_staying_put():
     world = one_joint_world(4)
     params = LearningParams(gamma=0.5, episodes=1, step_cap=1, tolerance=1.0, q_init="distance")
-    goal = Goal(world, world.hands[3], params)
+    goal = Goal(world, np.array(world.hand(3)), params)
     table = drain(q_learning_episodes(world, 0, goal, params, np.random.default_rng(3))).table
-    visited = [s for s, row in enumerate(table) if row is not None and s != 0]
+    visited = [s for s in table if s != 0]
+    assert visited
     for state in visited:  # one step: the row entered is untouched
         assert table[state] == [pytest.approx(-goal.distance[state] * 2)] * 2
 
@@ -69,8 +70,8 @@ def test_an_unreached_walk_is_cut_at_its_closest_approach():
     # holding no grid pose: a policy of always "up" walks past it.
     world = one_joint_world(5)
     params = LearningParams(step_cap=6, tolerance=0.1)
-    between = Goal(world, 0.6 * world.hands[2] + 0.4 * world.hands[3], params)
-    assert not between.region.any()
-    up = [[1.0, 0.0]] * world.state_count
+    between = Goal(world, 0.6 * np.array(world.hand(2)) + 0.4 * np.array(world.hand(3)), params)
+    assert between.grid_limit > between.radius  # no grid pose in the region
+    up = {state: [1.0, 0.0] for state in range(world.state_count)}
     actions, states, reached = greedy_path(world, 0, up, between, params, np.random.default_rng(0))
     assert not reached and actions == "00" and states == [0, 1, 2]

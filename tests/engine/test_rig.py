@@ -67,10 +67,11 @@ def test_rig_round_trips_and_any_joint_count(arm4):
     np.testing.assert_allclose(three.forward_kinematics([90, 0, 0]), [[0, 6, 0]], atol=1e-9)
 
 
-def test_huge_rig_refused_with_memory_estimate():
-    joints = [{"name": f"j{k}", "min": 0, "max": 180, "step": 1} for k in range(4)]
-    with pytest.raises(ArmatureRLError, match=r"GiB"):
-        rig_from_dict({"id": "big", "links": {}, "joints": joints, "dh": [{"a": 1}] * 4})
+def test_a_fine_grid_is_not_refused_for_its_size(arm4):
+    # Nothing is allocated per grid state: 9.5 billion states are only numbered.
+    fine = arm4.with_step(0.5)
+    assert fine.state_count == 181 * 361 * 481 * 301 and fine.shape == (181, 361, 481, 301)
+    assert fine.state_of_pose(fine.pose_of_state(fine.state_count - 1)) == fine.state_count - 1
 
 
 def test_bad_rig_data_is_named():
@@ -92,15 +93,12 @@ def test_dh_is_resolved_from_the_rows_as_written(arm4):
     assert moved.reach == pytest.approx(120.0)
 
 
-def test_state_space_too_large_is_refused_with_its_memory(arm4):
-    with pytest.raises(ArmatureRLError, match=r"9,460,135,321 states \(181 x 361 x 481 x 301\); .* GiB"):
-        arm4.with_step(0.5)
+def test_grids_that_64_bit_numbers_cannot_index_are_refused(arm4):
     with pytest.raises(ArmatureRLError, match="coarser step"):
         arm4.with_step(1e-320)
-    # Many joints: counts too big for a 64-bit product are still refused.
-    for count in (8, 12, 18):
+    for count in (12, 18):
         joints = [{"name": f"j{k}", "min": 0, "max": 180, "step": 1} for k in range(count)]
-        with pytest.raises(ArmatureRLError, match="GiB"):
+        with pytest.raises(ArmatureRLError, match="more than 64-bit numbers can index"):
             rig_from_dict({"id": "many", "joints": joints, "dh": [{"a": 1}] * count})
     joints = [{"name": f"j{k}", "min": 0, "max": 10, "step": 10} for k in range(19)]
     with pytest.raises(ArmatureRLError, match="at most 18"):

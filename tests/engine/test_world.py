@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from armature_rl.params import LearningParams
-from armature_rl.world import Goal
+from armature_rl.world import GridWorld, Goal
 
 
 def test_action_digits_move_their_joint(arm4, world4):
@@ -14,6 +14,7 @@ def test_action_digits_move_their_joint(arm4, world4):
         expected = np.zeros(4)
         expected[action // 2] = 10 if action % 2 == 0 else -10
         np.testing.assert_array_equal(pose, expected)
+        assert world4.coordinates(state) == coordinates and world4.pose(state) == arm4.pose_of_state(state)
 
 
 def test_moves_past_a_limit_leave_the_arm_in_place(arm4, world4):
@@ -21,31 +22,85 @@ def test_moves_past_a_limit_leave_the_arm_in_place(arm4, world4):
     for action, stays in ((1, True), (0, False), (2, True), (5, True), (6, True), (7, False)):
         state = world4.step(corner, world4.coordinates(corner), action)
         assert (state == corner) == stays, action
-    neighbours = world4.neighbours(np.array([corner]))[0]
-    assert list(neighbours == corner) == [False, True, True, False, False, True, True, False]
-    table = world4.next_state_table
-    assert list(table[corner * 8:(corner + 1) * 8]) == neighbours.tolist()
+    assert [n == corner for n in world4.neighbours(corner)] == [False, True, True, False, False, True, True, False]
 
 
-def test_distances_and_nearest_state(arm4, world4):
+def test_walls_of_a_restricted_world_are_like_limits(arm4, world4):
+    centre = arm4.state_of_pose([40, 90, 120, 70])
+    allowed = [centre, world4.neighbours(centre)[0]]
+    walled = world4.restricted(allowed, world4.hands_of(allowed))
+    assert walled.neighbours(centre) == [allowed[1]] + [centre] * 7
+    assert walled.hand(centre) == world4.hand(centre)
+
+
+def test_lazy_hands_agree_with_the_whole_grid_bit_for_bit(arm4):
+    world = GridWorld(arm4)
+    every = arm4.hand_positions()
+    for state in (0, 1, 12345, 75999, 40000):
+        assert world.hand(state) == tuple(every[state])
+    states = [3, 70000, 512]
+    np.testing.assert_array_equal(world.hands_of(states), every[states])
+    assert 0 < world.cached_states < arm4.state_count  # blocks around the states asked, not the grid
+
+
+def test_nearest_state_is_the_exhaustive_one(arm4, world4):
     state = arm4.state_of_pose([30, 60, 100, 40])
-    point = world4.hands[state] + [0.0, 0.0, 0.5]
-    np.testing.assert_allclose(world4.distances(point), np.linalg.norm(world4.hands - point, axis=1))
+    point = np.array(world4.hand(state)) + [0.0, 0.0, 0.5]
+    every = arm4.hand_positions()
     nearest, distance = world4.nearest_state(point)
-    assert distance == pytest.approx(0.5) and np.allclose(world4.hands[nearest], world4.hands[state])
+    assert nearest == int(np.argmin(np.linalg.norm(every - point, axis=1)))
+    assert distance == pytest.approx(0.5) and not world4.limits_estimated
+    assert arm4.with_step(1).state_count > 2_000_000 and GridWorld(arm4.with_step(1)).limits_estimated
 
 
 def test_goal_region_reward_and_terminal(arm4, world4):
-    point = world4.hands[arm4.state_of_pose([30, 60, 100, 40])] + [0.0, 3.0, 0.0]
+    point = np.array(world4.hand(arm4.state_of_pose([30, 60, 100, 40]))) + [0.0, 3.0, 0.0]
     plain = Goal(world4, point, LearningParams(tolerance=5.0, goal_reward=100.0))
     assert plain.radius == 5.0 and plain.grid_limit <= 3.0
     assert plain.is_terminal(5.0) and not plain.is_terminal(5.01)
     assert plain.reward(4.0) == 96.0 and plain.reward(6.0) == -6.0
-    d = plain.distance
-    assert plain.region.tolist() == (d <= 5.0).tolist()
-    assert list(plain.terminal) == (d <= 5.0).astype(int).tolist()
-    assert plain.rewards == [100.0 - x if x <= 5.0 else -x for x in d.tolist()]
+    every = np.linalg.norm(arm4.hand_positions() - point, axis=1)
+    for state in (0, 500, 30000, arm4.state_of_pose([30, 60, 100, 40])):
+        d = plain.distance[state]
+        assert d == pytest.approx(every[state])
+        assert plain.rewards[state] == (100.0 - d if d <= 5.0 else -d)
+        assert (state in plain.terminal) == (d <= 5.0)
     # With a slack the region shrinks to the grid limit plus the slack, never beyond the tolerance.
     tight = Goal(world4, point, LearningParams(tolerance=5.0, slack=0.5))
-    assert tight.radius == pytest.approx(tight.grid_limit + 0.5) and tight.region.sum() < plain.region.sum()
+    assert tight.radius == pytest.approx(tight.grid_limit + 0.5)
     assert Goal(world4, point, LearningParams(tolerance=5.0, slack=100.0)).radius == 5.0
+    # A posture term adds weight x the degrees from the reference pose to the cost.
+    reference = arm4.pose_of_state(0)
+    posture = Goal(world4, point, LearningParams(), radius=1.0, posture=(reference, 2.0))
+    state = arm4.state_of_pose([10, 0, 0, 10])
+    assert posture.cost(state) == pytest.approx(posture.distance[state] + 2.0 * 20)
+    assert posture.rewards[state] == pytest.approx(-posture.cost(state))
+
+
+def test_lazy_goal_tables_equal_whole_grid_tables_bit_for_bit(arm2, arm4):
+    # The tables the engine built over the whole grid before it became lazy, and the lazy ones.
+    for rig, point in ((arm2, (40.0, 30.0, 0.0)), (arm4, (10.0, -90.0, 63.0))):
+        world = GridWorld(rig)
+        params = LearningParams(tolerance=5.0, goal_reward=100.0, slack=2.0)
+        goal = Goal(world, point, params)
+        hands = rig.hand_positions()
+        x, y, z = (np.ascontiguousarray(hands[:, k]) for k in range(3))
+        whole = np.square(x - point[0])
+        whole += np.square(y - point[1])
+        whole += np.square(z - point[2])
+        whole = np.sqrt(whole)
+        assert goal.grid_limit == float(whole.min())
+        states = range(0, rig.state_count, 1 if rig is arm2 else 37)
+        assert [goal.distance[s] for s in states] == whole[list(states)].tolist()
+        rewards = (-whole + 100.0 * (whole <= goal.radius)).tolist()
+        assert [goal.rewards[s] for s in states] == [rewards[s] for s in states]
+        coords = np.stack(np.unravel_index(np.arange(rig.state_count), rig.shape), axis=1)
+        for state in list(states)[:50]:
+            expected = []
+            for action in range(rig.action_count):
+                joint, direction = action // 2, 1 if action % 2 == 0 else -1
+                moved = coords[state].copy()
+                moved[joint] += direction
+                inside = 0 <= moved[joint] < rig.shape[joint]
+                expected.append(int(np.ravel_multi_index(moved, rig.shape)) if inside else state)
+            assert world.neighbours(state) == expected

@@ -1,0 +1,161 @@
+"""Numerical inverse kinematics and the grid limit of a point, for any revolute chain.
+
+The grid limit of a point is the nearest any grid pose's hand comes to it.
+On grids of at most `EXACT_LIMIT_STATES` states it is found exactly, by
+forward kinematics over the whole grid in bounded chunks (nothing is kept).
+On finer grids it is estimated without enumerating the grid: damped least
+squares IK from the poses of a coarse atlas nearest the point (so every
+branch near it, joint limits included, is tried), then the corners of the
+grid cell around each solution, then a local search on the grid.  The
+estimate is a grid pose's true distance, so it is an upper bound of the
+grid limit; checked against exhaustive search on the 10 and 5 degree
+arm4 grids (tests/engine/test_kinematics.py).
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from .rig import Rig
+
+# The 5 degree arm4 grid (1,067,857 states) is searched exhaustively in about 0.3 s.
+EXACT_LIMIT_STATES = 2_000_000
+ATLAS_STEP = 15.0  # degrees between the atlas's poses
+IK_STARTS = 64  # atlas poses IK starts from, per point (32 missed 1 of 88 points on the 5 degree grid by 0.08)
+_CHUNK = 1 << 15
+
+
+def joint_limits(rig: Rig) -> tuple[np.ndarray, np.ndarray]:
+    return (np.array([j.minimum for j in rig.joints], dtype=float),
+            np.array([j.maximum for j in rig.joints], dtype=float))
+
+
+def _grid(rig: Rig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    lo, _ = joint_limits(rig)
+    return lo, np.array([j.step for j in rig.joints], dtype=float), np.array(rig.shape, dtype=np.int64)
+
+
+def jacobian(rig: Rig, poses: np.ndarray, h: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
+    """Hands (N, 3) and d hand / d angle in units per degree (N, 3, J), in one FK call."""
+    poses = np.atleast_2d(np.asarray(poses, dtype=float))
+    n, j = poses.shape
+    batch = np.repeat(poses[:, None, :], j + 1, axis=1)
+    batch[:, 1:, :] += h * np.eye(j)[None]
+    hands = rig.forward_kinematics(batch.reshape(-1, j)).reshape(n, j + 1, 3)
+    return hands[:, 0, :], np.transpose((hands[:, 1:, :] - hands[:, :1, :]) / h, (0, 2, 1))
+
+
+def solve_ik(rig: Rig, targets: np.ndarray, seeds: np.ndarray, posture: np.ndarray | None = None,
+             posture_gain: float = 0.2, iterations: int = 60,
+             damping: float = 1e-2) -> tuple[np.ndarray, np.ndarray]:
+    """Poses (N, J) putting the hand on ``targets`` (N, 3), from ``seeds`` (N, J), within the joint limits.
+
+    Damped least squares; with ``posture`` (N, J) the redundant freedom is
+    pulled toward it in the Jacobian's null space, so a redundant arm's
+    solution is chosen instead of left to drift.  Returns the poses and the
+    hands' remaining distances to the targets.
+    """
+    lo, hi = joint_limits(rig)
+    q = np.clip(np.array(seeds, dtype=float), lo, hi)
+    targets = np.atleast_2d(np.asarray(targets, dtype=float))
+    eye = np.eye(q.shape[1])
+    for _ in range(iterations):
+        hand, jac = jacobian(rig, q)
+        jt = np.transpose(jac, (0, 2, 1))
+        pinv = jt @ np.linalg.inv(jac @ jt + damping * np.eye(3)[None])
+        dq = (pinv @ (targets - hand)[:, :, None])[:, :, 0]
+        if posture is not None:
+            dq += posture_gain * ((eye[None] - pinv @ jac) @ (posture - q)[:, :, None])[:, :, 0]
+        # A bounded step (degrees) keeps the linearisation valid.
+        norm = np.linalg.norm(dq, axis=1, keepdims=True)
+        q = np.clip(q + dq * np.minimum(1.0, 10.0 / np.maximum(norm, 1e-12)), lo, hi)
+    if posture is not None:
+        # The damped pseudo-inverse leaks some of the posture pull into the
+        # task; a few undamped iterations remove what it left behind.
+        q, _ = solve_ik(rig, targets, q, iterations=15, damping=1e-4)
+    return q, np.linalg.norm(rig.forward_kinematics(q) - targets, axis=1)
+
+
+def cell_corners(rig: Rig, poses: np.ndarray) -> np.ndarray:
+    """Grid coordinates of the 2^J corners of the grid cell holding each pose, (N, 2^J, J)."""
+    lo, steps, counts = _grid(rig)
+    base = np.floor((np.atleast_2d(poses) - lo) / steps).astype(np.int64)
+    bits = (np.arange(2 ** base.shape[1])[:, None] >> np.arange(base.shape[1])[None]) & 1
+    return np.clip(base[:, None, :] + bits[None], 0, counts - 1)
+
+
+def local_grid_search(rig: Rig, targets: np.ndarray, coords: np.ndarray,
+                      rounds: int = 20) -> tuple[np.ndarray, np.ndarray]:
+    """Move each grid pose (N, J coordinates) to the best of the 3^J box around it
+    until none is closer to its target; returns coordinates and distances."""
+    lo, steps, counts = _grid(rig)
+    jn = coords.shape[1]
+    offsets = np.stack(np.meshgrid(*[np.arange(-1, 2)] * jn, indexing="ij"), -1).reshape(-1, jn)
+    coords = coords.copy()
+    for _ in range(rounds):
+        candidates = np.clip(coords[:, None, :] + offsets[None], 0, counts - 1)
+        hands = rig.forward_kinematics((lo + steps * candidates).reshape(-1, jn)).reshape(len(coords), -1, 3)
+        best = np.argmin(np.linalg.norm(hands - targets[:, None, :], axis=2), axis=1)
+        moved = candidates[np.arange(len(coords)), best]
+        if np.array_equal(moved, coords):
+            break
+        coords = moved
+    return coords, np.linalg.norm(rig.forward_kinematics(lo + steps * coords) - targets, axis=1)
+
+
+def atlas(rig: Rig, step: float = ATLAS_STEP) -> tuple[np.ndarray, np.ndarray]:
+    """Poses on a coarse grid of ``step`` degrees (the limits included) and their hands:
+    a map of the workspace whose size does not depend on the rig's own grid."""
+    axes = [np.unique(np.append(np.arange(j.minimum, j.maximum, step), j.maximum)) for j in rig.joints]
+    poses = np.stack([g.ravel() for g in np.meshgrid(*axes, indexing="ij")], axis=1)
+    return poses, rig.forward_kinematics(poses)
+
+
+def estimate_grid_limits(rig: Rig, targets: Sequence[Sequence[float]], starts: int = IK_STARTS,
+                         keep: int = 4) -> tuple[np.ndarray, np.ndarray]:
+    """Estimated nearest grid pose of each target without enumerating the grid:
+    (grid coordinates (N, J), distances (N,)); an upper bound of the grid limit."""
+    targets = np.atleast_2d(np.asarray(targets, dtype=float))
+    lo, steps, _ = _grid(rig)
+    n, jn = len(targets), len(lo)
+    poses, hands = atlas(rig)
+    starts = min(starts, len(poses))
+    seeds = np.empty((n, starts, jn))
+    for begin in range(0, n, 256):  # bounded temporaries
+        block = targets[begin:begin + 256]
+        d = np.linalg.norm(hands[None] - block[:, None], axis=2)
+        seeds[begin:begin + 256] = poses[np.argpartition(d, starts - 1, axis=1)[:, :starts]]
+    q, _ = solve_ik(rig, np.repeat(targets, starts, axis=0), seeds.reshape(-1, jn), iterations=40)
+    corners = cell_corners(rig, q).reshape(n, -1, jn)
+    corner_hands = rig.forward_kinematics((lo + steps * corners).reshape(-1, jn)).reshape(n, -1, 3)
+    best = np.argsort(np.linalg.norm(corner_hands - targets[:, None, :], axis=2), axis=1)[:, :keep]
+    chosen = np.take_along_axis(corners, best[:, :, None], axis=1).reshape(-1, jn)
+    coords, distances = local_grid_search(rig, np.repeat(targets, keep, axis=0), chosen)
+    distances = distances.reshape(n, keep)
+    pick = np.argmin(distances, axis=1)
+    return coords.reshape(n, keep, jn)[np.arange(n), pick], distances[np.arange(n), pick]
+
+
+def exact_grid_limits(rig: Rig, targets: Sequence[Sequence[float]]) -> tuple[np.ndarray, np.ndarray]:
+    """The nearest grid state of each target (the first in state order on ties) and its
+    distance, by forward kinematics over the whole grid in chunks: (states (N,), distances (N,))."""
+    targets = np.atleast_2d(np.asarray(targets, dtype=float))
+    lo, steps, counts = _grid(rig)
+    best = np.full(len(targets), np.inf)
+    states = np.zeros(len(targets), dtype=np.int64)
+    for begin in range(0, rig.state_count, _CHUNK):
+        chunk = np.arange(begin, min(begin + _CHUNK, rig.state_count), dtype=np.int64)
+        poses = lo + steps * np.stack(np.unravel_index(chunk, tuple(counts)), axis=1)
+        x, y, z = (np.ascontiguousarray(c) for c in rig.forward_kinematics(poses).T)
+        for k, (gx, gy, gz) in enumerate(targets.tolist()):
+            # The learner's order of operations, so the distances agree bit for bit.
+            d = np.square(x - gx)
+            d += np.square(y - gy)
+            d += np.square(z - gz)
+            i = int(np.argmin(d))
+            value = float(np.sqrt(d[i]))
+            if value < best[k]:
+                best[k], states[k] = value, begin + i
+    return states, best

@@ -1,0 +1,35 @@
+"""The grid limit of a point without enumerating the grid, against exhaustive search."""
+
+import numpy as np
+import pytest
+
+from armature_rl import kinematics
+from armature_rl.figures import THESIS_FIGURES, load_figure
+
+
+def figure_points(rig, noise: float, seed: int) -> np.ndarray:
+    """Every thesis vertex, and each moved up to ``noise`` units off the board (near the limits too)."""
+    vertices = np.concatenate([load_figure(n).vertices(rig.board_z) for n in THESIS_FIGURES])
+    moved = vertices + np.random.default_rng(seed).uniform(-noise, noise, vertices.shape)
+    return np.concatenate([vertices, moved])
+
+
+@pytest.mark.parametrize("step", [10, 5])
+def test_estimate_equals_exhaustive_search_on_the_10_and_5_degree_grids(arm4, step):
+    rig = arm4 if step == 10 else arm4.with_step(step)
+    points = figure_points(rig, 3.0, step)
+    exact_states, exact = kinematics.exact_grid_limits(rig, points)
+    coords, estimate = kinematics.estimate_grid_limits(rig, points)
+    hands = rig.hand_positions()
+    # The exhaustive answer is the true minimum ...
+    np.testing.assert_allclose(exact, [np.linalg.norm(hands - p, axis=1).min() for p in points], atol=1e-12)
+    # ... the estimate is a grid pose's true distance (never below it), and equal to it here.
+    states = coords @ np.array(rig.strides())
+    np.testing.assert_allclose(estimate, np.linalg.norm(hands[states] - points, axis=1), atol=1e-9)
+    np.testing.assert_allclose(estimate, exact, atol=1e-9)
+
+
+def test_ik_puts_the_hand_on_reachable_points(arm4):
+    targets = arm4.forward_kinematics([[20, 60, 100, 40], [50, 120, 30, 90]])
+    poses, errors = kinematics.solve_ik(arm4, targets, np.full((2, 4), 45.0))
+    assert errors.max() < 1e-6 and np.allclose(arm4.forward_kinematics(poses), targets, atol=1e-6)
