@@ -30,7 +30,7 @@ from .armature_rl.safe_io import write_text_safely
 from .armature_rl.vector import drawing_svg
 from .scene.bake import bake
 from .scene.board import add_guides, build_board, guide_of_record
-from .scene.convention import check_output, find_rig_object, is_ours, scene_of
+from .scene.convention import MAX_FRAME, check_output, find_rig_object, is_ours, scene_of
 from .scene.export import FBX_TAKES, export_fbx, export_glb, save_blend_copy
 from .scene.render import frame_camera, render_still
 from .scene.sheet import render_sheet, render_video
@@ -44,6 +44,40 @@ _handle = None
 
 def say(text: str) -> None:
     print(text, flush=True)
+
+
+# Ranges of the rendering options: what Blender's properties hold.
+IMAGE_SIZE = (4, 16384)
+SAMPLES = (1, 65536)
+
+
+def whole(low: int, high: int):
+    """An argparse type: a whole number from ``low`` to ``high``, refused while parsing."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            value = None
+        if value is None or not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"expected a whole number from {low} to {high}, got {text!r:.40}")
+        return value
+    parse.__name__ = "whole number"
+    return parse
+
+
+# Every option naming a file: made absolute once, as given, before any work (a .blend
+# opened later must not change what a relative path means).
+PATH_OPTIONS = ("blend", "out", "fbx", "glb", "render", "svg", "sheet", "video", "report", "report_md", "curves",
+                "save_alphabet", "source", "json", "figure_file")
+
+
+def absolute_paths(args: argparse.Namespace) -> None:
+    for name in PATH_OPTIONS:
+        value = getattr(args, name, None)
+        if isinstance(value, list):
+            setattr(args, name, [str(Path(v).expanduser().absolute()) for v in value])
+        elif isinstance(value, str) and value != "-":
+            setattr(args, name, str(Path(value).expanduser().absolute()))
 
 
 def add_scene_options(parser: argparse.ArgumentParser) -> None:
@@ -75,13 +109,13 @@ def add_output_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--svg", help="write what the chalk drew (the pen-down path) as SVG")
     parser.add_argument("--sheet", help="render a PNG contact sheet: a tile per figure with its name")
     parser.add_argument("--video", help="render an MP4 video of the drawing (Workbench)")
-    parser.add_argument("--video-step", type=int, default=2,
+    parser.add_argument("--video-step", type=whole(1, 1000), default=2,
                         help="render every Nth frame of the video, played in real time (default 2)")
     parser.add_argument("--video-figure", help="the video shows only this figure (default: all of them)")
-    parser.add_argument("--width", type=int, default=960)
-    parser.add_argument("--height", type=int, default=720)
+    parser.add_argument("--width", type=whole(*IMAGE_SIZE), default=960, help="image width in pixels (default 960)")
+    parser.add_argument("--height", type=whole(*IMAGE_SIZE), default=720, help="image height in pixels (default 720)")
     parser.add_argument("--engine", choices=("CYCLES", "WORKBENCH"), default="CYCLES")
-    parser.add_argument("--samples", type=int, default=16, help="Cycles samples (default 16)")
+    parser.add_argument("--samples", type=whole(*SAMPLES), default=16, help="Cycles samples (default 16)")
 
 
 def extend(commands) -> None:
@@ -112,12 +146,12 @@ def extend(commands) -> None:
     render = commands.add_parser("render", help="render a still of the board and its drawing")
     render.add_argument("--blend", required=True, help="the .blend to render")
     render.add_argument("--out", required=True, help="the PNG to write")
-    render.add_argument("--frame", type=int, help="the frame (default: the last)")
+    render.add_argument("--frame", type=whole(0, MAX_FRAME), help="the frame (default: the last)")
     render.add_argument("--force", action="store_true")
-    render.add_argument("--width", type=int, default=960)
-    render.add_argument("--height", type=int, default=720)
+    render.add_argument("--width", type=whole(*IMAGE_SIZE), default=960)
+    render.add_argument("--height", type=whole(*IMAGE_SIZE), default=720)
     render.add_argument("--engine", choices=("CYCLES", "WORKBENCH"), default="CYCLES")
-    render.add_argument("--samples", type=int, default=16)
+    render.add_argument("--samples", type=whole(*SAMPLES), default=16)
     render.set_defaults(handler=_blender_failures(command_render))
 
 
@@ -133,6 +167,7 @@ def _blender_failures(handler):
     """Blender's own failures (bpy.ops raise RuntimeError) end the run with one line and exit 1."""
     @functools.wraps(handler)
     def run(args):
+        absolute_paths(args)
         try:
             return handler(args)
         except (NotImplementedError, RecursionError):
@@ -144,13 +179,9 @@ def _blender_failures(handler):
 
 
 def check_numbers(args) -> None:
-    """Refuse, before any work, a number out of its range."""
+    """Refuse, before any work, a bake option out of its range (the others are checked while parsing)."""
     if hasattr(args, "timing"):
         bake_options(args)
-    for name, least in (("width", 4), ("height", 4), ("samples", 1), ("video_step", 1)):
-        value = getattr(args, name, None)
-        if value is not None and value < least:
-            raise engine_cli.UsageError(f"--{name.replace('_', '-')} must be at least {least}, got {value}")
 
 
 # The files the scene layer writes, by option, with the suffix each needs.

@@ -59,7 +59,7 @@ def drawn(batch, tmp_path_factory):
     files = {
         "blend": out / "arm.blend", "fbx": out / "arm.fbx", "glb": out / "arm.glb", "render": out / "arm.png",
         "report": out / "report.json", "report_md": out / "report.md", "curves": out / "curves.svg",
-        "save_alphabet": out / "alphabet.json",
+        "save_alphabet": out / "alphabet.json", "svg": out / "drawing.svg", "sheet": out / "sheet.png",
     }
     options = []
     for kind, path in files.items():
@@ -463,6 +463,13 @@ def test_existing_text_output_is_left_alone(batch, tmp_path, capfd):
     (["--blend", "{tmp}/x.blend", "--report", "{tmp}/same.json", "--save-alphabet", "{tmp}/same.json"],
      ["same file"]),
     (["--blend", "{tmp}/x.blend", "--from", "{tmp}/a.json", "--curves", "{tmp}/c.svg"], ["--curves"]),
+    (["--blend", "{tmp}/x.blend", "--render", "{tmp}/x.png", "--width", "99999999999"], ["--width", "16384"]),
+    (["--blend", "{tmp}/x.blend", "--samples", "4294967296"], ["--samples"]),
+    (["--blend", "{tmp}/x.blend", "--speed", "0"], ["--speed 0", "[1, 100000]"]),
+    (["--blend", "{tmp}/x.blend", "--video", "{tmp}/v.mp4", "--video-step", "0"], ["--video-step"]),
+    (["--blend", "{tmp}/x.blend", "--video-figure", "circle"], ["--video"]),
+    (["--blend", "{tmp}/x.blend", "--video", "{tmp}/v.mp4", "--video-figure", "circle"], ["not among"]),
+    (["--blend", "{tmp}/x.blend", "--sheet", "{tmp}/s.jpg"], [".png"]),
 ])
 def test_bad_draw_arguments(batch, tmp_path, capfd, argv, words):
     argv = [a.format(tmp=tmp_path, missing=tmp_path / "missing") for a in argv]
@@ -470,6 +477,19 @@ def test_bad_draw_arguments(batch, tmp_path, capfd, argv, words):
     for word in words:
         assert word in line
     assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def test_render_refuses_a_frame_outside_the_animation(batch, drawn, tmp_path, capfd):
+    line = one_error_line(capfd, run(batch, "render", "--blend", drawn["blend"], "--out", tmp_path / "f.png",
+                                     "--frame", "99999"))
+    assert "outside" in line and not (tmp_path / "f.png").exists()
+
+
+def test_relative_paths_mean_the_folder_the_command_ran_in(batch, drawn, tmp_path, monkeypatch):
+    """Opening a .blend elsewhere must not move a relative output (Blender resolves // against the file)."""
+    monkeypatch.chdir(tmp_path)
+    assert run(batch, "bake", "--from", drawn["save_alphabet"], "--blend", drawn["blend"], "--out", "here.blend") == 0
+    assert (tmp_path / "here.blend").is_file()
 
 
 def test_help_prints_usage(batch, capfd):
@@ -493,3 +513,52 @@ def test_cli_command_registered_while_enabled(prefix, batch):
         reenable(prefix)
         assert importlib.import_module(prefix + ".batch")._handle is not None
     assert hasattr(bpy.types.Scene, "armrl")  # the rest of the add-on is back too
+
+
+# ---------------------------------------------------------------------------
+# files open as they were made (issue 11)
+
+def test_the_drawn_blend_is_an_armature_rl_scene_for_the_panel(drawn):
+    assert drawn["code"] == 0
+    bpy.ops.wm.open_mainfile(filepath=str(drawn["blend"]))
+    props = bpy.context.scene.armrl
+    assert props.armature is not None and props.armature.get("armrl_rig")
+    assert [item.name for item in props.alphabet] == list(FIGURES)
+    assert all(item.frame_end > item.frame_start > 0 for item in props.alphabet)
+    assert props.episodes == int(EPISODES) and props.seed == SEED
+    assert props.timing == "FRAMES" and props.frames_per_action == FPA and props.gap_frames == GAP
+    # So Train, Bake and Preview work on it as they are, with no second rig.
+    assert bpy.ops.armrl.preview(at='END') == {'FINISHED'}
+    assert bpy.ops.armrl.bake(all_figures=True) == {'FINISHED'}
+    assert len([o for o in bpy.data.objects if o.type == 'ARMATURE']) == 1
+
+
+def test_the_fbx_is_one_take_over_the_whole_timeline(drawn):
+    bpy.ops.wm.open_mainfile(filepath=str(drawn["blend"]))
+    first, last = bpy.context.scene.frame_start, bpy.context.scene.frame_end
+    bpy.ops.wm.read_homefile(use_empty=True)
+    bpy.ops.import_scene.fbx(filepath=str(drawn["fbx"]), anim_offset=0.0)
+    armature_actions = [a for a in bpy.data.actions if a.name.startswith("ArmatureRL")]
+    assert len(armature_actions) == 1
+    start, end = armature_actions[0].frame_range
+    assert start == pytest.approx(first, abs=1) and end == pytest.approx(last, abs=1)
+
+
+def test_the_svg_holds_what_the_chalk_drew_per_figure(drawn, alphabet):
+    root = ET.parse(drawn["svg"]).getroot()
+    groups = {g.get("id"): g for g in root.iter("{http://www.w3.org/2000/svg}g")}
+    assert set(groups) == set(FIGURES)
+    vline = [p for p in groups["vline"].iter("{http://www.w3.org/2000/svg}polyline")]
+    assert vline, "the vertical line touches the board, so it has strokes"
+    points = np.array([[float(c) for c in pair.split(",")] for p in vline for pair in p.get("points").split()])
+    assert np.all(np.abs(points[:, 0] - 55.0) < 15.0)  # near x = 55, where the vertical line is
+
+
+def test_the_contact_sheet_has_a_tile_per_figure(drawn):
+    image = bpy.data.images.load(str(drawn["sheet"]))
+    try:
+        width, height = image.size
+    finally:
+        bpy.data.images.remove(image)
+    tile = (SIZE[0] // 3, SIZE[1] // 3)
+    assert (width, height) == (tile[0] * len(FIGURES), tile[1])
