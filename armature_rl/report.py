@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import html
+from dataclasses import dataclass
 from typing import Sequence
 
 # Sec. 6.3.8, the thesis's own Alphabet of Movement, for comparison only: its
@@ -25,21 +26,68 @@ def _ratio(steps, optimal) -> str:
     return f"{steps / optimal:.2f}"
 
 
+def _metric(drawing: dict | None, key: str, percent: bool = False) -> str:
+    value = (drawing or {}).get(key)
+    if value is None:
+        return "n/a"
+    return f"{value * 100:.0f} %" if percent else f"{value:.2f}"
+
+
+def _shown(actions: str, limit: int = 40) -> str:
+    if not actions:
+        return "`-`"
+    return f"`{actions}`" if len(actions) <= limit else f"`{actions[:limit]}`... ({len(actions)})"
+
+
 def markdown_table(records: Sequence[dict]) -> str:
+    """Per figure: done, the chalk against the ideal figure, the vertices against the grid, the steps
+    against the optimum, what learning cost, and the action strings (ours, then the thesis's)."""
     lines = [
-        "| figure | complete | action string | max error | mean error | max grid limit | steps | optimum | steps/optimum | train steps | seconds | thesis string |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| figure | complete | chalk to figure max / mean | figure to chalk max | in contact | deepest | "
+        "max vertex error | max grid limit | steps | optimum | steps/optimum | train steps | seconds | "
+        "action string | thesis string |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for record in records:
         m = record["metrics"]
         name = record["figure"]["name"]
+        drawing = m.get("drawing")
+        segments = len(record.get("segments") or [])
+        reused = m.get("reused_segments") or 0
+        train = f"{m.get('train_steps', 0):,}" + (f" ({reused} of {segments} reused)" if reused else "")
         lines.append(
-            f"| {name} | {'yes' if m.get('complete') else '**no**'} | `{record['actions'] or '-'}` | "
-            f"{m['max_vertex_error']:.2f} | {m['mean_vertex_error']:.2f} | {m.get('max_grid_limit', 0):.2f} | "
+            f"| {name} | {'yes' if m.get('complete') else '**no**'} | "
+            f"{_metric(drawing, 'path_to_figure_max')} / {_metric(drawing, 'path_to_figure_mean')} | "
+            f"{_metric(drawing, 'figure_to_path_max')} | {_metric(drawing, 'contact_share', True)} | "
+            f"{_metric(drawing, 'deepest')} | "
+            f"{m['max_vertex_error']:.2f} | {m.get('max_grid_limit', 0):.2f} | "
             f"{m['steps']} | {m.get('optimal_steps') if m.get('optimal_steps') is not None else 'n/a'} | "
-            f"{_ratio(m['steps'], m.get('optimal_steps'))} | {m.get('train_steps', 0)} | "
-            f"{m.get('seconds', 0):.3f} | `{THESIS_STRINGS.get(name, '-')}` |"
+            f"{_ratio(m['steps'], m.get('optimal_steps'))} | {train} | "
+            f"{m.get('seconds', 0):.3f} | {_shown(record['actions'])} | `{THESIS_STRINGS.get(name, '-')}` |"
         )
+    return "\n".join(lines) + "\n"
+
+
+def comparison_table(by_preset: dict) -> str:
+    """The chalk of the same figures learned with several presets, side by side:
+    ``by_preset`` maps a preset's name to its records."""
+    presets = list(by_preset)
+    names = [r["figure"]["name"] for r in next(iter(by_preset.values()), [])]
+    header = "| figure | " + " | ".join(f"{p}: complete, chalk max / figure max, contact, deepest" for p in presets)
+    lines = [header + " |", "|---|" + "---|" * len(presets)]
+    for name in names:
+        cells = []
+        for preset in presets:
+            record = next((r for r in by_preset[preset] if r["figure"]["name"] == name), None)
+            if record is None:
+                cells.append("-")
+                continue
+            m = record["metrics"]
+            d = m.get("drawing")
+            cells.append(f"{'yes' if m.get('complete') else '**no**'}, {_metric(d, 'path_to_figure_max')} / "
+                         f"{_metric(d, 'figure_to_path_max')}, {_metric(d, 'contact_share', True)}, "
+                         f"{_metric(d, 'deepest')}")
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 
@@ -54,50 +102,80 @@ def plain_table(records: Sequence[dict]) -> str:
     return "\n".join("  ".join(c.ljust(w) for c, w in zip(r, widths)) + "  " + r[-1] for r in rows) + "\n"
 
 
-def learning_curves_svg(curves: Sequence[tuple[str, list, list]], width: int = 900) -> str:
-    """Per figure, return per episode and steps per episode (segments in a row).
+@dataclass
+class Curves:
+    """One figure's learning curves: per episode, over its segments in order."""
 
-    ``curves`` holds (figure name, returns, steps) with one value per episode
-    over all of the figure's segments in order.
+    name: str
+    returns: list
+    steps: list
+    segment_starts: list  # the episode index where each segment's learning begins
+    reused: int = 0  # segments taken from an earlier figure (their episodes are that figure's)
+
+
+def figure_curves(results) -> list[Curves]:
+    """The learning curves of each learned figure."""
+    curves = []
+    for result in results:
+        returns, steps, starts = [], [], []
+        for segment in result.segments:
+            starts.append(len(returns))
+            returns.extend(segment.episode_returns)
+            steps.extend(segment.episode_steps)
+        curves.append(Curves(result.figure.name, returns, steps, starts, int(getattr(result, "reused", 0))))
+    return curves
+
+
+def _number(value: float) -> str:
+    return f"{value:,.0f}" if abs(value) >= 10 else f"{value:.2g}"
+
+
+def learning_curves_svg(curves: Sequence[Curves], width: int = 960) -> str:
+    """Per figure, the return and the steps of every episode, side by side, with axes.
+
+    The segments' episodes are laid end to end (sec. 6.2 learns one segment
+    after another), so each segment's start is marked by a tick under the
+    plot; the y axis gives the range, outside the plot.
     """
-    panel_h, pad, label_w = 90, 12, 110
-    height = pad + len(curves) * (2 * panel_h + pad) + pad
+    pad, axis_w, title_h, plot_h, axis_h = 14, 64, 20, 110, 30
+    panel_w = (width - 3 * pad - 2 * axis_w) // 2
+    row_h = title_h + plot_h + axis_h + pad
+    height = pad + len(curves) * row_h
     out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" '
            f'viewBox="0 0 {width} {height}" font-family="sans-serif" font-size="11">',
            f'<rect width="{width}" height="{height}" fill="white"/>']
-    plot_w = width - label_w - 2 * pad
-    y = pad
-    for name, returns, steps in curves:
-        for series, label, colour in ((returns, "return", "#1f77b4"), (steps, "steps", "#d62728")):
-            out.append(f'<text x="{pad}" y="{y + 14}">{html.escape(name)}</text>')
-            out.append(f'<text x="{pad}" y="{y + 30}" fill="{colour}">{label} / episode</text>')
-            x0 = label_w + pad
-            out.append(f'<rect x="{x0}" y="{y}" width="{plot_w}" height="{panel_h - 8}" fill="none" stroke="#ccc"/>')
-            if series:
-                lo, hi = min(series), max(series)
-                span = (hi - lo) or 1.0
-                stride = max(1, len(series) // plot_w)
-                points = []
-                for i in range(0, len(series), stride):
-                    px = x0 + plot_w * i / max(len(series) - 1, 1)
-                    py = y + (panel_h - 10) - (panel_h - 12) * (series[i] - lo) / span
-                    points.append(f"{px:.1f},{py:.1f}")
-                out.append(f'<polyline fill="none" stroke="{colour}" stroke-width="1" points="{" ".join(points)}"/>')
-                out.append(f'<text x="{x0 + plot_w - 4}" y="{y + 12}" text-anchor="end" fill="#666">max {hi:.0f}</text>')
-                out.append(f'<text x="{x0 + plot_w - 4}" y="{y + panel_h - 12}" text-anchor="end" fill="#666">min {lo:.0f}</text>')
-            y += panel_h
-        y += pad
+    for row, curve in enumerate(curves):
+        top = pad + row * row_h
+        note = f", {curve.reused} of {len(curve.segment_starts)} segments reused from an earlier figure" \
+            if curve.reused else ""
+        out.append(f'<text x="{pad}" y="{top + 14}" font-weight="bold">{html.escape(curve.name)}'
+                   f'<tspan font-weight="normal"> ({len(curve.segment_starts)} segments, '
+                   f'{len(curve.returns):,} episodes{html.escape(note)})</tspan></text>')
+        for column, (series, label, colour) in enumerate(((curve.returns, "return per episode", "#1f77b4"),
+                                                           (curve.steps, "steps per episode", "#d62728"))):
+            x0 = pad + axis_w + column * (panel_w + pad + axis_w)
+            y0 = top + title_h
+            out.append(f'<rect x="{x0}" y="{y0}" width="{panel_w}" height="{plot_h}" fill="none" stroke="#bbb"/>')
+            out.append(f'<text x="{x0 + panel_w / 2}" y="{y0 + plot_h + 26}" text-anchor="middle" fill="#444">'
+                       f'{label}; episodes of the segments in order (ticks: segment starts)</text>')
+            if not series:
+                out.append(f'<text x="{x0 + 8}" y="{y0 + 20}" fill="#888">no episodes (planned, or reused)</text>')
+                continue
+            lo, hi = min(series), max(series)
+            span = (hi - lo) or 1.0
+            out.append(f'<text x="{x0 - 4}" y="{y0 + 10}" text-anchor="end" fill="{colour}">{_number(hi)}</text>')
+            out.append(f'<text x="{x0 - 4}" y="{y0 + plot_h}" text-anchor="end" fill="{colour}">{_number(lo)}</text>')
+            count = max(len(series) - 1, 1)
+            for start in curve.segment_starts:
+                tx = x0 + panel_w * start / count
+                out.append(f'<line x1="{tx:.1f}" y1="{y0 + plot_h}" x2="{tx:.1f}" y2="{y0 + plot_h + 6}" '
+                           f'stroke="#999" stroke-width="0.6"/>')
+            stride = max(1, len(series) // (2 * panel_w))
+            points = []
+            for i in range(0, len(series), stride):
+                px = x0 + panel_w * i / count
+                py = y0 + plot_h - 2 - (plot_h - 4) * (series[i] - lo) / span
+                points.append(f"{px:.1f},{py:.1f}")
+            out.append(f'<polyline fill="none" stroke="{colour}" stroke-width="0.8" points="{" ".join(points)}"/>')
     out.append("</svg>")
     return "\n".join(out) + "\n"
-
-
-def figure_curves(results) -> list[tuple[str, list, list]]:
-    """(name, returns, steps) per learned figure, its segments' episodes in order."""
-    curves = []
-    for result in results:
-        returns, steps = [], []
-        for segment in result.segments:
-            returns.extend(segment.episode_returns)
-            steps.extend(segment.episode_steps)
-        curves.append((result.figure.name, returns, steps))
-    return curves

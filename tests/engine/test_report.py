@@ -15,8 +15,23 @@ def test_tables_and_curves_of_learned_figures(world4, arm4):
     markdown = markdown_table(records).splitlines()
     assert len(markdown) == 4 and "`6606006`" in markdown[2]  # the thesis's own string beside ours
     curves = figure_curves(results)
-    assert [name for name, _, _ in curves] == ["quartercircle", "vline"]
-    # One value per episode over the figure's segments (each learned once here).
-    assert len(curves[0][1]) == len(curves[0][2]) == 3 * 30
+    assert [c.name for c in curves] == ["quartercircle", "vline"]
+    # One value per episode over the figure's segments (each learned once here), and where each starts.
+    assert len(curves[0].returns) == len(curves[0].steps) == 3 * 30
+    assert curves[0].segment_starts == [0, 30, 60]
     svg = learning_curves_svg(curves)
     assert svg.startswith("<svg") and svg.count("<polyline") == 4
+    # A tick under both plots per segment start, and axis labels.
+    assert svg.count("<line ") == 2 * (3 + 4) and svg.count("steps per episode") == 2
+
+
+def test_a_figure_made_of_reused_segments_says_so(world4, arm4):
+    from armature_rl.job import LearningJob, Task
+
+    job = LearningJob(world4, [Task(load_figure("semicircle")), Task(load_figure("quartercircle"))],
+                      LearningParams(episodes=20), 0)
+    job.run()
+    records = [figure_record(r, arm4) for r in job.results]
+    assert records[1]["metrics"]["reused_segments"] == 3
+    assert "3 of 3 reused" in markdown_table(records).splitlines()[3]
+    assert "3 of 3 segments reused" in learning_curves_svg(figure_curves(job.results))
