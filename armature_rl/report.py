@@ -149,7 +149,7 @@ def learning_curves_svg(curves: Sequence[Curves], width: int = 960) -> str:
         note = f", {curve.reused} of {len(curve.segment_starts)} segments reused from an earlier figure" \
             if curve.reused else ""
         out.append(f'<text x="{pad}" y="{top + 14}" font-weight="bold">{html.escape(curve.name)}'
-                   f'<tspan font-weight="normal"> ({len(curve.segment_starts)} segments, '
+                   f'<tspan font-weight="normal">&#160;({len(curve.segment_starts)} segments, '
                    f'{len(curve.returns):,} episodes{html.escape(note)})</tspan></text>')
         for column, (series, label, colour) in enumerate(((curve.returns, "return per episode", "#1f77b4"),
                                                            (curve.steps, "steps per episode", "#d62728"))):
