@@ -91,13 +91,22 @@ def comparison_table(by_preset: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def plain_table(records: Sequence[dict]) -> str:
-    rows = [("figure", "done", "max err", "limit", "steps", "optimum", "actions")]
+def plain_table(records: Sequence[dict], actions_shown: int = 40) -> str:
+    """The terminal's table: done, vertex error against the grid limit, the chalk, steps, and the
+    start of the action string (the whole string is in the JSON)."""
+    rows = [("figure", "done", "max err", "limit", "chalk", "contact", "steps", "optimum", "actions")]
     for record in records:
         m = record["metrics"]
+        drawing = m.get("drawing")
+        errors = [(drawing or {}).get(k) for k in ("path_to_figure_max", "figure_to_path_max")]
+        chalk = f"{max(errors):.2f}" if drawing and None not in errors else "-"
+        actions = record["actions"] or "-"
+        if len(actions) > actions_shown:
+            actions = f"{actions[:actions_shown]}... ({len(actions)})"
         rows.append((record["figure"]["name"], "yes" if m.get("complete") else "NO",
-                     f"{m['max_vertex_error']:.2f}", f"{m.get('max_grid_limit', 0):.2f}",
-                     str(m["steps"]), str(m.get("optimal_steps")), record["actions"] or "-"))
+                     f"{m['max_vertex_error']:.2f}", f"{m.get('max_grid_limit', 0):.2f}", chalk,
+                     _metric(drawing, "contact_share", True) if drawing else "-",
+                     str(m["steps"]), str(m.get("optimal_steps")), actions))
     widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]) - 1)]
     return "\n".join("  ".join(c.ljust(w) for c, w in zip(r, widths)) + "  " + r[-1] for r in rows) + "\n"
 
