@@ -97,7 +97,7 @@ def add_learning_options(parser: argparse.ArgumentParser) -> None:
     """The rig options, ``--preset``, one option per learning parameter
     (from PARAM_SPECS) and ``--seed`` (from SEED_SPEC)."""
     add_rig_options(parser, step=False)
-    parser.add_argument("--preset", default="tuned", help="learning preset: thesis or tuned (default)")
+    parser.add_argument("--preset", default="tuned", help="learning preset: thesis, tuned (default) or fine")
     for spec in PARAM_SPECS:
         add_spec_option(parser, spec)
     add_spec_option(parser, SEED_SPEC, default=SEED_SPEC.default)

@@ -40,8 +40,9 @@ def interpolated_poses(poses: np.ndarray, samples_per_step: int = SAMPLES_PER_ST
 
 
 def distances_to_segments(points: np.ndarray, starts: np.ndarray, ends: np.ndarray,
-                          chunk: int = 2048) -> np.ndarray:
-    """For each point (n, 2), the distance to the nearest of the segments starts[i]..ends[i]."""
+                          pairs: int = 1 << 18) -> np.ndarray:
+    """For each point (n, d), the distance to the nearest of the segments starts[i]..ends[i],
+    about ``pairs`` (point, segment) pairs at a time so the temporaries stay a few MB."""
     points = np.atleast_2d(np.asarray(points, dtype=float))
     if len(starts) == 0:
         return np.full(len(points), np.inf)
@@ -49,6 +50,7 @@ def distances_to_segments(points: np.ndarray, starts: np.ndarray, ends: np.ndarr
     length2 = np.einsum("ij,ij->i", direction, direction)
     length2 = np.where(length2 > 0, length2, 1.0)
     result = np.empty(len(points))
+    chunk = max(1, pairs // len(starts))
     for begin in range(0, len(points), chunk):
         block = points[begin:begin + chunk]
         rel = block[:, None, :] - starts[None, :, :]

@@ -61,7 +61,7 @@ class Corridor:
 
     world: GridWorld
     start_state: int
-    goals: list  # Goal per vertex after the first
+    goals: "Goals"  # a Goal per vertex after the first, made on demand
     limits: list  # per vertex, the nearest corridor state's distance (the grid limit inside the corridor)
     states: int
 
@@ -175,7 +175,7 @@ def build_corridor(world: GridWorld, figure: Figure, vertices: np.ndarray, ancho
                                   f"grid, over the budget of {MAX_CORRIDOR_STATES:,}: use a coarser grid step "
                                   f"or a narrower corridor")
         allowed.update(zip(fresh.tolist(), admitted(world, fresh, outline, reference_hands, params).tolist()))
-        inside = np.array([s for s, ok in allowed.items() if ok], dtype=np.int64)
+        inside = np.sort(np.array([s for s, ok in allowed.items() if ok], dtype=np.int64))
         if not len(inside):
             raise ArmatureRLError(f"figure {figure.name!r}: no grid pose near it has the tip within the contact "
                                   f"distance {params.contact:g} of the board")
@@ -189,13 +189,28 @@ def build_corridor(world: GridWorld, figure: Figure, vertices: np.ndarray, ancho
         broken = first_break(corridor, states[0], hands, inside, vertices, radii)
         if broken is None:
             break
-        # Widen the path's poses near the broken vertex (between its neighbours).
-        near = np.abs(arc_fractions(path) - vertex_fractions[broken]) <= \
-            2.0 * (vertex_fractions[1] - vertex_fractions[0] if len(vertex_fractions) > 1 else 1.0)
+        # Widen the path from a little before the broken vertex on: the arm is
+        # near full extension there, and stays so towards the figure's end.
+        spacing = vertex_fractions[1] - vertex_fractions[0] if len(vertex_fractions) > 1 else 1.0
+        near = arc_fractions(path) >= vertex_fractions[broken] - 2.0 * spacing
         widths[near] += 1
-    goals = [Goal(corridor, v, params, radius=r, posture=(p, params.posture_weight))
-             for v, r, p in zip(vertices[1:], radii[1:], vertex_poses[1:])]
+    goals = Goals(corridor, params, list(zip(vertices[1:], radii[1:], vertex_poses[1:])))
     return Corridor(corridor, states[0], goals, limits, len(allowed))
+
+
+class Goals:
+    """A corridor's goals, each made when its segment is learned: a goal's tables
+    grow with the states its segment visits, so only one is alive at a time."""
+
+    def __init__(self, world: GridWorld, params: LearningParams, specs: list):
+        self.world, self.params, self.specs = world, params, specs
+
+    def __len__(self) -> int:
+        return len(self.specs)
+
+    def __getitem__(self, index: int) -> Goal:
+        point, radius, pose = self.specs[index]
+        return Goal(self.world, point, self.params, radius=radius, posture=(pose, self.params.posture_weight))
 
 
 def first_break(corridor: GridWorld, start: int, hands: np.ndarray, inside: np.ndarray,

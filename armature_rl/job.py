@@ -32,7 +32,7 @@ ESTIMATED_PLANNER_EXPANSIONS_PER_SECOND = 100_000
 # What a direct run may hold: the states it can visit (each segment enters at
 # most its transitions; the hands are kept per block of `world.TILE` steps)
 # at about `BYTES_PER_VISITED_STATE` bytes each (measured: 162 MiB peak for
-# the 5 degree alphabet, 5 x 10^5 states kept).
+# the 5 degree tuned alphabet, 555,672 states kept: about 230 bytes each).
 MEMORY_BUDGET_BYTES = 4 * 2**30
 BYTES_PER_VISITED_STATE = 300
 LONG_RUN_SECONDS = 60.0

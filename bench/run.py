@@ -13,7 +13,16 @@ several runs with ``time.perf_counter``.  Sections:
 3. quality per figure, and how often each figure completes over 20 seeds;
 4. scale: the alphabet on a 5 degree grid and the arm2 reach task, each in
    its own process so its peak memory is its own;
-5. baking 10,000 keyframes per curve in the bpy module (when it imports).
+5. baking 10,000 keyframes per curve in the bpy module (when it imports);
+6. fine drawing: the ``fine`` preset (1 degree grid, a vertex every 2 units,
+   coarse to fine) on the whole alphabet, cold, in its own process (per
+   figure: complete, path to figure max / mean, figure to path max, contact
+   share, deepest penetration, steps, steps / A* optimum, seconds; the
+   alphabet's time and peak RSS), the 5 degree alphabet with the same
+   method (`FIVE_DEGREE_FINE`), and thesis / tuned / fine side by side on
+   the drawing metrics.
+
+``--only fine`` runs section 6 alone.
 
 ``--quick`` runs a tiny setting (few episodes, one seed, one figure on the
 5 degree grid, a small bake) to check that the harness works; its numbers
@@ -70,6 +79,7 @@ FULL = {
     "reach_runs": 5,
     "bake_keys": 10_000,
     "bake_repeats": 5,
+    "fine_figures": list(figures.THESIS_FIGURES),
 }
 QUICK = {
     "episodes": 20,
@@ -82,6 +92,7 @@ QUICK = {
     "reach_runs": 3,
     "bake_keys": 1_000,
     "bake_repeats": 3,
+    "fine_figures": ["quartercircle"],
 }
 
 TARGETS = {
@@ -92,7 +103,18 @@ TARGETS = {
     "scale5_seconds_max": 15.0,
     "scale5_peak_bytes_max": 1_000_000_000,
     "bake_seconds_max": 0.1,
+    "fine_path_max": 1.5,          # pen-down path to figure, and figure to path (goal 1.0)
+    "fine_contact_share_min": 0.95,  # goal 1.0
+    "fine_seconds_max": 10.0,      # whole alphabet, cold (goal 2 s)
+    "fine_peak_bytes_max": 500 * 2**20,  # goal 200 MB
 }
+# The fine method on the 5 degree grid: one action moves the hand up to 12
+# units there (2.4 at 1 degree), so the lengths scale with the step: vertex
+# spacing x 5, the contact band and the tube x 5; the posture weight, per
+# degree, / 5; and tuned's episodes, step cap and slack, since a segment is
+# no longer one or two actions long.
+FIVE_DEGREE_FINE = {"grid_step": 5.0, "vertex_spacing": 10.0, "contact": 6.0, "corridor_tube": 6.0,
+                    "posture_weight": 0.3, "episodes": 300, "step_cap": 100, "slack": 2.0}
 
 # The arm2 reach task: from every joint at 0 to 2 units off the hand of pose (60, 90).
 REACH_START_POSE = [0.0, 0.0]
@@ -193,6 +215,21 @@ def record_summary(record: dict) -> dict:
         "steps_ratio": None if not optimal else round(m["steps"] / optimal, 4),
         "train_steps": m["train_steps"],
     }
+
+
+def drawing_summary(record: dict, seconds: float) -> dict:
+    """One figure's chalk metrics, steps and optimum, from its record."""
+    m, d = record["metrics"], record["metrics"]["drawing"]
+    optimal = m["optimal_steps"]
+    return {"figure": record["figure"]["name"], "complete": bool(m["complete"]),
+            "segments": len(record["segments"]),
+            "unreached": sum(not s["reached"] for s in record["segments"]),
+            "path_to_figure_max": d["path_to_figure_max"], "path_to_figure_mean": d["path_to_figure_mean"],
+            "figure_to_path_max": d["figure_to_path_max"], "contact_share": d["contact_share"],
+            "deepest": d["deepest"], "steps": m["steps"], "optimal_steps": optimal,
+            "optimal_reason": m["optimal_reason"],
+            "steps_ratio": None if not optimal else round(m["steps"] / optimal, 4),
+            "corridor_states": m["corridor_states"], "seconds": seconds}
 
 
 def thesis_figures() -> list:
@@ -382,6 +419,17 @@ def child_main(spec: dict) -> dict:
                                           spec.get("figures"))
         summaries = [record_summary(knowledge.figure_record(r, world.rig)) for r in results]
         return {"seconds_runs": [seconds], "states": world.state_count, "figures": summaries,
+                "baseline_rss_bytes": baseline, "peak_rss_bytes": peak_rss_bytes()}
+    if spec["case"] == "drawing":
+        params = replace(learning.load_params(spec["preset"]), **spec.get("changes", {})).validate()
+        began = time.perf_counter()
+        world = GridWorld(load_rig("arm4", step=params.grid_step))
+        job = alphabet.LearningJob(world, [alphabet.Task(figures.load_figure(n)) for n in spec["figures"]],
+                                   params, spec["seed"])
+        results = job.run()
+        seconds = time.perf_counter() - began
+        rows = [drawing_summary(knowledge.figure_record(r, world.rig), r.seconds) for r in results]
+        return {"seconds": seconds, "states": world.state_count, "figures": rows,
                 "baseline_rss_bytes": baseline, "peak_rss_bytes": peak_rss_bytes()}
     if spec["case"] == "reach":
         runs, summary, goal, states = [], None, None, None
@@ -605,7 +653,87 @@ def markdown(doc: dict) -> str:
                 f"**{b['seconds_median'] * 1000:.1f} ms** (target <= 100 ms): **{b['status']}**. "
                 f"Played back to within {b['playback_max_error']:.1e}. ({b['note']}.)"]
     out.append("")
+    out += markdown_fine(s["fine"])
     return "\n".join(out)
+
+
+# ---------------------------------------------------------------------------
+# 6. fine drawing, in child processes
+
+def fine_meets(row: dict, contact: float) -> bool:
+    return (row["complete"] and row["path_to_figure_max"] is not None
+            and row["path_to_figure_max"] <= TARGETS["fine_path_max"]
+            and row["figure_to_path_max"] <= TARGETS["fine_path_max"]
+            and row["contact_share"] >= TARGETS["fine_contact_share_min"] and row["deepest"] <= contact)
+
+
+def section_fine(cfg: dict) -> dict:
+    names = cfg["fine_figures"]
+    log("6. fine alphabet (1 degree)")
+    fine = run_child({"case": "drawing", "preset": "fine", "seed": 0, "figures": names}, timeout=600)
+    log("6. fine method on the 5 degree grid")
+    five = run_child({"case": "drawing", "preset": "fine", "seed": 0, "figures": names,
+                      "changes": FIVE_DEGREE_FINE}, timeout=600)
+    side = {}
+    for preset in ("thesis", "tuned"):
+        log(f"6. {preset} drawing metrics (10 degree)")
+        side[preset] = run_child({"case": "drawing", "preset": preset, "seed": 0, "figures": names})["figures"]
+    side["fine"] = fine["figures"]
+    contact = learning.load_params("fine").contact
+    figures_ok = all(fine_meets(row, contact) for row in fine["figures"])
+    time_ok = fine["seconds"] <= TARGETS["fine_seconds_max"]
+    memory_ok = fine["peak_rss_bytes"] <= TARGETS["fine_peak_bytes_max"]
+    return {
+        "title": "Fine drawing",
+        "status": status(figures_ok and time_ok and memory_ok),
+        "target": (f"fine alphabet complete, path within {TARGETS['fine_path_max']:g} of the figure and back, "
+                   f">= {TARGETS['fine_contact_share_min']:.0%} in contact, no deeper than the contact distance; "
+                   f"<= {TARGETS['fine_seconds_max']:g} s and {mib(TARGETS['fine_peak_bytes_max'])} cold"),
+        "figures_status": status(figures_ok), "time_status": status(time_ok), "memory_status": status(memory_ok),
+        "five_degree_status": status(all(row["complete"] for row in five["figures"])),
+        "figures": names, "seed": 0,
+        "fine": fine, "five_degree": five, "five_degree_changes": FIVE_DEGREE_FINE, "side_by_side": side,
+    }
+
+
+def markdown_fine(f: dict) -> list:
+    def cell(value, digits=2):
+        return "-" if value is None else f"{value:.{digits}f}"
+
+    out = ["## 6. Fine drawing", "",
+           f"`fine` preset (arm4, 1 degree grid, {f['fine']['states']:,} states, a vertex every 2 units, coarse to "
+           f"fine), seed 0, cold in its own process: **{f['fine']['seconds']:.2f} s**, peak RSS "
+           f"**{mib(f['fine']['peak_rss_bytes'])}** (after imports {mib(f['fine']['baseline_rss_bytes'])}). "
+           f"Figures: **{f['figures_status']}**; time: **{f['time_status']}**; memory: **{f['memory_status']}**.",
+           "", "| Figure | Complete | Unreached | Path->figure max / mean | Figure->path max | Contact | Deepest "
+           "| Steps | Optimum (A*) | Ratio | Corridor states | s |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in f["fine"]["figures"]:
+        out.append(f"| {r['figure']} | {'yes' if r['complete'] else 'no'} | {r['unreached']} / {r['segments']} | "
+                   f"{cell(r['path_to_figure_max'])} / {cell(r['path_to_figure_mean'])} | "
+                   f"{cell(r['figure_to_path_max'])} | {100 * r['contact_share']:.1f} % | {cell(r['deepest'])} | "
+                   f"{r['steps']} | {r['optimal_steps'] if r['optimal_steps'] is not None else '- (' + str(r['optimal_reason']) + ')'} "
+                   f"| {cell(r['steps_ratio'], 3)} | {r['corridor_states']:,} | {r['seconds']:.2f} |")
+    five = f["five_degree"]
+    out += ["", f"The same method on the 5 degree grid ({five['states']:,} states) with {f['five_degree_changes']}: "
+            f"{sum(r['complete'] for r in five['figures'])} / {len(five['figures'])} complete "
+            f"(**{f['five_degree_status']}**), {five['seconds']:.2f} s, peak {mib(five['peak_rss_bytes'])}.", "",
+            "| Figure | Complete | Unreached | Path->figure max | Figure->path max | Contact | Deepest |",
+            "|---|---|---|---|---|---|---|"]
+    for r in five["figures"]:
+        out.append(f"| {r['figure']} | {'yes' if r['complete'] else 'no'} | {r['unreached']} / {r['segments']} | "
+                   f"{cell(r['path_to_figure_max'])} | {cell(r['figure_to_path_max'])} | "
+                   f"{100 * r['contact_share']:.1f} % | {cell(r['deepest'])} |")
+    out += ["", "Side by side (seed 0; thesis and tuned on the 10 degree grid): path->figure max / figure->path max "
+            "/ contact share / deepest.", "", "| Figure | thesis | tuned | fine |", "|---|---|---|---|"]
+    for k, name in enumerate(f["figures"]):
+        cells = []
+        for preset in ("thesis", "tuned", "fine"):
+            r = f["side_by_side"][preset][k]
+            cells.append(f"{cell(r['path_to_figure_max'])} / {cell(r['figure_to_path_max'])} / "
+                         f"{100 * r['contact_share']:.0f} % / {cell(r['deepest'])}")
+        out.append(f"| {name} | {' | '.join(cells)} |")
+    out.append("")
+    return out
 
 
 def check_finite(value, where="results"):
@@ -622,7 +750,9 @@ def check_finite(value, where="results"):
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="a tiny setting that checks the harness (~20 s)")
-    parser.add_argument("--out", default=str(BENCH), help="folder for results.md and results.json (default bench/)")
+    parser.add_argument("--out", default=str(BENCH / "_results"),
+                        help="folder for results.md and results.json (default bench/_results/)")
+    parser.add_argument("--only", choices=["fine"], help="run one section alone (its results only)")
     parser.add_argument("--child", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.child:
@@ -639,6 +769,16 @@ def main(argv=None) -> int:
            "sections": {}}
     records_by_seed: dict = {}
     sections = doc["sections"]
+    if args.only == "fine":
+        sections["fine"] = section_fine(cfg)
+        doc["load_end"] = load_average()
+        doc["total_seconds"] = time.perf_counter() - began
+        check_finite(doc)
+        (out / "results_fine.json").write_text(json.dumps(doc, indent=1, allow_nan=False) + "\n", encoding="utf-8")
+        (out / "results_fine.md").write_text("\n".join(["# Armature RL benchmark: fine drawing", ""]
+                                                       + markdown_fine(sections["fine"])), encoding="utf-8")
+        log(f"{sections['fine']['title']}: {sections['fine']['status']}; wrote {out / 'results_fine.md'}")
+        return 0
     log("1. learner throughput")
     sections["learner_throughput"] = section_throughput(cfg)
     log("2. time to the whole alphabet")
@@ -649,6 +789,7 @@ def main(argv=None) -> int:
     sections["scale"] = section_scale(cfg)
     log("5. bake")
     sections["bake"] = section_bake(cfg)
+    sections["fine"] = section_fine(cfg)
     doc["load_end"] = load_average()
     doc["total_seconds"] = time.perf_counter() - began
     check_finite(doc)
