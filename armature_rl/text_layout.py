@@ -1,0 +1,320 @@
+"""Placing a text on the board: letters from a glyph set, lines, alignment, reach, pen-up travel.
+
+Board-reading coordinates (u, v) are as a viewer behind the character reads
+the board: u to the viewer's right, v up. The thesis frame's x points to the
+character's left, which that viewer sees on the left, so a board point (u, v)
+is the thesis point (-u, v, board_z): the words read correctly from behind.
+
+Sizes: ``height`` is the capital height in board units; ``line_spacing``
+(baseline to baseline) and ``letter_spacing`` (added after each letter) are
+in letter heights, so a layout scales as a whole with its height.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+import numpy as np
+
+from .errors import ArmatureRLError
+from .figures import OUTLINE_SPACING, densify
+from .glyphs import GlyphSet, glyph_strokes
+
+ALIGNMENTS = ("left", "centre", "right")
+# Stroke points above which a layout is refused (a tiny spacing on a long text would fill memory).
+MAX_POINTS = 500_000
+# The largest height that fits is reported to this many board units (below the arm's accuracy).
+HEIGHT_RESOLUTION = 0.1
+
+ReachFn = Callable[[np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True, eq=False)
+class PlacedLetter:
+    char: str
+    line: int  # 0 for the first line
+    origin: tuple[float, float]  # (u, v): where its cell's baseline starts on the board
+    strokes_uv: tuple  # ((m, 2) board-reading polylines, ...), drawn in this order
+    strokes: tuple  # the same strokes in the thesis frame, ((m, 3), ...), on z = board_z
+
+
+@dataclass(frozen=True, eq=False)
+class TextLayout:
+    text: str
+    lines: tuple[str, ...]  # after word wrap
+    height: float
+    board_z: float
+    letters: tuple[PlacedLetter, ...]  # the letters that leave chalk (no spaces), line by line
+    glyphs: GlyphSet = field(repr=False)
+    settings: dict = field(repr=False)  # layout_text's keywords besides text, glyphs and height
+
+    def strokes(self) -> list[np.ndarray]:
+        """Every stroke in drawing order, in the thesis frame."""
+        return [s for letter in self.letters for s in letter.strokes]
+
+    def points(self) -> np.ndarray:
+        """Every stroke point, (n, 3), in the thesis frame."""
+        return np.concatenate(self.strokes())
+
+    def bounds(self) -> tuple[float, float, float, float]:
+        """(u_min, v_min, u_max, v_max) of the ink on the board."""
+        uv = np.concatenate([s for letter in self.letters for s in letter.strokes_uv])
+        return (*(float(v) for v in uv.min(axis=0)), *(float(v) for v in uv.max(axis=0)))
+
+    def size(self) -> tuple[float, float]:
+        """Width and height of the ink on the board."""
+        u0, v0, u1, v1 = self.bounds()
+        return u1 - u0, v1 - v0
+
+    def at_height(self, height: float) -> "TextLayout":
+        """The same text laid out the same way at another letter height."""
+        return layout_text(self.text, self.glyphs, height, **self.settings)
+
+
+def to_thesis(uv: np.ndarray, board_z: float) -> np.ndarray:
+    """Board-reading points (m, 2) as thesis-frame points (m, 3) on the board: x = -u, y = v."""
+    uv = np.asarray(uv, dtype=float)
+    return np.column_stack([-uv[:, 0], uv[:, 1], np.full(len(uv), float(board_z))])
+
+
+def to_board(points: np.ndarray) -> np.ndarray:
+    """Thesis-frame points (m, 3) as board-reading points (m, 2): u = -x, v = y."""
+    points = np.asarray(points, dtype=float)
+    return np.column_stack([-points[:, 0], points[:, 1]])
+
+
+def _real(value) -> bool:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        return False
+    return math.isfinite(value)
+
+
+def _positive(value, what: str) -> float:
+    if not (_real(value) and value > 0):
+        raise ArmatureRLError(f"{what} must be a positive number, got {value!r:.40}")
+    return float(value)
+
+
+def _uv(value, what: str) -> tuple[float, float]:
+    if (not isinstance(value, (list, tuple, np.ndarray)) or len(value) != 2
+            or not all(_real(v) for v in value)):
+        raise ArmatureRLError(f"{what} must be a board point (u, v), got {value!r:.60}")
+    return float(value[0]), float(value[1])
+
+
+def _shown(text: str) -> str:
+    """The text as a message quotes it: on one line, long texts cut."""
+    return repr(text if len(text) <= 40 else text[:37] + "...")
+
+
+def _line_width(line: str, glyphs: GlyphSet, letter_spacing: float) -> float:
+    """Width of a line in letter heights: its advances and the spacing between its letters."""
+    if not line:
+        return 0.0
+    return sum(glyphs[c].advance for c in line) + letter_spacing * (len(line) - 1)
+
+
+def _wrap(line: str, glyphs: GlyphSet, letter_spacing: float, limit: float) -> list[str]:
+    """Greedy word wrap of one line at ``limit`` letter heights; the breaking spaces go."""
+    out: list[str] = []
+    current = None
+    for word in line.split(" "):
+        candidate = word if current is None else f"{current} {word}"
+        if current is None or _line_width(candidate, glyphs, letter_spacing) <= limit:
+            current = candidate
+        else:
+            out.append(current)
+            current = word
+    out.append(current or "")
+    return out
+
+
+def layout_text(text: str, glyphs: GlyphSet, height: float, *,
+                centre: Sequence[float] | None = None, origin: Sequence[float] | None = None,
+                line_spacing: float = 1.6, letter_spacing: float = 0.0, align: str = "centre",
+                max_width: float | None = None, spacing: float = OUTLINE_SPACING,
+                board_z: float = 63.0) -> TextLayout:
+    """Lay ``text`` out on the board with capitals ``height`` units high.
+
+    Place it by ``centre``, the middle of the block from the first line's cap
+    height to the last line's baseline (the default, (0, 0): in front of the
+    shoulder), or by ``origin``, the point of the first baseline the lines are
+    aligned on (its left end for 'left', its middle for 'centre', its right
+    end for 'right'). Lines break at '\\n' and, given ``max_width`` in board
+    units, between words. Strokes are sampled every ``spacing`` board units
+    (at most), their corners kept.
+    """
+    if not isinstance(text, str):
+        raise ArmatureRLError(f"the text must be a string, got {type(text).__name__}")
+    text = text.replace("\r\n", "\n")
+    height = _positive(height, "the letter height")
+    line_spacing = _positive(line_spacing, "the line spacing")
+    spacing = _positive(spacing, "the stroke spacing")
+    if not _real(letter_spacing):
+        raise ArmatureRLError(f"the letter spacing must be a number, got {letter_spacing!r:.40}")
+    if not _real(board_z):
+        raise ArmatureRLError(f"the board distance must be a number, got {board_z!r:.40}")
+    if align not in ALIGNMENTS:
+        raise ArmatureRLError(f"align must be one of {', '.join(ALIGNMENTS)}, got {align!r:.40}")
+    if centre is not None and origin is not None:
+        raise ArmatureRLError("give the text's centre or its origin, not both")
+    if max_width is not None:
+        max_width = _positive(max_width, "the maximum line width")
+    for index, char in enumerate(text):
+        if char != "\n" and char not in glyphs:
+            raise ArmatureRLError(f"glyph set {glyphs.name!r} has no glyph for {char!r} "
+                                  f"(character {index + 1} of {_shown(text)})")
+    if not any(glyphs[c].strokes for c in text if c != "\n"):
+        raise ArmatureRLError(f"the text {_shown(text)} has nothing to write")
+    settings = dict(centre=centre, origin=origin, line_spacing=line_spacing, letter_spacing=letter_spacing,
+                    align=align, max_width=max_width, spacing=spacing, board_z=board_z)
+    length = sum(glyphs[c].length() for c in text if c != "\n") * height
+    if length / spacing > MAX_POINTS:
+        raise ArmatureRLError(f"{_shown(text)} at height {height:g} would get about {length / spacing:.0f} "
+                              f"stroke points at spacing {spacing:g}; at most {MAX_POINTS}: use a larger spacing")
+
+    lines: list[str] = []
+    for line in text.split("\n"):
+        if max_width is None:
+            lines.append(line)
+            continue
+        for wrapped in _wrap(line, glyphs, letter_spacing, max_width / height):
+            width = _line_width(wrapped, glyphs, letter_spacing) * height
+            if width > max_width:
+                word = max(wrapped.split(" "), key=lambda w: _line_width(w, glyphs, letter_spacing))
+                raise ArmatureRLError(f"the word {_shown(word)} is {width:.1f} units wide at height {height:g}, "
+                                      f"wider than the maximum line width {max_width:g}")
+            lines.append(wrapped)
+
+    widths = [_line_width(line, glyphs, letter_spacing) * height for line in lines]
+    block = max(widths)
+    pitch = line_spacing * height
+    share = ALIGNMENTS.index(align) / 2  # how much of a line's slack goes before it: 0, 1/2, 1
+    if origin is not None:
+        u0, v0 = _uv(origin, "the text's origin")
+        left = u0 - share * block  # the block's left edge
+    else:
+        cu, cv = _uv(centre if centre is not None else (0.0, 0.0), "the text's centre")
+        left = cu - block / 2
+        v0 = cv + ((len(lines) - 1) * pitch - glyphs.cap_height * height) / 2
+
+    letters = []
+    for number, (line, width) in enumerate(zip(lines, widths)):
+        u = left + share * (block - width)
+        v = v0 - number * pitch
+        for char in line:
+            glyph = glyphs[char]
+            if glyph.strokes:
+                cell = glyph_strokes(glyph, spacing / height)
+                uv = tuple(np.array([u, v]) + stroke * height for stroke in cell)
+                letters.append(PlacedLetter(char, number, (u, v), uv, tuple(to_thesis(s, board_z) for s in uv)))
+            u += (glyph.advance + letter_spacing) * height
+    return TextLayout(text, tuple(lines), height, float(board_z), tuple(letters), glyphs, settings)
+
+
+class TextDoesNotFit(ArmatureRLError):
+    """Text out of the arm's reach; ``largest_height`` is the largest height that fits (0 if none)."""
+
+    def __init__(self, message: str, largest_height: float):
+        super().__init__(message)
+        self.largest_height = largest_height
+
+
+def out_of_reach(layout: TextLayout, reach_fn: ReachFn, tolerance: float = 1.0) -> np.ndarray:
+    """How far beyond ``tolerance`` each stroke point is from the nearest reachable hand
+    position (0 where it is within reach), in the order of ``layout.points()``."""
+    points = layout.points()
+    distances = np.asarray(reach_fn(points), dtype=float)
+    if distances.shape != (len(points),):
+        raise ValueError(f"reach_fn returned shape {distances.shape} for {len(points)} points")
+    return np.maximum(distances - tolerance, 0.0)
+
+
+def check_reachable(layout: TextLayout, reach_fn: ReachFn, *, tolerance: float = 1.0,
+                    reach: str = "the arm's reach") -> None:
+    """Refuse a layout with a stroke point more than ``tolerance`` from every reachable hand
+    position. ``reach_fn(points (n, 3))`` gives each thesis point's distance to the nearest
+    reachable one; ``reach`` names that region in the message. The message says how much room
+    the text needs and the largest letter height, laid out the same way, that fits."""
+    tolerance = float(tolerance)
+    beyond = out_of_reach(layout, reach_fn, tolerance)
+    if not beyond.any():
+        return
+
+    def fits(height: float) -> bool:
+        return not out_of_reach(layout.at_height(height), reach_fn, tolerance).any()
+
+    width, tall = layout.size()
+    needs = (f"{_shown(layout.text)} at height {layout.height:g} needs {width:.0f} x {tall:.0f} units; "
+             f"{int(np.count_nonzero(beyond))} of its points are up to {beyond.max():.1f} units beyond {reach}")
+    # Scaling about the anchor shrinks the text toward one point: bisect on the height between
+    # a size that fits and the given one that does not.
+    low, high = 0.0, layout.height
+    while high - low > HEIGHT_RESOLUTION / 8:
+        middle = (low + high) / 2
+        if middle >= HEIGHT_RESOLUTION / 8 and fits(middle):
+            low = middle
+        else:
+            high = middle
+    largest = math.floor(low / HEIGHT_RESOLUTION) * HEIGHT_RESOLUTION
+    if largest > 0 and fits(largest + HEIGHT_RESOLUTION):
+        largest += HEIGHT_RESOLUTION
+    largest = round(largest, 6)
+    if largest <= 0 or not fits(largest):
+        raise TextDoesNotFit(f"{needs}: no letter height fits there; move the text within {reach}", 0.0)
+    raise TextDoesNotFit(f"{needs}: the largest height that fits is {largest:g}", largest)
+
+
+def disc_reach(radius: float, centre: Sequence[float] = (0.0, 0.0)) -> ReachFn:
+    """A reach estimate: every board point within ``radius`` of ``centre`` (thesis x, y).
+    For a two-link arm whose shoulder projects to the origin, radius = sqrt((a1 + a2)^2 - c^2)."""
+    radius = _positive(radius, "the reach radius")
+    cx, cy = float(centre[0]), float(centre[1])
+
+    def distances(points: np.ndarray) -> np.ndarray:
+        points = np.asarray(points, dtype=float)
+        return np.maximum(np.hypot(points[:, 0] - cx, points[:, 1] - cy) - radius, 0.0)
+
+    return distances
+
+
+def hover(points: np.ndarray, lift: float, board_z: float) -> np.ndarray:
+    """Board points (n, 3) moved ``lift`` units off the board toward the arm: z = board_z - lift."""
+    lift = _positive(lift, "the pen lift")
+    if lift >= board_z:
+        raise ArmatureRLError(f"the pen lift {lift:g} must be less than the board distance {board_z:g}")
+    out = np.array(points, dtype=float, ndmin=2)
+    out[:, 2] = board_z - lift
+    return out
+
+
+def travel(end: np.ndarray, start: np.ndarray, lift: float, board_z: float,
+           spacing: float | None = None) -> np.ndarray:
+    """The pen-up move from a stroke's ``end`` to the next stroke's ``start`` (thesis points on the
+    board): above the one, then above the other, ``lift`` in front of the board; with ``spacing``,
+    points at most that far apart on the straight line between."""
+    above = hover(np.array([end, start], dtype=float), lift, board_z)
+    return above if spacing is None else densify(above, _positive(spacing, "the travel spacing"))
+
+
+@dataclass(frozen=True, eq=False)
+class Move:
+    pen_down: bool
+    points: np.ndarray  # (m, 3) thesis frame
+    letter: int | None  # index into layout.letters for a stroke, None for travel
+
+
+def pen_moves(layout: TextLayout, lift: float, spacing: float | None = None) -> list[Move]:
+    """The whole text as alternating moves: up to above the first stroke, each stroke pen-down,
+    the travel between strokes pen-up (see `travel`), and off the board above the last one."""
+    strokes = [(i, s) for i, letter in enumerate(layout.letters) for s in letter.strokes]
+    z = layout.board_z
+    moves = [Move(False, hover(strokes[0][1][:1], lift, z), None)]
+    for k, (letter, stroke) in enumerate(strokes):
+        moves.append(Move(True, stroke, letter))
+        if k + 1 < len(strokes):
+            moves.append(Move(False, travel(stroke[-1], strokes[k + 1][1][0], lift, z, spacing), None))
+    moves.append(Move(False, hover(strokes[-1][1][-1:], lift, z), None))
+    return moves
