@@ -39,13 +39,7 @@ def interpolated_poses(poses: np.ndarray, samples_per_step: int = SAMPLES_PER_ST
     return np.concatenate([inner.reshape(-1, poses.shape[1]), poses[-1:]])
 
 
-def distances_to_segments(points: np.ndarray, starts: np.ndarray, ends: np.ndarray,
-                          pairs: int = 1 << 18) -> np.ndarray:
-    """For each point (n, d), the distance to the nearest of the segments starts[i]..ends[i],
-    about ``pairs`` (point, segment) pairs at a time so the temporaries stay a few MB."""
-    points = np.atleast_2d(np.asarray(points, dtype=float))
-    if len(starts) == 0:
-        return np.full(len(points), np.inf)
+def _brute_distances(points: np.ndarray, starts: np.ndarray, ends: np.ndarray, pairs: int) -> np.ndarray:
     direction = ends - starts
     length2 = np.einsum("ij,ij->i", direction, direction)
     length2 = np.where(length2 > 0, length2, 1.0)
@@ -57,6 +51,62 @@ def distances_to_segments(points: np.ndarray, starts: np.ndarray, ends: np.ndarr
         t = np.clip(np.einsum("pij,ij->pi", rel, direction) / length2, 0.0, 1.0)
         nearest = starts[None, :, :] + t[..., None] * direction[None, :, :]
         result[begin:begin + chunk] = np.sqrt(((block[:, None, :] - nearest) ** 2).sum(-1)).min(axis=1)
+    return result
+
+
+def _nearby_distances(points: np.ndarray, starts: np.ndarray, ends: np.ndarray, radius: float) -> np.ndarray:
+    """Like `distances_to_segments` for the distances up to ``radius``; inf beyond.
+
+    The segments are put in cells by their midpoints, a cell as wide as the
+    radius plus half the longest segment, so every segment within the radius
+    of a point has its midpoint in the point's cell or a neighbouring one;
+    then each point meets only those, a few at a time across all points."""
+    direction = ends - starts
+    length2 = np.einsum("ij,ij->i", direction, direction)
+    safe2 = np.where(length2 > 0, length2, 1.0)
+    cell = radius + 0.5 * float(np.sqrt(length2.max())) + 1e-9
+    dims = points.shape[1]
+    low = np.minimum(points.min(axis=0), np.minimum(starts, ends).min(axis=0)) - cell
+    span = np.floor((np.maximum(points.max(axis=0), np.maximum(starts, ends).max(axis=0)) - low) / cell) + 3
+    weights = np.cumprod(np.concatenate([[1], span[:-1]])).astype(np.int64)
+    middles = np.floor((0.5 * (starts + ends) - low) / cell).astype(np.int64) @ weights
+    order = np.argsort(middles, kind="stable")
+    keys = middles[order]
+    home = np.floor((points - low) / cell).astype(np.int64)
+    best = np.full(len(points), np.inf)
+    for offset in np.stack(np.meshgrid(*[(-1, 0, 1)] * dims, indexing="ij"), -1).reshape(-1, dims):
+        key = (home + offset) @ weights
+        first, last = np.searchsorted(keys, key, "left"), np.searchsorted(keys, key, "right")
+        for k in range(int((last - first).max(initial=0))):
+            has = first + k < last
+            which = order[first[has] + k]
+            rel = points[has] - starts[which]
+            t = np.clip(np.einsum("ij,ij->i", rel, direction[which]) / safe2[which], 0.0, 1.0)
+            gap = np.sqrt(((rel - t[:, None] * direction[which]) ** 2).sum(-1))
+            best[has] = np.minimum(best[has], gap)
+    best[best > radius] = np.inf
+    return best
+
+
+def distances_to_segments(points: np.ndarray, starts: np.ndarray, ends: np.ndarray,
+                          pairs: int = 1 << 18, radius: float = 4.0) -> np.ndarray:
+    """For each point (n, d), the distance to the nearest of the segments starts[i]..ends[i].
+
+    Exact: points within ``radius`` of a segment are found through cells of
+    nearby segments (cost grows with the points, not points x segments); the
+    others, few where paths follow figures, are measured against every
+    segment, about ``pairs`` (point, segment) pairs at a time so the
+    temporaries stay a few MB."""
+    points = np.atleast_2d(np.asarray(points, dtype=float))
+    starts, ends = np.atleast_2d(np.asarray(starts, dtype=float)), np.atleast_2d(np.asarray(ends, dtype=float))
+    if len(starts) == 0:
+        return np.full(len(points), np.inf)
+    if len(points) == 0:
+        return np.empty(0)
+    result = _nearby_distances(points, starts, ends, radius)
+    far = ~np.isfinite(result)
+    if far.any():
+        result[far] = _brute_distances(points[far], starts, ends, pairs)
     return result
 
 

@@ -51,6 +51,9 @@ from .world import GridWorld, Goal
 
 REFERENCE_SPACING = 0.5  # thesis units between the reference path's IK points
 MAX_WIDENING = 3  # extra grid steps the corridor may grow by where it is disconnected
+# Then the tip may lift in front of the board around a vertex still disconnected: by this
+# many contact distances a time, up to MAX_LIFT, over LIFT_REACH vertices either side, MAX_LIFTS times.
+LIFT_STEP, MAX_LIFT, LIFT_REACH, MAX_LIFTS = 0.5, 3.0, 3, 24
 # Corridor states above which a figure is refused before it is learned (about 200 bytes each).
 MAX_CORRIDOR_STATES = 5_000_000
 
@@ -117,15 +120,24 @@ def box_states(world: GridWorld, path: np.ndarray, width: int) -> np.ndarray:
 
 
 def admitted(world: GridWorld, states: np.ndarray, outline: np.ndarray, reference_hands: np.ndarray,
-             params: LearningParams) -> np.ndarray:
-    """Which states the corridor holds: the tip within ``contact`` of the board and within
-    ``corridor_tube`` of the figure in the plane, or of the reference hands where it is out of reach."""
+             params: LearningParams, lift: np.ndarray | float = 0.0, near_figure: dict | None = None) -> np.ndarray:
+    """Which states the corridor holds: the tip within ``contact`` of the board (or, where ``lift``
+    (per state) allows, up to that much further in front of it, never deeper) and within
+    ``corridor_tube`` of the figure in the plane, or of the reference hands where it is out of reach.
+    ``near_figure`` keeps each state's answer to the second test, which the lifts do not change."""
     hands = world.hands_of(states)
-    ok = np.abs(hands[:, 2] - world.rig.board_z) <= params.contact
-    near = np.flatnonzero(ok)
-    to_figure = distances_to_segments(hands[near, :2], outline[:-1], outline[1:])
-    to_reference = distances_to_segments(hands[near], reference_hands[:-1], reference_hands[1:])
-    ok[near] = np.minimum(to_figure, to_reference) <= params.corridor_tube
+    offset = hands[:, 2] - world.rig.board_z
+    ok = (offset <= params.contact) & (offset >= -(params.contact + lift))
+    near_figure = {} if near_figure is None else near_figure
+    unknown = np.array([k for k in np.flatnonzero(ok) if int(states[k]) not in near_figure], dtype=np.int64)
+    if len(unknown):
+        to_figure = distances_to_segments(hands[unknown, :2], outline[:-1], outline[1:])
+        to_reference = distances_to_segments(hands[unknown], reference_hands[:-1], reference_hands[1:])
+        # Where the figure is out of reach the reference path runs along the edge of the reach,
+        # as close to the figure as the arm comes: there the corridor hugs it, a little narrower.
+        near = (to_figure <= params.corridor_tube) | (to_reference <= 0.9 * params.corridor_tube)
+        near_figure.update(zip(states[unknown].tolist(), near.tolist()))
+    ok[ok] = [near_figure[int(state)] for state in states[ok]]
     return ok
 
 
@@ -165,8 +177,22 @@ def build_corridor(world: GridWorld, figure: Figure, vertices: np.ndarray, ancho
     path, vertex_poses = filled(poses[:len(sample_fractions)], steps), poses[len(sample_fractions):]
     reference_hands = rig.forward_kinematics(path)
     allowed: dict = {}
+    near_figure: dict = {}
     widths = np.full(len(path), params.corridor_width)
-    for _ in range(MAX_WIDENING + 1):
+    # Extra room in front of the board, per vertex: where even a wider corridor stays
+    # disconnected (near full extension a one-joint move carries the tip across the
+    # contact band), the tip may lift there, a little more each time, never deeper.
+    lifts = np.zeros(len(vertices))
+    planar = vertices[:, :2]
+
+    def lift_of(states: np.ndarray) -> np.ndarray:
+        if not lifts.any():
+            return np.zeros(len(states))
+        hands = world.hands_of(states)[:, :2]
+        nearest = np.argmin(((hands[:, None, :] - planar[None]) ** 2).sum(-1), axis=1)
+        return lifts[nearest]
+
+    for attempt in range(MAX_WIDENING + MAX_LIFTS + 1):
         candidates = np.unique(np.concatenate([box_states(world, path[widths == w], int(w))
                                                for w in np.unique(widths)]))
         fresh = candidates[[s not in allowed for s in candidates.tolist()]]
@@ -174,7 +200,10 @@ def build_corridor(world: GridWorld, figure: Figure, vertices: np.ndarray, ancho
             raise ArmatureRLError(f"figure {figure.name!r}: its corridor would hold {len(fresh):,} states on this "
                                   f"grid, over the budget of {MAX_CORRIDOR_STATES:,}: use a coarser grid step "
                                   f"or a narrower corridor")
-        allowed.update(zip(fresh.tolist(), admitted(world, fresh, outline, reference_hands, params).tolist()))
+        if attempt > MAX_WIDENING:  # the lifts changed: every state is judged again
+            fresh = candidates
+        allowed.update(zip(fresh.tolist(), admitted(world, fresh, outline, reference_hands, params,
+                                                    lift_of(fresh), near_figure).tolist()))
         inside = np.sort(np.array([s for s, ok in allowed.items() if ok], dtype=np.int64))
         if not len(inside):
             raise ArmatureRLError(f"figure {figure.name!r}: no grid pose near it has the tip within the contact "
@@ -189,11 +218,15 @@ def build_corridor(world: GridWorld, figure: Figure, vertices: np.ndarray, ancho
         broken = first_break(corridor, states[0], hands, inside, vertices, radii)
         if broken is None:
             break
-        # Widen the path from a little before the broken vertex on: the arm is
-        # near full extension there, and stays so towards the figure's end.
-        spacing = vertex_fractions[1] - vertex_fractions[0] if len(vertex_fractions) > 1 else 1.0
-        near = arc_fractions(path) >= vertex_fractions[broken] - 2.0 * spacing
-        widths[near] += 1
+        if attempt < MAX_WIDENING:
+            # Widen the path from a little before the broken vertex on: the arm is
+            # near full extension there, and stays so towards the figure's end.
+            spacing = vertex_fractions[1] - vertex_fractions[0] if len(vertex_fractions) > 1 else 1.0
+            near = arc_fractions(path) >= vertex_fractions[broken] - 2.0 * spacing
+            widths[near] += 1
+        else:
+            around = slice(max(broken - LIFT_REACH, 0), broken + LIFT_REACH + 1)
+            lifts[around] = np.minimum(lifts[around] + LIFT_STEP * params.contact, MAX_LIFT * params.contact)
     goals = Goals(corridor, params, list(zip(vertices[1:], radii[1:], vertex_poses[1:])))
     return Corridor(corridor, states[0], goals, limits, len(allowed))
 
