@@ -19,7 +19,7 @@ same numbers as tables over the whole grid would hold, bit for bit.
 from __future__ import annotations
 
 import math
-from typing import Iterable, Sequence
+from typing import Sequence
 
 import numpy as np
 

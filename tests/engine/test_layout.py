@@ -6,8 +6,8 @@ import ast
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
-LAYERS = ("armature_rl", "scene", "operators", "ui")
-TOP_LEVEL = ("__init__.py", "properties.py", "batch.py")
+LAYERS = ("armature_rl", "scene", "operators", "ui", "batch")
+TOP_LEVEL = ("__init__.py", "properties.py")
 
 
 def extension_modules() -> dict[str, Path]:

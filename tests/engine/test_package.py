@@ -19,8 +19,9 @@ FORBIDDEN = re.compile(
 
 
 def test_sources_use_no_code_loading_or_network_modules():
-    sources = [path for folder in ("armature_rl", "scene", "operators", "ui") for path in sorted((ROOT / folder).rglob("*.py"))]
-    sources += [ROOT / "__init__.py", ROOT / "properties.py", ROOT / "batch.py"]
+    sources = [path for folder in ("armature_rl", "scene", "operators", "ui", "batch")
+               for path in sorted((ROOT / folder).rglob("*.py"))]
+    sources += [ROOT / "__init__.py", ROOT / "properties.py"]
     assert len(sources) > 15
     found = []
     for path in sources:

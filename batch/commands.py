@@ -1,11 +1,4 @@
-"""The batch command line: ``blender --background --command armature_rl ...``.
-
-The extension registers it with `bpy.utils.register_cli_command`; the same
-parser and handler (`main`) serve `tools/launcher.py` for the bpy module
-from PyPI, which has no Blender binary.  The engine's own commands (learn,
-reach, replay, rigs, figures) come along unchanged; this adds the ones that
-need Blender: draw, bake and render.
-"""
+"""The batch commands that need Blender: draw, bake and render."""
 
 from __future__ import annotations
 
@@ -19,149 +12,28 @@ from pathlib import Path
 
 import bpy
 
-from .armature_rl import cli as engine_cli
-from .armature_rl.errors import ArmatureRLError, one_line
-from .armature_rl.job import Task
-from .armature_rl.params import LearningParams
-from .armature_rl.records import alphabet_document, check_record_fits, dumps, load_alphabet
-from .armature_rl.report import figure_curves, learning_curves_svg, markdown_table, plain_table
-from .armature_rl.rig import Rig, load_rig
-from .armature_rl.safe_io import write_text_safely
-from .armature_rl.vector import drawing_svg
-from .scene.bake import bake
-from .scene.board import add_guides, build_board, guide_of_record
-from .scene.convention import MAX_FRAME, check_output, find_rig_object, is_ours, scene_of
-from .scene.export import FBX_TAKES, export_fbx, export_glb, save_blend_copy
-from .scene.render import frame_camera, render_still
-from .scene.sheet import render_sheet, render_video
-from .scene.rig import build_rig, rig_of_object
-from .scene.store import adopt_bake
-from .scene.timeline import BAKE_SPECS, BakeOptions
-
-COMMAND = "armature_rl"
-_handle = None
-
+from ..armature_rl import cli as engine_cli
+from ..armature_rl.errors import ArmatureRLError, one_line
+from ..armature_rl.job import Task
+from ..armature_rl.params import LearningParams
+from ..armature_rl.records import alphabet_document, check_record_fits, dumps, load_alphabet
+from ..armature_rl.report import figure_curves, learning_curves_svg, markdown_table, plain_table
+from ..armature_rl.rig import Rig, load_rig
+from ..armature_rl.safe_io import write_text_safely
+from ..armature_rl.vector import drawing_svg
+from ..scene.bake import bake
+from ..scene.board import add_guides, build_board, guide_of_record
+from ..scene.convention import find_rig_object, is_ours, scene_of
+from ..scene.export import export_fbx, export_glb, save_blend_copy
+from ..scene.render import frame_camera, render_still
+from ..scene.rig import build_rig, rig_of_object
+from ..scene.sheet import render_sheet, render_video
+from ..scene.store import adopt_bake
+from .options import (COMMAND, OUTPUT_SUFFIXES, absolute_paths, bake_options, check_numbers, check_outputs,
+                      check_video_figure)
 
 def say(text: str) -> None:
     print(text, flush=True)
-
-
-# Ranges of the rendering options: what Blender's properties hold.
-IMAGE_SIZE = (4, 16384)
-SAMPLES = (1, 65536)
-
-
-def whole(low: int, high: int):
-    """An argparse type: a whole number from ``low`` to ``high``, refused while parsing."""
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            value = None
-        if value is None or not low <= value <= high:
-            raise argparse.ArgumentTypeError(f"expected a whole number from {low} to {high}, got {text!r:.40}")
-        return value
-    parse.__name__ = "whole number"
-    return parse
-
-
-# Every option naming a file: made absolute once, as given, before any work (a .blend
-# opened later must not change what a relative path means).
-PATH_OPTIONS = ("blend", "out", "fbx", "glb", "render", "svg", "sheet", "video", "report", "report_md", "curves",
-                "save_alphabet", "source", "json", "figure_file")
-
-
-def absolute_paths(args: argparse.Namespace) -> None:
-    for name in PATH_OPTIONS:
-        value = getattr(args, name, None)
-        if isinstance(value, list):
-            setattr(args, name, [str(Path(v).expanduser().absolute()) for v in value])
-        elif isinstance(value, str) and value != "-":
-            setattr(args, name, str(Path(value).expanduser().absolute()))
-
-
-def add_scene_options(parser: argparse.ArgumentParser) -> None:
-    """One option per bake spec (the panel's Bake settings), then ``--force``."""
-    for spec in BAKE_SPECS:
-        engine_cli.add_spec_option(parser, spec, default=spec.default)
-    parser.add_argument("--no-wipe", dest="wipe", action="store_false",
-                        help="keep every figure's chalk on the board (default: wipe it when the next starts)")
-    parser.add_argument("--force", action="store_true", help="overwrite existing output files")
-
-
-def bake_options(args: argparse.Namespace) -> BakeOptions:
-    """The bake's options from the command line, checked against their specs."""
-    for spec in BAKE_SPECS:
-        try:
-            spec.check(getattr(args, spec.name))
-        except ArmatureRLError:
-            raise engine_cli.UsageError(f"{spec.cli} {getattr(args, spec.name)!r:.40} is out of range: "
-                                        f"allowed {spec.allowed}") from None
-    return BakeOptions(**{spec.name: getattr(args, spec.name) for spec in BAKE_SPECS}, wipe=args.wipe).validate()
-
-
-def add_output_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--fbx", help="export FBX with the baked animation")
-    parser.add_argument("--fbx-takes", choices=FBX_TAKES, default="SCENE",
-                        help="SCENE: one take of the whole timeline (default); FIGURES: a take per figure")
-    parser.add_argument("--glb", help="export glTF binary")
-    parser.add_argument("--render", help="render a PNG of the board at the last frame")
-    parser.add_argument("--svg", help="write what the chalk drew (the pen-down path) as SVG")
-    parser.add_argument("--sheet", help="render a PNG contact sheet: a tile per figure with its name")
-    parser.add_argument("--video", help="render an MP4 video of the drawing (Workbench)")
-    parser.add_argument("--video-step", type=whole(1, 1000), default=2,
-                        help="render every Nth frame of the video, played in real time (default 2)")
-    parser.add_argument("--video-figure", help="the video shows only this figure (default: all of them)")
-    parser.add_argument("--width", type=whole(*IMAGE_SIZE), default=960, help="image width in pixels (default 960)")
-    parser.add_argument("--height", type=whole(*IMAGE_SIZE), default=720, help="image height in pixels (default 720)")
-    parser.add_argument("--engine", choices=("CYCLES", "WORKBENCH"), default="CYCLES")
-    parser.add_argument("--samples", type=whole(*SAMPLES), default=16, help="Cycles samples (default 16)")
-
-
-def extend(commands) -> None:
-    draw = commands.add_parser("draw", help="learn (or load) figures, build the scene, bake, trace, save, export")
-    engine_cli.add_learning_options(draw)
-    draw.add_argument("--figures", "--figure", dest="figures", help="figure presets, comma separated")
-    draw.add_argument("--figure-file", action="append", help="a figure JSON file (repeatable)")
-    draw.add_argument("--alphabet", action="store_true", help="the thesis's seven figures")
-    draw.add_argument("--from", dest="source", help="reuse a saved alphabet JSON instead of learning")
-    draw.add_argument("--blend", required=True, help="the .blend to write")
-    draw.add_argument("--report", help="write a JSON report (settings, records, outputs)")
-    draw.add_argument("--report-md", help="write the markdown table of the figures")
-    draw.add_argument("--curves", help="write the learning curves as SVG")
-    draw.add_argument("--save-alphabet", help="write the alphabet knowledge base JSON")
-    add_scene_options(draw)
-    add_output_options(draw)
-    draw.set_defaults(handler=_blender_failures(command_draw))
-
-    bake = commands.add_parser("bake", help="bake a saved alphabet onto the rig of an existing .blend")
-    bake.add_argument("--from", dest="source", required=True, help="the alphabet JSON")
-    bake.add_argument("--blend", required=True, help="the .blend holding an Armature RL rig")
-    bake.add_argument("--out", required=True, help="the .blend to write")
-    bake.add_argument("--figures", help="only these figures of the alphabet, comma separated")
-    bake.add_argument("--rig-object", help="the armature object's name, when the file holds several")
-    add_scene_options(bake)
-    bake.set_defaults(handler=_blender_failures(command_bake))
-
-    render = commands.add_parser("render", help="render a still of the board and its drawing")
-    render.add_argument("--blend", required=True, help="the .blend to render")
-    render.add_argument("--out", required=True, help="the PNG to write")
-    render.add_argument("--frame", type=whole(0, MAX_FRAME), help="the frame (default: the last)")
-    render.add_argument("--force", action="store_true")
-    render.add_argument("--width", type=whole(*IMAGE_SIZE), default=960)
-    render.add_argument("--height", type=whole(*IMAGE_SIZE), default=720)
-    render.add_argument("--engine", choices=("CYCLES", "WORKBENCH"), default="CYCLES")
-    render.add_argument("--samples", type=whole(*SAMPLES), default=16)
-    render.set_defaults(handler=_blender_failures(command_render))
-
-
-def make_parser() -> argparse.ArgumentParser:
-    return engine_cli.make_parser(prog=COMMAND, extend=extend)
-
-
-def main(argv: list[str] | None = None) -> int:
-    return engine_cli.main(argv, make_parser())
-
 
 def _blender_failures(handler):
     """Blender's own failures (bpy.ops raise RuntimeError) end the run with one line and exit 1."""
@@ -177,37 +49,6 @@ def _blender_failures(handler):
             return engine_cli.EXIT_FAILED
     return run
 
-
-def check_numbers(args) -> None:
-    """Refuse, before any work, a bake option out of its range (the others are checked while parsing)."""
-    if hasattr(args, "timing"):
-        bake_options(args)
-
-
-# The files the scene layer writes, by option, with the suffix each needs.
-OUTPUT_SUFFIXES = {"blend": (".blend",), "out": (".blend",), "fbx": (".fbx",), "glb": (".glb",), "render": (".png",),
-                   "svg": (".svg",), "sheet": (".png",), "video": (".mp4",)}
-
-
-def check_outputs(args, scene_options: dict, text_options: tuple = ()) -> None:
-    """Refuse, before any work, an output that could not be written: wrong suffix, a folder that
-    does not exist, an existing file without --force, or one file named twice."""
-    named = {}
-    for option in (*scene_options, *text_options):
-        value = getattr(args, option, None)
-        if value is None:
-            continue
-        key = Path(value).expanduser().resolve()
-        if key in named:
-            raise engine_cli.UsageError(f"--{named[key]} and --{option.replace('_', '-')} name the same file {value}")
-        named[key] = option.replace("_", "-")
-    engine_cli.refuse_existing([getattr(args, o, None) for o in (*scene_options, *text_options)], args.force)
-    for option, suffixes in scene_options.items():
-        value = getattr(args, option, None)
-        if value is not None:
-            check_output(value, force=args.force, suffixes=suffixes)
-
-
 def open_blend(path: str) -> None:
     source = Path(path)
     if not source.is_file():
@@ -216,7 +57,6 @@ def open_blend(path: str) -> None:
         bpy.ops.wm.open_mainfile(filepath=str(source), load_ui=False)
     except RuntimeError as error:
         raise ArmatureRLError(f"{source}: cannot be opened as a .blend ({one_line(str(error))})") from None
-
 
 def select_records(records: list[dict], names: str | None) -> list[dict]:
     if not names:
@@ -229,13 +69,11 @@ def select_records(records: list[dict], names: str | None) -> list[dict]:
         chosen.append(by_name[name])
     return chosen
 
-
 def load_records(source: str, names: str | None) -> list[dict]:
     records = select_records(load_alphabet(source), names)
     if not records:
         raise engine_cli.UsageError(f"{source} holds no figures")
     return records
-
 
 def rig_of_records(records: list[dict], args: argparse.Namespace) -> Rig:
     """The rig the records were learned on: their rig id, link lengths and grid step.
@@ -248,11 +86,9 @@ def rig_of_records(records: list[dict], args: argparse.Namespace) -> Rig:
     step = args.grid_step if args.grid_step is not None else learned.get("step_deg")
     return load_rig(learned["id"], links=links, step=step)
 
-
 def check_records_fit(records: list[dict], rig: Rig) -> None:
     for record in records:
         check_record_fits(record, rig)
-
 
 def shared_settings(records: list[dict]) -> tuple:
     """(LearningParams, seed) the records were all learned with, or (None, None)."""
@@ -264,7 +100,6 @@ def shared_settings(records: list[dict]) -> tuple:
     except (ArmatureRLError, TypeError, ValueError):
         return None, None
 
-
 def build_and_bake(scene: bpy.types.Scene, rig: Rig, records: list[dict], args: argparse.Namespace,
                    params=None, seed: int | None = None) -> tuple:
     """A new rig (and its board with the figures' guides) in ``scene``, the records baked onto it:
@@ -273,7 +108,6 @@ def build_and_bake(scene: bpy.types.Scene, rig: Rig, records: list[dict], args: 
     build_board(scene, rig, arm_obj, guides=[guide_of_record(r) for r in records])
     baked = bake_onto(scene, arm_obj, rig, records, args, params, seed, replace_all=True)
     return arm_obj, baked
-
 
 def bake_onto(scene: bpy.types.Scene, arm_obj: bpy.types.Object, rig: Rig, records: list[dict],
               args: argparse.Namespace, params=None, seed: int | None = None, replace_all: bool = False):
@@ -292,7 +126,6 @@ def bake_onto(scene: bpy.types.Scene, arm_obj: bpy.types.Object, rig: Rig, recor
     say(f"drew {len(baked.traces)} chalk stroke(s)")
     return baked
 
-
 def _write(kind: str, written: dict, failed: list, write) -> None:
     """Write one output; a failure is told on one line and the other outputs still go."""
     try:
@@ -301,13 +134,6 @@ def _write(kind: str, written: dict, failed: list, write) -> None:
         message = one_line(str(error)) if isinstance(error, RuntimeError) else str(error)
         print(f"{COMMAND}: could not write the {kind}: {message}", file=sys.stderr)
         failed.append(kind)
-
-
-def check_video_figure(args, names: list) -> None:
-    if args.video_figure and args.video_figure not in names:
-        raise engine_cli.UsageError(f"--video-figure {args.video_figure!r} is not among the figures drawn: "
-                                    f"{', '.join(names)}")
-
 
 def command_draw(args) -> int:
     check_numbers(args)
@@ -404,7 +230,6 @@ def command_draw(args) -> int:
     status = engine_cli.finish(records)
     return engine_cli.EXIT_FAILED if failed else status
 
-
 def command_bake(args) -> int:
     check_numbers(args)
     check_outputs(args, {"out": OUTPUT_SUFFIXES["out"]})
@@ -425,7 +250,6 @@ def command_bake(args) -> int:
     say(f"wrote blend: {path}")
     return engine_cli.finish(records)
 
-
 def command_render(args) -> int:
     check_numbers(args)
     check_outputs(args, {"out": OUTPUT_SUFFIXES["render"]})
@@ -441,20 +265,3 @@ def command_render(args) -> int:
                                     samples=args.samples, arm_obj=arm_obj, force=args.force)
     say(f"wrote render: {path}")
     return engine_cli.EXIT_OK
-
-
-def _execute(argv: list[str]) -> int:
-    return main(list(argv))
-
-
-def register_cli() -> None:
-    global _handle
-    if _handle is None and hasattr(bpy.utils, "register_cli_command"):
-        _handle = bpy.utils.register_cli_command(COMMAND, _execute)
-
-
-def unregister_cli() -> None:
-    global _handle
-    if _handle is not None:
-        bpy.utils.unregister_cli_command(_handle)
-        _handle = None

@@ -1,0 +1,113 @@
+"""The batch command's options beyond the engine's: the bake's (from `BAKE_SPECS`), the outputs,
+and the checks every command makes before any work."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ..armature_rl import cli as engine_cli
+from ..armature_rl.errors import ArmatureRLError
+from ..scene.convention import check_output
+from ..scene.export import FBX_TAKES
+from ..scene.timeline import BAKE_SPECS, BakeOptions
+
+COMMAND = "armature_rl"
+
+# Ranges of the rendering options: what Blender's properties hold.
+IMAGE_SIZE = (4, 16384)
+
+SAMPLES = (1, 65536)
+
+def whole(low: int, high: int):
+    """An argparse type: a whole number from ``low`` to ``high``, refused while parsing."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            value = None
+        if value is None or not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"expected a whole number from {low} to {high}, got {text!r:.40}")
+        return value
+    parse.__name__ = "whole number"
+    return parse
+
+# Every option naming a file: made absolute once, as given, before any work (a .blend
+# opened later must not change what a relative path means).
+PATH_OPTIONS = ("blend", "out", "fbx", "glb", "render", "svg", "sheet", "video", "report", "report_md", "curves",
+                "save_alphabet", "source", "json", "figure_file")
+
+def absolute_paths(args: argparse.Namespace) -> None:
+    for name in PATH_OPTIONS:
+        value = getattr(args, name, None)
+        if isinstance(value, list):
+            setattr(args, name, [str(Path(v).expanduser().absolute()) for v in value])
+        elif isinstance(value, str) and value != "-":
+            setattr(args, name, str(Path(value).expanduser().absolute()))
+
+def add_scene_options(parser: argparse.ArgumentParser) -> None:
+    """One option per bake spec (the panel's Bake settings), then ``--force``."""
+    for spec in BAKE_SPECS:
+        engine_cli.add_spec_option(parser, spec, default=spec.default)
+    parser.add_argument("--no-wipe", dest="wipe", action="store_false",
+                        help="keep every figure's chalk on the board (default: wipe it when the next starts)")
+    parser.add_argument("--force", action="store_true", help="overwrite existing output files")
+
+def bake_options(args: argparse.Namespace) -> BakeOptions:
+    """The bake's options from the command line, checked against their specs."""
+    for spec in BAKE_SPECS:
+        try:
+            spec.check(getattr(args, spec.name))
+        except ArmatureRLError:
+            raise engine_cli.UsageError(f"{spec.cli} {getattr(args, spec.name)!r:.40} is out of range: "
+                                        f"allowed {spec.allowed}") from None
+    return BakeOptions(**{spec.name: getattr(args, spec.name) for spec in BAKE_SPECS}, wipe=args.wipe).validate()
+
+def add_output_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--fbx", help="export FBX with the baked animation")
+    parser.add_argument("--fbx-takes", choices=FBX_TAKES, default="SCENE",
+                        help="SCENE: one take of the whole timeline (default); FIGURES: a take per figure")
+    parser.add_argument("--glb", help="export glTF binary")
+    parser.add_argument("--render", help="render a PNG of the board at the last frame")
+    parser.add_argument("--svg", help="write what the chalk drew (the pen-down path) as SVG")
+    parser.add_argument("--sheet", help="render a PNG contact sheet: a tile per figure with its name")
+    parser.add_argument("--video", help="render an MP4 video of the drawing (Workbench)")
+    parser.add_argument("--video-step", type=whole(1, 1000), default=2,
+                        help="render every Nth frame of the video, played in real time (default 2)")
+    parser.add_argument("--video-figure", help="the video shows only this figure (default: all of them)")
+    parser.add_argument("--width", type=whole(*IMAGE_SIZE), default=960, help="image width in pixels (default 960)")
+    parser.add_argument("--height", type=whole(*IMAGE_SIZE), default=720, help="image height in pixels (default 720)")
+    parser.add_argument("--engine", choices=("CYCLES", "WORKBENCH"), default="CYCLES")
+    parser.add_argument("--samples", type=whole(*SAMPLES), default=16, help="Cycles samples (default 16)")
+
+def check_numbers(args) -> None:
+    """Refuse, before any work, a bake option out of its range (the others are checked while parsing)."""
+    if hasattr(args, "timing"):
+        bake_options(args)
+
+# The files the scene layer writes, by option, with the suffix each needs.
+OUTPUT_SUFFIXES = {"blend": (".blend",), "out": (".blend",), "fbx": (".fbx",), "glb": (".glb",), "render": (".png",),
+                   "svg": (".svg",), "sheet": (".png",), "video": (".mp4",)}
+
+def check_outputs(args, scene_options: dict, text_options: tuple = ()) -> None:
+    """Refuse, before any work, an output that could not be written: wrong suffix, a folder that
+    does not exist, an existing file without --force, or one file named twice."""
+    named = {}
+    for option in (*scene_options, *text_options):
+        value = getattr(args, option, None)
+        if value is None:
+            continue
+        key = Path(value).expanduser().resolve()
+        if key in named:
+            raise engine_cli.UsageError(f"--{named[key]} and --{option.replace('_', '-')} name the same file {value}")
+        named[key] = option.replace("_", "-")
+    engine_cli.refuse_existing([getattr(args, o, None) for o in (*scene_options, *text_options)], args.force)
+    for option, suffixes in scene_options.items():
+        value = getattr(args, option, None)
+        if value is not None:
+            check_output(value, force=args.force, suffixes=suffixes)
+
+def check_video_figure(args, names: list) -> None:
+    if args.video_figure and args.video_figure not in names:
+        raise engine_cli.UsageError(f"--video-figure {args.video_figure!r} is not among the figures drawn: "
+                                    f"{', '.join(names)}")
