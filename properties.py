@@ -33,7 +33,7 @@ from .scene.presets import ADDON_PACKAGE, preset_folders, user_preset_folder
 from .scene.timeline import BAKE_SPECS
 
 # The panel starts at this learning preset.
-DEFAULT_PRESET = "tuned"
+DEFAULT_PRESET = "fine"
 # Listed first: the thesis's drawing arm and the figure of its sec. 6.3.3.
 DEFAULT_RIGS = ("arm4",)
 DEFAULT_FIGURE = "quartercircle"

@@ -93,11 +93,11 @@ def add_spec_option(parser: argparse.ArgumentParser, spec: ParamSpec, default: o
                             help=option_help(spec, default))
 
 
-def add_learning_options(parser: argparse.ArgumentParser) -> None:
+def add_learning_options(parser: argparse.ArgumentParser, preset: str = "fine") -> None:
     """The rig options, ``--preset``, one option per learning parameter
     (from PARAM_SPECS) and ``--seed`` (from SEED_SPEC)."""
     add_rig_options(parser, step=False)
-    parser.add_argument("--preset", default="tuned", help="learning preset: thesis, tuned (default) or fine")
+    parser.add_argument("--preset", default=preset, help=f"learning preset: thesis, tuned or fine (default {preset})")
     for spec in PARAM_SPECS:
         add_spec_option(parser, spec)
     add_spec_option(parser, SEED_SPEC, default=SEED_SPEC.default)
@@ -284,7 +284,8 @@ def make_parser(prog: str = "armature_rl",
     learn.set_defaults(handler=command_learn)
 
     reach = commands.add_parser("reach", help="learn to move the hand from a start pose to a goal (sec. 5.3)")
-    add_learning_options(reach)
+    # The corridor method of `fine` draws on the board; the reach task of sec. 5.3 is the thesis's own.
+    add_learning_options(reach, preset="tuned")
     reach.add_argument("--goal", type=numbers, required=True, help="X,Y,Z in thesis units")
     reach.add_argument("--start", type=numbers, help="start pose in degrees (default: every joint at its minimum)")
     reach.add_argument("--json", help="write the record as JSON to a file or -")

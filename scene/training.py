@@ -8,11 +8,14 @@ to `modal_outcome`, so tests drive a session without a window.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import bpy
 
 from ..armature_rl.errors import ArmatureRLError
 from ..armature_rl.figures import THESIS_FIGURES, load_figure
 from ..armature_rl.job import LearningJob, Task, reach_task
+from ..armature_rl.params import load_params
 from ..armature_rl.records import figure_record
 from ..armature_rl.world import GridWorld
 from .presets import preset_folders
@@ -65,6 +68,12 @@ def build_job(context) -> tuple[LearningJob, object, list]:
     props = scene.armrl
     obj, rig = require_rig(scene)
     params = props.learning_params()
+    if props.task in {'CURSOR', 'EMPTY'} and params.method == "corridor":
+        # The corridor follows a figure on the board; a reach task (sec. 5.3) learns directly,
+        # with the coarse pass's settings on its grid.
+        params = replace(load_params(params.coarse_preset, preset_folders()), grid_step=params.coarse_step)
+    if params.grid_step is not None:  # the same arm, learned on the preset's grid
+        rig = rig.with_step(params.grid_step)
     world = GridWorld(rig)
     extra = preset_folders()
     names: list = []

@@ -21,9 +21,12 @@ def create_rig(preset: str = "arm4"):
     return obj
 
 
-def train(figure: str = "quartercircle", solver: str = "planner", episodes: int = 10):
-    """Train one figure from the panel (the planner by default: exact and quick); its alphabet item."""
+def train(figure: str = "quartercircle", solver: str = "planner", episodes: int = 10, preset: str | None = "tuned"):
+    """Train one figure from the panel (the planner by default: exact and quick) on the ``preset``'s
+    10 degree grid (None: the panel's own default, fine); its alphabet item."""
     p = props()
+    if preset is not None:
+        assert bpy.ops.armrl.apply_preset(preset=preset) == {'FINISHED'}
     p.task, p.figure, p.solver, p.episodes = 'FIGURE', figure, solver, episodes
     assert bpy.ops.armrl.train() == {'FINISHED'}
     return p.alphabet[figure]

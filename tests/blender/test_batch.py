@@ -64,7 +64,7 @@ def drawn(batch, tmp_path_factory):
     options = []
     for kind, path in files.items():
         options += [f"--{kind.replace('_', '-')}", path]
-    code = run(batch, "draw", "--figures", ",".join(FIGURES), "--episodes", EPISODES, "--seed", SEED,
+    code = run(batch, "draw", "--preset", "tuned", "--figures", ",".join(FIGURES), "--episodes", EPISODES, "--seed", SEED,
                "--timing", "FRAMES", "--frames-per-action", FPA, "--gap-frames", GAP, *options,
                "--width", SIZE[0], "--height", SIZE[1], "--samples", 4)
     return {"code": code, **files}

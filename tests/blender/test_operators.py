@@ -16,8 +16,8 @@ import pytest
 from _helpers import alphabet_state, create_rig, is_training, op_error, props, traces_of_scene, train
 
 
-def quarter(episodes=10, solver="qlearning"):
-    return train("quartercircle", solver=solver, episodes=episodes)
+def quarter(episodes=10, solver="qlearning", preset="tuned"):
+    return train("quartercircle", solver=solver, episodes=episodes, preset=preset)
 
 
 # -- polls ------------------------------------------------------------------------------
@@ -52,9 +52,11 @@ def test_create_rig_builds_the_board_and_takes_the_preferences_frames(ext):
 def test_create_rig_then_train_replays_to_the_vertices(ext):
     obj = create_rig()
     assert "armrl_rig" in obj
-    item = quarter(episodes=20)
+    item = quarter(episodes=20, preset=None)
     record = ext.store.item_record(item)
-    rig = ext.rig.rig_of_object(obj)
+    # The panel starts at `fine`: the arm's own rig, on the record's 1 degree grid.
+    rig = ext.engine.records.record_rig(record, ext.rig.rig_of_object(obj))
+    assert rig.step == 1.0 and record["params"]["method"] == "corridor"
     assert item.actions == record["actions"] and item.steps == len(record["actions"])
     assert item.rig_id == "arm4"
     poses, hand = ext.engine.actions.replay(rig, record["start_pose"], record["actions"])
@@ -82,6 +84,7 @@ def test_planner_reaches_every_vertex_and_retraining_replaces(ext):
 def test_the_whole_alphabet_is_the_thesis_figures_in_order(ext):
     create_rig()
     p = props()
+    assert bpy.ops.armrl.apply_preset(preset="tuned") == {'FINISHED'}
     p.task, p.solver = 'ALPHABET', 'planner'
     assert bpy.ops.armrl.train() == {'FINISHED'}
     assert tuple(item.name for item in p.alphabet) == ext.engine.figures.THESIS_FIGURES

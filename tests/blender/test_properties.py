@@ -69,10 +69,10 @@ def test_every_property_has_a_tooltip(ext):
     assert props().rig_preset == "arm4" and props().figure == "quartercircle"
 
 
-def test_a_new_scene_starts_at_the_tuned_preset(ext):
+def test_a_new_scene_starts_at_the_fine_preset(ext):
     params = ext.engine.params
     assert props().learning_params() == params.load_params(ext.properties.DEFAULT_PRESET)
-    assert ext.properties.DEFAULT_PRESET == "tuned"
+    assert ext.properties.DEFAULT_PRESET == "fine"
     assert props().seed == params.SEED_SPEC.default
     for spec in ext.timeline.BAKE_SPECS:
         assert getattr(props(), spec.name) == pytest.approx(spec.default), spec.name

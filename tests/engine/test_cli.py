@@ -209,13 +209,13 @@ def test_action_strings_name_position_and_character(capsys):
 
 
 def test_slack_and_initial_q_options(capsys):
-    code, out, _ = run(capsys, "learn", "--figures", "quartercircle", "--slack", "none", "--q-init", "zero",
-                       "--episodes", "20", "--json", "-")
+    code, out, _ = run(capsys, "learn", "--preset", "tuned", "--figures", "quartercircle", "--slack", "none",
+                       "--q-init", "zero", "--episodes", "20", "--json", "-")
     record = json.loads(out)
     assert record["params"]["slack"] is None and record["params"]["q_init"] == "zero"
     assert all(s["goal_radius"] == 5.0 for s in record["segments"])
-    code, out, _ = run(capsys, "learn", "--figures", "quartercircle", "--slack", "0.5", "--solver", "planner",
-                       "--json", "-")
+    code, out, _ = run(capsys, "learn", "--preset", "tuned", "--figures", "quartercircle", "--slack", "0.5",
+                       "--solver", "planner", "--json", "-")
     record = json.loads(out)
     assert record["params"]["slack"] == 0.5 and all(s["goal_radius"] < 5.0 for s in record["segments"])
 
@@ -254,7 +254,8 @@ def test_vertex_out_of_reach_names_vertex_distance_and_reach(world4, tmp_path, c
 
 # -- state spaces too large for memory --------------------------------------------------------
 def test_a_run_over_the_visited_state_budget_is_refused_with_its_estimate(capsys, no_learning):
-    line = usage_line(*run(capsys, "learn", "--figures", "circle", "--step", "0.5", "--episodes", "100000")[::2])
+    line = usage_line(*run(capsys, "learn", "--preset", "tuned", "--figures", "circle", "--step", "0.5",
+                           "--episodes", "100000")[::2])
     assert re.search(r"may visit up to [\d,]+ of the 9,460,135,321 grid states .* GiB, over the budget", line)
     line = usage_line(*run(capsys, "replay", "--step", "1e-320", "--start", "0,0,0,0", "--actions", "")[::2])
     assert "coarser step" in line
@@ -328,7 +329,8 @@ def test_more_mistakes_are_one_line_and_exit_2(capsys, argv):
 def test_no_traceback_in_a_real_process(tmp_path):
     far = tmp_path / "far.json"
     far.write_text(json.dumps(FAR))
-    for argv in (["learn", "--figure-file", str(far)], ["learn", "--figures", "circle", "--step", "0.5", "--episodes", "100000"],
+    for argv in (["learn", "--figure-file", str(far)], ["learn", "--preset", "tuned", "--figures", "circle", "--step", "0.5",
+                                                             "--episodes", "100000"],
                  ["replay", "--start", "0,0,0,0", "--actions", "01x"]):
         done = subprocess.run([sys.executable, "-m", "armature_rl", *argv], cwd=ROOT, capture_output=True,
                               text=True, timeout=60, env=dict(os.environ, PYTHONPATH=str(ROOT)))
