@@ -70,8 +70,9 @@ build: $(VENV)/.installed
 	mkdir -p $(BUILD)
 	$(PY) "$(call BLENDER_EXT,$(PY))" build --source-dir . --output-dir $(BUILD)
 
+# The benchmark's results go to bench/_results/ (not tracked); the README keeps the table.
 bench: $(VENV)/.installed
-	$(PY) bench/run.py --out bench
+	$(PY) bench/run.py
 
 clean:
 	rm -rf $(OUT) $(BUILD)

@@ -519,10 +519,32 @@ def section_bake(cfg: dict) -> dict:
     measured = json.loads(done.stdout.strip().splitlines()[-1])
     if "skipped" in measured:
         return {**base, "status": SKIPPED, "reason": measured["skipped"]}
-    note = ("operators/scene.py bakes the same way through private helpers (_new_channels, _fill); "
+    note = ("scene/keys.py bakes the same way (new_channels, fill); "
             "this benchmark stays standalone and does not import the extension")
     return {**base, **measured, "note": note,
             "status": status(measured["seconds_median"] <= TARGETS["bake_seconds_max"])}
+
+
+def section_bake_length(cfg: dict) -> dict:
+    """The extension's bake (keys and chalk) of 4,000 and 24,000 frames: linear means about 6 times."""
+    base = {"title": "The extension's bake against the animation's length",
+            "target": "24,000 frames take about 6 x the time of 4,000 (linear)"}
+    if importlib.util.find_spec("bpy") is None:
+        return {**base, "status": SKIPPED, "reason": "bpy does not import in this Python"}
+    with tempfile.TemporaryDirectory(prefix="armrl-bench-") as folder:
+        env = dict(os.environ, BLENDER_USER_RESOURCES=folder)
+        command = [sys.executable, str(BENCH / "bake_extension.py"), "4000", "24000"]
+        try:
+            done = subprocess.run(command, capture_output=True, text=True, timeout=300, env=env, cwd=folder)
+        except subprocess.TimeoutExpired:
+            return {**base, "status": ERROR, "reason": "the bpy child timed out"}
+    if done.returncode != 0:
+        return {**base, "status": ERROR, "reason": done.stderr.strip()[-2000:] or done.stdout.strip()[-2000:]}
+    measured = json.loads(done.stdout.strip().splitlines()[-1])
+    if "skipped" in measured:
+        return {**base, "status": SKIPPED, "reason": measured["skipped"]}
+    # Linear, with room for the strokes: a longer random walk leaves the board more often.
+    return {**base, **measured, "status": status(measured["ratio"] <= 1.5 * measured["length_ratio"])}
 
 
 # ---------------------------------------------------------------------------
@@ -567,6 +589,16 @@ def markdown(doc: dict) -> str:
     else:
         out.append(f"| 5. Bake 3 x {b['keys_per_curve']:,} keys | {b['seconds_median'] * 1000:.1f} ms | "
                    f"<= 0.1 s | {b['status']} |")
+    bl = s.get("bake_length")
+    if bl is not None and bl["status"] not in (SKIPPED, ERROR):
+        short, long = bl["bakes"][0], bl["bakes"][-1]
+        out.append(f"| 7. The extension's bake, {long['frames']:,} against {short['frames']:,} frames | "
+                   f"{long['seconds_median']:.3f} s / {short['seconds_median']:.3f} s = {bl['ratio']:.1f} x "
+                   f"(length {bl['length_ratio']:.1f} x; {long['strokes']} and {short['strokes']} strokes) | "
+                   f"about {bl['length_ratio']:.0f} x (linear) | {bl['status']} |")
+    elif bl is not None:
+        out.append(f"| 7. The extension's bake against its length | {bl['status']}: {bl['reason'][:80]} | linear "
+                   f"| {bl['status']} |")
 
     out += ["", "## 1. Learner throughput", "",
             f"The first {t['segments_count']} segments of the circle on `arm4` (10 degree grid, "
@@ -789,6 +821,7 @@ def main(argv=None) -> int:
     sections["scale"] = section_scale(cfg)
     log("5. bake")
     sections["bake"] = section_bake(cfg)
+    sections["bake_length"] = section_bake_length(cfg)
     sections["fine"] = section_fine(cfg)
     doc["load_end"] = load_average()
     doc["total_seconds"] = time.perf_counter() - began
