@@ -109,7 +109,8 @@ class _ShortRenderLog:
     has no setting to stop it; 5.0 sends them to its log, which is quiet by
     default.  So with 4.x in background, stdout's file descriptor goes to a
     temporary file during the render, and afterwards every other line
-    (``Saved:``, ``Time:``, warnings, errors) is passed on unchanged.  Where
+    (``Saved:``, warnings, errors; not an animation's ``Append frame`` and
+    ``Time:`` lines) is passed on unchanged.  Where
     any of that is not possible (no POSIX, no file descriptor 1) nothing is
     filtered.
     """
@@ -154,7 +155,8 @@ class _ShortRenderLog:
         os.close(self.original)
         self.original = None
         self.log.seek(0)
-        kept = [line for line in self.log.read().splitlines(keepends=True) if not line.startswith(b"Fra:")]
+        kept = [line for line in self.log.read().splitlines(keepends=True)
+                if line.strip() and not line.startswith((b"Fra:", b"Append frame", b"Time:"))]
         self.log.close()
         if kept:
             os.write(1, b"".join(kept))

@@ -26,7 +26,6 @@ from .convention import check_output, link, mark, material, our_children, parent
 from .render import RenderSettings, check_frame
 
 LABEL_SIZE = 14.0  # thesis units (7 cm at the presets' scale)
-SHEET_BACKGROUND = (0.1, 0.1, 0.1, 1.0)
 
 
 def _label(scene, arm_obj, rig: Rig, text: str, bounds) -> bpy.types.Object:
@@ -83,8 +82,7 @@ def render_sheet(scene, path, arm_obj, rig: Rig, figures: Sequence[tuple[str, in
     columns = max(1, min(int(columns), len(figures)))
     rows = math.ceil(len(figures) / columns)
     width, height = int(tile[0]), int(tile[1])
-    sheet = np.empty((rows * height, columns * width, 4), dtype=np.float32)
-    sheet[:] = SHEET_BACKGROUND
+    sheet = None
     strokes = our_children(arm_obj, "trace")
     hidden = {obj: obj.hide_render for obj in strokes}
     board = next(iter(our_children(arm_obj, "board")), None)
@@ -102,9 +100,13 @@ def render_sheet(scene, path, arm_obj, rig: Rig, figures: Sequence[tuple[str, in
                         settings.render(tile_path, frame)
                     finally:
                         remove_object(label)
+                    pixels = _pixels(tile_path)
+                    if sheet is None:  # an empty tile shows the background, as a tile's top corner does
+                        sheet = np.empty((rows * height, columns * width, 4), dtype=np.float32)
+                        sheet[:] = pixels[-1, 0]
                     row, column = divmod(index, columns)
                     top = (rows - 1 - row) * height  # Blender's pixel rows run bottom to top
-                    sheet[top:top + height, column * width:(column + 1) * width] = _pixels(tile_path)
+                    sheet[top:top + height, column * width:(column + 1) * width] = pixels
         finally:
             for obj, value in hidden.items():
                 obj.hide_render = value
