@@ -17,7 +17,7 @@ OUT        := out
 BUILD      := build
 BLENDER_EXT = $(shell $(1) -c "import pathlib, bpy; print(pathlib.Path(bpy.__file__).parents[2] / 'addons_core/bl_pkg/cli/blender_ext.py')")
 
-.PHONY: demo test test-engine test-blender test-blender-42 test-blender-50 validate build bench clean
+.PHONY: demo test test-engine test-blender test-blender-42 test-blender-50 validate build bench clean fuzz
 
 $(VENV)/.installed:
 	$(PYTHON) -m venv $(VENV)
@@ -64,6 +64,12 @@ test-blender-42: $(VENV_42)/.installed
 
 test-blender-50: $(VENV_50)/.installed
 	$(PY_50) -m pytest tests/blender -q -p no:cacheprovider
+
+# The stateful test of the operators, much longer than in `make test` (20 seeds of 2,000 steps each).
+FUZZ_STEPS ?= 2000
+FUZZ_SEEDS ?= 1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16,17,18,19,20
+fuzz: $(VENV)/.installed
+	ARMRL_FUZZ_STEPS=$(FUZZ_STEPS) ARMRL_FUZZ_SEEDS=$(FUZZ_SEEDS) $(PY) -m pytest tests/blender/test_stateful.py -q -p no:cacheprovider
 
 # The zip to install from disk in Blender (Edit > Preferences > Get Extensions > Install from Disk).
 build: $(VENV)/.installed

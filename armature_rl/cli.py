@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
+from pathlib import Path
 from typing import Callable, Sequence, TextIO
 
 from . import __version__
@@ -19,8 +21,9 @@ from .errors import ArmatureRLError, OutputError, one_line
 from .figures import THESIS_FIGURES, figure_from_dict, figure_names, load_figure
 from .job import LearningJob, Task, reach_task
 from .params import PARAM_SPECS, SEED_SPEC, LearningParams, ParamSpec, load_params
+from .params import spec as param_spec
 from .presets import read_json_file
-from .records import alphabet_document, dumps, figure_record
+from .records import alphabet_text, dumps, figure_record, record_text
 from .report import plain_table
 from .rig import load_rig, rig_names
 from .safe_io import check_output_path, write_text_safely
@@ -40,20 +43,45 @@ class OneLineParser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: {message}")
 
 
-def numbers(text: str) -> list[float]:
-    try:
-        return [float(part) for part in text.split(",") if part.strip() != ""]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected numbers separated by commas, got {text!r}") from None
+def numbers(low: float, high: float, unit: str, above_low: bool = False,
+            single: bool = False) -> Callable[[str], object]:
+    """An argparse type: numbers separated by commas (one number with ``single``), each from ``low``
+    to ``high`` (above ``low`` with ``above_low``), refused while parsing; ``.allowed`` says the range."""
+    allowed = f"{'(' if above_low else '['}{low:g}, {high:g}] {unit}"
+
+    def parse(text: str) -> object:
+        parts = [part.strip() for part in text.split(",") if part.strip() != ""]
+        try:
+            values = [float(part) for part in parts]
+        except ValueError:
+            values = None
+        if values is None or (single and len(values) != 1):
+            raise argparse.ArgumentTypeError(f"expected {'a number' if single else 'numbers separated by commas'}"
+                                             f" ({allowed}), got {text!r:.40}")
+        for part, value in zip(parts, values):
+            if not (low < value if above_low else low <= value) or not value <= high:
+                raise argparse.ArgumentTypeError(f"{part:.40} is out of range: allowed {allowed}")
+        return values[0] if single else values
+    parse.__name__ = "number" if single else "numbers"
+    parse.allowed = allowed
+    return parse
+
+
+# The ranges of the rig's numbers on the command line: far beyond any arm a figure is drawn
+# with, and far inside what floats (and Blender's 32-bit ones) hold.
+LINKS = numbers(0.0, 10_000.0, "thesis units", above_low=True)
+COORDINATES = numbers(-1e6, 1e6, "thesis units")
+ANGLES = numbers(-360.0, 360.0, "degrees")
+STEP = numbers(param_spec("grid_step").minimum, param_spec("grid_step").maximum, "degrees", single=True)
 
 
 def add_rig_options(parser: argparse.ArgumentParser, step: bool = True) -> None:
-    """--rig and --links, and --step where the learning options do not bring it (as the grid_step spec)."""
+    """--rig and --links, and --step where the learning options do not bring it (the grid_step spec's range)."""
     parser.add_argument("--rig", default="arm4", help="rig preset (see 'rigs'); default arm4")
-    parser.add_argument("--links", type=numbers, help="link lengths a1,a2 in thesis units")
+    parser.add_argument("--links", type=LINKS, help=f"link lengths a1,a2, each {LINKS.allowed}")
     if step:
-        parser.add_argument("--step", type=float, dest="grid_step",
-                            help="grid step in degrees for every joint (default: the rig preset's)")
+        parser.add_argument("--step", type=STEP, dest="grid_step",
+                            help=f"grid step for every joint, {STEP.allowed} (default: the rig preset's)")
 
 
 # `--slack none` turns the slack off (the preset's value is kept without the option).
@@ -117,6 +145,8 @@ def learning_setup(args: argparse.Namespace) -> tuple[GridWorld, LearningParams]
 
 
 def figures_from_args(args: argparse.Namespace) -> list:
+    """The figures the options name, in order; a figure named twice is refused (an alphabet
+    holds each once: its file would not load)."""
     if getattr(args, "alphabet", False):
         return [load_figure(name) for name in THESIS_FIGURES]
     chosen = []
@@ -127,6 +157,11 @@ def figures_from_args(args: argparse.Namespace) -> list:
         chosen.append(figure_from_dict(read_json_file(path)))
     if not chosen:
         raise UsageError("name figures with --figures circle,hline, a --figure-file, or use --alphabet")
+    names = [figure.name for figure in chosen]
+    for i, name in enumerate(names):
+        if name in names[:i]:
+            raise UsageError(f"figure {name!r} is named twice (by --figures or a --figure-file): "
+                             f"an alphabet holds each figure once")
     return chosen
 
 
@@ -160,25 +195,76 @@ def run_learning(world: GridWorld, tasks: Sequence[Task], params: LearningParams
     return [figure_record(result, world.rig) for result in results], results
 
 
-def refuse_existing(paths: Sequence, force: bool, stdout: bool = True) -> None:
-    """Fail before any work when an output exists or cannot be written
-    (``-`` is standard output where ``stdout`` allows it, else a file name)."""
-    for path in paths:
-        if path is None or (path == "-" and stdout):
-            continue
+# Options whose flag is not their dest spelled with dashes.
+FLAGS = {"source": "--from", "grid_step": "--step"}
+
+
+def flag(dest: str) -> str:
+    return FLAGS.get(dest, "--" + dest.replace("_", "-"))
+
+
+def _identity(path: str) -> tuple:
+    """What makes two spellings of a file the same file: its absolute path with links in the
+    folders resolved and, for an existing file, its device and inode (a hard link)."""
+    resolved = Path(path).expanduser().absolute()
+    try:
+        resolved = resolved.parent.resolve() / resolved.name
+        info = os.stat(resolved)
+        return (str(resolved), (info.st_dev, info.st_ino))
+    except (OSError, RuntimeError, ValueError):
+        return (str(resolved), None)
+
+
+def check_outputs(args: argparse.Namespace, outputs: Sequence[str], stdout: Sequence[str] = (),
+                  inputs: Sequence[str] = ()) -> None:
+    """Refuse, before any work, an output that could not be written: each named by its option
+    (dest names) is checked by `safe_io.check_output_path`; ``-`` is standard output for the
+    options in ``stdout`` only, and for one of them; no file is named by two outputs, or by an
+    output and one of the ``inputs`` (however spelled: relative or absolute, through a link)."""
+    given = [(dest, getattr(args, dest, None)) for dest in outputs]
+    given = [(dest, value) for dest, value in given if value is not None]
+    streams = [dest for dest, value in given if value == "-"]
+    for dest in streams:
+        if dest not in stdout:
+            raise UsageError(f"{flag(dest)} writes a file: name one ('-', standard output, is for "
+                             f"{' or '.join(flag(d) for d in stdout) or 'no option here'})")
+    if len(streams) > 1:
+        raise UsageError(f"{' and '.join(flag(d) for d in streams)} both write to standard output: give one a file")
+    files = [(dest, value) for dest, value in given if value != "-"]
+    for dest, value in files:
         try:
-            check_output_path(path, force)
+            check_output_path(value, args.force)
         except ArmatureRLError as error:
             raise UsageError(str(error)) from None
+    seen: dict = {}
+    for dest in inputs:
+        value = getattr(args, dest, None)
+        for path in value if isinstance(value, list) else [value] if value is not None else []:
+            for key in _identity(path):
+                if key is not None:
+                    seen.setdefault(key, (dest, "input"))
+    for dest, value in files:
+        for key in _identity(value):
+            if key is None:
+                continue
+            if key in seen:
+                other, role = seen[key]
+                if role == "input":
+                    raise UsageError(f"{flag(dest)} {value} is the file {flag(other)} reads: "
+                                     f"writing it would replace the input")
+                raise UsageError(f"{flag(other)} and {flag(dest)} name the same file {value}")
+            seen[key] = (dest, "output")
 
 
-def emit_json(document: dict, target: str | None, force: bool) -> None:
+def emit_json(text: str, target: str | None, force: bool) -> None:
+    """JSON text to a file or ``-`` (records and alphabets made by `record_text` and
+    `alphabet_text`, which read them back first as their loader does)."""
     if target is None:
         return
     if target == "-":
-        sys.stdout.write(dumps(document))
+        sys.stdout.write(text)
     else:
-        write_text_safely(target, dumps(document), force)
+        write_text_safely(target, text, force)
 
 
 def command_rigs(args: argparse.Namespace) -> int:
@@ -205,16 +291,15 @@ def command_figures(args: argparse.Namespace) -> int:
 
 
 def command_learn(args: argparse.Namespace) -> int:
-    refuse_existing([args.json], args.force)
-    refuse_existing([args.out], args.force, stdout=False)
+    check_outputs(args, ("json", "out"), stdout=("json",), inputs=("figure_file",))
     world, params = learning_setup(args)
     tasks = [Task(figure) for figure in figures_from_args(args)]
     records, _ = run_learning(world, tasks, params, args.seed, quiet=args.json == "-")
     if args.json is not None:
-        emit_json(records[0] if len(records) == 1 and not args.alphabet else alphabet_document(records),
+        emit_json(record_text(records[0]) if len(records) == 1 and not args.alphabet else alphabet_text(records),
                   args.json, args.force)
     if args.out is not None:
-        write_text_safely(args.out, dumps(alphabet_document(records)), args.force)
+        write_text_safely(args.out, alphabet_text(records), args.force)
     if args.json != "-":
         print(plain_table(records), end="")
     return finish(records)
@@ -230,27 +315,27 @@ def finish(records: Sequence[dict]) -> int:
 
 
 def command_reach(args: argparse.Namespace) -> int:
-    refuse_existing([args.json], args.force)
+    check_outputs(args, ("json",), stdout=("json",))
     world, params = learning_setup(args)
     if len(args.goal) != 3:
         raise UsageError("--goal takes three numbers X,Y,Z")
     start = args.start if args.start is not None else [j.minimum for j in world.rig.joints]
     records, _ = run_learning(world, [reach_task(world, start, args.goal)], params, args.seed,
                               quiet=args.json == "-")
-    emit_json(records[0], args.json, args.force)
+    emit_json(record_text(records[0]), args.json, args.force)
     if args.json != "-":
         print(plain_table(records), end="")
     return finish(records)
 
 
 def command_replay(args: argparse.Namespace) -> int:
-    refuse_existing([args.json], args.force)
+    check_outputs(args, ("json",), stdout=("json",))
     rig = load_rig(args.rig, links=args.links, step=args.grid_step)
     mapping = parse_action_map(args.action_map, rig) if args.action_map else None
     poses, hand = replay(rig, args.start, args.actions, mapping)
     document = {"poses": poses.round(6).tolist(), "hand": hand.round(6).tolist()}
     if args.json is not None:
-        emit_json(document, args.json, args.force)
+        emit_json(dumps(document), args.json, args.force)
     else:
         for pose, point in zip(poses, hand):
             print(" ".join(f"{a:g}" for a in pose), "->", " ".join(f"{c:.3f}" for c in point))
@@ -286,15 +371,16 @@ def make_parser(prog: str = "armature_rl",
     reach = commands.add_parser("reach", help="learn to move the hand from a start pose to a goal (sec. 5.3)")
     # The corridor method of `fine` draws on the board; the reach task of sec. 5.3 is the thesis's own.
     add_learning_options(reach, preset="tuned")
-    reach.add_argument("--goal", type=numbers, required=True, help="X,Y,Z in thesis units")
-    reach.add_argument("--start", type=numbers, help="start pose in degrees (default: every joint at its minimum)")
+    reach.add_argument("--goal", type=COORDINATES, required=True, help=f"X,Y,Z, each {COORDINATES.allowed}")
+    reach.add_argument("--start", type=ANGLES, help=f"start pose, each angle {ANGLES.allowed} (default: every "
+                       f"joint at its minimum)")
     reach.add_argument("--json", help="write the record as JSON to a file or -")
     reach.add_argument("--force", action="store_true")
     reach.set_defaults(handler=command_reach)
 
     replay_parser = commands.add_parser("replay", help="replay an action string from a start pose")
     add_rig_options(replay_parser)
-    replay_parser.add_argument("--start", type=numbers, required=True, help="start pose in degrees")
+    replay_parser.add_argument("--start", type=ANGLES, required=True, help=f"start pose, each angle {ANGLES.allowed}")
     replay_parser.add_argument("--actions", required=True, help="the action string, e.g. 0246")
     replay_parser.add_argument("--action-map", help="digit meanings, e.g. 0=shRoll+,1=shRoll-,...")
     replay_parser.add_argument("--json", help="write {poses, hand} as JSON to a file or -")

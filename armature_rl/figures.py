@@ -16,11 +16,13 @@ from typing import Iterable, Sequence
 import numpy as np
 
 from .errors import ArmatureRLError
-from .presets import load_preset, preset_names
+from .presets import check_texts, load_preset, preset_names
 
 THESIS_FIGURES = ("circle", "semicircle", "quartercircle", "hline", "vline", "sline", "bsline")
 # Each vertex is a learning task: more is a mistake (and would fill memory).
 MAX_VERTICES = 10_000
+# Blender cuts a name at 63 bytes (of UTF-8): a longer figure name would not be found again in a scene.
+MAX_NAME_BYTES = 63
 # Thesis units between the points of an ideal figure's outline (what metrics measure against).
 OUTLINE_SPACING = 0.25
 
@@ -124,6 +126,10 @@ def figure_from_dict(data: dict) -> Figure:
     name = data.get("name")
     if not isinstance(name, str) or not name.strip():
         raise ArmatureRLError("a figure needs a non-empty string 'name'")
+    check_texts(data, "a figure")
+    if len(name.strip().encode("utf-8")) > MAX_NAME_BYTES:
+        raise ArmatureRLError(f"figure name {name.strip()[:20]!r}... is longer than Blender's "
+                              f"{MAX_NAME_BYTES} bytes")
     where = f"figure {name!r}"
     kind = data.get("kind")
     if kind == "arc":

@@ -20,9 +20,10 @@ from . import __version__
 from .actions import allowed_digits, replay
 from .drawing import path_metrics
 from .errors import AlphabetFormatError, ArmatureRLError
+from .figures import MAX_NAME_BYTES
 from .job import FigureResult
-from .params import SEED_SPEC
-from .presets import read_json_file
+from .params import PARAM_SPECS, SEED_SPEC
+from .presets import check_text, read_json_file
 from .rig import Rig
 from .safe_io import write_text_safely
 
@@ -160,10 +161,24 @@ def dumps(document: dict) -> str:
     return json.dumps(document, indent=1, ensure_ascii=False, allow_nan=False) + "\n"
 
 
+def alphabet_text(records: Sequence[dict]) -> str:
+    """The text of an alphabet file holding ``records``, read back by `parse_alphabet` first:
+    what cannot be loaded again (a figure named twice, a bad field) is refused, not written."""
+    text = dumps(alphabet_document(records))
+    parse_alphabet(json.loads(text), "the alphabet to write")
+    return text
+
+
+def record_text(record: dict) -> str:
+    """The text of one record (``learn --json``), checked as `validate_record` reads it."""
+    text = dumps(record)
+    validate_record(json.loads(text), "the record to write")
+    return text
+
+
 def save_alphabet(path: Path | str, records: Sequence[dict], force: bool = False) -> Path:
-    """Check the records and write them as an alphabet file (see `safe_io`)."""
-    document = alphabet_document([validate_record(r, f"figures[{i}]") for i, r in enumerate(records)])
-    return write_text_safely(path, dumps(document), force)
+    """Write the records as an alphabet file (see `safe_io`), after `alphabet_text`'s check."""
+    return write_text_safely(path, alphabet_text(records), force)
 
 
 def load_alphabet(path: Path | str) -> list[dict]:
@@ -251,6 +266,7 @@ def _plain_json(value, where: str, depth: int = 0) -> None:
         for key, item in value.items():
             if not isinstance(key, str):
                 raise AlphabetFormatError(f"{where}: object keys must be text, got {_kind(key)}")
+            _encodable(key, f"{where}: a key")
             _plain_json(item, f"{where}.{key}", depth + 1)
     elif isinstance(value, list):
         for i, item in enumerate(value):
@@ -258,8 +274,17 @@ def _plain_json(value, where: str, depth: int = 0) -> None:
     elif isinstance(value, (int, float)) and not isinstance(value, bool):
         if not _finite(value):
             raise AlphabetFormatError(f"{where}: expected a finite number, got {value!r:.40}")
-    elif not (value is None or isinstance(value, (str, bool))):
+    elif isinstance(value, str):
+        _encodable(value, where)
+    elif not (value is None or isinstance(value, bool)):
         raise AlphabetFormatError(f"{where}: {type(value).__name__} is not a JSON value")
+
+
+def _encodable(text: str, where: str) -> None:
+    try:
+        check_text(text, where)
+    except ArmatureRLError as error:
+        raise AlphabetFormatError(str(error)) from None
 
 
 def validate_record(record: object, where: str = "figure") -> dict:
@@ -272,20 +297,41 @@ def validate_record(record: object, where: str = "figure") -> dict:
     rig = _expect(record["rig"], (dict,), f"{where}.rig", "an object")
     _expect(rig.get("id"), (str,), f"{where}.rig.id", "text")
     joints = _expect(rig.get("joints"), (list,), f"{where}.rig.joints", "a list")
+    if not joints:
+        raise AlphabetFormatError(f"{where}.rig.joints: needs at least one joint")
     for i, joint in enumerate(joints):
         _expect(joint, (dict,), f"{where}.rig.joints[{i}]", "an object")
         _expect(joint.get("name"), (str,), f"{where}.rig.joints[{i}].name", "text")
-    _numbers(rig.get("links"), f"{where}.rig.links")
+        for key in ("min", "max"):
+            if key in joint:
+                _expect(joint[key], NUMBER, f"{where}.rig.joints[{i}].{key}", "a number")
+    for i, length in enumerate(_numbers(rig.get("links"), f"{where}.rig.links")):
+        if length <= 0:
+            raise AlphabetFormatError(f"{where}.rig.links[{i}]: must be a positive length, got {length}")
+    if rig.get("board_z") is not None:
+        _expect(rig["board_z"], NUMBER, f"{where}.rig.board_z", "a number or null")
+    if rig.get("step_deg") is not None and _expect(rig["step_deg"], NUMBER, f"{where}.rig.step_deg",
+                                                   "a number or null") <= 0:
+        raise AlphabetFormatError(f"{where}.rig.step_deg: must be a positive angle, got {rig['step_deg']}")
     figure = _expect(record["figure"], (dict,), f"{where}.figure", "an object")
     name = _expect(figure.get("name"), (str,), f"{where}.figure.name", "text")
     if not name.strip():
         raise AlphabetFormatError(f"{where}.figure.name: must not be empty")
+    if len(name.encode("utf-8")) > MAX_NAME_BYTES:
+        raise AlphabetFormatError(f"{where}.figure.name: {name[:20]!r}... is longer than Blender's "
+                                  f"{MAX_NAME_BYTES} bytes")
     vertices = _expect(figure.get("vertices"), (list,), f"{where}.figure.vertices", "a list")
     if len(vertices) < 2:
         raise AlphabetFormatError(f"{where}.figure.vertices: needs at least two vertices")
     for i, v in enumerate(vertices):
         _numbers(v, f"{where}.figure.vertices[{i}]", 3)
-    _expect(record["params"], (dict,), f"{where}.params", "an object")
+    params = _expect(record["params"], (dict,), f"{where}.params", "an object")
+    for param in PARAM_SPECS:  # what a bake reads back (the contact, ...): the spec's type and range
+        if param.name in params:
+            try:
+                param.check(params[param.name])
+            except ArmatureRLError as error:
+                raise AlphabetFormatError(f"{where}.params.{param.name}: {error}") from None
     _whole(record["seed"], f"{where}.seed", SEED_SPEC.minimum, SEED_SPEC.maximum)
     _numbers(record["start_pose"], f"{where}.start_pose", len(joints))
     actions = _expect(record["actions"], (str,), f"{where}.actions", "text")
@@ -308,12 +354,16 @@ def validate_record(record: object, where: str = "figure") -> dict:
         joined.append(_expect(segment.get("actions"), (str,), f"{at}.actions", "text"))
         _expect(segment.get("reached"), (bool,), f"{at}.reached", "true or false")
         _expect(segment.get("error"), NUMBER, f"{at}.error", "a number")
+        if segment.get("start_pose") is not None:
+            _numbers(segment["start_pose"], f"{at}.start_pose", len(joints))
     if "".join(joined) != actions:
         raise AlphabetFormatError(f"{where}.actions: is not the segments' strings joined in order")
     metrics = _expect(record["metrics"], (dict,), f"{where}.metrics", "an object")
     for key in ("max_vertex_error", "mean_vertex_error"):
         if _expect(metrics.get(key), NUMBER, f"{where}.metrics.{key}", "a number") < 0:
             raise AlphabetFormatError(f"{where}.metrics.{key}: must be >= 0")
+    if "complete" in metrics:
+        _expect(metrics["complete"], (bool,), f"{where}.metrics.complete", "true or false")
     _whole(metrics.get("steps"), f"{where}.metrics.steps")
     if metrics.get("optimal_steps") is not None:
         _whole(metrics["optimal_steps"], f"{where}.metrics.optimal_steps")

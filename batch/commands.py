@@ -16,7 +16,7 @@ from ..armature_rl import cli as engine_cli
 from ..armature_rl.errors import ArmatureRLError, one_line
 from ..armature_rl.job import Task
 from ..armature_rl.params import LearningParams
-from ..armature_rl.records import alphabet_document, check_record_fits, dumps, load_alphabet
+from ..armature_rl.records import alphabet_text, check_record_fits, load_alphabet
 from ..armature_rl.report import figure_curves, learning_curves_svg, markdown_table, plain_table
 from ..armature_rl.rig import Rig, load_rig
 from ..armature_rl.safe_io import write_text_safely
@@ -66,6 +66,8 @@ def select_records(records: list[dict], names: str | None) -> list[dict]:
     for name in (n.strip() for n in names.split(",") if n.strip()):
         if name not in by_name:
             raise engine_cli.UsageError(f"figure {name!r} is not in the alphabet; it has {', '.join(by_name)}")
+        if any(r["figure"]["name"] == name for r in chosen):
+            raise engine_cli.UsageError(f"figure {name!r} is named twice in --figures")
         chosen.append(by_name[name])
     return chosen
 
@@ -204,7 +206,7 @@ def command_draw(args) -> int:
         _write("svg", written, failed, lambda: write_text_safely(args.svg, drawing_svg(records, rig), args.force))
     if args.save_alphabet:
         _write("alphabet", written, failed, lambda: write_text_safely(
-            args.save_alphabet, dumps(alphabet_document(records)), args.force))
+            args.save_alphabet, alphabet_text(records), args.force))
     if args.report_md:
         table = "# Armature RL: the learned alphabet\n\n" + markdown_table(records)
         _write("report_md", written, failed, lambda: write_text_safely(args.report_md, table, args.force))

@@ -90,18 +90,10 @@ OUTPUT_SUFFIXES = {"blend": (".blend",), "out": (".blend",), "fbx": (".fbx",), "
                    "svg": (".svg",), "sheet": (".png",), "video": (".mp4",)}
 
 def check_outputs(args, scene_options: dict, text_options: tuple = ()) -> None:
-    """Refuse, before any work, an output that could not be written: wrong suffix, a folder that
-    does not exist, an existing file without --force, or one file named twice."""
-    named = {}
-    for option in (*scene_options, *text_options):
-        value = getattr(args, option, None)
-        if value is None:
-            continue
-        key = Path(value).expanduser().resolve()
-        if key in named:
-            raise engine_cli.UsageError(f"--{named[key]} and --{option.replace('_', '-')} name the same file {value}")
-        named[key] = option.replace("_", "-")
-    engine_cli.refuse_existing([getattr(args, o, None) for o in (*scene_options, *text_options)], args.force)
+    """Refuse, before any work, an output that could not be written: the engine's one check
+    (`cli.check_outputs`: an existing file without --force, a folder that does not exist, one
+    file named twice, an input named as an output), then the suffix each scene output needs."""
+    engine_cli.check_outputs(args, (*scene_options, *text_options), inputs=("source", "figure_file"))
     for option, suffixes in scene_options.items():
         value = getattr(args, option, None)
         if value is not None:

@@ -258,7 +258,7 @@ def test_a_run_over_the_visited_state_budget_is_refused_with_its_estimate(capsys
                            "--episodes", "100000")[::2])
     assert re.search(r"may visit up to [\d,]+ of the 9,460,135,321 grid states .* GiB, over the budget", line)
     line = usage_line(*run(capsys, "replay", "--step", "1e-320", "--start", "0,0,0,0", "--actions", "")[::2])
-    assert "coarser step" in line
+    assert "argument --step: 1e-320 is out of range: allowed [0.25, 90] degrees" in line
 
 
 # -- output paths ----------------------------------------------------------------------

@@ -1,0 +1,260 @@
+"""A stateful test of the operators (issue 14): seeded random sequences of what a user does (create
+rigs, rename and delete bones, edit the rig's properties, import good and bad alphabets, train,
+bake all or the active figure, preview, rename and remove figures, save and reload) checked after
+every step:
+
+- no Python exception escapes an operator other than the RuntimeError of its error report (and
+  that report is a message, not a traceback);
+- an operator that failed left the scene as it was;
+- no data-block the extension did not make is removed, and a user's action keeps a user.
+
+``make test`` runs a few hundred steps; ``make fuzz`` sets ARMRL_FUZZ_STEPS (and ARMRL_FUZZ_SEEDS,
+comma separated) to run it much longer.  A failure names the seed and the steps that led to it.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import random
+
+import bpy
+import pytest
+
+from _helpers import props, scene_state
+
+STEPS = int(os.environ.get("ARMRL_FUZZ_STEPS", "100"))
+SEEDS = [int(s) for s in os.environ.get("ARMRL_FUZZ_SEEDS", "1,2,3,4").split(",") if s.strip()]
+FIGURES = ("quartercircle", "vline", "hline")
+
+
+class Fuzz:
+    """One random sequence: the scene, the user's own data-blocks and the steps so far."""
+
+    def __init__(self, ext, rng: random.Random, files: dict, folder):
+        self.ext, self.rng, self.files, self.folder = ext, rng, files, folder
+        self.log: list[str] = []
+        self.user_objects: set[str] = set()
+        self.user_actions: set[str] = set()
+        self.saved_rig: dict[str, str] = {}
+        self.user_data()
+
+    # -- the user's own data ------------------------------------------------------------
+    def user_data(self) -> None:
+        """A user's object with its hand-keyed action, and an empty, made before anything of ours."""
+        mesh = bpy.data.meshes.new("User Mesh")
+        cube = bpy.data.objects.new("User Cube", mesh)
+        bpy.context.scene.collection.objects.link(cube)
+        cube.keyframe_insert("location", index=0, frame=1)
+        cube.location.x = 3.0
+        cube.keyframe_insert("location", index=0, frame=30)
+        cube.animation_data.action.name = "User Slide"
+        empty = bpy.data.objects.new("User Empty", None)
+        bpy.context.scene.collection.objects.link(empty)
+        self.user_objects |= {"User Cube", "User Empty"}
+        self.user_actions.add("User Slide")
+
+    def check_user_data(self) -> None:
+        missing = sorted(self.user_objects - set(bpy.data.objects.keys()))
+        assert not missing, self.failure(f"the user's objects {missing} were removed")
+        for name in sorted(self.user_actions):
+            action = bpy.data.actions.get(name)
+            assert action is not None, self.failure(f"the user's action {name!r} was removed")
+            assert action.users >= 1, self.failure(f"the user's action {name!r} has no user left (gone on reload)")
+
+    def failure(self, what: str) -> str:
+        return f"{what}\nsteps:\n  " + "\n  ".join(self.log[-40:])
+
+    # -- the pieces of a step -----------------------------------------------------------------
+    def rigs(self) -> list:
+        return [o for o in bpy.context.scene.objects if o.type == 'ARMATURE' and o.get("armrl_rig")]
+
+    def a_rig(self):
+        rigs = self.rigs()
+        return self.rng.choice(rigs) if rigs else None
+
+    def operator(self, name: str, call, **kwargs) -> None:
+        """Run an operator; a failure must be its report and change nothing."""
+        before = scene_state()
+        self.log.append(f"{name}({', '.join(f'{k}={v!r}' for k, v in kwargs.items())})")
+        try:
+            call(**kwargs)
+        except RuntimeError as error:
+            text = str(error)
+            assert "Traceback" not in text and "Python:" not in text, self.failure(f"{name} crashed: {text}")
+            self.log[-1] += f" -> refused: {text.strip()[:120]}"
+            after = scene_state()
+            assert after == before, self.failure(f"{name} failed but changed the scene:\n  before {before}"
+                                                 f"\n  after  {after}")
+        except Exception as error:  # noqa: BLE001 - the point: nothing else may escape
+            raise AssertionError(self.failure(f"{name} let {type(error).__name__} escape: {error}")) from error
+
+    def edit_bones(self, obj, change) -> None:
+        bpy.context.view_layer.objects.active = obj
+        bpy.ops.object.mode_set(mode='EDIT')
+        try:
+            change(obj.data.edit_bones)
+        finally:
+            bpy.ops.object.mode_set(mode='OBJECT')
+
+    # -- the steps -------------------------------------------------------------------------
+    def create_rig(self) -> None:
+        props().rig_preset = self.rng.choice(["arm4", "arm4", "arm2"])
+        self.operator("create_rig", bpy.ops.armrl.create_rig, with_board=self.rng.random() < 0.7)
+
+    def choose_rig(self) -> None:
+        obj = self.a_rig()
+        self.log.append(f"choose rig {obj.name if obj else None!r}")
+        props().armature = obj
+
+    def rename_rig(self) -> None:
+        obj = self.a_rig()
+        if obj is not None:
+            obj.name = f"Renamed {self.rng.randrange(100)}"
+            self.log.append(f"rename rig -> {obj.name!r}")
+
+    def rename_bone(self) -> None:
+        obj = self.a_rig()
+        if obj is not None and obj.data.bones:
+            bone = self.rng.choice(list(obj.data.bones)).name
+            self.log.append(f"rename bone {bone!r} of {obj.name!r}")
+            self.edit_bones(obj, lambda bones: setattr(bones[bone], "name", bone + ".renamed"))
+
+    def delete_bone(self) -> None:
+        obj = self.a_rig()
+        if obj is not None and obj.data.bones:
+            bone = self.rng.choice(list(obj.data.bones)).name
+            self.log.append(f"delete bone {bone!r} of {obj.name!r}")
+            self.edit_bones(obj, lambda bones: bones.remove(bones[bone]))
+
+    def edit_rig_property(self) -> None:
+        obj = self.a_rig()
+        if obj is None:
+            return
+        self.saved_rig.setdefault(obj.name, obj["armrl_rig"])
+        choice = self.rng.randrange(5)
+        if choice == 0:
+            obj["armrl_rig"] = "{not json"
+        elif choice == 1:
+            obj["armrl_rig"] = json.dumps({"id": "arm4", "joints": "not a list"})
+        elif choice == 2:
+            obj["armrl_rig"] = 7
+        elif choice == 3:
+            obj["armrl_unit"] = self.rng.choice(["text", 0, -1.0, float("nan")])
+        else:
+            obj["armrl_rig"] = self.saved_rig[obj.name]
+            if "armrl_unit" in obj:
+                del obj["armrl_unit"]
+        self.log.append(f"edit the properties of {obj.name!r} ({choice})")
+
+    def user_keys_rig(self) -> None:
+        obj = self.a_rig()
+        if obj is None or not obj.pose.bones:
+            return
+        bone = obj.pose.bones[0]
+        bone.rotation_euler = (0.0, 0.0, 0.2)
+        bone.keyframe_insert("rotation_euler", index=2, frame=1)
+        bone.rotation_euler = (0.0, 0.0, 0.5)
+        bone.keyframe_insert("rotation_euler", index=2, frame=15)
+        action = obj.animation_data.action
+        if action is not None and not action.get("armrl_made") and action.name not in self.user_actions:
+            action.name = f"User Wave {len(self.user_actions)}"
+            self.user_actions.add(action.name)
+            self.log.append(f"the user keys {obj.name!r}: {action.name!r}")
+
+    def delete_rig(self) -> None:
+        obj = self.a_rig()
+        if obj is None:
+            return
+        self.log.append(f"the user deletes {obj.name!r}")
+        animation = obj.animation_data
+        # The user's own act: the actions only this rig used are theirs to lose.
+        for track in (animation.nla_tracks if animation else []):
+            for strip in track.strips:
+                if strip.action is not None and strip.action.users <= 1:
+                    self.user_actions.discard(strip.action.name)
+        if animation and animation.action is not None and animation.action.users <= 1:
+            self.user_actions.discard(animation.action.name)
+        bpy.data.objects.remove(obj)
+
+    def import_alphabet(self) -> None:
+        name = self.rng.choice(sorted(self.files))
+        self.operator("import_alphabet", bpy.ops.armrl.import_alphabet, filepath=str(self.files[name]),
+                      replace_all=self.rng.random() < 0.3)
+
+    def train(self) -> None:
+        self.operator("apply_preset", bpy.ops.armrl.apply_preset, preset="tuned")
+        p = props()
+        p.solver, p.episodes = 'planner', 10
+        if p.task in {'FIGURE', 'ALPHABET'}:
+            p.task = 'FIGURE'
+            p.figure = self.rng.choice(FIGURES)
+        self.operator("train", bpy.ops.armrl.train)
+
+    def bake(self) -> None:
+        self.operator("bake", bpy.ops.armrl.bake, all_figures=self.rng.random() < 0.5)
+
+    def preview(self) -> None:
+        self.operator("preview", bpy.ops.armrl.preview)
+
+    def choose_figure(self) -> None:
+        p = props()
+        if len(p.alphabet):
+            p.alphabet_index = self.rng.randrange(len(p.alphabet))
+
+    def rename_figure(self) -> None:
+        p = props()
+        if len(p.alphabet):
+            item = p.alphabet[self.rng.randrange(len(p.alphabet))]
+            item.name = self.rng.choice([*FIGURES, "mine", "x" * 70])
+            self.log.append(f"rename a figure -> {item.name!r}")
+
+    def remove_figure(self) -> None:
+        self.operator("remove_figure", bpy.ops.armrl.remove_figure)
+
+    def frame_range(self) -> None:
+        scene = bpy.context.scene
+        scene.frame_start, scene.frame_end = sorted(self.rng.sample(range(0, 400), 2))
+
+    def save_and_reload(self) -> None:
+        path = self.folder / "fuzz.blend"
+        self.log.append("save and reload")
+        bpy.ops.wm.save_as_mainfile(filepath=str(path))
+        bpy.ops.wm.open_mainfile(filepath=str(path))
+
+    STEPS = (("create_rig", 3), ("choose_rig", 2), ("rename_rig", 1), ("rename_bone", 1), ("delete_bone", 1),
+             ("edit_rig_property", 2), ("user_keys_rig", 2), ("delete_rig", 0.5), ("import_alphabet", 4),
+             ("train", 2), ("bake", 5), ("preview", 2), ("choose_figure", 2), ("rename_figure", 1),
+             ("remove_figure", 1), ("frame_range", 1), ("save_and_reload", 1))
+
+    def step(self) -> None:
+        names, weights = zip(*self.STEPS)
+        getattr(self, self.rng.choices(names, weights)[0])()
+        self.check_user_data()
+
+
+@pytest.fixture
+def alphabet_files(ext, records, tmp_path):
+    """Good and bad alphabet files: the session's two figures, one of them, and files the loader refuses."""
+    save = ext.engine.records.save_alphabet
+    good = save(tmp_path / "good.json", records)
+    one = save(tmp_path / "one.json", records[:1])
+    text = good.read_text()
+    bad = {"truncated": text[: len(text) // 2],
+           "surrogate": text.replace('"quartercircle"', '"quarter\\ud800"', 1),
+           "twice": text.replace('"vline"', '"quartercircle"'),
+           "version": text.replace('"version": 1', '"version": 9', 1),
+           "string rig": text.replace('"step_deg": 10.0', '"step_deg": "10"', 1)}
+    files = {"good": good, "one": one}
+    for name, content in bad.items():
+        files[name] = tmp_path / f"{name}.json"
+        files[name].write_text(content, encoding="utf-8", errors="surrogatepass")
+    return files
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_random_sequences_of_operators(ext, alphabet_files, tmp_path, seed):
+    fuzz = Fuzz(ext, random.Random(seed), alphabet_files, tmp_path)
+    fuzz.log.append(f"seed {seed}")
+    for _ in range(STEPS):
+        fuzz.step()
