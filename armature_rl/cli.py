@@ -19,6 +19,7 @@ from . import __version__
 from .actions import parse_action_map, replay
 from .errors import ArmatureRLError, OutputError, one_line
 from .figures import THESIS_FIGURES, figure_from_dict, figure_names, load_figure
+from . import job as learning_jobs
 from .job import LearningJob, Task, reach_task
 from .params import PARAM_SPECS, SEED_SPEC, LearningParams, ParamSpec, load_params
 from .params import spec as param_spec
@@ -171,7 +172,8 @@ class TerminalProgress:
     def __init__(self, stream: TextIO | None = None):
         self.stream = stream if stream is not None else sys.stderr  # looked up now, not at import
         self.tty = self.stream.isatty()
-        self.last_figure = None
+        self.told = 0  # figures a log has had its line for
+        self.announced = False
 
     def __call__(self, job: LearningJob) -> None:
         if self.tty:
@@ -179,9 +181,18 @@ class TerminalProgress:
             self.stream.write(f"\rlearning {job.current_figure:<14} [{bar:<30}] {job.progress:4.0%}")
             if job.finished:
                 self.stream.write("\n")
-        elif job.current_figure != self.last_figure or job.finished:
-            self.stream.write(f"learning {job.current_figure} ({job.progress:.0%})\n")
-        self.last_figure = job.current_figure
+        else:  # every figure begun since the last call (a quick one may start and end between two)
+            for name in job.started[self.told:]:
+                self.stream.write(f"learning {name} ({job.progress:.0%})\n")
+            self.told = len(job.started)
+            if job.finished:
+                self.stream.write(f"learned {len(job.results)} figure(s)\n")
+        remaining = job.remaining_seconds()
+        if remaining is not None and remaining > learning_jobs.LONG_RUN_SECONDS and not self.announced:
+            # Once, measured on the work done so far: how many steps an episode takes depends on
+            # what the learner finds, so a guess before the run could be off many times over.
+            self.stream.write(("\n" if self.tty else "") + f"note: about {remaining:.0f} s left\n")
+            self.announced = True
         self.stream.flush()
 
 
@@ -189,8 +200,6 @@ def run_learning(world: GridWorld, tasks: Sequence[Task], params: LearningParams
                  quiet: bool = False) -> tuple[list[dict], list]:
     """Learn the tasks with terminal progress: (records, FigureResults) in task order."""
     job = LearningJob(world, tasks, params, seed)
-    if job.is_long and not quiet:
-        print(f"note: this run may take about {job.estimated_seconds:.0f} s", file=sys.stderr)
     results = job.run(None if quiet else TerminalProgress())
     return [figure_record(result, world.rig) for result in results], results
 

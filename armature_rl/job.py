@@ -20,21 +20,17 @@ from .errors import ArmatureRLError
 from .figures import Figure
 from .fine import build_corridor
 from .params import SEED_SPEC, LearningParams, load_params
-from .planner import SEARCH_BUDGET
 from .segments import learn_segment_steps
 from .world import GridWorld, Goal
 
-# Transitions per second of the shipped learner, measured on a 2-core
-# machine (bench/results.md); only used to announce long runs.
-ESTIMATED_TRANSITIONS_PER_SECOND = 1_000_000
-# A*'s states expanded per second (Python), conservatively.
-ESTIMATED_PLANNER_EXPANSIONS_PER_SECOND = 100_000
 # What a direct run may hold: the states it can visit (each segment enters at
 # most its transitions; the hands are kept per block of `world.TILE` steps)
 # at about `BYTES_PER_VISITED_STATE` bytes each (measured: 162 MiB peak for
 # the 5 degree tuned alphabet, 555,672 states kept: about 230 bytes each).
 MEMORY_BUDGET_BYTES = 4 * 2**30
 BYTES_PER_VISITED_STATE = 300
+# A run announces how long it has left once it has run this long (seconds) and would take over a minute.
+REMAINING_AFTER = 3.0
 LONG_RUN_SECONDS = 60.0
 MAX_SEED = SEED_SPEC.maximum
 
@@ -188,24 +184,25 @@ class LearningJob:
         self.done_segments = 0
         self.results: list[FigureResult] = []
         self.current_figure = ""
+        self.started: list[str] = []  # the figures begun so far, in order
+        self._began: float | None = None
         self._episode = 0
         self._episodes = self.params.episodes
         self._progress = 0.0
         self._generator = self._run()
         self.finished = False
 
-    @property
-    def estimated_seconds(self) -> float:
-        """A rough duration of the whole job, to announce long runs."""
-        if self.params.solver == "planner":  # A*: at most its budget of expansions per segment
-            return self.total_segments * min(self.world.state_count, SEARCH_BUDGET) / \
-                ESTIMATED_PLANNER_EXPANSIONS_PER_SECOND
-        return (self.total_segments + self.params.backtracks * len(self.tasks)) * \
-            self.params.budget_transitions() / ESTIMATED_TRANSITIONS_PER_SECOND
-
-    @property
-    def is_long(self) -> bool:
-        return self.estimated_seconds > LONG_RUN_SECONDS
+    def remaining_seconds(self) -> float | None:
+        """How long the job should still take, from the time and progress so far; None until
+        REMAINING_AFTER seconds and a twentieth of the job have passed (before, a guess would mislead:
+        how many steps an episode takes depends on what the learner finds)."""
+        if self._began is None or self.finished:
+            return None
+        elapsed = time.perf_counter() - self._began
+        progress = self.progress
+        if elapsed < REMAINING_AFTER or progress < 0.05:
+            return None
+        return elapsed * (1.0 - progress) / progress
 
     @property
     def progress(self) -> float:
@@ -273,6 +270,7 @@ class LearningJob:
     def _run(self):
         for task, original, vertices, own, limits in self._prepared:
             self.current_figure = task.figure.name
+            self.started.append(task.figure.name)
             began = time.perf_counter()
             source = "estimate" if self.world.limits_estimated else "grid"
             corridor_states = None
@@ -299,6 +297,8 @@ class LearningJob:
         """Run for about ``seconds``; True once every figure is learned."""
         if self.finished:
             return True
+        if self._began is None:
+            self._began = time.perf_counter()
         deadline = time.perf_counter() + seconds
         try:
             while time.perf_counter() < deadline:

@@ -11,13 +11,6 @@ from ..scene.training import (TIMER_SECONDS, end_session, finish_session, modal_
 from .common import poll_rig_chosen, redraw_ui, user_errors, user_errors_invoke
 
 
-def announce_long(operator, session) -> None:
-    """Warn before a run estimated to take long (the status line says it too)."""
-    if session.job.is_long:
-        operator.report({'WARNING'}, f"This training may take about {session.job.estimated_seconds:.0f} s"
-                                     " (Esc or Cancel stops it; the alphabet is then unchanged)")
-
-
 class ARMRL_OT_train(bpy.types.Operator):
     """Learn the task with the settings above; the records go into the scene's alphabet"""
 
@@ -33,7 +26,6 @@ class ARMRL_OT_train(bpy.types.Operator):
     @user_errors
     def execute(self, context):
         session = start_session(context)
-        announce_long(self, session)
         try:
             session.job.run()
         except BaseException:
@@ -48,7 +40,6 @@ class ARMRL_OT_train(bpy.types.Operator):
         if context.window is None:
             return self.execute(context)
         session = start_session(context)
-        announce_long(self, session)
         window_manager = context.window_manager
         session.window_manager = window_manager
         session.timer = window_manager.event_timer_add(TIMER_SECONDS, window=context.window)

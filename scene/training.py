@@ -118,9 +118,11 @@ def records_of(session: TrainingSession) -> list:
 
 def status_text(session: TrainingSession) -> str:
     job = session.job
+    left = job.remaining_seconds()
     return (f"Learning {job.current_figure or '...'}: segment "
             f"{min(job.done_segments + 1, job.total_segments)}/{job.total_segments}, "
-            f"{job.progress * 100:.0f}%  (Esc cancels)")
+            f"{job.progress * 100:.0f}%" + (f", about {left:.0f} s left" if left is not None else "")
+            + "  (Esc cancels)")
 
 
 def start_session(context) -> TrainingSession:
@@ -134,8 +136,6 @@ def start_session(context) -> TrainingSession:
     props = scene.armrl
     props.progress = 0.0
     props.status = status_text(session)
-    if job.is_long:
-        props.status += f" - about {job.estimated_seconds:.0f} s"
     return session
 
 

@@ -220,17 +220,18 @@ def test_the_scene_deleted_during_training_cancels(ext):
         T.finish_session(session)
 
 
-def test_a_long_training_is_announced(ext, monkeypatch, capfd):
+def test_the_status_says_the_time_left_once_it_can_tell(ext, monkeypatch):
     create_rig()
-    monkeypatch.setattr(ext.engine.job, "LONG_RUN_SECONDS", -1.0)  # every run counts as long
-    capfd.readouterr()
-    train("quartercircle")
-    out = capfd.readouterr().out
-    assert "Warning: This training may take about" in out, out
-    # The modal path says it in the status line too.
+    monkeypatch.setattr(ext.engine.job, "REMAINING_AFTER", 0.0)
+    bpy.ops.armrl.apply_preset(preset="tuned")
+    p = props()
+    p.task, p.figure, p.episodes = 'FIGURE', "circle", 100
     session = ext.training.start_session(bpy.context)
     try:
-        assert "about" in props().status and props().status.endswith(" s")
+        assert "left" not in p.status  # nothing done yet: no guess
+        while session.job.progress < 0.2:
+            ext.training.step_session(session, 0.02)
+        assert "s left" in p.status
     finally:
         ext.training.cancel_session(session)
 

@@ -194,12 +194,16 @@ def test_a_panel_float_learns_the_same_strings_as_the_typed_value(capsys):
     assert strings[0] == strings[1]
 
 
-def test_long_runs_are_announced_with_an_estimate(capsys, monkeypatch):
-    # Any run is "long" here: the note comes before the run starts.
+def test_a_long_run_says_how_long_it_has_left_once_it_can_tell(capsys, monkeypatch):
+    # Any run is "long" here, and tells once it has run a moment: from what it has done, not before.
     monkeypatch.setattr(job_module, "LONG_RUN_SECONDS", -1.0)
-    code, _, err = run(capsys, "learn", "--figures", "quartercircle", "--episodes", "3")
+    monkeypatch.setattr(job_module, "REMAINING_AFTER", 0.0)
+    code, _, err = run(capsys, "learn", "--preset", "tuned", "--figures", "circle", "--episodes", "3000")
     assert code in (0, 1)
-    assert re.match(r"note: this run may take about \d+ s\n", err), err
+    lines = err.splitlines()
+    notes = [line for line in lines if line.startswith("note:")]
+    assert len(notes) == 1 and re.fullmatch(r"note: about \d+ s left", notes[0]), err
+    assert lines.index(notes[0]) > 0  # after the run began
 
 
 def test_action_strings_name_position_and_character(capsys):

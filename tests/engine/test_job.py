@@ -93,14 +93,14 @@ def test_backtracking_rescues_a_segment_that_ends_in_a_dead_end(world4):
     assert again.actions == rescued.actions
 
 
-def test_long_runs_are_estimated(world4):
-    params = LearningParams(episodes=1_000_000, step_cap=100)
-    job = LearningJob(world4, [Task(load_figure("circle"))], params, 0)
-    assert job.is_long
-    assert job.estimated_seconds == pytest.approx(12 * 1_000_000 * 100 / job_module.ESTIMATED_TRANSITIONS_PER_SECOND)
-    short = LearningJob(world4, [Task(load_figure("quartercircle"))], LearningParams(episodes=20), 0)
-    assert not short.is_long and short.estimated_seconds < 1
-    # The planner's time does not grow with the episodes.
-    planner = LearningJob(world4, [Task(load_figure("circle"))], LearningParams(episodes=1_000_000, solver="planner"), 0)
-    assert not planner.is_long
+def test_the_time_left_comes_from_the_work_done(world4, monkeypatch):
+    job = LearningJob(world4, [Task(load_figure("circle"))], LearningParams(episodes=200), 0)
+    assert job.remaining_seconds() is None  # nothing done: no guess
+    monkeypatch.setattr(job_module, "REMAINING_AFTER", 0.0)
+    while job.progress < 0.3:
+        job.advance(0.01)
+    left = job.remaining_seconds()
+    assert left is not None and left > 0
+    job.run()
+    assert job.remaining_seconds() is None
 
