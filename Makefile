@@ -34,14 +34,14 @@ $(VENV_42)/.installed:
 	$(VENV_42)/bin/pip install --quiet --disable-pip-version-check $(BPY_42) $(PYTEST)
 	touch $@
 
-# The main job: learn the seven-figure alphabet and draw it in Blender.
+# The main job: learn the seven-figure alphabet finely and draw it in Blender.
 demo: $(VENV)/.installed
 	mkdir -p $(OUT)
-	$(PY) tools/launcher.py draw --rig arm4 --alphabet --preset tuned --seed 0 \
-	  --blend $(OUT)/alphabet.blend --fbx $(OUT)/alphabet.fbx --glb $(OUT)/alphabet.glb \
+	$(PY) tools/launcher.py draw --rig arm4 --alphabet --preset fine --seed 0 \
+	  --blend $(OUT)/alphabet.blend --fbx $(OUT)/alphabet.fbx --glb $(OUT)/alphabet.glb --svg $(OUT)/alphabet.svg \
 	  --save-alphabet $(OUT)/alphabet.json --report $(OUT)/report.json --report-md $(OUT)/report.md \
-	  --curves $(OUT)/learning_curves.svg --render $(OUT)/preview.png --width 960 --height 720 \
-	  --force
+	  --curves $(OUT)/learning_curves.svg --render $(OUT)/still.png --sheet $(OUT)/preview.png \
+	  --video $(OUT)/drawing.mp4 --video-figure circle --width 960 --height 720 --force
 
 test: test-engine validate test-blender-42 test-blender test-blender-50
 

@@ -182,11 +182,14 @@ def save_alphabet(path: Path | str, records: Sequence[dict], force: bool = False
 
 
 def load_alphabet(path: Path | str) -> list[dict]:
-    """The figure records of an alphabet file; any flaw is named with its place."""
+    """The figure records of an alphabet file, or of a file holding one record (what
+    ``learn --json`` writes for one figure); any flaw is named with its place."""
     try:
         data = read_json_file(path)
     except ArmatureRLError as error:
         raise AlphabetFormatError(str(error)) from None
+    if isinstance(data, dict) and "format" not in data and "figure" in data and "actions" in data:
+        return [validate_record(data, str(path))]
     return parse_alphabet(data, str(path))
 
 

@@ -182,3 +182,14 @@ def test_deeply_nested_record_is_refused(quarter_record):
         deep = deep[0]
     with pytest.raises(AlphabetFormatError, match="nested more than"):
         parse_alphabet({"format": "armature_rl.alphabet", "version": 1, "figures": [record]})
+
+
+def test_a_file_of_one_record_loads_as_an_alphabet_of_one(tmp_path, world4, arm4):
+    record = figure_record(learn_figure(world4, load_figure("quartercircle"), LearningParams(episodes=10)), arm4)
+    path = tmp_path / "one.json"
+    path.write_text(dumps(record))
+    assert load_alphabet(path) == [record]
+    broken = dict(record, actions=5)
+    path.write_text(dumps(broken))
+    with pytest.raises(AlphabetFormatError, match="actions"):
+        load_alphabet(path)
