@@ -17,6 +17,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
+from .chain import Chain, chain_from_dict, check_unit
 from .errors import ArmatureRLError
 from .presets import load_preset, preset_names
 
@@ -75,10 +76,25 @@ class Rig:
     name: str = ""
     description: str = ""
     link_names: tuple = ()
+    # The second kinematics kind (``"kinematics": "chain"``): bones' rest transforms and axes.
+    chain: Chain | None = None
 
     @cached_property
     def dh(self) -> tuple[DHLink, ...]:
-        """The DH rows with link names resolved to their lengths."""
+        """The DH rows with link names resolved to their lengths.
+
+        A chain rig has none; its rows stand for its lever arms instead (one per joint, ``a`` the
+        length from that joint's bone's head to the next bone's head, on the bone's last joint, and
+        the end effector's offset on the last), so the bounds made from DH rows (`reach`, the
+        hand's largest move per action) hold for it too."""
+        if self.chain is not None:
+            segments = self.chain.segments()
+            rows = []
+            for k, (bone, _axis) in enumerate(self.chain.dofs):
+                last_of_bone = k + 1 == len(self.chain.dofs) or self.chain.dofs[k + 1][0] != bone
+                following = self.chain.dofs[k + 1][0] if k + 1 < len(self.chain.dofs) else len(segments)
+                rows.append(DHLink(sum(segments[bone:following]) if last_of_bone else 0.0, 0.0, 0.0, 0.0))
+            return tuple(rows)
         return tuple(DHLink(**{key: float(self.links[value]) if isinstance(value, str) else float(value)
                                for key, value in row.items()}) for row in self.dh_rows)
 
@@ -159,6 +175,8 @@ class Rig:
     def forward_kinematics(self, poses: np.ndarray) -> np.ndarray:
         """Hand positions (N, 3) in the thesis frame for poses (N, J) in degrees."""
         poses = np.atleast_2d(np.asarray(poses, dtype=float))
+        if self.chain is not None:
+            return self.chain.forward_kinematics(poses)
         # Only the translation column is needed, so chain (rotation, origin)
         # instead of full 4x4 products: about three times faster for the
         # whole grid, and this runs once per rig and learning task.
@@ -218,6 +236,16 @@ class Rig:
         return steps.pop() if len(steps) == 1 else None
 
     def to_dict(self) -> dict:
+        if self.chain is not None:
+            return {
+                "id": self.id, "name": self.name, "description": self.description, "kinematics": "chain",
+                "joints": [{"name": j.name, "bone": j.bone, "axis": "XYZ"[axis], "min": j.minimum, "max": j.maximum,
+                            "step": j.step, "plus": j.plus, "minus": j.minus}
+                           for j, (_bone, axis) in zip(self.joints, self.chain.dofs)],
+                **self.chain.to_dict(),
+                "board_z": self.board_z,
+                "unit": self.unit,
+            }
         return {
             "id": self.id,
             "name": self.name,
@@ -356,6 +384,11 @@ def rig_from_dict(data: dict) -> Rig:
     names = [j.name for j in joints]
     if len(set(names)) != len(names):
         raise ArmatureRLError(f"{where}: joint names must be distinct")
+    kind = data.get("kinematics", "dh")
+    if kind == "chain":
+        return _chain_rig(data, tuple(joints), joints_data, where)
+    if kind != "dh":
+        raise ArmatureRLError(f"{where}: 'kinematics' must be 'dh' or 'chain', got {kind!r:.40}")
     dh_data = data.get("dh")
     if not isinstance(dh_data, list) or len(dh_data) != len(joints):
         raise ArmatureRLError(f"{where}: 'dh' needs one row per joint ({len(joints)})")
@@ -399,6 +432,19 @@ def rig_from_dict(data: dict) -> Rig:
         description=str(data.get("description", "")),
         link_names=tuple(links.keys()),
     )
+    check_state_space(rig)
+    return rig
+
+
+def _chain_rig(data: dict, joints: tuple, joints_data: list, where: str) -> Rig:
+    chain = chain_from_dict(data, joints_data, where)
+    board = data.get("board_z")
+    unit = chain.unit
+    if "unit" in data:
+        check_unit(chain, _number(data, "unit", where), where)
+    rig = Rig(id=data["id"], joints=joints, dh_rows=(), board_z=None if board is None else
+              _number(data, "board_z", where), unit=unit, name=str(data.get("name", data["id"])),
+              description=str(data.get("description", "")), chain=chain)
     check_state_space(rig)
     return rig
 

@@ -1,0 +1,238 @@
+"""A general revolute chain: kinematics from bones' rest transforms and rotation axes.
+
+A chain rig is the second kinematics kind beside DH (`rig.Rig.chain`).  Each
+bone has its rest matrix relative to its parent bone (4x4: the parent's rest
+inverse times its own rest, the pose's location folded in, in armature
+units), a rotation mode (an Euler order such as ``XYZ`` or ``ZXY``, or
+``QUATERNION`` / ``AXIS_ANGLE`` driven as Euler XYZ angles) and the angles its
+non-DOF axes hold (``fixed``).  The joints (one per degree of freedom) name
+their bone and axis; a bone has 1 to 3 of them.  A bone's rotation is
+Blender's Euler matrix: for order ``ABC`` the rotation about A is applied
+first, so the matrix is R_C @ R_B @ R_A.
+
+The hand is ``base @ L_1 R_1 ... L_n R_n @ end``: ``end`` a point in the last
+bone's frame (its tail, or a chalk held in the hand), and ``base`` the fixed
+transform from the chain's root space (the armature's, with the parent
+bone's pose folded in as ``parent``) into the task frame:
+``base = inverse(frame) @ parent``, where ``frame`` maps task points to
+armature space (a rotation times a uniform scale, plus a translation).
+
+The task frame a Blender chain is read into (`scene/chain.py`) is the
+thesis's: origin at the chain's first bone head, y up, z toward the board,
+the board the plane z = board_z, and lengths scaled so the chain from its
+first head to the end effector measures `TASK_LENGTH` (the thesis arm's 85 +
+55): the presets' tolerances, figure sizes and board distance keep their
+meaning.  ``unit`` is armature units per task unit (the frame's scale).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import ArmatureRLError
+
+TASK_LENGTH = 140.0  # the thesis arm's a1 + a2
+AXES = "XYZ"
+EULER_ORDERS = ("XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX")
+# Modes keyed as Euler XYZ angles (converted when baked).
+EULER_DRIVEN = ("QUATERNION", "AXIS_ANGLE")
+ROTATION_MODES = EULER_ORDERS + EULER_DRIVEN
+
+
+@dataclass(frozen=True)
+class ChainBone:
+    name: str
+    rest: tuple  # 4x4, relative to the parent bone (the chain's root space for the first)
+    rotation_mode: str = "XYZ"
+    fixed: tuple = (0.0, 0.0, 0.0)  # degrees about X, Y, Z for the axes that are not DOFs
+
+    @property
+    def order(self) -> str:
+        return self.rotation_mode if self.rotation_mode in EULER_ORDERS else "XYZ"
+
+
+@dataclass(frozen=True)
+class Chain:
+    bones: tuple[ChainBone, ...]
+    dofs: tuple[tuple[int, int], ...]  # per joint: (bone index, axis index 0..2)
+    end: tuple = (0.0, 0.0, 0.0)  # the end effector in the last bone's frame
+    end_name: str = ""
+    parent: tuple = tuple(map(tuple, np.eye(4)))  # armature space of the chain's parent pose
+    frame: tuple = tuple(map(tuple, np.eye(4)))  # task frame -> armature space
+
+    @property
+    def unit(self) -> float:
+        """Armature units per task unit: the frame's scale."""
+        return float(np.cbrt(np.linalg.det(np.asarray(self.frame)[:3, :3])))
+
+    def base_matrix(self) -> np.ndarray:
+        return np.linalg.inv(np.asarray(self.frame, dtype=float)) @ np.asarray(self.parent, dtype=float)
+
+    def bone_rotations(self, poses: np.ndarray) -> list[np.ndarray]:
+        """Each bone's local rotation (N, 3, 3) for poses (N, J) in degrees."""
+        count = poses.shape[0]
+        angles = [np.broadcast_to(np.radians(np.asarray(b.fixed, dtype=float)), (count, 3)).copy()
+                  for b in self.bones]
+        for joint, (bone, axis) in enumerate(self.dofs):
+            angles[bone][:, axis] = np.radians(poses[:, joint])
+        return [euler_matrices(bone.order, values) for bone, values in zip(self.bones, angles)]
+
+    def bone_frames(self, poses: np.ndarray) -> np.ndarray:
+        """Each bone's posed frame in the task frame, (N, bones, 4, 4)."""
+        poses = np.atleast_2d(np.asarray(poses, dtype=float))
+        current = np.broadcast_to(self.base_matrix(), (poses.shape[0], 4, 4)).copy()
+        frames = np.empty((poses.shape[0], len(self.bones), 4, 4))
+        for k, (bone, rotation) in enumerate(zip(self.bones, self.bone_rotations(poses))):
+            posed = np.zeros((poses.shape[0], 4, 4))
+            posed[:, :3, :3] = rotation
+            posed[:, 3, 3] = 1.0
+            current = current @ np.asarray(bone.rest, dtype=float) @ posed
+            frames[:, k] = current
+        return frames
+
+    def forward_kinematics(self, poses: np.ndarray) -> np.ndarray:
+        """The end effector (N, 3) in the task frame for poses (N, J) in degrees."""
+        return self.end_of_rotations(self.bone_rotations(np.atleast_2d(np.asarray(poses, dtype=float))))
+
+    def end_of_rotations(self, rotations: list[np.ndarray]) -> np.ndarray:
+        """The end effector (N, 3) in the task frame for each bone's local rotation (N, 3, 3): what
+        a baked quaternion bone plays between its keys is a rotation no DOF angles describe."""
+        count = rotations[0].shape[0]
+        # Rotation and origin only, in the root's rigid space; the base's scale comes last.
+        rotation = np.broadcast_to(np.eye(3), (count, 3, 3))
+        origin = np.zeros((count, 3))
+        for bone, local in zip(self.bones, rotations):
+            rest = np.asarray(bone.rest, dtype=float)
+            origin = origin + rotation @ rest[:3, 3]
+            rotation = rotation @ (rest[:3, :3] @ local)
+        hand = origin + rotation @ np.asarray(self.end, dtype=float)
+        base = self.base_matrix()
+        return hand @ base[:3, :3].T + base[:3, 3]
+
+    def segments(self) -> list[float]:
+        """Lengths in task units from each bone's head to the next one's, the last to the end effector."""
+        scale = float(np.cbrt(np.linalg.det(np.asarray(self.parent)[:3, :3]))) / self.unit
+        lengths = [float(np.linalg.norm(np.asarray(b.rest)[:3, 3])) for b in self.bones[1:]]
+        lengths.append(float(np.linalg.norm(self.end)))
+        return [scale * length for length in lengths]
+
+    def length(self) -> float:
+        """The chain from its first head to the end effector, at rest, in task units."""
+        return sum(self.segments())
+
+    def lever_arms(self) -> list[float]:
+        """Per joint, an upper bound of the end effector's distance from the joint's axis in task
+        units: the segments from the joint's bone on."""
+        segments = self.segments()
+        return [sum(segments[bone:]) for bone, _axis in self.dofs]
+
+    def to_dict(self) -> dict:
+        return {
+            "bones": [{"name": b.name, "rest": _rows(b.rest), "rotation_mode": b.rotation_mode,
+                       "fixed": [float(v) for v in b.fixed]} for b in self.bones],
+            "end_effector": {"name": self.end_name, "point": [float(v) for v in self.end]},
+            "parent": _rows(self.parent),
+            "frame": _rows(self.frame),
+        }
+
+
+def euler_matrices(order: str, angles: np.ndarray) -> np.ndarray:
+    """Blender's Euler rotations (N, 3, 3) for angles (N, 3) in radians about X, Y, Z, in ``order``
+    (its first axis applied first)."""
+    matrix = None
+    for axis_name in order:
+        r = axis_rotations(AXES.index(axis_name), angles[:, AXES.index(axis_name)])
+        matrix = r if matrix is None else r @ matrix
+    return matrix
+
+
+def axis_rotations(axis: int, angles: np.ndarray) -> np.ndarray:
+    """Rotations (N, 3, 3) by ``angles`` (radians) about axis 0, 1 or 2."""
+    c, s = np.cos(angles), np.sin(angles)
+    i, j = (axis + 1) % 3, (axis + 2) % 3
+    matrices = np.zeros(angles.shape + (3, 3))
+    matrices[..., axis, axis] = 1.0
+    matrices[..., i, i] = c
+    matrices[..., j, j] = c
+    matrices[..., i, j] = -s
+    matrices[..., j, i] = s
+    return matrices
+
+
+def _rows(matrix) -> list:
+    return [[float(v) for v in row] for row in matrix]
+
+
+def _matrix(value, where: str, shape=(4, 4)) -> np.ndarray:
+    try:
+        array = np.asarray(value, dtype=float) if isinstance(value, list) else None
+    except (ValueError, TypeError, OverflowError):
+        array = None
+    if array is None or array.shape != shape or not np.isfinite(array).all():
+        raise ArmatureRLError(f"{where} must be a {shape[0]}x{shape[1]} matrix of numbers")
+    return array
+
+
+def _similarity(array: np.ndarray, where: str) -> None:
+    """A rotation times a positive uniform scale, plus a translation (what bone chains keep rigid)."""
+    linear = array[:3, :3]
+    scale = np.cbrt(np.linalg.det(linear))
+    if not (scale > 0) or not np.allclose(linear @ linear.T, scale * scale * np.eye(3), atol=1e-6 * scale * scale) \
+            or not np.allclose(array[3], [0, 0, 0, 1]):
+        raise ArmatureRLError(f"{where} must be a rotation with a uniform scale and a translation")
+
+
+def chain_from_dict(data: dict, joints_data: list, where: str) -> Chain:
+    """The chain of a rig JSON (``"kinematics": "chain"``), its joints given by ``bone`` and ``axis``."""
+    bones_data = data.get("bones")
+    if not isinstance(bones_data, list) or not bones_data:
+        raise ArmatureRLError(f"{where}: a chain rig needs a non-empty list 'bones'")
+    bones, index = [], {}
+    for k, item in enumerate(bones_data):
+        if not isinstance(item, dict) or not isinstance(item.get("name"), str) or not item["name"]:
+            raise ArmatureRLError(f"{where}: bone {k} needs a 'name'")
+        name = item["name"]
+        if name in index:
+            raise ArmatureRLError(f"{where}: bone {name!r} is listed twice")
+        rest = _matrix(item.get("rest"), f"{where} bone {name!r} 'rest'")
+        _similarity(rest, f"{where} bone {name!r} 'rest'")
+        mode = item.get("rotation_mode", "XYZ")
+        if mode not in ROTATION_MODES:
+            raise ArmatureRLError(f"{where} bone {name!r}: rotation_mode must be one of "
+                                  f"{', '.join(ROTATION_MODES)}, got {mode!r:.40}")
+        fixed = _matrix(item.get("fixed", [0.0, 0.0, 0.0]), f"{where} bone {name!r} 'fixed'", (3,))
+        index[name] = k
+        bones.append(ChainBone(name, tuple(map(tuple, rest)), mode, tuple(map(float, fixed))))
+    dofs = []
+    for item in joints_data:
+        bone, axis = item.get("bone"), item.get("axis")
+        joint_where = f"{where} joint {item['name']!r}"
+        if bone not in index:
+            raise ArmatureRLError(f"{joint_where}: 'bone' must name one of the chain's bones "
+                                  f"({', '.join(index)}), got {bone!r:.40}")
+        if axis not in tuple(AXES):
+            raise ArmatureRLError(f"{joint_where}: 'axis' must be X, Y or Z, got {axis!r:.40}")
+        dof = (index[bone], AXES.index(axis))
+        if dof in dofs:
+            raise ArmatureRLError(f"{joint_where}: bone {bone!r} axis {axis} is already a joint")
+        if dofs and dof[0] < dofs[-1][0]:
+            raise ArmatureRLError(f"{joint_where}: joints must follow the bones' order")
+        dofs.append(dof)
+    end = data.get("end_effector", {})
+    if not isinstance(end, dict):
+        raise ArmatureRLError(f"{where}: 'end_effector' must be an object")
+    point = _matrix(end.get("point"), f"{where} end_effector 'point'", (3,))
+    parent = _matrix(data.get("parent", np.eye(4).tolist()), f"{where} 'parent'")
+    _similarity(parent, f"{where} 'parent'")
+    frame = _matrix(data.get("frame", np.eye(4).tolist()), f"{where} 'frame'")
+    _similarity(frame, f"{where} 'frame'")
+    return Chain(tuple(bones), tuple(dofs), tuple(map(float, point)), str(end.get("name") or ""),
+                 tuple(map(tuple, parent)), tuple(map(tuple, frame)))
+
+
+def check_unit(chain: Chain, unit: float, where: str) -> None:
+    if not math.isclose(unit, chain.unit, rel_tol=1e-6):
+        raise ArmatureRLError(f"{where}: 'unit' {unit:g} is not the frame's scale {chain.unit:g}")
