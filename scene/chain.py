@@ -1,0 +1,350 @@
+"""A user's own bone chain as an engine rig (`armature_rl.chain`), its poses and its evaluated end effector.
+
+`read_chain` turns the bones FIRST..LAST of any armature (a Rigify metarig's
+``upper_arm.L:hand.L``, a Mixamo import's ``mixamorig:LeftArm:mixamorig:LeftHand``)
+into a rig of the ``chain`` kind: each bone's rest matrix relative to its
+parent (the pose's location folded in), its rotation mode, the angles its
+non-DOF axes hold now, the chain's parent pose, and the task frame.
+
+The task frame (see `armature_rl.chain`): origin at the first bone's head as
+posed now, thesis x = world X, y = world Z (up), z = world -Y (the front a
+Blender character faces), or with a board object z along the board's normal
+away from the shoulder and x along the board's own X; lengths scaled so the
+chain measures `TASK_LENGTH` (140, the thesis arm), so the board distance,
+figure sizes and tolerances of the presets keep their meaning.
+
+Degrees of freedom per bone, in this order of precedence: the bone's Limit
+Rotation constraint (local space: a limited axis with a range is a DOF with
+that range, one limited to a single angle is not a DOF), else its IK settings
+(``lock_ik_*`` removes an axis, ``use_ik_limit_*`` gives its range), else the
+human ranges of `HUMAN_RANGES` by the bone's place in the chain; axes with
+``lock_rotation`` set are never DOFs.  Ranges are snapped inward to the grid.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import bpy
+import numpy as np
+from mathutils import Euler, Matrix, Quaternion, Vector
+
+from ..armature_rl.chain import AXES, EULER_ORDERS, TASK_LENGTH, euler_matrices
+from ..armature_rl.errors import ArmatureRLError
+from ..armature_rl.rig import Rig, rig_from_dict
+from .convention import update
+
+# Documented default ranges (degrees) when a bone has no Limit Rotation and no IK limits, after
+# the usual ranges of motion (AAOS): the first bone is a ball joint (shoulder: about 180 of
+# flexion and abduction, kept to +-90 per local axis so the grid stays small), the second a
+# hinge about its local X (the elbow: 0 to 150, toward the side the rest pose bends), the third
+# a wrist (flexion about X +-60, deviation about Z +-30), any later bone +-45 about X.
+HUMAN_RANGES = (
+    {"X": (-90.0, 90.0), "Y": (-90.0, 90.0), "Z": (-90.0, 90.0)},
+    {"X": (0.0, 150.0)},
+    {"X": (-60.0, 60.0), "Z": (-30.0, 30.0)},
+)
+LATER_RANGE = {"X": (-45.0, 45.0)}
+# Constraint types that leave keyed rotations as they are (a Limit Rotation clamps only outside
+# the ranges, which the grid stays inside).
+HARMLESS = {"LIMIT_ROTATION"}
+
+
+def split_chain(obj, text: str) -> tuple[str, str]:
+    """FIRST:LAST of ``text``, where bone names may hold colons themselves (``mixamorig:LeftArm``):
+    the one split whose both sides are bones of ``obj``."""
+    bones = obj.data.bones
+    splits = [(text[:i], text[i + 1:]) for i, c in enumerate(text) if c == ":"
+              and bones.get(text[:i]) is not None and bones.get(text[i + 1:]) is not None]
+    if len(splits) == 1:
+        return splits[0]
+    if not splits:
+        raise ArmatureRLError(f"--chain {text!r}: expected FIRST:LAST, two bones of {obj.name!r} "
+                              f"(it has {', '.join(b.name for b in list(bones)[:8])}...)")
+    raise ArmatureRLError(f"--chain {text!r} splits into bones more than one way: "
+                          f"{'; '.join(f'{a} to {b}' for a, b in splits)}")
+
+
+def chain_bones(obj, first: str, last: str) -> list[str]:
+    """The bones from ``first`` down to ``last`` (parent to child), or a user error."""
+    for name in (first, last):
+        if obj.data.bones.get(name) is None:
+            raise ArmatureRLError(f"armature {obj.name!r} has no bone {name!r}")
+    names, bone = [], obj.data.bones[last]
+    while bone is not None:
+        names.append(bone.name)
+        if bone.name == first:
+            return names[::-1]
+        bone = bone.parent
+    raise ArmatureRLError(f"bone {first!r} is not {last!r} or one of its parents in {obj.name!r}: "
+                          f"a chain goes from a bone down to one of its descendants")
+
+
+def fighting_constraints(obj, names: Sequence[str]) -> list[str]:
+    """The active constraints that would override keys on the chain's bones, as ``bone: name (TYPE)``:
+    any but Limit Rotation on a chain bone, and an IK whose chain reaches into it from below."""
+    chain = set(names)
+    found = []
+    for pbone in obj.pose.bones:
+        for constraint in pbone.constraints:
+            if constraint.mute or constraint.influence <= 0 or not getattr(constraint, "enabled", True):
+                continue
+            if pbone.name in chain and constraint.type not in HARMLESS:
+                found.append(f"{pbone.name}: {constraint.name} ({constraint.type})")
+            elif constraint.type in {"IK", "SPLINE_IK"}:
+                depth = constraint.chain_count
+                bone, reached = pbone.bone if constraint.use_tail else pbone.bone.parent, 0
+                while bone is not None and (depth == 0 or reached < depth):
+                    if bone.name in chain:
+                        found.append(f"{pbone.name}: {constraint.name} ({constraint.type}, reaching {bone.name})")
+                        break
+                    bone, reached = bone.parent, reached + 1
+    return found
+
+
+def mute_constraints(obj, found: Sequence[str]) -> None:
+    """Mute the constraints `fighting_constraints` named (the user asked to, for the bake)."""
+    for text in found:
+        bone, rest = text.split(": ", 1)
+        name = rest.rsplit(" (", 1)[0]
+        obj.pose.bones[bone].constraints[name].mute = True
+
+
+def _snap(lo: float, hi: float, step: float) -> tuple[float, float]:
+    # Blender stores the limits in float32 radians: 20 degrees reads back as 19.9999995.
+    return step * math.ceil(lo / step - 1e-4), step * math.floor(hi / step + 1e-4)
+
+
+def default_dofs(obj, names: Sequence[str], index: int, step: float) -> list[tuple[str, float, float]]:
+    """(axis, min, max) of bone ``names[index]``'s degrees of freedom, by the precedence above."""
+    pbone = obj.pose.bones[names[index]]
+    limit = next((c for c in pbone.constraints if c.type == 'LIMIT_ROTATION' and not c.mute
+                  and c.owner_space == 'LOCAL'), None)
+    ranges = {}
+    if limit is not None:
+        for axis in AXES:
+            a = axis.lower()
+            if getattr(limit, f"use_limit_{a}"):
+                lo, hi = math.degrees(getattr(limit, f"min_{a}")), math.degrees(getattr(limit, f"max_{a}"))
+                if hi > lo:
+                    ranges[axis] = (lo, hi)
+            else:
+                ranges[axis] = (-180.0, 180.0)
+    elif any(getattr(pbone, f"lock_ik_{a}") or getattr(pbone, f"use_ik_limit_{a}") for a in "xyz"):
+        for axis in AXES:
+            a = axis.lower()
+            if getattr(pbone, f"lock_ik_{a}"):
+                continue
+            ranges[axis] = ((math.degrees(getattr(pbone, f"ik_min_{a}")), math.degrees(getattr(pbone, f"ik_max_{a}")))
+                            if getattr(pbone, f"use_ik_limit_{a}") else (-180.0, 180.0))
+    else:
+        ranges = dict(HUMAN_RANGES[index] if index < len(HUMAN_RANGES) else LATER_RANGE)
+        if index == 1:
+            ranges["X"] = _elbow_side(obj, names, ranges["X"])
+    dofs = []
+    for axis, (lo, hi) in ranges.items():
+        if pbone.lock_rotation[AXES.index(axis)]:
+            continue
+        lo, hi = _snap(lo, hi, step)
+        if hi > lo:
+            dofs.append((axis, lo, hi))
+    return sorted(dofs, key=lambda d: AXES.index(d[0]))
+
+
+def _elbow_side(obj, names: Sequence[str], span: tuple[float, float]) -> tuple[float, float]:
+    """The hinge range flipped to negative angles when the rest pose bends the other way about X."""
+    upper, lower = obj.data.bones[names[0]], obj.data.bones[names[1]]
+    bend = Vector(upper.vector).normalized().cross(Vector(lower.vector).normalized())
+    x_axis = lower.matrix_local.to_3x3().col[0]
+    return span if bend.dot(x_axis) >= 0 else (-span[1], -span[0])
+
+
+def _euler_angles(pbone) -> tuple[float, float, float]:
+    """The bone's rotation now as X, Y, Z angles in degrees (Euler XYZ for quaternion bones)."""
+    if pbone.rotation_mode in EULER_ORDERS:
+        return tuple(math.degrees(v) for v in pbone.rotation_euler)
+    if pbone.rotation_mode == 'QUATERNION':
+        rotation = pbone.rotation_quaternion.normalized()
+    else:
+        angle, *axis = pbone.rotation_axis_angle
+        rotation = Matrix.Rotation(angle, 3, Vector(axis)).to_quaternion()
+    return tuple(math.degrees(v) for v in rotation.to_euler('XYZ'))
+
+
+def _check_bone(obj, pbone) -> None:
+    bone = pbone.bone
+    if not bone.use_inherit_rotation or bone.inherit_scale != 'FULL':
+        raise ArmatureRLError(f"bone {bone.name!r} of {obj.name!r} does not inherit its parent's full rotation "
+                              f"and scale (Inherit Rotation / Inherit Scale): a chain needs both")
+    if any(abs(s - 1.0) > 1e-6 for s in pbone.scale):
+        raise ArmatureRLError(f"bone {bone.name!r} of {obj.name!r} is posed with scale "
+                              f"{tuple(round(s, 4) for s in pbone.scale)}: apply it or set it to 1")
+
+
+def _task_frame(obj, origin_world: Vector, length_world: float, board=None) -> Matrix:
+    """World from task: axes per the module's convention, scaled so the chain measures TASK_LENGTH."""
+    if board is None:
+        x, z = Vector((1, 0, 0)), Vector((0, -1, 0))
+    else:
+        rotation = board.matrix_world.to_3x3().normalized()
+        z = rotation.col[2].normalized()
+        if z.dot(board.matrix_world.translation - origin_world) < 0:
+            z = -z
+        x = rotation.col[0] - rotation.col[0].dot(z) * z
+        x.normalize()
+    y = z.cross(x)
+    matrix = Matrix.Identity(4)
+    scale = length_world / TASK_LENGTH
+    for row in range(3):
+        matrix[row][0], matrix[row][1], matrix[row][2] = scale * x[row], scale * y[row], scale * z[row]
+        matrix[row][3] = origin_world[row]
+    return matrix
+
+
+def _end_point(obj, last: str, end_effector: str | None) -> tuple[Vector, str]:
+    """The end effector in the last bone's frame (as posed now) and its name: the last bone's tail,
+    another bone's tail, or an object's origin (a chalk held in the hand)."""
+    pbone = obj.pose.bones[last]
+    if not end_effector:
+        return Vector((0.0, pbone.bone.length, 0.0)), f"{last} tail"
+    other = obj.pose.bones.get(end_effector)
+    if other is not None:
+        point, name = other.tail, f"{end_effector} tail"
+    else:
+        target = bpy.data.objects.get(end_effector)
+        if target is None:
+            raise ArmatureRLError(f"--end-effector {end_effector!r} is neither a bone of {obj.name!r} "
+                                  f"nor an object")
+        point, name = obj.matrix_world.inverted_safe() @ target.matrix_world.translation, end_effector
+    return pbone.matrix.inverted_safe() @ Vector(point), name
+
+
+def read_chain(obj, chain: str, end_effector: str | None = None, step: float = 10.0, board=None,
+               rig_id: str | None = None, board_z: float | None = None) -> Rig:
+    """The chain FIRST:LAST of armature ``obj`` as an engine rig of the chain kind (see the module).
+
+    ``board``: an object whose plane the task frame's z follows (``board_z`` its distance,
+    else the given ``board_z``, else none: reach tasks only)."""
+    if obj is None or obj.type != 'ARMATURE':
+        raise ArmatureRLError(f"{getattr(obj, 'name', obj)!r} is not an armature object")
+    scale = obj.matrix_world.to_scale()
+    if max(scale) - min(scale) > 1e-6 * max(scale):
+        raise ArmatureRLError(f"armature {obj.name!r} has a non-uniform scale {tuple(round(s, 4) for s in scale)}: "
+                              f"apply it first")
+    update(obj)
+    first, last = split_chain(obj, chain)
+    names = chain_bones(obj, first, last)
+    bones, joints = [], []
+    for index, name in enumerate(names):
+        pbone = obj.pose.bones[name]
+        _check_bone(obj, pbone)
+        bone = pbone.bone
+        rest = bone.matrix_local if index == 0 else bone.parent.matrix_local.inverted() @ bone.matrix_local
+        if pbone.location.length > 0:
+            rest = rest @ Matrix.Translation(pbone.location)
+        mode = pbone.rotation_mode if pbone.rotation_mode in EULER_ORDERS or pbone.rotation_mode == 'QUATERNION' \
+            else 'AXIS_ANGLE'
+        bones.append({"name": name, "rest": [list(row) for row in rest], "rotation_mode": mode,
+                      "fixed": list(_euler_angles(pbone))})
+        for axis, lo, hi in default_dofs(obj, names, index, step):
+            joints.append({"name": f"{name}.{axis.lower()}", "bone": name, "axis": axis,
+                           "min": lo, "max": hi, "step": step})
+    if not joints:
+        raise ArmatureRLError(f"chain {first}..{last} has no degree of freedom (every axis locked or limited)")
+    root = obj.pose.bones[first]
+    parent = (root.parent.matrix @ root.bone.parent.matrix_local.inverted()) if root.parent else Matrix.Identity(4)
+    point, end_name = _end_point(obj, last, end_effector)
+    heads = [obj.matrix_world @ obj.pose.bones[n].head for n in names]
+    tip = obj.matrix_world @ (obj.pose.bones[last].matrix @ point)
+    length_world = sum((b - a).length for a, b in zip(heads, heads[1:] + [tip]))
+    if length_world <= 0:
+        raise ArmatureRLError(f"chain {first}..{last} has no length")
+    world_from_task = _task_frame(obj, heads[0], length_world, board)
+    frame = obj.matrix_world.inverted_safe() @ world_from_task
+    if board is not None:
+        local = world_from_task.inverted_safe() @ board.matrix_world.translation
+        board_z = float(local[2])
+    data = {"id": rig_id or f"{obj.name}:{first}:{last}", "name": f"{obj.name} {first} to {last}",
+            "description": f"bones {', '.join(names)} of armature {obj.name!r}; end effector {end_name}",
+            "kinematics": "chain", "joints": joints, "bones": bones,
+            "end_effector": {"name": end_name, "point": list(point)},
+            "parent": [list(row) for row in parent], "frame": [list(row) for row in frame],
+            "board_z": board_z}
+    return rig_from_dict(data)
+
+
+def bone_values(rig: Rig, poses: np.ndarray) -> dict:
+    """Per bone, what its rotation channels hold at each pose (N, J degrees): (data path, indices,
+    values (N, k)); Euler bones only their DOF axes, quaternion and axis-angle bones all channels
+    (their signs kept continuous, so interpolation takes the short way)."""
+    poses = np.atleast_2d(np.asarray(poses, dtype=float))
+    chain = rig.chain
+    result = {}
+    for b, bone in enumerate(chain.bones):
+        axes = [axis for bone_index, axis in chain.dofs if bone_index == b]
+        if not axes:
+            continue
+        if bone.rotation_mode in EULER_ORDERS:
+            columns = [j for j, (bone_index, _axis) in enumerate(chain.dofs) if bone_index == b]
+            result[bone.name] = ("rotation_euler", axes, np.radians(poses[:, columns]))
+            continue
+        angles = np.tile(np.radians(np.asarray(bone.fixed, dtype=float)), (len(poses), 1))
+        for j, (bone_index, axis) in enumerate(chain.dofs):
+            if bone_index == b:
+                angles[:, axis] = np.radians(poses[:, j])
+        quaternions = np.array([tuple(Euler(a, 'XYZ').to_quaternion()) for a in angles])
+        for k in range(1, len(quaternions)):
+            if np.dot(quaternions[k], quaternions[k - 1]) < 0:
+                quaternions[k] = -quaternions[k]
+        if bone.rotation_mode == 'QUATERNION':
+            result[bone.name] = ("rotation_quaternion", [0, 1, 2, 3], quaternions)
+        else:
+            values = []
+            for q in quaternions:
+                axis, angle = Vector(q[1:]).normalized() if np.linalg.norm(q[1:]) > 1e-12 else Vector((0, 1, 0)), \
+                    2 * math.atan2(np.linalg.norm(q[1:]), q[0])
+                values.append((angle, *axis))
+            result[bone.name] = ("rotation_axis_angle", [0, 1, 2, 3], np.array(values))
+    return result
+
+
+def set_chain_pose(obj, rig: Rig, pose: Sequence[float]) -> None:
+    """Put the chain's bones at ``pose`` (degrees, one per joint) in each bone's rotation mode."""
+    for name, (path, indices, values) in bone_values(rig, [pose]).items():
+        channel = getattr(obj.pose.bones[name], path)
+        for index, value in zip(indices, values[0]):
+            channel[index] = float(value)
+    update(obj)
+
+
+def rotations_of_channels(rig: Rig, channels: dict) -> list[np.ndarray]:
+    """Each bone's local rotation (N, 3, 3) from what its channels hold at N instants, as Blender
+    evaluates them (a quaternion normalised): ``channels`` maps a bone to (path, indices, values (N, k));
+    a bone not given holds its fixed angles."""
+    chain = rig.chain
+    count = len(next(iter(channels.values()))[2])
+    rotations = []
+    for bone in chain.bones:
+        path, indices, values = channels.get(bone.name, (None, [], np.zeros((count, 0))))
+        if path == "rotation_quaternion":
+            rotations.append(np.array([np.array(Quaternion(row).normalized().to_matrix()) for row in values]))
+        elif path == "rotation_axis_angle":
+            rotations.append(np.array([np.array(Matrix.Rotation(row[0], 3, Vector(row[1:]))) for row in values]))
+        else:
+            angles = np.tile(np.radians(np.asarray(bone.fixed, dtype=float)), (count, 1))
+            for index, column in zip(indices, values.T):
+                angles[:, index] = column
+            rotations.append(euler_matrices(bone.order, angles))
+    return rotations
+
+
+def evaluated_end(obj, rig: Rig, depsgraph=None) -> np.ndarray:
+    """The end effector as Blender evaluates the armature now, in the rig's task frame."""
+    update(obj)
+    source = obj.evaluated_get(depsgraph) if depsgraph is not None else obj
+    chain = rig.chain
+    last = source.pose.bones[chain.bones[-1].name]
+    armature_point = last.matrix @ Vector(chain.end)
+    task = np.linalg.inv(np.asarray(chain.frame)) @ np.append(np.array(armature_point), 1.0)
+    return task[:3]

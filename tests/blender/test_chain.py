@@ -1,0 +1,173 @@
+"""scene/chain.py against Blender's own evaluation: a user's bone chain read as an engine rig.
+
+Blender's evaluated end effector must be the engine's FK to 1e-4 of the chain's
+length (140 task units, so 0.014) on random poses, whatever the object's
+transform, bone rolls, offsets and rotation modes.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+
+import addon_utils
+import bpy
+import numpy as np
+import pytest
+from mathutils import Matrix, Vector
+
+LENGTH_TOLERANCE = 1e-4  # of the chain's length
+
+
+def chain_module(ext):
+    """The installed copy's scene/chain.py."""
+    return importlib.import_module(f"{ext.module}.scene.chain")
+
+
+@pytest.fixture
+def rigify(ext):
+    addon_utils.enable("rigify", default_set=True)
+    yield
+    addon_utils.disable("rigify", default_set=True)
+
+
+def metarig():
+    bpy.ops.object.armature_human_metarig_add()
+    return bpy.context.active_object
+
+
+def hand_built(scene, modes=("ZXY", "QUATERNION", "YZX")):
+    """Three bones with rolls, an offset (not connected) forearm, mixed rotation modes, under a root bone,
+    in an object scaled 0.01 and turned 90 degrees about X (a Mixamo-style import), and a chalk
+    object held in the hand."""
+    armature = bpy.data.armatures.new("Character")
+    obj = bpy.data.objects.new("Character", armature)
+    scene.collection.objects.link(obj)
+    obj.rotation_euler = (math.radians(90), 0, math.radians(15))
+    obj.scale = (0.01, 0.01, 0.01)
+    obj.location = (0.4, -0.3, 0.1)
+    bpy.context.view_layer.objects.active = obj
+    bpy.ops.object.mode_set(mode='EDIT')
+    bones = armature.edit_bones
+    root = bones.new("mixamorig:Spine")
+    root.head, root.tail, root.roll = (0, 140, 0), (0, 150, 0), 0.3
+    upper = bones.new("mixamorig:LeftArm")
+    upper.head, upper.tail, upper.roll = (18, 145, 2), (45, 140, 5), math.radians(40)
+    upper.parent = root
+    lower = bones.new("mixamorig:LeftForeArm")
+    lower.head, lower.tail, lower.roll = (46, 139, 6), (70, 137, 14), math.radians(-70)
+    lower.parent = upper
+    lower.use_connect = False
+    hand = bones.new("mixamorig:LeftHand")
+    hand.head, hand.tail, hand.roll = (70, 137, 14), (78, 136, 16), math.radians(120)
+    hand.parent = lower
+    hand.use_connect = True
+    bpy.ops.object.mode_set(mode='OBJECT')
+    for name, mode in zip(("mixamorig:LeftArm", "mixamorig:LeftForeArm", "mixamorig:LeftHand"), modes):
+        obj.pose.bones[name].rotation_mode = mode
+    obj.pose.bones["mixamorig:Spine"].rotation_euler = (0.2, -0.1, 0.3)
+    obj.pose.bones["mixamorig:LeftForeArm"].rotation_quaternion = (0.98, 0.0, 0.2, 0.0)  # a held twist
+    chalk = bpy.data.objects.new("Chalk", None)
+    scene.collection.objects.link(chalk)
+    chalk.parent, chalk.parent_type, chalk.parent_bone = obj, 'BONE', "mixamorig:LeftHand"
+    chalk.matrix_parent_inverse = Matrix.Identity(4)
+    chalk.location = (1.5, 4.0, -0.5)  # from the hand bone's tail, in its frame
+    bpy.context.view_layer.update()
+    return obj, chalk
+
+
+def random_poses(rig, count, seed):
+    rng = np.random.default_rng(seed)
+    lo = np.array([j.minimum for j in rig.joints])
+    hi = np.array([j.maximum for j in rig.joints])
+    return lo + (hi - lo) * rng.random((count, len(lo)))
+
+
+def fk_errors(ext, obj, rig, poses, world_point=None) -> np.ndarray:
+    """|Blender's end effector - the engine's| per pose, as a share of the chain's length; with
+    ``world_point`` the end effector is read in world space (an object) and mapped to the task frame."""
+    errors = []
+    frame = np.asarray(rig.chain.frame)
+    for pose in poses:
+        chain_module(ext).set_chain_pose(obj, rig, pose)
+        if world_point is None:
+            blender = chain_module(ext).evaluated_end(obj, rig)
+        else:
+            local = obj.matrix_world.inverted() @ world_point()
+            blender = (np.linalg.inv(frame) @ np.append(np.array(local), 1.0))[:3]
+        errors.append(np.linalg.norm(blender - rig.forward_kinematics([pose])[0]) / rig.chain.length())
+    return np.array(errors)
+
+
+def test_rigify_metarig_arm_matches_blender(rigify, ext):
+    obj = metarig()
+    rig = chain_module(ext).read_chain(obj, "upper_arm.L:forearm.L")
+    assert [b.name for b in rig.chain.bones] == ["upper_arm.L", "forearm.L"]
+    assert [(j.bone, "XYZ"[axis]) for j, (_b, axis) in zip(rig.joints, rig.chain.dofs)] == [
+        ("upper_arm.L", "X"), ("upper_arm.L", "Y"), ("upper_arm.L", "Z"), ("forearm.L", "X")]
+    assert rig.chain.length() == pytest.approx(140.0)
+    assert rig.chain.end_name == "forearm.L tail"
+    # the shoulder is the origin; the forearm's tail hangs below it, to the character's left (+x)
+    rest = rig.forward_kinematics([[0, 0, 0, 0]])[0]
+    assert rest[0] > 0 and rest[1] < 0
+    errors = fk_errors(ext, obj, rig, random_poses(rig, 25, 1))
+    assert errors.max() < LENGTH_TOLERANCE, errors.max()
+    tail = obj.pose.bones["forearm.L"].tail  # the evaluated tail itself, not our reading of it
+    np.testing.assert_allclose(
+        (np.linalg.inv(rig.chain.frame) @ np.append(np.array(tail), 1))[:3],
+        rig.forward_kinematics([random_poses(rig, 25, 1)[-1]])[0], atol=LENGTH_TOLERANCE * 140)
+    hand = chain_module(ext).read_chain(obj, "upper_arm.L:hand.L")
+    assert [b.name for b in hand.chain.bones] == ["upper_arm.L", "forearm.L", "hand.L"]
+    assert fk_errors(ext, obj, hand, random_poses(hand, 15, 2)).max() < LENGTH_TOLERANCE
+
+
+@pytest.mark.parametrize("modes", [("ZXY", "QUATERNION", "YZX"), ("XYZ", "AXIS_ANGLE", "QUATERNION"),
+                                   ("ZYX", "XZY", "YXZ")])
+def test_hand_built_scaled_rotated_armature_matches_blender(ext, modes):
+    obj, chalk = hand_built(bpy.context.scene, modes)
+    rig = chain_module(ext).read_chain(obj, "mixamorig:LeftArm:mixamorig:LeftHand", end_effector="Chalk")
+    assert [b.name for b in rig.chain.bones] == ["mixamorig:LeftArm", "mixamorig:LeftForeArm", "mixamorig:LeftHand"]
+    assert rig.chain.unit == pytest.approx(rig.unit)
+    errors = fk_errors(ext, obj, rig, random_poses(rig, 25, 5), lambda: chalk.matrix_world.translation)
+    assert errors.max() < LENGTH_TOLERANCE, errors.max()
+    # The rig JSON alone (plain data) gives the same hands.
+    again = ext.engine.rig.rig_from_dict(rig.to_dict())
+    poses = random_poses(rig, 5, 6)
+    np.testing.assert_allclose(again.forward_kinematics(poses), rig.forward_kinematics(poses), atol=1e-9)
+
+
+def test_chain_errors_and_fighting_constraints(ext):
+    obj, _chalk = hand_built(bpy.context.scene)
+    errors = ext.errors.ArmatureRLError
+    with pytest.raises(errors, match="is not .* one of its parents"):
+        chain_module(ext).read_chain(obj, "mixamorig:LeftHand:mixamorig:LeftArm")
+    with pytest.raises(errors, match="expected FIRST:LAST"):
+        chain_module(ext).read_chain(obj, "mixamorig:LeftArm:nothing")
+    with pytest.raises(errors, match="neither a bone"):
+        chain_module(ext).read_chain(obj, "mixamorig:LeftArm:mixamorig:LeftHand", end_effector="Nope")
+    hand = obj.pose.bones["mixamorig:LeftHand"]
+    ik = hand.constraints.new('IK')
+    ik.chain_count = 2
+    found = chain_module(ext).fighting_constraints(obj, ["mixamorig:LeftArm", "mixamorig:LeftForeArm"])
+    assert found == [f"mixamorig:LeftHand: {ik.name} (IK, reaching mixamorig:LeftForeArm)"]
+    assert chain_module(ext).fighting_constraints(obj, ["mixamorig:LeftHand"]) == [f"mixamorig:LeftHand: {ik.name} (IK)"]
+    chain_module(ext).mute_constraints(obj, found)
+    assert ik.mute and chain_module(ext).fighting_constraints(obj, ["mixamorig:LeftArm", "mixamorig:LeftForeArm"]) == []
+
+
+def test_dof_defaults_from_limit_rotation_then_ik_then_human(ext):
+    obj, _chalk = hand_built(bpy.context.scene)
+    upper, lower = obj.pose.bones["mixamorig:LeftArm"], obj.pose.bones["mixamorig:LeftForeArm"]
+    limit = upper.constraints.new('LIMIT_ROTATION')
+    limit.owner_space = 'LOCAL'
+    limit.use_limit_x, limit.min_x, limit.max_x = True, math.radians(-43), math.radians(71)
+    limit.use_limit_y, limit.min_y, limit.max_y = True, 0.0, 0.0
+    limit.use_limit_z, limit.min_z, limit.max_z = True, math.radians(-20), math.radians(20)
+    lower.lock_ik_y = lower.lock_ik_z = True
+    lower.use_ik_limit_x, lower.ik_min_x, lower.ik_max_x = True, math.radians(-35), math.radians(140)  # ik_min is at most 0
+    rig = chain_module(ext).read_chain(obj, "mixamorig:LeftArm:mixamorig:LeftHand")
+    ranges = [(j.name, j.minimum, j.maximum) for j in rig.joints]
+    assert ranges == [("mixamorig:LeftArm.x", -40, 70), ("mixamorig:LeftArm.z", -20, 20),
+                      ("mixamorig:LeftForeArm.x", -30, 140),
+                      ("mixamorig:LeftHand.x", -60, 60), ("mixamorig:LeftHand.z", -30, 30)]
+    assert chain_module(ext).fighting_constraints(obj, [b.name for b in rig.chain.bones]) == []
