@@ -15,6 +15,7 @@ import bpy
 
 from ..armature_rl import cli as engine_cli
 from ..scene.convention import MAX_FRAME
+from . import chain
 from .commands import _blender_failures, command_bake, command_draw, command_render
 from .options import COMMAND, IMAGE_SIZE, SAMPLES, add_output_options, add_scene_options, whole
 
@@ -55,6 +56,8 @@ def extend(commands) -> None:
     render.add_argument("--engine", choices=("CYCLES", "WORKBENCH"), default="CYCLES")
     render.add_argument("--samples", type=whole(*SAMPLES), default=16)
     render.set_defaults(handler=_blender_failures(command_render))
+
+    chain.extend(commands)  # rig: a user's bone chain as a rig preset
 
 def make_parser() -> argparse.ArgumentParser:
     return engine_cli.make_parser(prog=COMMAND, extend=extend)

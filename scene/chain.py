@@ -38,7 +38,7 @@ from .convention import update
 # Documented default ranges (degrees) when a bone has no Limit Rotation and no IK limits, after
 # the usual ranges of motion (AAOS): the first bone is a ball joint (shoulder: about 180 of
 # flexion and abduction, kept to +-90 per local axis so the grid stays small), the second a
-# hinge about its local X (the elbow: 0 to 150, toward the side the rest pose bends), the third
+# hinge about its local X (the elbow: 0 to 150, on the side that brings the hand forward), the third
 # a wrist (flexion about X +-60, deviation about Z +-30), any later bone +-45 about X.
 HUMAN_RANGES = (
     {"X": (-90.0, 90.0), "Y": (-90.0, 90.0), "Z": (-90.0, 90.0)},
@@ -116,8 +116,9 @@ def _snap(lo: float, hi: float, step: float) -> tuple[float, float]:
     return step * math.ceil(lo / step - 1e-4), step * math.floor(hi / step + 1e-4)
 
 
-def default_dofs(obj, names: Sequence[str], index: int, step: float) -> list[tuple[str, float, float]]:
-    """(axis, min, max) of bone ``names[index]``'s degrees of freedom, by the precedence above."""
+def default_dofs(obj, names: Sequence[str], index: int, step: float) -> tuple[list[tuple[str, float, float]], bool]:
+    """(axis, min, max) of bone ``names[index]``'s degrees of freedom, by the precedence above, and
+    whether they are the human defaults."""
     pbone = obj.pose.bones[names[index]]
     limit = next((c for c in pbone.constraints if c.type == 'LIMIT_ROTATION' and not c.mute
                   and c.owner_space == 'LOCAL'), None)
@@ -140,8 +141,8 @@ def default_dofs(obj, names: Sequence[str], index: int, step: float) -> list[tup
                             if getattr(pbone, f"use_ik_limit_{a}") else (-180.0, 180.0))
     else:
         ranges = dict(HUMAN_RANGES[index] if index < len(HUMAN_RANGES) else LATER_RANGE)
-        if index == 1:
-            ranges["X"] = _elbow_side(obj, names, ranges["X"])
+    human = limit is None and not any(getattr(pbone, f"lock_ik_{a}") or getattr(pbone, f"use_ik_limit_{a}")
+                                      for a in "xyz")
     dofs = []
     for axis, (lo, hi) in ranges.items():
         if pbone.lock_rotation[AXES.index(axis)]:
@@ -149,15 +150,16 @@ def default_dofs(obj, names: Sequence[str], index: int, step: float) -> list[tup
         lo, hi = _snap(lo, hi, step)
         if hi > lo:
             dofs.append((axis, lo, hi))
-    return sorted(dofs, key=lambda d: AXES.index(d[0]))
+    return sorted(dofs, key=lambda d: AXES.index(d[0])), human
 
 
-def _elbow_side(obj, names: Sequence[str], span: tuple[float, float]) -> tuple[float, float]:
-    """The hinge range flipped to negative angles when the rest pose bends the other way about X."""
-    upper, lower = obj.data.bones[names[0]], obj.data.bones[names[1]]
-    bend = Vector(upper.vector).normalized().cross(Vector(lower.vector).normalized())
-    x_axis = lower.matrix_local.to_3x3().col[0]
-    return span if bend.dot(x_axis) >= 0 else (-span[1], -span[0])
+def _elbow_forward(rig: Rig, joint_index: int) -> bool:
+    """Whether bending the hinge by +90 degrees (the others at rest) puts the end effector farther in
+    front (task z) than by -90: a human elbow brings the hand forward."""
+    poses = np.zeros((2, len(rig.joints)))
+    poses[:, joint_index] = (90.0, -90.0)
+    ahead = rig.forward_kinematics(poses)[:, 2]
+    return bool(ahead[0] >= ahead[1])
 
 
 def _euler_angles(pbone) -> tuple[float, float, float]:
@@ -235,7 +237,7 @@ def read_chain(obj, chain: str, end_effector: str | None = None, step: float = 1
     update(obj)
     first, last = split_chain(obj, chain)
     names = chain_bones(obj, first, last)
-    bones, joints = [], []
+    bones, joints, human = [], [], []
     for index, name in enumerate(names):
         pbone = obj.pose.bones[name]
         _check_bone(obj, pbone)
@@ -247,7 +249,9 @@ def read_chain(obj, chain: str, end_effector: str | None = None, step: float = 1
             else 'AXIS_ANGLE'
         bones.append({"name": name, "rest": [list(row) for row in rest], "rotation_mode": mode,
                       "fixed": list(_euler_angles(pbone))})
-        for axis, lo, hi in default_dofs(obj, names, index, step):
+        dofs, defaulted = default_dofs(obj, names, index, step)
+        human.append(defaulted)
+        for axis, lo, hi in dofs:
             joints.append({"name": f"{name}.{axis.lower()}", "bone": name, "axis": axis,
                            "min": lo, "max": hi, "step": step})
     if not joints:
@@ -271,7 +275,13 @@ def read_chain(obj, chain: str, end_effector: str | None = None, step: float = 1
             "end_effector": {"name": end_name, "point": list(point)},
             "parent": [list(row) for row in parent], "frame": [list(row) for row in frame],
             "board_z": board_z}
-    return rig_from_dict(data)
+    rig = rig_from_dict(data)
+    hinge = next((k for k, j in enumerate(joints) if len(names) > 1 and j["bone"] == names[1]), None)
+    if hinge is not None and human[1] and not _elbow_forward(rig, hinge):
+        # The elbow's documented range bends toward the front, whichever sign that is on this rig.
+        joints[hinge]["min"], joints[hinge]["max"] = -joints[hinge]["max"], -joints[hinge]["min"]
+        rig = rig_from_dict(data)
+    return rig
 
 
 def bone_values(rig: Rig, poses: np.ndarray) -> dict:

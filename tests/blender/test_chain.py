@@ -10,6 +10,8 @@ from __future__ import annotations
 import importlib
 import math
 
+from pathlib import Path
+
 import addon_utils
 import bpy
 import numpy as np
@@ -171,3 +173,60 @@ def test_dof_defaults_from_limit_rotation_then_ik_then_human(ext):
                       ("mixamorig:LeftForeArm.x", -30, 140),
                       ("mixamorig:LeftHand.x", -60, 60), ("mixamorig:LeftHand.z", -30, 30)]
     assert chain_module(ext).fighting_constraints(obj, [b.name for b in rig.chain.bones]) == []
+
+
+LEARN_SCRIPT = """
+import json, sys
+from armature_rl.figures import figure_from_dict
+from armature_rl.job import LearningJob, Task
+from armature_rl.params import load_params
+from armature_rl.rig import rig_from_dict
+from armature_rl.world import GridWorld
+assert "bpy" not in sys.modules
+rig = rig_from_dict(json.load(open(sys.argv[1])))
+job = LearningJob(GridWorld(rig), [Task(figure_from_dict(json.loads(sys.argv[2])))], load_params("tuned"), seed=4)
+job.run()
+print(json.dumps([s.actions for s in job.results[0].segments]))
+"""
+FIGURE = {"name": "corner", "kind": "polyline", "points": [[-10, -30], [15, -30], [15, -55]]}
+
+
+def board_in_front(obj, bone: str, distance: float, drop: float):
+    """A plane facing the character (normal along world Y), ``distance`` m in front of ``bone``'s head."""
+    head = obj.matrix_world @ obj.pose.bones[bone].head
+    bpy.ops.mesh.primitive_plane_add(size=0.6, location=(head.x, head.y - distance, head.z - drop),
+                                     rotation=(math.radians(90), 0, 0))
+    board = bpy.context.active_object
+    board.name = "Board"
+    return board
+
+
+def test_rig_command_writes_a_preset_that_learns_the_same_strings_without_blender(rigify, ext, tmp_path):
+    import json
+    import subprocess
+    import sys
+
+    name = metarig().name
+    board_in_front(bpy.data.objects[name], "upper_arm.L", 0.25, 0.1)
+    scene_path, rig_path = tmp_path / "metarig.blend", tmp_path / "arm.json"
+    bpy.ops.wm.save_as_mainfile(filepath=str(scene_path))
+    status = ext.batch.main(["rig", "--open", str(scene_path), "--armature", name, "--chain",
+                             "upper_arm.L:forearm.L", "--board", "Board", "--out", str(rig_path)])
+    assert status == 0
+    data = json.loads(rig_path.read_text())
+    assert data["kinematics"] == "chain" and data["board_z"] == pytest.approx(0.25 / (0.551 / 140), rel=0.02)
+    obj = bpy.data.objects[name]  # the file was opened again
+    rig = chain_module(ext).read_chain(obj, "upper_arm.L:forearm.L", board=bpy.data.objects["Board"])
+    engine = ext.engine
+    job = engine.job.LearningJob(engine.world.GridWorld(rig), [engine.job.Task(engine.figures.figure_from_dict(FIGURE))],
+                                 engine.params.load_params("tuned"), seed=4)
+    job.run()
+    in_blender = [s.actions for s in job.results[0].segments]
+    assert job.results[0].complete and all(in_blender)
+    root = Path(__file__).resolve().parents[2]
+    plain = subprocess.run([sys.executable, "-c", LEARN_SCRIPT, str(rig_path), json.dumps(FIGURE)], cwd=root,
+                           capture_output=True, text=True, timeout=300)
+    assert plain.returncode == 0, plain.stderr
+    assert json.loads(plain.stdout) == in_blender
+    assert ext.batch.main(["rig", "--open", str(scene_path), "--armature", "Nope", "--chain", "a:b",
+                           "--out", str(tmp_path / "x.json")]) == 2
