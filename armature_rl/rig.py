@@ -19,7 +19,7 @@ import numpy as np
 
 from .chain import Chain, chain_from_dict, check_unit
 from .errors import ArmatureRLError
-from .presets import load_preset, preset_names
+from .presets import load_preset, preset_names, read_json_file
 
 # States are numbered in 64-bit integers (numpy's index arithmetic): a grid
 # with more poses cannot be numbered.  Nothing is allocated per grid state;
@@ -137,7 +137,7 @@ class Rig:
         """The state of a grid pose; a pose off the grid is a user error."""
         if len(pose) != len(self.joints):
             raise ArmatureRLError(
-                f"a {self.id} pose has {len(self.joints)} angles "
+                f"a pose of rig {self.id!r} has {len(self.joints)} angles "
                 f"({', '.join(j.name for j in self.joints)}), got {len(pose)}"
             )
         index = []
@@ -451,8 +451,15 @@ def _chain_rig(data: dict, joints: tuple, joints_data: list, where: str) -> Rig:
 
 def load_rig(name: str, extra: Iterable = (), links: Sequence[float] | None = None,
              step: float | None = None) -> Rig:
-    """A rig preset by name, optionally with other link lengths or grid step."""
-    rig = rig_from_dict(load_preset("rigs", name, extra))
+    """A rig preset by name, or a rig JSON file by its path (one ending in .json, such as the batch
+    command's ``rig --out``), optionally with other link lengths or grid step."""
+    if str(name).lower().endswith(".json"):
+        data = read_json_file(name)
+        if not isinstance(data, dict):
+            raise ArmatureRLError(f"{name}: a rig file is a JSON object")
+        rig = rig_from_dict(data)
+    else:
+        rig = rig_from_dict(load_preset("rigs", name, extra))
     if links is not None:
         rig = rig.with_links(links)
     if step is not None:

@@ -9,13 +9,14 @@ import tempfile
 from pathlib import Path
 
 import bpy
+from bpy_extras.object_utils import world_to_camera_view
 from mathutils import Vector
 
 from ..armature_rl.errors import ArmatureRLError
 from ..armature_rl.rig import Rig
-from .board import BOARD_SIZE, drawing_local_y
-from .convention import check_output, find_rig_object, is_ours, link, mark, our_children, parent_local
-from .rig import rig_of_object
+from .board import BOARD_SIZE, board_local_y, drawing_local_y
+from .convention import check_output, find_rig_object, is_ours, link, mark, our_children, parent_local, to_local
+from .rig import HEAD, rig_of_object
 
 
 def _our_scene_object(scene, role: str, arm_obj, make):
@@ -81,9 +82,18 @@ def frame_camera(scene, arm_obj, rig: Rig | None = None) -> bpy.types.Object:
         field = 2 * math.atan(camera.data.sensor_width / (2 * LENS_MM))
         span = max(width / min(aspect, 1.0) if aspect < 1 else width, height * aspect) * 1.0
         distance = 0.5 * span / math.tan(field / 2) / 0.9
-        camera.location = target + OVER_THE_SHOULDER * distance
+        # The board's corners, the shoulder and the head must be in the picture: step back until they are.
+        corners = [Vector((x * u, board_local_y(rig), y * u)) for x in (x0, x1) for y in (y0, y1)]
+        corners += [Vector((0.0, 0.0, 0.0)), Vector(to_local([HEAD[0]], u)[0])]
         camera.rotation_mode = 'QUATERNION'
-        camera.rotation_quaternion = (target - camera.location).to_track_quat('-Z', 'Y')
+        for _ in range(12):
+            camera.location = target + OVER_THE_SHOULDER * distance
+            camera.rotation_quaternion = (target - camera.location).to_track_quat('-Z', 'Y')
+            scene.view_layers[0].update()
+            seen = [world_to_camera_view(scene, camera, arm_obj.matrix_world @ corner) for corner in corners]
+            if all(0.02 <= p.x <= 0.98 and 0.02 <= p.y <= 0.98 and p.z > 0 for p in seen):
+                break
+            distance *= 1.08
         camera.data.clip_end = distance * 4
     scene.camera = camera
 

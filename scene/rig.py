@@ -260,7 +260,7 @@ def set_pose(obj, rig: Rig, pose_degrees: Sequence[float]) -> None:
     pose = [float(a) for a in pose_degrees]
     if len(pose) != len(rig.joints):
         raise ArmatureRLError(
-            f"a {rig.id} pose has {len(rig.joints)} angles "
+            f"a pose of rig {rig.id!r} has {len(rig.joints)} angles "
             f"({', '.join(j.name for j in rig.joints)}), got {len(pose)}")
     for joint, angle in zip(rig.joints, pose):
         obj.pose.bones[joint.bone].rotation_euler = (0.0, 0.0, math.radians(angle))

@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import replace
 
 import bpy
+import numpy as np
 
 from ..armature_rl.errors import ArmatureRLError
 from ..armature_rl.figures import THESIS_FIGURES, load_figure
@@ -100,6 +101,16 @@ def build_job(context) -> tuple[LearningJob, object, list]:
             names = [f"reach_{target.name}"]
         goal = thesis_point(obj, rig, goal_world)
         tasks = [reach_task(world, current_pose(obj, rig), goal)]
+        try:
+            job = LearningJob(world, tasks, params, seed=int(props.seed))
+        except ArmatureRLError:
+            # The engine speaks in thesis units and axes; a user placed the goal in the scene.
+            shown = ", ".join(f"{c:.2f}" for c in goal_world)
+            away = float(np.linalg.norm(goal)) * rig.unit
+            raise ArmatureRLError(f"the goal at ({shown}) m is out of the arm's reach: it is {away:.2f} m from "
+                                  f"the shoulder, and the hand reaches {rig.reach * rig.unit:.2f} m at most "
+                                  f"(and less where the joints' ranges end)") from None
+        return job, rig, names
     job = LearningJob(world, tasks, params, seed=int(props.seed))
     return job, rig, names
 

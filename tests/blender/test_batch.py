@@ -562,3 +562,29 @@ def test_the_contact_sheet_has_a_tile_per_figure(drawn):
         bpy.data.images.remove(image)
     tile = (SIZE[0] // 3, SIZE[1] // 3)
     assert (width, height) == (tile[0] * len(FIGURES), tile[1])
+
+
+def test_baking_more_figures_onto_a_blend_keeps_every_guide(batch, drawn, tmp_path, prefix):
+    """The .blend has the guides of its two figures; baking a third adds its guide and keeps the others."""
+    engine = importlib.import_module(prefix + ".armature_rl.records")
+    figures = importlib.import_module(prefix + ".armature_rl.figures")
+    rig = importlib.import_module(prefix + ".armature_rl.rig").load_rig("arm4")
+    job = importlib.import_module(prefix + ".armature_rl.job")
+    params = importlib.import_module(prefix + ".armature_rl.params").LearningParams(solver="planner")
+    world = importlib.import_module(prefix + ".armature_rl.world").GridWorld(rig)
+    record = engine.figure_record(job.learn_figure(world, figures.load_figure("hline"), params), rig)
+    single = tmp_path / "hline.json"
+    single.write_text(engine.dumps(record))  # one record, as learn --json writes it
+    out = tmp_path / "more.blend"
+    assert run(batch, "bake", "--from", single, "--blend", drawn["blend"], "--out", out) == 0
+    bpy.ops.wm.open_mainfile(filepath=str(out))
+    guides = sorted(o["armrl_figure"] for o in bpy.data.objects if o.get("armrl_role") == "guide")
+    assert guides == sorted([*FIGURES, "hline"])
+
+
+def test_a_log_gets_a_line_per_figure(batch, tmp_path, capfd):
+    code = run(batch, "learn", "--preset", "tuned", "--alphabet", "--solver", "planner", "--out", tmp_path / "a.json")
+    err = capfd.readouterr().err
+    assert code == 0
+    assert [line.split()[1] for line in err.splitlines() if line.startswith("learning ")] == \
+        ["circle", "semicircle", "quartercircle", "hline", "vline", "sline", "bsline"]

@@ -16,7 +16,7 @@ import addon_utils
 import bpy
 import numpy as np
 import pytest
-from mathutils import Matrix, Vector
+from mathutils import Matrix
 
 LENGTH_TOLERANCE = 1e-4  # of the chain's length
 

@@ -394,3 +394,14 @@ def test_the_panel_bake_removes_stale_traces(ext):
     p.build_traces = False  # a trace of the old timing would not match: none is left
     assert bpy.ops.armrl.bake(all_figures=True) == {'FINISHED'}
     assert traces_of_scene() == []
+
+
+def test_an_unreachable_goal_is_told_in_the_scenes_own_units(ext):
+    create_rig()
+    bpy.context.scene.cursor.location = (5.0, 5.0, 5.0)
+    p = props()
+    p.task = 'CURSOR'
+    message = op_error(bpy.ops.armrl.train)
+    assert "(5.00, 5.00, 5.00) m" in message and "out of the arm's reach" in message
+    assert "1000" not in message  # not thesis units with the axes swapped
+    assert len(p.alphabet) == 0

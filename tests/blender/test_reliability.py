@@ -222,7 +222,10 @@ def test_blend_opens_with_the_extension_disabled_and_again_enabled(ext, tmp_path
     finally:
         reenable(module)
     output = capfd.readouterr()
-    assert "Traceback" not in output.out + output.err
+    # Ours only: Rigify 5.0's load handler (enabled by test_chain's Rigify tests in the same
+    # process) prints its own traceback on any file whose armatures lack its properties.
+    tracebacks = (output.out + output.err).split("Traceback")[1:]
+    assert not [t for t in tracebacks if "rigify" not in t], output
 
     for file in (path, again):
         bpy.ops.wm.open_mainfile(filepath=str(file))

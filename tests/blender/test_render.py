@@ -65,3 +65,31 @@ def test_frame_camera_is_one_camera_looking_at_the_board(ext):
     front = ext.render.frame_camera(scene, flat, arm2)
     assert front != camera and front.data.type == 'ORTHO'
     assert tuple(front.rotation_euler) == pytest.approx((math.pi / 2, 0, 0))
+
+
+def test_the_camera_sees_the_arm_and_the_board(ext):
+    """Over the shoulder, the arm drawing: every bone's head and tail, the head and the board's
+    corners inside the picture and in front of the camera."""
+    scene = bpy.context.scene
+    rig = ext.engine.rig.load_rig("arm4")
+    obj = ext.rig.build_rig(scene, rig)
+    ext.board.build_board(scene, rig, obj, guides=[("circle", ext.engine.figures.load_figure("circle").outline())])
+    scene.render.resolution_x, scene.render.resolution_y = 640, 480
+    camera = ext.render.frame_camera(scene, obj, rig)
+    world = ext.engine.world.GridWorld(rig)
+    for point in ((0.0, -30.0, rig.board_z), (-60.0, 40.0, rig.board_z), (60.0, -90.0, rig.board_z)):
+        ext.rig.set_pose(obj, rig, world.pose(world.nearest_state(point)[0]))
+        check_in_view(scene, camera, obj)
+
+
+def check_in_view(scene, camera, obj):
+    from bpy_extras.object_utils import world_to_camera_view
+
+    bpy.context.view_layer.update()
+    points = [obj.matrix_world @ b.head for b in obj.pose.bones] + [obj.matrix_world @ b.tail for b in obj.pose.bones]
+    board = next(o for o in bpy.data.objects if o.get("armrl_role") == "board")
+    points += [board.matrix_world @ v.co for v in board.data.vertices]
+    points += [o.matrix_world.translation for o in bpy.data.objects if o.name.endswith(" head")]
+    for point in points:
+        x, y, depth = world_to_camera_view(scene, camera, point)
+        assert 0.0 <= x <= 1.0 and 0.0 <= y <= 1.0 and depth > 0, (tuple(point), (x, y, depth))
