@@ -17,6 +17,7 @@ import numpy as np
 
 from .errors import ArmatureRLError
 from .presets import check_texts, load_preset, preset_names
+from .values import is_real
 
 THESIS_FIGURES = ("circle", "semicircle", "quartercircle", "hline", "vline", "sline", "bsline")
 # Each vertex is a learning task: more is a mistake (and would fill memory).
@@ -88,26 +89,16 @@ def densify(points: np.ndarray, spacing: float) -> np.ndarray:
     return np.concatenate(out)
 
 
-def _real(value) -> bool:
-    """A finite number (not true/false, not an int too large for a float)."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        return False
-    try:
-        return math.isfinite(value)
-    except OverflowError:
-        return False
-
-
 def _pair(value, where: str) -> tuple[float, float]:
     if (not isinstance(value, (list, tuple)) or len(value) != 2
-            or not all(_real(v) for v in value)):
+            or not all(is_real(v) for v in value)):
         raise ArmatureRLError(f"{where} must be a pair of numbers [x, y], got {value!r}")
     return float(value[0]), float(value[1])
 
 
 def _number(data: dict, key: str, where: str) -> float:
     value = data.get(key)
-    if not _real(value):
+    if not is_real(value):
         raise ArmatureRLError(f"{where}: {key!r} must be a number, got {value!r:.40}")
     return float(value)
 

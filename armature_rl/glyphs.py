@@ -25,6 +25,7 @@ import numpy as np
 from .errors import ArmatureRLError
 from .figures import densify
 from .presets import SHIPPED_PRESETS, read_json_file
+from .values import is_real
 
 GLYPH_FORMAT = "armature_rl.glyphs"
 GLYPH_VERSION = 1
@@ -117,7 +118,7 @@ class GlyphSet:
 def glyph_strokes(glyph: Glyph, spacing: float) -> list[np.ndarray]:
     """Each stroke of ``glyph`` as a polyline (m, 2) in cell units, no two consecutive points
     farther apart than ``spacing``; every primitive's ends (the corners) are among the points."""
-    if not (_real(spacing) and spacing > 0):
+    if not (is_real(spacing) and spacing > 0):
         raise ArmatureRLError(f"glyph sampling spacing must be a positive length, got {spacing!r:.40}")
     strokes = []
     for stroke in glyph.strokes:
@@ -128,17 +129,8 @@ def glyph_strokes(glyph: Glyph, spacing: float) -> list[np.ndarray]:
     return strokes
 
 
-def _real(value) -> bool:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        return False
-    try:
-        return math.isfinite(value)
-    except OverflowError:
-        return False
-
-
 def _number(value, where: str, what: str) -> float:
-    if not _real(value):
+    if not is_real(value):
         raise ArmatureRLError(f"{where}: {what} must be a number, got {value!r:.40}")
     if abs(value) > 1e6:
         raise ArmatureRLError(f"{where}: {what} {value:g} is too large for a letter cell")

@@ -13,13 +13,13 @@ other strings than the command line's 0.9.
 
 from __future__ import annotations
 
-import math
 import numbers
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Iterable
 
 from .errors import ArmatureRLError
 from .presets import load_preset, preset_names
+from .values import is_real
 
 KINDS = ("float", "int", "choice", "optional_float")
 
@@ -63,7 +63,7 @@ class ParamSpec:
             return value
         if value is None and self.kind == "optional_float":
             return None
-        if not _finite_number(value):
+        if not is_real(value):
             raise ArmatureRLError(f"{self.name} must be a number, got {value!r:.40}")
         if self.kind == "int" and int(value) != value:
             self._refuse(value)
@@ -75,21 +75,12 @@ class ParamSpec:
 
     def rounded(self, value: object) -> object:
         """A float rounded to `precision` decimals; anything else unchanged."""
-        if self.precision is None or not _finite_number(value) or isinstance(value, numbers.Integral):
+        if self.precision is None or not is_real(value) or isinstance(value, numbers.Integral):
             return value
         return round(float(value), self.precision) + 0.0  # + 0.0: no negative zero
 
     def _refuse(self, value: object) -> None:
         raise ArmatureRLError(f"{self.name} = {value!r:.40} is out of range: allowed {self.allowed}")
-
-
-def _finite_number(value: object) -> bool:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        return False
-    try:
-        return math.isfinite(value)
-    except OverflowError:  # an int too large for a float
-        return False
 
 
 def _text(number: float | None) -> str:

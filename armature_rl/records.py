@@ -10,7 +10,6 @@ written through `safe_io.write_text_safely`.
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 from typing import Sequence
 
@@ -26,6 +25,7 @@ from .params import PARAM_SPECS, SEED_SPEC
 from .presets import check_text, read_json_file
 from .rig import Rig
 from .safe_io import write_text_safely
+from .values import is_real
 
 FORMAT_NAME = "armature_rl.alphabet"
 FORMAT_VERSION = 1
@@ -226,16 +226,9 @@ def _expect(value, types, where: str, what: str):
         raise AlphabetFormatError(f"{where}: expected {what}, got {_kind(value)}")
     if not isinstance(value, types):
         raise AlphabetFormatError(f"{where}: expected {what}, got {_kind(value)}")
-    if isinstance(value, (int, float)) and not isinstance(value, bool) and not _finite(value):
+    if isinstance(value, (int, float)) and not isinstance(value, bool) and not is_real(value):
         raise AlphabetFormatError(f"{where}: expected a finite number")
     return value
-
-
-def _finite(value) -> bool:
-    try:
-        return math.isfinite(value)
-    except OverflowError:  # an int too large for a float
-        return False
 
 
 def _whole(value, where: str, minimum: int = 0, maximum: int = MAX_INT) -> int:
@@ -275,7 +268,7 @@ def _plain_json(value, where: str, depth: int = 0) -> None:
         for i, item in enumerate(value):
             _plain_json(item, f"{where}[{i}]", depth + 1)
     elif isinstance(value, (int, float)) and not isinstance(value, bool):
-        if not _finite(value):
+        if not is_real(value):
             raise AlphabetFormatError(f"{where}: expected a finite number, got {value!r:.40}")
     elif isinstance(value, str):
         _encodable(value, where)

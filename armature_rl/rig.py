@@ -20,6 +20,7 @@ import numpy as np
 from .chain import Chain, chain_from_dict, check_unit
 from .errors import ArmatureRLError
 from .presets import load_preset, preset_names, read_json_file
+from .values import is_real
 
 # States are numbered in 64-bit integers (numpy's index arithmetic): a grid
 # with more poses cannot be numbered.  Nothing is allocated per grid state;
@@ -332,16 +333,9 @@ def _check_count(intervals: float, what: str, joint: str) -> None:
         )
 
 
-def _finite(value) -> bool:
-    try:
-        return math.isfinite(value)
-    except OverflowError:  # an int too large for a float
-        return False
-
-
 def _number(data: dict, key: str, where: str, default=None) -> float:
     value = data.get(key, default)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not _finite(value):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not is_real(value):
         raise ArmatureRLError(f"{where}: {key!r} must be a number, got {value!r:.40}")
     return float(value)
 

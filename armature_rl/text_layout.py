@@ -21,6 +21,7 @@ import numpy as np
 from .errors import ArmatureRLError
 from .figures import OUTLINE_SPACING, densify
 from .glyphs import GlyphSet, glyph_strokes
+from .values import is_real
 
 ALIGNMENTS = ("left", "centre", "right")
 # Stroke points above which a layout is refused (a tiny spacing on a long text would fill memory).
@@ -85,21 +86,15 @@ def to_board(points: np.ndarray) -> np.ndarray:
     return np.column_stack([-points[:, 0], points[:, 1]])
 
 
-def _real(value) -> bool:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        return False
-    return math.isfinite(value)
-
-
 def _positive(value, what: str) -> float:
-    if not (_real(value) and value > 0):
+    if not (is_real(value) and value > 0):
         raise ArmatureRLError(f"{what} must be a positive number, got {value!r:.40}")
     return float(value)
 
 
 def _uv(value, what: str) -> tuple[float, float]:
     if (not isinstance(value, (list, tuple, np.ndarray)) or len(value) != 2
-            or not all(_real(v) for v in value)):
+            or not all(is_real(v) for v in value)):
         raise ArmatureRLError(f"{what} must be a board point (u, v), got {value!r:.60}")
     return float(value[0]), float(value[1])
 
@@ -152,9 +147,9 @@ def layout_text(text: str, glyphs: GlyphSet, height: float, *,
     height = _positive(height, "the letter height")
     line_spacing = _positive(line_spacing, "the line spacing")
     spacing = _positive(spacing, "the stroke spacing")
-    if not _real(letter_spacing):
+    if not is_real(letter_spacing):
         raise ArmatureRLError(f"the letter spacing must be a number, got {letter_spacing!r:.40}")
-    if not _real(board_z):
+    if not is_real(board_z):
         raise ArmatureRLError(f"the board distance must be a number, got {board_z!r:.40}")
     if align not in ALIGNMENTS:
         raise ArmatureRLError(f"align must be one of {', '.join(ALIGNMENTS)}, got {align!r:.40}")

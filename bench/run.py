@@ -501,24 +501,33 @@ def section_scale(cfg: dict) -> dict:
 # ---------------------------------------------------------------------------
 # 5. baking keyframes in bpy
 
+def run_bpy_script(script: str, arguments: list, timeout: float) -> dict:
+    """A bench script run with the bpy module in its own process (BLENDER_USER_RESOURCES in a
+    temporary folder): the JSON object of its last line, or {"status", "reason"} when it could not run."""
+    if importlib.util.find_spec("bpy") is None:
+        return {"status": SKIPPED, "reason": "bpy does not import in this Python"}
+    with tempfile.TemporaryDirectory(prefix="armrl-bench-") as folder:
+        env = dict(os.environ, BLENDER_USER_RESOURCES=folder)
+        command = [sys.executable, str(BENCH / script), *map(str, arguments)]
+        try:
+            done = subprocess.run(command, capture_output=True, text=True, timeout=timeout, env=env, cwd=folder)
+        except subprocess.TimeoutExpired:
+            return {"status": ERROR, "reason": "the bpy child timed out"}
+    if done.returncode != 0:
+        return {"status": ERROR, "reason": done.stderr.strip()[-2000:] or done.stdout.strip()[-2000:]}
+    measured = json.loads(done.stdout.strip().splitlines()[-1])
+    if "skipped" in measured:
+        return {"status": SKIPPED, "reason": measured["skipped"]}
+    return measured
+
+
 def section_bake(cfg: dict) -> dict:
     base = {"title": "Baking keyframes in bpy",
             "target": f"3 F-curves x 10,000 keys <= {TARGETS['bake_seconds_max']:g} s",
             "keys_per_curve": cfg["bake_keys"], "curves": 3}
-    if importlib.util.find_spec("bpy") is None:
-        return {**base, "status": SKIPPED, "reason": "bpy does not import in this Python"}
-    with tempfile.TemporaryDirectory(prefix="armrl-bench-") as folder:
-        env = dict(os.environ, BLENDER_USER_RESOURCES=folder)
-        command = [sys.executable, str(BENCH / "bake_bpy.py"), str(cfg["bake_keys"]), str(cfg["bake_repeats"])]
-        try:
-            done = subprocess.run(command, capture_output=True, text=True, timeout=180, env=env, cwd=folder)
-        except subprocess.TimeoutExpired:
-            return {**base, "status": ERROR, "reason": "the bpy child timed out"}
-    if done.returncode != 0:
-        return {**base, "status": ERROR, "reason": done.stderr.strip()[-2000:] or done.stdout.strip()[-2000:]}
-    measured = json.loads(done.stdout.strip().splitlines()[-1])
-    if "skipped" in measured:
-        return {**base, "status": SKIPPED, "reason": measured["skipped"]}
+    measured = run_bpy_script("bake_bpy.py", [cfg["bake_keys"], cfg["bake_repeats"]], 180)
+    if "status" in measured:
+        return {**base, **measured}
     note = ("scene/keys.py bakes the same way (new_channels, fill); "
             "this benchmark stays standalone and does not import the extension")
     return {**base, **measured, "note": note,
@@ -529,20 +538,9 @@ def section_bake_length(cfg: dict) -> dict:
     """The extension's bake (keys and chalk) of 4,000 and 24,000 frames: linear means about 6 times."""
     base = {"title": "The extension's bake against the animation's length",
             "target": "24,000 frames take about 6 x the time of 4,000 (linear)"}
-    if importlib.util.find_spec("bpy") is None:
-        return {**base, "status": SKIPPED, "reason": "bpy does not import in this Python"}
-    with tempfile.TemporaryDirectory(prefix="armrl-bench-") as folder:
-        env = dict(os.environ, BLENDER_USER_RESOURCES=folder)
-        command = [sys.executable, str(BENCH / "bake_extension.py"), "4000", "24000"]
-        try:
-            done = subprocess.run(command, capture_output=True, text=True, timeout=300, env=env, cwd=folder)
-        except subprocess.TimeoutExpired:
-            return {**base, "status": ERROR, "reason": "the bpy child timed out"}
-    if done.returncode != 0:
-        return {**base, "status": ERROR, "reason": done.stderr.strip()[-2000:] or done.stdout.strip()[-2000:]}
-    measured = json.loads(done.stdout.strip().splitlines()[-1])
-    if "skipped" in measured:
-        return {**base, "status": SKIPPED, "reason": measured["skipped"]}
+    measured = run_bpy_script("bake_extension.py", [4000, 24000], 300)
+    if "status" in measured:
+        return {**base, **measured}
     # Linear, with room for the strokes: a longer random walk leaves the board more often.
     return {**base, **measured, "status": status(measured["ratio"] <= 1.5 * measured["length_ratio"])}
 
