@@ -4,7 +4,7 @@ The extension registers it with `bpy.utils.register_cli_command`; the same
 parser and handler (`main`) serve `tools/launcher.py` for the bpy module
 from PyPI, which has no Blender binary.  The engine's own commands (learn,
 reach, replay, rigs, figures) come along unchanged; this adds the ones that
-need Blender: draw, bake and render.
+need Blender: draw (on our rig or a user's bone chain), bake, render and rig.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ import bpy
 from ..armature_rl import cli as engine_cli
 from ..scene.convention import MAX_FRAME
 from . import chain
-from .commands import _blender_failures, command_bake, command_draw, command_render
+from .commands import _blender_failures, command_bake, command_render
 from .options import COMMAND, IMAGE_SIZE, SAMPLES, add_output_options, add_scene_options, whole
 
 _handle = None
@@ -35,7 +35,7 @@ def extend(commands) -> None:
     draw.add_argument("--save-alphabet", help="write the alphabet knowledge base JSON")
     add_scene_options(draw)
     add_output_options(draw)
-    draw.set_defaults(handler=_blender_failures(command_draw))
+    chain.extend_draw(draw)  # --open, --armature, --chain...: draw on a user's bone chain
 
     bake = commands.add_parser("bake", help="bake a saved alphabet onto the rig of an existing .blend")
     bake.add_argument("--from", dest="source", required=True, help="the alphabet JSON")

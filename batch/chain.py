@@ -1,10 +1,25 @@
-"""The batch command's ``rig``: a user's bone chain written as a rig preset JSON.
+"""The batch commands on a user's bone chain: ``rig`` writes it as a rig preset JSON, ``draw --chain``
+learns figures on it and bakes them onto the user's armature.
 
     blender --background --command armature_rl rig --open SCENE.blend --armature OBJECT \\
         --chain FIRST:LAST [--end-effector BONE_OR_OBJECT] [--board OBJECT] [--step DEG] --out RIG.json
+    blender --background --command armature_rl draw --open SCENE.blend --armature OBJECT \\
+        --chain FIRST:LAST [--end-effector BONE_OR_OBJECT] [--board OBJECT] [--size METERS] \\
+        --figures circle,hline --blend OUT.blend
 
-The JSON is `Rig.to_dict()` of `scene.chain.read_chain` (``"kinematics": "chain"``): the
+The rig JSON is `Rig.to_dict()` of `scene.chain.read_chain` (``"kinematics": "chain"``): the
 engine learns on it in plain Python, with no Blender.
+
+``draw --chain`` learns with ``--preset tuned`` unless told otherwise (a 10 degree grid: a 6 DOF arm
+at ``fine``'s 1 degree is a far larger world).  Without ``--board`` the board is our own plane at
+the thesis's z = 63 in the chain's task frame (straight in front of the shoulder, 0.45 of the chain's
+length away); with one, the user's plane.  Each figure is centred on the board (the middle of its
+outline's bounds on the board's origin) at ``--size`` metres (a circle's or arc's diameter, a
+line's length, a polyline's larger extent), or by default at the largest of the thesis's size
+(1, 0.9, ... 0.1 of it) whose every vertex the grid reaches within the tolerance; a figure out of
+reach is refused before learning, saying by how much.  Active constraints that would override the
+keys (an IK) are muted for the bake, and named; they stay muted in the file written, so it plays
+the bake.  A user's active action keeps playing from an NLA track below ours.
 """
 
 from __future__ import annotations
@@ -14,13 +29,30 @@ import json
 import sys
 
 import bpy
+import numpy as np
 
 from ..armature_rl import cli as engine_cli
 from ..armature_rl.errors import ArmatureRLError
+from ..armature_rl.figures import Figure, figure_from_dict
+from ..armature_rl.job import Task
+from ..armature_rl.params import load_params
+from ..armature_rl.records import alphabet_text
+from ..armature_rl.report import plain_table
 from ..armature_rl.safe_io import write_text_safely
-from ..scene.chain import fighting_constraints, read_chain
-from .commands import _blender_failures, open_blend, say
-from .options import COMMAND, check_outputs
+from ..armature_rl.world import GridWorld
+from ..scene.bake import bake, keep_user_action
+from ..scene.board import add_guides, build_chain_board, guide_of_record
+from ..scene.chain import fighting_constraints, mute_constraints, read_chain
+from ..scene.convention import scene_of
+from ..scene.export import save_blend_copy
+from .commands import _blender_failures, command_draw, open_blend, say
+from .options import COMMAND, OUTPUT_SUFFIXES, bake_options, check_numbers, check_outputs
+
+STEP = 10.0  # degrees: the grid of a preset that names none (tuned, thesis), as the rig command's default
+BOARD_Z = 63.0  # the thesis's board distance (arm4), in task units: the chain measures 140 like its arm
+SCALES = tuple(k / 10 for k in range(10, 0, -1))  # of the thesis's size, tried largest first
+# draw's outputs that --chain writes; the others are refused with it for now.
+CHAIN_OUTPUTS = ("blend", "save_alphabet")
 
 
 def armature_of(name: str):
@@ -41,10 +73,10 @@ def board_of(name: str | None):
     return obj
 
 
-def add_chain_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--open", dest="scene", required=True, help="the .blend holding the armature")
-    parser.add_argument("--armature", required=True, help="the armature object's name")
-    parser.add_argument("--chain", required=True, help="FIRST:LAST bone names (e.g. upper_arm.L:forearm.L)")
+def add_chain_options(parser: argparse.ArgumentParser, required: bool = True) -> None:
+    parser.add_argument("--open", dest="scene", required=required, help="the .blend holding the armature")
+    parser.add_argument("--armature", required=required, help="the armature object's name")
+    parser.add_argument("--chain", required=required, help="FIRST:LAST bone names (e.g. upper_arm.L:forearm.L)")
     parser.add_argument("--end-effector", help="a bone (its tail) or an object (its origin) the hand holds; "
                                                "default: the last bone's tail")
     parser.add_argument("--board", help="a plane object: the task frame faces it, board_z is its distance")
@@ -73,10 +105,160 @@ def command_rig(args) -> int:
     return engine_cli.EXIT_OK
 
 
+def figure_size(figure: Figure) -> float:
+    """A figure's overall size on the board: an arc's diameter, a line's length, else its larger extent."""
+    kind = figure.definition.get("kind")
+    if kind == "arc":
+        return 2.0 * float(figure.definition["radius"])
+    if kind == "line":
+        return figure.length()
+    return float(np.ptp(figure.outline(), axis=0).max())
+
+
+def placed(figure: Figure, centre, scale: float) -> Figure:
+    """``figure`` scaled by ``scale`` about the middle of its outline's bounds, moved onto ``centre``."""
+    outline = figure.outline()
+    middle = (outline.min(axis=0) + outline.max(axis=0)) / 2
+
+    def move(point) -> list:
+        return [float(c) for c in np.asarray(centre) + scale * (np.asarray(point, dtype=float) - middle)]
+
+    data = {key: value for key, value in figure.definition.items() if key != "description"}
+    data["name"] = figure.name
+    if data.get("kind") == "arc":
+        data["center"], data["radius"] = move(data.get("center", (0, 0))), scale * float(data["radius"])
+    elif data.get("kind") == "line":
+        data["start"], data["end"] = move(data["start"]), move(data["end"])
+    else:
+        data["points"] = [move(p) for p in figure.points]
+    return figure_from_dict(data)
+
+
+def place_figures(world: GridWorld, figures: list, centre, tolerance: float, metres: float,
+                  size: float | None) -> list:
+    """Each figure centred on the board, at ``size`` metres or the largest of `SCALES` the grid reaches
+    (every vertex's grid limit within ``tolerance``); a figure out of reach is a user error saying by how much.
+    ``metres``: world metres per task unit."""
+    rig = world.rig
+    out = []
+    for figure in figures:
+        scales = [size / metres / figure_size(figure)] if size is not None else SCALES
+        worst = None
+        for scale in scales:
+            candidate = placed(figure, centre, scale)
+            limits = world.grid_limits(candidate.vertices(rig.board_z))[1]
+            if max(limits) <= tolerance:
+                out.append(candidate)
+                break
+            worst = (max(limits), scale)
+        else:
+            limit, scale = worst
+            shown = f"{size:g} m" if size is not None else f"{figure_size(figure) * scale * metres:.3g} m (the smallest tried)"
+            raise ArmatureRLError(
+                f"figure {figure.name!r} at {shown} on the board is out of reach of the chain: a vertex is "
+                f"{limit * metres:.3g} m ({limit:.2f} units) from the nearest grid pose's hand, "
+                f"{(limit - tolerance) * metres:.3g} m over the tolerance {tolerance:g}"
+                + (" (give a smaller --size, or none)" if size is not None else " (move the board closer)"))
+    return out
+
+
+def command_draw_chain(args) -> int:
+    """``draw --chain``: learn the figures on the chain, bake them onto the user's armature (see the module)."""
+    refused = [engine_cli.flag(dest) for dest in ("source", "fbx", "glb", "render", "svg", "sheet", "video", "report",
+                                                  "report_md", "curves") if getattr(args, dest, None)]
+    if args.rig != "arm4" or args.links is not None:
+        refused += ["--rig", "--links"]
+    if refused:
+        raise engine_cli.UsageError(f"{', '.join(refused)}: not built yet with --chain (it learns on the chain "
+                                    f"and writes --blend and --save-alphabet)")
+    if args.size is not None and not 0 < args.size <= 100:
+        raise engine_cli.UsageError(f"--size {args.size:g}: expected metres above 0, at most 100")
+    check_numbers(args)
+    check_outputs(args, {"blend": OUTPUT_SUFFIXES["blend"]}, ("save_alphabet",))
+    _world, params = engine_cli.learning_setup(args)
+    figures = engine_cli.figures_from_args(args)
+    open_blend(args.scene)
+    obj = armature_of(args.armature)
+    board = board_of(args.board)
+    try:
+        rig = read_chain(obj, args.chain, args.end_effector, step=params.grid_step or STEP, board=board,
+                         board_z=None if board is not None else BOARD_Z)
+    except ArmatureRLError as error:
+        raise ArmatureRLError(f"{args.scene}: {error}") from None
+    world = GridWorld(rig)
+    corridor = params.method == "corridor"
+    checked = GridWorld(rig.with_step(params.coarse_step)) if corridor else world
+    tolerance = load_params(params.coarse_preset).tolerance if corridor else params.tolerance
+    centre = (0.0, 0.0)
+    if board is not None:
+        local = np.linalg.inv(np.asarray(rig.chain.frame)) @ np.append(
+            np.array(obj.matrix_world.inverted_safe() @ board.matrix_world.translation), 1.0)
+        centre = (float(local[0]), float(local[1]))
+    metres = rig.chain.unit * obj.matrix_world.to_scale()[0]
+    figures = place_figures(checked, figures, centre, tolerance, metres, args.size)
+    for figure in figures:
+        say(f"{figure.name}: {figure_size(figure) * metres:.3g} m on the board")
+    say(f"learning on {rig.id!r}: {len(rig.joints)} joints, {rig.state_count:,} states at {rig.step:g} degrees")
+    records, _results = engine_cli.run_learning(world, [Task(figure) for figure in figures], params, args.seed)
+    print(plain_table(records), end="", flush=True)
+
+    fighting = fighting_constraints(obj, [b.name for b in rig.chain.bones])
+    if fighting:
+        mute_constraints(obj, fighting)
+        say(f"muted for the bake (they would override its keys): {'; '.join(fighting)}")
+    scene = scene_of(obj)
+    guides = [guide_of_record(r) for r in records]
+    if board is None:
+        build_chain_board(scene, rig, obj, centre, guides)
+    else:
+        add_guides(scene, rig, obj, guides)
+    kept = keep_user_action(obj, mute=False)
+    if kept:
+        say(f"your action {kept!r} plays on from an NLA track below the bake's")
+    baked = bake(scene, obj, rig, records, bake_options(args))
+    for record, (first, last) in zip(records, baked.frames):
+        say(f"  {record['figure']['name']}: {len(record['actions'])} actions, frames {first}-{last}")
+    say(f"drew {len(baked.traces)} chalk stroke(s)")
+    scene.frame_set(scene.frame_end)
+    path = save_blend_copy(args.blend, force=args.force)
+    say(f"wrote blend: {path}")
+    if args.save_alphabet:
+        say(f"wrote alphabet: {write_text_safely(args.save_alphabet, alphabet_text(records), args.force)}")
+    return engine_cli.finish(records)
+
+
+def command_draw_either(args) -> int:
+    """``draw``: on a user's chain with --chain, else on our own rig (`command_draw`)."""
+    if args.preset is None:
+        args.preset = "tuned" if args.chain else "fine"
+    if args.chain:
+        if not (args.scene and args.armature):
+            raise engine_cli.UsageError("--chain needs --open SCENE.blend and --armature OBJECT")
+        return command_draw_chain(args)
+    given = [flag for flag, value in (("--open", args.scene), ("--armature", args.armature),
+                                      ("--end-effector", args.end_effector), ("--board", args.board),
+                                      ("--size", args.size)) if value is not None]
+    if given:
+        raise engine_cli.UsageError(f"{', '.join(given)}: only with --chain FIRST:LAST")
+    return command_draw(args)
+
+
+def extend_draw(draw: argparse.ArgumentParser) -> None:
+    """The chain options of ``draw``; its preset defaults by the rig (tuned on a chain, else fine)."""
+    add_chain_options(draw, required=False)
+    draw.add_argument("--size", type=float, help="with --chain: each figure's size on the board in metres (a "
+                                                 "circle's diameter, a line's length); default the largest "
+                                                 "reachable up to the thesis's")
+    preset = next(action for action in draw._actions if action.dest == "preset")
+    preset.default = None
+    preset.help = "learning preset: thesis, tuned or fine (default fine; tuned with --chain)"
+    draw.set_defaults(handler=_blender_failures(command_draw_either))
+
+
 def extend(commands) -> None:
     rig = commands.add_parser("rig", help="write a rig preset JSON from a bone chain of an armature")
     add_chain_options(rig)
-    rig.add_argument("--step", type=float, default=10.0, help="grid step in degrees (default 10)")
+    rig.add_argument("--step", type=float, default=STEP, help=f"grid step in degrees (default {STEP:g})")
     rig.add_argument("--id", help="the rig's id (default OBJECT:FIRST:LAST)")
     rig.add_argument("--out", required=True, help="the rig JSON to write")
     rig.add_argument("--force", action="store_true", help="overwrite an existing file")

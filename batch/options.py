@@ -34,7 +34,7 @@ def whole(low: int, high: int):
 
 # Every option naming a file: made absolute once, as given, before any work (a .blend
 # opened later must not change what a relative path means).
-PATH_OPTIONS = ("blend", "out", "fbx", "glb", "render", "svg", "sheet", "video", "report", "report_md", "curves",
+PATH_OPTIONS = ("scene", "blend", "out", "fbx", "glb", "render", "svg", "sheet", "video", "report", "report_md", "curves",
                 "save_alphabet", "source", "json", "figure_file")
 
 def absolute_paths(args: argparse.Namespace) -> None:

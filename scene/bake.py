@@ -18,6 +18,7 @@ import numpy as np
 
 from ..armature_rl.errors import ArmatureRLError, one_line
 from ..armature_rl.rig import Rig
+from .chain import bone_values
 from .convention import belongs_to, is_ours, mark, owner_key, scene_of
 from .keys import assign, fill, interpolation_value, new_channels, thin_keys
 from .timeline import BakeOptions, LaidFigure, action_string, lay_out
@@ -55,6 +56,8 @@ def _make_action(arm_obj, rig: Rig, figure: LaidFigure, options: BakeOptions):
          armrl_frames_per_action=options.frames_per_action, armrl_seed=int(record.get("seed", 0) or 0),
          armrl_params=json.dumps(record.get("params", {})), armrl_interpolation=options.interpolation)
     action.use_fake_user = True
+    if rig.chain is not None:
+        return _chain_action(action, arm_obj, rig, figure, options)
     channels = [(f'pose.bones["{bpy.utils.escape_identifier(j.bone)}"].rotation_euler', 2, j.bone)
                 for j in rig.joints]
     slot, curves = new_channels(action, arm_obj, 'OBJECT', channels)
@@ -63,6 +66,29 @@ def _make_action(arm_obj, rig: Rig, figure: LaidFigure, options: BakeOptions):
         angles = figure.poses[:, k]
         kept = thin_keys(figure.frames, angles, options.thinning, figure.vertex_poses, options.interpolation)
         fill(curve, figure.frames[kept], np.radians(angles[kept]), interpolation)
+    return action, slot, curves
+
+
+def _chain_action(action, arm_obj, rig: Rig, figure: LaidFigure, options: BakeOptions):
+    """`_make_action` on a user's bone chain: each bone's channels in its own rotation mode (`bone_values`),
+    a bone's keys thinned together (a key goes where every one of its DOFs' curves passes within the
+    thinning anyway); the action names the chain's bones and end effector."""
+    chain = rig.chain
+    mark(action, "action", armrl_chain=[bone.name for bone in chain.bones], armrl_end_effector=chain.end_name)
+    channels, columns = [], []
+    for name, (path, indices, values) in bone_values(rig, figure.poses).items():
+        kept = np.zeros(len(figure.frames), dtype=bool)
+        for joint, (bone, _axis) in enumerate(chain.dofs):
+            if chain.bones[bone].name == name:
+                kept |= thin_keys(figure.frames, figure.poses[:, joint], options.thinning, figure.vertex_poses,
+                                  options.interpolation)
+        for k, index in enumerate(indices):
+            channels.append((f'pose.bones["{bpy.utils.escape_identifier(name)}"].{path}', index, name))
+            columns.append((kept, values[:, k]))
+    slot, curves = new_channels(action, arm_obj, 'OBJECT', channels)
+    interpolation = interpolation_value(options.interpolation)
+    for curve, (kept, values) in zip(curves, columns):
+        fill(curve, figure.frames[kept], values[kept], interpolation)
     return action, slot, curves
 
 
@@ -93,9 +119,10 @@ def is_our_track(track) -> bool:
             and any(strip.action is not None for strip in strips))
 
 
-def keep_user_action(arm_obj) -> str | None:
+def keep_user_action(arm_obj, mute: bool = True) -> str | None:
     """Move a user's active action (not one of ours) onto a muted NLA track of its own, so a bake
-    never leaves it with no user; its name, or None when there was none."""
+    never leaves it with no user; its name, or None when there was none.  On a user's own character
+    (``mute`` False) the track plays, below ours: the bones the bake does not key keep their animation."""
     animation = arm_obj.animation_data
     action = animation.action if animation is not None else None
     if action is None or is_ours(action):
@@ -106,7 +133,7 @@ def keep_user_action(arm_obj) -> str | None:
     strip = track.strips.new(action.name[:60], start, action)
     if hasattr(animation, "action_slot") and hasattr(strip, "action_slot") and animation.action_slot is not None:
         strip.action_slot = animation.action_slot
-    track.mute = True
+    track.mute = mute
     track.lock = False
     animation.action = None
     return action.name

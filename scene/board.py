@@ -10,6 +10,7 @@ import numpy as np
 from ..armature_rl.errors import ArmatureRLError
 from ..armature_rl.figures import figure_from_dict
 from ..armature_rl.rig import Rig
+from .chain import task_to_local
 from .convention import link, mark, material, our_children, parent_local, poly_curve, remove_object, to_local
 
 # Sizes in thesis units, chosen for arms of about the presets' size (links of 85 and 55).
@@ -104,8 +105,11 @@ def add_guides(scene, rig: Rig, arm_obj, guides: Iterable) -> list:
         for old in our_children(arm_obj, "guide"):
             if old.get("armrl_figure") == name:
                 remove_object(old)
-        local = to_local(np.column_stack([points, np.zeros(len(points))]), u)
-        local[:, 1] = (board_local_y(rig) + drawing_local_y(rig)) / 2  # between the board and the chalk
+        if rig.chain is not None:  # between the board and the chalk, in a user's chain's task frame
+            local = task_to_local(rig, np.column_stack([points, np.full(len(points), rig.board_z + BOARD_GAP_BOARD / 2)]))
+        else:
+            local = to_local(np.column_stack([points, np.zeros(len(points))]), u)
+            local[:, 1] = (board_local_y(rig) + drawing_local_y(rig)) / 2  # between the board and the chalk
         curve = poly_curve(f"{arm_obj.name} guide {name}", local, 0.25 * u)
         curve.materials.append(guide_material)
         mark(curve, "guide")
@@ -116,3 +120,29 @@ def add_guides(scene, rig: Rig, arm_obj, guides: Iterable) -> list:
         link(guide, scene.collection)
         made.append(guide)
     return made
+
+
+def build_chain_board(scene, rig: Rig, arm_obj, centre, guides: Iterable = ()) -> bpy.types.Object:
+    """The board of a user's bone chain when the user names none: our tagged plane at z = board_z +
+    the contact gap in the chain's task frame, `BOARD_SIZE` about ``centre`` grown to hold the guides
+    plus a margin, its face toward the shoulder; with the figures' guides (every earlier one goes)."""
+    guides = [(str(n), np.atleast_2d(np.asarray(v, dtype=float))[:, :2]) for n, v in guides]
+    drawn = [points for _, points in guides if len(points)]
+    half = np.array(BOARD_SIZE) / 2
+    every = np.concatenate(drawn + [np.asarray(centre, dtype=float)[None] + [-half, half]])
+    (x0, y0), (x1, y1) = every.min(axis=0) - BOARD_MARGIN, every.max(axis=0) + BOARD_MARGIN
+    z = rig.board_z + BOARD_GAP_BOARD
+    corners = task_to_local(rig, [(x0, y0, z), (x0, y1, z), (x1, y1, z), (x1, y0, z)])
+    for old in our_children(arm_obj, "board") + our_children(arm_obj, "guide"):
+        remove_object(old)
+    mesh = bpy.data.meshes.new(f"{arm_obj.name} board")
+    mesh.from_pydata([tuple(c) for c in corners], [], [(0, 1, 2, 3)])
+    mesh.update()
+    mesh.materials.append(material("ArmRL board", (0.015, 0.06, 0.035), roughness=0.95))
+    mark(mesh, "board")
+    board = bpy.data.objects.new(f"{arm_obj.name} board", mesh)
+    mark(board, "board", armrl_bounds=[float(x0), float(x1), float(y0), float(y1)])
+    parent_local(board, arm_obj)
+    link(board, scene.collection)
+    add_guides(scene, rig, arm_obj, guides)
+    return board

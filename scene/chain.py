@@ -358,3 +358,22 @@ def evaluated_end(obj, rig: Rig, depsgraph=None) -> np.ndarray:
     armature_point = last.matrix @ Vector(chain.end)
     task = np.linalg.inv(np.asarray(chain.frame)) @ np.append(np.array(armature_point), 1.0)
     return task[:3]
+
+
+def task_to_local(rig: Rig, points) -> np.ndarray:
+    """Task-frame points (n, 3) of a chain rig as armature-local points (what its children hold)."""
+    frame = np.asarray(rig.chain.frame, dtype=float)
+    return np.atleast_2d(np.asarray(points, dtype=float)) @ frame[:3, :3].T + frame[:3, 3]
+
+
+def channels_of_curves(curves, count: int, values_of) -> dict:
+    """`rotations_of_channels`' input from a chain bake's F-curves (grouped by bone, one data path per
+    bone): ``values_of(curve)`` gives a curve's values at the ``count`` instants sampled."""
+    channels = {}
+    for curve in curves:
+        path = curve.data_path.rsplit(".", 1)[1]
+        _path, indices, columns = channels.setdefault(curve.group.name, (path, [], []))
+        indices.append(curve.array_index)
+        columns.append(values_of(curve))
+    return {name: (path, indices, np.column_stack(columns).reshape(count, len(indices)))
+            for name, (path, indices, columns) in channels.items()}

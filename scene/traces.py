@@ -10,6 +10,7 @@ import numpy as np
 from ..armature_rl.drawing import DEFAULT_CONTACT, contact_runs, pen_mask
 from .convention import (belongs_to, chalk_material, is_ours, link, mark, our_children, owner_key, parent_local,
                          poly_curve, remove_object, to_local)
+from .chain import channels_of_curves, rotations_of_channels, task_to_local
 from .keys import assign, fill, interpolation_value, new_channels
 from .timeline import LaidFigure
 
@@ -41,22 +42,27 @@ def sample_tip(figure: LaidFigure, curves: Sequence, samples_per_frame: int = SA
     """
     count = max(int(round((figure.last - figure.first) * samples_per_frame)), 1) + 1
     frames = np.linspace(figure.first, figure.last, count)
-    angles = np.empty((count, len(curves)))
-    for k, curve in enumerate(curves):
-        points = curve.keyframe_points
-        keys = np.empty(2 * len(points), dtype=np.float32)
-        points.foreach_get("co", keys)
-        times, values = keys[0::2].astype(float), keys[1::2].astype(float)
-        modes = np.empty(len(points), dtype=np.int32)
-        points.foreach_get("interpolation", modes)
-        kinds = set(np.unique(modes).tolist())
-        if kinds == {interpolation_value('LINEAR')}:
-            angles[:, k] = np.interp(frames, times, values)
-        elif kinds == {interpolation_value('CONSTANT')}:
-            angles[:, k] = values[np.clip(np.searchsorted(times, frames, side="right") - 1, 0, len(values) - 1)]
-        else:
-            angles[:, k] = [curve.evaluate(frame) for frame in frames]
+    if figure.rig.chain is not None:  # a user's bone chain: its bones' channels, as Blender plays them
+        channels = channels_of_curves(curves, count, lambda curve: curve_values(curve, frames))
+        return frames, figure.rig.chain.end_of_rotations(rotations_of_channels(figure.rig, channels))
+    angles = np.column_stack([curve_values(curve, frames) for curve in curves])
     return frames, figure.rig.forward_kinematics(np.degrees(angles))
+
+
+def curve_values(curve, frames: np.ndarray) -> np.ndarray:
+    """One F-curve's values at ``frames``, as Blender plays it (see `sample_tip`)."""
+    points = curve.keyframe_points
+    keys = np.empty(2 * len(points), dtype=np.float32)
+    points.foreach_get("co", keys)
+    times, values = keys[0::2].astype(float), keys[1::2].astype(float)
+    modes = np.empty(len(points), dtype=np.int32)
+    points.foreach_get("interpolation", modes)
+    kinds = set(np.unique(modes).tolist())
+    if kinds == {interpolation_value('LINEAR')}:
+        return np.interp(frames, times, values)
+    if kinds == {interpolation_value('CONSTANT')}:
+        return values[np.clip(np.searchsorted(times, frames, side="right") - 1, 0, len(values) - 1)]
+    return np.array([curve.evaluate(frame) for frame in frames])
 
 
 def build_trace(scene, arm_obj, figure: LaidFigure, curves: Sequence, collection=None,
@@ -84,7 +90,8 @@ def build_trace(scene, arm_obj, figure: LaidFigure, curves: Sequence, collection
     contact = float((figure.record.get("params") or {}).get("contact") or DEFAULT_CONTACT)
     strokes = []
     for number, (begin, end) in enumerate(contact_runs(pen_mask(hand, rig.board_z, contact))):
-        points = to_local(hand[begin:end + 1], rig.unit)
+        points = (to_local(hand[begin:end + 1], rig.unit) if rig.chain is None
+                  else task_to_local(rig, hand[begin:end + 1]))
         if len(points) == 1 or np.ptp(points, axis=0).max() < 1e-9:  # a touch still shows a dot
             points = np.vstack([points[:1], points[:1] + [1e-4 * rig.unit, 0, 0]])
         name = f"{arm_obj.name} trace {figure.name} {number + 1}"
