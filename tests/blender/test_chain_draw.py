@@ -1,7 +1,8 @@
 """draw --chain: figures learned on a user's bone chain and baked onto the user's own armature.
 
 A Rigify human metarig's left arm (upper_arm.L to hand.L: shoulder 3 DOF, elbow 1, wrist 2, all
-quaternion bones) draws a quarter circle with ``--preset tuned`` on a board we make in front of it.
+quaternion bones) draws a quarter circle with ``--preset tuned`` on a board we make in front of it;
+a hand-built armature of Euler bones (scaled 0.01, turned) draws it on the user's own plane.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import bpy
 import numpy as np
 import pytest
 
-from .test_chain import chain_module, metarig, rigify  # noqa: F401 - rigify is a fixture
+from .test_chain import board_in_front, chain_module, hand_built, metarig, rigify  # noqa: F401 - a fixture
 
 CHAIN = ("upper_arm.L", "forearm.L", "hand.L")
 VERTEX_SLACK = 1e-3  # of the chain's length, beyond the record's own vertex error
@@ -95,10 +96,15 @@ def test_metarig_arm_draws_a_quarter_circle_onto_its_own_bones(rigify, ext, tmp_
     assert any(o.get("armrl_role") == "board" and o.parent == obj for o in bpy.data.objects)
     assert any(o.get("armrl_role") == "trace" for o in bpy.data.objects)
 
-    # As Blender plays the bake, the hand passes each vertex within the record's vertex error.
+    assert max(vertex_misses(ext, obj, rig, record)) <= VERTEX_SLACK * rig.chain.length()
+
+
+def vertex_misses(ext, obj, rig, record) -> list:
+    """Per vertex, how much farther than the record's vertex error the end effector is from it as Blender
+    plays the bake (frame_set at the vertex poses' frames)."""
     scene = bpy.context.scene
     laid, = ext.timeline.lay_out(rig, [record], ext.timeline.BakeOptions(),
-                                       fps=scene.render.fps / scene.render.fps_base)
+                                 fps=scene.render.fps / scene.render.fps_base)
     errors = record["metrics"]["vertex_errors"]
     assert len(laid.vertex_poses) == len(record["figure"]["vertices"]) == len(errors)
     misses = []
@@ -106,8 +112,33 @@ def test_metarig_arm_draws_a_quarter_circle_onto_its_own_bones(rigify, ext, tmp_
         frame = float(laid.frames[pose_index])
         scene.frame_set(int(math.floor(frame)), subframe=frame - math.floor(frame))
         hand = chain_module(ext).evaluated_end(obj, rig)
-        misses.append(np.linalg.norm(hand - record["figure"]["vertices"][k]) - errors[k])
-    assert max(misses) <= VERTEX_SLACK * rig.chain.length(), misses
+        misses.append(float(np.linalg.norm(hand - record["figure"]["vertices"][k]) - errors[k]))
+    return misses
+
+
+def test_euler_bones_and_a_chalk_draw_on_the_users_board(ext, tmp_path):
+    """Euler bones of three orders keyed on their DOF axes only; the user's plane as the board (no board
+    of ours); the chalk object held in the hand passes the vertices."""
+    obj, _chalk = hand_built(bpy.context.scene, ("ZXY", "XYZ", "YZX"))
+    board_in_front(obj, "mixamorig:LeftArm", 0.25, 0.1)
+    scene_path, out, alphabet = tmp_path / "hand.blend", tmp_path / "out.blend", tmp_path / "a.json"
+    bpy.ops.wm.save_as_mainfile(filepath=str(scene_path))
+    chain = "mixamorig:LeftArm:mixamorig:LeftHand"
+    rig = chain_module(ext).read_chain(obj, chain, "Chalk", step=10.0, board=bpy.data.objects["Board"])
+    assert ext.batch.main(["draw", "--open", str(scene_path), "--armature", "Character", "--chain", chain,
+                           "--end-effector", "Chalk", "--board", "Board", "--figures", "quartercircle",
+                           "--blend", str(out), "--save-alphabet", str(alphabet)]) == 0
+    record, = json.loads(alphabet.read_text())["figures"]
+    bpy.ops.wm.open_mainfile(filepath=str(out))
+    obj = bpy.data.objects["Character"]
+    action, = [a for a in bpy.data.actions if a.get("armrl_role") == "action"]
+    assert action["armrl_end_effector"] == "Chalk"
+    axes = {(j.bone, "XYZ"[axis]) for j, (_b, axis) in zip(rig.joints, rig.chain.dofs)}
+    keyed = {(path.split('"')[1], "XYZ"[index]) for path, index in curves_of(action)}
+    assert keyed == axes and all(path.endswith(".rotation_euler") for path, _index in curves_of(action))
+    assert not any(o.get("armrl_role") == "board" for o in bpy.data.objects)
+    assert [o.get("armrl_figure") for o in bpy.data.objects if o.get("armrl_role") == "guide"] == ["quartercircle"]
+    assert max(vertex_misses(ext, obj, rig, record)) <= VERTEX_SLACK * rig.chain.length()
 
 
 def test_a_figure_out_of_reach_is_refused_before_learning(rigify, ext, tmp_path, capsys):
