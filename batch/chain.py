@@ -26,7 +26,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
+from pathlib import Path
 
 import bpy
 import numpy as np
@@ -174,6 +176,9 @@ def command_draw_chain(args) -> int:
     if args.size is not None and not 0 < args.size <= 100:
         raise engine_cli.UsageError(f"--size {args.size:g}: expected metres above 0, at most 100")
     check_numbers(args)
+    if Path(args.scene).is_file() and Path(args.blend).is_file() and os.path.samefile(args.scene, args.blend):
+        raise engine_cli.UsageError(f"--blend {args.blend} is the file --open reads: writing it would replace "
+                                    f"your scene")
     check_outputs(args, {"blend": OUTPUT_SUFFIXES["blend"]}, ("save_alphabet",))
     _world, params = engine_cli.learning_setup(args)
     figures = engine_cli.figures_from_args(args)

@@ -152,5 +152,8 @@ def test_a_figure_out_of_reach_is_refused_before_learning(rigify, ext, tmp_path,
     assert "figure 'circle' at 3 m on the board is out of reach of the chain" in err
     assert " m over the tolerance 5" in err and "learning" not in err
     assert not (tmp_path / "out.blend").exists()
+    assert ext.batch.main(["draw", "--open", str(scene_path), "--armature", name, "--chain", "upper_arm.L:hand.L",
+                           "--figures", "circle", "--blend", str(scene_path), "--force"]) == 2
+    assert "is the file --open reads" in capsys.readouterr().err
     assert ext.batch.main(["draw", "--armature", name, "--figures", "circle", "--blend", str(tmp_path / "x.blend")]) == 2
     assert "--armature: only with --chain" in capsys.readouterr().err
