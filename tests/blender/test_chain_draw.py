@@ -12,7 +12,6 @@ import math
 
 import bpy
 import numpy as np
-import pytest
 
 from .test_chain import board_in_front, chain_module, hand_built, metarig, rigify  # noqa: F401 - a fixture
 

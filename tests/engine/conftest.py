@@ -1,5 +1,6 @@
 import pytest
 
+from armature_rl.job import LearningJob
 from armature_rl.rig import load_rig
 from armature_rl.world import GridWorld
 
@@ -17,3 +18,13 @@ def arm2():
 @pytest.fixture(scope="session")
 def world4(arm4):
     return GridWorld(arm4)
+
+
+def _refuse(*args, **kwargs):
+    raise AssertionError("learning started")
+
+
+@pytest.fixture
+def no_learning(monkeypatch):
+    """Fail the test if the command line starts any learning."""
+    monkeypatch.setattr(LearningJob, "advance", _refuse)

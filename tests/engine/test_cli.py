@@ -39,19 +39,12 @@ def usage_line(code: int, err: str) -> str:
     return lines[0]
 
 
-def refuse(*args, **kwargs):
-    raise AssertionError("learning started")
-
-
-@pytest.fixture
-def no_learning(monkeypatch):
-    """Fail the test if the command line starts any learning."""
-    monkeypatch.setattr(job_module.LearningJob, "advance", refuse)
-
-
 @pytest.fixture
 def no_tables(monkeypatch, no_learning):
     """Fail the test if the command line computes any grid's hand positions."""
+    def refuse(*args, **kwargs):
+        raise AssertionError("hand positions computed")
+
     monkeypatch.setattr(world_module.GridWorld, "tile", refuse)
 
 

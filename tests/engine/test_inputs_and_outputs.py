@@ -9,7 +9,6 @@ import threading
 
 import pytest
 
-from armature_rl import job as job_module
 from armature_rl import presets
 from armature_rl.cli import main
 from armature_rl.errors import AlphabetFormatError, ArmatureRLError
@@ -34,15 +33,6 @@ def usage_line(code, out, err) -> str:
     assert code == 2, err
     assert len(err.splitlines()) == 1 and "Traceback" not in err, err
     return err.strip()
-
-
-def refuse(*args, **kwargs):
-    raise AssertionError("learning started")
-
-
-@pytest.fixture
-def no_learning(monkeypatch):
-    monkeypatch.setattr(job_module.LearningJob, "advance", refuse)
 
 
 @pytest.fixture
