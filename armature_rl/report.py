@@ -68,29 +68,6 @@ def markdown_table(records: Sequence[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def comparison_table(by_preset: dict) -> str:
-    """The chalk of the same figures learned with several presets, side by side:
-    ``by_preset`` maps a preset's name to its records."""
-    presets = list(by_preset)
-    names = [r["figure"]["name"] for r in next(iter(by_preset.values()), [])]
-    header = "| figure | " + " | ".join(f"{p}: complete, chalk max / figure max, contact, deepest" for p in presets)
-    lines = [header + " |", "|---|" + "---|" * len(presets)]
-    for name in names:
-        cells = []
-        for preset in presets:
-            record = next((r for r in by_preset[preset] if r["figure"]["name"] == name), None)
-            if record is None:
-                cells.append("-")
-                continue
-            m = record["metrics"]
-            d = m.get("drawing")
-            cells.append(f"{'yes' if m.get('complete') else '**no**'}, {_metric(d, 'path_to_figure_max')} / "
-                         f"{_metric(d, 'figure_to_path_max')}, {_metric(d, 'contact_share', True)}, "
-                         f"{_metric(d, 'deepest')}")
-        lines.append(f"| {name} | " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
-
-
 def plain_table(records: Sequence[dict], actions_shown: int = 40) -> str:
     """The terminal's table: done, vertex error against the grid limit, the chalk, steps, and the
     start of the action string (the whole string is in the JSON)."""

@@ -13,16 +13,11 @@ from ..armature_rl.errors import ArmatureRLError
 from ..armature_rl.records import validate_record
 from .timeline import BAKE_SPECS
 
-# Blender cuts an item's name at 63 bytes; a longer one would not be found again.
-MAX_NAME_BYTES = 63
-
-
 def item_values(record: dict) -> dict:
-    """The alphabet item's fields of a record; raises ArmatureRLError for a bad one."""
+    """The alphabet item's fields of a record; raises ArmatureRLError for a bad one (the engine's
+    check includes the name's length, which Blender cuts at 63 bytes)."""
     validate_record(record)
     name = record["figure"]["name"]
-    if len(name.encode("utf-8")) > MAX_NAME_BYTES:
-        raise ArmatureRLError(f"figure name {name[:20]!r}... is longer than Blender's {MAX_NAME_BYTES} bytes")
     metrics = record.get("metrics", {})
     optimal = metrics.get("optimal_steps")
     drawing = metrics.get("drawing") if isinstance(metrics.get("drawing"), dict) else {}
