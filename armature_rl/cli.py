@@ -29,6 +29,8 @@ from .report import plain_table
 from .rig import load_rig, rig_names
 from .safe_io import check_output_path, write_text_safely
 from .world import GridWorld
+from .writing import TEXT_SPECS, TextOptions, WritingJob, plan_text
+from .glyphs import DEFAULT_GLYPH_SET
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 
@@ -351,6 +353,60 @@ def command_replay(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def add_text_options(parser: argparse.ArgumentParser) -> None:
+    """The text to write and how it is laid out (from TEXT_SPECS), with the learning options."""
+    parser.add_argument("text", help="the text; '\\n' (backslash n) breaks a line, and long lines break "
+                        "between words at the line width")
+    for spec in TEXT_SPECS:
+        add_spec_option(parser, spec, default=spec.default)
+    parser.add_argument("--glyphs", default=DEFAULT_GLYPH_SET, help=f"glyph set (default {DEFAULT_GLYPH_SET})")
+
+
+def text_setup(args: argparse.Namespace) -> tuple[str, TextOptions]:
+    """The text (its '\\n' made line breaks) and its validated options."""
+    options = TextOptions(**{spec.name: getattr(args, spec.name) for spec in TEXT_SPECS}, glyphs=args.glyphs)
+    return args.text.replace("\\n", "\n"), options.validate()
+
+
+def run_writing(world: GridWorld, text: str, options: TextOptions, params: LearningParams, seed: int,
+                quiet: bool = False) -> dict:
+    """Lay the text out (refused before learning where it is out of reach), learn it with terminal
+    progress and return its record."""
+    from .text_record import writing_record
+
+    layout = plan_text(world.rig, text, options)
+    job = WritingJob(world, layout, params, seed, options.lift, options=options.to_dict())
+    job.run(None if quiet else TerminalProgress())
+    return writing_record(job.result)
+
+
+def letters_table(record: dict) -> str:
+    """Per letter: the pen-down path's largest and mean distance from its strokes."""
+    rows = [("letter", "line", "path max", "path mean", "strokes max", "contact")]
+    for letter, entry in zip(record["letters"], record["metrics"]["drawing"]["letters"]):
+        shown = [entry[k] for k in ("path_to_strokes_max", "path_to_strokes_mean", "strokes_to_path_max")]
+        rows.append((letter["char"], str(letter["line"] + 1), *("-" if v is None else f"{v:.2f}" for v in shown),
+                     f"{entry['contact_share']:.0%}"))
+    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
+    drawing = record["metrics"]["drawing"]
+    summary = (f"stray chalk with the pen up: {'YES' if drawing['stray_chalk'] else 'no'} (farthest "
+               f"touch from a stroke {drawing['stray_distance_max']:.2f}); learned in "
+               f"{record['metrics']['seconds']:.1f} s\n")
+    return "\n".join("  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in rows) + "\n" + summary
+
+
+def command_write(args: argparse.Namespace) -> int:
+    check_outputs(args, ("json",), stdout=("json",))
+    world, params = learning_setup(args)
+    text, options = text_setup(args)
+    record = run_writing(world, text, options, params, args.seed, quiet=args.json == "-")
+    emit_json(record_text(record), args.json, args.force)
+    if args.json != "-":
+        print(plain_table([record]), end="")
+        print(letters_table(record), end="")
+    return finish([record])
+
+
 def make_parser(prog: str = "armature_rl",
                 extend: Callable[[argparse._SubParsersAction], None] | None = None) -> OneLineParser:
     parser = OneLineParser(prog=prog, description="Armature RL: the thesis's arms learn to draw "
@@ -398,6 +454,13 @@ def make_parser(prog: str = "armature_rl",
 
     if extend is not None:
         extend(commands)
+    if "write" not in commands.choices:  # the Blender layer's own write also bakes and exports
+        write = commands.add_parser("write", help="write a text on the board, pen up between strokes (sec. 7.2.2)")
+        add_text_options(write)
+        add_learning_options(write)
+        write.add_argument("--json", help="write the text's record as JSON to a file or -")
+        write.add_argument("--force", action="store_true", help="overwrite an existing output file")
+        write.set_defaults(handler=command_write)
     return parser
 
 

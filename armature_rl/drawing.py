@@ -164,3 +164,24 @@ def contact_runs(mask: Sequence[bool]) -> list[tuple[int, int]]:
     starts = np.flatnonzero(edges == 1)
     ends = np.flatnonzero(edges == -1) - 1
     return list(zip(starts.tolist(), ends.tolist()))
+
+
+def pen_of_samples(pen: Sequence[bool] | None, samples_per_step: int = SAMPLES_PER_STEP) -> np.ndarray | None:
+    """A written text's pen state (one flag per pose) at `interpolated_poses`' samples: down between
+    two poses when both are down; None for a record without one (a figure: the pen is always down)."""
+    if pen is None:
+        return None
+    flags = np.asarray(pen, dtype=bool)
+    return np.append(np.repeat(flags[:-1] & flags[1:], samples_per_step), flags[-1])
+
+
+def pen_at_frames(pen: Sequence[bool] | None, pose_frames: np.ndarray, frames: np.ndarray) -> np.ndarray | None:
+    """The pen state at any ``frames`` of a bake whose poses are at ``pose_frames``: down between two
+    poses when both are down (a pose's own frame takes the move that ends there)."""
+    if pen is None:
+        return None
+    flags = np.asarray(pen, dtype=bool)
+    down = np.append(flags[:-1] & flags[1:], flags[-1])  # the move from pose i to pose i+1
+    index = np.clip(np.searchsorted(np.asarray(pose_frames, dtype=float), frames, side="left") - 1, 0, len(flags) - 1)
+    return down[index] | (np.isclose(frames, pose_frames[0]) & flags[0])
+

@@ -26,6 +26,8 @@ MAX_VERTICES = 10_000
 MAX_NAME_BYTES = 63
 # Thesis units between the points of an ideal figure's outline (what metrics measure against).
 OUTLINE_SPACING = 0.25
+# A stroke turning by more than this at one of its points has a corner there (a vertex of its own).
+CORNER_DEGREES = 20.0
 
 
 @dataclass(frozen=True)
@@ -43,6 +45,8 @@ class Figure:
         """The ideal figure as a dense polyline (m, 2) on the board, from its definition:
         an arc's true curve (not the chords between its vertices), a line, or the polyline."""
         kind = self.definition.get("kind")
+        if kind == "stroke":  # a pen stroke of a text: its true shape, densely sampled
+            return densify(np.asarray(self.definition["path"], dtype=float), spacing)
         if kind == "arc":
             cx, cy = self.definition.get("center", (0, 0))
             radius = float(self.definition["radius"])
@@ -63,6 +67,8 @@ class Figure:
         if not (math.isfinite(spacing) and spacing > 0):
             raise ArmatureRLError(f"vertex spacing must be a positive length, got {spacing}")
         kind = self.definition.get("kind")
+        if kind == "stroke":
+            return stroke_figure(self.name, self.definition["path"], spacing)
         if kind in ("arc", "line"):
             count = max(int(round(self.length() / spacing)), 1) + 1
             if count > MAX_VERTICES:
@@ -162,3 +168,33 @@ def figure_names(extra: Iterable = ()) -> list[str]:
 
 def polyline_figure(name: str, points: Sequence[Sequence[float]]) -> Figure:
     return figure_from_dict({"name": name, "kind": "polyline", "points": [list(p) for p in points]})
+
+
+def stroke_figure(name: str, path, spacing: float) -> Figure:
+    """A pen stroke of a text as a figure: its outline the true ``path`` (m, 2); its vertices about
+    every ``spacing`` units along it, and at its corners (where it turns by more than
+    `CORNER_DEGREES`), so a letter's corners stay sharp."""
+    path = np.atleast_2d(np.asarray(path, dtype=float))[:, :2]
+    if len(path) < 2:
+        path = np.vstack([path, path + [1e-3, 0.0]])
+    steps = np.linalg.norm(np.diff(path, axis=0), axis=1)
+    along = np.concatenate([[0.0], np.cumsum(steps)])
+    directions = np.diff(path, axis=0)
+    turn = np.zeros(len(path), dtype=bool)
+    if len(path) > 2:
+        a, b = directions[:-1], directions[1:]
+        cosine = (a * b).sum(axis=1) / np.maximum(np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1), 1e-12)
+        turn[1:-1] = cosine < math.cos(math.radians(CORNER_DEGREES))
+    corners = np.concatenate([[0], np.flatnonzero(turn), [len(path) - 1]])
+    wanted = [0.0]
+    for first, last in zip(corners[:-1], corners[1:]):
+        length = along[last] - along[first]
+        pieces = max(int(round(length / spacing)), 1)
+        wanted.extend(along[first] + length * np.arange(1, pieces + 1) / pieces)
+    wanted = np.asarray(wanted)
+    points = np.column_stack([np.interp(wanted, along, path[:, 0]), np.interp(wanted, along, path[:, 1])])
+    if len(points) > MAX_VERTICES:
+        raise ArmatureRLError(f"stroke {name!r} would get {len(points)} vertices at spacing {spacing:g}; "
+                              f"at most {MAX_VERTICES}: use a larger spacing")
+    points = tuple((round(float(x), 9) + 0.0, round(float(y), 9) + 0.0) for x, y in points)
+    return Figure(name, points, {"name": name, "kind": "stroke", "path": path.tolist()})

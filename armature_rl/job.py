@@ -138,7 +138,7 @@ class LearningJob:
     """
 
     def __init__(self, world: GridWorld, tasks: Sequence[Task], params: LearningParams,
-                 seed: int = 0, cache: dict | None = None):
+                 seed: int = 0, cache: dict | None = None, coarse_tolerance: float | None = None):
         if world.rig.board_z is None and any(t.goals is None for t in tasks):
             raise ArmatureRLError(
                 f"rig {world.rig.id!r} has no board (board_z); it learns reach tasks only"
@@ -160,6 +160,8 @@ class LearningJob:
         if self.corridor:
             self.coarse_params = replace(load_params(self.params.coarse_preset),
                                          grid_step=self.params.coarse_step).validate()
+            if coarse_tolerance is not None:  # a caller whose coarse pass only anchors the configuration
+                self.coarse_params = replace(self.coarse_params, tolerance=float(coarse_tolerance)).validate()
             self.coarse_world = GridWorld(world.rig.with_step(self.params.coarse_step))
         # Where the vertices are checked for reach: the coarse grid's own vertices for the corridor method.
         checked = self.coarse_world if self.corridor else world

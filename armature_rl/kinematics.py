@@ -159,3 +159,22 @@ def exact_grid_limits(rig: Rig, targets: Sequence[Sequence[float]]) -> tuple[np.
             if value < best[k]:
                 best[k], states[k] = value, begin + i
     return states, best
+
+
+def reach_distances(rig: Rig, targets: Sequence[Sequence[float]], starts: int = 4) -> np.ndarray:
+    """How far each target (N, 3) is from the nearest hand position of any pose within the joint
+    limits (0 where the hand can be put on it), by IK from the ``starts`` nearest atlas poses.
+    An estimate for checking a layout before learning: the grid's own limits (`estimate_grid_limits`)
+    cost a local search per point, and on a fine grid they differ from these by under a step's move."""
+    targets = np.atleast_2d(np.asarray(targets, dtype=float))
+    poses, hands = atlas(rig)
+    starts = min(starts, len(poses))
+    jn = poses.shape[1]
+    best = np.empty(len(targets))
+    for begin in range(0, len(targets), 256):  # bounded temporaries
+        block = targets[begin:begin + 256]
+        d = np.linalg.norm(hands[None] - block[:, None], axis=2)
+        seeds = poses[np.argpartition(d, starts - 1, axis=1)[:, :starts]].reshape(-1, jn)
+        _, left = solve_ik(rig, np.repeat(block, starts, axis=0), seeds, iterations=25)
+        best[begin:begin + 256] = left.reshape(len(block), starts).min(axis=1)
+    return best

@@ -354,6 +354,11 @@ def validate_record(record: object, where: str = "figure") -> dict:
             _numbers(segment["start_pose"], f"{at}.start_pose", len(joints))
     if "".join(joined) != actions:
         raise AlphabetFormatError(f"{where}.actions: is not the segments' strings joined in order")
+    if record.get("pen") is not None:  # a written text's pen state: one flag per pose
+        pen = _expect(record["pen"], (list,), f"{where}.pen", "a list of true or false")
+        if len(pen) != len(actions) + 1 or not all(isinstance(flag, bool) for flag in pen):
+            raise AlphabetFormatError(f"{where}.pen: needs one true or false per pose, {len(actions) + 1} "
+                                      f"for {len(actions)} actions")
     metrics = _expect(record["metrics"], (dict,), f"{where}.metrics", "an object")
     for key in ("max_vertex_error", "mean_vertex_error"):
         if _expect(metrics.get(key), NUMBER, f"{where}.metrics.{key}", "a number") < 0:

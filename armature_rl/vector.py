@@ -3,8 +3,9 @@
 The path is the one the metrics measure (`drawing`): the joints interpolated
 linearly between poses, the tip drawing where it is within the record's
 contact distance of the board.  One ``<g>`` per figure, one ``<polyline>``
-per stroke, in board units (thesis x to the right, y up, so the SVG's y is
-flipped); the document's width and height are in millimetres at the rig's
+per stroke, in board units as a viewer behind the character sees the board
+(as the renders do, and as a written text reads: thesis x to the left, y up;
+the SVG's y is flipped); the document's width and height are in millimetres at the rig's
 unit, so a plotter draws it at the size the arm did.
 """
 
@@ -16,7 +17,7 @@ from typing import Sequence
 import numpy as np
 
 from .actions import replay
-from .drawing import DEFAULT_CONTACT, SAMPLES_PER_STEP, contact_runs, interpolated_poses, pen_mask
+from .drawing import DEFAULT_CONTACT, SAMPLES_PER_STEP, contact_runs, interpolated_poses, pen_mask, pen_of_samples
 from .records import record_rig
 from .rig import Rig
 
@@ -30,12 +31,18 @@ def pen_down_strokes(record: dict, rig: Rig) -> list[np.ndarray]:
     poses, _hand = replay(replay_on, record["start_pose"], record["actions"])
     hand = replay_on.forward_kinematics(interpolated_poses(poses, SAMPLES_PER_STEP))
     contact = float((record.get("params") or {}).get("contact") or DEFAULT_CONTACT)
-    return [hand[first:last + 1, :2] for first, last in contact_runs(pen_mask(hand, replay_on.board_z, contact))]
+    touching = pen_mask(hand, replay_on.board_z, contact)
+    down = pen_of_samples(record.get("pen"), SAMPLES_PER_STEP)  # a written text: chalk only with the pen down
+    if down is not None and len(down) == len(touching):
+        touching &= down
+    return [hand[first:last + 1, :2] for first, last in contact_runs(touching)]
 
 
 def drawing_svg(records: Sequence[dict], rig: Rig) -> str:
     """The SVG document of the records' pen-down paths."""
-    groups = [(str(r["figure"]["name"]), pen_down_strokes(r, rig)) for r in records]
+    # As the board is seen from behind the character (the renders' view, the way a written text
+    # reads): the thesis's x points to the viewer's left.
+    groups = [(str(r["figure"]["name"]), [s * [-1.0, 1.0] for s in pen_down_strokes(r, rig)]) for r in records]
     points = [p for _name, strokes in groups for stroke in strokes for p in stroke]
     if points:
         xy = np.asarray(points)

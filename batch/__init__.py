@@ -4,7 +4,7 @@ The extension registers it with `bpy.utils.register_cli_command`; the same
 parser and handler (`main`) serve `tools/launcher.py` for the bpy module
 from PyPI, which has no Blender binary.  The engine's own commands (learn,
 reach, replay, rigs, figures) come along unchanged; this adds the ones that
-need Blender: draw (on our rig or a user's bone chain), bake, render and rig.
+need Blender: draw (on our rig or a user's bone chain), write, bake, render and rig.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ import bpy
 
 from ..armature_rl import cli as engine_cli
 from ..scene.convention import MAX_FRAME
-from . import chain
+from . import chain, writing
 from .commands import _blender_failures, command_bake, command_render
 from .options import COMMAND, IMAGE_SIZE, SAMPLES, add_output_options, add_scene_options, whole
 
@@ -58,6 +58,7 @@ def extend(commands) -> None:
     render.set_defaults(handler=_blender_failures(command_render))
 
     chain.extend(commands)  # rig: a user's bone chain as a rig preset
+    writing.extend(commands)  # write: a text, pen up between strokes
 
 def make_parser() -> argparse.ArgumentParser:
     return engine_cli.make_parser(prog=COMMAND, extend=extend)

@@ -43,7 +43,7 @@ from ..armature_rl.report import plain_table
 from ..armature_rl.safe_io import write_text_safely
 from ..armature_rl.world import GridWorld
 from ..scene.bake import bake, keep_user_action
-from ..scene.board import add_guides, build_chain_board, guide_of_record
+from ..scene.board import add_guides, build_chain_board, guides_of_record
 from ..scene.chain import fighting_constraints, mute_constraints, read_chain
 from ..scene.convention import scene_of
 from ..scene.export import save_blend_copy
@@ -212,7 +212,7 @@ def command_draw_chain(args) -> int:
         mute_constraints(obj, fighting)
         say(f"muted for the bake (they would override its keys): {'; '.join(fighting)}")
     scene = scene_of(obj)
-    guides = [guide_of_record(r) for r in records]
+    guides = [g for r in records for g in guides_of_record(r)]
     if board is None:
         build_chain_board(scene, rig, obj, centre, guides)
     else:

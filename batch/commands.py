@@ -22,7 +22,7 @@ from ..armature_rl.rig import Rig, load_rig
 from ..armature_rl.safe_io import write_text_safely
 from ..armature_rl.vector import drawing_svg
 from ..scene.bake import bake
-from ..scene.board import add_guides, build_board, guide_of_record
+from ..scene.board import add_guides, build_board, guides_of_record
 from ..scene.convention import find_rig_object, is_ours, scene_of
 from ..scene.export import export_fbx, export_glb, save_blend_copy
 from ..scene.render import frame_camera, render_still
@@ -107,7 +107,7 @@ def build_and_bake(scene: bpy.types.Scene, rig: Rig, records: list[dict], args: 
     """A new rig (and its board with the figures' guides) in ``scene``, the records baked onto it:
     (the armature object, what `bake` made)."""
     arm_obj = build_rig(scene, rig)
-    build_board(scene, rig, arm_obj, guides=[guide_of_record(r) for r in records])
+    build_board(scene, rig, arm_obj, guides=[g for r in records for g in guides_of_record(r)])
     baked = bake_onto(scene, arm_obj, rig, records, args, params, seed, replace_all=True)
     return arm_obj, baked
 
@@ -175,7 +175,12 @@ def command_draw(args) -> int:
     else:
         seed = args.seed
     arm_obj, baked = build_and_bake(scene, rig, records, args, params, seed)
-    frames = baked.frames
+    return write_outputs(args, scene, arm_obj, rig, records, baked.frames, results, began, learned_seconds, "draw")
+
+def write_outputs(args, scene, arm_obj, rig: Rig, records: list[dict], frames: list, results: list,
+                  began: float, learned_seconds: float, command: str) -> int:
+    """Frame the camera and write every output the options name (`draw` and `write`): a failed one
+    is told and the others still go; the exit status as `finish` gives it, or failed."""
     frame_camera(scene, arm_obj, rig)
     scene.frame_set(scene.frame_end)
 
@@ -198,24 +203,24 @@ def command_draw(args) -> int:
             samples=args.samples, force=args.force))
     if args.video:
         say(f"rendering the video {args.video}")
-        span = dict(zip([r["figure"]["name"] for r in records], frames)).get(args.video_figure) \
-            if args.video_figure else None
+        span = dict(zip([r["figure"]["name"] for r in records], frames)).get(getattr(args, 'video_figure', None)) \
+            if getattr(args, 'video_figure', None) else None
         _write("video", written, failed, lambda: render_video(
             scene, args.video, arm_obj, frame_step=args.video_step, frames=span, force=args.force))
     if args.svg:
         _write("svg", written, failed, lambda: write_text_safely(args.svg, drawing_svg(records, rig), args.force))
-    if args.save_alphabet:
+    if getattr(args, 'save_alphabet', None):
         _write("alphabet", written, failed, lambda: write_text_safely(
             args.save_alphabet, alphabet_text(records), args.force))
-    if args.report_md:
+    if getattr(args, 'report_md', None):
         table = "# Armature RL: the learned alphabet\n\n" + markdown_table(records)
         _write("report_md", written, failed, lambda: write_text_safely(args.report_md, table, args.force))
-    if args.curves:
+    if getattr(args, 'curves', None):
         _write("curves", written, failed, lambda: write_text_safely(
             args.curves, learning_curves_svg(figure_curves(results)), args.force))
-    if args.report:
+    if getattr(args, 'report', None):
         report = {
-            "command": "draw",
+            "command": command,
             "rig": rig.summary(),
             "bake": asdict(bake_options(args)),
             "frame_end": scene.frame_end,
@@ -245,7 +250,7 @@ def command_bake(args) -> int:
     check_records_fit(records, rig)
     scene = scene_of(arm_obj)
     if any(is_ours(child, "board") for child in arm_obj.children):
-        add_guides(scene, rig, arm_obj, [guide_of_record(r) for r in records])
+        add_guides(scene, rig, arm_obj, [g for r in records for g in guides_of_record(r)])
     params, seed = shared_settings(records)
     bake_onto(scene, arm_obj, rig, records, args, params, seed)
     path = save_blend_copy(args.out, force=args.force)

@@ -47,6 +47,16 @@ def guide_of_record(record: dict) -> tuple[str, np.ndarray]:
     return str(figure["name"]), outline
 
 
+def guides_of_record(record: dict) -> list[tuple[str, np.ndarray]]:
+    """The guides of a record: its figure's outline, or each stroke of a written text's letters."""
+    letters = record.get("letters")
+    if isinstance(letters, list) and (record["figure"].get("definition") or {}).get("kind") == "text":
+        name = str(record["figure"]["name"])
+        strokes = [np.asarray(stroke, dtype=float)[:, :2] for letter in letters for stroke in letter["strokes"]]
+        return [(f"{name} {number}", stroke) for number, stroke in enumerate(strokes, start=1)]
+    return [guide_of_record(record)]
+
+
 def build_board(scene, rig: Rig, arm_obj, guides: Iterable = ()) -> bpy.types.Object:
     """The blackboard behind the drawing plane, with faint guides of the figures.
 

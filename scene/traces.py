@@ -7,7 +7,7 @@ from typing import Iterable, Sequence
 import bpy
 import numpy as np
 
-from ..armature_rl.drawing import DEFAULT_CONTACT, contact_runs, pen_mask
+from ..armature_rl.drawing import DEFAULT_CONTACT, contact_runs, pen_at_frames, pen_mask
 from .convention import (belongs_to, chalk_material, is_ours, link, mark, our_children, owner_key, parent_local,
                          poly_curve, remove_object, to_local)
 from .chain import channels_of_curves, rotations_of_channels, task_to_local
@@ -70,7 +70,8 @@ def build_trace(scene, arm_obj, figure: LaidFigure, curves: Sequence, collection
     """The chalk of one baked figure: a stroke where the tip touches the board, growing as it draws.
 
     The tip draws only while it is within the record's contact distance of
-    the board plane (``params.contact``, 1 unit by default); each run of
+    the board plane (``params.contact``, 1 unit by default) and, for a written
+    text, while its pen is down (the record's ``pen``, a flag per pose); each run of
     contact is one stroke, a curve through the tip's real positions, not a
     projection.  A stroke's ``bevel_factor_end`` is keyed LINEAR from 0 at
     its first frame to 1 at its last, with 'RESOLUTION' mapping: the factor
@@ -89,7 +90,11 @@ def build_trace(scene, arm_obj, figure: LaidFigure, curves: Sequence, collection
     frames, hand = sample_tip(figure, curves)
     contact = float((figure.record.get("params") or {}).get("contact") or DEFAULT_CONTACT)
     strokes = []
-    for number, (begin, end) in enumerate(contact_runs(pen_mask(hand, rig.board_z, contact))):
+    touching = pen_mask(hand, rig.board_z, contact)
+    down = pen_at_frames(figure.record.get("pen"), figure.frames, frames)  # a written text: pen up between strokes
+    if down is not None:
+        touching &= down
+    for number, (begin, end) in enumerate(contact_runs(touching)):
         points = (to_local(hand[begin:end + 1], rig.unit) if rig.chain is None
                   else task_to_local(rig, hand[begin:end + 1]))
         if len(points) == 1 or np.ptp(points, axis=0).max() < 1e-9:  # a touch still shows a dot

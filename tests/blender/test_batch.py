@@ -551,7 +551,8 @@ def test_the_svg_holds_what_the_chalk_drew_per_figure(drawn, alphabet):
     vline = [p for p in groups["vline"].iter("{http://www.w3.org/2000/svg}polyline")]
     assert vline, "the vertical line touches the board, so it has strokes"
     points = np.array([[float(c) for c in pair.split(",")] for p in vline for pair in p.get("points").split()])
-    assert np.all(np.abs(points[:, 0] - 55.0) < 15.0)  # near x = 55, where the vertical line is
+    # Near thesis x = 55, where the vertical line is, which a viewer behind the character sees on the left.
+    assert np.all(np.abs(points[:, 0] + 55.0) < 15.0)
 
 
 def test_the_contact_sheet_has_a_tile_per_figure(drawn):

@@ -1,0 +1,359 @@
+"""Writing text on the board (the thesis's long-term goal, sec. 7.2.2), pen down and pen up.
+
+A text laid out by `text_layout` is a list of strokes, each drawn pen down
+in one go.  Every stroke is learned as a figure is (the same Q-learning and
+sec. 6.2 chaining: with `fine`'s corridor method, a coarse pass, then the
+corridor around it); between two strokes the hand lifts off the board and
+comes back with three reach tasks (sec. 5.3), pen up: to a point ``lift``
+units in front of the last stroke's end, across to the point as far in
+front of the next stroke's start, and down onto the pose the next stroke
+starts from (its posture in the reward, so the stroke begins where its
+corridor does).  The pen state is part of the result: one flag per pose,
+True while the hand draws.  A segment already learned from the same start
+to the same goal with the same settings is reused (`LearningJob`'s cache).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from .errors import ArmatureRLError
+from .figures import stroke_figure
+from .fine import box_states, component, filled
+from .glyphs import DEFAULT_GLYPH_SET, glyph_set
+from .job import LearningJob, Task
+from .kinematics import reach_distances, solve_ik
+from .params import LearningParams, ParamSpec
+from .rig import Rig
+from .text_layout import TextLayout, check_reachable, layout_text
+from .world import Goal, GridWorld
+
+# The text's options, one source for the command line, the panel's properties and `TextOptions`.
+TEXT_SPECS: tuple[ParamSpec, ...] = (
+    ParamSpec("letter_height", "Letter Height", "height of a capital letter on the board, in thesis units", "float",
+              20.0, 0.0, 1000.0, soft_minimum=5.0, soft_maximum=60.0, precision=3, cli="--letter-height",
+              exclusive_minimum=True),
+    ParamSpec("centre_u", "Centre Across", "where the text's middle is across the board, as a viewer behind "
+              "the character reads it (to the right is positive; 0 is in front of the shoulder)", "float",
+              0.0, -1e4, 1e4, soft_minimum=-100.0, soft_maximum=100.0, precision=3, cli="--centre-across"),
+    ParamSpec("centre_v", "Centre Up", "where the text's middle is up the board (0 is level with the shoulder)",
+              "float", -30.0, -1e4, 1e4, soft_minimum=-100.0, soft_maximum=100.0, precision=3, cli="--centre-up"),
+    ParamSpec("max_width", "Line Width", "lines longer than this break between words, in thesis units",
+              "float", 110.0, 0.0, 1e5, soft_minimum=20.0, soft_maximum=250.0, precision=3, cli="--line-width",
+              exclusive_minimum=True),
+    ParamSpec("align", "Align", "how the lines are aligned", "choice", "centre",
+              choices=(("left", "Left", "lines start at the block's left edge"),
+                       ("centre", "Centre", "lines are centred"),
+                       ("right", "Right", "lines end at the block's right edge")), cli="--align"),
+    ParamSpec("line_spacing", "Line Spacing", "baseline to baseline, in letter heights", "float", 1.6,
+              0.0, 10.0, soft_minimum=1.0, soft_maximum=3.0, precision=3, cli="--line-spacing",
+              exclusive_minimum=True),
+    ParamSpec("letter_spacing", "Letter Spacing", "added after each letter, in letter heights", "float", 0.0,
+              -0.5, 5.0, soft_minimum=0.0, soft_maximum=1.0, precision=3, cli="--letter-spacing"),
+    ParamSpec("lift", "Pen Lift", "how far in front of the board the hand moves between strokes, in thesis "
+              "units (more than the contact distance)", "float", 8.0, 0.0, 60.0, soft_minimum=2.0,
+              soft_maximum=20.0, precision=3, cli="--lift", exclusive_minimum=True),
+)
+_TEXT_BY_NAME = {s.name: s for s in TEXT_SPECS}
+
+
+@dataclass(frozen=True)
+class TextOptions:
+    """How a text is laid out and written; the defaults from TEXT_SPECS."""
+
+    letter_height: float = _TEXT_BY_NAME["letter_height"].default
+    centre_u: float = _TEXT_BY_NAME["centre_u"].default
+    centre_v: float = _TEXT_BY_NAME["centre_v"].default
+    max_width: float = _TEXT_BY_NAME["max_width"].default
+    align: str = _TEXT_BY_NAME["align"].default
+    line_spacing: float = _TEXT_BY_NAME["line_spacing"].default
+    letter_spacing: float = _TEXT_BY_NAME["letter_spacing"].default
+    lift: float = _TEXT_BY_NAME["lift"].default
+    glyphs: str = DEFAULT_GLYPH_SET
+
+    def validate(self) -> "TextOptions":
+        return replace(self, **{s.name: s.check(getattr(self, s.name)) for s in TEXT_SPECS})
+
+    def to_dict(self) -> dict:
+        return {s.name: getattr(self, s.name) for s in TEXT_SPECS} | {"glyphs": self.glyphs}
+
+
+# Stroke points are checked for reach every REACH_SPACING units (a letter is far larger than that).
+REACH_SPACING = 2.0
+# A stroke point this far from where the hand can be (beyond the grid's own limit) is refused.
+REACH_TOLERANCE = 1.0
+# Where the layout's strokes are sampled (the ideal strokes the metrics measure against).
+STROKE_SPACING = 0.25
+
+
+def plan_text(rig: Rig, text: str, options: TextOptions = TextOptions()) -> TextLayout:
+    """The text laid out on ``rig``'s board by ``options``, refused before any learning where a
+    stroke point is out of the arm's reach (the message says how much room the text needs and the
+    largest letter height that fits)."""
+    if rig.board_z is None:
+        raise ArmatureRLError(f"rig {rig.id!r} has no board (board_z): it cannot write")
+    options = options.validate()
+    settings = dict(centre=(options.centre_u, options.centre_v), line_spacing=options.line_spacing,
+                    letter_spacing=options.letter_spacing, align=options.align, max_width=options.max_width,
+                    board_z=rig.board_z)
+    glyphs = glyph_set(options.glyphs)
+    coarse = layout_text(text, glyphs, options.letter_height, spacing=REACH_SPACING, **settings)
+    check_reachable(coarse, lambda points: reach_distances(rig, points), tolerance=REACH_TOLERANCE,
+                    reach=f"the reach of rig {rig.id!r}")
+    return layout_text(text, glyphs, options.letter_height, spacing=STROKE_SPACING, **settings)
+
+
+LIFT = _TEXT_BY_NAME["lift"].default
+HOVER_RADIUS = 2.0  # how near a pen-up point the hand must come: it only has to be off the board
+LANDING_RADIUS = 0.05  # the landing ends on the pose the next stroke starts from
+# A stroke's coarse pass (it only fixes the arm's configuration along the stroke): a vertex about
+# every 10 units, each within 8 of a 10 degree pose (the 10 degree grid leaves holes of over 6
+# units on parts of the board the 1 degree grid covers).
+COARSE_SPACING = 10.0
+COARSE_TOLERANCE = 8.0
+TRAVEL_STEP_CAP = 400
+TRAVEL_SPACING = 10.0  # thesis units between the IK points of a pen-up move across the board
+TRAVEL_WIDTH = 2  # grid steps per joint around a pen-up move's joint-space path
+TRAVEL_TOUCHING = 1.0
+# The corridors of a pen-up move tried in turn, (touching, width), until one is connected.
+SEARCH_ORDER = tuple((touching, width) for touching in (TRAVEL_TOUCHING, 1.5, 3.0)
+                     for width in range(TRAVEL_WIDTH, TRAVEL_WIDTH + 3))
+# A stroke after the first starts from the coarse pose nearest, in joint space, to where the last one
+# ended, among those whose hand is within START_SLACK units of the nearest one's distance to its start.
+START_SLACK = 3.0
+MAX_START_SEARCH = 2_000_000  # grids with more states start a stroke at the nearest pose  # a pen-up move may touch the board this near the strokes' ends (lifting, landing)
+
+
+@dataclass
+class WritingResult:
+    """A learned text: its segments in order, each with its pen state and letter."""
+
+    layout: TextLayout
+    params: LearningParams
+    seed: int
+    start_state: int
+    world: GridWorld
+    segments: list = field(default_factory=list)
+    pen: list = field(default_factory=list)  # per segment: True while drawing a stroke
+    letters: list = field(default_factory=list)  # per segment: the letter's index in the layout
+    goals: list = field(default_factory=list)  # per segment: its goal point
+    seconds: float = 0.0
+    reused: int = 0
+    options: dict = field(default_factory=dict)  # the TextOptions it was written with
+
+    @property
+    def actions(self) -> str:
+        return "".join(s.actions for s in self.segments)
+
+    @property
+    def complete(self) -> bool:
+        return all(s.reached for s in self.segments)
+
+
+class WritingJob(LearningJob):
+    """Learn a text stroke by stroke with pen-up moves between; sliceable like any `LearningJob`."""
+
+    def __init__(self, world: GridWorld, layout: TextLayout, params: LearningParams, seed: int = 0,
+                 lift: float = LIFT, cache: dict | None = None, options: dict | None = None):
+        if world.rig.board_z is None:
+            raise ArmatureRLError(f"rig {world.rig.id!r} has no board (board_z): it cannot write")
+        if not layout.letters:
+            raise ArmatureRLError("the text has nothing to write (only spaces)")
+        if not lift > params.contact:
+            raise ArmatureRLError(f"the pen-up lift {lift:g} must be more than the contact distance "
+                                  f"{params.contact:g}, or the chalk would touch the board between strokes")
+        strokes, self.stroke_letters = [], []
+        for index, letter in enumerate(layout.letters):
+            for number, points in enumerate(letter.strokes):
+                # The coarse pass chains a vertex about every COARSE_SPACING units; the job
+                # then takes the stroke's own points, every `vertex_spacing`, as its vertices.
+                strokes.append(stroke_figure(f"{letter.char}{index + 1}.{number + 1}", points, COARSE_SPACING))
+                self.stroke_letters.append(index)
+        super().__init__(world, [Task(f) for f in strokes], params, seed, cache,
+                         coarse_tolerance=COARSE_TOLERANCE)
+        self.layout, self.lift = layout, float(lift)
+        self.options = dict(options or {})
+        # Pen-up moves: the stroke's own learner, with steps enough to cross the board.
+        self.travel_params = replace(params, method="direct", slack=None, step_cap=TRAVEL_STEP_CAP).validate()
+        # Each pen-up move: a goal every TRAVEL_SPACING in front of the board, and the landing.
+        for before, after in zip(strokes[:-1], strokes[1:]):
+            gap = np.linalg.norm(np.subtract(after.definition["path"][0], before.definition["path"][-1]))
+            self.total_segments += int(np.ceil(gap / TRAVEL_SPACING)) + 3
+        self.total_segments += 1  # the last lift
+        self.result: WritingResult | None = None
+        self._all_hands: dict = {}
+        self.current_figure = layout.text
+
+    def _travel(self, end: int, start: int) -> tuple:
+        """The pen-up move from the state ``end`` (a stroke's last) to ``start`` (the next one's first):
+        (its world, its goals).  Up to ``lift`` in front of the board, across, and down: the poses of
+        the two points in front come from IK seeded by the two strokes' poses; the move is learned in
+        a corridor of the grid states around the joint-space path through them, every state with the
+        tip off the board except near the strokes' ends, each goal's pose in its reward."""
+        rig, board_z = self.world.rig, self.world.rig.board_z
+        first, last = np.asarray(self.world.pose(end), dtype=float), np.asarray(self.world.pose(start), dtype=float)
+        above = np.array([self.world.hand(end), self.world.hand(start)], dtype=float)
+        above[:, 2] = board_z - self.lift
+        # Points in front of the board from above the one end to above the other, every TRAVEL_SPACING:
+        # their poses (IK, seeded and pulled along the way from one stroke's pose to the other's)
+        # keep the joint-space path off the board on a long move across it.
+        count = max(int(np.ceil(np.linalg.norm(above[1] - above[0]) / TRAVEL_SPACING)), 1) + 1
+        fractions = np.linspace(0.0, 1.0, count)[:, None]
+        targets = above[0] + fractions * (above[1] - above[0])
+        pulls = first + fractions * (last - first)
+        # Each from its neighbour, for a continuous path: from the stroke that ends to the middle,
+        # and from the stroke that begins back to the middle, so both ends keep their configuration.
+        lifted = np.empty((count, len(first)))
+        half = (count + 1) // 2
+        for order, seed in ((range(half), first), (range(count - 1, half - 1, -1), last)):
+            for k in order:
+                pose, _ = solve_ik(rig, targets[k][None], seed[None], posture=pulls[k][None])
+                lifted[k] = seed = pose[0]
+        steps = np.array([j.step for j in rig.joints])
+        path = filled(np.vstack([first, lifted, last]), steps)
+        # The strictest corridor that joins the stroke's end to the last point in front of the board:
+        # wider where the path is disconnected, and, where lifting off needs it, touching a little
+        # farther from the stroke's end.
+        for touching, width in SEARCH_ORDER:
+            candidates = box_states(self.world, path, width)
+            hands = self.world.hands_of(candidates)
+            # Off the board (the pen is up), or near where the strokes end and begin, never into it.
+            ends = np.minimum(np.linalg.norm(hands - self.world.hand(end), axis=1),
+                              np.linalg.norm(hands - self.world.hand(start), axis=1))
+            offset = hands[:, 2] - board_z
+            ok = (offset <= self.params.contact) & ((offset < -self.params.contact) | (ends <= touching))
+            inside = np.union1d(candidates[ok], [end, start])
+            inside_hands = self.world.hands_of(inside)
+            world = self.world.restricted(inside, inside_hands)
+            joined = np.isin(inside, component(world, inside, end))
+            if np.any(joined & (np.linalg.norm(inside_hands - targets[-1], axis=1) <= HOVER_RADIUS)):
+                break
+        # Chained as a figure's vertices are: every point in front of the board a goal (its pose in the
+        # reward, so the way there is downhill in joint space along the corridor).  The landing is
+        # learned on its own (`_landing`), from wherever the last of them was reached.
+        weight = self.travel_params.posture_weight or 1.0
+        goals = [Goal(world, target, self.travel_params, radius=HOVER_RADIUS, posture=(pose, weight))
+                 for target, pose in zip(targets, lifted)]
+        return world, goals
+
+    def _landing(self, state: int, start: int) -> tuple:
+        """The move down from ``state`` (in front of the board, above the next stroke) onto ``start``,
+        the pose the stroke begins at: (its world, its goal).  It is learned in a box of grid states
+        around the joint-space line between the two poses, every state's tip off the board but
+        within `TRAVEL_TOUCHING` of the start (and there no deeper than the contact distance), with
+        the start's pose in the reward."""
+        steps = np.array([j.step for j in self.world.rig.joints])
+        path = filled(np.array([self.world.pose(state), self.world.pose(start)], dtype=float), steps)
+        board_z, contact = self.world.rig.board_z, self.params.contact
+        for touching, width in SEARCH_ORDER:
+            candidates = box_states(self.world, path, width - 1)
+            hands = self.world.hands_of(candidates)
+            offset = hands[:, 2] - board_z
+            # Off the board until it is over the stroke's start (near it, never into the board).
+            near = np.linalg.norm(hands - np.asarray(self.world.hand(start)), axis=1) <= touching
+            inside = np.union1d(candidates[(offset <= contact) & ((offset < -contact) | near)], [state, start])
+            world = self.world.restricted(inside, self.world.hands_of(inside))
+            if start in set(component(world, inside, state).tolist()):
+                break
+        weight = self.travel_params.posture_weight or 1.0
+        goal = Goal(world, self.world.hand(start), self.travel_params, radius=LANDING_RADIUS,
+                    posture=(np.asarray(self.world.pose(start), dtype=float), weight))
+        return world, goal
+
+    def _run(self):
+        began = time.perf_counter()
+        result = None
+        for stroke, (task, original, vertices, own, _limits) in enumerate(self._prepared):
+            letter = self.layout.letters[self.stroke_letters[stroke]]
+            if not self.started or self.stroke_letters[stroke] != self.stroke_letters[stroke - 1]:
+                self.current_figure = letter.char
+                self.started.append(f"{letter.char} (letter {self.stroke_letters[stroke] + 1} of "
+                                    f"{len(self.layout.letters)})")
+            pose = None if result is None or not result.segments else self.world.pose(result.segments[-1].end_state)
+            world, start, goals, where = yield from self._stroke_world(task, original, vertices, own, pose)
+            if result is None:
+                result = WritingResult(self.layout, self.params, self.seed, start, self.world,
+                                       options=self.options)
+                state = start
+            else:
+                end = result.segments[-1].end_state if result.segments else result.start_state
+                travel_world, travel = self._travel(end, start)
+                yield
+                segments, reused, _ = yield from self._chain(travel_world, self.travel_params, end, travel, ("travel",))
+                self._extend(result, segments, travel, False, self.stroke_letters[stroke], reused)
+                landing_world, landing = self._landing(segments[-1].end_state, start)
+                yield
+                segments, reused, _ = yield from self._chain(landing_world, self.travel_params,
+                                                             segments[-1].end_state, [landing], ("landing",))
+                self._extend(result, segments, [landing], False, self.stroke_letters[stroke], reused)
+                state = segments[-1].end_state
+                if state != start:  # the landing missed the stroke's first pose: the stroke starts from it
+                    world = world.restricted(np.union1d(sorted(world.allowed), [state]),
+                                             self.world.hands_of(np.union1d(sorted(world.allowed), [state])))
+            segments, reused, _ = yield from self._chain(world, self.params, state, goals, where)
+            self._extend(result, segments, goals, True, self.stroke_letters[stroke], reused)
+        # Done: the hand lifts off the last stroke, so the arm does not hide the end of the text.
+        end = result.segments[-1].end_state if result.segments else result.start_state
+        lift_world, lift = self._travel(end, end)
+        yield
+        segments, reused, _ = yield from self._chain(lift_world, self.travel_params, end, lift[:1], ("travel",))
+        self._extend(result, segments, lift[:1], False, self.stroke_letters[-1], reused)
+        result.seconds = time.perf_counter() - began
+        self.result = result
+        self.results = [result]
+        yield
+
+    def _start_near(self, world: GridWorld, point: np.ndarray, pose) -> int:
+        """The state a stroke starts from: the grid pose nearest ``point``, or, after the first
+        stroke (``pose``, where the last one ended), of the poses whose hand is within
+        `START_SLACK` of that nearest one's distance, the one nearest ``pose`` in joint space:
+        the arm keeps its configuration from letter to letter (the pen-up move stays short)."""
+        state, limit = world.nearest_state(point)
+        if pose is None:
+            return state
+        if world.state_count > MAX_START_SEARCH:  # a fine grid: its nearest pose, as a figure starts
+            return state
+        everything = self._all_hands.get(id(world))
+        if everything is None:
+            everything = self._all_hands[id(world)] = world.hands_of(np.arange(world.state_count))
+        near = np.flatnonzero(np.linalg.norm(everything - point, axis=1) <= limit + START_SLACK)
+        poses = world.rig.pose_of_states(near) if hasattr(world.rig, "pose_of_states") else \
+            np.array([world.pose(int(k)) for k in near])
+        return int(near[np.argmin(np.abs(poses - np.asarray(pose, dtype=float)).sum(axis=1))])
+
+    def _stroke_world(self, task, original, vertices, own, pose=None):
+        """The world, start state and goals a stroke is learned on (its corridor, with `fine`);
+        ``pose`` is where the previous stroke ended (None for the first)."""
+        if not self.corridor:
+            world = self.world
+            return world, self._start_near(world, vertices[0], pose), vertices[1:], ()
+        from .fine import build_corridor
+
+        coarse = self.coarse_world
+        start = self._start_near(coarse, own[0], pose)
+        segments, _, _ = yield from self._chain(coarse, self.coarse_params, start, own[1:])
+        anchors = np.array([coarse.pose(s) for s in [start] + [s.end_state for s in segments]])
+        yield
+        corridor = build_corridor(self.world, original, vertices, anchors, self.params)
+        return corridor.world, corridor.start_state, corridor.goals, (task.figure.name,)
+
+    @staticmethod
+    def _extend(result: WritingResult, segments: list, goals, pen: bool, letter: int, reused: int) -> None:
+        for segment, goal in zip(segments, goals):
+            result.segments.append(segment)
+            result.pen.append(pen)
+            result.letters.append(letter)
+            result.goals.append(tuple(goal.point if isinstance(goal, Goal) else goal))
+        result.reused += reused
+
+
+def write_text(world: GridWorld, layout: TextLayout, params: LearningParams, seed: int = 0,
+               options: TextOptions = TextOptions(), cache: dict | None = None, progress=None) -> WritingResult:
+    """Learn ``layout`` (from `plan_text`) to the end; ``progress`` as for `LearningJob.run`."""
+    job = WritingJob(world, layout, params, seed, options.lift, cache, options.to_dict())
+    job.run(progress)
+    return job.result
+
