@@ -34,7 +34,7 @@ $(VENV_42)/.installed:
 	$(VENV_42)/bin/pip install --quiet --disable-pip-version-check $(BPY_42) $(PYTEST)
 	touch $@
 
-# The main job: learn the seven-figure alphabet finely and draw it in Blender.
+# The main job: learn the seven-figure alphabet finely and draw it in Blender; then write a word.
 demo: $(VENV)/.installed
 	mkdir -p $(OUT)
 	$(PY) tools/launcher.py draw --rig arm4 --alphabet --preset fine --seed 0 \
@@ -42,6 +42,9 @@ demo: $(VENV)/.installed
 	  --save-alphabet $(OUT)/alphabet.json --report $(OUT)/report.json --report-md $(OUT)/report.md \
 	  --curves $(OUT)/learning_curves.svg --render $(OUT)/still.png --sheet $(OUT)/preview.png \
 	  --video $(OUT)/drawing.mp4 --video-figure circle --width 960 --height 720 --force
+	$(PY) tools/launcher.py write "HELLO WORLD" --preset fine --seed 0 \
+	  --blend $(OUT)/word.blend --json $(OUT)/word.json --svg $(OUT)/word.svg --glb $(OUT)/word.glb \
+	  --render $(OUT)/word.png --video $(OUT)/word.mp4 --width 960 --height 720 --force
 
 test: test-engine validate test-blender-42 test-blender test-blender-50
 

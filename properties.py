@@ -31,6 +31,7 @@ from .armature_rl.params import PARAM_SPECS, SEED_SPEC, LearningParams, ParamSpe
 from .scene.convention import is_rig_object
 from .scene.presets import ADDON_PACKAGE, preset_folders, user_preset_folder
 from .scene.timeline import BAKE_SPECS
+from .armature_rl.writing import TEXT_SPECS, TextOptions
 
 # The panel starts at this learning preset.
 DEFAULT_PRESET = "fine"
@@ -193,6 +194,8 @@ TASKS = (
     ('CURSOR', "Reach 3D Cursor", "Move the hand from the current pose to the 3D cursor "
                                   "(the thesis's own task, sec. 5.3)", 'PIVOT_CURSOR', 2),
     ('EMPTY', "Reach Empty", "Move the hand from the current pose to an Empty object", 'EMPTY_AXIS', 3),
+    ('TEXT', "Write Text", "Write a text on the board, pen up between strokes (the thesis's future work, "
+                           "sec. 7.2.2)", 'FONT_DATA', 4),
 )
 
 
@@ -220,6 +223,11 @@ class ARMRL_PG_scene(bpy.types.PropertyGroup):
         description="What Train learns",
         items=TASKS,
         default='FIGURE',
+    )
+    text: StringProperty(
+        name="Text",
+        description="What Write writes on the board (\\n breaks a line; long lines break between words)",
+        default="HELLO WORLD",
     )
     figure: EnumProperty(
         name="Figure",
@@ -283,6 +291,10 @@ class ARMRL_PG_scene(bpy.types.PropertyGroup):
             values[spec.name] = value
         return LearningParams.from_dict(values).rounded()
 
+    def text_options(self) -> TextOptions:
+        """The panel's text settings, rounded to their declared precision and checked by the engine."""
+        return TextOptions(**{spec.name: spec.rounded(getattr(self, spec.name)) for spec in TEXT_SPECS}).validate()
+
     def apply_params(self, params: LearningParams) -> None:
         for spec in PARAM_SPECS:
             value = getattr(params, spec.name)
@@ -296,6 +308,7 @@ class ARMRL_PG_scene(bpy.types.PropertyGroup):
 ARMRL_PG_scene.__annotations__.update(spec_annotations(PARAM_SPECS, load_params(DEFAULT_PRESET).to_dict()))
 ARMRL_PG_scene.__annotations__.update(spec_annotations((SEED_SPEC,), {}))
 ARMRL_PG_scene.__annotations__.update(spec_annotations(BAKE_SPECS, {}))
+ARMRL_PG_scene.__annotations__.update(spec_annotations(TEXT_SPECS, {}))
 
 
 class ARMRL_AddonPreferences(bpy.types.AddonPreferences):

@@ -124,7 +124,8 @@ SEARCH_ORDER = tuple((touching, width) for touching in (TRAVEL_TOUCHING, 1.5, 3.
 # A stroke after the first starts from the coarse pose nearest, in joint space, to where the last one
 # ended, among those whose hand is within START_SLACK units of the nearest one's distance to its start.
 START_SLACK = 3.0
-MAX_START_SEARCH = 2_000_000  # grids with more states start a stroke at the nearest pose  # a pen-up move may touch the board this near the strokes' ends (lifting, landing)
+MAX_START_SEARCH = 2_000_000
+REST_BELOW = 1.0  # letter heights below the text where the hand ends  # grids with more states start a stroke at the nearest pose  # a pen-up move may touch the board this near the strokes' ends (lifting, landing)
 
 
 @dataclass
@@ -182,7 +183,7 @@ class WritingJob(LearningJob):
         for before, after in zip(strokes[:-1], strokes[1:]):
             gap = np.linalg.norm(np.subtract(after.definition["path"][0], before.definition["path"][-1]))
             self.total_segments += int(np.ceil(gap / TRAVEL_SPACING)) + 3
-        self.total_segments += 1  # the last lift
+        self.total_segments += 4  # the last move, below the text (about)
         self.result: WritingResult | None = None
         self._all_hands: dict = {}
         self.current_figure = layout.text
@@ -295,16 +296,32 @@ class WritingJob(LearningJob):
                                              self.world.hands_of(np.union1d(sorted(world.allowed), [state])))
             segments, reused, _ = yield from self._chain(world, self.params, state, goals, where)
             self._extend(result, segments, goals, True, self.stroke_letters[stroke], reused)
-        # Done: the hand lifts off the last stroke, so the arm does not hide the end of the text.
+        # Done: the hand lifts off the last stroke and moves, pen up, below the text's first letter,
+        # so the arm does not hide the end of the text.
         end = result.segments[-1].end_state if result.segments else result.start_state
-        lift_world, lift = self._travel(end, end)
+        rest = self._rest_state()
+        rest_world, rest_goals = self._travel(end, rest)
         yield
-        segments, reused, _ = yield from self._chain(lift_world, self.travel_params, end, lift[:1], ("travel",))
-        self._extend(result, segments, lift[:1], False, self.stroke_letters[-1], reused)
+        segments, reused, _ = yield from self._chain(rest_world, self.travel_params, end, rest_goals, ("travel",))
+        self._extend(result, segments, rest_goals, False, self.stroke_letters[-1], reused)
         result.seconds = time.perf_counter() - began
         self.result = result
         self.results = [result]
         yield
+
+    def _rest_state(self) -> int:
+        """Where the hand ends: the grid pose nearest the board point `REST_BELOW` letter heights
+        below the text's lowest ink, under its first letter (toward the shoulder for a text read
+        left to right), or the nearest reachable point toward the shoulder from there."""
+        u0, v0, _u1, _v1 = self.layout.bounds()
+        height = self.layout.height
+        wanted = np.array([-(u0 + 0.5 * height), v0 - REST_BELOW * height, self.world.rig.board_z])
+        for shrink in np.linspace(1.0, 0.0, 6):  # toward the shoulder until the arm reaches it
+            point = wanted * [shrink, shrink, 1.0]
+            state, distance = self.world.nearest_state(point)
+            if distance <= START_SLACK:
+                return state
+        return state
 
     def _start_near(self, world: GridWorld, point: np.ndarray, pose) -> int:
         """The state a stroke starts from: the grid pose nearest ``point``, or, after the first

@@ -18,7 +18,9 @@ from ..armature_rl.figures import THESIS_FIGURES, load_figure
 from ..armature_rl.job import LearningJob, Task, reach_task
 from ..armature_rl.params import load_params
 from ..armature_rl.records import figure_record
+from ..armature_rl.text_record import writing_record
 from ..armature_rl.world import GridWorld
+from ..armature_rl.writing import WritingJob, plan_text
 from .presets import preset_folders
 from .rig import current_pose, require_rig, thesis_point
 from .store import store_records, summary_text
@@ -78,6 +80,11 @@ def build_job(context) -> tuple[LearningJob, object, list]:
     world = GridWorld(rig)
     extra = preset_folders()
     names: list = []
+    if props.task == 'TEXT':  # a text: its layout refused before any work where it is out of reach
+        options = props.text_options()
+        layout = plan_text(rig, props.text.replace("\\n", "\n"), options)
+        job = WritingJob(world, layout, params, int(props.seed), options.lift, options=options.to_dict())
+        return job, rig, names
     if props.task == 'FIGURE':
         if props.figure == 'NONE':
             raise ArmatureRLError("no figure preset found (presets/figures is empty)")
@@ -116,6 +123,8 @@ def build_job(context) -> tuple[LearningJob, object, list]:
 
 
 def records_of(session: TrainingSession) -> list:
+    if isinstance(session.job, WritingJob):
+        return [writing_record(session.job.result)] if session.job.result is not None else []
     records = []
     for k, result in enumerate(session.job.results):
         record = figure_record(result, session.rig)

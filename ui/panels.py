@@ -9,6 +9,7 @@ from __future__ import annotations
 import bpy
 
 from ..armature_rl.params import PARAM_SPECS, SEED_SPEC
+from ..armature_rl.writing import TEXT_SPECS
 from ..scene.store import active_item
 from ..scene.timeline import BAKE_SPECS
 from ..scene.training import session_of
@@ -52,7 +53,8 @@ class ARMRL_PT_main(ARMRL_PanelMixin, bpy.types.Panel):
             row.operator("armrl.cancel_train", text="Cancel", icon='CANCEL')
             layout.progress(factor=props.progress, type='BAR', text=f"{props.progress * 100:.0f}%")
         else:
-            row.operator("armrl.train", text="Train", icon='PLAY')
+            writing = props.task == 'TEXT'
+            row.operator("armrl.train", text="Write" if writing else "Train", icon='FONT_DATA' if writing else 'PLAY')
         if props.status:
             box = layout.box()
             box.scale_y = 0.8
@@ -98,6 +100,11 @@ class ARMRL_PT_task(_SubPanel, bpy.types.Panel):
             layout.prop(props, "figure")
         elif props.task == 'EMPTY':
             layout.prop(props, "target")
+        elif props.task == 'TEXT':
+            layout.prop(props, "text")
+            text = layout.column(align=True)
+            for spec in TEXT_SPECS:
+                draw_spec(text, props, spec)
         layout.menu("ARMRL_MT_learning_presets", text="Learning Preset", icon='PRESET')
         layout.prop(props, "solver")
         learning = layout.column(align=True)
