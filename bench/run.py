@@ -107,6 +107,7 @@ TARGETS = {
     "fine_contact_share_min": 0.95,  # goal 1.0
     "fine_seconds_max": 10.0,      # whole alphabet, cold (goal 2 s)
     "fine_peak_bytes_max": 500 * 2**20,  # goal 200 MB
+    "writing_seconds_max": 10.0,   # 'HELLO WORLD' learned and baked (goal 3 s)
 }
 # The fine method on the 5 degree grid: one action moves the hand up to 12
 # units there (2.4 at 1 degree), so the lengths scale with the step: vertex
@@ -534,6 +535,22 @@ def section_bake(cfg: dict) -> dict:
             "status": status(measured["seconds_median"] <= TARGETS["bake_seconds_max"])}
 
 
+def section_writing(cfg: dict) -> dict:
+    """'HELLO WORLD' on two lines, learned and baked in the bpy module (the writing issue's target)."""
+    base = {"title": "Writing a word",
+            "target": (f"'HELLO WORLD' (two lines) learned and baked <= {TARGETS['writing_seconds_max']:g} s (goal 3 s), "
+                       f"pen-down path within {TARGETS['fine_path_max']:g} of the strokes (goal 1.0), no chalk "
+                       f"while the pen is up, every letter complete")}
+    measured = run_bpy_script("write_word.py", ["HELLO WORLD"], 300)
+    if "status" in measured:
+        return {**base, **measured}
+    drawing = measured["drawing"]
+    ok = (measured["complete"] and len(measured["lines"]) == 2 and measured["total_seconds"] <= TARGETS["writing_seconds_max"]
+          and drawing["path_to_figure_max"] is not None and drawing["path_to_figure_max"] <= TARGETS["fine_path_max"]
+          and not drawing["stray_chalk"] and measured["strokes_drawn"] == measured["strokes"])
+    return {**base, **measured, "status": status(ok)}
+
+
 def section_bake_length(cfg: dict) -> dict:
     """The extension's bake (keys and chalk) of 4,000 and 24,000 frames: linear means about 6 times."""
     base = {"title": "The extension's bake against the animation's length",
@@ -684,6 +701,8 @@ def markdown(doc: dict) -> str:
                 f"Played back to within {b['playback_max_error']:.1e}. ({b['note']}.)"]
     out.append("")
     out += markdown_fine(s["fine"])
+    if "writing" in s:
+        out += markdown_writing(s["writing"])
     return "\n".join(out)
 
 
@@ -766,6 +785,28 @@ def markdown_fine(f: dict) -> list:
     return out
 
 
+def markdown_writing(w: dict) -> list:
+    out = ["## 7. Writing a word", "", f"Target: {w['target']}. Status: **{w['status']}**."]
+    if "drawing" not in w:
+        return out + ["", f"Not measured: {w.get('reason')}", ""]
+    d = w["drawing"]
+    out += ["", f"{w['text']!r} on {len(w['lines'])} lines ({' / '.join(w['lines'])}), {w['letters']} letters, "
+            f"{w['strokes']} strokes, {w['segments']} segments, {w['actions']} actions, {w['frames']} frames: layout "
+            f"and reach check {w['plan_seconds']:.2f} s, learning {w['learn_seconds']:.2f} s, bake with chalk "
+            f"{w['bake_seconds']:.2f} s, **{w['total_seconds']:.2f} s** in all; peak RSS {mib(w['peak_rss_bytes'])} "
+            f"(the bpy module alone {mib(w['baseline_rss_bytes'])}).", "",
+            f"Pen-down path to the strokes: max **{d['path_to_figure_max']:.2f}**, mean {d['path_to_figure_mean']:.2f}; "
+            f"strokes to the path: max {d['figure_to_path_max']:.2f}; pen-down contact {100 * d['contact_share']:.1f} %; "
+            f"stray chalk with the pen up: **{'yes' if d['stray_chalk'] else 'no'}** (the farthest pen-up touch from a "
+            f"stroke {d['stray_distance_max']:.2f}); chalk strokes drawn {w['strokes_drawn']} of {w['strokes']}.", "",
+            "| Letter | Path->strokes max / mean | Strokes->path max | Contact |", "|---|---|---|---|"]
+    for entry in d["letters"]:
+        cells = [entry.get(k) for k in ("path_to_strokes_max", "path_to_strokes_mean", "strokes_to_path_max")]
+        shown = ["-" if c is None else f"{c:.2f}" for c in cells]
+        out.append(f"| {entry['char']} | {shown[0]} / {shown[1]} | {shown[2]} | {100 * entry['contact_share']:.0f} % |")
+    return out + [""]
+
+
 def check_finite(value, where="results"):
     if isinstance(value, float) and not math.isfinite(value):
         raise ValueError(f"{where} is not finite: {value}")
@@ -782,7 +823,7 @@ def main(argv=None) -> int:
     parser.add_argument("--quick", action="store_true", help="a tiny setting that checks the harness (~20 s)")
     parser.add_argument("--out", default=str(BENCH / "_results"),
                         help="folder for results.md and results.json (default bench/_results/)")
-    parser.add_argument("--only", choices=["fine"], help="run one section alone (its results only)")
+    parser.add_argument("--only", choices=["fine", "writing"], help="run one section alone (its results only)")
     parser.add_argument("--child", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.child:
@@ -799,6 +840,14 @@ def main(argv=None) -> int:
            "sections": {}}
     records_by_seed: dict = {}
     sections = doc["sections"]
+    if args.only == "writing":
+        sections["writing"] = section_writing(cfg)
+        check_finite(doc)
+        (out / "results_writing.json").write_text(json.dumps(doc, indent=1, allow_nan=False) + "\n", encoding="utf-8")
+        (out / "results_writing.md").write_text("\n".join(["# Armature RL benchmark: writing", ""]
+                                                          + markdown_writing(sections["writing"])), encoding="utf-8")
+        log(f"{sections['writing']['title']}: {sections['writing']['status']}; wrote {out / 'results_writing.md'}")
+        return 0
     if args.only == "fine":
         sections["fine"] = section_fine(cfg)
         doc["load_end"] = load_average()
@@ -821,6 +870,8 @@ def main(argv=None) -> int:
     sections["bake"] = section_bake(cfg)
     sections["bake_length"] = section_bake_length(cfg)
     sections["fine"] = section_fine(cfg)
+    log("7. writing a word")
+    sections["writing"] = section_writing(cfg)
     doc["load_end"] = load_average()
     doc["total_seconds"] = time.perf_counter() - began
     check_finite(doc)
