@@ -28,6 +28,7 @@ import argparse
 import json
 import os
 import sys
+import time
 from pathlib import Path
 
 import bpy
@@ -38,7 +39,6 @@ from ..armature_rl.errors import ArmatureRLError
 from ..armature_rl.figures import Figure, figure_from_dict
 from ..armature_rl.job import Task
 from ..armature_rl.params import load_params
-from ..armature_rl.records import alphabet_text
 from ..armature_rl.report import plain_table
 from ..armature_rl.safe_io import write_text_safely
 from ..armature_rl.world import GridWorld
@@ -46,15 +46,15 @@ from ..scene.bake import bake, keep_user_action
 from ..scene.board import add_guides, build_chain_board, guides_of_record
 from ..scene.chain import fighting_constraints, mute_constraints, read_chain
 from ..scene.convention import scene_of
-from ..scene.export import save_blend_copy
-from .commands import _blender_failures, command_draw, open_blend, say
+from .commands import _blender_failures, command_draw, open_blend, say, write_outputs
 from .options import COMMAND, OUTPUT_SUFFIXES, bake_options, check_numbers, check_outputs
 
 STEP = 10.0  # degrees: the grid of a preset that names none (tuned, thesis), as the rig command's default
 BOARD_Z = 63.0  # the thesis's board distance (arm4), in task units: the chain measures 140 like its arm
 SCALES = tuple(k / 10 for k in range(10, 0, -1))  # of the thesis's size, tried largest first
-# draw's outputs that --chain writes; the others are refused with it for now.
-CHAIN_OUTPUTS = ("blend", "save_alphabet")
+# draw's files that --chain writes (and the text outputs); the renders are refused with it for now
+# (the camera frames our own rig).
+CHAIN_OUTPUTS = ("blend", "fbx", "glb", "svg")
 
 
 def armature_of(name: str):
@@ -166,20 +166,23 @@ def place_figures(world: GridWorld, figures: list, centre, tolerance: float, met
 
 def command_draw_chain(args) -> int:
     """``draw --chain``: learn the figures on the chain, bake them onto the user's armature (see the module)."""
-    refused = [engine_cli.flag(dest) for dest in ("source", "fbx", "glb", "render", "svg", "sheet", "video", "report",
-                                                  "report_md", "curves") if getattr(args, dest, None)]
+    refused = [engine_cli.flag(dest) for dest in ("source", "render", "sheet", "video")
+               if getattr(args, dest, None)]
     if args.rig != "arm4" or args.links is not None:
         refused += ["--rig", "--links"]
     if refused:
         raise engine_cli.UsageError(f"{', '.join(refused)}: not built yet with --chain (it learns on the chain "
-                                    f"and writes --blend and --save-alphabet)")
+                                    f"and writes --blend, --fbx, --glb, --svg, --report, --report-md, --curves "
+                                    f"and --save-alphabet)")
     if args.size is not None and not 0 < args.size <= 100:
         raise engine_cli.UsageError(f"--size {args.size:g}: expected metres above 0, at most 100")
     check_numbers(args)
     if Path(args.scene).is_file() and Path(args.blend).is_file() and os.path.samefile(args.scene, args.blend):
         raise engine_cli.UsageError(f"--blend {args.blend} is the file --open reads: writing it would replace "
                                     f"your scene")
-    check_outputs(args, {"blend": OUTPUT_SUFFIXES["blend"]}, ("save_alphabet",))
+    check_outputs(args, {k: OUTPUT_SUFFIXES[k] for k in CHAIN_OUTPUTS if k in OUTPUT_SUFFIXES},
+                  ("report", "report_md", "curves", "save_alphabet"))
+    began = time.perf_counter()
     _world, params = engine_cli.learning_setup(args)
     figures = engine_cli.figures_from_args(args)
     open_blend(args.scene)
@@ -204,7 +207,8 @@ def command_draw_chain(args) -> int:
     for figure in figures:
         say(f"{figure.name}: {figure_size(figure) * metres:.3g} m on the board")
     say(f"learning on {rig.id!r}: {len(rig.joints)} joints, {rig.state_count:,} states at {rig.step:g} degrees")
-    records, _results = engine_cli.run_learning(world, [Task(figure) for figure in figures], params, args.seed)
+    records, results = engine_cli.run_learning(world, [Task(figure) for figure in figures], params, args.seed)
+    learned_seconds = time.perf_counter() - began
     print(plain_table(records), end="", flush=True)
 
     fighting = fighting_constraints(obj, [b.name for b in rig.chain.bones])
@@ -225,11 +229,8 @@ def command_draw_chain(args) -> int:
         say(f"  {record['figure']['name']}: {len(record['actions'])} actions, frames {first}-{last}")
     say(f"drew {len(baked.traces)} chalk stroke(s)")
     scene.frame_set(scene.frame_end)
-    path = save_blend_copy(args.blend, force=args.force)
-    say(f"wrote blend: {path}")
-    if args.save_alphabet:
-        say(f"wrote alphabet: {write_text_safely(args.save_alphabet, alphabet_text(records), args.force)}")
-    return engine_cli.finish(records)
+    return write_outputs(args, scene, obj, rig, records, baked.frames, results, began, learned_seconds, "draw",
+                         camera=False)
 
 
 def command_draw_either(args) -> int:

@@ -178,10 +178,12 @@ def command_draw(args) -> int:
     return write_outputs(args, scene, arm_obj, rig, records, baked.frames, results, began, learned_seconds, "draw")
 
 def write_outputs(args, scene, arm_obj, rig: Rig, records: list[dict], frames: list, results: list,
-                  began: float, learned_seconds: float, command: str) -> int:
-    """Frame the camera and write every output the options name (`draw` and `write`): a failed one
-    is told and the others still go; the exit status as `finish` gives it, or failed."""
-    frame_camera(scene, arm_obj, rig)
+                  began: float, learned_seconds: float, command: str, camera: bool = True) -> int:
+    """Frame the camera (``camera``: our rig's view) and write every output the options name (`draw`,
+    `write`, `draw --chain`): a failed one is told and the others still go; the exit status as
+    `finish` gives it, or failed."""
+    if camera:
+        frame_camera(scene, arm_obj, rig)
     scene.frame_set(scene.frame_end)
 
     written, failed = {}, []

@@ -13,9 +13,14 @@ FBX_TAKES = ("SCENE", "FIGURES")
 
 
 def _rig_family(arm_obj) -> list:
-    """The armature and every object we made under it (body, board, guides, traces, ...)."""
-    return [arm_obj] + [o for o in bpy.data.objects if o.parent == arm_obj and is_ours(o)
-                        and o.get("armrl_role") not in ("camera", "light")]
+    """The armature, every object we made under it (body, board, guides, traces, ...) and, on a
+    user's armature, the meshes it deforms (the character goes with its animation)."""
+    def deformed(obj) -> bool:
+        return obj.type == 'MESH' and any(m.type == 'ARMATURE' and m.object == arm_obj for m in obj.modifiers)
+
+    return [arm_obj] + [o for o in bpy.data.objects if o is not arm_obj and (
+        (o.parent == arm_obj and is_ours(o) and o.get("armrl_role") not in ("camera", "light"))
+        or (not is_ours(o) and deformed(o)))]
 
 
 def _select_only(scene, objects) -> None:

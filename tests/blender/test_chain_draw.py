@@ -156,3 +156,42 @@ def test_a_figure_out_of_reach_is_refused_before_learning(rigify, ext, tmp_path,
     assert "is the file --open reads" in capsys.readouterr().err
     assert ext.batch.main(["draw", "--armature", name, "--figures", "circle", "--blend", str(tmp_path / "x.blend")]) == 2
     assert "--armature: only with --chain" in capsys.readouterr().err
+
+
+def skinned_sleeve(obj):
+    """A user's mesh deformed by the armature (an Armature modifier), as a character's body is."""
+    mesh = bpy.data.meshes.new("Sleeve")
+    mesh.from_pydata([(0, 0, 0), (0.01, 0, 0), (0, 0.01, 0)], [], [(0, 1, 2)])
+    sleeve = bpy.data.objects.new("Sleeve", mesh)
+    bpy.context.scene.collection.objects.link(sleeve)
+    sleeve.modifiers.new("Armature", 'ARMATURE').object = obj
+    sleeve.vertex_groups.new(name="mixamorig:LeftForeArm").add([0, 1, 2], 1.0, 'REPLACE')
+    return sleeve
+
+
+def test_draw_on_a_chain_exports_fbx_glb_svg_and_a_report(ext, tmp_path):
+    """With --chain, draw writes the exports and the reports as on our rig: the armature with the bake
+    and the user's mesh it deforms, what the chalk drew, the records."""
+    obj, _chalk = hand_built(bpy.context.scene, ("ZXY", "XYZ", "YZX"))
+    skinned_sleeve(obj)
+    scene_path = tmp_path / "hand.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(scene_path))
+    out = {key: tmp_path / name for key, name in (("blend", "out.blend"), ("fbx", "out.fbx"), ("glb", "out.glb"),
+                                                  ("svg", "out.svg"), ("report", "report.json"))}
+    assert ext.batch.main(["draw", "--open", str(scene_path), "--armature", "Character",
+                           "--chain", "mixamorig:LeftArm:mixamorig:LeftHand", "--figures", "quartercircle",
+                           *[a for key, path in out.items() for a in (f"--{key}", str(path))]]) == 0
+    report = json.loads(out["report"].read_text())
+    assert [r["figure"]["name"] for r in report["figures"]] == ["quartercircle"]
+    assert set(report["outputs"]) == {"blend", "fbx", "glb", "svg", "report"} - {"report"}
+    assert "<polyline" in out["svg"].read_text()
+    bpy.ops.wm.read_homefile(use_empty=True)
+    bpy.ops.import_scene.gltf(filepath=str(out["glb"]))
+    imported = {o.type for o in bpy.data.objects}
+    assert {'ARMATURE', 'MESH'} <= imported
+    assert any(o.name.startswith("Sleeve") for o in bpy.data.objects)
+    armature = next(o for o in bpy.data.objects if o.type == 'ARMATURE')
+    assert armature.animation_data is not None and bpy.data.actions
+    bpy.ops.wm.read_homefile(use_empty=True)
+    bpy.ops.import_scene.fbx(filepath=str(out["fbx"]))
+    assert any(o.type == 'ARMATURE' for o in bpy.data.objects) and bpy.data.actions
