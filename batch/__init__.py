@@ -15,7 +15,7 @@ import bpy
 
 from ..armature_rl import cli as engine_cli
 from ..scene.convention import MAX_FRAME
-from . import chain, writing
+from . import chain, clap, writing
 from .commands import _blender_failures, command_bake, command_render
 from .options import COMMAND, IMAGE_SIZE, SAMPLES, add_output_options, add_scene_options, whole
 
@@ -59,6 +59,7 @@ def extend(commands) -> None:
 
     chain.extend(commands)  # rig: a user's bone chain as a rig preset
     writing.extend(commands)  # write: a text, pen up between strokes
+    clap.extend(commands)  # clap: two arms of a user's character, hands meeting on one frame
 
 def make_parser() -> argparse.ArgumentParser:
     return engine_cli.make_parser(prog=COMMAND, extend=extend)

@@ -152,14 +152,27 @@ def _bake_active(arm_obj, made: Sequence) -> None:
     _retire_old_actions(arm_obj, [action])
 
 
-def _bake_track(arm_obj, laid: Sequence[LaidFigure], made: Sequence) -> None:
-    """The figures' actions as strips of ONE new NLA track; the old track and actions go only once it is made."""
+def track_name(rig: Rig) -> str:
+    """Our NLA track's name on this rig: one per bone chain of a user's armature (two arms bake side by
+    side, each on its own bones), else the one track of our rig."""
+    return TRACK_NAME if rig.chain is None else f"{TRACK_NAME} {rig.chain.bones[0].name}"[:63]
+
+
+def _same_track(track, name: str) -> bool:
+    """``track`` is named ``name`` (or Blender's ``name.001`` while the old one was there)."""
+    base, _dot, number = track.name.rpartition(".")
+    return track.name == name or (base == name and number.isdigit())
+
+
+def _bake_track(arm_obj, laid: Sequence[LaidFigure], made: Sequence, name: str = TRACK_NAME) -> None:
+    """The figures' actions as strips of ONE new NLA track ``name``; the old track of that name and its
+    actions go only once it is made (our tracks of other chains stay)."""
     had_animation = arm_obj.animation_data is not None
     animation = arm_obj.animation_data_create()
     track = None
     try:
         track = animation.nla_tracks.new()
-        track.name = TRACK_NAME  # "Armature RL.001" while the old track is there
+        track.name = name  # "Armature RL.001" while the old track is there
         for i, ((action, slot, _curves), figure) in enumerate(zip(made, laid)):
             strip = track.strips.new(action.name, int(figure.first), action)
             if slot is not None and hasattr(strip, "action_slot"):
@@ -177,11 +190,11 @@ def _bake_track(arm_obj, laid: Sequence[LaidFigure], made: Sequence) -> None:
             arm_obj.animation_data_clear()
         raise ArmatureRLError(f"Blender refused the figures' NLA strips ({one_line(str(error))}); "
                               f"nothing was changed") from None
-    for old in [t for t in animation.nla_tracks if t != track and is_our_track(t)]:
+    for old in [t for t in animation.nla_tracks if t != track and is_our_track(t) and _same_track(t, name)]:
         animation.nla_tracks.remove(old)
     actions = [action for action, _slot, _curves in made]
     _retire_old_actions(arm_obj, actions)
-    track.name = TRACK_NAME
+    track.name = name
     for strip, action in zip(track.strips, actions):
         strip.name = action.name
     keep_user_action(arm_obj)
@@ -211,7 +224,7 @@ def bake(scene, arm_obj, rig: Rig, records: Sequence[dict], options: BakeOptions
     if options.active_action:
         _bake_active(arm_obj, made)
     else:
-        _bake_track(arm_obj, laid, made)
+        _bake_track(arm_obj, laid, made, track_name(rig))
     _set_frame_range(arm_obj, laid)
     removed = remove_traces(arm_obj, keep=[figure.name for figure in laid] if options.traces else ())
     traces = []

@@ -1,0 +1,114 @@
+"""Tasks with more than one limb (the thesis's future work, sec. 7.2.1): each limb its own chain and
+world, learning its own reach task (sec. 5.3), the results put on one timeline so that the limbs
+arrive together.
+
+A clap: both hands to one point in front of the chest.  Each arm learns to reach the point from its
+start pose with the same Q-learning; on the timeline the arm with fewer actions starts later by the
+difference, so both hands are at the point on the same frame.
+
+A human arm of 6 or 7 degrees of freedom on a 10 degree grid is a world of millions of states
+where the distance alone has plateaus and dead ends (a T-posed arm must first swing down and
+forward), so, as `fine`'s corridor does for figures, the reach is learned in a corridor: IK puts the
+hand on the point from the start pose (pulled toward it), the corridor is the grid poses within a
+few steps per joint of the joint-space line between the two poses, and the reward adds the
+degrees from the IK pose (the posture term, a departure from the thesis's reward).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Sequence
+
+import time
+
+import numpy as np
+
+from .errors import ArmatureRLError
+from .fine import box_states, component, filled
+from .job import FigureResult, reach_task
+from .kinematics import solve_ik
+from .params import LearningParams, load_params
+from .records import figure_record
+from .segments import learn_segment_steps
+from .world import Goal, GridWorld
+
+CORRIDOR_WIDTHS = (1, 2, 3)  # grid steps per joint around the joint-space line, tried in turn
+POSTURE_WEIGHT = 1.5  # as `fine`'s: the reward's degrees from the IK pose, per degree
+
+
+@dataclass
+class LimbResult:
+    """One limb's learned reach: its record (figure named after the limb) and where it ends."""
+
+    name: str
+    record: dict
+    reached: bool
+    end: np.ndarray  # the hand at the last pose, in the limb's task frame
+
+
+def reach_params(params: LearningParams, extra: Sequence = ()) -> LearningParams:
+    """Learning settings for a limb's reach: with the corridor method (which follows a figure on a
+    board) its coarse pass's settings on its grid, as the panel's reach; the goal region is the
+    tolerance around the point (no slack: a clap needs the hands together, not the grid's best)."""
+    if params.method == "corridor":
+        params = replace(load_params(params.coarse_preset, extra), grid_step=params.coarse_step)
+    return replace(params, slack=None).validate()
+
+
+def corridor_reach(world: GridWorld, start: Sequence[float], goal: Sequence[float], params: LearningParams,
+                   seed: int = 0) -> FigureResult:
+    """Learn the reach from the grid pose ``start`` to ``goal`` in a corridor (see the module); refused
+    when no pose within the joint limits puts the hand within the tolerance of the goal."""
+    rig = world.rig
+    task = reach_task(world, start, goal)
+    start_state = world.rig.state_of_pose(start)
+    first = np.asarray(world.pose(start_state), dtype=float)
+    target = np.asarray(goal, dtype=float)
+    pose, left = solve_ik(rig, target[None], first[None], posture=first[None])
+    if left[0] > params.tolerance:
+        raise ArmatureRLError(f"the goal ({', '.join(f'{c:.1f}' for c in target)}) is out of reach of rig "
+                              f"{rig.id!r}: the nearest the hand comes is {left[0]:.1f} units, over the tolerance "
+                              f"{params.tolerance:g}")
+    steps = np.array([j.step for j in rig.joints])
+    path = filled(np.vstack([first, pose]), steps)
+    began = time.perf_counter()
+    for width in CORRIDOR_WIDTHS:
+        inside = np.union1d(box_states(world, path, width), [start_state])
+        corridor = world.restricted(inside, world.hands_of(inside))
+        hands = world.hands_of(inside)
+        joined = np.isin(inside, component(corridor, inside, start_state))
+        if np.any(joined & (np.linalg.norm(hands - target, axis=1) <= params.tolerance)):
+            break
+    goal_region = Goal(corridor, target, params, radius=params.tolerance, posture=(pose[0], POSTURE_WEIGHT))
+    generator = learn_segment_steps(corridor, start_state, goal_region, params, seed)
+    while True:
+        try:
+            next(generator)
+        except StopIteration as stop:
+            segment = stop.value
+            break
+    limits = [0.0, float(left[0])]
+    return FigureResult(task.figure, np.asarray(task.goals, dtype=float), params, seed, start_state, [segment],
+                        limits, time.perf_counter() - began, limits_source="corridor",
+                        corridor_states=len(inside))
+
+
+def learn_reaches(limbs: Sequence[tuple], params: LearningParams, seed: int = 0) -> list[LimbResult]:
+    """Each limb (name, rig, start pose (degrees), goal (x, y, z) in its task frame) learns its reach
+    (`corridor_reach`); the limbs in order, each with its own seed (``seed`` + its index)."""
+    results = []
+    for index, (name, rig, start, goal) in enumerate(limbs):
+        result = corridor_reach(GridWorld(rig), start, goal, params, seed + index)
+        record = figure_record(result, rig)
+        record["figure"]["name"] = name
+        record["figure"]["definition"] = dict(record["figure"].get("definition") or {}, name=name)
+        results.append(LimbResult(name, record, bool(result.complete), np.asarray(record["hand"][-1], dtype=float)))
+    return results
+
+
+def arrival_starts(action_counts: Sequence[int], frames_per_action: int, start_frame: int) -> tuple[list[int], int]:
+    """Start frames that make every limb's last action end on the same frame, at a fixed number of
+    frames per action: (each limb's start frame, the frame they arrive on)."""
+    longest = max(action_counts) if action_counts else 0
+    starts = [start_frame + frames_per_action * (longest - count) for count in action_counts]
+    return starts, start_frame + frames_per_action * longest

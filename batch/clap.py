@@ -1,0 +1,125 @@
+"""``clap``: both arms of a user's character learn to bring their hands together in front of the chest
+(a two-limb task, the thesis's future work), baked onto the armature so the hands meet on one frame.
+
+    blender --background --command armature_rl clap --open SCENE.blend --armature OBJECT \\
+        --chains upper_arm.L:hand.L,upper_arm.R:hand.R [--end-effectors A,B] [--point X,Y,Z] \\
+        --blend OUT.blend [--json CLAP.json]
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import bpy
+import numpy as np
+
+from ..armature_rl import cli as engine_cli
+from ..armature_rl.errors import ArmatureRLError
+from ..armature_rl.report import plain_table
+from ..armature_rl.safe_io import write_text_safely
+from ..armature_rl.two_limbs import arrival_starts, learn_reaches, reach_params
+from ..scene.bake import keep_user_action
+from ..scene.chain import fighting_constraints, mute_constraints, read_chain
+from ..scene.export import save_blend_copy
+from ..scene.presets import preset_folders
+from ..scene.two_arms import bake_arms, clap_point, hands_at, metres_per_unit, start_pose, to_task
+from .chain import STEP, armature_of
+from .commands import _blender_failures, open_blend, say
+from .options import add_scene_options, bake_options, check_outputs
+
+
+def extend(commands) -> None:
+    clap = commands.add_parser("clap", help="both arms of a character learn to clap: the hands meet in front "
+                                            "of the chest on one frame")
+    engine_cli.add_learning_options(clap, preset="tuned")
+    clap.add_argument("--open", dest="scene", required=True, help="the .blend holding the armature")
+    clap.add_argument("--armature", required=True, help="the armature object's name")
+    clap.add_argument("--chains", required=True,
+                      help="the two arms, FIRST:LAST,FIRST:LAST (e.g. upper_arm.L:hand.L,upper_arm.R:hand.R)")
+    clap.add_argument("--end-effectors", help="the two hands' end effectors, A,B (bones or objects; default "
+                                              "each chain's last bone's tail)")
+    clap.add_argument("--point", type=engine_cli.COORDINATES,
+                      help="where the hands meet, X,Y,Z in world metres (default in front of the chest)")
+    clap.add_argument("--blend", required=True, help="the .blend to write")
+    clap.add_argument("--json", help="write the clap (its point, frame, the hands' distance, both records)")
+    add_scene_options(clap)  # the bake's settings; its timing is always a fixed number of frames per action
+    clap.set_defaults(handler=_blender_failures(command_clap))
+
+
+def _pair(text: str | None, what: str) -> list:
+    if text is None:
+        return [None, None]
+    parts = [part.strip() for part in text.split(",")]
+    if len(parts) != 2 or not all(parts):
+        raise engine_cli.UsageError(f"{what} takes two, separated by a comma, got {text!r:.80}")
+    return parts
+
+
+def command_clap(args) -> int:
+    chains = _pair(args.chains, "--chains")
+    effectors = _pair(args.end_effectors, "--end-effectors")
+    if args.point is not None and len(args.point) != 3:
+        raise engine_cli.UsageError("--point takes three numbers X,Y,Z")
+    options = replace(bake_options(args), timing="FRAMES").validate()
+    if Path(args.scene).is_file() and Path(args.blend).is_file() and os.path.samefile(args.scene, args.blend):
+        raise engine_cli.UsageError(f"--blend {args.blend} is the file --open reads: writing it would replace "
+                                    f"your scene")
+    check_outputs(args, {"blend": (".blend",)}, ("json",))
+    began = time.perf_counter()
+    _world, params = engine_cli.learning_setup(args)
+    params = reach_params(params, preset_folders())
+    open_blend(args.scene)
+    obj = armature_of(args.armature)
+    try:
+        rigs = [read_chain(obj, chain, effector, step=params.grid_step or STEP, rig_id=f"{obj.name}:{chain}")
+                for chain, effector in zip(chains, effectors)]
+    except ArmatureRLError as error:
+        raise ArmatureRLError(f"{args.scene}: {error}") from None
+    shared = {b.name for b in rigs[0].chain.bones} & {b.name for b in rigs[1].chain.bones}
+    if shared:
+        raise engine_cli.UsageError(f"the two chains share bones ({', '.join(sorted(shared))}): give each arm its own")
+    point = np.asarray(args.point, dtype=float) if args.point is not None else clap_point(obj, rigs)
+    names = [f"clap {rig.chain.bones[0].name}"[:63] for rig in rigs]
+    limbs = [(name, rig, start_pose(rig), to_task(obj, rig, point)) for name, rig in zip(names, rigs)]
+    for name, rig, _start, goal in limbs:
+        say(f"{name}: {len(rig.joints)} joints, {rig.state_count:,} states at {rig.step:g} degrees; the point "
+            f"is {np.linalg.norm(goal) * metres_per_unit(obj, rig):.3g} m from the shoulder")
+    results = learn_reaches(limbs, params, args.seed)
+    records = [r.record for r in results]
+    learned = time.perf_counter() - began
+    print(plain_table(records), end="", flush=True)
+
+    fighting = fighting_constraints(obj, [b.name for rig in rigs for b in rig.chain.bones])
+    if fighting:
+        mute_constraints(obj, fighting)
+        say(f"muted for the bake (they would override its keys): {'; '.join(fighting)}")
+    kept = keep_user_action(obj, mute=False)
+    if kept:
+        say(f"your action {kept!r} plays on from an NLA track below the bake's")
+    # Both hands on the point on one frame: the arm with fewer actions starts later by the difference.
+    starts, meet = arrival_starts([len(r["actions"]) for r in records], options.frames_per_action,
+                                  options.start_frame)
+    bake_arms(obj, [(rig, record, start) for rig, record, start in zip(rigs, records, starts)], options)
+    hands = hands_at(obj, rigs, meet)
+    apart = float(np.linalg.norm(hands[0] - hands[1]))
+    tolerance = sum(r["segments"][0]["goal_radius"] * metres_per_unit(obj, rig) for r, rig in zip(records, rigs))
+    met = all(r.reached for r in results) and apart <= tolerance + 1e-6
+    say(f"the hands meet at frame {meet}, {apart * 100:.1f} cm apart (tolerance {tolerance * 100:.1f} cm: the two "
+        f"goal regions' radii); learned in {learned:.1f} s")
+    path = save_blend_copy(args.blend, force=args.force)
+    say(f"wrote blend: {path}")
+    if args.json:
+        document = {"task": "clap", "point": [round(float(c), 6) for c in point], "frame": meet,
+                    "distance": round(apart, 6), "tolerance": round(tolerance, 6), "met": met,
+                    "start_frames": starts, "arms": records}
+        say(f"wrote json: {write_text_safely(args.json, json.dumps(document, indent=1) + chr(10), args.force)}")
+    if not met:
+        print(f"not completed: the hands are {apart * 100:.1f} cm apart at frame {meet} "
+              f"(tolerance {tolerance * 100:.1f} cm)", file=sys.stderr)
+        return engine_cli.EXIT_FAILED
+    return engine_cli.EXIT_OK
