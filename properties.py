@@ -119,6 +119,14 @@ def _poll_rig_object(self, obj) -> bool:
     return is_rig_object(obj)
 
 
+def _poll_armature(self, obj) -> bool:
+    return obj.type == 'ARMATURE'
+
+
+def _poll_mesh(self, obj) -> bool:
+    return obj.type == 'MESH'
+
+
 def _poll_empty(self, obj) -> bool:
     return obj.type == 'EMPTY'
 
@@ -217,6 +225,41 @@ class ARMRL_PG_scene(bpy.types.PropertyGroup):
         description="The Armature RL rig that learns, is posed and gets the keyframes",
         type=bpy.types.Object,
         poll=_poll_rig_object,
+    )
+    chain_armature: PointerProperty(
+        name="Armature",
+        description="Your own armature (a Rigify rig, a Mixamo-style import, any armature) whose bone chain "
+                    "learns and gets the keys",
+        type=bpy.types.Object,
+        poll=_poll_armature,
+    )
+    chain_first: StringProperty(
+        name="First Bone",
+        description="The chain's first bone (the shoulder: upper_arm.L on a Rigify metarig)",
+        default="",
+    )
+    chain_last: StringProperty(
+        name="Last Bone",
+        description="The chain's last bone (hand.L on a Rigify metarig); its tail is the hand unless an end "
+                    "effector is given",
+        default="",
+    )
+    chain_end_effector: StringProperty(
+        name="End Effector",
+        description="Optional: a bone (its tail) or an object (its origin, a chalk held in the hand) that draws",
+        default="",
+    )
+    chain_board: PointerProperty(
+        name="Board",
+        description="Optional: your own plane to draw on (else a board is made in front of the shoulder)",
+        type=bpy.types.Object,
+        poll=_poll_mesh,
+    )
+    mute_constraints: BoolProperty(
+        name="Mute Constraints",
+        description="Mute the constraints on your chain that would override the bake's keys (an active IK), "
+                    "for the bake; off: Bake refuses while they are active",
+        default=True,
     )
     task: EnumProperty(
         name="Task",

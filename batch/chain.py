@@ -36,7 +36,7 @@ import numpy as np
 
 from ..armature_rl import cli as engine_cli
 from ..armature_rl.errors import ArmatureRLError
-from ..armature_rl.figures import Figure, figure_from_dict
+from ..armature_rl.placement import figure_size, place_figures
 from ..armature_rl.job import Task
 from ..armature_rl.params import load_params
 from ..armature_rl.report import plain_table
@@ -51,7 +51,6 @@ from .options import COMMAND, OUTPUT_SUFFIXES, bake_options, check_numbers, chec
 
 STEP = 10.0  # degrees: the grid of a preset that names none (tuned, thesis), as the rig command's default
 BOARD_Z = 63.0  # the thesis's board distance (arm4), in task units: the chain measures 140 like its arm
-SCALES = tuple(k / 10 for k in range(10, 0, -1))  # of the thesis's size, tried largest first
 # draw's files that --chain writes (and the text outputs); the renders are refused with it for now
 # (the camera frames our own rig).
 CHAIN_OUTPUTS = ("blend", "fbx", "glb", "svg")
@@ -105,63 +104,6 @@ def command_rig(args) -> int:
         f"{rig.state_count:,} states at {args.step:g} degrees; end effector {rig.chain.end_name}")
     say(f"wrote rig: {path}")
     return engine_cli.EXIT_OK
-
-
-def figure_size(figure: Figure) -> float:
-    """A figure's overall size on the board: an arc's diameter, a line's length, else its larger extent."""
-    kind = figure.definition.get("kind")
-    if kind == "arc":
-        return 2.0 * float(figure.definition["radius"])
-    if kind == "line":
-        return figure.length()
-    return float(np.ptp(figure.outline(), axis=0).max())
-
-
-def placed(figure: Figure, centre, scale: float) -> Figure:
-    """``figure`` scaled by ``scale`` about the middle of its outline's bounds, moved onto ``centre``."""
-    outline = figure.outline()
-    middle = (outline.min(axis=0) + outline.max(axis=0)) / 2
-
-    def move(point) -> list:
-        return [float(c) for c in np.asarray(centre) + scale * (np.asarray(point, dtype=float) - middle)]
-
-    data = {key: value for key, value in figure.definition.items() if key != "description"}
-    data["name"] = figure.name
-    if data.get("kind") == "arc":
-        data["center"], data["radius"] = move(data.get("center", (0, 0))), scale * float(data["radius"])
-    elif data.get("kind") == "line":
-        data["start"], data["end"] = move(data["start"]), move(data["end"])
-    else:
-        data["points"] = [move(p) for p in figure.points]
-    return figure_from_dict(data)
-
-
-def place_figures(world: GridWorld, figures: list, centre, tolerance: float, metres: float,
-                  size: float | None) -> list:
-    """Each figure centred on the board, at ``size`` metres or the largest of `SCALES` the grid reaches
-    (every vertex's grid limit within ``tolerance``); a figure out of reach is a user error saying by how much.
-    ``metres``: world metres per task unit."""
-    rig = world.rig
-    out = []
-    for figure in figures:
-        scales = [size / metres / figure_size(figure)] if size is not None else SCALES
-        worst = None
-        for scale in scales:
-            candidate = placed(figure, centre, scale)
-            limits = world.grid_limits(candidate.vertices(rig.board_z))[1]
-            if max(limits) <= tolerance:
-                out.append(candidate)
-                break
-            worst = (max(limits), scale)
-        else:
-            limit, scale = worst
-            shown = f"{size:g} m" if size is not None else f"{figure_size(figure) * scale * metres:.3g} m (the smallest tried)"
-            raise ArmatureRLError(
-                f"figure {figure.name!r} at {shown} on the board is out of reach of the chain: a vertex is "
-                f"{limit * metres:.3g} m ({limit:.2f} units) from the nearest grid pose's hand, "
-                f"{(limit - tolerance) * metres:.3g} m over the tolerance {tolerance:g}"
-                + (" (give a smaller --size, or none)" if size is not None else " (move the board closer)"))
-    return out
 
 
 def command_draw_chain(args) -> int:

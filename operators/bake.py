@@ -10,6 +10,7 @@ from ..scene.bake import bake
 from ..scene.rig import require_rig
 from ..scene.store import active_item, item_record, scene_records, set_baked_frames
 from ..scene.timeline import BAKE_SPECS, BakeOptions
+from ..scene.user_chain import prepare_chain_bake
 from .common import poll_alphabet, user_errors
 
 
@@ -45,6 +46,7 @@ class ARMRL_OT_bake(bpy.types.Operator):
             items, records = [item], [item_record(item)]
         for record in records:
             check_record_fits(record, rig)
+        muted = prepare_chain_bake(obj, rig, props.mute_constraints) if rig.chain is not None else []
         options = BakeOptions(**{spec.name: getattr(props, spec.name) for spec in BAKE_SPECS},
                               traces=props.build_traces and rig.board_z is not None, wipe=props.wipe,
                               active_action=not self.all_figures)
@@ -53,7 +55,8 @@ class ARMRL_OT_bake(bpy.types.Operator):
         first_frame, last_frame = baked.frames[0][0], baked.frames[-1][1]
         scene.frame_set(first_frame)
         self.report({'INFO'}, f"Baked {len(records)} figure(s) into {len(baked.actions)} action(s), "
-                              f"frames {first_frame}-{last_frame}")
+                              f"frames {first_frame}-{last_frame}"
+                              + (f"; muted {'; '.join(muted)}" if muted else ""))
         return {'FINISHED'}
 
 

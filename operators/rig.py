@@ -13,6 +13,7 @@ from ..scene.presets import addon_preferences, preset_folders
 from ..scene.rig import build_rig, require_rig, set_pose
 from ..scene.store import active_item, item_record
 from ..scene.timeline import replay_record
+from ..scene.user_chain import STEP, use_chain
 from .common import poll_rig_chosen, poll_scene, user_errors
 
 
@@ -64,6 +65,46 @@ class ARMRL_OT_create_rig(bpy.types.Operator):
         return {'FINISHED'}
 
 
+class ARMRL_OT_use_chain(bpy.types.Operator):
+    """Learn and bake on your own armature: its bone chain from First Bone to Last Bone becomes the rig"""
+
+    bl_idname = "armrl.use_chain"
+    bl_label = "Use Bone Chain"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    @classmethod
+    def poll(cls, context):
+        if not poll_scene(cls, context):
+            return False
+        props = context.scene.armrl
+        if props.chain_armature is None:
+            cls.poll_message_set("Choose your armature first")
+            return False
+        if not (props.chain_first and props.chain_last):
+            cls.poll_message_set("Choose the chain's first and last bone")
+            return False
+        if context.mode != 'OBJECT':
+            cls.poll_message_set("Switch to Object Mode first")
+            return False
+        return True
+
+    @user_errors
+    def execute(self, context):
+        props = context.scene.armrl
+        step = props.learning_params().grid_step or STEP
+        rig, fighting = use_chain(props.chain_armature, props.chain_first, props.chain_last,
+                                  props.chain_end_effector, props.chain_board, step)
+        props.armature = props.chain_armature
+        if props.task in {'CURSOR', 'EMPTY'}:
+            props.task = 'FIGURE'
+        joints = ", ".join(f"{j.name} {j.minimum:g}..{j.maximum:g}" for j in rig.joints)
+        self.report({'INFO'}, f"{rig.id}: {len(rig.joints)} degrees of freedom ({joints})")
+        if fighting:
+            self.report({'WARNING'}, f"these constraints would override the keys: {'; '.join(fighting)} "
+                                     f"({'muted for the bake' if props.mute_constraints else 'Bake refuses'})")
+        return {'FINISHED'}
+
+
 class ARMRL_OT_preview(bpy.types.Operator):
     """Show where the active figure ends (or starts): its baked frame if baked, else set the pose"""
 
@@ -109,5 +150,6 @@ class ARMRL_OT_preview(bpy.types.Operator):
 
 CLASSES = (
     ARMRL_OT_create_rig,
+    ARMRL_OT_use_chain,
     ARMRL_OT_preview,
 )

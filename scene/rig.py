@@ -19,6 +19,7 @@ from mathutils import Matrix
 
 from ..armature_rl.errors import ArmatureRLError
 from ..armature_rl.rig import Rig, rig_from_dict
+from .chain import set_chain_pose
 from .convention import (C, chalk_material, ensure_object_mode, is_ours, is_rig_object, link, mark, material,
                          object_in_scene, our_children, remove_object, to_local, to_thesis, update, view_layer_of)
 
@@ -262,6 +263,9 @@ def set_pose(obj, rig: Rig, pose_degrees: Sequence[float]) -> None:
         raise ArmatureRLError(
             f"a pose of rig {rig.id!r} has {len(rig.joints)} angles "
             f"({', '.join(j.name for j in rig.joints)}), got {len(pose)}")
+    if rig.chain is not None:  # a user's chain: each bone in its own rotation mode
+        set_chain_pose(obj, rig, pose)
+        return
     for joint, angle in zip(rig.joints, pose):
         obj.pose.bones[joint.bone].rotation_euler = (0.0, 0.0, math.radians(angle))
     update(obj)

@@ -24,6 +24,7 @@ from ..armature_rl.writing import WritingJob, plan_text
 from .presets import preset_folders
 from .rig import current_pose, require_rig, thesis_point
 from .store import store_records, summary_text
+from .user_chain import place_on_chain
 
 TIMER_SECONDS = 0.05
 SLICE_SECONDS = 0.03
@@ -92,6 +93,9 @@ def build_job(context) -> tuple[LearningJob, object, list]:
     elif props.task == 'ALPHABET':
         # The thesis's seven figures in its order, as on the command line.
         tasks = [Task(load_figure(name, extra)) for name in THESIS_FIGURES]
+    elif rig.chain is not None:
+        raise ArmatureRLError("reach tasks on your own armature are not in the panel yet: choose a figure, the "
+                              "alphabet or a text (both arms reach with the clap command)")
     else:
         if props.task == 'CURSOR':
             goal_world = scene.cursor.location.copy()
@@ -118,6 +122,8 @@ def build_job(context) -> tuple[LearningJob, object, list]:
                                   f"the shoulder, and the hand reaches {rig.reach * rig.unit:.2f} m at most "
                                   f"(and less where the joints' ranges end)") from None
         return job, rig, names
+    if rig.chain is not None:  # a user's chain: each figure centred on its board at the largest reachable size
+        tasks = [Task(figure) for figure in place_on_chain(obj, rig, [t.figure for t in tasks], params, extra)]
     job = LearningJob(world, tasks, params, seed=int(props.seed))
     return job, rig, names
 

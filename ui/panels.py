@@ -80,6 +80,17 @@ class ARMRL_PT_rig(_SubPanel, bpy.types.Panel):
         obj = props.armature
         if obj is not None and context.scene.objects.get(obj.name) != obj:
             layout.label(text=f"{obj.name} is not in this scene", icon='ERROR')
+        box = layout.box()
+        box.label(text="Your Own Armature", icon='OUTLINER_OB_ARMATURE')
+        box.prop(props, "chain_armature")
+        own = props.chain_armature
+        if own is not None and own.type == 'ARMATURE':
+            box.prop_search(props, "chain_first", own.data, "bones")
+            box.prop_search(props, "chain_last", own.data, "bones")
+            box.prop(props, "chain_end_effector")
+            box.prop(props, "chain_board")
+            box.prop(props, "mute_constraints")
+        box.operator("armrl.use_chain", icon='BONE_DATA')
 
 
 class ARMRL_PT_task(_SubPanel, bpy.types.Panel):

@@ -1,0 +1,80 @@
+"""A user's own armature as the panel's rig: a bone chain read into a rig stored on the armature.
+
+`use_chain` reads the chain FIRST..LAST (`chain.read_chain`) and stores the rig on the armature as
+``armrl_rig``, as `rig.build_rig` does on ours, so the panel's Train, Bake and Preview find it the
+same way; without a board object of the user's, our board stands at the thesis's z = 63 in the
+chain's task frame.  The figures are placed on the board at the largest size the grid reaches
+(`armature_rl.placement`); the bake keys the chain's bones only, with the user's own action
+playing on below, and the constraints that would override the keys muted (or refused).
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from ..armature_rl.errors import ArmatureRLError
+from ..armature_rl.params import LearningParams, load_params
+from ..armature_rl.placement import place_figures
+from ..armature_rl.rig import Rig
+from ..armature_rl.world import GridWorld
+from .bake import keep_user_action
+from .board import build_chain_board
+from .chain import fighting_constraints, mute_constraints, read_chain
+from .convention import scene_of
+
+BOARD_Z = 63.0  # the thesis's board distance in task units (the chain measures 140 like its arm)
+STEP = 10.0  # degrees: the grid of a preset that names none
+
+
+def board_centre(obj, rig: Rig, board) -> tuple[float, float]:
+    """Where figures are centred on the board, in the chain's task frame: the board object's origin,
+    or in front of the shoulder."""
+    if board is None:
+        return 0.0, 0.0
+    local = np.linalg.inv(np.asarray(rig.chain.frame)) @ np.append(
+        np.array(obj.matrix_world.inverted_safe() @ board.matrix_world.translation), 1.0)
+    return float(local[0]), float(local[1])
+
+
+def use_chain(obj, first: str, last: str, end_effector: str | None = None, board=None,
+              step: float = STEP) -> tuple[Rig, list[str]]:
+    """Read the chain of ``obj`` and make it the armature's rig (see the module): (the rig, the
+    constraints on the chain that would override its keys)."""
+    if not first or not last:
+        raise ArmatureRLError("choose the chain's first and last bone")
+    rig = read_chain(obj, f"{first}:{last}", end_effector or None, step=step, board=board,
+                     board_z=None if board is not None else BOARD_Z)
+    centre = board_centre(obj, rig, board)
+    obj["armrl_rig"] = json.dumps(rig.to_dict())
+    obj["armrl_chain_centre"] = list(centre)
+    obj["armrl_chain_board"] = board.name if board is not None else ""
+    if board is None:
+        build_chain_board(scene_of(obj), rig, obj, centre, [])
+    return rig, fighting_constraints(obj, [bone.name for bone in rig.chain.bones])
+
+
+def place_on_chain(obj, rig: Rig, figures: list, params: LearningParams, extra=()) -> list:
+    """The figures placed on a chain rig's board (centred, at the largest reachable size)."""
+    corridor = params.method == "corridor"
+    checked = GridWorld(rig.with_step(params.coarse_step)) if corridor else GridWorld(rig)
+    tolerance = load_params(params.coarse_preset, extra).tolerance if corridor else params.tolerance
+    centre = tuple(obj.get("armrl_chain_centre", (0.0, 0.0)))
+    metres = rig.chain.unit * obj.matrix_world.to_scale()[0]
+    return place_figures(checked, figures, centre, tolerance, metres, None,
+                         hints=("", "move the board closer, or choose another chain"))
+
+
+def prepare_chain_bake(obj, rig: Rig, mute: bool) -> list[str]:
+    """Before a bake onto a user's chain: the user's active action moves to a track of its own that
+    plays on below ours; the constraints that would override the keys are muted with ``mute``, else
+    refused.  The constraints muted."""
+    fighting = fighting_constraints(obj, [bone.name for bone in rig.chain.bones])
+    if fighting and not mute:
+        raise ArmatureRLError(f"these constraints would override the bake's keys: {'; '.join(fighting)}; "
+                              f"turn on Mute Constraints, or mute them yourself")
+    if fighting:
+        mute_constraints(obj, fighting)
+    keep_user_action(obj, mute=False)
+    return fighting

@@ -1,0 +1,56 @@
+"""The panel on a user's own armature: Use Bone Chain, then Train, Bake and Preview as on our rig."""
+
+from __future__ import annotations
+
+import importlib
+import json
+
+import bpy
+import numpy as np
+from _helpers import op_error, props
+
+from .test_chain import metarig, rigify  # noqa: F401 - a fixture
+from .test_chain_draw import curves_of
+
+CHAIN = ("upper_arm.L", "forearm.L", "hand.L")
+
+
+def test_the_panel_learns_and_bakes_on_a_metarig_arm(rigify, ext):
+    obj = metarig()
+    p = props()
+    assert "Choose your armature" in op_error(bpy.ops.armrl.use_chain)
+    p.chain_armature = obj
+    p.chain_first, p.chain_last = "upper_arm.L", "hand.L"
+    assert bpy.ops.armrl.apply_preset(preset="tuned") == {'FINISHED'}
+    assert bpy.ops.armrl.use_chain() == {'FINISHED'}
+    assert p.armature == obj and "armrl_rig" in obj
+    rig = ext.rig.rig_of_object(obj)
+    assert [b.name for b in rig.chain.bones] == list(CHAIN)
+    assert any(o.get("armrl_role") == "board" for o in bpy.data.objects)
+    p.task, p.figure = 'FIGURE', "quartercircle"
+    assert bpy.ops.armrl.train() == {'FINISHED'}
+    item = p.alphabet["quartercircle"]
+    record = json.loads(item.record_json)
+    assert item.complete and record["rig"]["id"] == rig.id
+    before = {b.name: tuple(b.rotation_quaternion) for b in obj.pose.bones if b.name not in CHAIN}
+    assert bpy.ops.armrl.bake() == {'FINISHED'}
+    action = obj.animation_data.action
+    assert action.get("armrl_chain") is not None and list(action["armrl_chain"]) == list(CHAIN)
+    keyed = {path.split('"')[1] for path, _index in curves_of(action)}
+    assert keyed <= set(CHAIN)
+    # Blender plays the bake: the hand is at the figure's last vertex at the end.
+    bpy.context.scene.frame_set(item.frame_end)
+    hand = importlib.import_module(f"{ext.module}.scene.chain").evaluated_end(obj, rig)
+    assert np.linalg.norm(hand - np.asarray(record["hand"][-1])) < 1e-3 * rig.chain.length()
+    assert bpy.ops.armrl.preview(at='START') == {'FINISHED'}
+    assert {b.name: tuple(b.rotation_quaternion) for b in obj.pose.bones if b.name not in CHAIN} == before
+
+
+def test_reach_tasks_on_a_chain_are_refused_with_a_reason(rigify, ext):
+    obj = metarig()
+    p = props()
+    p.chain_armature = obj
+    p.chain_first, p.chain_last = "upper_arm.L", "hand.L"
+    assert bpy.ops.armrl.use_chain() == {'FINISHED'}
+    p.task = 'CURSOR'
+    assert "reach tasks on your own armature are not in the panel yet" in op_error(bpy.ops.armrl.train)
