@@ -21,9 +21,12 @@ STRAY_DISTANCE = 1.5
 
 
 def pose_pen(result: WritingResult) -> list[bool]:
-    """One pen flag per pose: the start (on the first stroke), then each action's pose takes its segment's."""
+    """One pen flag per pose: each action's pose takes its segment's, and a stroke's first pose (where
+    the landing ends) is down too, so the chalk starts where the stroke does."""
     flags = [True]
     for segment, pen in zip(result.segments, result.pen):
+        if pen:
+            flags[-1] = True
         flags.extend([pen] * len(segment.actions))
     return flags
 

@@ -100,7 +100,10 @@ def plan_text(rig: Rig, text: str, options: TextOptions = TextOptions()) -> Text
                     letter_spacing=options.letter_spacing, align=options.align, max_width=options.max_width,
                     board_z=rig.board_z)
     glyphs = glyph_set(options.glyphs)
-    coarse = layout_text(text, glyphs, options.letter_height, spacing=REACH_SPACING, **settings)
+    # Checked every REACH_SPACING units, or a tenth of the letter height on large letters (the reach's
+    # edge is smooth; the learning job checks every vertex again on its own grid).
+    coarse = layout_text(text, glyphs, options.letter_height,
+                         spacing=max(REACH_SPACING, options.letter_height / 10), **settings)
     check_reachable(coarse, lambda points: reach_distances(rig, points), tolerance=REACH_TOLERANCE,
                     reach=f"the reach of rig {rig.id!r}")
     return layout_text(text, glyphs, options.letter_height, spacing=STROKE_SPACING, **settings)
@@ -299,7 +302,7 @@ class WritingJob(LearningJob):
         # Done: the hand lifts off the last stroke and moves, pen up, below the text's first letter,
         # so the arm does not hide the end of the text.
         end = result.segments[-1].end_state if result.segments else result.start_state
-        rest = self._rest_state()
+        rest = self._rest_state(end)
         rest_world, rest_goals = self._travel(end, rest)
         yield
         segments, reused, _ = yield from self._chain(rest_world, self.travel_params, end, rest_goals, ("travel",))
@@ -309,17 +312,25 @@ class WritingJob(LearningJob):
         self.results = [result]
         yield
 
-    def _rest_state(self) -> int:
-        """Where the hand ends: the grid pose nearest the board point `REST_BELOW` letter heights
-        below the text's lowest ink, under its first letter (toward the shoulder for a text read
-        left to right), or the nearest reachable point toward the shoulder from there."""
+    def _rest_state(self, end: int) -> int:
+        """Where the hand ends: on the board `REST_BELOW` letter heights below the text's lowest ink,
+        under its first letter (toward the shoulder for a text read left to right), or nearer the
+        shoulder where the arm does not reach that far; its pose by IK from the pose at ``end`` (the
+        last stroke's end, pulled toward it), so the arm keeps its configuration on the way there."""
+        rig = self.world.rig
         u0, v0, _u1, _v1 = self.layout.bounds()
         height = self.layout.height
-        wanted = np.array([-(u0 + 0.5 * height), v0 - REST_BELOW * height, self.world.rig.board_z])
+        wanted = np.array([-(u0 + 0.5 * height), v0 - REST_BELOW * height, rig.board_z])
+        here = np.asarray(self.world.pose(end), dtype=float)[None]
+        lo = np.array([j.minimum for j in rig.joints])
+        steps = np.array([j.step for j in rig.joints])
+        counts = np.array([j.count for j in rig.joints])
+        state = end
         for shrink in np.linspace(1.0, 0.0, 6):  # toward the shoulder until the arm reaches it
-            point = wanted * [shrink, shrink, 1.0]
-            state, distance = self.world.nearest_state(point)
-            if distance <= START_SLACK:
+            pose, left = solve_ik(rig, (wanted * [shrink, shrink, 1.0])[None], here, posture=here)
+            index = np.clip(np.round((pose[0] - lo) / steps), 0, counts - 1).astype(int)
+            state = rig.state_of_pose(tuple(float(v) for v in lo + steps * index))
+            if left[0] <= START_SLACK:
                 return state
         return state
 
