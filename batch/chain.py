@@ -44,7 +44,7 @@ from ..armature_rl.safe_io import write_text_safely
 from ..armature_rl.world import GridWorld
 from ..scene.bake import bake, keep_user_action
 from ..scene.board import add_guides, build_chain_board, guides_of_record
-from ..scene.chain import fighting_constraints, mute_constraints, read_chain
+from ..scene.chain import fighting_constraints, mute_constraints, read_chain, set_fk_switches
 from ..scene.convention import scene_of
 from .commands import _blender_failures, command_draw, open_blend, say, write_outputs
 from .options import COMMAND, OUTPUT_SUFFIXES, bake_options, check_numbers, check_outputs
@@ -157,6 +157,9 @@ def command_draw_chain(args) -> int:
     if fighting:
         mute_constraints(obj, fighting)
         say(f"muted for the bake (they would override its keys): {'; '.join(fighting)}")
+    switched = set_fk_switches(obj, [b.name for b in rig.chain.bones])
+    if switched:
+        say(f"set to FK, so the deform bones follow the keys on the FK controls: {', '.join(switched)}")
     scene = scene_of(obj)
     guides = [g for r in records for g in guides_of_record(r)]
     if board is None:

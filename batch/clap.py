@@ -24,7 +24,7 @@ from ..armature_rl.report import plain_table
 from ..armature_rl.safe_io import write_text_safely
 from ..armature_rl.two_limbs import arrival_starts, learn_reaches, reach_params
 from ..scene.bake import keep_user_action
-from ..scene.chain import fighting_constraints, mute_constraints, read_chain
+from ..scene.chain import fighting_constraints, mute_constraints, read_chain, set_fk_switches
 from ..scene.export import save_blend_copy
 from ..scene.presets import preset_folders
 from ..scene.two_arms import bake_arms, clap_point, hands_at, metres_per_unit, start_pose, to_task
@@ -98,6 +98,9 @@ def command_clap(args) -> int:
     if fighting:
         mute_constraints(obj, fighting)
         say(f"muted for the bake (they would override its keys): {'; '.join(fighting)}")
+    switched = set_fk_switches(obj, [b.name for rig in rigs for b in rig.chain.bones])
+    if switched:
+        say(f"set to FK, so the deform bones follow the keys on the FK controls: {', '.join(switched)}")
     kept = keep_user_action(obj, mute=False)
     if kept:
         say(f"your action {kept!r} plays on from an NLA track below the bake's")

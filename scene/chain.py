@@ -103,6 +103,30 @@ def fighting_constraints(obj, names: Sequence[str]) -> list[str]:
     return found
 
 
+# A generated Rigify limb's FK/IK switch: a custom property of its parent control, 1 for FK.
+RIGIFY_SWITCH = "IK_FK"
+RIGIFY_FK = 1.0
+
+
+def set_fk_switches(obj, names: Sequence[str]) -> list[str]:
+    """On a generated Rigify rig, keys on the FK controls (``upper_arm_fk.L`` ...) move the deform bones
+    only with the limb's FK/IK switch at FK: set every switch of the chain's limbs to FK (its parent
+    control, ``upper_arm_parent.L``, holds it).  What was switched, as 'bone["IK_FK"]'."""
+    if obj.data.get("rig_id") is None:  # not a generated Rigify rig
+        return []
+    switched = []
+    for name in names:
+        if "_fk" not in name:
+            continue
+        holder = obj.pose.bones.get(name.replace("_fk", "_parent", 1))
+        if holder is not None and RIGIFY_SWITCH in holder.keys() and holder[RIGIFY_SWITCH] != RIGIFY_FK:
+            holder[RIGIFY_SWITCH] = RIGIFY_FK
+            switched.append(f'{holder.name}["{RIGIFY_SWITCH}"]')
+    if switched:
+        update(obj)
+    return switched
+
+
 def mute_constraints(obj, found: Sequence[str]) -> None:
     """Mute the constraints `fighting_constraints` named (the user asked to, for the bake)."""
     for text in found:
@@ -174,11 +198,15 @@ def _euler_angles(pbone) -> tuple[float, float, float]:
     return tuple(math.degrees(v) for v in rotation.to_euler('XYZ'))
 
 
-def _check_bone(obj, pbone) -> None:
+def _check_bone(obj, pbone, first: bool = False) -> None:
+    """A bone the chain's kinematics holds for: a later bone inherits its parent's rotation (the first
+    bone's parent is fixed while the chain moves, whatever it inherits: a Rigify FK control inherits
+    its parent's scale averaged); no bone is posed with a scale, so how a later bone inherits scale
+    (Rigify's FK forearm: aligned) does not change where it is."""
     bone = pbone.bone
-    if not bone.use_inherit_rotation or bone.inherit_scale != 'FULL':
-        raise ArmatureRLError(f"bone {bone.name!r} of {obj.name!r} does not inherit its parent's full rotation "
-                              f"and scale (Inherit Rotation / Inherit Scale): a chain needs both")
+    if not first and not bone.use_inherit_rotation:
+        raise ArmatureRLError(f"bone {bone.name!r} of {obj.name!r} does not inherit its parent's rotation "
+                              f"(Inherit Rotation): a chain needs it")
     if any(abs(s - 1.0) > 1e-6 for s in pbone.scale):
         raise ArmatureRLError(f"bone {bone.name!r} of {obj.name!r} is posed with scale "
                               f"{tuple(round(s, 4) for s in pbone.scale)}: apply it or set it to 1")
@@ -240,7 +268,7 @@ def read_chain(obj, chain: str, end_effector: str | None = None, step: float = 1
     bones, joints, human = [], [], []
     for index, name in enumerate(names):
         pbone = obj.pose.bones[name]
-        _check_bone(obj, pbone)
+        _check_bone(obj, pbone, first=index == 0)
         bone = pbone.bone
         rest = bone.matrix_local if index == 0 else bone.parent.matrix_local.inverted() @ bone.matrix_local
         if pbone.location.length > 0:
@@ -257,7 +285,9 @@ def read_chain(obj, chain: str, end_effector: str | None = None, step: float = 1
     if not joints:
         raise ArmatureRLError(f"chain {first}..{last} has no degree of freedom (every axis locked or limited)")
     root = obj.pose.bones[first]
-    parent = (root.parent.matrix @ root.bone.parent.matrix_local.inverted()) if root.parent else Matrix.Identity(4)
+    # The first bone's pose is parent @ rest @ basis for a fixed ``parent``, whatever it inherits
+    # (a Rigify FK control inherits no rotation): that parent, from the bone's matrix now.
+    parent = root.matrix @ (root.bone.matrix_local @ root.matrix_basis).inverted_safe()
     point, end_name = _end_point(obj, last, end_effector)
     heads = [obj.matrix_world @ obj.pose.bones[n].head for n in names]
     tip = obj.matrix_world @ (obj.pose.bones[last].matrix @ point)

@@ -21,7 +21,7 @@ from ..armature_rl.rig import Rig
 from ..armature_rl.world import GridWorld
 from .bake import keep_user_action
 from .board import build_chain_board
-from .chain import fighting_constraints, mute_constraints, read_chain
+from .chain import fighting_constraints, mute_constraints, read_chain, set_fk_switches
 from .convention import scene_of
 
 BOARD_Z = 63.0  # the thesis's board distance in task units (the chain measures 140 like its arm)
@@ -69,7 +69,8 @@ def place_on_chain(obj, rig: Rig, figures: list, params: LearningParams, extra=(
 def prepare_chain_bake(obj, rig: Rig, mute: bool) -> list[str]:
     """Before a bake onto a user's chain: the user's active action moves to a track of its own that
     plays on below ours; the constraints that would override the keys are muted with ``mute``, else
-    refused.  The constraints muted."""
+    refused; on a generated Rigify rig, the limb's FK/IK switch set to FK (the keys go on its FK
+    controls).  What was muted or switched."""
     fighting = fighting_constraints(obj, [bone.name for bone in rig.chain.bones])
     if fighting and not mute:
         raise ArmatureRLError(f"these constraints would override the bake's keys: {'; '.join(fighting)}; "
@@ -77,4 +78,4 @@ def prepare_chain_bake(obj, rig: Rig, mute: bool) -> list[str]:
     if fighting:
         mute_constraints(obj, fighting)
     keep_user_action(obj, mute=False)
-    return fighting
+    return fighting + [f"{switch} set to FK" for switch in set_fk_switches(obj, [b.name for b in rig.chain.bones])]

@@ -1,0 +1,74 @@
+"""A generated Rigify rig (generation runs headless in the bpy module): the left arm's FK controls
+(upper_arm_fk.L to forearm_fk.L: shoulder 3 DOF, elbow 1) learn and bake, the limb's FK/IK switch is
+set to FK, and the deform bones follow the keys as the rig was generated."""
+
+from __future__ import annotations
+
+import json
+
+import bpy
+import numpy as np
+import pytest
+
+from .test_chain import chain_module, metarig, rigify  # noqa: F401 - a fixture
+
+FK_CHAIN = "upper_arm_fk.L:forearm_fk.L"
+DEFORM_TIP = "DEF-forearm.L.001"  # the forearm's second deform segment: its tail is the wrist
+
+
+@pytest.fixture
+def generated(rigify, ext, tmp_path):
+    metarig()
+    bpy.ops.pose.rigify_generate()
+    obj = next(o for o in bpy.data.objects if o.type == 'ARMATURE' and o.data.get("rig_id") is not None)
+    rig_id = obj.data["rig_id"]
+    path = tmp_path / "generated.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    yield obj.name, path
+    # Generation runs the rig's UI script, which registers its panels and operators (named after the
+    # rig's id); a class still registered at exit makes the bpy module hang (blender-notes).
+    for type_name in [n for n in dir(bpy.types) if rig_id in n]:
+        bpy.utils.unregister_class(getattr(bpy.types, type_name))
+
+
+def deform_tip_in_task(obj, rig) -> np.ndarray:
+    tip = np.array(obj.matrix_world @ obj.pose.bones[DEFORM_TIP].tail)
+    return (np.linalg.inv(np.array(obj.matrix_world) @ np.asarray(rig.chain.frame)) @ np.append(tip, 1.0))[:3]
+
+
+def test_fk_controls_are_the_deform_bones_kinematics_with_the_switch_at_fk(generated, ext):
+    name, _path = generated
+    obj = bpy.data.objects[name]
+    module = chain_module(ext)
+    rig = module.read_chain(obj, FK_CHAIN, step=10.0)
+    assert [j.name for j in rig.joints] == ["upper_arm_fk.L.x", "upper_arm_fk.L.y", "upper_arm_fk.L.z",
+                                            "forearm_fk.L.x"]
+    assert module.set_fk_switches(obj, [b.name for b in rig.chain.bones]) == ['upper_arm_parent.L["IK_FK"]']
+    rng = np.random.default_rng(3)
+    for _ in range(6):
+        pose = [rng.uniform(j.minimum, j.maximum) for j in rig.joints]
+        module.set_chain_pose(obj, rig, pose)
+        bpy.context.view_layer.update()
+        engine = rig.forward_kinematics(np.array([pose]))[0]
+        assert np.linalg.norm(deform_tip_in_task(obj, rig) - engine) < 1e-4 * rig.chain.length()
+
+
+def test_draw_on_the_fk_controls_plays_in_the_generated_rig(generated, ext, tmp_path):
+    name, path = generated
+    out, alphabet = tmp_path / "drawn.blend", tmp_path / "a.json"
+    assert ext.batch.main(["draw", "--open", str(path), "--armature", name, "--chain", FK_CHAIN,
+                           "--figures", "quartercircle", "--blend", str(out), "--save-alphabet", str(alphabet)]) == 0
+    record, = json.loads(alphabet.read_text())["figures"]
+    bpy.ops.wm.open_mainfile(filepath=str(out))
+    obj = bpy.data.objects[name]
+    assert obj.pose.bones["upper_arm_parent.L"]["IK_FK"] == 1.0
+    rig = chain_module(ext).read_chain(obj, FK_CHAIN, step=10.0)
+    action, = [a for a in bpy.data.actions if a.get("armrl_role") == "action"]
+    first = int(action["armrl_start_frame"])
+    scene = bpy.context.scene
+    scene.frame_set(first)
+    start = deform_tip_in_task(obj, rig)
+    assert np.linalg.norm(start - np.asarray(record["hand"][0])) < 1e-3 * rig.chain.length()
+    scene.frame_set(scene.frame_end)
+    end = deform_tip_in_task(obj, rig)
+    assert np.linalg.norm(end - np.asarray(record["hand"][-1])) < 1e-3 * rig.chain.length()
