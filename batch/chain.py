@@ -83,6 +83,23 @@ def add_chain_options(parser: argparse.ArgumentParser, required: bool = True) ->
     parser.add_argument("--board", help="a plane object: the task frame faces it, board_z is its distance")
 
 
+CONSTRAINT_CHOICES = ("mute", "stop")
+
+
+def add_constraints_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--constraints", choices=CONSTRAINT_CHOICES, default="mute",
+                        help="constraints on the chain that would override the keys (an active IK): mute them "
+                             "for the bake (default), or stop before learning")
+
+
+def refuse_fighting(obj, rig, args) -> None:
+    """With --constraints stop, refuse before any learning a chain whose constraints would override the keys."""
+    fighting = fighting_constraints(obj, [b.name for b in rig.chain.bones])
+    if fighting and getattr(args, "constraints", "mute") == "stop":
+        raise engine_cli.UsageError(f"these constraints would override the bake's keys: {'; '.join(fighting)} "
+                                    f"(mute them, or give --constraints mute)")
+
+
 def command_rig(args) -> int:
     if not 0 < args.step <= 90:
         raise engine_cli.UsageError(f"--step {args.step:g}: expected a grid step in degrees above 0, at most 90")
@@ -135,6 +152,7 @@ def command_draw_chain(args) -> int:
                          board_z=None if board is not None else BOARD_Z)
     except ArmatureRLError as error:
         raise ArmatureRLError(f"{args.scene}: {error}") from None
+    refuse_fighting(obj, rig, args)
     world = GridWorld(rig)
     corridor = params.method == "corridor"
     checked = GridWorld(rig.with_step(params.coarse_step)) if corridor else world
@@ -197,6 +215,7 @@ def command_draw_either(args) -> int:
 def extend_draw(draw: argparse.ArgumentParser) -> None:
     """The chain options of ``draw``; its preset defaults by the rig (tuned on a chain, else fine)."""
     add_chain_options(draw, required=False)
+    add_constraints_option(draw)
     draw.add_argument("--size", type=float, help="with --chain: each figure's size on the board in metres (a "
                                                  "circle's diameter, a line's length); default the largest "
                                                  "reachable up to the thesis's")

@@ -28,7 +28,7 @@ from ..scene.chain import fighting_constraints, mute_constraints, read_chain, se
 from ..scene.export import save_blend_copy
 from ..scene.presets import preset_folders
 from ..scene.two_arms import bake_arms, clap_point, hands_at, metres_per_unit, start_pose, to_task
-from .chain import STEP, armature_of
+from .chain import STEP, add_constraints_option, armature_of, refuse_fighting
 from .commands import _blender_failures, open_blend, say
 from .options import add_scene_options, bake_options, check_outputs
 
@@ -47,6 +47,7 @@ def extend(commands) -> None:
                       help="where the hands meet, X,Y,Z in world metres (default in front of the chest)")
     clap.add_argument("--blend", required=True, help="the .blend to write")
     clap.add_argument("--json", help="write the clap (its point, frame, the hands' distance, both records)")
+    add_constraints_option(clap)
     add_scene_options(clap)  # the bake's settings; its timing is always a fixed number of frames per action
     clap.set_defaults(handler=_blender_failures(command_clap))
 
@@ -80,6 +81,8 @@ def command_clap(args) -> int:
                 for chain, effector in zip(chains, effectors)]
     except ArmatureRLError as error:
         raise ArmatureRLError(f"{args.scene}: {error}") from None
+    for rig in rigs:
+        refuse_fighting(obj, rig, args)
     shared = {b.name for b in rigs[0].chain.bones} & {b.name for b in rigs[1].chain.bones}
     if shared:
         raise engine_cli.UsageError(f"the two chains share bones ({', '.join(sorted(shared))}): give each arm its own")

@@ -72,6 +72,12 @@ def test_metarig_arm_draws_a_quarter_circle_onto_its_own_bones(rigify, ext, tmp_
     # the rig the command reads: the same file, the same grid and board
     rig = chain_module(ext).read_chain(bpy.data.objects[name], "upper_arm.L:hand.L", step=10.0, board_z=63.0)
 
+    # The user may stop instead: refused before any learning, the constraint named, nothing written.
+    assert ext.batch.main(["draw", "--open", str(scene_path), "--armature", name, "--chain", "upper_arm.L:hand.L",
+                           "--figures", "quartercircle", "--blend", str(out), "--constraints", "stop"]) == 2
+    refused = capsys.readouterr()
+    assert f"would override the bake's keys: hand.L: {ik_name} (IK" in refused.err and "learning" not in refused.err
+    assert not out.exists()
     status = ext.batch.main(["draw", "--open", str(scene_path), "--armature", name, "--chain", "upper_arm.L:hand.L",
                              "--figures", "quartercircle", "--seed", "1", "--blend", str(out),
                              "--save-alphabet", str(alphabet)])
