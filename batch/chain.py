@@ -44,8 +44,9 @@ from ..armature_rl.safe_io import write_text_safely
 from ..armature_rl.world import GridWorld
 from ..scene.bake import bake, keep_user_action
 from ..scene.board import add_guides, build_chain_board, guides_of_record
-from ..scene.chain import fighting_constraints, mute_constraints, read_chain, set_fk_switches
+from ..scene.chain import fighting_constraints, mute_constraints, read_chain
 from ..scene.convention import scene_of
+from ..scene.rigify import set_fk_switches
 from .commands import _blender_failures, command_draw, open_blend, say, write_outputs
 from .options import COMMAND, OUTPUT_SUFFIXES, bake_options, check_numbers, check_outputs
 

@@ -24,9 +24,10 @@ from ..armature_rl.report import plain_table
 from ..armature_rl.safe_io import write_text_safely
 from ..armature_rl.two_limbs import arrival_starts, learn_reaches, reach_params
 from ..scene.bake import keep_user_action
-from ..scene.chain import fighting_constraints, mute_constraints, read_chain, set_fk_switches
+from ..scene.chain import fighting_constraints, mute_constraints, read_chain
 from ..scene.export import save_blend_copy
 from ..scene.presets import preset_folders
+from ..scene.rigify import set_fk_switches
 from ..scene.two_arms import bake_arms, clap_point, hands_at, metres_per_unit, start_pose, to_task
 from .chain import STEP, add_constraints_option, armature_of, refuse_fighting
 from .commands import _blender_failures, open_blend, say

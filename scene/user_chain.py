@@ -21,8 +21,9 @@ from ..armature_rl.rig import Rig
 from ..armature_rl.world import GridWorld
 from .bake import keep_user_action
 from .board import build_chain_board
-from .chain import fighting_constraints, mute_constraints, read_chain, set_fk_switches
+from .chain import fighting_constraints, mute_constraints, read_chain
 from .convention import scene_of
+from .rigify import set_fk_switches
 
 BOARD_Z = 63.0  # the thesis's board distance in task units (the chain measures 140 like its arm)
 STEP = 10.0  # degrees: the grid of a preset that names none

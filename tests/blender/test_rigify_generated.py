@@ -4,6 +4,7 @@ set to FK, and the deform bones follow the keys as the rig was generated."""
 
 from __future__ import annotations
 
+import importlib
 import json
 
 import bpy
@@ -43,7 +44,8 @@ def test_fk_controls_are_the_deform_bones_kinematics_with_the_switch_at_fk(gener
     rig = module.read_chain(obj, FK_CHAIN, step=10.0)
     assert [j.name for j in rig.joints] == ["upper_arm_fk.L.x", "upper_arm_fk.L.y", "upper_arm_fk.L.z",
                                             "forearm_fk.L.x"]
-    assert module.set_fk_switches(obj, [b.name for b in rig.chain.bones]) == ['upper_arm_parent.L["IK_FK"]']
+    rigify_module = importlib.import_module(f"{ext.module}.scene.rigify")
+    assert rigify_module.set_fk_switches(obj, [b.name for b in rig.chain.bones]) == ['upper_arm_parent.L["IK_FK"]']
     rng = np.random.default_rng(3)
     for _ in range(6):
         pose = [rng.uniform(j.minimum, j.maximum) for j in rig.joints]
