@@ -23,6 +23,9 @@ from .rig import Rig
 # The 5 degree arm4 grid (1,067,857 states) is searched exhaustively in about 0.3 s.
 EXACT_LIMIT_STATES = 2_000_000
 ATLAS_STEP = 15.0  # degrees between the atlas's poses
+# At most this many atlas poses: a chain of many joints gets a coarser atlas (15 degrees on
+# 7 joints would be 22 million poses, 1.5 GB per FK temporary); arm4's 15 degree atlas has 17,017.
+ATLAS_MAX_POSES = 50_000
 IK_STARTS = 64  # atlas poses IK starts from, per point (32 missed 1 of 88 points on the 5 degree grid by 0.08)
 _CHUNK = 1 << 15
 
@@ -105,12 +108,30 @@ def local_grid_search(rig: Rig, targets: np.ndarray, coords: np.ndarray,
     return coords, np.linalg.norm(rig.forward_kinematics(lo + steps * coords) - targets, axis=1)
 
 
-def atlas(rig: Rig, step: float = ATLAS_STEP) -> tuple[np.ndarray, np.ndarray]:
-    """Poses on a coarse grid of ``step`` degrees (the limits included) and their hands:
-    a map of the workspace whose size does not depend on the rig's own grid."""
-    axes = [np.unique(np.append(np.arange(j.minimum, j.maximum, step), j.maximum)) for j in rig.joints]
+def _atlas_axes(rig: Rig, step: float) -> list[np.ndarray]:
+    return [np.unique(np.append(np.arange(j.minimum, j.maximum, step), j.maximum)) for j in rig.joints]
+
+
+def atlas_step(rig: Rig) -> float:
+    """`ATLAS_STEP`, or the smallest multiple of 5 degrees above it that keeps the atlas within
+    `ATLAS_MAX_POSES` poses (a step past every joint's range leaves each joint its two limits)."""
+    step, widest = ATLAS_STEP, max(j.maximum - j.minimum for j in rig.joints)
+    while step < widest and np.prod([len(a) for a in _atlas_axes(rig, step)], dtype=float) > ATLAS_MAX_POSES:
+        step += 5.0
+    return step
+
+
+def atlas(rig: Rig, step: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Poses on a coarse grid of ``step`` degrees (the limits included; by default `atlas_step`)
+    and their hands: a map of the workspace whose size does not depend on the rig's own grid."""
+    axes = _atlas_axes(rig, atlas_step(rig) if step is None else step)
     poses = np.stack([g.ravel() for g in np.meshgrid(*axes, indexing="ij")], axis=1)
     return poses, rig.forward_kinematics(poses)
+
+
+def _rows_per_block(atlas_poses: int) -> int:
+    """Targets per block against the atlas: temporaries of at most 256 x 17,017 hands (arm4's)."""
+    return max(1, min(256, (256 * 17_017) // max(atlas_poses, 1)))
 
 
 def estimate_grid_limits(rig: Rig, targets: Sequence[Sequence[float]], starts: int = IK_STARTS,
@@ -123,10 +144,11 @@ def estimate_grid_limits(rig: Rig, targets: Sequence[Sequence[float]], starts: i
     poses, hands = atlas(rig)
     starts = min(starts, len(poses))
     seeds = np.empty((n, starts, jn))
-    for begin in range(0, n, 256):  # bounded temporaries
-        block = targets[begin:begin + 256]
+    rows = _rows_per_block(len(poses))
+    for begin in range(0, n, rows):  # bounded temporaries
+        block = targets[begin:begin + rows]
         d = np.linalg.norm(hands[None] - block[:, None], axis=2)
-        seeds[begin:begin + 256] = poses[np.argpartition(d, starts - 1, axis=1)[:, :starts]]
+        seeds[begin:begin + rows] = poses[np.argpartition(d, starts - 1, axis=1)[:, :starts]]
     q, _ = solve_ik(rig, np.repeat(targets, starts, axis=0), seeds.reshape(-1, jn), iterations=40)
     corners = cell_corners(rig, q).reshape(n, -1, jn)
     corner_hands = rig.forward_kinematics((lo + steps * corners).reshape(-1, jn)).reshape(n, -1, 3)
@@ -171,10 +193,11 @@ def reach_distances(rig: Rig, targets: Sequence[Sequence[float]], starts: int = 
     starts = min(starts, len(poses))
     jn = poses.shape[1]
     best = np.empty(len(targets))
-    for begin in range(0, len(targets), 256):  # bounded temporaries
-        block = targets[begin:begin + 256]
+    rows = _rows_per_block(len(poses))
+    for begin in range(0, len(targets), rows):  # bounded temporaries
+        block = targets[begin:begin + rows]
         d = np.linalg.norm(hands[None] - block[:, None], axis=2)
         seeds = poses[np.argpartition(d, starts - 1, axis=1)[:, :starts]].reshape(-1, jn)
         _, left = solve_ik(rig, np.repeat(block, starts, axis=0), seeds, iterations=25)
-        best[begin:begin + 256] = left.reshape(len(block), starts).min(axis=1)
+        best[begin:begin + rows] = left.reshape(len(block), starts).min(axis=1)
     return best
