@@ -29,6 +29,16 @@ from .params import LearningParams
 from .rig import Rig
 
 TILE = 4  # grid steps per joint in one block of hands (4^4 = 256 poses per FK call on arm4)
+TILE_STATES = 256  # at most this many poses in one block: fewer steps per joint on a longer chain
+
+
+def tile_steps(joints: int) -> int:
+    """Grid steps per joint in one block: `TILE`, or fewer where TILE^joints would pass
+    `TILE_STATES` (4 on arm2 and arm4, 3 on five joints, 2 on six to eight, then 1)."""
+    steps = TILE
+    while steps > 1 and steps ** joints > TILE_STATES:
+        steps -= 1
+    return steps
 
 
 class GridWorld:
@@ -48,8 +58,14 @@ class GridWorld:
         self.action_delta = tuple(d * self.strides[j] for j, d in zip(self.action_joint, self.action_direction))
         self._lo = np.array([j.minimum for j in rig.joints], dtype=float)
         self._steps = np.array([j.step for j in rig.joints], dtype=float)
-        tiles = [math.ceil(count / TILE) for count in self.shape]
+        self.tile_steps = tile_steps(len(self.shape))
+        tiles = [math.ceil(count / self.tile_steps) for count in self.shape]
         self._tile_strides = tuple(math.prod(tiles[k + 1:]) for k in range(len(tiles)))
+        # A block's grid coordinates are its first corner plus these, in state order.
+        self._tile_offsets = np.stack([g.ravel() for g in np.meshgrid(
+            *[np.arange(self.tile_steps)] * len(self.shape), indexing="ij")], axis=1).astype(np.int64)
+        self._shape_array = np.array(self.shape, dtype=np.int64)
+        self._strides_array = np.array(self.strides, dtype=np.int64)
         # Shared with `restricted` views: hands do not depend on the walls.
         self._tiles, self._limits = _caches if _caches is not None else ({}, {})
 
@@ -58,7 +74,7 @@ class GridWorld:
         the allowed states' hands, kept in blocks of their own (only allowed states are entered)."""
         states = np.asarray(allowed, dtype=np.int64)
         coords = np.stack(np.unravel_index(states, self.shape), axis=1)
-        keys = (coords // TILE) @ np.array(self._tile_strides, dtype=np.int64)
+        keys = (coords // self.tile_steps) @ np.array(self._tile_strides, dtype=np.int64)
         order = np.argsort(keys, kind="stable")
         keys, states, hands = keys[order], states[order], np.asarray(hands)[order]
         bounds = np.flatnonzero(np.diff(keys)) + 1
@@ -97,13 +113,15 @@ class GridWorld:
     def tile(self, state: int) -> tuple[list, np.ndarray]:
         """The states of the block holding ``state`` and their hands (T, 3), computed once."""
         coordinates = self.coordinates(state)
-        key = sum((c // TILE) * s for c, s in zip(coordinates, self._tile_strides))
+        size = self.tile_steps
+        key = sum((c // size) * s for c, s in zip(coordinates, self._tile_strides))
         found = self._tiles.get(key)
         if found is None:
-            axes = [np.arange((c // TILE) * TILE, min((c // TILE + 1) * TILE, count))
-                    for c, count in zip(coordinates, self.shape)]
-            grid = np.stack([g.ravel() for g in np.meshgrid(*axes, indexing="ij")], axis=1)
-            states = (grid @ np.array(self.strides, dtype=np.int64)).tolist()
+            corner = [(c // size) * size for c in coordinates]
+            grid = np.array(corner, dtype=np.int64) + self._tile_offsets
+            if any(c + size > count for c, count in zip(corner, self.shape)):  # a block cut by the grid's end
+                grid = grid[(grid < self._shape_array).all(axis=1)]
+            states = (grid @ self._strides_array).tolist()
             found = self._tiles[key] = (states, self.rig.forward_kinematics(self._lo + self._steps * grid))
         return found
 
