@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -94,8 +95,48 @@ class Chain:
         return frames
 
     def forward_kinematics(self, poses: np.ndarray) -> np.ndarray:
-        """The end effector (N, 3) in the task frame for poses (N, J) in degrees."""
-        return self.end_of_rotations(self.bone_rotations(np.atleast_2d(np.asarray(poses, dtype=float))))
+        """The end effector (N, 3) in the task frame for poses (N, J) in degrees.
+
+        The numbers of `end_of_rotations` of `bone_rotations`, bit for bit, with less work per call
+        (it runs once per block of states the learner enters): the matrices are read once, and the
+        rotations by an identity (an axis neither a DOF nor held at an angle, the first bone's
+        parent) are skipped, since a product by an identity is exact."""
+        poses = np.atleast_2d(np.asarray(poses, dtype=float))
+        count = poses.shape[0]
+        base, bones, end = self._fast
+        rotation = origin = None
+        for rest, factors in bones:
+            local = None
+            for axis, joint, angle in factors:  # the order's first axis first: R_C @ R_B @ R_A
+                values = np.radians(poses[:, joint]) if joint is not None else np.full(count, angle)
+                r = axis_rotations(axis, values)
+                local = r if local is None else r @ local
+            turned = rest[:3, :3] @ local if local is not None else np.broadcast_to(rest[:3, :3], (count, 3, 3))
+            if rotation is None:
+                origin = np.broadcast_to(rest[:3, 3], (count, 3)).copy()
+                rotation = turned
+            else:
+                origin = origin + rotation @ rest[:3, 3]
+                rotation = rotation @ turned
+        hand = origin + rotation @ end
+        return hand @ base[:3, :3].T + base[:3, 3]
+
+    @cached_property
+    def _fast(self) -> tuple:
+        """What `forward_kinematics` reads: the base, per bone its rest (4x4) and its rotation
+        factors in application order as (axis, joint or None, fixed angle in radians), the end."""
+        dof_of = {dof: joint for joint, dof in enumerate(self.dofs)}
+        bones = []
+        for index, bone in enumerate(self.bones):
+            fixed = np.radians(np.asarray(bone.fixed, dtype=float))
+            factors = []
+            for name in bone.order:
+                axis = AXES.index(name)
+                joint = dof_of.get((index, axis))
+                if joint is not None or fixed[axis] != 0.0:
+                    factors.append((axis, joint, float(fixed[axis])))
+            bones.append((np.asarray(bone.rest, dtype=float), tuple(factors)))
+        return self.base_matrix(), tuple(bones), np.asarray(self.end, dtype=float)
 
     def end_of_rotations(self, rotations: list[np.ndarray]) -> np.ndarray:
         """The end effector (N, 3) in the task frame for each bone's local rotation (N, 3, 3): what
