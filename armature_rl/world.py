@@ -10,10 +10,11 @@ states: a corridor): a move into any other state is a wall, as a limit is.
 Nothing is made over the whole grid, so the cost grows with the states the
 learner visits, not with the grid: next states are computed from a state's
 coordinates, hands are computed the first time a state of a block of
-``TILE`` grid steps per joint is needed (one batched forward-kinematics call
-per block, kept for the world's life), and a `Goal`'s distances, rewards
-and terminal flags are made per block on first use.  The results are the
-same numbers as tables over the whole grid would hold, bit for bit.
+`tile_steps` grid steps per joint is needed (one batched forward-kinematics
+call per block of at most `TILE_STATES` poses, kept for the world's life), and
+a `Goal`'s distances, rewards and terminal flags are computed per block on
+first use and entered per state.  The results are the same numbers as tables
+over the whole grid would hold, bit for bit.
 """
 
 from __future__ import annotations
@@ -30,6 +31,11 @@ from .rig import Rig
 
 TILE = 4  # grid steps per joint in one block of hands (4^4 = 256 poses per FK call on arm4)
 TILE_STATES = 256  # at most this many poses in one block: fewer steps per joint on a longer chain
+# Blocks at least this many steps wide enter all their states' goal numbers at once (the learner
+# uses a good share of them: 15 % on the 10 degree arm4 alphabet, where that is 1.5 times faster
+# than state by state); narrower ones (2 steps on six to eight joints: 3.5 % used on arm7) enter
+# each state's when it is asked for, which on arm7 holds a fifth of the memory.
+EAGER_TILE_STEPS = 3
 
 
 def tile_steps(joints: int) -> int:
@@ -39,6 +45,15 @@ def tile_steps(joints: int) -> int:
     while steps > 1 and steps ** joints > TILE_STATES:
         steps -= 1
     return steps
+
+
+def block_index(states: np.ndarray, state: int) -> int:
+    """Where ``state`` is in a block's ascending states; KeyError when the block does not hold it
+    (a wall of a world with walls)."""
+    index = int(np.searchsorted(states, state))
+    if index == len(states) or states[index] != state:
+        raise KeyError(state)
+    return index
 
 
 class GridWorld:
@@ -75,10 +90,10 @@ class GridWorld:
         states = np.asarray(allowed, dtype=np.int64)
         coords = np.stack(np.unravel_index(states, self.shape), axis=1)
         keys = (coords // self.tile_steps) @ np.array(self._tile_strides, dtype=np.int64)
-        order = np.argsort(keys, kind="stable")
+        order = np.lexsort((states, keys))  # by block, each block's states in ascending order
         keys, states, hands = keys[order], states[order], np.asarray(hands)[order]
         bounds = np.flatnonzero(np.diff(keys)) + 1
-        tiles = {int(block_keys[0]): (block_states.tolist(), block_hands) for block_keys, block_states, block_hands
+        tiles = {int(block_keys[0]): (block_states, block_hands) for block_keys, block_states, block_hands
                  in zip(np.split(keys, bounds), np.split(states, bounds), np.split(hands, bounds))}
         return GridWorld(self.rig, set(states.tolist()), (tiles, self._limits))
 
@@ -110,8 +125,13 @@ class GridWorld:
         return [self.step(state, list(coordinates), action) for action in range(self.action_count)]
 
     # -- hands, per block -----------------------------------------------------
-    def tile(self, state: int) -> tuple[list, np.ndarray]:
-        """The states of the block holding ``state`` and their hands (T, 3), computed once."""
+    def tile(self, state: int) -> tuple[np.ndarray, np.ndarray]:
+        """The states of the block holding ``state`` (ascending, int64) and their hands (T, 3),
+        computed once."""
+        return self.block(state)[1:]
+
+    def block(self, state: int) -> tuple[int, np.ndarray, np.ndarray]:
+        """`tile` with the block's key (its number among the blocks)."""
         coordinates = self.coordinates(state)
         size = self.tile_steps
         key = sum((c // size) * s for c, s in zip(coordinates, self._tile_strides))
@@ -121,14 +141,14 @@ class GridWorld:
             grid = np.array(corner, dtype=np.int64) + self._tile_offsets
             if any(c + size > count for c, count in zip(corner, self.shape)):  # a block cut by the grid's end
                 grid = grid[(grid < self._shape_array).all(axis=1)]
-            states = (grid @ self._strides_array).tolist()
+            states = grid @ self._strides_array
             found = self._tiles[key] = (states, self.rig.forward_kinematics(self._lo + self._steps * grid))
-        return found
+        return key, found[0], found[1]
 
     def hand(self, state: int) -> tuple[float, float, float]:
         """The hand at ``state`` in the thesis frame."""
         states, hands = self.tile(state)
-        return tuple(float(c) for c in hands[states.index(state)])
+        return tuple(hands[block_index(states, state)].tolist())
 
     def hands_of(self, states: Sequence[int]) -> np.ndarray:
         """Hands (N, 3) of any states, in one FK call (not kept: for corridors and checks)."""
@@ -191,8 +211,12 @@ class Goal:
     that the `corridor` method uses (see `fine`).
 
     ``distance`` and ``rewards`` map states to numbers and ``terminal`` is
-    the set of states in the region, made a block of states at a time on
-    first use (`fill`; a lookup of ``distance`` fills its block itself).
+    the set of states in the region, computed a block of states at a time on
+    first use (`fill`; a lookup of ``distance`` fills itself) and entered for
+    the whole block at once, or, on a world of narrow blocks (a chain of many
+    joints, where the learner meets a new block every few steps and uses few
+    of its states: `EAGER_TILE_STEPS`), kept per block as arrays and entered
+    a state at a time when it is asked for.
     """
 
     def __init__(self, world: GridWorld, point: Sequence[float], params: LearningParams,
@@ -229,7 +253,8 @@ class Goal:
 
 
 class _Tables(dict):
-    """A goal's state -> distance, with its rewards and terminal set, filled a block at a time.
+    """A goal's state -> distance, with its rewards and terminal set, filled a state at a time
+    from numbers made a block at a time.
 
     It holds what it needs, not the `Goal`, so no reference cycle keeps a
     finished goal's tables alive until the cyclic collector runs."""
@@ -240,6 +265,7 @@ class _Tables(dict):
         self.goal_reward, self.posture = goal.goal_reward, goal.posture
         self.rewards: dict = {}
         self.terminal: set = set()
+        self._blocks: dict = {}  # block key -> (distances, rewards, in the region), arrays in the block's order
 
     def reward(self, d, extra=0.0):
         if self.posture is None:
@@ -251,10 +277,31 @@ class _Tables(dict):
         return dict.__getitem__(self, state)
 
     def fill(self, state: int) -> None:
-        """Distances, rewards and terminal flags of the block holding ``state`` (in a world
-        with walls, of its allowed states: the others are never entered)."""
+        """The distances, rewards and terminal flags of the block holding ``state`` (in a world with
+        walls, of its allowed states: the others are never entered), or on narrow blocks those of
+        ``state`` (KeyError for a state a world with walls does not allow)."""
+        key, states, hands = self.world.block(state)
+        if self.world.tile_steps >= EAGER_TILE_STEPS:
+            distances, rewards, inside = self._numbers(states, hands)
+            listed = states.tolist()
+            self.update(zip(listed, distances.tolist()))
+            self.rewards.update(zip(listed, rewards.tolist()))
+            if inside.any():
+                self.terminal.update(s for s, t in zip(listed, inside.tolist()) if t)
+            return
+        numbers = self._blocks.get(key)
+        if numbers is None:
+            numbers = self._blocks[key] = self._numbers(states, hands)
+        index = block_index(states, state)
+        distances, rewards, inside = numbers
+        dict.__setitem__(self, state, distances.item(index))
+        self.rewards[state] = rewards.item(index)
+        if inside.item(index):
+            self.terminal.add(state)
+
+    def _numbers(self, states: np.ndarray, hands: np.ndarray) -> tuple:
+        """Distances, rewards and terminal flags of a block's states."""
         world = self.world
-        states, hands = world.tile(state)
         gx, gy, gz = self.point
         # Column arithmetic in the order the whole-grid tables used, so the numbers agree bit for bit.
         total = np.square(hands[:, 0] - gx)
@@ -264,11 +311,6 @@ class _Tables(dict):
         extra = 0.0
         if self.posture is not None:
             reference, weight = self.posture
-            poses = world._lo + world._steps * np.stack(
-                np.unravel_index(np.asarray(states, dtype=np.int64), world.shape), axis=1)
+            poses = world._lo + world._steps * np.stack(np.unravel_index(states, world.shape), axis=1)
             extra = weight * np.abs(poses - reference).sum(axis=1)
-        self.update(zip(states, d.tolist()))
-        self.rewards.update(zip(states, self.reward(d, extra).tolist()))
-        inside = d <= self.radius
-        if inside.any():
-            self.terminal.update(s for s, t in zip(states, inside.tolist()) if t)
+        return d, np.asarray(self.reward(d, extra), dtype=float), d <= self.radius
