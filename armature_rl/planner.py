@@ -40,7 +40,17 @@ class Search:
 
 
 def shortest_path(world: GridWorld, start_state: int, goal: Goal, budget: int = SEARCH_BUDGET) -> Search:
-    """The fewest actions from ``start_state`` into the goal's region, by A*."""
+    """The fewest actions from ``start_state`` into the goal's region, by A*; searched once per
+    world, start, goal point and radius (a segment learned again after a backtrack, from the same
+    start, asks again: on a chain of seven joints one search may take seconds)."""
+    key = (int(start_state), goal.point, goal.radius, goal.grid_limit is None, budget)
+    found = world.optima.get(key)
+    if found is None:
+        found = world.optima[key] = _search(world, int(start_state), goal, budget)
+    return found
+
+
+def _search(world: GridWorld, start_state: int, goal: Goal, budget: int) -> Search:
     distance = goal.distance
     move = world.max_hand_move()
     radius = goal.radius

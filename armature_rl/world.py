@@ -83,6 +83,8 @@ class GridWorld:
         self._strides_array = np.array(self.strides, dtype=np.int64)
         # Shared with `restricted` views: hands do not depend on the walls.
         self._tiles, self._limits = _caches if _caches is not None else ({}, {})
+        # A* results (`planner.shortest_path`) by start, goal and budget: they depend on the walls.
+        self.optima: dict = {}
 
     def restricted(self, allowed: Sequence[int], hands: np.ndarray) -> "GridWorld":
         """The same grid with every state outside ``allowed`` a wall; ``hands`` (N, 3) are
