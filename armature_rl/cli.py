@@ -200,8 +200,10 @@ class TerminalProgress:
 
 def run_learning(world: GridWorld, tasks: Sequence[Task], params: LearningParams, seed: int,
                  quiet: bool = False) -> tuple[list[dict], list]:
-    """Learn the tasks with terminal progress: (records, FigureResults) in task order."""
+    """Learn the tasks with terminal progress: (records, FigureResults) in task order; what the run
+    may hold in memory goes to stderr first."""
     job = LearningJob(world, tasks, params, seed)
+    print(job.memory_note(), file=sys.stderr, flush=True)
     results = job.run(None if quiet else TerminalProgress())
     return [figure_record(result, world.rig) for result in results], results
 

@@ -18,17 +18,23 @@ import numpy as np
 
 from .errors import ArmatureRLError
 from .figures import Figure
-from .fine import build_corridor
+from .fine import MAX_CORRIDOR_STATES, build_corridor
 from .params import SEED_SPEC, LearningParams, load_params
 from .segments import learn_segment_steps
-from .world import GridWorld, Goal
+from .world import EAGER_TILE_STEPS, GridWorld, Goal
 
 # What a direct run may hold: the states it can visit (each segment enters at
-# most its transitions; the hands are kept per block of `world.TILE` steps)
+# most its transitions; the hands are kept per block of `world.tile_steps` steps)
 # at about `BYTES_PER_VISITED_STATE` bytes each (measured: 162 MiB peak for
 # the 5 degree tuned alphabet, 555,672 states kept: about 230 bytes each).
 MEMORY_BUDGET_BYTES = 4 * 2**30
 BYTES_PER_VISITED_STATE = 300
+# On narrow blocks (fewer than `world.EAGER_TILE_STEPS` steps per joint: chains of six to eight
+# joints) the learner meets a new block of hands every few steps and keeps it: measured 1.0 to
+# 1.45 KB above the imports per transition taken on bench/rigs/arm7.json's figures with tuned.
+BYTES_PER_VISITED_STATE_NARROW = 1500
+# What a corridor state holds (its hand, its place in the walls and its goal numbers: `fine`).
+BYTES_PER_CORRIDOR_STATE = 200
 # A run announces how long it has left once it has run this long (seconds) and would take over a minute.
 REMAINING_AFTER = 3.0
 LONG_RUN_SECONDS = 60.0
@@ -89,12 +95,24 @@ def check_reachable(world: GridWorld, figure_name: str, vertices: np.ndarray,
             )
 
 
-def check_budget(world: GridWorld, params: LearningParams, segments: int, figures: int) -> None:
-    """Refuse, before any work, a direct run whose visited states could exceed the memory budget:
-    at most min(grid, the transitions of every segment, backtracks included) states."""
+def memory_estimate(world: GridWorld, params: LearningParams, segments: int, figures: int) -> tuple[int, int]:
+    """What a direct run may visit, at most min(grid, the transitions of every segment, backtracks
+    included) states, and about how many bytes that would hold."""
     transitions = (segments + params.backtracks * figures) * params.budget_transitions()
     visited = min(world.state_count, transitions + segments + 1)
-    need = visited * BYTES_PER_VISITED_STATE
+    per_state = BYTES_PER_VISITED_STATE if world.tile_steps >= EAGER_TILE_STEPS else BYTES_PER_VISITED_STATE_NARROW
+    return visited, visited * per_state
+
+
+def size_text(count: float) -> str:
+    """Bytes as MiB, or GiB from 1 GiB on."""
+    return f"{count / 2**30:.1f} GiB" if count >= 2**30 else f"{count / 2**20:.0f} MiB"
+
+
+def check_budget(world: GridWorld, params: LearningParams, segments: int, figures: int) -> None:
+    """Refuse, before any work, a direct run whose visited states could exceed the memory budget
+    (`memory_estimate`)."""
+    visited, need = memory_estimate(world, params, segments, figures)
     if need > MEMORY_BUDGET_BYTES:
         raise ArmatureRLError(
             f"this run may visit up to {visited:,} of the {world.state_count:,} grid states "
@@ -193,6 +211,22 @@ class LearningJob:
         self._progress = 0.0
         self._generator = self._run()
         self.finished = False
+
+    def memory_note(self) -> str:
+        """What the run may hold, from the numbers `check_budget` judges (shown before it starts):
+        the states it may visit and about how much memory that is; for the corridor method, its
+        coarse pass's and the largest corridor a figure may have."""
+        if not self.corridor:
+            visited, need = memory_estimate(self.world, self.params, self.total_segments, len(self.tasks))
+            return (f"this run may visit up to {visited:,} of the {self.world.state_count:,} grid states "
+                    f"({self.total_segments} segments of up to {self.params.budget_transitions():,} transitions, "
+                    f"and up to {self.params.backtracks} backtracks per figure): about {size_text(need)}")
+        coarse_segments = sum(len(own) - 1 for _, _, _, own, _ in self._prepared)
+        visited, need = memory_estimate(self.coarse_world, self.coarse_params, coarse_segments, len(self.tasks))
+        return (f"the coarse pass may visit up to {visited:,} of the {self.coarse_world.state_count:,} states of "
+                f"its {self.params.coarse_step:g} degree grid: about {size_text(need)}; then each figure's corridor "
+                f"holds at most {MAX_CORRIDOR_STATES:,} states (about "
+                f"{size_text(MAX_CORRIDOR_STATES * BYTES_PER_CORRIDOR_STATE)})")
 
     def remaining_seconds(self) -> float | None:
         """How long the job should still take, from the time and progress so far; None until

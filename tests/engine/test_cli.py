@@ -15,7 +15,7 @@ import pytest
 from armature_rl import job as job_module
 from armature_rl import world as world_module
 from armature_rl.cli import main
-from armature_rl.params import PARAM_SPECS
+from armature_rl.params import PARAM_SPECS, load_params
 from armature_rl.records import load_alphabet
 from armature_rl.rig import arm4_closed_form
 
@@ -333,3 +333,19 @@ def test_no_traceback_in_a_real_process(tmp_path):
                               text=True, timeout=60, env=dict(os.environ, PYTHONPATH=str(ROOT)))
         assert done.returncode == 2, (argv, done.stderr)
         assert len(done.stderr.splitlines()) == 1 and "Traceback" not in done.stderr, done.stderr
+
+
+def test_the_memory_estimate_is_shown_before_learning_starts(capsys, no_learning, world4):
+    # From the numbers the budget check judges, on stderr, before the first slice of learning.
+    with pytest.raises(AssertionError, match="learning started"):
+        main(["learn", "--preset", "tuned", "--figures", "circle"])
+    visited, need = job_module.memory_estimate(world4, load_params("tuned"), 12, 1)
+    assert visited == min(76_000, (12 + 6) * 150_000 + 13)
+    assert capsys.readouterr().err == (
+        f"this run may visit up to {visited:,} of the 76,000 grid states (12 segments of up to 150,000 "
+        f"transitions, and up to 6 backtracks per figure): about {need / 2**20:.0f} MiB\n")
+    with pytest.raises(AssertionError, match="learning started"):
+        main(["learn", "--preset", "fine", "--figures", "circle"])
+    assert re.fullmatch(r"the coarse pass may visit up to 76,000 of the 76,000 states of its 10 degree grid: "
+                        r"about \d+ MiB; then each figure's corridor holds at most 5,000,000 states "
+                        r"\(about \d+ MiB\)\n", capsys.readouterr().err)
