@@ -220,11 +220,11 @@ class LearningJob:
             visited, need = memory_estimate(self.world, self.params, self.total_segments, len(self.tasks))
             return (f"this run may visit up to {visited:,} of the {self.world.state_count:,} grid states "
                     f"({self.total_segments} segments of up to {self.params.budget_transitions():,} transitions, "
-                    f"and up to {self.params.backtracks} backtracks per figure): about {size_text(need)}")
+                    f"and up to {self.params.backtracks} backtracks per figure): up to about {size_text(need)}")
         coarse_segments = sum(len(own) - 1 for _, _, _, own, _ in self._prepared)
         visited, need = memory_estimate(self.coarse_world, self.coarse_params, coarse_segments, len(self.tasks))
         return (f"the coarse pass may visit up to {visited:,} of the {self.coarse_world.state_count:,} states of "
-                f"its {self.params.coarse_step:g} degree grid: about {size_text(need)}; then each figure's corridor "
+                f"its {self.params.coarse_step:g} degree grid: up to about {size_text(need)}; then each figure's corridor "
                 f"holds at most {MAX_CORRIDOR_STATES:,} states (about "
                 f"{size_text(MAX_CORRIDOR_STATES * BYTES_PER_CORRIDOR_STATE)})")
 

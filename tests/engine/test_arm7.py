@@ -108,7 +108,7 @@ def test_the_memory_estimate_counts_narrow_blocks_dearer(arm7):
         (visited, visited * job_module.BYTES_PER_VISITED_STATE_NARROW)
     assert job.memory_note() == (
         f"this run may visit up to {visited:,} of the 234,381,312 grid states (3 segments of up to 150,000 "
-        f"transitions, and up to 6 backtracks per figure): about "
+        f"transitions, and up to 6 backtracks per figure): up to about "
         f"{visited * job_module.BYTES_PER_VISITED_STATE_NARROW / 2**30:.1f} GiB")
     assert math.isclose(job_module.memory_estimate(GridWorld(load_rig("arm4")), params, 3, 1)[1],
                         min(76_000, visited) * job_module.BYTES_PER_VISITED_STATE)

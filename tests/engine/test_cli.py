@@ -343,9 +343,9 @@ def test_the_memory_estimate_is_shown_before_learning_starts(capsys, no_learning
     assert visited == min(76_000, (12 + 6) * 150_000 + 13)
     assert capsys.readouterr().err == (
         f"this run may visit up to {visited:,} of the 76,000 grid states (12 segments of up to 150,000 "
-        f"transitions, and up to 6 backtracks per figure): about {need / 2**20:.0f} MiB\n")
+        f"transitions, and up to 6 backtracks per figure): up to about {need / 2**20:.0f} MiB\n")
     with pytest.raises(AssertionError, match="learning started"):
         main(["learn", "--preset", "fine", "--figures", "circle"])
     assert re.fullmatch(r"the coarse pass may visit up to 76,000 of the 76,000 states of its 10 degree grid: "
-                        r"about \d+ MiB; then each figure's corridor holds at most 5,000,000 states "
+                        r"up to about \d+ MiB; then each figure's corridor holds at most 5,000,000 states "
                         r"\(about \d+ MiB\)\n", capsys.readouterr().err)
