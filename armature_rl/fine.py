@@ -112,8 +112,11 @@ def box_states(world: GridWorld, path: np.ndarray, width: int) -> np.ndarray:
     base = np.floor((path - lo) / steps).astype(np.int64)
     counts = np.array(world.shape)
     states = []
-    for begin in range(0, len(base), 512):  # bounded temporaries
-        coords = (base[begin:begin + 512, None, :] + offsets[None]).reshape(-1, jn)
+    # Bounded temporaries: at most 512 path poses, and about a million coordinates (a box of
+    # (2 width)^J offsets is 256 on arm4 but 16,384 on a chain of seven joints).
+    rows = max(1, min(512, (1 << 20) // len(offsets)))
+    for begin in range(0, len(base), rows):
+        coords = (base[begin:begin + rows, None, :] + offsets[None]).reshape(-1, jn)
         coords = coords[np.all((coords >= 0) & (coords < counts), axis=1)]
         states.append(np.unique(coords @ np.array(world.strides, dtype=np.int64)))
     return np.unique(np.concatenate(states))

@@ -36,6 +36,7 @@ TILE_STATES = 256  # at most this many poses in one block: fewer steps per joint
 # than state by state); narrower ones (2 steps on six to eight joints: 3.5 % used on arm7) enter
 # each state's when it is asked for, which on arm7 holds a fifth of the memory.
 EAGER_TILE_STEPS = 3
+HANDS_CHUNK = 1 << 16  # poses per FK call of `GridWorld.hands_of` (a fine corridor on arm7: 770,000)
 
 
 def tile_steps(joints: int) -> int:
@@ -153,8 +154,12 @@ class GridWorld:
         return tuple(hands[block_index(states, state)].tolist())
 
     def hands_of(self, states: Sequence[int]) -> np.ndarray:
-        """Hands (N, 3) of any states, in one FK call (not kept: for corridors and checks)."""
+        """Hands (N, 3) of any states, in FK calls of at most `HANDS_CHUNK` poses (not kept: for
+        corridors and checks; a chain's FK holds a few 3x3 matrices per pose while it runs)."""
         states = np.asarray(states, dtype=np.int64)
+        if states.size > HANDS_CHUNK:
+            return np.concatenate([self.hands_of(states[begin:begin + HANDS_CHUNK])
+                                   for begin in range(0, states.size, HANDS_CHUNK)])
         coordinates = np.stack(np.unravel_index(states, self.shape), axis=1) if states.size else \
             np.zeros((0, len(self.shape)))
         return self.rig.forward_kinematics(self._lo + self._steps * coordinates)
