@@ -20,9 +20,18 @@ several runs with ``time.perf_counter``.  Sections:
    share, deepest penetration, steps, steps / A* optimum, seconds; the
    alphabet's time and peak RSS), the 5 degree alphabet with the same
    method (`FIVE_DEGREE_FINE`), and thesis / tuned / fine side by side on
-   the drawing metrics.
+   the drawing metrics;
+7. writing 'HELLO WORLD', learned and baked in the bpy module;
+8. your own armature (issue 12): a 7-DOF human arm (bench/rigs/arm7.json:
+   shoulder 3, elbow 1, forearm twist 1, wrist 2, on its 10 degree grid of
+   234 million states) learning one figure with ``tuned``, cold, in its own
+   process, several times: seconds (best and median), peak RSS, complete,
+   the drawing metrics and the memory estimate shown before it starts;
+   against <= 30 s and 1 GB for `ARM7_TARGET_FIGURE`; the other figures
+   (`ARM7_FIGURES`) and ``fine`` are reported.
 
-``--only fine`` runs section 6 alone.
+``--only fine``, ``--only writing`` and ``--only arm7`` run sections 6, 7
+and 8 alone.
 
 ``--quick`` runs a tiny setting (few episodes, one seed, one figure on the
 5 degree grid, a small bake) to check that the harness works; its numbers
@@ -80,6 +89,9 @@ FULL = {
     "bake_keys": 10_000,
     "bake_repeats": 5,
     "fine_figures": list(figures.THESIS_FIGURES),
+    "arm7_figures": None,          # None: ARM7_FIGURES
+    "arm7_runs": 3,
+    "arm7_fine": True,
 }
 QUICK = {
     "episodes": 20,
@@ -93,6 +105,9 @@ QUICK = {
     "bake_keys": 1_000,
     "bake_repeats": 3,
     "fine_figures": ["quartercircle"],
+    "arm7_figures": ["vline"],     # about 3 s
+    "arm7_runs": 1,
+    "arm7_fine": False,
 }
 
 TARGETS = {
@@ -108,7 +123,13 @@ TARGETS = {
     "fine_seconds_max": 10.0,      # whole alphabet, cold (goal 2 s)
     "fine_peak_bytes_max": 500 * 2**20,  # goal 200 MB
     "writing_seconds_max": 10.0,   # 'HELLO WORLD' learned and baked (goal 3 s)
+    "arm7_seconds_max": 30.0,      # one figure on the 7-DOF arm's 10 degree grid, cold
+    "arm7_peak_bytes_max": 1_000_000_000,
 }
+# Section 8: the 7-DOF arm, the figure the target is judged on and the others reported.
+ARM7_RIG = BENCH / "rigs" / "arm7.json"
+ARM7_TARGET_FIGURE = "quartercircle"
+ARM7_FIGURES = ["quartercircle", "vline", "hline"]
 # The fine method on the 5 degree grid: one action moves the hand up to 12
 # units there (2.4 at 1 degree), so the lengths scale with the step: vertex
 # spacing x 5, the contact band and the tube x 5; the posture weight, per
@@ -432,6 +453,25 @@ def child_main(spec: dict) -> dict:
         rows = [drawing_summary(knowledge.figure_record(r, world.rig), r.seconds) for r in results]
         return {"seconds": seconds, "states": world.state_count, "figures": rows,
                 "baseline_rss_bytes": baseline, "peak_rss_bytes": peak_rss_bytes()}
+    if spec["case"] == "arm7":
+        # Cold: the rig file, the world, the reach checks (IK on its 234 million state grid) and learning.
+        began = time.perf_counter()
+        world = GridWorld(load_rig(str(ARM7_RIG)))
+        job = alphabet.LearningJob(world, [alphabet.Task(figures.load_figure(spec["figure"]))], params,
+                                   spec["seed"])
+        note = job.memory_note()  # what the command line shows before it starts
+        estimate = None if job.corridor else alphabet.memory_estimate(world, params, job.total_segments, 1)
+        result = job.run()[0]
+        seconds = time.perf_counter() - began
+        record = knowledge.figure_record(result, world.rig)
+        row = drawing_summary(record, result.seconds)
+        row.update(max_vertex_error=record["metrics"]["max_vertex_error"],
+                   train_steps=record["metrics"]["train_steps"], backtracks=result.backtracks)
+        return {"seconds": seconds, "states": world.state_count, "note": note,
+                "estimate_visited": None if estimate is None else estimate[0],
+                "estimate_bytes": None if estimate is None else estimate[1],
+                "cached_states": world.cached_states, "figure": row,
+                "baseline_rss_bytes": baseline, "peak_rss_bytes": peak_rss_bytes()}
     if spec["case"] == "reach":
         runs, summary, goal, states = [], None, None, None
         for _ in range(spec["runs"]):
@@ -615,6 +655,11 @@ def markdown(doc: dict) -> str:
         out.append(f"| 7. The extension's bake against its length | {bl['status']}: {bl['reason'][:80]} | linear "
                    f"| {bl['status']} |")
 
+    if "arm7" in s:
+        row = s["arm7"]["rows"][0]
+        out.append(f"| 8. 7-DOF arm, {row['figure']} (tuned, 10 degree), cold | {row['seconds_median']:.2f} s, "
+                   f"{mib(row['peak_rss_bytes'])}, {'complete' if row['metrics']['complete'] else 'not complete'} | "
+                   f"<= 30 s, <= 1 GB, complete | {s['arm7']['status']} |")
     out += ["", "## 1. Learner throughput", "",
             f"The first {t['segments_count']} segments of the circle on `arm4` (10 degree grid, "
             f"{t['states']:,} states), chained from the grid pose nearest v1, `tuned` preset with "
@@ -703,6 +748,8 @@ def markdown(doc: dict) -> str:
     out += markdown_fine(s["fine"])
     if "writing" in s:
         out += markdown_writing(s["writing"])
+    if "arm7" in s:
+        out += markdown_arm7(s["arm7"])
     return "\n".join(out)
 
 
@@ -785,6 +832,68 @@ def markdown_fine(f: dict) -> list:
     return out
 
 
+def section_arm7(cfg: dict) -> dict:
+    """A 7-DOF human arm learns one figure on its 10 degree grid (issue 12's target)."""
+    names = cfg["arm7_figures"] or [ARM7_TARGET_FIGURE] + [n for n in ARM7_FIGURES if n != ARM7_TARGET_FIGURE]
+    cases = [("tuned", name) for name in names] + ([("fine", ARM7_TARGET_FIGURE)] if cfg["arm7_fine"] else [])
+    rows = []
+    for preset, name in cases:
+        runs = []
+        for k in range(cfg["arm7_runs"]):
+            log(f"8. arm7 {name} ({preset}), run {k + 1} of {cfg['arm7_runs']}")
+            # The presets' own episodes even with --quick (fewer fail every segment and take longer).
+            runs.append(run_child({"case": "arm7", "preset": preset, "figure": name, "seed": 0}, timeout=900))
+        seconds = [r["seconds"] for r in runs]
+        peak = max(r["peak_rss_bytes"] for r in runs)
+        first = runs[0]
+        same = all(r["figure"]["steps"] == first["figure"]["steps"] and r["figure"]["complete"] ==
+                   first["figure"]["complete"] for r in runs)
+        ok = (first["figure"]["complete"] and statistics.median(seconds) <= TARGETS["arm7_seconds_max"]
+              and peak <= TARGETS["arm7_peak_bytes_max"] and first["note"].startswith("this run may visit"))
+        rows.append({"preset": preset, "figure": name, "runs": len(runs), "seconds_runs": seconds,
+                     "seconds_best": min(seconds), "seconds_median": statistics.median(seconds),
+                     "peak_rss_bytes": peak, "baseline_rss_bytes": min(r["baseline_rss_bytes"] for r in runs),
+                     "same_result_every_run": same, "note": first["note"],
+                     "estimate_visited": first["estimate_visited"], "estimate_bytes": first["estimate_bytes"],
+                     "cached_states": first["cached_states"], "states": first["states"],
+                     "metrics": first["figure"], "status": status(ok) if preset == "tuned" else "REPORTED"})
+    target = rows[0]  # the first figure with tuned: ARM7_TARGET_FIGURE (quick: a shorter one)
+    return {
+        "title": "Your own armature: a 7-DOF arm",
+        "status": target["status"],
+        "target_figure": target["figure"],
+        "target": (f"arm7 (7 DOF, 10 degree grid) learns {target['figure']} with tuned, complete, in <= "
+                   f"{TARGETS['arm7_seconds_max']:g} s (median, cold) and <= "
+                   f"{TARGETS['arm7_peak_bytes_max'] / 1e9:g} GB peak RSS, the memory estimate shown before it starts"),
+        "rig": str(ARM7_RIG.relative_to(ROOT)), "seed": 0, "rows": rows,
+    }
+
+
+def markdown_arm7(a: dict) -> list:
+    def cell(value, digits=2):
+        return "-" if value is None else f"{value:.{digits}f}"
+
+    first = a["rows"][0]
+    out = ["## 8. Your own armature: a 7-DOF arm", "",
+           f"`{a['rig']}` (shoulder 3, elbow 1, forearm twist 1, wrist 2; 85 + 55 + 10 units; "
+           f"{first['states']:,} grid states), seed {a['seed']}, each run cold in its own process (the rig file, "
+           f"the reach checks and learning). Target: {a['target']}. Status: **{a['status']}**.", "",
+           "| Preset | Figure | Runs | Seconds best / median | Peak RSS | Complete | Unreached | Steps / A* | "
+           "Max vertex error | Path->figure max | Figure->path max | Contact | Estimate shown | Status |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in a["rows"]:
+        m = r["metrics"]
+        estimate = "-" if r["estimate_bytes"] is None else f"{r['estimate_visited']:,} states, {mib(r['estimate_bytes'])}"
+        out.append(f"| {r['preset']} | {r['figure']} | {r['runs']} | {r['seconds_best']:.2f} / "
+                   f"{r['seconds_median']:.2f} | {mib(r['peak_rss_bytes'])} | {'yes' if m['complete'] else 'no'} | "
+                   f"{m['unreached']} / {m['segments']} | {m['steps']} / {m['optimal_steps'] if m['optimal_steps'] is not None else '-'} | "
+                   f"{cell(m['max_vertex_error'])} | {cell(m['path_to_figure_max'])} | {cell(m['figure_to_path_max'])} | "
+                   f"{100 * m['contact_share']:.0f} % | {estimate} | {r['status']} |")
+    out += ["", "What the command line prints before the target figure starts learning:", "",
+            f"    {a['rows'][0]['note']}", ""]
+    return out
+
+
 def markdown_writing(w: dict) -> list:
     out = ["## 7. Writing a word", "", f"Target: {w['target']}. Status: **{w['status']}**."]
     if "drawing" not in w:
@@ -823,7 +932,7 @@ def main(argv=None) -> int:
     parser.add_argument("--quick", action="store_true", help="a tiny setting that checks the harness (~20 s)")
     parser.add_argument("--out", default=str(BENCH / "_results"),
                         help="folder for results.md and results.json (default bench/_results/)")
-    parser.add_argument("--only", choices=["fine", "writing"], help="run one section alone (its results only)")
+    parser.add_argument("--only", choices=["fine", "writing", "arm7"], help="run one section alone (its results only)")
     parser.add_argument("--child", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.child:
@@ -847,6 +956,16 @@ def main(argv=None) -> int:
         (out / "results_writing.md").write_text("\n".join(["# Armature RL benchmark: writing", ""]
                                                           + markdown_writing(sections["writing"])), encoding="utf-8")
         log(f"{sections['writing']['title']}: {sections['writing']['status']}; wrote {out / 'results_writing.md'}")
+        return 0
+    if args.only == "arm7":
+        sections["arm7"] = section_arm7(cfg)
+        doc["load_end"] = load_average()
+        doc["total_seconds"] = time.perf_counter() - began
+        check_finite(doc)
+        (out / "results_arm7.json").write_text(json.dumps(doc, indent=1, allow_nan=False) + "\n", encoding="utf-8")
+        (out / "results_arm7.md").write_text("\n".join(["# Armature RL benchmark: a 7-DOF arm", ""]
+                                                       + markdown_arm7(sections["arm7"])), encoding="utf-8")
+        log(f"{sections['arm7']['title']}: {sections['arm7']['status']}; wrote {out / 'results_arm7.md'}")
         return 0
     if args.only == "fine":
         sections["fine"] = section_fine(cfg)
@@ -872,6 +991,8 @@ def main(argv=None) -> int:
     sections["fine"] = section_fine(cfg)
     log("7. writing a word")
     sections["writing"] = section_writing(cfg)
+    log("8. a 7-DOF arm")
+    sections["arm7"] = section_arm7(cfg)
     doc["load_end"] = load_average()
     doc["total_seconds"] = time.perf_counter() - began
     check_finite(doc)

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-SECTIONS = ("learner_throughput", "alphabet_time", "quality", "scale", "bake")
+SECTIONS = ("learner_throughput", "alphabet_time", "quality", "scale", "bake", "arm7")
 
 
 def numbers(value, where="results"):
