@@ -456,7 +456,7 @@ def child_main(spec: dict) -> dict:
     if spec["case"] == "arm7":
         # Cold: the rig file, the world, the reach checks (IK on its 234 million state grid) and learning.
         began = time.perf_counter()
-        world = GridWorld(load_rig(str(ARM7_RIG)))
+        world = GridWorld(load_rig(str(ARM7_RIG), step=params.grid_step))  # fine: its 1 degree grid
         job = alphabet.LearningJob(world, [alphabet.Task(figures.load_figure(spec["figure"]))], params,
                                    spec["seed"])
         note = job.memory_note()  # what the command line shows before it starts
