@@ -31,8 +31,11 @@ MEMORY_BUDGET_BYTES = 4 * 2**30
 BYTES_PER_VISITED_STATE = 300
 # On narrow blocks (fewer than `world.EAGER_TILE_STEPS` steps per joint: chains of six to eight
 # joints) the learner meets a new block of hands every few steps and keeps it: measured 1.0 to
-# 1.45 KB above the imports per transition taken on bench/rigs/arm7.json's figures with tuned.
-BYTES_PER_VISITED_STATE_NARROW = 1500
+# 1.45 KB above the imports per transition taken on bench/rigs/arm7.json's figures with tuned, so
+# `BLOCK_BYTES_PER_VISITED_STATE` more per visited state; but the blocks never hold more than the
+# grid, at about `BYTES_PER_BLOCK_STATE` each (a hand, a state number, a goal's numbers).
+BLOCK_BYTES_PER_VISITED_STATE = 1200
+BYTES_PER_BLOCK_STATE = 50
 # What a corridor state holds (its hand, its place in the walls and its goal numbers: `fine`).
 BYTES_PER_CORRIDOR_STATE = 200
 # A run announces how long it has left once it has run this long (seconds) and would take over a minute.
@@ -100,8 +103,10 @@ def memory_estimate(world: GridWorld, params: LearningParams, segments: int, fig
     included) states, and about how many bytes that would hold."""
     transitions = (segments + params.backtracks * figures) * params.budget_transitions()
     visited = min(world.state_count, transitions + segments + 1)
-    per_state = BYTES_PER_VISITED_STATE if world.tile_steps >= EAGER_TILE_STEPS else BYTES_PER_VISITED_STATE_NARROW
-    return visited, visited * per_state
+    need = visited * BYTES_PER_VISITED_STATE
+    if world.tile_steps < EAGER_TILE_STEPS:
+        need += min(visited * BLOCK_BYTES_PER_VISITED_STATE, world.state_count * BYTES_PER_BLOCK_STATE)
+    return visited, need
 
 
 def size_text(count: float) -> str:

@@ -104,11 +104,14 @@ def test_the_memory_estimate_counts_narrow_blocks_dearer(arm7):
     params = load_params("tuned")
     job = LearningJob(GridWorld(arm7), [Task(load_figure("quartercircle"))], params)
     visited = (3 + 6) * 150_000 + 4
-    assert job_module.memory_estimate(job.world, params, 3, 1) == \
-        (visited, visited * job_module.BYTES_PER_VISITED_STATE_NARROW)
+    need = visited * (job_module.BYTES_PER_VISITED_STATE + job_module.BLOCK_BYTES_PER_VISITED_STATE)
+    assert job_module.memory_estimate(job.world, params, 3, 1) == (visited, need)
     assert job.memory_note() == (
         f"this run may visit up to {visited:,} of the 234,381,312 grid states (3 segments of up to 150,000 "
-        f"transitions, and up to 6 backtracks per figure): up to about "
-        f"{visited * job_module.BYTES_PER_VISITED_STATE_NARROW / 2**30:.1f} GiB")
+        f"transitions, and up to 6 backtracks per figure): up to about {need / 2**30:.1f} GiB")
+    # The blocks never hold more than the grid: a run that could visit every state.
+    visited, need = job_module.memory_estimate(job.world, replace(params, episodes=100_000), 40, 7)
+    assert visited == arm7.state_count
+    assert need == arm7.state_count * (job_module.BYTES_PER_VISITED_STATE + job_module.BYTES_PER_BLOCK_STATE)
     assert math.isclose(job_module.memory_estimate(GridWorld(load_rig("arm4")), params, 3, 1)[1],
                         min(76_000, visited) * job_module.BYTES_PER_VISITED_STATE)
