@@ -41,6 +41,16 @@ def _points(array) -> list:
     return [[_round(c) for c in row] for row in np.asarray(array, dtype=float)]
 
 
+def segment_entries(rig: Rig, vertices, segments) -> list[dict]:
+    """The records' ``segments``: each segment from its vertex to the next, what it learned and cost."""
+    return [{"from": _points([v])[0], "to": _points([w])[0],
+             "start_pose": [_round(a) for a in rig.pose_of_state(s.start_state)],
+             "actions": s.actions, "reached": bool(s.reached), "error": _round(s.error),
+             "goal_radius": _round(s.goal_radius), "optimal_steps": s.optimal_steps,
+             "optimal_reason": s.optimal_reason, "train_steps": s.train_steps, "attempts": s.attempts}
+            for v, w, s in zip(vertices[:-1], vertices[1:], segments)]
+
+
 def figure_record(result: FigureResult, rig: Rig) -> dict:
     """The JSON object of one learned figure."""
     start_pose = list(rig.pose_of_state(result.start_state))
@@ -62,22 +72,7 @@ def figure_record(result: FigureResult, rig: Rig) -> dict:
         "seed": result.seed,
         "start_pose": [_round(a) for a in start_pose],
         "actions": result.actions,
-        "segments": [
-            {
-                "from": _points([v])[0],
-                "to": _points([w])[0],
-                "start_pose": [_round(a) for a in rig.pose_of_state(s.start_state)],
-                "actions": s.actions,
-                "reached": bool(s.reached),
-                "error": _round(s.error),
-                "goal_radius": _round(s.goal_radius),
-                "optimal_steps": s.optimal_steps,
-                "optimal_reason": s.optimal_reason,
-                "train_steps": s.train_steps,
-                "attempts": s.attempts,
-            }
-            for v, w, s in zip(result.vertices[:-1], result.vertices[1:], result.segments)
-        ],
+        "segments": segment_entries(rig, result.vertices, result.segments),
         "poses": _points(poses),
         "hand": _points(hand),
         "metrics": {

@@ -11,7 +11,7 @@ from . import __version__
 from .actions import replay
 from .drawing import SAMPLES_PER_STEP, distances_to_segments, interpolated_poses, pen_of_samples
 from .figures import MAX_NAME_BYTES
-from .records import FORMAT_VERSION, _points, _round
+from .records import FORMAT_VERSION, _points, _round, segment_entries
 from .text_layout import TextLayout
 from .writing import WritingResult
 
@@ -138,13 +138,8 @@ def writing_record(result: WritingResult) -> dict:
         "seed": result.seed,
         "start_pose": [_round(a) for a in start_pose],
         "actions": result.actions,
-        "segments": [{"from": _points([v])[0], "to": _points([w])[0],
-                      "start_pose": [_round(a) for a in rig.pose_of_state(s.start_state)],
-                      "actions": s.actions, "reached": bool(s.reached), "error": _round(s.error),
-                      "goal_radius": _round(s.goal_radius), "optimal_steps": s.optimal_steps,
-                      "train_steps": s.train_steps, "attempts": s.attempts, "pen": bool(p), "letter": int(k)}
-                     for v, w, s, p, k in zip(vertices[:-1], vertices[1:], result.segments, result.pen,
-                                              result.letters)],
+        "segments": [entry | {"pen": bool(p), "letter": int(k)} for entry, p, k in
+                     zip(segment_entries(rig, vertices, result.segments), result.pen, result.letters)],
         "poses": _points(poses),
         "hand": _points(hand),
         "pen": [bool(p) for p in pen],

@@ -16,23 +16,10 @@ from armature_rl.records import validate_record
 from armature_rl.rig import load_rig
 from armature_rl.writing import TEXT_SPECS, TextOptions
 
+from .test_cli import run, usage_line
+
 ROOT = Path(__file__).resolve().parents[2]
 NO_GLYPH = "glyph set 'single_stroke' has no glyph for 'É' (character 2 of 'HÉ')"
-
-
-def run(capsys, *argv):
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def usage_line(code: int, err: str) -> str:
-    """The one line of a user's mistake (exit code 2)."""
-    assert code == 2, err
-    lines = err.splitlines()
-    assert len(lines) == 1, lines
-    assert "Traceback" not in err
-    return lines[0]
 
 
 def test_write_json_to_stdout_is_the_texts_record(capsys):
