@@ -25,7 +25,7 @@ import numpy as np
 
 from .errors import ArmatureRLError
 from .fine import box_states, component, filled
-from .job import FigureResult, reach_task
+from .job import FigureResult, LearningJob, reach_task
 from .kinematics import solve_ik
 from .params import LearningParams, load_params
 from .records import figure_record
@@ -91,6 +91,26 @@ def corridor_reach(world: GridWorld, start: Sequence[float], goal: Sequence[floa
     return FigureResult(task.figure, np.asarray(task.goals, dtype=float), params, seed, start_state, [segment],
                         limits, time.perf_counter() - began, limits_source="corridor",
                         corridor_states=len(inside))
+
+
+class CorridorReachJob(LearningJob):
+    """One reach learned by `corridor_reach`, as a `LearningJob` the panel's session advances (its
+    progress and results as any job's; the reach is one slice: it takes a fraction of a second)."""
+
+    def __init__(self, world: GridWorld, start: Sequence[float], goal: Sequence[float], params: LearningParams,
+                 seed: int = 0):
+        params = replace(params, method="direct").validate()
+        super().__init__(world, [reach_task(world, start, goal)], params, seed)
+        # Learned now: a goal out of reach is refused before the session starts, like a figure's.
+        self._result = corridor_reach(world, start, goal, params, seed)
+
+    def _run(self):
+        task = self.tasks[0]
+        self.current_figure = task.figure.name
+        self.started.append(task.figure.name)
+        self.results.append(self._result)
+        self.done_segments = self.total_segments
+        yield
 
 
 def learn_reaches(limbs: Sequence[tuple], params: LearningParams, seed: int = 0) -> list[LimbResult]:

@@ -290,6 +290,17 @@ def read_chain(obj, chain: str, end_effector: str | None = None, step: float = 1
     return rig
 
 
+def chain_pose(obj, rig: Rig) -> list[float]:
+    """The chain's pose now (its bones' angles on their DOF axes, Euler XYZ for quaternion bones), in
+    degrees, snapped to the rig's grid."""
+    pose = []
+    for joint, (bone, axis) in zip(rig.joints, rig.chain.dofs):
+        angle = _euler_angles(obj.pose.bones[rig.chain.bones[bone].name])[axis]
+        k = min(max(round((angle - joint.minimum) / joint.step), 0), joint.count - 1)
+        pose.append(joint.minimum + k * joint.step)
+    return pose
+
+
 def bone_values(rig: Rig, poses: np.ndarray) -> dict:
     """Per bone, what its rotation channels hold at each pose (N, J degrees): (data path, indices,
     values (N, k)); Euler bones only their DOF axes, quaternion and axis-angle bones all channels

@@ -19,11 +19,14 @@ from ..armature_rl.job import LearningJob, Task, reach_task
 from ..armature_rl.params import load_params
 from ..armature_rl.records import figure_record
 from ..armature_rl.text_record import writing_record
+from ..armature_rl.two_limbs import CorridorReachJob, reach_params
 from ..armature_rl.world import GridWorld
 from ..armature_rl.writing import WritingJob, plan_text
 from .presets import preset_folders
 from .rig import current_pose, require_rig, thesis_point
 from .store import store_records, summary_text
+from .chain import chain_pose
+from .two_arms import to_task
 from .user_chain import place_on_chain
 
 TIMER_SECONDS = 0.05
@@ -93,9 +96,6 @@ def build_job(context) -> tuple[LearningJob, object, list]:
     elif props.task == 'ALPHABET':
         # The thesis's seven figures in its order, as on the command line.
         tasks = [Task(load_figure(name, extra)) for name in THESIS_FIGURES]
-    elif rig.chain is not None:
-        raise ArmatureRLError("reach tasks on your own armature are not in the panel yet: choose a figure, the "
-                              "alphabet or a text (both arms reach with the clap command)")
     else:
         if props.task == 'CURSOR':
             goal_world = scene.cursor.location.copy()
@@ -110,6 +110,15 @@ def build_job(context) -> tuple[LearningJob, object, list]:
             except ReferenceError:
                 raise ArmatureRLError("the target Empty was deleted: choose another") from None
             names = [f"reach_{target.name}"]
+        if rig.chain is not None:  # a user's chain: the reach learned in its corridor (as the clap's arms)
+            goal = to_task(obj, rig, goal_world)
+            try:
+                job = CorridorReachJob(world, chain_pose(obj, rig), goal, reach_params(params, extra),
+                                       int(props.seed))
+            except ArmatureRLError as error:
+                shown = ", ".join(f"{c:.2f}" for c in goal_world)
+                raise ArmatureRLError(f"the goal at ({shown}) m: {error}") from None
+            return job, rig, names
         goal = thesis_point(obj, rig, goal_world)
         tasks = [reach_task(world, current_pose(obj, rig), goal)]
         try:

@@ -7,6 +7,7 @@ import json
 
 import bpy
 import numpy as np
+from mathutils import Vector
 from _helpers import op_error, props
 
 from .test_chain import metarig, rigify  # noqa: F401 - a fixture
@@ -46,11 +47,28 @@ def test_the_panel_learns_and_bakes_on_a_metarig_arm(rigify, ext):
     assert {b.name: tuple(b.rotation_quaternion) for b in obj.pose.bones if b.name not in CHAIN} == before
 
 
-def test_reach_tasks_on_a_chain_are_refused_with_a_reason(rigify, ext):
+def test_the_panel_reaches_the_3d_cursor_with_a_metarig_arm(rigify, ext):
+    """A reach on a chain is learned in its corridor from the arm's pose now; Blender's hand then ends
+    on the cursor within the goal region. A cursor out of reach is refused before any work."""
     obj = metarig()
     p = props()
     p.chain_armature = obj
     p.chain_first, p.chain_last = "upper_arm.L", "hand.L"
     assert bpy.ops.armrl.use_chain() == {'FINISHED'}
+    rig = ext.rig.rig_of_object(obj)
+    shoulder = obj.matrix_world @ obj.pose.bones["upper_arm.L"].head
+    bpy.context.scene.cursor.location = shoulder + Vector((0.05, -0.35, -0.2))
     p.task = 'CURSOR'
-    assert "reach tasks on your own armature are not in the panel yet" in op_error(bpy.ops.armrl.train)
+    assert bpy.ops.armrl.train() == {'FINISHED'}
+    item = p.alphabet["reach_cursor"]
+    record = json.loads(item.record_json)
+    assert item.complete
+    assert bpy.ops.armrl.bake() == {'FINISHED'}
+    bpy.context.scene.frame_set(item.frame_end)
+    chain = importlib.import_module(f"{ext.module}.scene.chain")
+    two_arms = importlib.import_module(f"{ext.module}.scene.two_arms")
+    hand = two_arms.to_world(obj, rig, chain.evaluated_end(obj, rig))
+    radius = record["segments"][0]["goal_radius"] * two_arms.metres_per_unit(obj, rig)
+    assert np.linalg.norm(hand - np.array(bpy.context.scene.cursor.location)) <= radius + 1e-4
+    bpy.context.scene.cursor.location = shoulder + Vector((0.0, -5.0, 0.0))
+    assert "out of reach" in op_error(bpy.ops.armrl.train)

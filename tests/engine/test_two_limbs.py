@@ -9,7 +9,7 @@ from armature_rl.actions import replay
 from armature_rl.errors import ArmatureRLError
 from armature_rl.params import load_params
 from armature_rl.rig import load_rig
-from armature_rl.two_limbs import arrival_starts, corridor_reach, learn_reaches, reach_params
+from armature_rl.two_limbs import CorridorReachJob, arrival_starts, corridor_reach, learn_reaches, reach_params
 from armature_rl.world import GridWorld
 
 
@@ -48,3 +48,16 @@ def test_each_limb_gets_a_record_named_after_it():
     assert (left.record["figure"]["name"], right.record["figure"]["name"]) == ("clap left", "clap right")
     assert left.reached and right.reached
     assert np.allclose(left.end, left.record["hand"][-1])
+
+
+def test_the_corridor_reach_job_is_a_learning_job_of_one_slice():
+    rig = load_rig("arm4")
+    world = GridWorld(rig)
+    goal = world.hand(rig.state_of_pose([40.0, 30.0, 20.0, 60.0]))
+    job = CorridorReachJob(world, [0.0, 90.0, 0.0, 100.0], goal, reach_params(load_params("tuned")))
+    assert job.progress == 0.0 and not job.results
+    result, = job.run()
+    assert job.finished and job.progress == 1.0 and job.started == ["reach"]
+    assert result.complete and result.segments[0].reached
+    with pytest.raises(ArmatureRLError, match="out of reach"):
+        CorridorReachJob(world, [0.0, 90.0, 0.0, 100.0], [0.0, 0.0, 400.0], reach_params(load_params("tuned")))
