@@ -53,6 +53,16 @@ def poll_scene(cls, context, idle: bool = False) -> bool:
     return True
 
 
+def poll_object_mode(cls, context) -> bool:
+    """`poll_scene`, in Object Mode (building or reading an armature's bones needs it)."""
+    if not poll_scene(cls, context):
+        return False
+    if context.mode != 'OBJECT':
+        cls.poll_message_set("Switch to Object Mode first")
+        return False
+    return True
+
+
 def poll_rig_chosen(cls, context, idle: bool = False) -> bool:
     """A rig is chosen (deep checks happen in execute, with a report)."""
     if not poll_scene(cls, context, idle):

@@ -14,7 +14,7 @@ from ..scene.rig import build_rig, require_rig, set_pose
 from ..scene.store import active_item, item_record
 from ..scene.timeline import replay_record
 from ..scene.user_chain import STEP, use_chain
-from .common import poll_rig_chosen, poll_scene, user_errors
+from .common import poll_object_mode, poll_rig_chosen, user_errors
 
 
 class ARMRL_OT_create_rig(bpy.types.Operator):
@@ -32,12 +32,7 @@ class ARMRL_OT_create_rig(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        if not poll_scene(cls, context):
-            return False
-        if context.mode != 'OBJECT':
-            cls.poll_message_set("Switch to Object Mode first")
-            return False
-        return True
+        return poll_object_mode(cls, context)
 
     @user_errors
     def execute(self, context):
@@ -74,7 +69,7 @@ class ARMRL_OT_use_chain(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        if not poll_scene(cls, context):
+        if not poll_object_mode(cls, context):
             return False
         props = context.scene.armrl
         if props.chain_armature is None:
@@ -82,9 +77,6 @@ class ARMRL_OT_use_chain(bpy.types.Operator):
             return False
         if not (props.chain_first and props.chain_last):
             cls.poll_message_set("Choose the chain's first and last bone")
-            return False
-        if context.mode != 'OBJECT':
-            cls.poll_message_set("Switch to Object Mode first")
             return False
         return True
 
