@@ -490,6 +490,10 @@ def main(argv: Sequence[str] | None = None, parser: argparse.ArgumentParser | No
     except OSError as error:
         print(one_line(f"{parser.prog}: {error}"), file=sys.stderr)
         return EXIT_FAILED
+    except MemoryError:  # the estimate before learning is an upper bound, not a guarantee
+        print(f"{parser.prog}: out of memory: use a coarser --step, fewer --episodes or the corridor method",
+              file=sys.stderr)
+        return EXIT_FAILED
     except KeyboardInterrupt:
         print(f"{parser.prog}: interrupted", file=sys.stderr)
         return 130

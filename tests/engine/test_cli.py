@@ -349,3 +349,15 @@ def test_the_memory_estimate_is_shown_before_learning_starts(capsys, no_learning
     assert re.fullmatch(r"the coarse pass may visit up to 76,000 of the 76,000 states of its 10 degree grid: "
                         r"up to about \d+ MiB; then each figure's corridor holds at most 5,000,000 states "
                         r"\(about \d+ MiB\)\n", capsys.readouterr().err)
+
+
+def test_running_out_of_memory_is_one_line_and_exit_1(capsys, monkeypatch):
+    def exhausted(self, seconds=0.03):
+        raise MemoryError
+
+    monkeypatch.setattr(job_module.LearningJob, "advance", exhausted)
+    code, _out, err = run(capsys, "learn", "--figure", "quartercircle", "--preset", "tuned")
+    assert code == 1 and "Traceback" not in err
+    # After the memory estimate (printed before learning), one line says what happened and what to do.
+    assert err.strip().splitlines()[-1] == ("armature_rl: out of memory: use a coarser --step, fewer --episodes "
+                                            "or the corridor method")
