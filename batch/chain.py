@@ -32,26 +32,23 @@ import time
 from pathlib import Path
 
 import bpy
-import numpy as np
 
 from ..armature_rl import cli as engine_cli
 from ..armature_rl.errors import ArmatureRLError
-from ..armature_rl.placement import figure_size, place_figures
+from ..armature_rl.placement import figure_size
 from ..armature_rl.job import Task
-from ..armature_rl.params import load_params
 from ..armature_rl.report import plain_table
 from ..armature_rl.safe_io import write_text_safely
 from ..armature_rl.world import GridWorld
-from ..scene.bake import bake, keep_user_action
+from ..scene.bake import bake
 from ..scene.board import add_guides, build_chain_board, guides_of_record
-from ..scene.chain import fighting_constraints, mute_constraints, read_chain
+from ..scene.chain import fighting_constraints, read_chain
 from ..scene.convention import scene_of
-from ..scene.rigify import set_fk_switches
+from ..scene.presets import preset_folders
+from ..scene.user_chain import BOARD_Z, STEP, board_centre, place_on_chain, prepare_chain_bake
 from .commands import _blender_failures, command_draw, open_blend, say, write_outputs
 from .options import COMMAND, OUTPUT_SUFFIXES, bake_options, check_numbers, check_outputs
 
-STEP = 10.0  # degrees: the grid of a preset that names none (tuned, thesis), as the rig command's default
-BOARD_Z = 63.0  # the thesis's board distance (arm4), in task units: the chain measures 140 like its arm
 # draw's files that --chain writes (and the text outputs); the renders are refused with it for now
 # (the camera frames our own rig).
 CHAIN_OUTPUTS = ("blend", "fbx", "glb", "svg")
@@ -155,16 +152,9 @@ def command_draw_chain(args) -> int:
         raise ArmatureRLError(f"{args.scene}: {error}") from None
     refuse_fighting(obj, rig, args)
     world = GridWorld(rig)
-    corridor = params.method == "corridor"
-    checked = GridWorld(rig.with_step(params.coarse_step)) if corridor else world
-    tolerance = load_params(params.coarse_preset).tolerance if corridor else params.tolerance
-    centre = (0.0, 0.0)
-    if board is not None:
-        local = np.linalg.inv(np.asarray(rig.chain.frame)) @ np.append(
-            np.array(obj.matrix_world.inverted_safe() @ board.matrix_world.translation), 1.0)
-        centre = (float(local[0]), float(local[1]))
+    centre = board_centre(obj, rig, board)
     metres = rig.chain.unit * obj.matrix_world.to_scale()[0]
-    figures = place_figures(checked, figures, centre, tolerance, metres, args.size)
+    figures = place_on_chain(obj, rig, figures, params, preset_folders(), centre, args.size)
     for figure in figures:
         say(f"{figure.name}: {figure_size(figure) * metres:.3g} m on the board")
     say(f"learning on {rig.id!r}: {len(rig.joints)} joints, {rig.state_count:,} states at {rig.step:g} degrees")
@@ -172,22 +162,14 @@ def command_draw_chain(args) -> int:
     learned_seconds = time.perf_counter() - began
     print(plain_table(records), end="", flush=True)
 
-    fighting = fighting_constraints(obj, [b.name for b in rig.chain.bones])
-    if fighting:
-        mute_constraints(obj, fighting)
-        say(f"muted for the bake (they would override its keys): {'; '.join(fighting)}")
-    switched = set_fk_switches(obj, [b.name for b in rig.chain.bones])
-    if switched:
-        say(f"set to FK, so the deform bones follow the keys on the FK controls: {', '.join(switched)}")
     scene = scene_of(obj)
     guides = [g for r in records for g in guides_of_record(r)]
     if board is None:
         build_chain_board(scene, rig, obj, centre, guides)
     else:
         add_guides(scene, rig, obj, guides)
-    kept = keep_user_action(obj, mute=False)
-    if kept:
-        say(f"your action {kept!r} plays on from an NLA track below the bake's")
+    for line in prepare_chain_bake(obj, [rig], mute=True).lines():
+        say(line)
     baked = bake(scene, obj, rig, records, bake_options(args))
     for record, (first, last) in zip(records, baked.frames):
         say(f"  {record['figure']['name']}: {len(record['actions'])} actions, frames {first}-{last}")

@@ -15,7 +15,6 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-import bpy
 import numpy as np
 
 from ..armature_rl import cli as engine_cli
@@ -23,13 +22,12 @@ from ..armature_rl.errors import ArmatureRLError
 from ..armature_rl.report import plain_table
 from ..armature_rl.safe_io import write_text_safely
 from ..armature_rl.two_limbs import arrival_starts, learn_reaches, reach_params
-from ..scene.bake import keep_user_action
-from ..scene.chain import fighting_constraints, mute_constraints, read_chain
+from ..scene.chain import read_chain
 from ..scene.export import save_blend_copy
 from ..scene.presets import preset_folders
-from ..scene.rigify import set_fk_switches
 from ..scene.two_arms import bake_arms, clap_point, hands_at, metres_per_unit, start_pose, to_task
-from .chain import STEP, add_constraints_option, armature_of, refuse_fighting
+from ..scene.user_chain import STEP, prepare_chain_bake
+from .chain import add_constraints_option, armature_of, refuse_fighting
 from .commands import _blender_failures, open_blend, say
 from .options import add_scene_options, bake_options, check_outputs
 
@@ -98,16 +96,8 @@ def command_clap(args) -> int:
     learned = time.perf_counter() - began
     print(plain_table(records), end="", flush=True)
 
-    fighting = fighting_constraints(obj, [b.name for rig in rigs for b in rig.chain.bones])
-    if fighting:
-        mute_constraints(obj, fighting)
-        say(f"muted for the bake (they would override its keys): {'; '.join(fighting)}")
-    switched = set_fk_switches(obj, [b.name for rig in rigs for b in rig.chain.bones])
-    if switched:
-        say(f"set to FK, so the deform bones follow the keys on the FK controls: {', '.join(switched)}")
-    kept = keep_user_action(obj, mute=False)
-    if kept:
-        say(f"your action {kept!r} plays on from an NLA track below the bake's")
+    for line in prepare_chain_bake(obj, rigs, mute=True).lines():
+        say(line)
     # Both hands on the point on one frame: the arm with fewer actions starts later by the difference.
     starts, meet = arrival_starts([len(r["actions"]) for r in records], options.frames_per_action,
                                   options.start_frame)

@@ -46,7 +46,7 @@ class ARMRL_OT_bake(bpy.types.Operator):
             items, records = [item], [item_record(item)]
         for record in records:
             check_record_fits(record, rig)
-        muted = prepare_chain_bake(obj, rig, props.mute_constraints) if rig.chain is not None else []
+        prepared = prepare_chain_bake(obj, [rig], props.mute_constraints) if rig.chain is not None else None
         options = BakeOptions(**{spec.name: getattr(props, spec.name) for spec in BAKE_SPECS},
                               traces=props.build_traces and rig.board_z is not None, wipe=props.wipe,
                               active_action=not self.all_figures)
@@ -56,7 +56,7 @@ class ARMRL_OT_bake(bpy.types.Operator):
         scene.frame_set(first_frame)
         self.report({'INFO'}, f"Baked {len(records)} figure(s) into {len(baked.actions)} action(s), "
                               f"frames {first_frame}-{last_frame}"
-                              + (f"; muted {'; '.join(muted)}" if muted else ""))
+                              + "".join(f"; {line}" for line in (prepared.lines() if prepared else [])))
         return {'FINISHED'}
 
 

@@ -11,6 +11,8 @@ playing on below, and the constraints that would override the keys muted (or ref
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
+from typing import Sequence
 
 import numpy as np
 
@@ -50,33 +52,51 @@ def use_chain(obj, first: str, last: str, end_effector: str | None = None, board
     centre = board_centre(obj, rig, board)
     obj["armrl_rig"] = json.dumps(rig.to_dict())
     obj["armrl_chain_centre"] = list(centre)
-    obj["armrl_chain_board"] = board.name if board is not None else ""
     if board is None:
         build_chain_board(scene_of(obj), rig, obj, centre, [])
     return rig, fighting_constraints(obj, [bone.name for bone in rig.chain.bones])
 
 
-def place_on_chain(obj, rig: Rig, figures: list, params: LearningParams, extra=()) -> list:
-    """The figures placed on a chain rig's board (centred, at the largest reachable size)."""
+def place_on_chain(obj, rig: Rig, figures: list, params: LearningParams, extra=(), centre=None,
+                   size: float | None = None, hints: tuple[str, str] | None = None) -> list:
+    """The figures placed on a chain rig's board: centred on ``centre`` (default: where Use Bone Chain
+    put the board), at ``size`` metres or the largest reachable size, checked on the grid the
+    learning checks its vertices on (the coarse one, with the corridor method)."""
     corridor = params.method == "corridor"
     checked = GridWorld(rig.with_step(params.coarse_step)) if corridor else GridWorld(rig)
     tolerance = load_params(params.coarse_preset, extra).tolerance if corridor else params.tolerance
-    centre = tuple(obj.get("armrl_chain_centre", (0.0, 0.0)))
+    centre = tuple(obj.get("armrl_chain_centre", (0.0, 0.0))) if centre is None else centre
     metres = rig.chain.unit * obj.matrix_world.to_scale()[0]
-    return place_figures(checked, figures, centre, tolerance, metres, None,
-                         hints=("", "move the board closer, or choose another chain"))
+    return place_figures(checked, figures, centre, tolerance, metres, size,
+                         **({"hints": hints} if hints is not None else {}))
 
 
-def prepare_chain_bake(obj, rig: Rig, mute: bool) -> list[str]:
-    """Before a bake onto a user's chain: the user's active action moves to a track of its own that
-    plays on below ours; the constraints that would override the keys are muted with ``mute``, else
-    refused; on a generated Rigify rig, the limb's FK/IK switch set to FK (the keys go on its FK
-    controls).  What was muted or switched."""
-    fighting = fighting_constraints(obj, [bone.name for bone in rig.chain.bones])
+@dataclass
+class BakePrepared:
+    """What `prepare_chain_bake` changed, to tell the user."""
+
+    muted: list  # constraints muted for the bake
+    switched: list  # Rigify FK/IK switches set to FK
+    kept: str | None  # the user's action moved to a track that plays on below ours
+
+    def lines(self) -> list[str]:
+        return ([f"muted for the bake (they would override its keys): {'; '.join(self.muted)}"] * bool(self.muted)
+                + [f"set to FK, so the deform bones follow the keys on the FK controls: {', '.join(self.switched)}"]
+                * bool(self.switched)
+                + [f"your action {self.kept!r} plays on from an NLA track below the bake's"] * bool(self.kept))
+
+
+def prepare_chain_bake(obj, rigs: Sequence[Rig], mute: bool) -> BakePrepared:
+    """Before a bake onto one or more chains of a user's armature: the constraints that would override
+    the keys muted with ``mute``, else refused; on a generated Rigify rig, each limb's FK/IK switch
+    set to FK (the keys go on its FK controls); the user's active action moved to a track of its own
+    that plays on below ours."""
+    bones = [bone.name for rig in rigs for bone in rig.chain.bones]
+    fighting = fighting_constraints(obj, bones)
     if fighting and not mute:
         raise ArmatureRLError(f"these constraints would override the bake's keys: {'; '.join(fighting)}; "
                               f"turn on Mute Constraints, or mute them yourself")
     if fighting:
         mute_constraints(obj, fighting)
-    keep_user_action(obj, mute=False)
-    return fighting + [f"{switch} set to FK" for switch in set_fk_switches(obj, [b.name for b in rig.chain.bones])]
+    switched = set_fk_switches(obj, bones)
+    return BakePrepared(fighting, switched, keep_user_action(obj, mute=False))
