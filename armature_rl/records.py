@@ -51,6 +51,13 @@ def segment_entries(rig: Rig, vertices, segments) -> list[dict]:
             for v, w, s in zip(vertices[:-1], vertices[1:], segments)]
 
 
+def record_head(rig: Rig, figure: dict, params, seed: int, start_pose, actions: str) -> dict:
+    """The fields every record starts with: format, rig, figure, settings, start pose and string."""
+    return {"version": FORMAT_VERSION, "package_version": __version__, "rig": rig.summary(), "figure": figure,
+            "params": params.to_dict(), "solver": params.solver, "learned": params.solver == "qlearning",
+            "seed": seed, "start_pose": [_round(a) for a in start_pose], "actions": actions}
+
+
 def figure_record(result: FigureResult, rig: Rig) -> dict:
     """The JSON object of one learned figure."""
     start_pose = list(rig.pose_of_state(result.start_state))
@@ -58,20 +65,9 @@ def figure_record(result: FigureResult, rig: Rig) -> dict:
     errors = result.vertex_errors
     optimal = [s.optimal_steps for s in result.segments]
     return {
-        "version": FORMAT_VERSION,
-        "package_version": __version__,
-        "rig": rig.summary(),
-        "figure": {
-            "name": result.figure.name,
-            "vertices": _points(result.vertices),
-            "definition": result.figure.definition,
-        },
-        "params": result.params.to_dict(),
-        "solver": result.params.solver,
-        "learned": result.params.solver == "qlearning",
-        "seed": result.seed,
-        "start_pose": [_round(a) for a in start_pose],
-        "actions": result.actions,
+        **record_head(rig, {"name": result.figure.name, "vertices": _points(result.vertices),
+                            "definition": result.figure.definition}, result.params, result.seed, start_pose,
+                      result.actions),
         "segments": segment_entries(rig, result.vertices, result.segments),
         "poses": _points(poses),
         "hand": _points(hand),

@@ -7,11 +7,10 @@ from typing import Sequence
 
 import numpy as np
 
-from . import __version__
 from .actions import replay
 from .drawing import SAMPLES_PER_STEP, distances_to_segments, interpolated_poses, pen_of_samples
 from .figures import MAX_NAME_BYTES
-from .records import FORMAT_VERSION, _points, _round, segment_entries
+from .records import _points, _round, record_head, segment_entries
 from .text_layout import TextLayout
 from .writing import WritingResult
 
@@ -125,19 +124,11 @@ def writing_record(result: WritingResult) -> dict:
     layout = result.layout
     drawing = text_metrics(rig, poses, pen, owners, layout, result.params.contact)
     name = text_name(layout.text)
+    figure = {"name": name, "vertices": _points(vertices),
+              "definition": {"name": name, "kind": "text", "text": layout.text, "lines": list(layout.lines),
+                             "height": layout.height, "options": result.options}}
     return {
-        "version": FORMAT_VERSION,
-        "package_version": __version__,
-        "rig": rig.summary(),
-        "figure": {"name": name, "vertices": _points(vertices),
-                   "definition": {"name": name, "kind": "text", "text": layout.text, "lines": list(layout.lines),
-                                  "height": layout.height, "options": result.options}},
-        "params": result.params.to_dict(),
-        "solver": result.params.solver,
-        "learned": result.params.solver == "qlearning",
-        "seed": result.seed,
-        "start_pose": [_round(a) for a in start_pose],
-        "actions": result.actions,
+        **record_head(rig, figure, result.params, result.seed, start_pose, result.actions),
         "segments": [entry | {"pen": bool(p), "letter": int(k)} for entry, p, k in
                      zip(segment_entries(rig, vertices, result.segments), result.pen, result.letters)],
         "poses": _points(poses),
