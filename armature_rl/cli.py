@@ -29,7 +29,7 @@ from .report import plain_table
 from .rig import load_rig, rig_names
 from .safe_io import check_output_path, write_text_safely
 from .world import GridWorld
-from .writing import TEXT_SPECS, TextOptions, WritingJob, plan_text
+from .writing import TEXT_SPECS, TextOptions, plan_text, write_text
 from .glyphs import DEFAULT_GLYPH_SET
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
@@ -377,9 +377,8 @@ def run_writing(world: GridWorld, text: str, options: TextOptions, params: Learn
     from .text_record import writing_record
 
     layout = plan_text(world.rig, text, options)
-    job = WritingJob(world, layout, params, seed, options.lift, options=options.to_dict())
-    job.run(None if quiet else TerminalProgress())
-    return writing_record(job.result)
+    return writing_record(write_text(world, layout, params, seed, options,
+                                     progress=None if quiet else TerminalProgress()))
 
 
 def letters_table(record: dict) -> str:

@@ -181,7 +181,7 @@ def pen_at_frames(pen: Sequence[bool] | None, pose_frames: np.ndarray, frames: n
     if pen is None:
         return None
     flags = np.asarray(pen, dtype=bool)
-    down = np.append(flags[:-1] & flags[1:], flags[-1])  # the move from pose i to pose i+1
+    down = pen_of_samples(flags, 1)  # the move from pose i to pose i+1
     index = np.clip(np.searchsorted(np.asarray(pose_frames, dtype=float), frames, side="left") - 1, 0, len(flags) - 1)
     return down[index] | (np.isclose(frames, pose_frames[0]) & flags[0])
 

@@ -17,6 +17,8 @@ from .figures import Figure, figure_from_dict
 from .world import GridWorld
 
 SCALES = tuple(k / 10 for k in range(10, 0, -1))  # of the thesis's size, tried largest first
+# What an out-of-reach message suggests, with a size given and without one.
+COMMAND_LINE_HINTS = ("give a smaller --size, or none", "move the board closer")
 
 
 def figure_size(figure: Figure) -> float:
@@ -49,8 +51,7 @@ def placed(figure: Figure, centre, scale: float) -> Figure:
 
 
 def place_figures(world: GridWorld, figures: list, centre, tolerance: float, metres: float,
-                  size: float | None, hints: tuple[str, str] = ("give a smaller --size, or none",
-                                                                "move the board closer")) -> list:
+                  size: float | None, hints: tuple[str, str] = COMMAND_LINE_HINTS) -> list:
     """Each figure centred on the board, at ``size`` metres or the largest of `SCALES` the grid reaches
     (every vertex's grid limit within ``tolerance``); a figure out of reach is a user error saying by how much.
     ``metres``: world metres per task unit."""

@@ -8,7 +8,7 @@ from typing import Sequence
 import numpy as np
 
 from .actions import replay
-from .drawing import SAMPLES_PER_STEP, distances_to_segments, interpolated_poses, pen_of_samples
+from .drawing import SAMPLES_PER_STEP, distances_to_segments, interpolated_poses, pen_mask, pen_of_samples
 from .figures import MAX_NAME_BYTES
 from .records import _points, _round, record_head, segment_entries
 from .text_layout import TextLayout
@@ -50,7 +50,7 @@ def text_metrics(rig, poses: np.ndarray, pen: Sequence[bool], owners: np.ndarray
     k = SAMPLES_PER_STEP
     hand = rig.forward_kinematics(interpolated_poses(poses, k))
     down = pen_of_samples(pen, k)
-    touching = np.abs(hand[:, 2] - rig.board_z) <= contact
+    touching = pen_mask(hand, rig.board_z, contact)
     owner = np.append(np.repeat(np.asarray(owners)[1:], k), owners[-1])  # a sample takes the pose it moves to
     letters, worst, means = [], [], []
     for index, letter in enumerate(layout.letters):

@@ -29,7 +29,7 @@ from .job import FigureResult, LearningJob, reach_task
 from .kinematics import solve_ik
 from .params import LearningParams, load_params
 from .records import figure_record
-from .segments import learn_segment_steps
+from .segments import drain, learn_segment_steps
 from .world import Goal, GridWorld
 
 CORRIDOR_WIDTHS = (1, 2, 3)  # grid steps per joint around the joint-space line, tried in turn
@@ -38,12 +38,11 @@ POSTURE_WEIGHT = 1.5  # as `fine`'s: the reward's degrees from the IK pose, per 
 
 @dataclass
 class LimbResult:
-    """One limb's learned reach: its record (figure named after the limb) and where it ends."""
+    """One limb's learned reach: its record (the figure named after the limb) and whether it got there."""
 
     name: str
     record: dict
     reached: bool
-    end: np.ndarray  # the hand at the last pose, in the limb's task frame
 
 
 def reach_params(params: LearningParams, extra: Sequence = ()) -> LearningParams:
@@ -74,19 +73,13 @@ def corridor_reach(world: GridWorld, start: Sequence[float], goal: Sequence[floa
     began = time.perf_counter()
     for width in CORRIDOR_WIDTHS:
         inside = np.union1d(box_states(world, path, width), [start_state])
-        corridor = world.restricted(inside, world.hands_of(inside))
         hands = world.hands_of(inside)
+        corridor = world.restricted(inside, hands)
         joined = np.isin(inside, component(corridor, inside, start_state))
         if np.any(joined & (np.linalg.norm(hands - target, axis=1) <= params.tolerance)):
             break
     goal_region = Goal(corridor, target, params, radius=params.tolerance, posture=(pose[0], POSTURE_WEIGHT))
-    generator = learn_segment_steps(corridor, start_state, goal_region, params, seed)
-    while True:
-        try:
-            next(generator)
-        except StopIteration as stop:
-            segment = stop.value
-            break
+    segment = drain(learn_segment_steps(corridor, start_state, goal_region, params, seed))
     limits = [0.0, float(left[0])]
     return FigureResult(task.figure, np.asarray(task.goals, dtype=float), params, seed, start_state, [segment],
                         limits, time.perf_counter() - began, limits_source="corridor",
@@ -122,7 +115,7 @@ def learn_reaches(limbs: Sequence[tuple], params: LearningParams, seed: int = 0)
         record = figure_record(result, rig)
         record["figure"]["name"] = name
         record["figure"]["definition"] = dict(record["figure"].get("definition") or {}, name=name)
-        results.append(LimbResult(name, record, bool(result.complete), np.asarray(record["hand"][-1], dtype=float)))
+        results.append(LimbResult(name, record, bool(result.complete)))
     return results
 
 

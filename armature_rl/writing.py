@@ -22,7 +22,7 @@ import numpy as np
 
 from .errors import ArmatureRLError
 from .figures import stroke_figure
-from .fine import box_states, component, filled
+from .fine import box_states, build_corridor, component, filled
 from .glyphs import DEFAULT_GLYPH_SET, glyph_set
 from .job import LearningJob, Task
 from .kinematics import reach_distances, solve_ik
@@ -127,8 +127,7 @@ SEARCH_ORDER = tuple((touching, width) for touching in (TRAVEL_TOUCHING, 1.5, 3.
 # A stroke after the first starts from the coarse pose nearest, in joint space, to where the last one
 # ended, among those whose hand is within START_SLACK units of the nearest one's distance to its start.
 START_SLACK = 3.0
-MAX_START_SEARCH = 2_000_000
-REST_BELOW = 1.0  # letter heights below the text where the hand ends  # grids with more states start a stroke at the nearest pose  # a pen-up move may touch the board this near the strokes' ends (lifting, landing)
+REST_BELOW = 1.0  # letter heights below the text where the hand ends
 
 
 @dataclass
@@ -295,8 +294,8 @@ class WritingJob(LearningJob):
                 self._extend(result, segments, [landing], False, self.stroke_letters[stroke], reused)
                 state = segments[-1].end_state
                 if state != start:  # the landing missed the stroke's first pose: the stroke starts from it
-                    world = world.restricted(np.union1d(sorted(world.allowed), [state]),
-                                             self.world.hands_of(np.union1d(sorted(world.allowed), [state])))
+                    inside = np.union1d(sorted(world.allowed), [state])
+                    world = world.restricted(inside, self.world.hands_of(inside))
             segments, reused, _ = yield from self._chain(world, self.params, state, goals, where)
             self._extend(result, segments, goals, True, self.stroke_letters[stroke], reused)
         # Done: the hand lifts off the last stroke and moves, pen up, below the text's first letter,
@@ -342,15 +341,13 @@ class WritingJob(LearningJob):
         state, limit = world.nearest_state(point)
         if pose is None:
             return state
-        if world.state_count > MAX_START_SEARCH:  # a fine grid: its nearest pose, as a figure starts
+        if world.limits_estimated:  # a fine grid, too large to search whole: its nearest pose, as a figure
             return state
-        everything = self._all_hands.get(id(world))
-        if everything is None:
-            everything = self._all_hands[id(world)] = world.hands_of(np.arange(world.state_count))
-        near = np.flatnonzero(np.linalg.norm(everything - point, axis=1) <= limit + START_SLACK)
-        poses = world.rig.pose_of_states(near) if hasattr(world.rig, "pose_of_states") else \
-            np.array([world.pose(int(k)) for k in near])
-        return int(near[np.argmin(np.abs(poses - np.asarray(pose, dtype=float)).sum(axis=1))])
+        if id(world) not in self._all_hands:  # the coarse grid (or a small one), searched whole once
+            self._all_hands[id(world)] = (world.rig.hand_positions(), world.rig.all_poses())
+        hands, poses = self._all_hands[id(world)]
+        near = np.flatnonzero(np.linalg.norm(hands - point, axis=1) <= limit + START_SLACK)
+        return int(near[np.argmin(np.abs(poses[near] - np.asarray(pose, dtype=float)).sum(axis=1))])
 
     def _stroke_world(self, task, original, vertices, own, pose=None):
         """The world, start state and goals a stroke is learned on (its corridor, with `fine`);
@@ -358,8 +355,6 @@ class WritingJob(LearningJob):
         if not self.corridor:
             world = self.world
             return world, self._start_near(world, vertices[0], pose), vertices[1:], ()
-        from .fine import build_corridor
-
         coarse = self.coarse_world
         start = self._start_near(coarse, own[0], pose)
         segments, _, _ = yield from self._chain(coarse, self.coarse_params, start, own[1:])

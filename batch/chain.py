@@ -35,7 +35,7 @@ import bpy
 
 from ..armature_rl import cli as engine_cli
 from ..armature_rl.errors import ArmatureRLError
-from ..armature_rl.placement import figure_size
+from ..armature_rl.placement import COMMAND_LINE_HINTS, figure_size
 from ..armature_rl.job import Task
 from ..armature_rl.report import plain_table
 from ..armature_rl.safe_io import write_text_safely
@@ -154,7 +154,7 @@ def command_draw_chain(args) -> int:
     world = GridWorld(rig)
     centre = board_centre(obj, rig, board)
     metres = rig.chain.unit * obj.matrix_world.to_scale()[0]
-    figures = place_on_chain(obj, rig, figures, params, preset_folders(), centre, args.size)
+    figures = place_on_chain(obj, rig, figures, params, preset_folders(), centre, args.size, COMMAND_LINE_HINTS)
     for figure in figures:
         say(f"{figure.name}: {figure_size(figure) * metres:.3g} m on the board")
     say(f"learning on {rig.id!r}: {len(rig.joints)} joints, {rig.state_count:,} states at {rig.step:g} degrees")
@@ -174,7 +174,6 @@ def command_draw_chain(args) -> int:
     for record, (first, last) in zip(records, baked.frames):
         say(f"  {record['figure']['name']}: {len(record['actions'])} actions, frames {first}-{last}")
     say(f"drew {len(baked.traces)} chalk stroke(s)")
-    scene.frame_set(scene.frame_end)
     return write_outputs(args, scene, obj, rig, records, baked.frames, results, began, learned_seconds, "draw",
                          camera=False)
 

@@ -29,6 +29,7 @@ from .rigify import set_fk_switches
 
 BOARD_Z = 63.0  # the thesis's board distance in task units (the chain measures 140 like its arm)
 STEP = 10.0  # degrees: the grid of a preset that names none
+PANEL_HINTS = ("give a smaller size", "move the board closer, or choose another chain")
 
 
 def board_centre(obj, rig: Rig, board) -> tuple[float, float]:
@@ -58,7 +59,7 @@ def use_chain(obj, first: str, last: str, end_effector: str | None = None, board
 
 
 def place_on_chain(obj, rig: Rig, figures: list, params: LearningParams, extra=(), centre=None,
-                   size: float | None = None, hints: tuple[str, str] | None = None) -> list:
+                   size: float | None = None, hints: tuple[str, str] = PANEL_HINTS) -> list:
     """The figures placed on a chain rig's board: centred on ``centre`` (default: where Use Bone Chain
     put the board), at ``size`` metres or the largest reachable size, checked on the grid the
     learning checks its vertices on (the coarse one, with the corridor method)."""
@@ -67,8 +68,7 @@ def place_on_chain(obj, rig: Rig, figures: list, params: LearningParams, extra=(
     tolerance = load_params(params.coarse_preset, extra).tolerance if corridor else params.tolerance
     centre = tuple(obj.get("armrl_chain_centre", (0.0, 0.0))) if centre is None else centre
     metres = rig.chain.unit * obj.matrix_world.to_scale()[0]
-    return place_figures(checked, figures, centre, tolerance, metres, size,
-                         **({"hints": hints} if hints is not None else {}))
+    return place_figures(checked, figures, centre, tolerance, metres, size, hints)
 
 
 @dataclass

@@ -189,7 +189,7 @@ def test_draw_on_a_chain_exports_fbx_glb_svg_and_a_report(ext, tmp_path):
                            *[a for key, path in out.items() for a in (f"--{key}", str(path))]]) == 0
     report = json.loads(out["report"].read_text())
     assert [r["figure"]["name"] for r in report["figures"]] == ["quartercircle"]
-    assert set(report["outputs"]) == {"blend", "fbx", "glb", "svg", "report"} - {"report"}
+    assert set(report["outputs"]) == {"blend", "fbx", "glb", "svg"}  # the report lists the files before it
     assert "<polyline" in out["svg"].read_text()
     bpy.ops.wm.read_homefile(use_empty=True)
     bpy.ops.import_scene.gltf(filepath=str(out["glb"]))

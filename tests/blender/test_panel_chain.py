@@ -38,7 +38,7 @@ def test_the_panel_learns_and_bakes_on_a_metarig_arm(rigify, ext):
     action = obj.animation_data.action
     assert action.get("armrl_chain") is not None and list(action["armrl_chain"]) == list(CHAIN)
     keyed = {path.split('"')[1] for path, _index in curves_of(action)}
-    assert keyed <= set(CHAIN)
+    assert keyed and keyed <= set(CHAIN)
     # Blender plays the bake: the hand is at the figure's last vertex at the end.
     bpy.context.scene.frame_set(item.frame_end)
     hand = importlib.import_module(f"{ext.module}.scene.chain").evaluated_end(obj, rig)

@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 
 from armature_rl.actions import replay
-from armature_rl.cli import main
 from armature_rl.records import validate_record
 from armature_rl.rig import load_rig
 from armature_rl.writing import TEXT_SPECS, TextOptions

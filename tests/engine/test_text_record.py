@@ -17,7 +17,7 @@ from armature_rl.figures import MAX_NAME_BYTES
 from armature_rl.params import load_params
 from armature_rl.records import load_alphabet, record_rig, record_text, validate_record
 from armature_rl.rig import load_rig
-from armature_rl.text_record import STRAY_DISTANCE, pose_owners, pose_pen, text_metrics, text_name, writing_record
+from armature_rl.text_record import STRAY_DISTANCE, pose_owners, text_metrics, text_name, writing_record
 from armature_rl.world import GridWorld
 from armature_rl.writing import TextOptions, plan_text, write_text
 
@@ -109,7 +109,6 @@ def test_the_record_says_what_it_is(record, result, rig):
 def test_pen_has_a_flag_per_pose_down_on_strokes_up_between(record, result, rig):
     pen = record["pen"]
     assert len(pen) == len(record["poses"]) and all(isinstance(flag, bool) for flag in pen)
-    assert pen == pose_pen(result)
     assert pen[0] is True  # the start is on the first stroke
     lift = TextOptions().lift
     segments = record["segments"]

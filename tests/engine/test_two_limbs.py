@@ -47,7 +47,10 @@ def test_each_limb_gets_a_record_named_after_it():
                                 reach_params(load_params("tuned")))
     assert (left.record["figure"]["name"], right.record["figure"]["name"]) == ("clap left", "clap right")
     assert left.reached and right.reached
-    assert np.allclose(left.end, left.record["hand"][-1])
+    # Each record replays to a hand within its goal region.
+    for limb, goal in ((left, goals[0]), (right, goals[1])):
+        _poses, hand = replay(rig, limb.record["start_pose"], limb.record["actions"])
+        assert np.linalg.norm(hand[-1] - np.asarray(goal)) <= limb.record["segments"][0]["goal_radius"] + 1e-9
 
 
 def test_the_corridor_reach_job_is_a_learning_job_of_one_slice():
