@@ -76,7 +76,7 @@ def command_clap(args) -> int:
     open_blend(args.scene)
     obj = armature_of(args.armature)
     try:
-        rigs = [read_chain(obj, chain, effector, step=params.grid_step or STEP, rig_id=f"{obj.name}:{chain}")
+        rigs = [read_chain(obj, chain, effector, step=params.grid_step or STEP)
                 for chain, effector in zip(chains, effectors)]
     except ArmatureRLError as error:
         raise ArmatureRLError(f"{args.scene}: {error}") from None
