@@ -323,6 +323,9 @@ def finish(records: Sequence[dict]) -> int:
     if incomplete:
         print(f"not completed: {', '.join(incomplete)} (segments not reached are marked in the output)",
               file=sys.stderr)
+        for record in records:
+            if not record["metrics"]["complete"] and record["metrics"].get("corridor_note"):
+                print(f"  {record['figure']['name']}: {record['metrics']['corridor_note']}", file=sys.stderr)
         return EXIT_FAILED
     return EXIT_OK
 

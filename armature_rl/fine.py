@@ -45,7 +45,8 @@ import numpy as np
 from .drawing import distances_to_segments
 from .errors import ArmatureRLError
 from .figures import Figure
-from .kinematics import joint_limits, solve_ik
+from .corridor import Attempt, CorridorSearch, Region, box_states, connected_corridor, filled
+from .kinematics import solve_ik
 from .params import LearningParams
 from .world import GridWorld, Goal
 
@@ -67,6 +68,7 @@ class Corridor:
     goals: "Goals"  # a Goal per vertex after the first, made on demand
     limits: list  # per vertex, the nearest corridor state's distance (the grid limit inside the corridor)
     states: int
+    search: CorridorSearch  # whether it joins every vertex to the start, and if not, where and why
 
 
 def arc_fractions(points: np.ndarray) -> np.ndarray:
@@ -93,35 +95,6 @@ def reference_poses(rig, outline: np.ndarray, anchors: np.ndarray, anchor_fracti
     return poses
 
 
-def filled(poses: np.ndarray, steps: np.ndarray) -> np.ndarray:
-    """The path with poses added so consecutive ones are at most half a grid step apart per joint:
-    near full extension a small move of the hand is a large move of the elbow."""
-    gaps = np.ceil(np.abs(np.diff(poses, axis=0) / steps).max(axis=1) * 2).astype(int).clip(1)
-    parts = [poses[k] + np.linspace(0, 1, g, endpoint=False)[:, None] * (poses[k + 1] - poses[k])
-             for k, g in enumerate(gaps)]
-    return np.concatenate(parts + [poses[-1:]])
-
-
-def box_states(world: GridWorld, path: np.ndarray, width: int) -> np.ndarray:
-    """The grid states within ``width`` steps per joint of the path's poses (the cell's corners
-    and ``width - 1`` beyond), unique."""
-    lo, _ = joint_limits(world.rig)
-    steps = np.array([j.step for j in world.rig.joints])
-    jn = path.shape[1]
-    offsets = np.stack(np.meshgrid(*[np.arange(-width + 1, width + 1)] * jn, indexing="ij"), -1).reshape(-1, jn)
-    base = np.floor((path - lo) / steps).astype(np.int64)
-    counts = np.array(world.shape)
-    states = []
-    # Bounded temporaries: at most 512 path poses, and about a million coordinates (a box of
-    # (2 width)^J offsets is 256 on arm4 but 16,384 on a chain of seven joints).
-    rows = max(1, min(512, (1 << 20) // len(offsets)))
-    for begin in range(0, len(base), rows):
-        coords = (base[begin:begin + rows, None, :] + offsets[None]).reshape(-1, jn)
-        coords = coords[np.all((coords >= 0) & (coords < counts), axis=1)]
-        states.append(np.unique(coords @ np.array(world.strides, dtype=np.int64)))
-    return np.unique(np.concatenate(states))
-
-
 def admitted(world: GridWorld, states: np.ndarray, outline: np.ndarray, reference_hands: np.ndarray,
              params: LearningParams, lift: np.ndarray | float = 0.0, near_figure: dict | None = None) -> np.ndarray:
     """Which states the corridor holds: the tip within ``contact`` of the board (or, where ``lift``
@@ -144,32 +117,11 @@ def admitted(world: GridWorld, states: np.ndarray, outline: np.ndarray, referenc
     return ok
 
 
-def component(world: GridWorld, allowed: np.ndarray, start: int) -> np.ndarray:
-    """The allowed states (sorted, unique) reachable from ``start`` by one-joint moves,
-    breadth first over whole frontiers at once."""
-    deltas = np.array(world.action_delta, dtype=np.int64)
-    joints, directions = np.array(world.action_joint), np.array(world.action_direction)
-    strides, shape = np.array(world.strides, dtype=np.int64), np.array(world.shape, dtype=np.int64)
-    seen = np.zeros(len(allowed), dtype=bool)
-    seen[np.searchsorted(allowed, start)] = True
-    frontier = np.array([start], dtype=np.int64)
-    while frontier.size:
-        moved = (frontier[:, None] // strides[joints][None] % shape[joints][None]) + directions[None]
-        inside = (moved >= 0) & (moved < shape[joints][None])
-        candidates = (frontier[:, None] + deltas[None])[inside]
-        index = np.clip(np.searchsorted(allowed, candidates), 0, len(allowed) - 1)
-        fresh = np.unique(index[(allowed[index] == candidates) & ~seen[index]])
-        seen[fresh] = True
-        frontier = allowed[fresh]
-    return allowed[seen]
-
-
 def build_corridor(world: GridWorld, figure: Figure, vertices: np.ndarray, anchors: np.ndarray,
                    params: LearningParams) -> Corridor:
     """The corridor of one figure on ``world``'s grid around the coarse ``anchors`` (the poses at
     ``figure``'s own vertices), with a goal per vertex of ``vertices`` (the dense ones) after the first."""
     rig = world.rig
-    steps = np.array([j.step for j in rig.joints])
     outline = figure.outline()
     length = float(np.linalg.norm(np.diff(outline, axis=0), axis=1).sum())
     anchor_fractions = arc_fractions(np.asarray(figure.points, dtype=float))
@@ -177,7 +129,7 @@ def build_corridor(world: GridWorld, figure: Figure, vertices: np.ndarray, ancho
     vertex_fractions = arc_fractions(vertices)
     poses = reference_poses(rig, outline, anchors, anchor_fractions,
                             np.concatenate([sample_fractions, vertex_fractions]))
-    path, vertex_poses = filled(poses[:len(sample_fractions)], steps), poses[len(sample_fractions):]
+    path, vertex_poses = filled(poses[:len(sample_fractions)], rig.steps), poses[len(sample_fractions):]
     reference_hands = rig.forward_kinematics(path)
     allowed: dict = {}
     near_figure: dict = {}
@@ -195,7 +147,18 @@ def build_corridor(world: GridWorld, figure: Figure, vertices: np.ndarray, ancho
         nearest = np.argmin(((hands[:, None, :] - planar[None]) ** 2).sum(-1), axis=1)
         return lifts[nearest]
 
-    for attempt in range(MAX_WIDENING + MAX_LIFTS + 1):
+    def attempt(number: int, last: CorridorSearch | None) -> Attempt | None:
+        if number > MAX_WIDENING + MAX_LIFTS:
+            return None
+        if last is not None and number - 1 < MAX_WIDENING:
+            # Widen the path from a little before the broken vertex on: the arm is
+            # near full extension there, and stays so towards the figure's end.
+            spacing = vertex_fractions[1] - vertex_fractions[0] if len(vertex_fractions) > 1 else 1.0
+            near = arc_fractions(path) >= vertex_fractions[last.broken] - 2.0 * spacing
+            widths[near] += 1
+        elif last is not None:
+            around = slice(max(last.broken - LIFT_REACH, 0), last.broken + LIFT_REACH + 1)
+            lifts[around] = np.minimum(lifts[around] + LIFT_STEP * params.contact, MAX_LIFT * params.contact)
         candidates = np.unique(np.concatenate([box_states(world, path[widths == w], int(w))
                                                for w in np.unique(widths)]))
         fresh = candidates[[s not in allowed for s in candidates.tolist()]]
@@ -203,7 +166,7 @@ def build_corridor(world: GridWorld, figure: Figure, vertices: np.ndarray, ancho
             raise ArmatureRLError(f"figure {figure.name!r}: its corridor would hold {len(fresh):,} states on this "
                                   f"grid, over the budget of {MAX_CORRIDOR_STATES:,}: use a coarser grid step "
                                   f"or a narrower corridor")
-        if attempt > MAX_WIDENING:  # the lifts changed: every state is judged again
+        if number > MAX_WIDENING:  # the lifts changed: every state is judged again
             fresh = candidates
         allowed.update(zip(fresh.tolist(), admitted(world, fresh, outline, reference_hands, params,
                                                     lift_of(fresh), near_figure).tolist()))
@@ -211,27 +174,40 @@ def build_corridor(world: GridWorld, figure: Figure, vertices: np.ndarray, ancho
         if not len(inside):
             raise ArmatureRLError(f"figure {figure.name!r}: no grid pose near it has the tip within the contact "
                                   f"distance {params.contact:g} of the board")
-        hands = world.hands_of(inside)
-        corridor = world.restricted(inside, hands)
-        nearest = [int(np.argmin(np.linalg.norm(hands - v, axis=1))) for v in vertices]
-        states = [int(inside[k]) for k in nearest]
-        limits = [float(np.linalg.norm(hands[k] - v)) for k, v in zip(nearest, vertices)]
-        radii = [min(params.tolerance, max(limit + (params.slack or 0.0), 2 * (params.slack or 0.0)))
-                 for limit in limits]
-        broken = first_break(corridor, states[0], hands, inside, vertices, radii)
-        if broken is None:
-            break
-        if attempt < MAX_WIDENING:
-            # Widen the path from a little before the broken vertex on: the arm is
-            # near full extension there, and stays so towards the figure's end.
-            spacing = vertex_fractions[1] - vertex_fractions[0] if len(vertex_fractions) > 1 else 1.0
-            near = arc_fractions(path) >= vertex_fractions[broken] - 2.0 * spacing
-            widths[near] += 1
-        else:
-            around = slice(max(broken - LIFT_REACH, 0), broken + LIFT_REACH + 1)
-            lifts[around] = np.minimum(lifts[around] + LIFT_STEP * params.contact, MAX_LIFT * params.contact)
-    goals = Goals(corridor, params, list(zip(vertices[1:], radii[1:], vertex_poses[1:])))
-    return Corridor(corridor, states[0], goals, limits, len(allowed))
+        label = f"up to {int(widths.max())} grid steps per joint, the tip up to {lifts.max():g} in front"
+        return Attempt(inside, label)
+
+    nearest = _NearestVertices(vertices, params)
+    search = connected_corridor(world, attempt, nearest.start, nearest.regions)
+    _states, limits, radii = nearest(search.states, search.hands)
+    goals = Goals(search.world, params, list(zip(vertices[1:], radii[1:], vertex_poses[1:])))
+    return Corridor(search.world, search.start, goals, limits, len(allowed), search)
+
+
+class _NearestVertices:
+    """Per vertex, the corridor's nearest state, its distance (the grid limit inside the corridor)
+    and the goal region's radius: max(that + slack, 2 x slack), at most the tolerance."""
+
+    def __init__(self, vertices: np.ndarray, params: LearningParams):
+        self.vertices, self.params = vertices, params
+        self._last: tuple = (None, None)
+
+    def __call__(self, inside: np.ndarray, hands: np.ndarray) -> tuple[list, list, list]:
+        if self._last[0] is not inside:
+            nearest = [int(np.argmin(np.linalg.norm(hands - v, axis=1))) for v in self.vertices]
+            limits = [float(np.linalg.norm(hands[k] - v)) for k, v in zip(nearest, self.vertices)]
+            slack = self.params.slack or 0.0
+            radii = [min(self.params.tolerance, max(limit + slack, 2 * slack)) for limit in limits]
+            self._last = (inside, ([int(inside[k]) for k in nearest], limits, radii))
+        return self._last[1]
+
+    def start(self, inside: np.ndarray, hands: np.ndarray) -> int:
+        return self(inside, hands)[0][0]
+
+    def regions(self, inside: np.ndarray, hands: np.ndarray) -> list[Region]:
+        _states, _limits, radii = self(inside, hands)
+        return [Region(tuple(v), r, name=f"vertex {k + 1} of {len(self.vertices)}")
+                for k, (v, r) in enumerate(zip(self.vertices, radii))]
 
 
 class Goals:
@@ -247,14 +223,3 @@ class Goals:
     def __getitem__(self, index: int) -> Goal:
         point, radius, pose = self.specs[index]
         return Goal(self.world, point, self.params, radius=radius, posture=(pose, self.params.posture_weight))
-
-
-def first_break(corridor: GridWorld, start: int, hands: np.ndarray, inside: np.ndarray,
-                vertices: np.ndarray, radii: list) -> int | None:
-    """The first vertex whose goal region has no state connected to the start, or None.
-    (The learner cannot leave the start's component: the rest are walls.)"""
-    reachable = np.isin(inside, component(corridor, inside, start))
-    for k, (v, r) in enumerate(zip(vertices, radii)):
-        if not np.any(reachable & (np.linalg.norm(hands - v, axis=1) <= r)):
-            return k
-    return None

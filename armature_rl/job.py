@@ -62,6 +62,8 @@ class FigureResult:
     # (IK on a fine grid: an upper bound) or "corridor" (the nearest corridor state).
     limits_source: str = "grid"
     corridor_states: int | None = None
+    # Why the corridor does not join the start to every vertex (None when it does, or without one).
+    corridor_note: str | None = None
 
     @property
     def actions(self) -> str:
@@ -314,7 +316,7 @@ class LearningJob:
             self.started.append(task.figure.name)
             began = time.perf_counter()
             source = "estimate" if self.world.limits_estimated else "grid"
-            corridor_states = None
+            corridor_states = corridor_note = None
             if self.corridor:
                 coarse = self.coarse_world
                 start = coarse.nearest_state(own[0])[0]
@@ -325,13 +327,14 @@ class LearningJob:
                 yield
                 world, start, goals, limits = corridor.world, corridor.start_state, corridor.goals, corridor.limits
                 source, corridor_states, where = "corridor", corridor.states, (task.figure.name,)
+                corridor_note = corridor.search.reason
             else:
                 world, goals, where = self.world, vertices[1:], ()
                 start = task.start_state if task.start_state is not None else world.nearest_state(vertices[0])[0]
             segments, reused, backtracks = yield from self._chain(world, self.params, start, goals, where)
             self.results.append(FigureResult(task.figure, vertices, self.params, self.seed, start,
                                              segments, limits, time.perf_counter() - began, reused,
-                                             backtracks, source, corridor_states))
+                                             backtracks, source, corridor_states, corridor_note))
             yield
 
     def advance(self, seconds: float = 0.03) -> bool:

@@ -83,6 +83,8 @@ def figure_record(result: FigureResult, rig: Rig) -> dict:
             "grid_limits_source": result.limits_source,
             "grid_limit_estimated": result.limits_source == "estimate",
             "corridor_states": result.corridor_states,
+            # Why the corridor does not join the start to every vertex, where it does not (else null).
+            "corridor_note": result.corridor_note,
             "steps": len(result.actions),
             # The sum of the segments' A* optima; null when a search did not finish (the reason says why).
             "optimal_steps": None if None in optimal else int(sum(optimal)),

@@ -105,6 +105,22 @@ class Rig:
         return tuple(j.count for j in self.joints)
 
     @property
+    def steps(self) -> np.ndarray:
+        """Each joint's grid step in degrees, (J,)."""
+        return np.array([j.step for j in self.joints], dtype=float)
+
+    @property
+    def lows(self) -> np.ndarray:
+        """Each joint's lowest angle in degrees, (J,)."""
+        return np.array([j.minimum for j in self.joints], dtype=float)
+
+    def snap(self, poses: np.ndarray) -> np.ndarray:
+        """Continuous poses (..., J) rounded to the nearest grid pose inside the joint limits."""
+        counts = np.array(self.shape)
+        index = np.clip(np.round((np.asarray(poses, dtype=float) - self.lows) / self.steps), 0, counts - 1)
+        return self.lows + self.steps * index
+
+    @property
     def state_count(self) -> int:
         return math.prod(self.shape)  # a Python int: numpy's int64 product wraps around
 

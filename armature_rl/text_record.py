@@ -147,6 +147,7 @@ def writing_record(result: WritingResult) -> dict:
             "reused_segments": result.reused,
             "learned_segments": len(result.segments) - result.reused,
             "seconds": _round(result.seconds),
+            "corridor_note": "; ".join(result.corridor_notes) or None,
             "drawing": drawing,
         },
     }

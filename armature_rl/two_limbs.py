@@ -24,7 +24,7 @@ import time
 import numpy as np
 
 from .errors import ArmatureRLError
-from .fine import box_states, component, filled
+from .corridor import Attempt, Region, attempts_of, box_states, connected_corridor, filled
 from .job import FigureResult, LearningJob, reach_task
 from .kinematics import solve_ik
 from .params import LearningParams, load_params
@@ -68,22 +68,18 @@ def corridor_reach(world: GridWorld, start: Sequence[float], goal: Sequence[floa
         raise ArmatureRLError(f"the goal ({', '.join(f'{c:.1f}' for c in target)}) is out of reach of rig "
                               f"{rig.id!r}: the nearest the hand comes is {left[0]:.1f} units, over the tolerance "
                               f"{params.tolerance:g}")
-    steps = np.array([j.step for j in rig.joints])
-    path = filled(np.vstack([first, pose]), steps)
+    path = filled(np.vstack([first, pose]), rig.steps)
     began = time.perf_counter()
-    for width in CORRIDOR_WIDTHS:
-        inside = np.union1d(box_states(world, path, width), [start_state])
-        hands = world.hands_of(inside)
-        corridor = world.restricted(inside, hands)
-        joined = np.isin(inside, component(corridor, inside, start_state))
-        if np.any(joined & (np.linalg.norm(hands - target, axis=1) <= params.tolerance)):
-            break
+    search = connected_corridor(world, attempts_of([(w,) for w in CORRIDOR_WIDTHS], lambda width: Attempt(
+        box_states(world, path, width), f"{width} grid steps per joint")), start_state,
+        [Region(tuple(target), params.tolerance, name="the goal")])
+    corridor = search.world
     goal_region = Goal(corridor, target, params, radius=params.tolerance, posture=(pose[0], POSTURE_WEIGHT))
     segment = drain(learn_segment_steps(corridor, start_state, goal_region, params, seed))
     limits = [0.0, float(left[0])]
     return FigureResult(task.figure, np.asarray(task.goals, dtype=float), params, seed, start_state, [segment],
                         limits, time.perf_counter() - began, limits_source="corridor",
-                        corridor_states=len(inside))
+                        corridor_states=len(search.states), corridor_note=search.reason)
 
 
 class CorridorReachJob(LearningJob):

@@ -22,7 +22,8 @@ import numpy as np
 
 from .errors import ArmatureRLError
 from .figures import stroke_figure
-from .fine import box_states, build_corridor, component, filled
+from .corridor import Attempt, Region, attempts_of, box_states, connected_corridor, filled
+from .fine import build_corridor
 from .glyphs import DEFAULT_GLYPH_SET, glyph_set
 from .job import LearningJob, Task
 from .kinematics import reach_distances, solve_ik
@@ -146,6 +147,8 @@ class WritingResult:
     seconds: float = 0.0
     reused: int = 0
     options: dict = field(default_factory=dict)  # the TextOptions it was written with
+    # Why a corridor (a stroke's, a pen-up move's or a landing's) did not join its start to its goals.
+    corridor_notes: list = field(default_factory=list)
 
     @property
     def actions(self) -> str:
@@ -188,6 +191,7 @@ class WritingJob(LearningJob):
         self.total_segments += 4  # the last move, below the text (about)
         self.result: WritingResult | None = None
         self._all_hands: dict = {}
+        self._notes: list[str] = []
         self.current_figure = layout.text
 
     def _travel(self, end: int, start: int) -> tuple:
@@ -215,25 +219,16 @@ class WritingJob(LearningJob):
             for k in order:
                 pose, _ = solve_ik(rig, targets[k][None], seed[None], posture=pulls[k][None])
                 lifted[k] = seed = pose[0]
-        steps = np.array([j.step for j in rig.joints])
-        path = filled(np.vstack([first, lifted, last]), steps)
+        path = filled(np.vstack([first, lifted, last]), rig.steps)
         # The strictest corridor that joins the stroke's end to the last point in front of the board:
         # wider where the path is disconnected, and, where lifting off needs it, touching a little
         # farther from the stroke's end.
-        for touching, width in SEARCH_ORDER:
-            candidates = box_states(self.world, path, width)
-            hands = self.world.hands_of(candidates)
-            # Off the board (the pen is up), or near where the strokes end and begin, never into it.
-            ends = np.minimum(np.linalg.norm(hands - self.world.hand(end), axis=1),
-                              np.linalg.norm(hands - self.world.hand(start), axis=1))
-            offset = hands[:, 2] - board_z
-            ok = (offset <= self.params.contact) & ((offset < -self.params.contact) | (ends <= touching))
-            inside = np.union1d(candidates[ok], [end, start])
-            inside_hands = self.world.hands_of(inside)
-            world = self.world.restricted(inside, inside_hands)
-            joined = np.isin(inside, component(world, inside, end))
-            if np.any(joined & (np.linalg.norm(inside_hands - targets[-1], axis=1) <= HOVER_RADIUS)):
-                break
+        ends = (np.asarray(self.world.hand(end)), np.asarray(self.world.hand(start)))
+        search = connected_corridor(self.world, attempts_of(SEARCH_ORDER, lambda touching, width: Attempt(
+            self._off_board(box_states(self.world, path, width), ends, touching), _try_label(width, touching),
+            keep=(start,))), end, [Region(tuple(targets[-1]), HOVER_RADIUS, name="the point above the next stroke")])
+        self._note(f"the pen-up move to {self.current_figure!r}", search)
+        world = search.world
         # Chained as a figure's vertices are: every point in front of the board a goal (its pose in the
         # reward, so the way there is downhill in joint space along the corridor).  The landing is
         # learned on its own (`_landing`), from wherever the last of them was reached.
@@ -242,25 +237,33 @@ class WritingJob(LearningJob):
                  for target, pose in zip(targets, lifted)]
         return world, goals
 
+    def _note(self, what: str, search) -> None:
+        if not search.connected:
+            self._notes.append(f"{what}: {search.reason}")
+
+    def _off_board(self, candidates: np.ndarray, ends: tuple, touching: float) -> np.ndarray:
+        """The candidates a pen-up move may pass: off the board (the pen is up), or within ``touching``
+        of one of ``ends`` (where a stroke ends or begins), and never deeper than the contact distance."""
+        hands = self.world.hands_of(candidates)
+        near = np.min([np.linalg.norm(hands - point, axis=1) for point in ends], axis=0)
+        offset = hands[:, 2] - self.world.rig.board_z
+        contact = self.params.contact
+        return candidates[(offset <= contact) & ((offset < -contact) | (near <= touching))]
+
     def _landing(self, state: int, start: int) -> tuple:
         """The move down from ``state`` (in front of the board, above the next stroke) onto ``start``,
         the pose the stroke begins at: (its world, its goal).  It is learned in a box of grid states
         around the joint-space line between the two poses, every state's tip off the board but
         within `TRAVEL_TOUCHING` of the start (and there no deeper than the contact distance), with
         the start's pose in the reward."""
-        steps = np.array([j.step for j in self.world.rig.joints])
-        path = filled(np.array([self.world.pose(state), self.world.pose(start)], dtype=float), steps)
-        board_z, contact = self.world.rig.board_z, self.params.contact
-        for touching, width in SEARCH_ORDER:
-            candidates = box_states(self.world, path, width - 1)
-            hands = self.world.hands_of(candidates)
-            offset = hands[:, 2] - board_z
-            # Off the board until it is over the stroke's start (near it, never into the board).
-            near = np.linalg.norm(hands - np.asarray(self.world.hand(start)), axis=1) <= touching
-            inside = np.union1d(candidates[(offset <= contact) & ((offset < -contact) | near)], [state, start])
-            world = self.world.restricted(inside, self.world.hands_of(inside))
-            if start in set(component(world, inside, state).tolist()):
-                break
+        path = filled(np.array([self.world.pose(state), self.world.pose(start)], dtype=float), self.world.rig.steps)
+        # Off the board until it is over the stroke's start (near it, never into the board).
+        ends = (np.asarray(self.world.hand(start)),)
+        search = connected_corridor(self.world, attempts_of(SEARCH_ORDER, lambda touching, width: Attempt(
+            self._off_board(box_states(self.world, path, width - 1), ends, touching), _try_label(width - 1, touching),
+            keep=(start,))), state, [Region(self.world.hand(start), 0.0, state=start, name="the stroke's first pose")])
+        self._note(f"the landing on {self.current_figure!r}", search)
+        world = search.world
         weight = self.travel_params.posture_weight or 1.0
         goal = Goal(world, self.world.hand(start), self.travel_params, radius=LANDING_RADIUS,
                     posture=(np.asarray(self.world.pose(start), dtype=float), weight))
@@ -307,6 +310,7 @@ class WritingJob(LearningJob):
         segments, reused, _ = yield from self._chain(rest_world, self.travel_params, end, rest_goals, ("travel",))
         self._extend(result, segments, rest_goals, False, self.stroke_letters[-1], reused)
         result.seconds = time.perf_counter() - began
+        result.corridor_notes = list(self._notes)
         self.result = result
         self.results = [result]
         yield
@@ -361,6 +365,7 @@ class WritingJob(LearningJob):
         anchors = np.array([coarse.pose(s) for s in [start] + [s.end_state for s in segments]])
         yield
         corridor = build_corridor(self.world, original, vertices, anchors, self.params)
+        self._note(f"stroke {task.figure.name}", corridor.search)
         return corridor.world, corridor.start_state, corridor.goals, (task.figure.name,)
 
     @staticmethod
@@ -371,6 +376,10 @@ class WritingJob(LearningJob):
             result.letters.append(letter)
             result.goals.append(tuple(goal.point if isinstance(goal, Goal) else goal))
         result.reused += reused
+
+
+def _try_label(width: int, touching: float) -> str:
+    return f"{width} grid steps per joint, touching the board within {touching:g} of the stroke's ends"
 
 
 def write_text(world: GridWorld, layout: TextLayout, params: LearningParams, seed: int = 0,
