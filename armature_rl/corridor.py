@@ -16,7 +16,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from .kinematics import joint_limits
+from .kinematics import jacobian
 from .world import GridWorld
 
 
@@ -29,13 +29,14 @@ def filled(poses: np.ndarray, steps: np.ndarray) -> np.ndarray:
     return np.concatenate(parts + [poses[-1:]])
 
 
-def box_states(world: GridWorld, path: np.ndarray, width: int) -> np.ndarray:
-    """The grid states within ``width`` steps per joint of the path's poses (the cell's corners
-    and ``width - 1`` beyond), unique."""
-    lo, _ = joint_limits(world.rig)
+def box_states(world: GridWorld, path: np.ndarray, width) -> np.ndarray:
+    """The grid states within ``width`` steps (one number, or one per joint) of the path's poses
+    (the cell's corners and ``width - 1`` beyond), unique."""
+    lo = world.rig.lows
     steps = world.rig.steps
     jn = path.shape[1]
-    offsets = np.stack(np.meshgrid(*[np.arange(-width + 1, width + 1)] * jn, indexing="ij"), -1).reshape(-1, jn)
+    widths = np.broadcast_to(np.asarray(width, dtype=int), (jn,))
+    offsets = np.stack(np.meshgrid(*[np.arange(-w + 1, w + 1) for w in widths], indexing="ij"), -1).reshape(-1, jn)
     base = np.floor((path - lo) / steps).astype(np.int64)
     counts = np.array(world.shape)
     states = []
@@ -47,6 +48,12 @@ def box_states(world: GridWorld, path: np.ndarray, width: int) -> np.ndarray:
         coords = coords[np.all((coords >= 0) & (coords < counts), axis=1)]
         states.append(np.unique(coords @ np.array(world.strides, dtype=np.int64)))
     return np.unique(np.concatenate(states))
+
+
+def tip_moves(rig, poses: np.ndarray) -> np.ndarray:
+    """How far one grid step of each joint moves the tip at most along ``poses`` (J,), in units."""
+    _hands, jac = jacobian(rig, poses)
+    return np.linalg.norm(jac, axis=1).max(axis=0) * rig.steps
 
 
 def component(world: GridWorld, allowed: np.ndarray, start: int) -> np.ndarray:

@@ -45,16 +45,23 @@ import numpy as np
 from .drawing import distances_to_segments
 from .errors import ArmatureRLError
 from .figures import Figure
-from .corridor import Attempt, CorridorSearch, Region, box_states, connected_corridor, filled
+from .corridor import Attempt, CorridorSearch, Region, box_states, connected_corridor, filled, tip_moves
 from .kinematics import solve_ik
 from .params import LearningParams
 from .world import GridWorld, Goal
 
 REFERENCE_SPACING = 0.5  # thesis units between the reference path's IK points
+# A reference path whose hand is farther than this from the figure is solved again by continuation,
+# each pose from the one before, taking at most MAX_TRACK_JUMP grid steps per joint from it.
+RESOLVE_RESIDUAL, MAX_TRACK_JUMP, TRACK_ITERATIONS = 0.25, 3.0, 12
+PINNED_TIP_MOVE = 0.5  # thesis units: a joint moving the tip less than this per step keeps width 1
 MAX_WIDENING = 3  # extra grid steps the corridor may grow by where it is disconnected
 # Then the tip may lift in front of the board around a vertex still disconnected: by this
 # many contact distances a time, up to MAX_LIFT, over LIFT_REACH vertices either side, MAX_LIFTS times.
 LIFT_STEP, MAX_LIFT, LIFT_REACH, MAX_LIFTS = 0.5, 3.0, 3, 24
+# A figure starts, of the corridor's states this near its first vertex (beyond the nearest one's
+# distance), at the one nearest the reference path's first pose (see `_NearestVertices`).
+START_SLACK = 0.25
 # Corridor states above which a figure is refused before it is learned (about 200 bytes each).
 MAX_CORRIDOR_STATES = 5_000_000
 
@@ -87,12 +94,38 @@ def points_at(outline: np.ndarray, fractions: np.ndarray) -> np.ndarray:
 def reference_poses(rig, outline: np.ndarray, anchors: np.ndarray, anchor_fractions: np.ndarray,
                     fractions: np.ndarray) -> np.ndarray:
     """Continuous poses with the hand on the figure at ``fractions`` of its length, the
-    redundant freedom pulled toward the anchor poses interpolated by arc length."""
+    redundant freedom pulled toward the anchor poses interpolated by arc length.
+
+    Where that leaves the hand off the figure (the pull holds the arm against a joint limit the
+    figure needs it to leave: a metarig arm's full circle, 3.3 units off), the path is solved
+    again by continuation (`tracked_poses`) and kept if it comes nearer the figure."""
     posture = np.column_stack([np.interp(fractions, anchor_fractions, anchors[:, j])
                                for j in range(anchors.shape[1])])
     targets = np.column_stack([points_at(outline, fractions), np.full(len(fractions), rig.board_z)])
-    poses, _ = solve_ik(rig, targets, posture, posture=posture)
-    return poses
+    poses, left = solve_ik(rig, targets, posture, posture=posture)
+    if left.max() <= RESOLVE_RESIDUAL:
+        return poses
+    tracked, tracked_left = tracked_poses(rig, targets, posture, fractions, poses[np.argmin(fractions)])
+    return tracked if tracked_left.max() < left.max() - RESOLVE_RESIDUAL else poses
+
+
+def tracked_poses(rig, targets: np.ndarray, posture: np.ndarray, fractions: np.ndarray,
+                  first: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Poses for ``targets`` solved in the order of ``fractions``, each from the one before (from
+    ``first``): with the pull toward ``posture`` where it keeps the hand on its target and the pose
+    within `MAX_TRACK_JUMP` grid steps of the one before, without it elsewhere; and their hands'
+    distances to the targets."""
+    poses, left = np.empty_like(posture), np.empty(len(targets))
+    jump = MAX_TRACK_JUMP * rig.steps.max()
+    here = np.asarray(first, dtype=float)
+    for k in np.argsort(fractions, kind="stable"):
+        pose, missed = solve_ik(rig, targets[k][None], here[None], posture=posture[k][None],
+                                iterations=TRACK_ITERATIONS)
+        if missed[0] > RESOLVE_RESIDUAL or np.abs(pose[0] - here).max() > jump:
+            pose, missed = solve_ik(rig, targets[k][None], here[None], iterations=TRACK_ITERATIONS)
+        poses[k], left[k] = pose[0], missed[0]
+        here = pose[0]
+    return poses, left
 
 
 def admitted(world: GridWorld, states: np.ndarray, outline: np.ndarray, reference_hands: np.ndarray,
@@ -134,6 +167,10 @@ def build_corridor(world: GridWorld, figure: Figure, vertices: np.ndarray, ancho
     allowed: dict = {}
     near_figure: dict = {}
     widths = np.full(len(path), params.corridor_width)
+    # Joints whose step moves the tip less than `PINNED_TIP_MOVE` (a wrist, a forearm's twist) keep
+    # only the two grid values around the reference path: each value of theirs more would multiply
+    # the corridor (a 6-DOF arm's, 4^6 poses around each path pose) and barely move the chalk.
+    pinned = tip_moves(rig, path) < PINNED_TIP_MOVE
     # Extra room in front of the board, per vertex: where even a wider corridor stays
     # disconnected (near full extension a one-joint move carries the tip across the
     # contact band), the tip may lift there, a little more each time, never deeper.
@@ -159,7 +196,7 @@ def build_corridor(world: GridWorld, figure: Figure, vertices: np.ndarray, ancho
         elif last is not None:
             around = slice(max(last.broken - LIFT_REACH, 0), last.broken + LIFT_REACH + 1)
             lifts[around] = np.minimum(lifts[around] + LIFT_STEP * params.contact, MAX_LIFT * params.contact)
-        candidates = np.unique(np.concatenate([box_states(world, path[widths == w], int(w))
+        candidates = np.unique(np.concatenate([box_states(world, path[widths == w], np.where(pinned, 1, int(w)))
                                                for w in np.unique(widths)]))
         fresh = candidates[[s not in allowed for s in candidates.tolist()]]
         if len(fresh) > MAX_CORRIDOR_STATES:
@@ -174,10 +211,11 @@ def build_corridor(world: GridWorld, figure: Figure, vertices: np.ndarray, ancho
         if not len(inside):
             raise ArmatureRLError(f"figure {figure.name!r}: no grid pose near it has the tip within the contact "
                                   f"distance {params.contact:g} of the board")
-        label = f"up to {int(widths.max())} grid steps per joint, the tip up to {lifts.max():g} in front"
+        label = (f"up to {int(widths.max())} grid steps per joint ({int(pinned.sum())} joints pinned to 1), "
+                 f"the tip up to {lifts.max():g} in front")
         return Attempt(inside, label)
 
-    nearest = _NearestVertices(vertices, params)
+    nearest = _NearestVertices(world, vertices, vertex_poses[0], params)
     search = connected_corridor(world, attempt, nearest.start, nearest.regions)
     _states, limits, radii = nearest(search.states, search.hands)
     goals = Goals(search.world, params, list(zip(vertices[1:], radii[1:], vertex_poses[1:])))
@@ -186,15 +224,24 @@ def build_corridor(world: GridWorld, figure: Figure, vertices: np.ndarray, ancho
 
 class _NearestVertices:
     """Per vertex, the corridor's nearest state, its distance (the grid limit inside the corridor)
-    and the goal region's radius: max(that + slack, 2 x slack), at most the tolerance."""
+    and the goal region's radius: max(that + slack, 2 x slack), at most the tolerance.
 
-    def __init__(self, vertices: np.ndarray, params: LearningParams):
-        self.vertices, self.params = vertices, params
+    The start is not simply the state nearest the first vertex: on a closed figure (a circle, an
+    "o") the corridor passes the first vertex twice, at the path's start and at its end, maybe in
+    another configuration; starting at the end strands the learner a loop away from the second
+    vertex.  Of the states within `START_SLACK` of the nearest distance, it is the one nearest, in
+    joint space, to the reference path's pose at the first vertex."""
+
+    def __init__(self, world: GridWorld, vertices: np.ndarray, first_pose: np.ndarray, params: LearningParams):
+        self.world, self.vertices, self.first_pose, self.params = world, vertices, first_pose, params
         self._last: tuple = (None, None)
 
     def __call__(self, inside: np.ndarray, hands: np.ndarray) -> tuple[list, list, list]:
         if self._last[0] is not inside:
             nearest = [int(np.argmin(np.linalg.norm(hands - v, axis=1))) for v in self.vertices]
+            to_first = np.linalg.norm(hands - self.vertices[0], axis=1)
+            close = np.flatnonzero(to_first <= to_first[nearest[0]] + START_SLACK)
+            nearest[0] = int(close[np.argmin(np.abs(self.world.poses_of(inside[close]) - self.first_pose).sum(axis=1))])
             limits = [float(np.linalg.norm(hands[k] - v)) for k, v in zip(nearest, self.vertices)]
             slack = self.params.slack or 0.0
             radii = [min(self.params.tolerance, max(limit + slack, 2 * slack)) for limit in limits]

@@ -4,7 +4,8 @@ grid reaches (a user's bone chain has no figure presets of its own size).
 A figure's size is a circle's or arc's diameter, a line's length, a polyline's larger extent.  Each
 figure is centred on the board (the middle of its outline's bounds on ``centre``) at ``size`` (in
 world metres, ``metres`` per task unit), or by default at the largest of the thesis's size (1, 0.9,
-... 0.1 of it) whose every vertex the grid reaches within the tolerance; a figure out of reach is
+... 0.1 of it) whose every vertex the grid reaches within the tolerance and whose whole outline IK
+reaches within `REACH_TOLERANCE`; a figure out of reach is
 refused before learning, saying by how much.
 """
 
@@ -14,8 +15,12 @@ import numpy as np
 
 from .errors import ArmatureRLError
 from .figures import Figure, figure_from_dict
+from .kinematics import reach_distances
 from .world import GridWorld
 
+# A figure placed at a size of our choosing is in reach along its outline: within this many units
+# of where IK puts the hand, checked every REACH_SPACING units (as a text's strokes are).
+REACH_TOLERANCE, REACH_SPACING = 1.0, 2.0
 SCALES = tuple(k / 10 for k in range(10, 0, -1))  # of the thesis's size, tried largest first
 # What an out-of-reach message suggests, with a size given and without one.
 COMMAND_LINE_HINTS = ("give a smaller --size, or none", "move the board closer")
@@ -50,6 +55,13 @@ def placed(figure: Figure, centre, scale: float) -> Figure:
     return figure_from_dict(data)
 
 
+def outline_in_reach(rig, figure: Figure) -> bool:
+    """Whether IK puts the hand within `REACH_TOLERANCE` of every point of ``figure``'s outline on
+    the board, checked every `REACH_SPACING` units."""
+    points = figure.with_spacing(REACH_SPACING).vertices(rig.board_z)
+    return bool(reach_distances(rig, points).max() <= REACH_TOLERANCE)
+
+
 def place_figures(world: GridWorld, figures: list, centre, tolerance: float, metres: float,
                   size: float | None, hints: tuple[str, str] = COMMAND_LINE_HINTS) -> list:
     """Each figure centred on the board, at ``size`` metres or the largest of `SCALES` the grid reaches
@@ -63,7 +75,10 @@ def place_figures(world: GridWorld, figures: list, centre, tolerance: float, met
         for scale in scales:
             candidate = placed(figure, centre, scale)
             limits = world.grid_limits(candidate.vertices(rig.board_z))[1]
-            if max(limits) <= tolerance:
+            # At a size of our choosing the whole outline is within the arm's reach, not only the
+            # vertices: an arc that bulges past the reach between them is drawn at the reach's edge,
+            # where the fine corridor breaks up (a metarig arm's full-size circle left it by 3.3).
+            if max(limits) <= tolerance and (size is not None or outline_in_reach(rig, candidate)):
                 out.append(candidate)
                 break
             worst = (max(limits), scale)

@@ -138,7 +138,8 @@ def writing_record(result: WritingResult) -> dict:
         "letters": [{"char": letter.char, "line": letter.line, "strokes": [_points(s) for s in letter.strokes]}
                     for letter in layout.letters],
         "metrics": {
-            "complete": result.complete,
+            # Chalk laid with the pen up is a mistake on the board, as an unreached stroke is.
+            "complete": result.complete and not drawing["stray_chalk"],
             "max_vertex_error": _round(max(errors) if errors else 0.0),
             "mean_vertex_error": _round(sum(errors) / len(errors) if errors else 0.0),
             "steps": len(result.actions),

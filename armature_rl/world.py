@@ -111,6 +111,13 @@ class GridWorld:
     def pose(self, state: int) -> tuple[float, ...]:
         return tuple(float(v) for v in self._lo + self._steps * np.array(self.coordinates(state)))
 
+    def poses_of(self, states: Sequence[int]) -> np.ndarray:
+        """The poses (N, J) of any states, in degrees."""
+        states = np.asarray(states, dtype=np.int64)
+        coordinates = np.stack(np.unravel_index(states, self.shape), axis=1) if states.size else \
+            np.zeros((0, len(self.shape)))
+        return self._lo + self._steps * coordinates
+
     def step(self, state: int, coordinates: list[int], action: int) -> int:
         """Apply one action in place on ``coordinates``; returns the new state."""
         joint = self.action_joint[action]
@@ -160,9 +167,7 @@ class GridWorld:
         if states.size > HANDS_CHUNK:
             return np.concatenate([self.hands_of(states[begin:begin + HANDS_CHUNK])
                                    for begin in range(0, states.size, HANDS_CHUNK)])
-        coordinates = np.stack(np.unravel_index(states, self.shape), axis=1) if states.size else \
-            np.zeros((0, len(self.shape)))
-        return self.rig.forward_kinematics(self._lo + self._steps * coordinates)
+        return self.rig.forward_kinematics(self.poses_of(states))
 
     @property
     def cached_states(self) -> int:
@@ -281,6 +286,9 @@ class _Tables(dict):
 
     def __missing__(self, state: int) -> float:
         self.fill(state)
+        # A wall of a world with walls is in no block: asking again would recurse without end.
+        if not dict.__contains__(self, state):
+            raise KeyError(state)
         return dict.__getitem__(self, state)
 
     def fill(self, state: int) -> None:

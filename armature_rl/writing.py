@@ -20,10 +20,11 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from .drawing import distances_to_segments
 from .errors import ArmatureRLError
 from .figures import stroke_figure
 from .corridor import Attempt, Region, attempts_of, box_states, connected_corridor, filled
-from .fine import build_corridor
+from .fine import Goals, build_corridor
 from .glyphs import DEFAULT_GLYPH_SET, glyph_set
 from .job import LearningJob, Task
 from .kinematics import reach_distances, solve_ik
@@ -122,6 +123,10 @@ TRAVEL_STEP_CAP = 400
 TRAVEL_SPACING = 10.0  # thesis units between the IK points of a pen-up move across the board
 TRAVEL_WIDTH = 2  # grid steps per joint around a pen-up move's joint-space path
 TRAVEL_TOUCHING = 1.0
+# A pen-up move touches the board only this near a stroke in the board's plane, inside the text
+# metrics' `text_record.STRAY_DISTANCE` (1.5) with room for the path between two grid poses.
+TOUCH_NEAR_STROKE = 1.3
+NEAR_BOARD_MARGIN = 1.0
 # The corridors of a pen-up move tried in turn, (touching, width), until one is connected.
 SEARCH_ORDER = tuple((touching, width) for touching in (TRAVEL_TOUCHING, 1.5, 3.0)
                      for width in range(TRAVEL_WIDTH, TRAVEL_WIDTH + 3))
@@ -181,6 +186,7 @@ class WritingJob(LearningJob):
         super().__init__(world, [Task(f) for f in strokes], params, seed, cache,
                          coarse_tolerance=COARSE_TOLERANCE)
         self.layout, self.lift = layout, float(lift)
+        self._stroke_paths = [np.asarray(f.definition["path"], dtype=float)[:, :2] for f in strokes]
         self.options = dict(options or {})
         # Pen-up moves: the stroke's own learner, with steps enough to cross the board.
         self.travel_params = replace(params, method="direct", slack=None, step_cap=TRAVEL_STEP_CAP).validate()
@@ -194,7 +200,7 @@ class WritingJob(LearningJob):
         self._notes: list[str] = []
         self.current_figure = layout.text
 
-    def _travel(self, end: int, start: int) -> tuple:
+    def _travel(self, end: int, start: int, strokes: tuple) -> tuple:
         """The pen-up move from the state ``end`` (a stroke's last) to ``start`` (the next one's first):
         (its world, its goals).  Up to ``lift`` in front of the board, across, and down: the poses of
         the two points in front come from IK seeded by the two strokes' poses; the move is learned in
@@ -225,7 +231,7 @@ class WritingJob(LearningJob):
         # farther from the stroke's end.
         ends = (np.asarray(self.world.hand(end)), np.asarray(self.world.hand(start)))
         search = connected_corridor(self.world, attempts_of(SEARCH_ORDER, lambda touching, width: Attempt(
-            self._off_board(box_states(self.world, path, width), ends, touching), _try_label(width, touching),
+            self._off_board(box_states(self.world, path, width), ends, touching, strokes), _try_label(width, touching),
             keep=(start,))), end, [Region(tuple(targets[-1]), HOVER_RADIUS, name="the point above the next stroke")])
         self._note(f"the pen-up move to {self.current_figure!r}", search)
         world = search.world
@@ -241,16 +247,25 @@ class WritingJob(LearningJob):
         if not search.connected:
             self._notes.append(f"{what}: {search.reason}")
 
-    def _off_board(self, candidates: np.ndarray, ends: tuple, touching: float) -> np.ndarray:
-        """The candidates a pen-up move may pass: off the board (the pen is up), or within ``touching``
-        of one of ``ends`` (where a stroke ends or begins), and never deeper than the contact distance."""
+    def _off_board(self, candidates: np.ndarray, ends: tuple, touching: float, strokes: tuple) -> np.ndarray:
+        """The candidates a pen-up move may pass: off the board (the pen is up), or, in the board's
+        plane, within ``touching`` of one of ``ends`` (where a stroke ends or begins) and within
+        `TOUCH_NEAR_STROKE` of one of ``strokes`` (so a touch is never stray chalk); never deeper than
+        the contact distance.  A pose less than `NEAR_BOARD_MARGIN` in front of the contact band counts
+        as touching: the tip's way from it to a touching pose crosses the band in between."""
         hands = self.world.hands_of(candidates)
-        near = np.min([np.linalg.norm(hands - point, axis=1) for point in ends], axis=0)
+        # In the board's plane: a pose above a stroke's end, on its way down, is near it.
+        near = np.min([np.linalg.norm(hands[:, :2] - np.asarray(point)[:2], axis=1) for point in ends], axis=0)
         offset = hands[:, 2] - self.world.rig.board_z
         contact = self.params.contact
-        return candidates[(offset <= contact) & ((offset < -contact) | (near <= touching))]
+        touches = (offset <= contact) & (offset >= -(contact + NEAR_BOARD_MARGIN)) & (near <= touching)
+        if touches.any():
+            to_strokes = np.min([distances_to_segments(hands[touches, :2], line[:-1], line[1:]) if len(line) > 1
+                                 else np.linalg.norm(hands[touches, :2] - line[0], axis=1) for line in strokes], axis=0)
+            touches[touches] = to_strokes <= TOUCH_NEAR_STROKE
+        return candidates[(offset < -(contact + NEAR_BOARD_MARGIN)) | touches]
 
-    def _landing(self, state: int, start: int) -> tuple:
+    def _landing(self, state: int, start: int, strokes: tuple) -> tuple:
         """The move down from ``state`` (in front of the board, above the next stroke) onto ``start``,
         the pose the stroke begins at: (its world, its goal).  It is learned in a box of grid states
         around the joint-space line between the two poses, every state's tip off the board but
@@ -260,7 +275,8 @@ class WritingJob(LearningJob):
         # Off the board until it is over the stroke's start (near it, never into the board).
         ends = (np.asarray(self.world.hand(start)),)
         search = connected_corridor(self.world, attempts_of(SEARCH_ORDER, lambda touching, width: Attempt(
-            self._off_board(box_states(self.world, path, width - 1), ends, touching), _try_label(width - 1, touching),
+            self._off_board(box_states(self.world, path, width - 1), ends, touching, strokes),
+            _try_label(width - 1, touching),
             keep=(start,))), state, [Region(self.world.hand(start), 0.0, state=start, name="the stroke's first pose")])
         self._note(f"the landing on {self.current_figure!r}", search)
         world = search.world
@@ -286,26 +302,30 @@ class WritingJob(LearningJob):
                 state = start
             else:
                 end = result.segments[-1].end_state if result.segments else result.start_state
-                travel_world, travel = self._travel(end, start)
+                around = (self._stroke_paths[stroke - 1], self._stroke_paths[stroke])
+                travel_world, travel = self._travel(end, start, around)
                 yield
                 segments, reused, _ = yield from self._chain(travel_world, self.travel_params, end, travel, ("travel",))
                 self._extend(result, segments, travel, False, self.stroke_letters[stroke], reused)
-                landing_world, landing = self._landing(segments[-1].end_state, start)
+                landing_world, landing = self._landing(segments[-1].end_state, start, around)
                 yield
                 segments, reused, _ = yield from self._chain(landing_world, self.travel_params,
                                                              segments[-1].end_state, [landing], ("landing",))
                 self._extend(result, segments, [landing], False, self.stroke_letters[stroke], reused)
                 state = segments[-1].end_state
-                if state != start:  # the landing missed the stroke's first pose: the stroke starts from it
+                # The landing missed the stroke's first pose: the stroke starts from it (a corridor
+                # gets it as one of its states; a world without walls has it already).
+                if state != start and world.allowed is not None:
                     inside = np.union1d(sorted(world.allowed), [state])
                     world = world.restricted(inside, self.world.hands_of(inside))
+                    goals = Goals(world, goals.params, goals.specs)  # their tables on the world with it
             segments, reused, _ = yield from self._chain(world, self.params, state, goals, where)
             self._extend(result, segments, goals, True, self.stroke_letters[stroke], reused)
         # Done: the hand lifts off the last stroke and moves, pen up, below the text's first letter,
         # so the arm does not hide the end of the text.
         end = result.segments[-1].end_state if result.segments else result.start_state
         rest = self._rest_state(end)
-        rest_world, rest_goals = self._travel(end, rest)
+        rest_world, rest_goals = self._travel(end, rest, (self._stroke_paths[-1],))
         yield
         segments, reused, _ = yield from self._chain(rest_world, self.travel_params, end, rest_goals, ("travel",))
         self._extend(result, segments, rest_goals, False, self.stroke_letters[-1], reused)

@@ -104,3 +104,15 @@ def test_lazy_goal_tables_equal_whole_grid_tables_bit_for_bit(arm2, arm4):
                 inside = 0 <= moved[joint] < rig.shape[joint]
                 expected.append(int(np.ravel_multi_index(moved, rig.shape)) if inside else state)
             assert world.neighbours(state) == expected
+
+
+def test_a_goal_asked_for_a_wall_says_key_error_not_recursion(arm4, world4):
+    # `write "HI" --letter-height 60 --line-width 300` once died with a RecursionError here: the
+    # wall is in a block the corridor holds, so filling the block never enters it.
+    centre = arm4.state_of_pose([40, 90, 120, 70])
+    wall = world4.neighbours(centre)[0]  # the same block of 4 steps per joint as the centre
+    walled = world4.restricted([centre], world4.hands_of([centre]))
+    goal = Goal(walled, world4.hand(centre), LearningParams(), radius=1.0)
+    assert goal.distance[centre] == 0.0
+    with pytest.raises(KeyError):
+        goal.distance[wall]
