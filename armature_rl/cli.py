@@ -347,7 +347,11 @@ def command_reach(args: argparse.Namespace) -> int:
 def command_replay(args: argparse.Namespace) -> int:
     check_outputs(args, ("json",), stdout=("json",))
     rig = load_rig(args.rig, links=args.links, step=args.grid_step)
-    mapping = parse_action_map(args.action_map, rig) if args.action_map else None
+    if args.action_map is not None and not args.action_map.strip():
+        # An empty value is a mistake (an unset shell variable), not a request for the default map.
+        raise UsageError("--action-map is empty: give digit meanings like 0=shRoll+,1=shRoll-, or leave "
+                         "the flag out for the rig's own map")
+    mapping = parse_action_map(args.action_map, rig) if args.action_map is not None else None
     poses, hand = replay(rig, args.start, args.actions, mapping)
     document = {"poses": poses.round(6).tolist(), "hand": hand.round(6).tolist()}
     if args.json is not None:

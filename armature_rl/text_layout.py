@@ -28,6 +28,8 @@ ALIGNMENTS = ("left", "centre", "right")
 MAX_POINTS = 500_000
 # The largest height that fits is reported to this many board units (below the arm's accuracy).
 HEIGHT_RESOLUTION = 0.1
+# Stroke points per reach check of the largest height's search (it stops at the first chunk out of reach).
+CHUNK = 256
 
 ReachFn = Callable[[np.ndarray], np.ndarray]
 
@@ -111,6 +113,15 @@ def _line_width(line: str, glyphs: GlyphSet, letter_spacing: float) -> float:
     return sum(glyphs[c].advance for c in line) + letter_spacing * (len(line) - 1)
 
 
+def largest_height_within(unit_width: float, max_width: float) -> float:
+    """The largest letter height, a multiple of `HEIGHT_RESOLUTION` rounded down, at which a word
+    ``unit_width`` letter heights wide fits in ``max_width`` (0 if none does)."""
+    steps = math.floor(max_width / unit_width / HEIGHT_RESOLUTION + 1e-9)
+    while steps > 0 and steps * HEIGHT_RESOLUTION * unit_width > max_width:
+        steps -= 1  # the 1e-9 above must never round a height that overflows up
+    return round(steps * HEIGHT_RESOLUTION, 6)
+
+
 def _wrap(line: str, glyphs: GlyphSet, letter_spacing: float, limit: float) -> list[str]:
     """Greedy word wrap of one line at ``limit`` letter heights; the breaking spaces go."""
     out: list[str] = []
@@ -179,8 +190,11 @@ def layout_text(text: str, glyphs: GlyphSet, height: float, *,
             width = _line_width(wrapped, glyphs, letter_spacing) * height
             if width > max_width:
                 word = max(wrapped.split(" "), key=lambda w: _line_width(w, glyphs, letter_spacing))
-                raise ArmatureRLError(f"the word {_shown(word)} is {width:.1f} units wide at height {height:g}, "
-                                      f"wider than the maximum line width {max_width:g}")
+                largest = largest_height_within(_line_width(word, glyphs, letter_spacing), max_width)
+                fix = (f"the largest letter height that fits the line is {largest:g}, or give a wider line" if largest > 0
+                       else "give a wider line")
+                raise TextDoesNotFit(f"the word {_shown(word)} is {width:.1f} units wide at height {height:g}, "
+                                     f"wider than the maximum line width {max_width:g}: {fix}", largest)
             lines.append(wrapped)
 
     widths = [_line_width(line, glyphs, letter_spacing) * height for line in lines]
@@ -228,36 +242,44 @@ def out_of_reach(layout: TextLayout, reach_fn: ReachFn, tolerance: float = 1.0) 
 
 
 def check_reachable(layout: TextLayout, reach_fn: ReachFn, *, tolerance: float = 1.0,
-                    reach: str = "the arm's reach") -> None:
+                    reach: str = "the arm's reach", bound: ReachFn | None = None) -> None:
     """Refuse a layout with a stroke point more than ``tolerance`` from every reachable hand
     position. ``reach_fn(points (n, 3))`` gives each thesis point's distance to the nearest
     reachable one; ``reach`` names that region in the message. The message says how much room
-    the text needs and the largest letter height, laid out the same way, that fits."""
+    the text needs and the largest letter height, laid out the same way, that fits.  ``bound``, a
+    cheap lower bound of ``reach_fn`` (the distance beyond the arm's length), refuses a height in the
+    search for the largest before any point's IK."""
     tolerance = float(tolerance)
     beyond = out_of_reach(layout, reach_fn, tolerance)
     if not beyond.any():
         return
 
     def fits(height: float) -> bool:
-        return not out_of_reach(layout.at_height(height), reach_fn, tolerance).any()
+        # The points farthest from the block's middle first, in chunks, stopping at the first out of
+        # reach: a height that does not fit costs a chunk, not every point's IK.
+        points = layout.at_height(height).points()
+        if bound is not None and (np.asarray(bound(points), dtype=float) > tolerance).any():
+            return False
+        order = np.argsort(-np.linalg.norm(points - points.mean(axis=0), axis=1), kind="stable")
+        for begin in range(0, len(order), CHUNK):
+            if (np.asarray(reach_fn(points[order[begin:begin + CHUNK]]), dtype=float) > tolerance).any():
+                return False
+        return True
 
     width, tall = layout.size()
     needs = (f"{_shown(layout.text)} at height {layout.height:g} needs {width:.0f} x {tall:.0f} units; "
              f"{int(np.count_nonzero(beyond))} of its points are up to {beyond.max():.1f} units beyond {reach}")
-    # Scaling about the anchor shrinks the text toward one point: bisect on the height between
-    # a size that fits and the given one that does not.
-    low, high = 0.0, layout.height
-    while high - low > HEIGHT_RESOLUTION / 8:
-        middle = (low + high) / 2
-        if middle >= HEIGHT_RESOLUTION / 8 and fits(middle):
+    # Scaling about the anchor shrinks the text toward one point: bisect on the multiples of
+    # HEIGHT_RESOLUTION between one that fits (0) and the given height, which does not.
+    low, high = 0, math.ceil(layout.height / HEIGHT_RESOLUTION - 1e-9)
+    while high - low > 1:
+        middle = (low + high) // 2
+        if fits(middle * HEIGHT_RESOLUTION):
             low = middle
         else:
             high = middle
-    largest = math.floor(low / HEIGHT_RESOLUTION) * HEIGHT_RESOLUTION
-    if largest > 0 and fits(largest + HEIGHT_RESOLUTION):
-        largest += HEIGHT_RESOLUTION
-    largest = round(largest, 6)
-    if largest <= 0 or not fits(largest):
+    largest = round(low * HEIGHT_RESOLUTION, 6)
+    if largest <= 0:
         raise TextDoesNotFit(f"{needs}: no letter height fits there; move the text within {reach}", 0.0)
     raise TextDoesNotFit(f"{needs}: the largest height that fits is {largest:g}", largest)
 

@@ -105,8 +105,10 @@ def plan_text(rig: Rig, text: str, options: TextOptions = TextOptions()) -> Text
     # edge is smooth; the learning job checks every vertex again on its own grid).
     coarse = layout_text(text, glyphs, options.letter_height,
                          spacing=max(REACH_SPACING, options.letter_height / 10), **settings)
+    # No hand is farther from the shoulder (the origin) than the rig's reach: a cheap refusal first.
     check_reachable(coarse, lambda points: reach_distances(rig, points), tolerance=REACH_TOLERANCE,
-                    reach=f"the reach of rig {rig.id!r}")
+                    reach=f"the reach of rig {rig.id!r}",
+                    bound=lambda points: np.linalg.norm(points, axis=1) - rig.reach)
     return layout_text(text, glyphs, options.letter_height, spacing=STROKE_SPACING, **settings)
 
 
@@ -129,6 +131,15 @@ SEARCH_ORDER = tuple((touching, width) for touching in (TRAVEL_TOUCHING, 1.5, 3.
 # ended, among those whose hand is within START_SLACK units of the nearest one's distance to its start.
 START_SLACK = 3.0
 REST_BELOW = 1.0  # letter heights below the text where the hand ends
+# A pen-up move's posture weight when the learning has none of its own (the direct method): it needs
+# one to go downhill in joint space along its corridor.
+TRAVEL_POSTURE_WEIGHT = 1.0
+
+
+def travel_posture_weight(params: LearningParams) -> float:
+    """The posture weight of pen-up moves and landings: the learning's own under the corridor method,
+    where it is a setting (an explicit 0 there is no posture term), else `TRAVEL_POSTURE_WEIGHT`."""
+    return params.posture_weight if params.method == "corridor" else TRAVEL_POSTURE_WEIGHT
 
 
 @dataclass
@@ -232,7 +243,7 @@ class WritingJob(LearningJob):
         # Chained as a figure's vertices are: every point in front of the board a goal (its pose in the
         # reward, so the way there is downhill in joint space along the corridor).  The landing is
         # learned on its own (`_landing`), from wherever the last of them was reached.
-        weight = self.travel_params.posture_weight or 1.0
+        weight = travel_posture_weight(self.params)
         goals = [Goal(world, target, self.travel_params, radius=HOVER_RADIUS, posture=(pose, weight))
                  for target, pose in zip(targets, lifted)]
         return world, goals
@@ -264,7 +275,7 @@ class WritingJob(LearningJob):
             keep=(start,))), state, [Region(self.world.hand(start), 0.0, state=start, name="the stroke's first pose")])
         self._note(f"the landing on {self.current_figure!r}", search)
         world = search.world
-        weight = self.travel_params.posture_weight or 1.0
+        weight = travel_posture_weight(self.params)
         goal = Goal(world, self.world.hand(start), self.travel_params, radius=LANDING_RADIUS,
                     posture=(np.asarray(self.world.pose(start), dtype=float), weight))
         return world, goal
