@@ -105,8 +105,11 @@ def command_rig(args) -> int:
     open_blend(args.scene)
     obj = armature_of(args.armature)
     try:
-        rig = read_chain(obj, args.chain, args.end_effector, step=args.step, board=board_of(args.board),
-                         rig_id=args.id)
+        board = board_of(args.board)
+        # Without --board, the board draw --chain makes (z = 63 in front of the shoulder): the rig
+        # written then learns figures with `learn --rig`, as draw does on the chain.
+        rig = read_chain(obj, args.chain, args.end_effector, step=args.step, board=board, rig_id=args.id,
+                         board_z=None if board is not None else BOARD_Z)
     except ArmatureRLError as error:
         raise ArmatureRLError(f"{args.scene}: {error}") from None
     fighting = fighting_constraints(obj, [b.name for b in rig.chain.bones])

@@ -23,13 +23,14 @@ from ..armature_rl.report import plain_table
 from ..armature_rl.safe_io import write_text_safely
 from ..armature_rl.two_limbs import arrival_starts, learn_reaches, reach_params
 from ..scene.chain import read_chain
+from ..scene.convention import fit_name
 from ..scene.export import save_blend_copy
 from ..scene.presets import preset_folders
-from ..scene.two_arms import bake_arms, clap_point, hands_at, metres_per_unit, start_pose, to_task
+from ..scene.two_arms import bake_arms, clap_point, hands_at, inside_body, metres_per_unit, point_problem, start_pose, to_task
 from ..scene.user_chain import STEP, prepare_chain_bake
 from .chain import add_constraints_option, armature_of, refuse_fighting
 from .commands import _blender_failures, open_blend, say
-from .options import add_scene_options, bake_options, check_outputs
+from .options import COMMAND, add_scene_options, bake_options, check_outputs
 
 
 def extend(commands) -> None:
@@ -86,7 +87,14 @@ def command_clap(args) -> int:
     if shared:
         raise engine_cli.UsageError(f"the two chains share bones ({', '.join(sorted(shared))}): give each arm its own")
     point = np.asarray(args.point, dtype=float) if args.point is not None else clap_point(obj, rigs)
-    names = [f"clap {rig.chain.bones[0].name}"[:63] for rig in rigs]
+    where = f"--point {','.join(f'{c:g}' for c in point)}" if args.point is not None else "the clap's point"
+    problem = point_problem(obj, rigs, point)
+    if problem is not None:
+        raise engine_cli.UsageError(f"{where} {problem}; give a --point in front of the chest")
+    inside = inside_body(obj, point)
+    if inside is not None:
+        print(f"{COMMAND}: warning: {where} {inside}: the hands may meet inside the body", file=sys.stderr)
+    names = [fit_name(f"clap {rig.chain.bones[0].name}") for rig in rigs]
     limbs = [(name, rig, start_pose(rig), to_task(obj, rig, point)) for name, rig in zip(names, rigs)]
     for name, rig, _start, goal in limbs:
         say(f"{name}: {len(rig.joints)} joints, {rig.state_count:,} states at {rig.step:g} degrees; the point "

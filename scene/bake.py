@@ -10,6 +10,7 @@ scene changes.
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 from typing import Sequence
 
@@ -19,7 +20,7 @@ import numpy as np
 from ..armature_rl.errors import ArmatureRLError, one_line
 from ..armature_rl.rig import Rig
 from .chain import bone_values
-from .convention import belongs_to, is_ours, mark, owner_key, scene_of
+from .convention import belongs_to, fit_name, is_ours, mark, owner_key, scene_of
 from .keys import assign, fill, interpolation_value, new_channels, thin_keys
 from .timeline import BakeOptions, LaidFigure, action_string, lay_out
 from .traces import build_trace, remove_traces, traces_collection
@@ -130,7 +131,7 @@ def keep_user_action(arm_obj, mute: bool = True) -> str | None:
     track = animation.nla_tracks.new()
     track.name = f"{action.name} (kept)"
     start = int(action.frame_range[0])
-    strip = track.strips.new(action.name[:60], start, action)
+    strip = track.strips.new(fit_name(action.name, 60), start, action)
     if hasattr(animation, "action_slot") and hasattr(strip, "action_slot") and animation.action_slot is not None:
         strip.action_slot = animation.action_slot
     track.mute = mute
@@ -139,10 +140,36 @@ def keep_user_action(arm_obj, mute: bool = True) -> str | None:
     return action.name
 
 
-def _set_frame_range(arm_obj, laid: Sequence[LaidFigure]) -> None:
-    scene = scene_of(arm_obj)
-    first, last = laid[0].first, laid[-1].last
+def user_frames(scene) -> tuple[int, int] | None:
+    """The frames the user's own animation in ``scene`` plays (actions and unmuted NLA strips that are
+    not ours, on any object), or None."""
+    spans = []
+    for obj in scene.objects:
+        animation = obj.animation_data
+        if animation is None:
+            continue
+        if animation.action is not None and not is_ours(animation.action):
+            spans.append(tuple(animation.action.frame_range))
+        for track in animation.nla_tracks:
+            if not track.mute:
+                spans.extend((s.frame_start, s.frame_end) for s in track.strips
+                             if s.action is not None and not is_ours(s.action) and not s.mute)
+    if not spans:
+        return None
+    return math.floor(min(s[0] for s in spans)), math.ceil(max(s[1] for s in spans))
+
+
+def set_frame_range(scene, first: int, last: int) -> None:
+    """The scene's range holds the bake (``first``..``last``) and, beyond it, the user's own
+    animation: a bake never cuts a user's animation out of playback."""
+    mine = user_frames(scene)
+    if mine is not None:
+        first, last = min(first, mine[0]), max(last, mine[1])
     scene.frame_start, scene.frame_end = first, max(last, first + 1)
+
+
+def _set_frame_range(arm_obj, laid: Sequence[LaidFigure]) -> None:
+    set_frame_range(scene_of(arm_obj), laid[0].first, laid[-1].last)
 
 
 def _bake_active(arm_obj, made: Sequence) -> None:
@@ -155,7 +182,7 @@ def _bake_active(arm_obj, made: Sequence) -> None:
 def track_name(rig: Rig) -> str:
     """Our NLA track's name on this rig: one per bone chain of a user's armature (two arms bake side by
     side, each on its own bones), else the one track of our rig."""
-    return TRACK_NAME if rig.chain is None else f"{TRACK_NAME} {rig.chain.bones[0].name}"[:63]
+    return TRACK_NAME if rig.chain is None else fit_name(f"{TRACK_NAME} {rig.chain.bones[0].name}")
 
 
 def _same_track(track, name: str) -> bool:

@@ -24,6 +24,7 @@ human ranges of `HUMAN_RANGES` by the bone's place in the chain; axes with
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Sequence
 
 import bpy
@@ -49,9 +50,31 @@ LATER_RANGE = {"X": (-45.0, 45.0)}
 # Constraint types that leave keyed rotations as they are (a Limit Rotation clamps only outside
 # the ranges, which the grid stays inside).
 HARMLESS = {"LIMIT_ROTATION"}
+# The front a Blender character faces (world -Y): where a human elbow brings the hand, whatever the
+# board (a board behind the character is refused, not drawn on with the elbow bent backwards).
+FRONT = Vector((0.0, -1.0, 0.0))
 
 
-def split_chain(obj, text: str) -> tuple[str, str]:
+@dataclass(frozen=True)
+class Fields:
+    """How a message on a chain names what the user gave: the command line's flags, or the panel's
+    own fields and button (a message points to the fix where the user is)."""
+
+    chain: str
+    first: str
+    last: str
+    end_effector: str
+    board: str
+    again: str  # how to read the chain again after the armature changed
+
+
+FLAGS = Fields("--chain", "--chain's FIRST", "--chain's LAST", "--end-effector", "--board",
+               "run the command again with --chain")
+PANEL = Fields("First Bone and Last Bone", "First Bone", "Last Bone", "End Effector", "Board",
+               "choose First Bone and Last Bone again and press Use Bone Chain")
+
+
+def split_chain(obj, text: str, fields: Fields = FLAGS) -> tuple[str, str]:
     """FIRST:LAST of ``text``, where bone names may hold colons themselves (``mixamorig:LeftArm``):
     the one split whose both sides are bones of ``obj``."""
     bones = obj.data.bones
@@ -60,24 +83,24 @@ def split_chain(obj, text: str) -> tuple[str, str]:
     if len(splits) == 1:
         return splits[0]
     if not splits:
-        raise ArmatureRLError(f"--chain {text!r}: expected FIRST:LAST, two bones of {obj.name!r} "
+        raise ArmatureRLError(f"{fields.chain} {text!r}: expected FIRST:LAST, two bones of {obj.name!r} "
                               f"(it has {', '.join(b.name for b in list(bones)[:8])}...)")
-    raise ArmatureRLError(f"--chain {text!r} splits into bones more than one way: "
+    raise ArmatureRLError(f"{fields.chain} {text!r} splits into bones more than one way: "
                           f"{'; '.join(f'{a} to {b}' for a, b in splits)}")
 
 
-def chain_bones(obj, first: str, last: str) -> list[str]:
+def chain_bones(obj, first: str, last: str, fields: Fields = FLAGS) -> list[str]:
     """The bones from ``first`` down to ``last`` (parent to child), or a user error."""
-    for name in (first, last):
+    for field, name in ((fields.first, first), (fields.last, last)):
         if obj.data.bones.get(name) is None:
-            raise ArmatureRLError(f"armature {obj.name!r} has no bone {name!r}")
+            raise ArmatureRLError(f"{field} {name!r}: armature {obj.name!r} has no such bone")
     names, bone = [], obj.data.bones[last]
     while bone is not None:
         names.append(bone.name)
         if bone.name == first:
             return names[::-1]
         bone = bone.parent
-    raise ArmatureRLError(f"bone {first!r} is not {last!r} or one of its parents in {obj.name!r}: "
+    raise ArmatureRLError(f"{fields.first} {first!r} is not {last!r} or one of its parents in {obj.name!r}: "
                           f"a chain goes from a bone down to one of its descendants")
 
 
@@ -113,7 +136,8 @@ def mute_constraints(obj, found: Sequence[str]) -> None:
 
 def _snap(lo: float, hi: float, step: float) -> tuple[float, float]:
     # Blender stores the limits in float32 radians: 20 degrees reads back as 19.9999995.
-    return step * math.ceil(lo / step - 1e-4), step * math.floor(hi / step + 1e-4)
+    # Adding 0.0 turns -0.0 into 0.0, so a range prints as 0..150, never -0.
+    return step * math.ceil(lo / step - 1e-4) + 0.0, step * math.floor(hi / step + 1e-4) + 0.0
 
 
 def default_dofs(obj, names: Sequence[str], index: int, step: float) -> tuple[list[tuple[str, float, float]], bool]:
@@ -153,12 +177,13 @@ def default_dofs(obj, names: Sequence[str], index: int, step: float) -> tuple[li
     return sorted(dofs, key=lambda d: AXES.index(d[0])), human
 
 
-def _elbow_forward(rig: Rig, joint_index: int) -> bool:
-    """Whether bending the hinge by +90 degrees (the others at rest) puts the end effector farther in
-    front (task z) than by -90: a human elbow brings the hand forward."""
+def _elbow_forward(rig: Rig, joint_index: int, front: np.ndarray) -> bool:
+    """Whether bending the hinge by +90 degrees (the others at rest) puts the end effector farther
+    toward ``front`` (the character's front in the task frame) than by -90: a human elbow brings the
+    hand forward, wherever the board is."""
     poses = np.zeros((2, len(rig.joints)))
     poses[:, joint_index] = (90.0, -90.0)
-    ahead = rig.forward_kinematics(poses)[:, 2]
+    ahead = rig.forward_kinematics(poses) @ front
     return bool(ahead[0] >= ahead[1])
 
 
@@ -208,7 +233,7 @@ def _task_frame(obj, origin_world: Vector, length_world: float, board=None) -> M
     return matrix
 
 
-def _end_point(obj, last: str, end_effector: str | None) -> tuple[Vector, str]:
+def _end_point(obj, last: str, end_effector: str | None, fields: Fields = FLAGS) -> tuple[Vector, str]:
     """The end effector in the last bone's frame (as posed now) and its name: the last bone's tail,
     another bone's tail, or an object's origin (a chalk held in the hand)."""
     pbone = obj.pose.bones[last]
@@ -220,18 +245,21 @@ def _end_point(obj, last: str, end_effector: str | None) -> tuple[Vector, str]:
     else:
         target = bpy.data.objects.get(end_effector)
         if target is None:
-            raise ArmatureRLError(f"--end-effector {end_effector!r} is neither a bone of {obj.name!r} "
+            raise ArmatureRLError(f"{fields.end_effector} {end_effector!r} is neither a bone of {obj.name!r} "
                                   f"nor an object")
         point, name = obj.matrix_world.inverted_safe() @ target.matrix_world.translation, end_effector
     return pbone.matrix.inverted_safe() @ Vector(point), name
 
 
-def read_chain(obj, chain: str, end_effector: str | None = None, step: float = 10.0, board=None,
-               rig_id: str | None = None, board_z: float | None = None) -> Rig:
-    """The chain FIRST:LAST of armature ``obj`` as an engine rig of the chain kind (see the module).
+def read_chain(obj, chain: str | tuple[str, str], end_effector: str | None = None, step: float = 10.0,
+               board=None, rig_id: str | None = None, board_z: float | None = None,
+               fields: Fields = FLAGS) -> Rig:
+    """The chain FIRST:LAST of armature ``obj`` (text, or the two names) as an engine rig of the chain
+    kind (see the module); messages name ``fields`` (the flags, or the panel's fields).
 
     ``board``: an object whose plane the task frame's z follows (``board_z`` its distance,
-    else the given ``board_z``, else none: reach tasks only)."""
+    else the given ``board_z``, else none: reach tasks only); a board behind the character is
+    refused (a human arm does not draw facing it)."""
     if obj is None or obj.type != 'ARMATURE':
         raise ArmatureRLError(f"{getattr(obj, 'name', obj)!r} is not an armature object")
     scale = obj.matrix_world.to_scale()
@@ -239,8 +267,8 @@ def read_chain(obj, chain: str, end_effector: str | None = None, step: float = 1
         raise ArmatureRLError(f"armature {obj.name!r} has a non-uniform scale {tuple(round(s, 4) for s in scale)}: "
                               f"apply it first")
     update(obj)
-    first, last = split_chain(obj, chain)
-    names = chain_bones(obj, first, last)
+    first, last = split_chain(obj, chain, fields) if isinstance(chain, str) else chain
+    names = chain_bones(obj, first, last, fields)
     bones, joints, human = [], [], []
     for index, name in enumerate(names):
         pbone = obj.pose.bones[name]
@@ -264,7 +292,7 @@ def read_chain(obj, chain: str, end_effector: str | None = None, step: float = 1
     # The first bone's pose is parent @ rest @ basis for a fixed ``parent``, whatever it inherits
     # (a Rigify FK control inherits no rotation): that parent, from the bone's matrix now.
     parent = root.matrix @ (root.bone.matrix_local @ root.matrix_basis).inverted_safe()
-    point, end_name = _end_point(obj, last, end_effector)
+    point, end_name = _end_point(obj, last, end_effector, fields)
     heads = [obj.matrix_world @ obj.pose.bones[n].head for n in names]
     tip = obj.matrix_world @ (obj.pose.bones[last].matrix @ point)
     length_world = sum((b - a).length for a, b in zip(heads, heads[1:] + [tip]))
@@ -273,6 +301,12 @@ def read_chain(obj, chain: str, end_effector: str | None = None, step: float = 1
     world_from_task = _task_frame(obj, heads[0], length_world, board)
     frame = obj.matrix_world.inverted_safe() @ world_from_task
     if board is not None:
+        facing = world_from_task.col[2].to_3d().normalized()
+        if facing.dot(FRONT) < 0:
+            behind = (board.matrix_world.translation - heads[0]).dot(-FRONT)
+            raise ArmatureRLError(f"{fields.board} {board.name!r} is behind the character ({behind:.2f} m behind "
+                                  f"the shoulder {first!r}, facing its back): an arm cannot draw on it facing it "
+                                  f"with a human elbow; put the board in front of the character")
         local = world_from_task.inverted_safe() @ board.matrix_world.translation
         board_z = float(local[2])
     data = {"id": rig_id or f"{obj.name}:{first}:{last}", "name": f"{obj.name} {first} to {last}",
@@ -283,9 +317,10 @@ def read_chain(obj, chain: str, end_effector: str | None = None, step: float = 1
             "board_z": board_z}
     rig = rig_from_dict(data)
     hinge = next((k for k, j in enumerate(joints) if len(names) > 1 and j["bone"] == names[1]), None)
-    if hinge is not None and human[1] and not _elbow_forward(rig, hinge):
+    front = np.linalg.inv(np.array(world_from_task))[:3, :3] @ np.array(FRONT)
+    if hinge is not None and human[1] and not _elbow_forward(rig, hinge, front / np.linalg.norm(front)):
         # The elbow's documented range bends toward the front, whichever sign that is on this rig.
-        joints[hinge]["min"], joints[hinge]["max"] = -joints[hinge]["max"], -joints[hinge]["min"]
+        joints[hinge]["min"], joints[hinge]["max"] = -joints[hinge]["max"] + 0.0, -joints[hinge]["min"] + 0.0
         rig = rig_from_dict(data)
     return rig
 

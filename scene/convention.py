@@ -27,6 +27,15 @@ C = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
 MAX_FRAME = 1048574  # Scene.frame_end's hard maximum
 
 
+NAME_BYTES = 63  # Blender's limit on a data-block's, a bone's or a track's name, in UTF-8 bytes
+
+
+def fit_name(text: str, limit: int = NAME_BYTES) -> str:
+    """``text`` cut to Blender's name limit in UTF-8 bytes (not characters: a non-ASCII name would
+    overflow and Blender would cut it elsewhere), at a character boundary."""
+    return text.encode("utf-8")[:limit].decode("utf-8", "ignore")
+
+
 def to_local(points, unit: float) -> np.ndarray:
     """Thesis points (n,3) -> armature-local (n,3)."""
     return unit * (np.atleast_2d(np.asarray(points, dtype=float)) @ C.T)

@@ -249,10 +249,14 @@ def rig_of_object(obj) -> Rig:
         raise ArmatureRLError(f"{name!r}: its armrl_rig property is not a rig: {error}") from None
     if obj.type != 'ARMATURE':
         raise ArmatureRLError(f"{name!r} is a {obj.type.lower()}, not an armature")
-    missing = [j.bone for j in rig.joints if obj.pose is None or obj.pose.bones.get(j.bone) is None]
+    # A chain's bones, each once (a bone with two joints is one bone to rename back).
+    wanted = [b.name for b in rig.chain.bones] if rig.chain is not None else [j.bone for j in rig.joints]
+    missing = [bone for bone in dict.fromkeys(wanted) if obj.pose is None or obj.pose.bones.get(bone) is None]
     if missing:
+        fix = ("choose the chain's First Bone and Last Bone again and press Use Bone Chain" if rig.chain is not None
+               else "press Create Rig for a new arm")
         raise ArmatureRLError(f"{name!r} has no bone {', '.join(map(repr, missing))} for the rig's joints "
-                              f"(renamed or deleted?): rename it back, or press Create Rig for a new arm")
+                              f"(renamed or deleted?): rename it back, or {fix}")
     return rig
 
 
@@ -286,10 +290,11 @@ def require_rig(scene) -> tuple[bpy.types.Object, Rig]:
     if obj is None:
         raise ArmatureRLError("this scene has no Armature RL rig: press Create Rig in the Rig panel")
     if not object_in_scene(obj, scene):
+        chain = '"kinematics": "chain"' in str(obj.get("armrl_rig", ""))
         raise ArmatureRLError(
             f"the rig {obj.name!r} is no longer in scene {scene.name!r} (was it deleted?): "
-            f"press Create Rig, or pick a rig in the Rig panel"
-        )
+            + ("choose your armature and press Use Bone Chain, or pick a rig in the Rig panel" if chain
+               else "press Create Rig, or pick a rig in the Rig panel"))
     if not is_rig_object(obj):
         raise ArmatureRLError(f"{obj.name!r} is not an Armature RL rig (it has no 'armrl_rig' property)")
     return obj, rig_of_object(obj)

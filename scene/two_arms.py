@@ -13,9 +13,10 @@ from dataclasses import replace
 from typing import Sequence
 
 import numpy as np
+from mathutils import Vector
 
 from ..armature_rl.rig import Rig
-from .bake import bake
+from .bake import bake, set_frame_range
 from .chain import evaluated_end
 from .convention import scene_of, update
 from .timeline import BakeOptions
@@ -54,6 +55,38 @@ def clap_point(obj, rigs: Sequence[Rig]) -> np.ndarray:
         - DOWN * length * up / np.linalg.norm(up)
 
 
+def point_problem(obj, rigs: Sequence[Rig], point) -> str | None:
+    """Why the hands cannot meet at world ``point``, or None: behind the chest's plane (the plane
+    through the chains' first heads, facing the character's front: the task frames' z)."""
+    point = np.asarray(point, dtype=float)
+    centre = np.mean([to_world(obj, rig, (0.0, 0.0, 0.0)) for rig in rigs], axis=0)
+    forward = np.mean([f[:3, 2] / np.linalg.norm(f[:3, 2]) for f in (world_from_task(obj, r) for r in rigs)], axis=0)
+    ahead = float((point - centre) @ (forward / np.linalg.norm(forward)))
+    if ahead < 0:
+        return (f"is {-ahead * 100:.1f} cm behind the chest's plane (through the shoulders, facing the "
+                f"character's front): the hands cannot meet behind the back")
+    return None
+
+
+def inside_body(obj, point) -> str | None:
+    """Which body mesh's world bounds hold ``point`` and how deep (a warning: a box is larger than the
+    body, its feet or belly may reach in front of the chest), or None."""
+    point = np.asarray(point, dtype=float)
+    for body in bodies_of(obj):
+        corners = np.array([tuple(body.matrix_world @ Vector(c)) for c in body.bound_box])
+        low, high = corners.min(axis=0), corners.max(axis=0)
+        if np.all(point > low) and np.all(point < high):
+            depth = float(min((point - low).min(), (high - point).min()))
+            return f"is inside the bounds of the body {body.name!r}, {depth * 100:.1f} cm from their nearest face"
+    return None
+
+
+def bodies_of(obj) -> list:
+    """The meshes the armature ``obj`` deforms (an Armature modifier on them names it)."""
+    return [o for o in scene_of(obj).objects if o.type == 'MESH'
+            and any(m.type == 'ARMATURE' and m.object == obj for m in o.modifiers)]
+
+
 def start_pose(rig: Rig) -> list[float]:
     """The chain's grid pose nearest its rest (every DOF angle 0, or its nearest limit)."""
     return [float(j.minimum + j.step * round((min(max(0.0, j.minimum), j.maximum) - j.minimum) / j.step))
@@ -67,7 +100,7 @@ def bake_arms(obj, arms: Sequence[tuple], options: BakeOptions) -> list:
     made = [bake(scene, obj, rig, [record], replace(options, start_frame=int(start), traces=False))
             for rig, record, start in arms]
     frames = [span for baked in made for span in baked.frames]
-    scene.frame_start, scene.frame_end = min(f for f, _ in frames), max(last for _, last in frames)
+    set_frame_range(scene, min(f for f, _ in frames), max(last for _, last in frames))
     return made
 
 

@@ -23,7 +23,7 @@ from ..armature_rl.rig import Rig
 from ..armature_rl.world import GridWorld
 from .bake import keep_user_action
 from .board import build_chain_board
-from .chain import fighting_constraints, mute_constraints, read_chain
+from .chain import PANEL, fighting_constraints, mute_constraints, read_chain
 from .convention import scene_of
 from .rigify import set_fk_switches
 
@@ -47,9 +47,9 @@ def use_chain(obj, first: str, last: str, end_effector: str | None = None, board
     """Read the chain of ``obj`` and make it the armature's rig (see the module): (the rig, the
     constraints on the chain that would override its keys)."""
     if not first or not last:
-        raise ArmatureRLError("choose the chain's first and last bone")
-    rig = read_chain(obj, f"{first}:{last}", end_effector or None, step=step, board=board,
-                     board_z=None if board is not None else BOARD_Z)
+        raise ArmatureRLError("choose the chain's First Bone and Last Bone")
+    rig = read_chain(obj, (first, last), end_effector or None, step=step, board=board,
+                     board_z=None if board is not None else BOARD_Z, fields=PANEL)
     centre = board_centre(obj, rig, board)
     obj["armrl_rig"] = json.dumps(rig.to_dict())
     obj["armrl_chain_centre"] = list(centre)
