@@ -9,6 +9,7 @@ import json
 import math
 
 import bpy
+import numpy as np
 import pytest
 from _helpers import op_error, props
 
@@ -158,3 +159,47 @@ def test_a_non_ascii_chain_track_name_is_cut_at_63_bytes(ext):
     assert track.name == name  # Blender keeps it whole: the track is found again by its name
     convention = __import__(f"{ext.module}.scene.convention", fromlist=["fit_name"])
     assert convention.fit_name("clap " + "\u00e4" * 40) == "clap " + "\u00e4" * 29
+
+
+def test_a_posed_location_a_held_scale_and_an_ambiguous_split_are_read_or_refused(ext):
+    """A pose bone's location is folded into its rest (Blender's hand equals the engine's); a bone posed
+    with a scale and a FIRST:LAST that splits two ways are refused."""
+    from .test_chain import LENGTH_TOLERANCE, fk_errors, random_poses
+
+    obj, _chalk = hand_built(bpy.context.scene)
+    obj.pose.bones["mixamorig:LeftForeArm"].location = (1.5, -2.0, 3.0)
+    bpy.context.view_layer.update()
+    rig = chain_module(ext).read_chain(obj, "mixamorig:LeftArm:mixamorig:LeftHand")
+    assert fk_errors(ext, obj, rig, random_poses(rig, 10, 3)).max() < LENGTH_TOLERANCE
+    obj.pose.bones["mixamorig:LeftHand"].scale = (1.0, 1.2, 1.0)
+    with pytest.raises(ext.errors.ArmatureRLError, match="is posed with scale"):
+        chain_module(ext).read_chain(obj, "mixamorig:LeftArm:mixamorig:LeftHand")
+    obj.pose.bones["mixamorig:LeftHand"].scale = (1.0, 1.0, 1.0)
+    bpy.context.view_layer.objects.active = obj
+    bpy.ops.object.mode_set(mode='EDIT')
+    for name in ("a:b", "a", "b:c", "c"):
+        bone = obj.data.edit_bones.new(name)
+        bone.head, bone.tail = (0, 0, 0), (0, 1, 0)
+    bpy.ops.object.mode_set(mode='OBJECT')
+    with pytest.raises(ext.errors.ArmatureRLError, match="more than one way"):
+        chain_module(ext).read_chain(obj, "a:b:c")
+
+
+def test_quaternion_keys_keep_their_sign_across_180_degrees(ext):
+    """A quaternion bone swept through 180 degrees: each key within 90 degrees of the last in 4D
+    (dot >= 0), so Blender interpolates the short way, and each is the pose's own rotation."""
+    from mathutils import Euler, Quaternion
+
+    obj, _chalk = hand_built(bpy.context.scene, ("XYZ", "QUATERNION", "XYZ"))
+    rig = chain_module(ext).read_chain(obj, "mixamorig:LeftArm:mixamorig:LeftHand")
+    joint = next(k for k, j in enumerate(rig.joints) if j.bone == "mixamorig:LeftForeArm")
+    poses = np.zeros((7, len(rig.joints)))
+    poses[:, joint] = (120, 150, 170, 180, 190, 210, 240)
+    bone = rig.chain.bones[rig.chain.dofs[joint][0]]
+    path, _indices, values = chain_module(ext).bone_values(rig, poses)[bone.name]
+    assert path == "rotation_quaternion"
+    assert all(np.dot(a, b) >= 0 for a, b in zip(values, values[1:]))
+    for pose, value in zip(poses, values):
+        angles = np.radians(np.asarray(bone.fixed, dtype=float))
+        angles[rig.chain.dofs[joint][1]] = math.radians(pose[joint])
+        assert Quaternion(value).rotation_difference(Euler(angles, 'XYZ').to_quaternion()).angle < 1e-6
