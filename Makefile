@@ -17,7 +17,7 @@ OUT        := out
 BUILD      := build
 BLENDER_EXT = $(shell $(1) -c "import pathlib, bpy; print(pathlib.Path(bpy.__file__).parents[2] / 'addons_core/bl_pkg/cli/blender_ext.py')")
 
-.PHONY: demo test test-engine test-blender test-blender-42 test-blender-50 validate build bench clean fuzz
+.PHONY: demo test test-engine test-blender test-blender-42 test-blender-50 validate build bench clean fuzz mutants
 
 $(VENV)/.installed:
 	$(PYTHON) -m venv $(VENV)
@@ -73,6 +73,11 @@ FUZZ_STEPS ?= 2000
 FUZZ_SEEDS ?= 1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16,17,18,19,20
 fuzz: $(VENV)/.installed
 	ARMRL_FUZZ_STEPS=$(FUZZ_STEPS) ARMRL_FUZZ_SEEDS=$(FUZZ_SEEDS) $(PY) -m pytest tests/blender/test_stateful.py -q -p no:cacheprovider
+
+# One-line mutants of the newest modules (tools/mutants.py), each against its own tests: killed and
+# survived, exit 1 under 90 % killed. Not part of `make test` (a few minutes).
+mutants: $(VENV)/.installed
+	$(PY) tools/mutants.py
 
 # The zip to install from disk in Blender (Edit > Preferences > Get Extensions > Install from Disk).
 build: $(VENV)/.installed

@@ -127,9 +127,16 @@ def test_a_bake_never_cuts_a_users_animation_out_of_the_frame_range(ext, records
     first, last = baked.frames[0]
     assert last < 300
     assert (scene.frame_start, scene.frame_end) == (min(first, 20), 300)
-    cube.animation_data.action = None  # no user animation: the range is the bake's own
+    # On a muted NLA track the user's animation does not play: the range is the bake's own; unmuted it plays.
+    track = cube.animation_data.nla_tracks.new()
+    track.strips.new("moves", 20, cube.animation_data.action)
+    cube.animation_data.action = None
+    track.mute = True
     ext.bake.bake(scene, obj, ext.rig.rig_of_object(obj), records[:1], ext.timeline.BakeOptions())
     assert (scene.frame_start, scene.frame_end) == (first, last)
+    track.mute = False
+    ext.bake.bake(scene, obj, ext.rig.rig_of_object(obj), records[:1], ext.timeline.BakeOptions())
+    assert (scene.frame_start, scene.frame_end) == (min(first, 20), 300)
 
 
 def test_a_clap_behind_the_back_is_refused(rigify, ext, tmp_path, capsys):

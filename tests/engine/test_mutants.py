@@ -14,7 +14,7 @@ from armature_rl.drawing import _brute_distances, distances_to_segments, pen_at_
 from armature_rl.errors import ArmatureRLError
 from armature_rl.glyphs import glyph_set
 from armature_rl.safe_io import check_output_path, write_text_safely
-from armature_rl.text_layout import _line_width, layout_text
+from armature_rl.text_layout import TextDoesNotFit, _line_width, check_reachable, disc_reach, layout_text
 
 
 @pytest.mark.parametrize("scale", [(1, 2, 1), (2, 1, 1), (1, 1, 0.5)])
@@ -95,3 +95,19 @@ def test_a_folder_that_is_not_writable_is_refused(tmp_path, monkeypatch):
     with pytest.raises(ArmatureRLError, match="is not writable"):
         write_text_safely(tmp_path / "x.json", "text")
     assert not (tmp_path / "x.json").exists()
+
+
+def test_the_largest_height_that_fits_is_the_largest_multiple_of_the_resolution():
+    """A reach the arm's length does not bound (a disc of radius 25): the search's own checks decide,
+    and it ends on the largest multiple of 0.1 that fits (one more does not)."""
+    layout = layout_text("HI", glyph_set("single_stroke"), 40.0, centre=(0.0, 0.0), spacing=1.0)
+    reach = disc_reach(25.0)
+
+    def fits(height):
+        return bool((reach(layout.at_height(height).points()) <= 1.0).all())
+
+    with pytest.raises(TextDoesNotFit) as error:
+        check_reachable(layout, reach, tolerance=1.0, bound=lambda points: np.full(len(points), -1.0))
+    largest = error.value.largest_height
+    assert round(largest * 10, 6).is_integer() and 0 < largest < 40
+    assert fits(largest) and not fits(round(largest + 0.1, 6))
