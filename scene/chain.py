@@ -13,7 +13,7 @@ away from the shoulder and x along the board's own X; lengths scaled so the
 chain measures `TASK_LENGTH` (140, the thesis arm), so the board distance,
 figure sizes and tolerances of the presets keep their meaning.
 
-Degrees of freedom per bone, in this order of precedence: the bone's Limit
+Degrees of freedom per bone (`chain_dofs`), in this order of precedence: the bone's Limit
 Rotation constraint (local space: a limited axis with a range is a DOF with
 that range, one limited to a single angle is not a DOF), else its IK settings
 (``lock_ik_*`` removes an axis, ``use_ik_limit_*`` gives its range), else the
@@ -31,30 +31,15 @@ import bpy
 import numpy as np
 from mathutils import Euler, Matrix, Quaternion, Vector
 
-from ..armature_rl.chain import AXES, EULER_ORDERS, TASK_LENGTH, euler_matrices
+from ..armature_rl.chain import EULER_ORDERS, TASK_LENGTH, euler_matrices
 from ..armature_rl.errors import ArmatureRLError
 from ..armature_rl.rig import Rig, rig_from_dict
+from .chain_dofs import FRONT, default_dofs, elbow_forward
 from .convention import update
 
-# Documented default ranges (degrees) when a bone has no Limit Rotation and no IK limits, after
-# the usual ranges of motion (AAOS): the first bone is a ball joint (shoulder: about 180 of
-# flexion and abduction, kept to +-90 per local axis so the grid stays small), the second a
-# hinge about its local X (the elbow: 0 to 150, on the side that brings the hand forward), the third
-# a wrist (flexion about X +-60, deviation about Z +-30), any later bone +-45 about X.
-HUMAN_RANGES = (
-    {"X": (-90.0, 90.0), "Y": (-90.0, 90.0), "Z": (-90.0, 90.0)},
-    {"X": (0.0, 150.0)},
-    {"X": (-60.0, 60.0), "Z": (-30.0, 30.0)},
-)
-LATER_RANGE = {"X": (-45.0, 45.0)}
 # Constraint types that leave keyed rotations as they are (a Limit Rotation clamps only outside
 # the ranges, which the grid stays inside).
 HARMLESS = {"LIMIT_ROTATION"}
-# The front a Blender character faces (world -Y): where a human elbow brings the hand, whatever the
-# board (a board behind the character is refused, not drawn on with the elbow bent backwards).
-FRONT = Vector((0.0, -1.0, 0.0))
-
-
 @dataclass(frozen=True)
 class Fields:
     """How a message on a chain names what the user gave: the command line's flags, or the panel's
@@ -132,59 +117,6 @@ def mute_constraints(obj, found: Sequence[str]) -> None:
         bone, rest = text.split(": ", 1)
         name = rest.rsplit(" (", 1)[0]
         obj.pose.bones[bone].constraints[name].mute = True
-
-
-def _snap(lo: float, hi: float, step: float) -> tuple[float, float]:
-    # Blender stores the limits in float32 radians: 20 degrees reads back as 19.9999995.
-    # Adding 0.0 turns -0.0 into 0.0, so a range prints as 0..150, never -0.
-    return step * math.ceil(lo / step - 1e-4) + 0.0, step * math.floor(hi / step + 1e-4) + 0.0
-
-
-def default_dofs(obj, names: Sequence[str], index: int, step: float) -> tuple[list[tuple[str, float, float]], bool]:
-    """(axis, min, max) of bone ``names[index]``'s degrees of freedom, by the precedence above, and
-    whether they are the human defaults."""
-    pbone = obj.pose.bones[names[index]]
-    limit = next((c for c in pbone.constraints if c.type == 'LIMIT_ROTATION' and not c.mute
-                  and c.owner_space == 'LOCAL'), None)
-    ranges = {}
-    if limit is not None:
-        for axis in AXES:
-            a = axis.lower()
-            if getattr(limit, f"use_limit_{a}"):
-                lo, hi = math.degrees(getattr(limit, f"min_{a}")), math.degrees(getattr(limit, f"max_{a}"))
-                if hi > lo:
-                    ranges[axis] = (lo, hi)
-            else:
-                ranges[axis] = (-180.0, 180.0)
-    elif any(getattr(pbone, f"lock_ik_{a}") or getattr(pbone, f"use_ik_limit_{a}") for a in "xyz"):
-        for axis in AXES:
-            a = axis.lower()
-            if getattr(pbone, f"lock_ik_{a}"):
-                continue
-            ranges[axis] = ((math.degrees(getattr(pbone, f"ik_min_{a}")), math.degrees(getattr(pbone, f"ik_max_{a}")))
-                            if getattr(pbone, f"use_ik_limit_{a}") else (-180.0, 180.0))
-    else:
-        ranges = dict(HUMAN_RANGES[index] if index < len(HUMAN_RANGES) else LATER_RANGE)
-    human = limit is None and not any(getattr(pbone, f"lock_ik_{a}") or getattr(pbone, f"use_ik_limit_{a}")
-                                      for a in "xyz")
-    dofs = []
-    for axis, (lo, hi) in ranges.items():
-        if pbone.lock_rotation[AXES.index(axis)]:
-            continue
-        lo, hi = _snap(lo, hi, step)
-        if hi > lo:
-            dofs.append((axis, lo, hi))
-    return sorted(dofs, key=lambda d: AXES.index(d[0])), human
-
-
-def _elbow_forward(rig: Rig, joint_index: int, front: np.ndarray) -> bool:
-    """Whether bending the hinge by +90 degrees (the others at rest) puts the end effector farther
-    toward ``front`` (the character's front in the task frame) than by -90: a human elbow brings the
-    hand forward, wherever the board is."""
-    poses = np.zeros((2, len(rig.joints)))
-    poses[:, joint_index] = (90.0, -90.0)
-    ahead = rig.forward_kinematics(poses) @ front
-    return bool(ahead[0] >= ahead[1])
 
 
 def _euler_angles(pbone) -> tuple[float, float, float]:
@@ -318,7 +250,7 @@ def read_chain(obj, chain: str | tuple[str, str], end_effector: str | None = Non
     rig = rig_from_dict(data)
     hinge = next((k for k, j in enumerate(joints) if len(names) > 1 and j["bone"] == names[1]), None)
     front = np.linalg.inv(np.array(world_from_task))[:3, :3] @ np.array(FRONT)
-    if hinge is not None and human[1] and not _elbow_forward(rig, hinge, front / np.linalg.norm(front)):
+    if hinge is not None and human[1] and not elbow_forward(rig, hinge, front / np.linalg.norm(front)):
         # The elbow's documented range bends toward the front, whichever sign that is on this rig.
         joints[hinge]["min"], joints[hinge]["max"] = -joints[hinge]["max"] + 0.0, -joints[hinge]["min"] + 0.0
         rig = rig_from_dict(data)

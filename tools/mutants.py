@@ -60,7 +60,7 @@ MUTANTS = [
      "if False:", [E_R3]),
     # scene/chain.py
     ("scene/chain.py", "        if facing.dot(FRONT) < 0:", "        if facing.dot(FRONT) < -2:", [B_UC]),
-    ("scene/chain.py", "    return bool(ahead[0] >= ahead[1])", "    return bool(ahead[0] <= ahead[1])", [B_UC]),
+    ("scene/chain_dofs.py", "    return bool(ahead[0] >= ahead[1])", "    return bool(ahead[0] <= ahead[1])", [B_UC]),
     ("scene/chain.py", 'joints[hinge]["min"], joints[hinge]["max"] = -joints[hinge]["max"] + 0.0, -joints[hinge]["min"] + 0.0',
      'joints[hinge]["min"], joints[hinge]["max"] = -joints[hinge]["max"], -joints[hinge]["min"]', [B_UC]),
     ("scene/chain.py", "        if pbone.location.length > 0:", "        if False:", [B_UC]),
@@ -70,7 +70,7 @@ MUTANTS = [
      "            if np.dot(quaternions[k], quaternions[k - 1]) > 0:", [B_UC]),
     ("scene/chain.py", '            elif constraint.type in {"IK", "SPLINE_IK"}:',
      '            elif constraint.type in {"SPLINE_IK"}:', [B_CHAIN, "-k", "fighting"]),
-    ("scene/chain.py", "        lo, hi = _snap(lo, hi, step)\n", "\n", [B_CHAIN, "-k", "dof_defaults"]),
+    ("scene/chain_dofs.py", "        lo, hi = _snap(lo, hi, step)\n", "\n", [B_CHAIN, "-k", "dof_defaults"]),
     # scene/user_chain.py, scene/rig.py, batch/chain.py, batch/clap.py, scene/two_arms.py, scene/bake.py
     ("scene/user_chain.py", "board_z=None if board is not None else BOARD_Z, fields=PANEL)",
      "board_z=None if board is not None else BOARD_Z)", [B_UC]),

@@ -80,7 +80,8 @@ def test_too_large_a_letter_height_says_the_largest_that_fits(capsys, no_learnin
     assert 5 < float(match.group(1)) < 40
     line = usage_line(*run(capsys, "write", "HI", "--letter-height", "200")[::2])
     assert line == ("armature_rl: the word 'HI' is 236.0 units wide at height 200, "
-                    "wider than the maximum line width 110")
+                    "wider than the maximum line width 110: the largest letter height that fits the line is "
+                    "93.2, or give a wider line")
 
 
 @pytest.mark.parametrize("argv,message", [
