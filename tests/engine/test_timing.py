@@ -1,0 +1,109 @@
+"""armature_rl/timing.py: the human timing of a path (power law pen down, minimum jerk pen up,
+dwells at corners and landings) and the measures the benchmark applies to what Blender plays."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from armature_rl import timing as T
+from armature_rl.errors import ArmatureRLError
+
+FPS = 24.0
+
+
+def zigzag(points: np.ndarray, amplitude: float = 0.4, seed: int = 0) -> np.ndarray:
+    """A path as the grid draws it: the points with a sideways jitter at the grid's scale."""
+    rng = np.random.default_rng(seed)
+    return points + rng.uniform(-amplitude, amplitude, points.shape) * [1, 1, 0]
+
+
+def ellipse(a: float = 40.0, b: float = 25.0, count: int = 700) -> np.ndarray:
+    angle = np.linspace(0, 2 * np.pi, count)
+    return np.column_stack([a * np.cos(angle), b * np.sin(angle), np.full(count, 63.0)])
+
+
+def played(timed: T.Timed, hands: np.ndarray, per_frame: int = 8) -> tuple[np.ndarray, np.ndarray]:
+    """The tip sampled in time as a linear bake plays it: keys at each pose and at each hold's end."""
+    times, index = [], []
+    for pose, (frame, hold) in enumerate(zip(timed.frames, timed.holds)):
+        times.append(frame), index.append(pose)
+        if hold > 0:
+            times.append(frame + hold), index.append(pose)
+    times, index = np.array(times), np.array(index)
+    samples = np.linspace(0, times[-1], int(times[-1] * per_frame) + 1)
+    tip = np.column_stack([np.interp(samples, times, hands[index, k]) for k in range(3)])
+    return samples, tip
+
+
+def test_pen_down_speed_follows_the_two_thirds_power_law():
+    hands = zigzag(ellipse())
+    timed = T.human_frames(hands, None, speed=80.0, fps=FPS)
+    speed, curvature, steady = T.sampled_motion(*played(timed, hands))
+    fit = T.power_law_fit(speed, curvature, steady)
+    assert -0.36 <= fit.exponent <= -0.30 and fit.r2 >= 0.7, fit
+    # The same path at constant raw speed: far from the law.
+    constant = T.Timed(T.arc_length(hands) / 80.0 * FPS, np.zeros(len(hands)), (), ())
+    flat = T.power_law_fit(*T.sampled_motion(*played(constant, hands)))
+    assert flat.exponent > -0.2 and flat.r2 < 0.5, flat
+
+
+def test_a_pen_down_run_takes_its_raw_length_over_the_speed():
+    hands = zigzag(ellipse())
+    timed = T.human_frames(hands, None, speed=80.0, fps=FPS)
+    assert timed.frames[0] == 0 and np.all(np.diff(timed.frames) > 0)
+    assert timed.frames[-1] == pytest.approx(T.arc_length(hands)[-1] / 80.0 * FPS, rel=1e-3)
+    assert not timed.corners and not timed.landings and not timed.holds.any()
+    speed, _curvature, _steady = T.sampled_motion(*played(timed, hands))
+    assert speed.max() <= 3 * speed.mean()
+
+
+def test_a_reach_is_a_minimum_jerk_move():
+    line = np.column_stack([np.linspace(0, 60, 80), np.linspace(0, 20, 80), np.full(80, 50.0)])
+    hands = zigzag(line, 0.2)
+    timed = T.human_frames(hands, None, speed=80.0, fps=FPS, reach=True)
+    times, tip = played(timed, hands)
+    speed, _curvature, _steady = T.sampled_motion(times, tip)
+    assert T.minimum_jerk_r2(times, speed) >= 0.95
+    assert speed[0] < 0.3 * speed.max() and speed[-1] < 0.3 * speed.max()  # from rest, to rest
+    assert T.minimum_jerk_r2(times, np.full(len(times), speed.mean())) < 0.1  # a constant speed is not one
+
+
+def test_the_pen_lands_and_rests_and_a_corner_rests():
+    stroke1 = np.column_stack([np.linspace(0, 20, 40), np.zeros(40), np.full(40, 63.0)])
+    corner = np.array([20.0, 0, 63.0]) + np.column_stack([np.zeros(40), np.linspace(0, 20, 40), np.full(40, 0.0)])
+    lift = np.array([20.0, 20.0, 63.0]) + np.column_stack([np.linspace(0, -30, 30), np.zeros(30),
+                                                            -8 * np.sin(np.linspace(0, np.pi, 30))])
+    stroke2 = np.column_stack([np.linspace(-10, -10, 30), np.linspace(20, 0, 30), np.full(30, 63.0)])
+    hands = np.vstack([stroke1, corner[1:], lift[1:], stroke2[1:]])
+    pen = np.ones(len(hands), dtype=bool)
+    up_first = len(stroke1) + len(corner) - 1  # the first pose after the last of stroke one's
+    pen[up_first:up_first + len(lift) - 2] = False
+    timed = T.human_frames(hands, pen, speed=80.0, fps=FPS)
+    landing = up_first + len(lift) - 2
+    assert timed.landings == (landing,) and timed.holds[landing] == pytest.approx(T.LANDING_DWELL * FPS)
+    (corner_pose,) = timed.corners
+    assert abs(corner_pose - (len(stroke1) - 1)) <= 2
+    assert timed.holds[corner_pose] == pytest.approx(T.CORNER_DWELL * FPS)
+    assert np.all(np.diff(timed.frames) > 0)
+    rests = T.CORNER_DWELL * FPS + T.LANDING_DWELL * FPS
+    constant = T.arc_length(hands)[-1] / 80.0 * FPS
+    assert timed.frames[-1] >= constant + rests - 1e-6  # the pen-up move may be slower, never faster
+
+
+def test_corners_are_sharp_turns_only():
+    angle = np.linspace(0, 2 * np.pi, 600)
+    circle = zigzag(np.column_stack([65 * np.cos(angle), 65 * np.sin(angle), np.full(600, 63.0)]))
+    assert T.corners(circle) == []
+    obtuse = np.vstack([np.column_stack([np.linspace(0, 20, 30), np.zeros(30)]),
+                        np.column_stack([20 + np.linspace(0, 14, 30)[1:], np.linspace(0, 14, 30)[1:] * 0.5])])
+    assert T.corners(np.column_stack([obtuse, np.zeros(len(obtuse))])) == []  # a 27 degree turn
+
+
+def test_bad_input_is_refused_with_a_message():
+    with pytest.raises(ArmatureRLError, match="positive"):
+        T.human_frames(np.zeros((3, 3)), None, speed=0.0, fps=FPS)
+    with pytest.raises(ArmatureRLError, match="flags"):
+        T.human_frames(np.zeros((3, 3)), [True], speed=80.0, fps=FPS)
+    still = T.human_frames(np.zeros((4, 3)), None, speed=80.0, fps=FPS)  # a path that never moves
+    assert np.all(np.diff(still.frames) > 0)
