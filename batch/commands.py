@@ -116,8 +116,9 @@ def bake_onto(scene: bpy.types.Scene, arm_obj: bpy.types.Object, rig: Rig, recor
     """The records baked one after another, with their chalk traces (the panel's bake), and the
     scene left as the panel leaves it: the rig chosen, the alphabet filled, the settings used."""
     options = bake_options(args)
-    timing = (f"the hand at {options.speed:g} units/s" if options.timing == "SPEED"
-              else f"{options.frames_per_action} frames per action")
+    timing = {"HUMAN": f"a person's timing at {options.speed:g} units/s on average",
+              "SPEED": f"the hand at {options.speed:g} units/s"}.get(
+                  options.timing, f"{options.frames_per_action} frames per action")
     say(f"baking {len(records)} figure(s) onto {arm_obj.name!r}, {timing}")
     baked = bake(scene, arm_obj, rig, records, options)
     adopt_bake(scene, arm_obj, records, baked.frames, params, seed, options, replace_all)

@@ -48,10 +48,22 @@ def absolute_paths(args: argparse.Namespace) -> None:
 def add_scene_options(parser: argparse.ArgumentParser) -> None:
     """One option per bake spec (the panel's Bake settings), then ``--force``."""
     for spec in BAKE_SPECS:
-        engine_cli.add_spec_option(parser, spec, default=spec.default)
+        if spec.kind == "choice":  # `--timing human` as well as HUMAN: the values are Blender's enum names
+            values = [value for value, _label, _help in spec.choices]
+            parser.add_argument(spec.cli, dest=spec.name, type=_any_case(values), choices=values,
+                                default=spec.default, help=engine_cli.option_help(spec, spec.default))
+        else:
+            engine_cli.add_spec_option(parser, spec, default=spec.default)
     parser.add_argument("--no-wipe", dest="wipe", action="store_false",
                         help="keep every figure's chalk on the board (default: wipe it when the next starts)")
     parser.add_argument("--force", action="store_true", help="overwrite existing output files")
+
+def _any_case(values: list):
+    """An argparse type: one of ``values`` whatever its case (argparse's ``choices`` then names them)."""
+    def parse(text: str) -> str:
+        return next((value for value in values if value.lower() == text.lower()), text)
+    parse.__name__ = "choice"
+    return parse
 
 def bake_options(args: argparse.Namespace) -> BakeOptions:
     """The bake's options from the command line, checked against their specs."""

@@ -602,6 +602,44 @@ def section_bake_length(cfg: dict) -> dict:
     return {**base, **measured, "status": status(measured["ratio"] <= 1.5 * measured["length_ratio"])}
 
 
+def section_motion(cfg: dict) -> dict:
+    """Issue 23's measures on what Blender plays, HUMAN timing against the constant speed."""
+    base = {"title": "Motion that reads as human",
+            "target": ("pen-down exponent in [-0.38, -0.28] with R2 >= 0.6 (goal 0.8) on HELLO WORLD and the "
+                       "circle; pen-up R2 >= 0.9 against minimum jerk; max speed <= 3 x mean; chalk within 0.05 "
+                       "of the constant speed's; duration within 20 %")}
+    measured = run_bpy_script("motion_bpy.py", [], 900)
+    if "status" in measured:
+        return {**base, **measured}
+    ok = True
+    for name, m in measured.items():
+        ok &= m["max_over_mean_speed"] <= 3.0 and abs(m["seconds"] / m["seconds_constant"] - 1) <= 0.2
+        ok &= (m["chalk_gap_max"] is None or m["chalk_gap_max"] <= 0.05) and m["contact_share_change_max"] <= 0.05
+        if name in ("circle", "HELLO WORLD"):
+            ok &= -0.38 <= m["exponent"] <= -0.28 and m["r2"] >= 0.6
+        if m["pen_up_moves"]:
+            ok &= m["pen_up_r2_min"] >= 0.9
+    return {**base, "cases": measured, "status": status(bool(ok))}
+
+
+def markdown_motion(m: dict) -> list:
+    lines = [f"## {m['title']}", "", f"Target: {m['target']}. Status: **{m['status']}**", ""]
+    if "cases" not in m:
+        return lines + [f"({m.get('reason', '')})", ""]
+    lines += ["| case | exponent (R²) | exponent, curvature >= 0.02 (R²) | pen-up R² min / median (moves) | "
+              "max / mean speed | keys / s / joint: human linear, human Bezier, constant | duration human / constant | "
+              "chalk gap, contact change |", "|---|---|---|---|---|---|---|---|"]
+    for name, c in m["cases"].items():
+        up = (f"{c['pen_up_r2_min']:.3f} / {c['pen_up_r2_median']:.3f} ({c['pen_up_moves']})"
+              if c["pen_up_moves"] else "-")
+        gap = "-" if c["chalk_gap_max"] is None else f"{c['chalk_gap_max']:.3f}"
+        lines.append(f"| {name} | {c['exponent']:.3f} ({c['r2']:.3f}) | {c['exponent_curved']:.3f} ({c['r2_curved']:.3f}) "
+                     f"| {up} | {c['max_over_mean_speed']:.2f} | {c['keys_per_second_per_joint']:.1f}, "
+                     f"{c['keys_per_second_per_joint_bezier']:.1f}, {c['keys_per_second_per_joint_constant']:.1f} "
+                     f"| {c['seconds']:.2f} / {c['seconds_constant']:.2f} s | {gap}, {c['contact_share_change_max']:.3f} |")
+    return lines + [""]
+
+
 # ---------------------------------------------------------------------------
 # report
 
@@ -750,6 +788,8 @@ def markdown(doc: dict) -> str:
         out += markdown_writing(s["writing"])
     if "arm7" in s:
         out += markdown_arm7(s["arm7"])
+    if "motion" in s:
+        out += markdown_motion(s["motion"])
     return "\n".join(out)
 
 
@@ -932,7 +972,8 @@ def main(argv=None) -> int:
     parser.add_argument("--quick", action="store_true", help="a tiny setting that checks the harness (~20 s)")
     parser.add_argument("--out", default=str(BENCH / "_results"),
                         help="folder for results.md and results.json (default bench/_results/)")
-    parser.add_argument("--only", choices=["fine", "writing", "arm7"], help="run one section alone (its results only)")
+    parser.add_argument("--only", choices=["fine", "writing", "arm7", "motion"],
+                        help="run one section alone (its results only)")
     parser.add_argument("--child", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.child:
@@ -956,6 +997,15 @@ def main(argv=None) -> int:
         (out / "results_writing.md").write_text("\n".join(["# Armature RL benchmark: writing", ""]
                                                           + markdown_writing(sections["writing"])), encoding="utf-8")
         log(f"{sections['writing']['title']}: {sections['writing']['status']}; wrote {out / 'results_writing.md'}")
+        return 0
+    if args.only == "motion":
+        sections["motion"] = section_motion(cfg)
+        doc["total_seconds"] = time.perf_counter() - began
+        check_finite(doc)
+        (out / "results_motion.json").write_text(json.dumps(doc, indent=1, allow_nan=False) + "\n", encoding="utf-8")
+        (out / "results_motion.md").write_text("\n".join(["# Armature RL benchmark: motion", ""]
+                                                         + markdown_motion(sections["motion"])), encoding="utf-8")
+        log(f"{sections['motion']['title']}: {sections['motion']['status']}; wrote {out / 'results_motion.md'}")
         return 0
     if args.only == "arm7":
         sections["arm7"] = section_arm7(cfg)
@@ -993,6 +1043,8 @@ def main(argv=None) -> int:
     sections["writing"] = section_writing(cfg)
     log("8. a 7-DOF arm")
     sections["arm7"] = section_arm7(cfg)
+    log("9. motion that reads as human")
+    sections["motion"] = section_motion(cfg)
     doc["load_end"] = load_average()
     doc["total_seconds"] = time.perf_counter() - began
     check_finite(doc)

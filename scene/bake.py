@@ -62,11 +62,18 @@ def _make_action(arm_obj, rig: Rig, figure: LaidFigure, options: BakeOptions):
                 for j in rig.joints]
     slot, curves = new_channels(action, arm_obj, 'OBJECT', channels)
     interpolation = interpolation_value(options.interpolation)
+    frames, index = figure.keys()
+    keep = _vertex_keys(figure, index)
     for k, curve in enumerate(curves):
-        angles = figure.poses[:, k]
-        kept = thin_keys(figure.frames, angles, options.thinning, figure.vertex_poses, options.interpolation)
-        fill(curve, figure.frames[kept], np.radians(angles[kept]), interpolation)
+        angles = figure.poses[index, k]
+        kept = thin_keys(frames, angles, options.thinning, keep, options.interpolation)
+        fill(curve, frames[kept], np.radians(angles[kept]), interpolation)
     return action, slot, curves
+
+
+def _vertex_keys(figure: LaidFigure, index: np.ndarray) -> list:
+    """The keys at a vertex's pose (both of a pose that rests), which thinning keeps."""
+    return np.flatnonzero(np.isin(index, figure.vertex_poses)).tolist()
 
 
 def _chain_action(action, arm_obj, rig: Rig, figure: LaidFigure, options: BakeOptions):
@@ -76,19 +83,21 @@ def _chain_action(action, arm_obj, rig: Rig, figure: LaidFigure, options: BakeOp
     chain = rig.chain
     mark(action, "action", armrl_chain=[bone.name for bone in chain.bones], armrl_end_effector=chain.end_name)
     channels, columns = [], []
-    for name, (path, indices, values) in bone_values(rig, figure.poses).items():
-        kept = np.zeros(len(figure.frames), dtype=bool)
+    frames, index = figure.keys()
+    keep = _vertex_keys(figure, index)
+    poses = figure.poses[index]
+    for name, (path, indices, values) in bone_values(rig, poses).items():
+        kept = np.zeros(len(frames), dtype=bool)
         for joint, (bone, _axis) in enumerate(chain.dofs):
             if chain.bones[bone].name == name:
-                kept |= thin_keys(figure.frames, figure.poses[:, joint], options.thinning, figure.vertex_poses,
-                                  options.interpolation)
-        for k, index in enumerate(indices):
-            channels.append((f'pose.bones["{bpy.utils.escape_identifier(name)}"].{path}', index, name))
+                kept |= thin_keys(frames, poses[:, joint], options.thinning, keep, options.interpolation)
+        for k, channel in enumerate(indices):
+            channels.append((f'pose.bones["{bpy.utils.escape_identifier(name)}"].{path}', channel, name))
             columns.append((kept, values[:, k]))
     slot, curves = new_channels(action, arm_obj, 'OBJECT', channels)
     interpolation = interpolation_value(options.interpolation)
     for curve, (kept, values) in zip(curves, columns):
-        fill(curve, figure.frames[kept], values[kept], interpolation)
+        fill(curve, frames[kept], values[kept], interpolation)
     return action, slot, curves
 
 

@@ -16,6 +16,7 @@ from ..armature_rl.errors import ArmatureRLError
 
 LAYERED_ACTIONS = bpy.app.version >= (4, 4)
 INTERPOLATIONS = ("CONSTANT", "LINEAR", "BEZIER")
+AUTO_CLAMPED = bpy.types.Keyframe.bl_rna.properties["handle_left_type"].enum_items["AUTO_CLAMPED"].value
 
 
 def interpolation_value(name: str) -> int:
@@ -52,12 +53,23 @@ def new_channels(action, owner, id_type: str, channels: Sequence[tuple[str, int,
 
 
 def fill(curve, frames: np.ndarray, values: np.ndarray, interpolation: int) -> None:
-    """All keys of one F-curve at once (keyframe_insert grows with the key count)."""
+    """All keys of one F-curve at once (keyframe_insert grows with the key count).
+
+    Handles are auto-clamped, whatever the user's preference for new keys: a
+    Bezier curve then never overshoots its keys, a key next to one of equal
+    value gets a flat handle (so a joint that holds still between two keys
+    holds still between them), and the joint path between two keys stays the
+    linear one's (only its timing eases).
+    """
     count = len(frames)
     curve.keyframe_points.add(count)
     co = np.column_stack([frames, values]).astype(np.float32).ravel()
-    curve.keyframe_points.foreach_set("co", co)
-    curve.keyframe_points.foreach_set("interpolation", [interpolation] * count)
+    points = curve.keyframe_points
+    points.foreach_set("co", co)
+    points.foreach_set("interpolation", [interpolation] * count)
+    clamped = [AUTO_CLAMPED] * count
+    points.foreach_set("handle_left_type", clamped)
+    points.foreach_set("handle_right_type", clamped)
     curve.update()
 
 
@@ -75,16 +87,24 @@ def thin_keys(times: np.ndarray, values: np.ndarray, tolerance: float, keep: Seq
 
     LINEAR: a run of keys goes where the straight line between the keys kept
     around it passes within ``tolerance`` of each; CONSTANT: a key that holds
-    the value before it (within ``tolerance``) goes; BEZIER keeps every key,
-    since its easing depends on its neighbours.  The first and last keys and
-    those in ``keep`` always stay.
+    the value before it (within ``tolerance``) goes; BEZIER: a key inside a
+    hold (the same value as the keys on both sides of it) goes, since the
+    auto-clamped handles of the hold's first and last keys are flat and keep
+    the curve at that value between them; any other Bezier key stays, since
+    its easing depends on its neighbours.  The first and last keys and those
+    in ``keep`` always stay.
     """
     count = len(times)
     mask = np.zeros(count, dtype=bool)
     mask[[0, count - 1]] = True
     mask[list(keep)] = True
-    if tolerance <= 0 or interpolation == "BEZIER" or count < 3:
+    if tolerance <= 0 or count < 3:
         return np.ones(count, dtype=bool)
+    if interpolation == "BEZIER":
+        values32 = np.asarray(values, dtype=np.float32)  # as Blender compares them
+        inside = np.zeros(count, dtype=bool)
+        inside[1:-1] = (values32[1:-1] == values32[:-2]) & (values32[1:-1] == values32[2:])
+        return mask | ~inside
     if interpolation == "CONSTANT":
         held = values[0]
         for k in range(1, count):

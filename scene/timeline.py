@@ -2,11 +2,15 @@
 
 `lay_out` checks every record and replays every pose with the engine
 before anything in the scene changes, so a bad record is refused while the
-scene is still as it was.  By default the timing follows the hand: each
-action takes the time the hand needs to move its distance at ``speed``
-units per second, so a long line takes longer than a short one, as a person
-drawing it; ``timing = 'FRAMES'`` gives every action the same
-``frames_per_action`` instead.
+scene is still as it was.  By default the timing is a person's
+(``timing = 'HUMAN'``, `armature_rl.timing`): pen down the tip's speed
+follows the two-thirds power law along the path it draws, pen-up moves and
+reaches are minimum-jerk moves, and the hand rests a moment at sharp corners
+and where the chalk lands; each run of moves takes the time the hand needs
+at ``speed`` units per second, as with ``'SPEED'``, where every action takes
+the time its own distance needs at that speed; ``'FRAMES'`` gives every
+action the same ``frames_per_action`` instead.  The poses are the learned
+ones whatever the timing: only their frames change.
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ from ..armature_rl.errors import ArmatureRLError
 from ..armature_rl.params import ParamSpec
 from ..armature_rl.records import record_rig
 from ..armature_rl.rig import Rig
+from ..armature_rl.timing import human_frames
 from .convention import MAX_FRAME
 from .keys import INTERPOLATIONS
 
@@ -29,8 +34,11 @@ LEAST_FRAMES_PER_ACTION = 0.25
 
 # The bake's options, the one source for the panel's properties and the batch command's flags.
 BAKE_SPECS = (
-    ParamSpec("timing", "Timing", "how long each action takes", "choice", "SPEED",
-              choices=(("SPEED", "Hand Speed", "each action takes the time the hand needs at the speed below"),
+    ParamSpec("timing", "Timing", "how long each action takes", "choice", "HUMAN",
+              choices=(("HUMAN", "Human", "a person's timing at the speed below on average: slower in tight curves "
+                                          "(the two-thirds power law), pen-up moves that start and end at rest "
+                                          "(minimum jerk), a short rest at sharp corners and where the chalk lands"),
+                       ("SPEED", "Hand Speed", "each action takes the time the hand needs at the speed below"),
                        ("FRAMES", "Frames per Action", "every action takes the same number of frames")),
               cli="--timing"),
     ParamSpec("speed", "Hand Speed", "how fast the hand moves, in thesis units per second (80 is 0.4 m/s at the "
@@ -57,7 +65,7 @@ assert tuple(value for value, _label, _help in BAKE_SPECS[5].choices) == INTERPO
 class BakeOptions:
     """How learned figures are laid on the timeline (defaults from `BAKE_SPECS`)."""
 
-    timing: str = "SPEED"
+    timing: str = "HUMAN"
     speed: float = 80.0
     frames_per_action: int = 6
     start_frame: int = 1
@@ -89,6 +97,17 @@ class LaidFigure:
     vertex_poses: tuple
     first: int
     last: int
+    holds: np.ndarray | None = None  # frames each pose rests after it is reached (HUMAN timing), else none
+
+    def keys(self) -> tuple[np.ndarray, np.ndarray]:
+        """(frames, pose index) of every key: one per pose, and a second at the end of a pose's rest."""
+        if self.holds is None or not np.any(self.holds > 0):
+            return self.frames, np.arange(len(self.frames))
+        held = self.holds > 0
+        index = np.repeat(np.arange(len(self.frames)), np.where(held, 2, 1))
+        second = np.concatenate([[False], index[1:] == index[:-1]])
+        frames = self.frames[index] + np.where(second, self.holds[index], 0.0)
+        return frames, index
 
 
 def figure_name(record: dict) -> str:
@@ -137,13 +156,29 @@ def vertex_poses(record: dict) -> tuple:
     return tuple(sorted({end for end in ends if end <= last} | {last}))
 
 
-def pose_frames(rig: Rig, poses: np.ndarray, options: BakeOptions, fps: float) -> np.ndarray:
-    """Frames from the figure's first pose (0) to each pose, by the options' timing."""
+def pose_frames(rig: Rig, poses: np.ndarray, options: BakeOptions, fps: float, record: dict | None = None) -> np.ndarray:
+    """Frames from the figure's first pose (0) to each pose, by the options' timing (when each is reached)."""
+    return pose_timing(rig, poses, options, fps, record)[0]
+
+
+def pose_timing(rig: Rig, poses: np.ndarray, options: BakeOptions, fps: float,
+                record: dict | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(frames, holds): when each pose is reached from the first (0), and how long it rests there.
+
+    HUMAN reads the record's pen (a written text) and whether it is a reach
+    (one minimum-jerk move); a figure is drawn with the pen down throughout.
+    """
+    holds = np.zeros(len(poses))
     if options.timing == "FRAMES":
-        return options.frames_per_action * np.arange(len(poses), dtype=float)
+        return options.frames_per_action * np.arange(len(poses), dtype=float), holds
     hands = rig.forward_kinematics(poses)
+    if options.timing == "HUMAN":
+        record = record or {}
+        reach = ((record.get("figure") or {}).get("definition") or {}).get("kind") == "reach"
+        timed = human_frames(hands, record.get("pen"), options.speed, fps, reach=reach)
+        return timed.frames, timed.holds
     moves = np.linalg.norm(np.diff(hands, axis=0), axis=1) / options.speed * fps
-    return np.concatenate([[0.0], np.cumsum(np.maximum(moves, LEAST_FRAMES_PER_ACTION))])
+    return np.concatenate([[0.0], np.cumsum(np.maximum(moves, LEAST_FRAMES_PER_ACTION))]), holds
 
 
 def lay_out(rig: Rig, records: Sequence[dict], options: BakeOptions, fps: float = 24.0) -> list[LaidFigure]:
@@ -166,11 +201,15 @@ def lay_out(rig: Rig, records: Sequence[dict], options: BakeOptions, fps: float 
         seen[name] = index
         replay_on = record_rig(record, rig)
         poses = replay_record(rig, record)
-        frames = frame + pose_frames(replay_on, poses, options, fps)
-        last = max(int(np.ceil(frames[-1] - 1e-9)), frame + 1)
+        try:
+            offsets, holds = pose_timing(replay_on, poses, options, fps, record)
+        except ArmatureRLError as error:
+            raise ArmatureRLError(f"figure {name!r}: {error}") from None
+        frames = frame + offsets
+        last = max(int(np.ceil(frames[-1] + holds[-1] - 1e-9)), frame + 1)
         if last > MAX_FRAME:
             raise ArmatureRLError(f"figure {name!r} would end at frame {last}, past Blender's last frame "
                                   f"{MAX_FRAME}: use a faster hand, fewer frames per action or fewer figures")
-        laid.append(LaidFigure(name, record, replay_on, poses, frames, vertex_poses(record), frame, last))
+        laid.append(LaidFigure(name, record, replay_on, poses, frames, vertex_poses(record), frame, last, holds))
         frame = last + options.gap_frames
     return laid

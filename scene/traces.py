@@ -95,8 +95,12 @@ def build_trace(scene, arm_obj, figure: LaidFigure, curves: Sequence, collection
     if down is not None:
         touching &= down
     for number, (begin, end) in enumerate(contact_runs(touching)):
-        points = (to_local(hand[begin:end + 1], rig.unit) if rig.chain is None
-                  else task_to_local(rig, hand[begin:end + 1]))
+        # Where the hand rests (a human timing's dwell) the samples repeat: one point each, the
+        # reveal keyed at the points' own frames (Blender's bevel counts distinct points only).
+        kept = np.flatnonzero(np.concatenate([[True], np.any(np.diff(hand[begin:end + 1], axis=0) != 0, axis=1)]))
+        times = frames[begin:end + 1][kept]
+        points = (to_local(hand[begin:end + 1][kept], rig.unit) if rig.chain is None
+                  else task_to_local(rig, hand[begin:end + 1][kept]))
         if len(points) == 1 or np.ptp(points, axis=0).max() < 1e-9:  # a touch still shows a dot
             points = np.vstack([points[:1], points[:1] + [1e-4 * rig.unit, 0, 0]])
         name = f"{arm_obj.name} trace {figure.name} {number + 1}"
@@ -117,7 +121,9 @@ def build_trace(scene, arm_obj, figure: LaidFigure, curves: Sequence, collection
         mark(action, "trace_action", armrl_figure=figure.name, armrl_owner=owner_key(arm_obj))
         channels = [("bevel_factor_end", 0, "")] + ([("bevel_factor_start", 0, "")] if wiped_at else [])
         slot, fcurves = new_channels(action, curve, 'CURVE', channels)
-        if last > first:
+        if last > first and len(times) > 1:
+            fill(fcurves[0], *_reveal_keys(times, last), interpolation_value('LINEAR'))
+        elif last > first:
             fill(fcurves[0], np.array([first, last]), np.array([0.0, 1.0]), interpolation_value('LINEAR'))
         else:
             fill(fcurves[0], np.array([first - 1.0, first]), np.array([0.0, 1.0]), interpolation_value('CONSTANT'))
@@ -127,6 +133,20 @@ def build_trace(scene, arm_obj, figure: LaidFigure, curves: Sequence, collection
         assign(curve, action, slot)
         strokes.append(obj)
     return strokes
+
+
+def _reveal_keys(times: np.ndarray, last: float) -> tuple[np.ndarray, np.ndarray]:
+    """Keys of a stroke's ``bevel_factor_end`` (the share of its points revealed) at the frames its
+    points are drawn, ``last`` the end of the stroke: only where the pace changes (a rest), so a
+    stroke drawn at an even pace keeps its two keys."""
+    share = np.arange(len(times)) / (len(times) - 1)
+    steps = np.diff(times)
+    change = np.flatnonzero(~np.isclose(steps[1:], steps[:-1], rtol=1e-6, atol=1e-9)) + 1
+    index = np.unique(np.concatenate([[0, len(times) - 1], change, change + 1]))
+    index = index[index < len(times)]
+    frames, values = times[index].astype(float), share[index]
+    frames[-1] = max(frames[-1], last)
+    return frames, values
 
 
 def _remove_trace_actions(figure: str, arm_obj) -> None:

@@ -167,7 +167,7 @@ class ARMRL_PT_bake(_SubPanel, bpy.types.Panel):
         layout.use_property_split = True
         layout.use_property_decorate = False
         # Fields a setting above turns off are greyed out, not hidden, so the panel keeps its shape.
-        inactive = {"frames_per_action" if props.timing == 'SPEED' else "speed"}
+        inactive = {"speed" if props.timing == 'FRAMES' else "frames_per_action"}
         if not props.bake_all:
             inactive.add("gap_frames")
         if props.interpolation == 'BEZIER':

@@ -207,13 +207,13 @@ def test_the_options_are_checked_before_anything(ext, records):
     np.testing.assert_allclose(laid[0].frames, 7 + 2 * np.arange(len(records[0]["actions"]) + 1))
 
 
-def test_by_default_the_timing_follows_the_hand(ext, records):
+def test_the_speed_timing_follows_the_hand(ext, records):
     """Each action lasts the time the hand needs at the speed (at least a quarter frame);
     thinned keys keep every vertex's pose, and the figure ends at its last pose."""
     scene, rig, obj = arm4(ext)
     T = ext.timeline
     fps = scene.render.fps / scene.render.fps_base
-    options = T.BakeOptions(speed=40.0, active_action=True, traces=False)
+    options = T.BakeOptions(timing="SPEED", speed=40.0, active_action=True, traces=False)
     (laid,) = T.lay_out(rig, records[:1], options, fps=fps)
     hand = np.asarray(records[0]["hand"])
     moves = np.linalg.norm(np.diff(hand, axis=0), axis=1) / 40.0 * fps
@@ -227,3 +227,63 @@ def test_by_default_the_timing_follows_the_hand(ext, records):
         keyed = {round(p.co[0], 3) for p in curve.keyframe_points}
         assert {round(float(laid.frames[v]), 3) for v in laid.vertex_poses} <= keyed
     np.testing.assert_allclose(hand_at(ext, scene, obj, laid.last), hand[-1], atol=TOL)
+
+
+@pytest.fixture(scope="module")
+def written_lt(addon):
+    """"LT" written finely (two letters, three strokes: pen-up moves, landings and the L's corner)."""
+    from conftest import Installed
+
+    engine = Installed(addon).engine
+    params = engine.params.load_params("fine")
+    rig = engine.rig.load_rig("arm4", step=params.grid_step)
+    options = engine.writing.TextOptions()
+    layout = engine.writing.plan_text(rig, "LT", options)
+    result = engine.writing.write_text(engine.world.GridWorld(rig), layout, params, 0, options)
+    return engine.text_record.writing_record(result)
+
+
+def hand_at_subframe(ext, scene, obj, frame: float) -> np.ndarray:
+    """The hand Blender evaluates at a fractional frame, in the thesis frame."""
+    whole = int(np.floor(frame))
+    scene.frame_set(whole, subframe=float(frame - whole))
+    return ext.rig.evaluated_hand(obj)
+
+
+@pytest.mark.parametrize("interpolation", ["LINEAR", "BEZIER"])
+def test_by_default_the_timing_is_a_persons_on_the_learned_poses(ext, written_lt, interpolation):
+    """HUMAN is the default; Blender plays each learned pose at the frame the human timing gives it
+    (the keys are the poses, only their frames moved), rests at the landings and the corner, lasts
+    about as long as the constant speed, and between keys stays on the path the poses make."""
+    scene, _rig, obj = arm4(ext)
+    T = ext.timeline
+    assert T.BakeOptions().timing == "HUMAN" and T.BAKE_SPECS[0].default == "HUMAN"
+    rig = ext.engine.rig.load_rig("arm4", step=1.0)
+    fps = scene.render.fps / scene.render.fps_base
+    options = T.BakeOptions(interpolation=interpolation, active_action=True, traces=False)
+    (laid,) = T.lay_out(rig, [written_lt], options, fps=fps)
+    (speed,) = T.lay_out(rig, [written_lt], dataclasses.replace(options, timing="SPEED"), fps=fps)
+    assert abs((laid.last - laid.first) / (speed.last - speed.first) - 1) <= 0.2
+    landings = np.flatnonzero(np.asarray(written_lt["pen"][1:]) & ~np.asarray(written_lt["pen"][:-1])) + 1
+    assert len(landings) == 2 and np.all(laid.holds[landings] > 0)  # the T's two strokes land
+    assert np.count_nonzero(laid.holds) >= 3  # and the L's corner rests
+    (action,) = ext.bake.bake(scene, obj, rig, [written_lt], options).actions
+    assert action["armrl_timing"] == "HUMAN"
+    for curve in fcurves_of(action):
+        points = curve.keyframe_points
+        assert {p.handle_left_type for p in points} == {p.handle_right_type for p in points} == {'AUTO_CLAMPED'}
+        assert len(points) < len(written_lt["poses"])  # thinned
+    hands = np.asarray(written_lt["hand"])
+    vertices = list(laid.vertex_poses)
+    chosen = sorted({*vertices[::5], *np.flatnonzero(laid.holds).tolist(), *range(0, len(hands), 37)})
+    for pose in chosen:  # a vertex keeps its key; another pose's may be thinned within 0.05 degrees
+        atol = 1e-3 if pose in vertices else 0.15
+        np.testing.assert_allclose(hand_at_subframe(ext, scene, obj, laid.frames[pose]), hands[pose], atol=atol)
+        if laid.holds[pose] > 0:  # resting: still there at the end of the rest
+            np.testing.assert_allclose(hand_at_subframe(ext, scene, obj, laid.frames[pose] + laid.holds[pose]),
+                                       hands[pose], atol=atol)
+    # Between the keys Blender stays on the learned path: the joints' linear path between the poses.
+    path = rig.forward_kinematics(ext.engine.drawing.interpolated_poses(np.asarray(written_lt["poses"]), 16))
+    for frame in np.linspace(laid.first, laid.last, 60):
+        tip = hand_at_subframe(ext, scene, obj, frame)
+        assert np.linalg.norm(path - tip, axis=1).min() <= 0.15, frame

@@ -46,7 +46,8 @@ def test_strokes_are_where_the_tip_touches_the_board(ext, hline):
 
 
 def test_a_stroke_grows_with_the_animation(ext, hline):
-    scene, rig, obj, baked = baked_arm4(ext, [hline])
+    """At an even pace (the constant speed) the reveal is linear in frames; with rests, see the next test."""
+    scene, rig, obj, baked = baked_arm4(ext, [hline], timing="SPEED")
     stroke = max(baked.traces, key=lambda s: s["armrl_last_frame"] - s["armrl_first_frame"])
     first, last = stroke["armrl_first_frame"], stroke["armrl_last_frame"]
     assert last - first >= 2

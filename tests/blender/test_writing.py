@@ -94,7 +94,7 @@ def pose_frames(prefix, scene, record, rig):
     options = timeline.BakeOptions(timing=action["armrl_timing"], speed=action["armrl_speed"],
                                    frames_per_action=action["armrl_frames_per_action"])
     poses = np.array(record["poses"], dtype=float)
-    return action["armrl_start_frame"] + timeline.pose_frames(rig, poses, options, scene["fps"])
+    return action["armrl_start_frame"] + timeline.pose_frames(rig, poses, options, scene["fps"], record)
 
 
 def pen_down_spans(pen, frames) -> list:
@@ -136,7 +136,7 @@ def test_the_blend_reopens_with_the_rig_its_action_and_the_record(scene, record)
     assert action["armrl_actions"] == record["actions"]
     assert action["armrl_seed"] == SEED == record["seed"]
     assert json.loads(action["armrl_params"]) == record["params"]
-    assert action["armrl_start_frame"] == 1 and action["armrl_timing"] == "SPEED"
+    assert action["armrl_start_frame"] == 1 and action["armrl_timing"] == "HUMAN"
     stored, first, last = scene["alphabet"][TEXT]
     assert stored["pen"] == record["pen"] and stored["actions"] == record["actions"]  # the pen is kept to bake again
     assert (first, last) == scene["frames"]

@@ -1,0 +1,153 @@
+"""Motion that reads as human (issue 23), measured on what Blender plays: the fine circle, the fine
+alphabet and "HELLO WORLD", each baked with the default (HUMAN) timing and with the constant speed.
+
+Run by bench/run.py (`--only motion`) in its own process with the bpy module.  Usage: python
+bench/motion_bpy.py; prints one JSON object on its last line.  The tip is Blender's evaluated hand
+at SAMPLES_PER_FRAME sub-frames per frame (`scene.frame_set` with a subframe); speed and curvature
+are `armature_rl.timing.sampled_motion`'s: the progress along the path smoothed over 3 units, from a
+frame to the next, and that path's curvature.  Chalk is where the tip touches the board with the pen
+down, as the traces draw it.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.util
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+SAMPLES_PER_FRAME = 4
+
+
+def main() -> int:
+    try:
+        import bpy
+    except Exception as error:
+        print(json.dumps({"skipped": f"bpy does not import: {type(error).__name__}: {error}"}))
+        return 0
+    spec = importlib.util.spec_from_file_location("armrl_launcher", ROOT / "tools" / "launcher.py")
+    launcher = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(launcher)
+    module, folder = launcher.enable_checkout(ROOT, "armrl_bench")
+    try:
+        engine = lambda name: importlib.import_module(f"{module}.armature_rl.{name}")  # noqa: E731
+        scene_of = lambda name: importlib.import_module(f"{module}.scene.{name}")  # noqa: E731
+        params = engine("params").load_params("fine")
+        rig = engine("rig").load_rig("arm4", step=params.grid_step)
+        job = engine("job").LearningJob(engine("world").GridWorld(rig),
+                                        [engine("job").Task(engine("figures").load_figure(n))
+                                         for n in engine("figures").THESIS_FIGURES], params, seed=0)
+        job.run()
+        alphabet = [engine("records").figure_record(result, rig) for result in job.results]
+        writing = engine("writing")
+        options = writing.TextOptions()
+        layout = writing.plan_text(rig, "HELLO WORLD", options)
+        word = engine("text_record").writing_record(
+            writing.write_text(engine("world").GridWorld(rig), layout, params, 0, options))
+        cases = {"circle": [r for r in alphabet if r["figure"]["name"] == "circle"],
+                 "alphabet": alphabet, "HELLO WORLD": [word]}
+        out = {name: measure(bpy, engine, scene_of, rig, records) for name, records in cases.items()}
+        print(json.dumps(out))
+    finally:
+        launcher.disable_checkout(module, folder)
+    launcher.leave_if_exit_crashes(0)
+    return 0
+
+
+def play(bpy, engine, scene_of, rig, records, timing: str, interpolation: str = "LINEAR") -> list:
+    """Bake ``records`` with ``timing`` onto a fresh rig; per figure, what Blender plays."""
+    bpy.ops.wm.read_homefile(use_empty=True)
+    scene = bpy.context.scene
+    obj = scene_of("rig").build_rig(scene, rig)
+    timeline = scene_of("timeline")
+    options = timeline.BakeOptions(timing=timing, interpolation=interpolation, traces=False)
+    fps = scene.render.fps / scene.render.fps_base
+    laid = timeline.lay_out(rig, records, options, fps=fps)
+    baked = scene_of("bake").bake(scene, obj, rig, records, options)
+    played = []
+    for figure, action in zip(laid, baked.actions):
+        times = np.linspace(figure.first, figure.last, int((figure.last - figure.first) * SAMPLES_PER_FRAME) + 1)
+        tip = []
+        for frame in times:
+            whole = int(np.floor(frame))
+            scene.frame_set(whole, subframe=float(frame - whole))
+            tip.append(scene_of("rig").evaluated_hand(obj))
+        tip = np.array(tip)
+        drawing = engine("drawing")
+        contact = float(figure.record["params"].get("contact") or drawing.DEFAULT_CONTACT)
+        pen = drawing.pen_at_frames(figure.record.get("pen"), figure.frames, times)
+        down = np.ones(len(times), dtype=bool) if pen is None else pen
+        curves = _curves(action)
+        keys = sum(len(curve.keyframe_points) for curve in curves)
+        seconds = (figure.last - figure.first) / fps
+        played.append({"times": times, "tip": tip, "down": down, "touch": drawing.pen_mask(tip, rig.board_z, contact),
+                       "keys_per_second_per_joint": keys / len(curves) / seconds, "seconds": seconds})
+    return played
+
+
+def _curves(action) -> list:
+    if hasattr(action, "layers") and len(action.layers):
+        return [c for strip in action.layers[0].strips for bag in strip.channelbags for c in bag.fcurves]
+    return list(action.fcurves)
+
+
+def measure(bpy, engine, scene_of, rig, records) -> dict:
+    timing = engine("timing")
+    human = play(bpy, engine, scene_of, rig, records, "HUMAN")
+    constant = play(bpy, engine, scene_of, rig, records, "SPEED")
+    bezier = play(bpy, engine, scene_of, rig, records, "HUMAN", "BEZIER")
+    speeds, curvatures, steadies, moving, jerk = [], [], [], [], []
+    for figure in human:
+        runs = engine("drawing").contact_runs(figure["down"])
+        ups = engine("drawing").contact_runs(~figure["down"])
+        for begin, end in runs:
+            if end - begin < 8:
+                continue
+            speed, curvature, steady = timing.sampled_motion(figure["times"][begin:end + 1], figure["tip"][begin:end + 1])
+            speeds.append(speed), curvatures.append(curvature), steadies.append(steady)
+            moving.append(speed[steady])
+        for begin, end in ups:
+            if end - begin < 8:
+                continue
+            speed, _curvature, _steady = timing.sampled_motion(figure["times"][begin:end + 1], figure["tip"][begin:end + 1])
+            jerk.append(timing.minimum_jerk_r2(figure["times"][begin:end + 1], speed))
+            moving.append(speed[speed > timing.RESTING * np.median(speed)])
+    fit = timing.power_law_fit(np.concatenate(speeds), np.concatenate(curvatures), np.concatenate(steadies))
+    fit_curved = timing.power_law_fit(np.concatenate(speeds), np.concatenate(curvatures), np.concatenate(steadies),
+                                      least_curvature=0.02)
+    every = np.concatenate(moving)
+    chalk_gap, contact = [], []
+    distances = engine("drawing").distances_to_segments
+    for a, b in zip(human, constant):
+        (pa, sa, ea), (pb, sb, eb) = _chalk(a), _chalk(b)
+        if len(pa) and len(pb):
+            chalk_gap.append(float(max(distances(pa, sb, eb).max(), distances(pb, sa, ea).max())))
+        contact.append(abs(float(np.mean(a["touch"][a["down"]])) - float(np.mean(b["touch"][b["down"]]))))
+    return {
+        "exponent": fit.exponent, "r2": fit.r2, "samples": fit.samples, "left_out": fit.left_out,
+        "exponent_curved": fit_curved.exponent, "r2_curved": fit_curved.r2,
+        "pen_up_moves": len(jerk), "pen_up_r2_min": min(jerk) if jerk else None,
+        "pen_up_r2_median": float(np.median(jerk)) if jerk else None,
+        "max_over_mean_speed": float(every.max() / every.mean()),
+        "keys_per_second_per_joint": float(np.mean([f["keys_per_second_per_joint"] for f in human])),
+        "keys_per_second_per_joint_bezier": float(np.mean([f["keys_per_second_per_joint"] for f in bezier])),
+        "keys_per_second_per_joint_constant": float(np.mean([f["keys_per_second_per_joint"] for f in constant])),
+        "seconds": sum(f["seconds"] for f in human), "seconds_constant": sum(f["seconds"] for f in constant),
+        "chalk_gap_max": max(chalk_gap) if chalk_gap else None, "contact_share_change_max": max(contact),
+    }
+
+
+def _chalk(figure: dict) -> tuple:
+    """The chalk of a played figure: its points and the segments between consecutive chalk samples."""
+    chalk = figure["down"] & figure["touch"]
+    both = chalk[:-1] & chalk[1:]
+    tip = figure["tip"]
+    return tip[chalk], tip[:-1][both], tip[1:][both]
+
+
+if __name__ == "__main__":
+    sys.exit(main())
