@@ -120,12 +120,11 @@ def measure(bpy, engine, scene_of, rig, records) -> dict:
     fit_curved = timing.power_law_fit(np.concatenate(speeds), np.concatenate(curvatures), np.concatenate(steadies),
                                       least_curvature=0.02)
     every = np.concatenate(moving)
-    chalk_gap, contact = [], []
-    distances = engine("drawing").distances_to_segments
-    for a, b in zip(human, constant):
-        (pa, sa, ea), (pb, sb, eb) = _chalk(a), _chalk(b)
-        if len(pa) and len(pb):
-            chalk_gap.append(float(max(distances(pa, sb, eb).max(), distances(pb, sa, ea).max())))
+    chalk_change, contact = [], []
+    for record, a, b in zip(records, human, constant):
+        ideal = _ideal(engine, record)
+        ma, mb = _chalk_metrics(engine, a, ideal), _chalk_metrics(engine, b, ideal)
+        chalk_change.append(max(abs(x - y) for x, y in zip(ma, mb)))
         contact.append(abs(float(np.mean(a["touch"][a["down"]])) - float(np.mean(b["touch"][b["down"]]))))
     return {
         "exponent": fit.exponent, "r2": fit.r2, "samples": fit.samples, "left_out": fit.left_out,
@@ -137,16 +136,29 @@ def measure(bpy, engine, scene_of, rig, records) -> dict:
         "keys_per_second_per_joint_bezier": float(np.mean([f["keys_per_second_per_joint"] for f in bezier])),
         "keys_per_second_per_joint_constant": float(np.mean([f["keys_per_second_per_joint"] for f in constant])),
         "seconds": sum(f["seconds"] for f in human), "seconds_constant": sum(f["seconds"] for f in constant),
-        "chalk_gap_max": max(chalk_gap) if chalk_gap else None, "contact_share_change_max": max(contact),
+        "chalk_gap_max": max(chalk_change), "contact_share_change_max": max(contact),
     }
 
 
-def _chalk(figure: dict) -> tuple:
-    """The chalk of a played figure: its points and the segments between consecutive chalk samples."""
+def _ideal(engine, record: dict) -> list:
+    """The ideal figure as polylines in the board plane: a figure's true outline, a text's strokes."""
+    if record.get("letters"):
+        return [np.asarray(stroke, dtype=float)[:, :2] for letter in record["letters"] for stroke in letter["strokes"]]
+    return [engine("figures").figure_from_dict(record["figure"]["definition"]).outline()[:, :2]]
+
+
+def _chalk_metrics(engine, figure: dict, ideal: list) -> tuple:
+    """(chalk to figure max, chalk to figure mean, figure to chalk max) of a played figure."""
+    distances = engine("drawing").distances_to_segments
     chalk = figure["down"] & figure["touch"]
     both = chalk[:-1] & chalk[1:]
-    tip = figure["tip"]
-    return tip[chalk], tip[:-1][both], tip[1:][both]
+    planar = figure["tip"][:, :2]
+    starts = np.concatenate([line[:-1] for line in ideal])
+    ends = np.concatenate([line[1:] for line in ideal])
+    to_figure = distances(planar[chalk], starts, ends)
+    dense = np.concatenate([engine("figures").densify(line, 0.25) for line in ideal])
+    to_chalk = distances(dense, planar[:-1][both], planar[1:][both])
+    return float(to_figure.max()), float(to_figure.mean()), float(to_chalk.max())
 
 
 if __name__ == "__main__":

@@ -614,7 +614,7 @@ def section_motion(cfg: dict) -> dict:
     ok = True
     for name, m in measured.items():
         ok &= m["max_over_mean_speed"] <= 3.0 and abs(m["seconds"] / m["seconds_constant"] - 1) <= 0.2
-        ok &= (m["chalk_gap_max"] is None or m["chalk_gap_max"] <= 0.05) and m["contact_share_change_max"] <= 0.05
+        ok &= m["chalk_gap_max"] <= 0.05 and m["contact_share_change_max"] <= 0.05
         if name in ("circle", "HELLO WORLD"):
             ok &= -0.38 <= m["exponent"] <= -0.28 and m["r2"] >= 0.6
         if m["pen_up_moves"]:
@@ -628,11 +628,11 @@ def markdown_motion(m: dict) -> list:
         return lines + [f"({m.get('reason', '')})", ""]
     lines += ["| case | exponent (R²) | exponent, curvature >= 0.02 (R²) | pen-up R² min / median (moves) | "
               "max / mean speed | keys / s / joint: human linear, human Bezier, constant | duration human / constant | "
-              "chalk gap, contact change |", "|---|---|---|---|---|---|---|---|"]
+              "chalk metrics' largest change, contact share's change |", "|---|---|---|---|---|---|---|---|"]
     for name, c in m["cases"].items():
         up = (f"{c['pen_up_r2_min']:.3f} / {c['pen_up_r2_median']:.3f} ({c['pen_up_moves']})"
               if c["pen_up_moves"] else "-")
-        gap = "-" if c["chalk_gap_max"] is None else f"{c['chalk_gap_max']:.3f}"
+        gap = f"{c['chalk_gap_max']:.3f}"
         lines.append(f"| {name} | {c['exponent']:.3f} ({c['r2']:.3f}) | {c['exponent_curved']:.3f} ({c['r2_curved']:.3f}) "
                      f"| {up} | {c['max_over_mean_speed']:.2f} | {c['keys_per_second_per_joint']:.1f}, "
                      f"{c['keys_per_second_per_joint_bezier']:.1f}, {c['keys_per_second_per_joint_constant']:.1f} "
