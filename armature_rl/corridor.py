@@ -111,6 +111,7 @@ class CorridorSearch:
     label: str
     broken: int | None = None  # the index of the first region not joined, or None
     gap: float | None = None  # how near the start's component comes to that region's point
+    stopped: str | None = None  # why no looser attempt was tried (a budget), if that is why it ended
 
     @property
     def connected(self) -> bool:
@@ -126,7 +127,8 @@ class CorridorSearch:
         wanted = "its pose" if region.state is not None else f"within {region.radius:.2f}"
         return (f"the corridor does not join the start to {region.name} at ({where}) ({wanted}): the nearest "
                 f"pose connected to the start has its hand {self.gap:.2f} units away, after {self.attempts} "
-                f"attempt{'s' if self.attempts != 1 else ''} (the last: {self.label})")
+                f"attempt{'s' if self.attempts != 1 else ''} (the last: {self.label})"
+                + (f"; no wider one was tried: {self.stopped}" if self.stopped else ""))
 
 
 def _first_unjoined(states: np.ndarray, hands: np.ndarray, joined: np.ndarray,
@@ -143,7 +145,7 @@ def _first_unjoined(states: np.ndarray, hands: np.ndarray, joined: np.ndarray,
     return None, None
 
 
-def connected_corridor(world: GridWorld, attempt: Callable[[int, "CorridorSearch | None"], "Attempt | None"],
+def connected_corridor(world: GridWorld, attempt: Callable[[int, "CorridorSearch | None"], "Attempt | str | None"],
                        start: int | Callable[[np.ndarray, np.ndarray], int],
                        regions: Sequence[Region] | Callable[[np.ndarray, np.ndarray], Sequence[Region]]
                        ) -> CorridorSearch:
@@ -151,14 +153,16 @@ def connected_corridor(world: GridWorld, attempt: Callable[[int, "CorridorSearch
     ``start`` to every region in order, or ``attempt`` returns None; the search it ended with.
 
     ``start`` and ``regions`` may be functions of a corridor's (states, hands) where they depend
-    on it (a figure starts at the corridor's pose nearest its first vertex)."""
+    on it (a figure starts at the corridor's pose nearest its first vertex).  ``attempt`` may
+    return a text instead of None: why it tries no more (the search's ``stopped``)."""
     found: CorridorSearch | None = None
     number = 0
     while True:
         trial = attempt(number, found)
-        if trial is None:
+        if trial is None or isinstance(trial, str):
             if found is None:
                 raise ValueError("a corridor search needs at least one attempt")
+            found.stopped = trial
             return found
         number += 1
         states = np.asarray(trial.states, dtype=np.int64)

@@ -46,7 +46,7 @@ from .drawing import distances_to_segments
 from .errors import ArmatureRLError
 from .figures import Figure
 from .corridor import Attempt, CorridorSearch, Region, box_states, connected_corridor, filled, tip_moves
-from .kinematics import solve_ik
+from .kinematics import atlas, reach_distances, solve_ik
 from .params import LearningParams
 from .world import GridWorld, Goal
 
@@ -54,6 +54,10 @@ REFERENCE_SPACING = 0.5  # thesis units between the reference path's IK points
 # A reference path whose hand is farther than this from the figure is solved again by continuation,
 # each pose from the one before, taking at most MAX_TRACK_JUMP grid steps per joint from it.
 RESOLVE_RESIDUAL, MAX_TRACK_JUMP, TRACK_ITERATIONS = 0.25, 3.0, 12
+# A reference path farther than this beyond the arm's reach from its figure follows a configuration
+# that cannot draw it (a joint at its limit): the coarse pass is tried again from another start,
+# up to MAX_RESEEDS times, each start at least CANDIDATE_APART degrees from the others on a joint.
+RESEED_EXCESS, MAX_RESEEDS, CANDIDATE_APART = 1.0, 3, 30.0
 PINNED_TIP_MOVE = 0.5  # thesis units: a joint moving the tip less than this per step keeps width 1
 MAX_WIDENING = 3  # extra grid steps the corridor may grow by where it is disconnected
 # Then the tip may lift in front of the board around a vertex still disconnected: by this
@@ -64,6 +68,10 @@ LIFT_STEP, MAX_LIFT, LIFT_REACH, MAX_LIFTS = 0.5, 3.0, 3, 24
 START_SLACK = 0.25
 # Corridor states above which a figure is refused before it is learned (about 200 bytes each).
 MAX_CORRIDOR_STATES = 5_000_000
+
+
+class CorridorBudgetError(ArmatureRLError):
+    """A figure's narrowest corridor is over `MAX_CORRIDOR_STATES`: it cannot be learned in one."""
 
 
 @dataclass
@@ -150,19 +158,65 @@ def admitted(world: GridWorld, states: np.ndarray, outline: np.ndarray, referenc
     return ok
 
 
-def build_corridor(world: GridWorld, figure: Figure, vertices: np.ndarray, anchors: np.ndarray,
-                   params: LearningParams) -> Corridor:
-    """The corridor of one figure on ``world``'s grid around the coarse ``anchors`` (the poses at
-    ``figure``'s own vertices), with a goal per vertex of ``vertices`` (the dense ones) after the first."""
-    rig = world.rig
+@dataclass(frozen=True)
+class Reference:
+    """A figure's reference path around coarse anchors: the filled joint-space path, the poses at the
+    dense vertices, and how much farther the hand is from the figure than the arm's reach allows
+    (``excess``: near 0 when the anchors' configuration can follow the figure)."""
+
+    path: np.ndarray
+    vertex_poses: np.ndarray
+    excess: float
+
+
+def figure_reference(rig, figure: Figure, vertices: np.ndarray, anchors: np.ndarray) -> Reference:
+    """The reference path of ``figure`` (see the module) pulled toward ``anchors``, the coarse poses
+    at its own vertices, with the poses at ``vertices``."""
     outline = figure.outline()
     length = float(np.linalg.norm(np.diff(outline, axis=0), axis=1).sum())
     anchor_fractions = arc_fractions(np.asarray(figure.points, dtype=float))
     sample_fractions = np.linspace(0.0, 1.0, max(2, int(np.ceil(length / REFERENCE_SPACING)) + 1))
+    fractions = np.concatenate([sample_fractions, arc_fractions(vertices)])
+    poses = reference_poses(rig, outline, anchors, anchor_fractions, fractions)
+    targets = np.column_stack([points_at(outline, fractions), np.full(len(fractions), rig.board_z)])
+    left = np.linalg.norm(rig.forward_kinematics(poses) - targets, axis=1)
+    excess = 0.0
+    if left.max() > RESOLVE_RESIDUAL:  # off the figure somewhere: by more than the reach there?
+        far = left > RESOLVE_RESIDUAL
+        excess = float((left[far] - reach_distances(rig, targets[far])).max())
+    samples = len(sample_fractions)
+    return Reference(filled(poses[:samples], rig.steps), poses[samples:], max(excess, 0.0))
+
+
+def start_candidates(world: GridWorld, point, tolerance: float, count: int = 8) -> list[int]:
+    """Grid states of ``world`` with the hand within ``tolerance`` of ``point`` in different arm
+    configurations: IK from the nearest poses of an atlas of the workspace, rounded to the grid,
+    nearest first, each at least `CANDIDATE_APART` degrees (on some joint) from those before."""
+    rig = world.rig
+    poses, hands = atlas(rig)
+    seeds = poses[np.argsort(np.linalg.norm(hands - np.asarray(point), axis=1))[:4 * count]]
+    solved, _left = solve_ik(rig, np.repeat(np.asarray(point, dtype=float)[None], len(seeds), axis=0), seeds)
+    snapped = rig.snap(solved)
+    misses = np.linalg.norm(rig.forward_kinematics(snapped) - np.asarray(point), axis=1)
+    kept: list = []
+    for k in np.argsort(misses, kind="stable"):
+        if misses[k] > tolerance or len(kept) == count:
+            break
+        if all(np.abs(snapped[k] - snapped[j]).max() >= CANDIDATE_APART for j in kept):
+            kept.append(k)
+    return [rig.state_of_pose(snapped[k]) for k in kept]
+
+
+def build_corridor(world: GridWorld, figure: Figure, vertices: np.ndarray, anchors: np.ndarray,
+                   params: LearningParams, reference: Reference | None = None) -> Corridor:
+    """The corridor of one figure on ``world``'s grid around the coarse ``anchors`` (the poses at
+    ``figure``'s own vertices), with a goal per vertex of ``vertices`` (the dense ones) after the first;
+    ``reference`` if the caller has made it already (`figure_reference`)."""
+    rig = world.rig
+    outline = figure.outline()
+    reference = figure_reference(rig, figure, vertices, anchors) if reference is None else reference
+    path, vertex_poses = reference.path, reference.vertex_poses
     vertex_fractions = arc_fractions(vertices)
-    poses = reference_poses(rig, outline, anchors, anchor_fractions,
-                            np.concatenate([sample_fractions, vertex_fractions]))
-    path, vertex_poses = filled(poses[:len(sample_fractions)], rig.steps), poses[len(sample_fractions):]
     reference_hands = rig.forward_kinematics(path)
     allowed: dict = {}
     near_figure: dict = {}
@@ -199,10 +253,13 @@ def build_corridor(world: GridWorld, figure: Figure, vertices: np.ndarray, ancho
         candidates = np.unique(np.concatenate([box_states(world, path[widths == w], np.where(pinned, 1, int(w)))
                                                for w in np.unique(widths)]))
         fresh = candidates[[s not in allowed for s in candidates.tolist()]]
-        if len(fresh) > MAX_CORRIDOR_STATES:
-            raise ArmatureRLError(f"figure {figure.name!r}: its corridor would hold {len(fresh):,} states on this "
-                                  f"grid, over the budget of {MAX_CORRIDOR_STATES:,}: use a coarser grid step "
-                                  f"or a narrower corridor")
+        if len(fresh) + len(allowed) > MAX_CORRIDOR_STATES:
+            over = (f"its corridor would hold {len(fresh) + len(allowed):,} states on this grid, over the "
+                    f"budget of {MAX_CORRIDOR_STATES:,}")
+            if last is not None:  # the narrower corridor is learned in: what it draws is kept
+                return over
+            raise CorridorBudgetError(f"figure {figure.name!r}: {over}: use a coarser grid step or a narrower "
+                                      f"corridor")
         if number > MAX_WIDENING:  # the lifts changed: every state is judged again
             fresh = candidates
         allowed.update(zip(fresh.tolist(), admitted(world, fresh, outline, reference_hands, params,

@@ -18,9 +18,9 @@ import numpy as np
 
 from .errors import ArmatureRLError
 from .figures import Figure
-from .fine import MAX_CORRIDOR_STATES, build_corridor
+from .fine import MAX_CORRIDOR_STATES, CorridorBudgetError, MAX_RESEEDS, RESEED_EXCESS, build_corridor, figure_reference, start_candidates
 from .params import SEED_SPEC, LearningParams, load_params
-from .segments import learn_segment_steps
+from .segments import SegmentResult, learn_segment_steps
 from .world import EAGER_TILE_STEPS, GridWorld, Goal
 
 # What a direct run may hold: the states it can visit (each segment enters at
@@ -318,12 +318,15 @@ class LearningJob:
             source = "estimate" if self.world.limits_estimated else "grid"
             corridor_states = corridor_note = None
             if self.corridor:
-                coarse = self.coarse_world
-                start = coarse.nearest_state(own[0])[0]
-                segments, _, _ = yield from self._chain(coarse, self.coarse_params, start, own[1:])
-                anchors = np.array([coarse.pose(s) for s in [start] + [s.end_state for s in segments]])
-                yield
-                corridor = build_corridor(self.world, original, vertices, anchors, self.params)
+                start = self.coarse_world.nearest_state(own[0])[0]
+                anchors, reference = yield from self._anchored_reference(original, vertices, own, start)
+                try:
+                    corridor = build_corridor(self.world, original, vertices, anchors, self.params, reference)
+                except CorridorBudgetError as error:  # this figure fails; the others are still learned
+                    self.results.append(self._not_learned(task, vertices, began, str(error)))
+                    self.done_segments += len(vertices) - 1
+                    yield
+                    continue
                 yield
                 world, start, goals, limits = corridor.world, corridor.start_state, corridor.goals, corridor.limits
                 source, corridor_states, where = "corridor", corridor.states, (task.figure.name,)
@@ -336,6 +339,42 @@ class LearningJob:
                                              segments, limits, time.perf_counter() - began, reused,
                                              backtracks, source, corridor_states, corridor_note))
             yield
+
+    def _not_learned(self, task: Task, vertices: np.ndarray, began: float, reason: str) -> FigureResult:
+        """A figure that could not be learned: every segment unreached, of no actions, from the grid pose
+        nearest its first vertex; ``reason`` says why (the record's corridor note)."""
+        start, limit = self.world.nearest_state(vertices[0])
+        hand = np.asarray(self.world.hand(start))
+        segments = [SegmentResult(start, tuple(float(c) for c in v), "", [start], False,
+                                  float(np.linalg.norm(hand - v)), None, 0, 0, "none", 0.0, "not learned")
+                    for v in vertices[1:]]
+        return FigureResult(task.figure, vertices, self.params, self.seed, start, segments,
+                            [limit] * len(vertices), time.perf_counter() - began, limits_source="corridor",
+                            corridor_note=reason)
+
+    def _anchored_reference(self, original: Figure, vertices: np.ndarray, own: np.ndarray, start: int):
+        """The coarse pass of a figure from ``start`` and the reference path around its poses
+        (`fine.figure_reference`): (anchors, reference).  Where the reference cannot follow the
+        figure in the coarse pass's configuration (`fine.RESEED_EXCESS` beyond the reach), the
+        coarse pass is learned again from other starts in other configurations
+        (`fine.start_candidates`), up to `fine.MAX_RESEEDS` times; the best reference is kept."""
+        coarse = self.coarse_world
+        best = None
+        starts = [start]
+        while starts:
+            first = starts.pop(0)
+            segments, _, _ = yield from self._chain(coarse, self.coarse_params, first, own[1:])
+            anchors = np.array([coarse.pose(s) for s in [first] + [s.end_state for s in segments]])
+            yield
+            reference = figure_reference(self.world.rig, original, vertices, anchors)
+            if best is None or reference.excess < best[1].excess:
+                best = (anchors, reference)
+            if best[1].excess <= RESEED_EXCESS:
+                break
+            if first == start:  # the other configurations, tried only when the first cannot draw
+                tolerance = self.coarse_params.tolerance
+                starts = [s for s in start_candidates(coarse, own[0], tolerance) if s != start][:MAX_RESEEDS]
+        return best
 
     def advance(self, seconds: float = 0.03) -> bool:
         """Run for about ``seconds``; True once every figure is learned."""

@@ -390,12 +390,9 @@ class WritingJob(LearningJob):
         if not self.corridor:
             world = self.world
             return world, self._start_near(world, vertices[0], pose), vertices[1:], ()
-        coarse = self.coarse_world
-        start = self._start_near(coarse, own[0], pose)
-        segments, _, _ = yield from self._chain(coarse, self.coarse_params, start, own[1:])
-        anchors = np.array([coarse.pose(s) for s in [start] + [s.end_state for s in segments]])
-        yield
-        corridor = build_corridor(self.world, original, vertices, anchors, self.params)
+        start = self._start_near(self.coarse_world, own[0], pose)
+        anchors, reference = yield from self._anchored_reference(original, vertices, own, start)
+        corridor = build_corridor(self.world, original, vertices, anchors, self.params, reference)
         self._note(f"stroke {task.figure.name}", corridor.search)
         return corridor.world, corridor.start_state, corridor.goals, (task.figure.name,)
 

@@ -44,3 +44,24 @@ def test_posture_weight_zero_is_the_thesis_reward_in_the_corridor():
     job = LearningJob(world, [Task(load_figure("vline"))], params, 0)
     job.run()
     assert job.results[0].segments and all(s.goal_radius > 0 for s in job.results[0].segments)
+
+
+def test_a_figure_over_the_corridor_budget_fails_alone_and_the_others_are_kept(capsys, tmp_path, monkeypatch):
+    """The vertical line's corridor holds about 9,000 states on arm4 and the circle's over 30,000:
+    under a budget of 30,000 the circle fails at run time, the line is kept and written, exit 1."""
+    import json
+
+    from armature_rl import fine
+    from armature_rl.cli import EXIT_FAILED, main
+
+    monkeypatch.setattr(fine, "MAX_CORRIDOR_STATES", 30_000)
+    out = tmp_path / "alphabet.json"
+    code = main(["learn", "--figures", "vline,circle", "--preset", "fine", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == EXIT_FAILED and "Traceback" not in err
+    assert "not completed: circle" in err and "over the budget of 30,000" in err
+    records = {r["figure"]["name"]: r for r in json.loads(out.read_text())["figures"]}
+    assert records["vline"]["metrics"]["complete"] is True
+    circle = records["circle"]
+    assert circle["metrics"]["complete"] is False and "over the budget" in circle["metrics"]["corridor_note"]
+    assert validate_record(circle) and circle["actions"] == ""
