@@ -65,6 +65,8 @@ for _path in (str(BENCH), str(ROOT)):
 
 import numpy as np  # noqa: E402
 
+import robust  # noqa: E402
+
 from armature_rl import figures  # noqa: E402
 from armature_rl import job as alphabet  # noqa: E402
 from armature_rl import params as learning  # noqa: E402
@@ -92,6 +94,9 @@ FULL = {
     "arm7_figures": None,          # None: ARM7_FIGURES
     "arm7_runs": 3,
     "arm7_fine": True,
+    "corpus_glyphs": None,         # None: every glyph of the set
+    "corpus_words": 50,
+    "chain_cases": None,           # None: every case of robust.CHAIN_CASES
 }
 QUICK = {
     "episodes": 20,
@@ -108,6 +113,9 @@ QUICK = {
     "arm7_figures": ["vline"],     # about 3 s
     "arm7_runs": 1,
     "arm7_fine": False,
+    "corpus_glyphs": 2,
+    "corpus_words": 2,
+    "chain_cases": 0,
 }
 
 TARGETS = {
@@ -790,6 +798,10 @@ def markdown(doc: dict) -> str:
         out += markdown_arm7(s["arm7"])
     if "motion" in s:
         out += markdown_motion(s["motion"])
+    if "corpus" in s:
+        out += robust.markdown_corpus(s["corpus"])
+    if "chains" in s:
+        out += robust.markdown_chains(s["chains"])
     return "\n".join(out)
 
 
@@ -967,12 +979,23 @@ def check_finite(value, where="results"):
             check_finite(v, f"{where}[{i}]")
 
 
+# The sections ``--only`` runs alone: (section, its markdown, the results' title).
+ONLY = {
+    "fine": (section_fine, markdown_fine, "fine drawing"),
+    "writing": (section_writing, markdown_writing, "writing"),
+    "arm7": (section_arm7, markdown_arm7, "a 7-DOF arm"),
+    "motion": (section_motion, markdown_motion, "motion"),
+    "corpus": (robust.section_corpus, robust.markdown_corpus, "any text"),
+    "chains": (robust.section_chains, robust.markdown_chains, "any arm"),
+}
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="a tiny setting that checks the harness (~20 s)")
     parser.add_argument("--out", default=str(BENCH / "_results"),
                         help="folder for results.md and results.json (default bench/_results/)")
-    parser.add_argument("--only", choices=["fine", "writing", "arm7", "motion"],
+    parser.add_argument("--only", choices=sorted(ONLY),
                         help="run one section alone (its results only)")
     parser.add_argument("--child", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
@@ -990,42 +1013,17 @@ def main(argv=None) -> int:
            "sections": {}}
     records_by_seed: dict = {}
     sections = doc["sections"]
-    if args.only == "writing":
-        sections["writing"] = section_writing(cfg)
-        check_finite(doc)
-        (out / "results_writing.json").write_text(json.dumps(doc, indent=1, allow_nan=False) + "\n", encoding="utf-8")
-        (out / "results_writing.md").write_text("\n".join(["# Armature RL benchmark: writing", ""]
-                                                          + markdown_writing(sections["writing"])), encoding="utf-8")
-        log(f"{sections['writing']['title']}: {sections['writing']['status']}; wrote {out / 'results_writing.md'}")
-        return 0
-    if args.only == "motion":
-        sections["motion"] = section_motion(cfg)
-        doc["total_seconds"] = time.perf_counter() - began
-        check_finite(doc)
-        (out / "results_motion.json").write_text(json.dumps(doc, indent=1, allow_nan=False) + "\n", encoding="utf-8")
-        (out / "results_motion.md").write_text("\n".join(["# Armature RL benchmark: motion", ""]
-                                                         + markdown_motion(sections["motion"])), encoding="utf-8")
-        log(f"{sections['motion']['title']}: {sections['motion']['status']}; wrote {out / 'results_motion.md'}")
-        return 0
-    if args.only == "arm7":
-        sections["arm7"] = section_arm7(cfg)
+    if args.only:
+        section, write_markdown, name = ONLY[args.only]
+        sections[args.only] = section(cfg)
         doc["load_end"] = load_average()
         doc["total_seconds"] = time.perf_counter() - began
         check_finite(doc)
-        (out / "results_arm7.json").write_text(json.dumps(doc, indent=1, allow_nan=False) + "\n", encoding="utf-8")
-        (out / "results_arm7.md").write_text("\n".join(["# Armature RL benchmark: a 7-DOF arm", ""]
-                                                       + markdown_arm7(sections["arm7"])), encoding="utf-8")
-        log(f"{sections['arm7']['title']}: {sections['arm7']['status']}; wrote {out / 'results_arm7.md'}")
-        return 0
-    if args.only == "fine":
-        sections["fine"] = section_fine(cfg)
-        doc["load_end"] = load_average()
-        doc["total_seconds"] = time.perf_counter() - began
-        check_finite(doc)
-        (out / "results_fine.json").write_text(json.dumps(doc, indent=1, allow_nan=False) + "\n", encoding="utf-8")
-        (out / "results_fine.md").write_text("\n".join(["# Armature RL benchmark: fine drawing", ""]
-                                                       + markdown_fine(sections["fine"])), encoding="utf-8")
-        log(f"{sections['fine']['title']}: {sections['fine']['status']}; wrote {out / 'results_fine.md'}")
+        (out / f"results_{args.only}.json").write_text(json.dumps(doc, indent=1, allow_nan=False) + "\n",
+                                                       encoding="utf-8")
+        (out / f"results_{args.only}.md").write_text("\n".join([f"# Armature RL benchmark: {name}", ""]
+                                                               + write_markdown(sections[args.only])), encoding="utf-8")
+        log(f"{sections[args.only]['title']}: {sections[args.only]['status']}; wrote {out / f'results_{args.only}.md'}")
         return 0
     log("1. learner throughput")
     sections["learner_throughput"] = section_throughput(cfg)
@@ -1045,6 +1043,10 @@ def main(argv=None) -> int:
     sections["arm7"] = section_arm7(cfg)
     log("9. motion that reads as human")
     sections["motion"] = section_motion(cfg)
+    log("10. any text on the built-in arm")
+    sections["corpus"] = robust.section_corpus(cfg)
+    log("11. any arm")
+    sections["chains"] = robust.section_chains(cfg)
     doc["load_end"] = load_average()
     doc["total_seconds"] = time.perf_counter() - began
     check_finite(doc)
