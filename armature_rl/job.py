@@ -198,7 +198,9 @@ class LearningJob:
         self._prepared = []
         for task, original, vertices in zip(self.tasks, self._originals, own):
             limits = vertex_grid_limits(checked, vertices)
-            if task.start_state is None:
+            if coarse_tolerance is not None:
+                pass  # the coarse pass only anchors the configuration: the caller checked the reach (IK)
+            elif task.start_state is None:
                 check_reachable(checked, task.figure.name, vertices, limits, tolerance)
             else:
                 check_reachable(checked, task.figure.name, vertices[1:], limits[1:], tolerance, 2)

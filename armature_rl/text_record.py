@@ -66,8 +66,11 @@ def text_metrics(rig, poses: np.ndarray, pen: Sequence[bool], owners: np.ndarray
             path = hand[:, :2]
             both = drawn[:-1] & drawn[1:] & (owner[:-1] == owner[1:])
             ideal = np.concatenate(strokes)
-            to_path = (distances_to_segments(ideal, path[:-1][both], path[1:][both]) if both.any()
-                       else distances_to_segments(ideal, path[drawn], path[drawn]))
+            # Every drawn sample counts, alone too: a stroke shorter than one grid move (the dot of an
+            # "i" at small heights) is a tap of the tip, drawn by no segment of the path.
+            to_path = distances_to_segments(ideal, path[drawn], path[drawn])
+            if both.any():
+                to_path = np.minimum(to_path, distances_to_segments(ideal, path[:-1][both], path[1:][both]))
             entry.update(path_to_strokes_max=_round(to_strokes.max()), path_to_strokes_mean=_round(to_strokes.mean()),
                          strokes_to_path_max=_round(to_path.max()))
             worst.append(to_strokes.max())

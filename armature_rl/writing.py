@@ -116,6 +116,7 @@ def plan_text(rig: Rig, text: str, options: TextOptions = TextOptions()) -> Text
 LIFT = _TEXT_BY_NAME["lift"].default
 HOVER_RADIUS = 2.0  # how near a pen-up point the hand must come: it only has to be off the board
 LANDING_RADIUS = 0.05  # the landing ends on the pose the next stroke starts from
+LANDING_RETRIES = 3  # a landing that misses is learned again with other seeds this many times at most
 # A stroke's coarse pass (it only fixes the arm's configuration along the stroke): a vertex about
 # every 10 units, each within 8 of a 10 degree pose (the 10 degree grid leaves holes of over 6
 # units on parts of the board the 1 degree grid covers).
@@ -318,10 +319,21 @@ class WritingJob(LearningJob):
                 yield
                 segments, reused, _ = yield from self._chain(travel_world, self.travel_params, end, travel, ("travel",))
                 self._extend(result, segments, travel, False, self.stroke_letters[stroke], reused)
-                landing_world, landing = self._landing(segments[-1].end_state, start, around)
+                above = segments[-1].end_state
+                landing_world, landing = self._landing(above, start, around)
                 yield
-                segments, reused, _ = yield from self._chain(landing_world, self.travel_params,
-                                                             segments[-1].end_state, [landing], ("landing",))
+                segments, reused, _ = yield from self._chain(landing_world, self.travel_params, above, [landing],
+                                                             ("landing",))
+                # A second way for a landing that misses (a stroke begun off its corridor is stranded):
+                # learned again with other seeds, the nearest kept.
+                for variant in range(1, LANDING_RETRIES + 1):
+                    if segments[-1].reached:
+                        break
+                    again, cached = yield from self._learn(landing_world, self.travel_params, above, landing,
+                                                           variant, ("landing",))
+                    reused += cached
+                    if again.reached or again.error < segments[-1].error:
+                        segments = [again]
                 self._extend(result, segments, [landing], False, self.stroke_letters[stroke], reused)
                 state = segments[-1].end_state
                 # The landing missed the stroke's first pose: the stroke starts from it (a corridor
