@@ -164,12 +164,6 @@ class Chain:
         """The chain from its first head to the end effector, at rest, in task units."""
         return sum(self.segments())
 
-    def lever_arms(self) -> list[float]:
-        """Per joint, an upper bound of the end effector's distance from the joint's axis in task
-        units: the segments from the joint's bone on."""
-        segments = self.segments()
-        return [sum(segments[bone:]) for bone, _axis in self.dofs]
-
     def to_dict(self) -> dict:
         return {
             "bones": [{"name": b.name, "rest": _rows(b.rest), "rotation_mode": b.rotation_mode,

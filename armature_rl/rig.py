@@ -312,27 +312,6 @@ def dh_matrices(theta_deg: np.ndarray, link: DHLink) -> np.ndarray:
     return matrices
 
 
-def arm2_closed_form(poses: np.ndarray, a1: float, a2: float) -> np.ndarray:
-    """Eq. 4.1, the thesis's closed form for the 2-DOF arm (z is 0)."""
-    poses = np.radians(np.atleast_2d(np.asarray(poses, dtype=float)))
-    t1, t2 = poses[:, 0], poses[:, 1]
-    x = a1 * np.cos(t1) + a2 * np.cos(t1 + t2)
-    y = a1 * np.sin(t1) + a2 * np.sin(t1 + t2)
-    return np.stack([x, y, np.zeros_like(x)], axis=1)
-
-
-def arm4_closed_form(poses: np.ndarray, a1: float, a2: float) -> np.ndarray:
-    """Eq. 5.4, the thesis's closed form for the 4-DOF arm."""
-    poses = np.radians(np.atleast_2d(np.asarray(poses, dtype=float)))
-    t1, t2, t3, t4 = poses.T
-    planar = a1 * np.cos(t3) + a2 * np.cos(t3 + t4)
-    lift = a1 * np.sin(t3) + a2 * np.sin(t3 + t4)
-    x = np.cos(t1) * np.sin(t2) * planar - np.sin(t1) * lift
-    y = -np.cos(t2) * planar
-    z = np.sin(t1) * np.sin(t2) * planar + np.cos(t1) * lift
-    return np.stack([x, y, z], axis=1)
-
-
 def check_state_space(rig: Rig) -> None:
     count = rig.state_count
     if count > MAX_STATES:

@@ -19,7 +19,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from .errors import ArmatureRLError
-from .figures import OUTLINE_SPACING, densify
+from .figures import OUTLINE_SPACING
 from .glyphs import GlyphSet, glyph_strokes
 from .values import is_real
 
@@ -80,12 +80,6 @@ def to_thesis(uv: np.ndarray, board_z: float) -> np.ndarray:
     """Board-reading points (m, 2) as thesis-frame points (m, 3) on the board: x = -u, y = v."""
     uv = np.asarray(uv, dtype=float)
     return np.column_stack([-uv[:, 0], uv[:, 1], np.full(len(uv), float(board_z))])
-
-
-def to_board(points: np.ndarray) -> np.ndarray:
-    """Thesis-frame points (m, 3) as board-reading points (m, 2): u = -x, v = y."""
-    points = np.asarray(points, dtype=float)
-    return np.column_stack([-points[:, 0], points[:, 1]])
 
 
 def _positive(value, what: str) -> float:
@@ -282,56 +276,3 @@ def check_reachable(layout: TextLayout, reach_fn: ReachFn, *, tolerance: float =
     if largest <= 0:
         raise TextDoesNotFit(f"{needs}: no letter height fits there; move the text within {reach}", 0.0)
     raise TextDoesNotFit(f"{needs}: the largest height that fits is {largest:g}", largest)
-
-
-def disc_reach(radius: float, centre: Sequence[float] = (0.0, 0.0)) -> ReachFn:
-    """A reach estimate: every board point within ``radius`` of ``centre`` (thesis x, y).
-    For a two-link arm whose shoulder projects to the origin, radius = sqrt((a1 + a2)^2 - c^2)."""
-    radius = _positive(radius, "the reach radius")
-    cx, cy = float(centre[0]), float(centre[1])
-
-    def distances(points: np.ndarray) -> np.ndarray:
-        points = np.asarray(points, dtype=float)
-        return np.maximum(np.hypot(points[:, 0] - cx, points[:, 1] - cy) - radius, 0.0)
-
-    return distances
-
-
-def hover(points: np.ndarray, lift: float, board_z: float) -> np.ndarray:
-    """Board points (n, 3) moved ``lift`` units off the board toward the arm: z = board_z - lift."""
-    lift = _positive(lift, "the pen lift")
-    if lift >= board_z:
-        raise ArmatureRLError(f"the pen lift {lift:g} must be less than the board distance {board_z:g}")
-    out = np.array(points, dtype=float, ndmin=2)
-    out[:, 2] = board_z - lift
-    return out
-
-
-def travel(end: np.ndarray, start: np.ndarray, lift: float, board_z: float,
-           spacing: float | None = None) -> np.ndarray:
-    """The pen-up move from a stroke's ``end`` to the next stroke's ``start`` (thesis points on the
-    board): above the one, then above the other, ``lift`` in front of the board; with ``spacing``,
-    points at most that far apart on the straight line between."""
-    above = hover(np.array([end, start], dtype=float), lift, board_z)
-    return above if spacing is None else densify(above, _positive(spacing, "the travel spacing"))
-
-
-@dataclass(frozen=True, eq=False)
-class Move:
-    pen_down: bool
-    points: np.ndarray  # (m, 3) thesis frame
-    letter: int | None  # index into layout.letters for a stroke, None for travel
-
-
-def pen_moves(layout: TextLayout, lift: float, spacing: float | None = None) -> list[Move]:
-    """The whole text as alternating moves: up to above the first stroke, each stroke pen-down,
-    the travel between strokes pen-up (see `travel`), and off the board above the last one."""
-    strokes = [(i, s) for i, letter in enumerate(layout.letters) for s in letter.strokes]
-    z = layout.board_z
-    moves = [Move(False, hover(strokes[0][1][:1], lift, z), None)]
-    for k, (letter, stroke) in enumerate(strokes):
-        moves.append(Move(True, stroke, letter))
-        if k + 1 < len(strokes):
-            moves.append(Move(False, travel(stroke[-1], strokes[k + 1][1][0], lift, z, spacing), None))
-    moves.append(Move(False, hover(strokes[-1][1][-1:], lift, z), None))
-    return moves

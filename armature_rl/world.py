@@ -105,9 +105,6 @@ class GridWorld:
         """The grid index of each joint at ``state`` (a list `step` changes in place)."""
         return [(int(state) // stride) % count for stride, count in zip(self.strides, self.shape)]
 
-    def state_of(self, coordinates: Sequence[int]) -> int:
-        return sum(int(c) * s for c, s in zip(coordinates, self.strides))
-
     def pose(self, state: int) -> tuple[float, ...]:
         return tuple(float(v) for v in self._lo + self._steps * np.array(self.coordinates(state)))
 

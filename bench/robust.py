@@ -23,7 +23,7 @@ WORD_COUNT, WORD_SEED = 50, 0
 CORPUS = (
     ("hello world", {}),
     ("HELLO WORLD", {}),
-    ("The quick brown fox jumps over the lazy dog", {"letter_height": 10.0, "max_width": 220.0}),
+    ("The quick brown fox jumps over the lazy dog", {"letter_height": 8.0, "max_width": 180.0}),
     ("0123456789", {"letter_height": 10.0}),
     ("Armature RL, 2008!", {"letter_height": 12.0}),
     ("Is it 3.5, or 4?", {}),

@@ -17,7 +17,8 @@ from armature_rl import world as world_module
 from armature_rl.cli import main
 from armature_rl.params import PARAM_SPECS, load_params
 from armature_rl.records import load_alphabet
-from armature_rl.rig import arm4_closed_form
+
+from .oracles import arm4_closed_form
 
 ROOT = Path(__file__).resolve().parents[2]
 FIGURES = "bsline, circle, hline, quartercircle, semicircle, sline, vline"

@@ -14,7 +14,9 @@ from armature_rl.drawing import _brute_distances, distances_to_segments, pen_at_
 from armature_rl.errors import ArmatureRLError
 from armature_rl.glyphs import glyph_set
 from armature_rl.safe_io import check_output_path, write_text_safely
-from armature_rl.text_layout import TextDoesNotFit, _line_width, check_reachable, disc_reach, layout_text
+from armature_rl.text_layout import TextDoesNotFit, _line_width, check_reachable, layout_text
+
+from .oracles import disc_reach
 
 
 @pytest.mark.parametrize("scale", [(1, 2, 1), (2, 1, 1), (1, 1, 0.5)])

@@ -9,7 +9,8 @@ from armature_rl.job import LearningJob, Task, learn_figure
 from armature_rl.params import LearningParams, load_params
 from armature_rl.records import (FORMAT_NAME, FORMAT_VERSION, alphabet_document, check_record_fits, dumps,
                                  figure_record, load_alphabet, parse_alphabet, save_alphabet, validate_record)
-from armature_rl.rig import arm4_closed_form
+
+from .oracles import arm4_closed_form
 
 
 @pytest.fixture(scope="module")

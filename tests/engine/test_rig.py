@@ -3,7 +3,9 @@ import numpy as np
 import pytest
 
 from armature_rl.errors import ArmatureRLError
-from armature_rl.rig import arm2_closed_form, arm4_closed_form, load_rig, rig_from_dict
+from armature_rl.rig import load_rig, rig_from_dict
+
+from .oracles import arm2_closed_form, arm4_closed_form
 
 
 def test_arm2_hand_computed(arm2):

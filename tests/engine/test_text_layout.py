@@ -5,8 +5,9 @@ import pytest
 
 from armature_rl.errors import ArmatureRLError
 from armature_rl.glyphs import glyph_set
-from armature_rl.text_layout import (TextDoesNotFit, check_reachable, disc_reach, hover, layout_text, pen_moves,
-                                     to_board, to_thesis, travel)
+from armature_rl.text_layout import TextDoesNotFit, check_reachable, layout_text, to_thesis
+
+from .oracles import disc_reach, to_board
 
 A1, A2, C = 85.0, 55.0, 63.0
 MARGIN = 2.0
@@ -151,34 +152,3 @@ def test_text_placed_out_of_reach_fits_at_no_height(glyphs):
     assert error.value.largest_height == 0
 
 
-def test_travel_lifts_the_pen_by_the_set_distance(glyphs):
-    layout = layout_text("HI", glyphs, 30, spacing=2.0, board_z=C)
-    end, start = layout.strokes()[0][-1], layout.strokes()[1][0]
-    above = travel(end, start, 8.0, C)
-    np.testing.assert_array_equal(above[:, :2], [end[:2], start[:2]])
-    assert np.all(above[:, 2] == C - 8.0)
-    fine = travel(end, start, 8.0, C, spacing=1.0)
-    assert np.all(fine[:, 2] == C - 8.0) and np.linalg.norm(np.diff(fine, axis=0), axis=1).max() <= 1.0
-    np.testing.assert_allclose(fine[[0, -1]], above, atol=1e-12)
-    with pytest.raises(ArmatureRLError, match="less than the board distance"):
-        hover(end, C, C)
-    with pytest.raises(ArmatureRLError, match="pen lift must be a positive"):
-        hover(end, 0, C)
-
-
-def test_pen_moves_alternate_travel_and_strokes(glyphs):
-    layout = layout_text("HI", glyphs, 30, spacing=2.0, board_z=C)
-    moves = pen_moves(layout, 5.0)
-    strokes = layout.strokes()
-    assert [m.pen_down for m in moves] == [False] + [True, False] * len(strokes)
-    assert [m.letter for m in moves if m.pen_down] == [0, 0, 0, 1]
-    for k, move in enumerate(moves):
-        if move.pen_down:
-            assert np.all(move.points[:, 2] == C)
-        else:
-            assert np.all(move.points[:, 2] == C - 5.0)
-            if 0 < k < len(moves) - 1:  # above where the last stroke ended and the next one starts
-                np.testing.assert_array_equal(move.points[0, :2], moves[k - 1].points[-1, :2])
-                np.testing.assert_array_equal(move.points[-1, :2], moves[k + 1].points[0, :2])
-    np.testing.assert_array_equal(moves[0].points[0, :2], strokes[0][0, :2])
-    np.testing.assert_array_equal(moves[-1].points[0, :2], strokes[-1][-1, :2])
