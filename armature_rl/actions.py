@@ -102,7 +102,5 @@ def replay(rig: Rig, start_pose: Sequence[float], actions: str,
             current[joint] = moved
         indices.append(tuple(current))
     steps = np.array(indices, dtype=np.int64)
-    minimum = np.array([j.minimum for j in rig.joints])
-    step = np.array([j.step for j in rig.joints])
-    poses = minimum + steps * step
+    poses = rig.lows + steps * rig.steps
     return poses, rig.forward_kinematics(poses)

@@ -31,13 +31,13 @@ _CHUNK = 1 << 15
 
 
 def joint_limits(rig: Rig) -> tuple[np.ndarray, np.ndarray]:
-    return (np.array([j.minimum for j in rig.joints], dtype=float),
+    return (rig.lows,
             np.array([j.maximum for j in rig.joints], dtype=float))
 
 
 def _grid(rig: Rig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     lo, _ = joint_limits(rig)
-    return lo, np.array([j.step for j in rig.joints], dtype=float), np.array(rig.shape, dtype=np.int64)
+    return lo, rig.steps, np.array(rig.shape, dtype=np.int64)
 
 
 def jacobian(rig: Rig, poses: np.ndarray, h: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:

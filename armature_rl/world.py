@@ -72,8 +72,7 @@ class GridWorld:
         self.action_joint = tuple(joint for joint, _ in moves)
         self.action_direction = tuple(direction for _, direction in moves)
         self.action_delta = tuple(d * self.strides[j] for j, d in zip(self.action_joint, self.action_direction))
-        self._lo = np.array([j.minimum for j in rig.joints], dtype=float)
-        self._steps = np.array([j.step for j in rig.joints], dtype=float)
+        self._lo, self._steps = rig.lows, rig.steps
         self.tile_steps = tile_steps(len(self.shape))
         tiles = [math.ceil(count / self.tile_steps) for count in self.shape]
         self._tile_strides = tuple(math.prod(tiles[k + 1:]) for k in range(len(tiles)))

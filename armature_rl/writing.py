@@ -368,14 +368,10 @@ class WritingJob(LearningJob):
         height = self.layout.height
         wanted = np.array([-(u0 + 0.5 * height), v0 - REST_BELOW * height, rig.board_z])
         here = np.asarray(self.world.pose(end), dtype=float)[None]
-        lo = np.array([j.minimum for j in rig.joints])
-        steps = np.array([j.step for j in rig.joints])
-        counts = np.array([j.count for j in rig.joints])
         state = end
         for shrink in np.linspace(1.0, 0.0, 6):  # toward the shoulder until the arm reaches it
             pose, left = solve_ik(rig, (wanted * [shrink, shrink, 1.0])[None], here, posture=here)
-            index = np.clip(np.round((pose[0] - lo) / steps), 0, counts - 1).astype(int)
-            state = rig.state_of_pose(tuple(float(v) for v in lo + steps * index))
+            state = rig.state_of_pose(tuple(float(v) for v in rig.snap(pose[0])))
             if left[0] <= START_SLACK:
                 return state
         return state
