@@ -111,3 +111,20 @@ def test_the_largest_height_that_fits_is_the_largest_multiple_of_the_resolution(
     largest = error.value.largest_height
     assert round(largest * 10, 6).is_integer() and 0 < largest < 40
     assert fits(largest) and not fits(round(largest + 0.1, 6))
+
+
+@pytest.mark.parametrize("radius,largest", [(5.0, 8.7), (7.3, 12.0), (12.0, 18.9), (15.0, 23.3), (25.0, 37.8)])
+def test_the_search_stops_on_the_largest_step_that_fits_not_one_below(radius, largest):
+    """The bisection ends where one step of 0.1 separates a height that fits from one that does not
+    (README: the largest fitting letter height, a multiple of 0.1). Pinned against a scan of every
+    step: a search stopping two steps apart ends one step low on some reaches (7.3, 12, 15 here)."""
+    layout = layout_text("HI", glyph_set("single_stroke"), 40.0, centre=(0.0, 0.0), spacing=1.0)
+    reach = disc_reach(radius)
+    steps = 0  # the scan: the disc is centred on the anchor, so fitting is monotone in the height
+    while (reach(layout.at_height((steps + 1) / 10).points()) <= 1.0).all():
+        steps += 1
+    assert round(steps / 10, 6) == largest
+    with pytest.raises(TextDoesNotFit) as error:
+        check_reachable(layout, reach, tolerance=1.0, bound=lambda points: np.full(len(points), -1.0))
+    assert error.value.largest_height == largest
+    assert f"the largest height that fits is {largest:g}" in str(error.value)
