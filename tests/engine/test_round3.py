@@ -28,7 +28,8 @@ def landing_goal(params):
     world = GridWorld(rig)
     job = WritingJob(world, plan_text(rig, "I", TextOptions()), params, 0)
     end, start = world.nearest_state([0.0, -40.0, 50.0])[0], world.nearest_state([0.0, -30.0, 63.0])[0]
-    return job._landing(end, start)[1]
+    around = (job._stroke_paths[0], job._stroke_paths[0])  # the strokes the move may touch near: I's one
+    return job._landing(end, start, around)[1]
 
 
 def test_an_explicit_posture_weight_of_zero_stays_zero_for_pen_up_moves():
