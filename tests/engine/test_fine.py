@@ -5,6 +5,7 @@ from dataclasses import replace
 import numpy as np
 
 from armature_rl.figures import load_figure
+from armature_rl.fine import build_corridor
 from armature_rl.job import LearningJob, Task
 from armature_rl.params import load_params
 from armature_rl.records import figure_record, validate_record
@@ -18,11 +19,13 @@ def test_fine_preset_draws_a_quarter_circle_on_the_board_in_slices():
     rig = load_rig("arm4", step=params.grid_step)
     world = GridWorld(rig)
     job = LearningJob(world, [Task(load_figure("quartercircle"))], params, 0)
-    progress, slices = [], 0
-    while not job.advance(0.002):
-        progress.append(job.progress)
-        slices += 1
-    assert slices > 20 and progress == sorted(progress)  # yields often, never goes back
+    # Every point where advance() may end a slice, counted (no clock): one per episode at least, so a
+    # slice is never longer than an episode; the progress never goes back.
+    progress = [job.progress for _ in job._generator]
+    assert job.advance(1.0) and job.progress == 1.0  # the generator is spent: the job ends at once
+    coarse = job.total_segments - 51  # the coarse pass's segments, each with its own episodes
+    assert len(progress) >= coarse * job.coarse_params.episodes + 51 and progress == sorted(progress)
+    assert len(set(progress)) > 2 * job.total_segments  # it moves within segments, not only at their ends
     result = job.results[0]
     assert result.complete and len(result.segments) == 51 and result.limits_source == "corridor"
     record = validate_record(figure_record(result, rig))
@@ -39,8 +42,34 @@ def test_fine_preset_draws_a_quarter_circle_on_the_board_in_slices():
 
 
 def test_posture_weight_zero_is_the_thesis_reward_in_the_corridor():
-    params = replace(load_params("fine"), posture_weight=0.0, grid_step=10.0, vertex_spacing=None)
-    world = GridWorld(load_rig("arm4"))
-    job = LearningJob(world, [Task(load_figure("vline"))], params, 0)
-    job.run()
-    assert job.results[0].segments and all(s.goal_radius > 0 for s in job.results[0].segments)
+    """With posture weight 0 a corridor goal's reward is the thesis's (sec. 4.3): minus the hand's
+    distance to the vertex, plus the goal reward inside the region; with the preset's weight the
+    same states' rewards carry the posture term."""
+    params = replace(load_params("fine"), posture_weight=0.0, vertex_spacing=None)
+    world = GridWorld(load_rig("arm4", step=params.grid_step))
+    figure = load_figure("vline")
+    job = LearningJob(world, [Task(figure)], params, 0)
+    result = job.run()[0]
+    assert result.segments and all(s.goal_radius > 0 for s in result.segments)
+    # The job's corridor again: its coarse pass (the same seed and settings), then the corridor
+    # around the poses at the figure's own vertices.
+    coarse = LearningJob(job.coarse_world, [Task(figure)], job.coarse_params, 0).run()[0]
+    anchors = np.array([job.coarse_world.pose(s) for s in [coarse.start_state] + [g.end_state for g in coarse.segments]])
+    weights = {}
+    for weight in (0.0, 1.5):
+        corridor = build_corridor(world, figure, result.vertices, anchors, replace(params, posture_weight=weight))
+        assert corridor.start_state == result.start_state and corridor.states == result.corridor_states
+        states = np.array(sorted(corridor.world.allowed))
+        hands = world.rig.forward_kinematics(world.poses_of(states))  # the rig's own FK, apart from the goal's tables
+        rewards = []
+        for k in range(len(corridor.goals)):
+            goal = corridor.goals[k]
+            distance = np.linalg.norm(hands - np.asarray(goal.point), axis=1)
+            got = np.array([(goal.distance[s], goal.rewards[s])[1] for s in states.tolist()])
+            rewards.append((got, np.where(distance <= goal.radius, params.goal_reward - distance, -distance)))
+            assert (goal.posture is None) == (weight == 0.0)
+        weights[weight] = rewards
+    assert len(states) > 500 and len(weights[0.0]) == len(result.segments)
+    for got, plain in weights[0.0]:
+        np.testing.assert_allclose(got, plain, rtol=0, atol=1e-9)
+    assert all((got < plain - 1.0).sum() > len(states) // 2 for got, plain in weights[1.5])  # the posture term

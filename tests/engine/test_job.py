@@ -39,10 +39,10 @@ def test_same_seed_same_alphabet_strings(world4):
 
 def test_job_advances_in_slices_and_reports_progress(world4):
     job = LearningJob(world4, [Task(load_figure("quartercircle"))], LearningParams(episodes=100), 2)
-    seen = []
-    while not job.advance(0.002):
-        seen.append(job.progress)
-    assert len(seen) > 1 and seen == sorted(seen) and job.progress == 1.0
+    # Every point where advance() may end a slice, counted (no clock): after every episode.
+    seen = [job.progress for _ in job._generator]
+    assert job.advance(1.0) and job.progress == 1.0  # the generator is spent: the job ends at once
+    assert len(seen) >= 3 * 100 and seen == sorted(seen) and 0 < seen[100] < seen[200] < 1
     assert len(job.results) == 1 and len(job.results[0].segments) == 3
 
 

@@ -294,10 +294,12 @@ def test_the_same_text_again_with_the_cache_learns_nothing(written, world, layou
 
 def test_the_job_advances_in_slices_to_the_same_result(world, layout, params, written):
     job = WritingJob(world, layout, params, SEED, TextOptions().lift)
-    seen = []
-    while not job.advance(0.05):
-        seen.append(job.progress)
-    assert len(seen) > 1 and seen == sorted(seen) and job.progress == 1.0
+    # Every point where advance() may end a slice, counted (no clock): after every episode, and most
+    # segments are learned episode by episode; the progress moves within segments, never back.
+    seen = [job.progress for _ in job._generator]
+    assert job.advance(1.0) and job.progress == 1.0  # the generator is spent: the job ends at once
+    assert len(seen) >= job.params.episodes * job.total_segments // 4 and seen == sorted(seen)
+    assert len(set(seen)) > 2 * job.total_segments
     assert job.started == ["H (letter 1 of 2)", "I (letter 2 of 2)"]
     assert job.results == [job.result]
     assert job.result.actions == written[0].actions  # the same seed, the same strings
