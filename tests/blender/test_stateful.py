@@ -6,6 +6,9 @@ every step:
 - no Python exception escapes an operator other than the RuntimeError of its error report (and
   that report is a message, not a traceback);
 - an operator that failed left the scene as it was;
+- an operator that succeeded had its effect: a new rig (and its board), the file's figures in the
+  alphabet, the trained figure stored, the bake's action or NLA strips with the items' frames, the
+  preview's frame or pose, the removed figure gone and the others kept, the preset's settings;
 - no data-block the extension did not make is removed, and a user's action keeps a user.
 
 ``make test`` runs a few hundred steps; ``make fuzz`` sets ARMRL_FUZZ_STEPS (and ARMRL_FUZZ_SEEDS,
@@ -19,6 +22,7 @@ import os
 import random
 
 import bpy
+import numpy as np
 import pytest
 
 from _helpers import props, scene_state
@@ -26,6 +30,9 @@ from _helpers import props, scene_state
 STEPS = int(os.environ.get("ARMRL_FUZZ_STEPS", "100"))
 SEEDS = [int(s) for s in os.environ.get("ARMRL_FUZZ_SEEDS", "1,2,3,4").split(",") if s.strip()]
 FIGURES = ("quartercircle", "vline", "hline")
+# Per operator, the successes whose effect was checked, over the seeds run so far (and which ran).
+SUCCEEDED: dict[str, int] = {}
+RAN: set = set()
 
 
 class Fuzz:
@@ -37,6 +44,7 @@ class Fuzz:
         self.user_objects: set[str] = set()
         self.user_actions: set[str] = set()
         self.saved_rig: dict[str, str] = {}
+        self.succeeded: dict[str, int] = {}  # per operator, how many successes had their effect checked
         self.user_data()
 
     # -- the user's own data ------------------------------------------------------------
@@ -73,12 +81,14 @@ class Fuzz:
         rigs = self.rigs()
         return self.rng.choice(rigs) if rigs else None
 
-    def operator(self, name: str, call, **kwargs) -> None:
-        """Run an operator; a failure must be its report and change nothing."""
+    def operator(self, name: str, call, effect=None, **kwargs) -> bool:
+        """Run an operator; a failure must be its report and change nothing, a success must have
+        ``effect``: called with the scene's state before, it returns what is wrong (None: nothing).
+        True when the operator succeeded."""
         before = scene_state()
         self.log.append(f"{name}({', '.join(f'{k}={v!r}' for k, v in kwargs.items())})")
         try:
-            call(**kwargs)
+            result = call(**kwargs)
         except RuntimeError as error:
             text = str(error)
             assert "Traceback" not in text and "Python:" not in text, self.failure(f"{name} crashed: {text}")
@@ -86,8 +96,14 @@ class Fuzz:
             after = scene_state()
             assert after == before, self.failure(f"{name} failed but changed the scene:\n  before {before}"
                                                  f"\n  after  {after}")
+            return False
         except Exception as error:  # noqa: BLE001 - the point: nothing else may escape
             raise AssertionError(self.failure(f"{name} let {type(error).__name__} escape: {error}")) from error
+        assert result == {'FINISHED'}, self.failure(f"{name} returned {result}")
+        wrong = effect(before) if effect is not None else None
+        assert wrong is None, self.failure(f"{name} succeeded without its effect: {wrong}")
+        self.succeeded[name] = self.succeeded.get(name, 0) + 1
+        return True
 
     def edit_bones(self, obj, change) -> None:
         bpy.context.view_layer.objects.active = obj
@@ -99,8 +115,25 @@ class Fuzz:
 
     # -- the steps -------------------------------------------------------------------------
     def create_rig(self) -> None:
-        props().rig_preset = self.rng.choice(["arm4", "arm4", "arm2"])
-        self.operator("create_rig", bpy.ops.armrl.create_rig, with_board=self.rng.random() < 0.7)
+        preset = props().rig_preset = self.rng.choice(["arm4", "arm4", "arm2"])
+        with_board = self.rng.random() < 0.7
+
+        def effect(before):
+            # A new armature, or ours of the same name rebuilt (its bones those of the preset).
+            obj = props().armature
+            if obj is None or obj.type != 'ARMATURE' or json.loads(obj["armrl_rig"])["id"] != preset:
+                return f"the chosen rig is {obj!r}, not an armature of {preset!r}"
+            bones = [j.bone for j in self.ext.rig.rig_of_object(obj).joints]
+            if not set(bones) <= set(obj.data.bones.keys()):
+                return f"the rig's bones {sorted(obj.data.bones.keys())} are not the preset's {bones}"
+            if obj.name in before["objects"] and bpy.data.objects[obj.name].get("armrl_role") != "rig":
+                return f"a user's object {obj.name!r} was taken for the rig"
+            boards = [o for o in obj.children if o.get("armrl_role") == "board"]
+            if with_board and preset == "arm4" and len(boards) != 1:
+                return f"the new rig has {len(boards)} boards, not 1"
+            return None
+
+        self.operator("create_rig", bpy.ops.armrl.create_rig, effect, with_board=with_board)
 
     def choose_rig(self) -> None:
         obj = self.a_rig()
@@ -179,23 +212,102 @@ class Fuzz:
 
     def import_alphabet(self) -> None:
         name = self.rng.choice(sorted(self.files))
-        self.operator("import_alphabet", bpy.ops.armrl.import_alphabet, filepath=str(self.files[name]),
-                      replace_all=self.rng.random() < 0.3)
+        replace_all = self.rng.random() < 0.3
+
+        def effect(before):
+            document = json.loads(self.files[name].read_text())
+            imported = {r["figure"]["name"]: r for r in document["figures"]}
+            old = [entry for entry in before["alphabet"] if entry[0] not in imported]
+            # Replaced in place, new ones after, in the file's order; or the file's figures alone.
+            kept = [] if replace_all else old
+            expected = [] if replace_all else [entry[0] for entry in before["alphabet"]]
+            expected += [n for n in imported if n not in expected]
+            now = {item.name: item for item in props().alphabet}
+            if list(now) != expected:
+                return f"the alphabet is {list(now)}, not {expected}"
+            for figure, record in imported.items():
+                if json.loads(now[figure].record_json)["actions"] != record["actions"]:
+                    return f"{figure!r} is not the file's"
+            if [e for e in alphabet_entries() if e[0] in {k[0] for k in kept}] != kept:
+                return "the figures the file does not name were changed"
+            return None
+
+        self.operator("import_alphabet", bpy.ops.armrl.import_alphabet, effect, filepath=str(self.files[name]),
+                      replace_all=replace_all)
 
     def train(self) -> None:
-        self.operator("apply_preset", bpy.ops.armrl.apply_preset, preset="tuned")
+        tuned = self.ext.engine.params.load_params("tuned")
+        self.operator("apply_preset", bpy.ops.armrl.apply_preset,
+                      lambda before: None if props().learning_params() == tuned else "the settings are not tuned's",
+                      preset="tuned")
         p = props()
         p.solver, p.episodes = 'planner', 10
         if p.task in {'FIGURE', 'ALPHABET'}:
             p.task = 'FIGURE'
             p.figure = self.rng.choice(FIGURES)
-        self.operator("train", bpy.ops.armrl.train)
+        stored = {'FIGURE': p.figure, 'CURSOR': "reach_cursor"}.get(p.task, f"reach_{getattr(p.target, 'name', '')}")
+
+        def effect(before):
+            names = [item.name for item in p.alphabet]
+            if stored not in names:
+                return f"{stored!r} is not in the alphabet {names}"
+            rig = json.loads(p.armature["armrl_rig"])["id"]
+            record = json.loads(p.alphabet[stored].record_json)
+            if record["rig"]["id"] != rig or not record["actions"]:
+                return f"{stored!r} is a record of {record['rig']['id']!r} with actions {record['actions']!r}"
+            others = [e for e in alphabet_entries() if e[0] != stored]
+            if others != [e for e in before["alphabet"] if e[0] != stored]:
+                return "training changed the other figures"
+            return None
+
+        self.operator("train", bpy.ops.armrl.train, effect)
 
     def bake(self) -> None:
-        self.operator("bake", bpy.ops.armrl.bake, all_figures=self.rng.random() < 0.5)
+        all_figures = self.rng.random() < 0.5
+
+        def effect(before):
+            p, scene = props(), bpy.context.scene
+            obj = p.armature
+            items = list(p.alphabet) if all_figures else [p.alphabet[p.alphabet_index]]
+            animation = obj.animation_data
+            if all_figures:
+                track = animation.nla_tracks.get("Armature RL") if animation else None
+                baked = [s.action.get("armrl_figure") for s in track.strips] if track else []
+            else:
+                baked = [animation.action.get("armrl_figure")] if animation and animation.action else []
+            if baked != [item.name for item in items]:
+                return f"baked {baked}, not {[item.name for item in items]}"
+            frames = [(item.frame_start, item.frame_end) for item in items]
+            if not all(0 < a < b for a, b in frames) or any(b >= c for (_, b), (c, _) in zip(frames, frames[1:])):
+                return f"the items' frames are {frames}"
+            if not scene.frame_start <= frames[0][0] or frames[-1][1] > scene.frame_end:
+                return f"the scene's range {scene.frame_start}..{scene.frame_end} does not hold the bake {frames}"
+            if scene.frame_current != frames[0][0]:
+                return f"the frame is {scene.frame_current}, not the bake's first {frames[0][0]}"
+            return None
+
+        self.operator("bake", bpy.ops.armrl.bake, effect, all_figures=all_figures)
 
     def preview(self) -> None:
-        self.operator("preview", bpy.ops.armrl.preview)
+        at = self.rng.choice(['END', 'START'])
+        p = props()
+        item = p.alphabet[p.alphabet_index] if 0 <= p.alphabet_index < len(p.alphabet) else None
+        animation = p.armature.animation_data if p.armature else None
+        animated = animation is not None and (animation.action is not None or len(animation.nla_tracks) > 0)
+        baked = item is not None and item.frame_end > 0 and animated
+
+        def effect(before):
+            scene, obj = bpy.context.scene, p.armature
+            if baked:
+                frame = item.frame_end if at == 'END' else item.frame_start
+                return None if scene.frame_current == frame else f"the frame is {scene.frame_current}, not {frame}"
+            record = json.loads(item.record_json)
+            rig = self.ext.rig.rig_of_object(obj)
+            pose = record["poses"][-1 if at == 'END' else 0]
+            shown = [np.degrees(obj.pose.bones[j.bone].rotation_euler[2]) for j in rig.joints]
+            return None if np.allclose(shown, pose, atol=1e-3) else f"the pose is {shown}, not {pose}"
+
+        self.operator("preview", bpy.ops.armrl.preview, effect, at=at)
 
     def choose_figure(self) -> None:
         p = props()
@@ -210,7 +322,18 @@ class Fuzz:
             self.log.append(f"rename a figure -> {item.name!r}")
 
     def remove_figure(self) -> None:
-        self.operator("remove_figure", bpy.ops.armrl.remove_figure)
+        p = props()
+        index = p.alphabet_index
+
+        def effect(before):
+            expected = before["alphabet"][:index] + before["alphabet"][index + 1:]
+            if alphabet_entries() != expected:
+                return f"the alphabet is {[e[0] for e in alphabet_entries()]}, not {[e[0] for e in expected]}"
+            if len(p.alphabet) and not 0 <= p.alphabet_index < len(p.alphabet):
+                return f"the active index {p.alphabet_index} is outside the list"
+            return None
+
+        self.operator("remove_figure", bpy.ops.armrl.remove_figure, effect)
 
     def frame_range(self) -> None:
         scene = bpy.context.scene
@@ -231,6 +354,11 @@ class Fuzz:
         names, weights = zip(*self.STEPS)
         getattr(self, self.rng.choices(names, weights)[0])()
         self.check_user_data()
+
+
+def alphabet_entries() -> list:
+    """The alphabet as `scene_state` shows it."""
+    return scene_state()["alphabet"]
 
 
 @pytest.fixture
@@ -258,3 +386,15 @@ def test_random_sequences_of_operators(ext, alphabet_files, tmp_path, seed):
     fuzz.log.append(f"seed {seed}")
     for _ in range(STEPS):
         fuzz.step()
+    for name, count in fuzz.succeeded.items():
+        SUCCEEDED[name] = SUCCEEDED.get(name, 0) + count
+    RAN.add(seed)
+
+
+def test_every_operator_succeeded_and_was_checked_in_some_sequence():
+    """Effects are checked only on successes: some sequence must have had each operator succeed
+    (with make test's four seeds of 100 steps every one does)."""
+    if RAN != set(SEEDS):
+        pytest.skip("not every seed ran")
+    operators = {"create_rig", "apply_preset", "import_alphabet", "train", "bake", "preview", "remove_figure"}
+    assert operators <= set(SUCCEEDED), SUCCEEDED
