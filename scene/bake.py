@@ -103,7 +103,12 @@ def _chain_action(action, arm_obj, rig: Rig, figure: LaidFigure, options: BakeOp
 
 
 def _retire_old_actions(arm_obj, new_actions: Sequence) -> None:
-    """Remove the actions we made earlier for these figures on this armature; name the new ones."""
+    """Remove the actions we made earlier for these figures on this armature; name the new ones.
+    Our tracks lose the strips that played them, and a track left with none goes."""
+    animation = arm_obj.animation_data
+    # Our tracks are told by their actions, so find them before the old actions go: a track whose
+    # every strip played one would then look like a user's, and keep strips playing nothing.
+    ours = [t for t in animation.nla_tracks if is_our_track(t)] if animation is not None else []
     for action in new_actions:
         figure = action["armrl_figure"]
         for old in list(bpy.data.actions):
@@ -111,13 +116,12 @@ def _retire_old_actions(arm_obj, new_actions: Sequence) -> None:
                     and belongs_to(old, arm_obj)):
                 bpy.data.actions.remove(old)
         action.name = _action_name(figure)  # a user's action of that name makes ours .001
-    animation = arm_obj.animation_data
-    if animation is not None:
-        for track in animation.nla_tracks:
-            if is_our_track(track):
-                for strip in list(track.strips):
-                    if strip.action is None:
-                        track.strips.remove(strip)
+    for track in ours:
+        for strip in list(track.strips):
+            if strip.action is None:
+                track.strips.remove(strip)
+        if not len(track.strips):
+            animation.nla_tracks.remove(track)
 
 
 def is_our_track(track) -> bool:

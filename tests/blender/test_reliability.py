@@ -190,6 +190,31 @@ def test_baking_twice_leaves_one_action_per_figure(ext):
     assert [t.name for t in props().armature.animation_data.nla_tracks] == ["Armature RL"]
 
 
+def test_baking_one_figure_after_all_leaves_no_strip_playing_nothing(ext):
+    """Found by the stateful test: the active figure baked after the whole alphabet retired the
+    strip's action, and the strip stayed on our track playing nothing (the track, no longer told as
+    ours, then stayed beside the next bake-all's own, two tracks named "Armature RL")."""
+    obj = create_rig()
+    train("vline")
+    train("hline")
+
+    def tracks():
+        return [(t.name, [s.action.get("armrl_figure") if s.action else None for s in t.strips])
+                for t in obj.animation_data.nla_tracks]
+
+    assert bpy.ops.armrl.bake(all_figures=True) == {'FINISHED'}
+    assert tracks() == [("Armature RL", ["vline", "hline"])]
+    props().alphabet_index = props().alphabet.find("hline")
+    assert bpy.ops.armrl.bake() == {'FINISHED'}
+    assert tracks() == [("Armature RL", ["vline"])] and obj.animation_data.action["armrl_figure"] == "hline"
+    props().alphabet_index = props().alphabet.find("vline")
+    assert bpy.ops.armrl.bake() == {'FINISHED'}
+    assert tracks() == [] and obj.animation_data.action["armrl_figure"] == "vline"  # the empty track gone
+    assert bpy.ops.armrl.bake(all_figures=True) == {'FINISHED'}
+    assert tracks() == [("Armature RL", ["vline", "hline"])] and obj.animation_data.action is None
+    assert sorted(a["armrl_figure"] for a in our_actions()) == ["hline", "vline"]
+
+
 # -- reload with the extension disabled ------------------------------------------------------------
 def test_blend_opens_with_the_extension_disabled_and_again_enabled(ext, tmp_path, capfd):
     module = ext.module
