@@ -242,7 +242,7 @@ class Fuzz:
                       preset="tuned")
         p = props()
         p.solver, p.episodes = 'planner', 10
-        if p.task in {'FIGURE', 'ALPHABET'}:
+        if p.task in {'FIGURE', 'ALPHABET'} or self.rng.random() < 0.7:  # a user picks a figure again
             p.task = 'FIGURE'
             p.figure = self.rng.choice(FIGURES)
         stored = {'FIGURE': p.figure, 'CURSOR': "reach_cursor"}.get(p.task, f"reach_{getattr(p.target, 'name', '')}")
@@ -272,7 +272,7 @@ class Fuzz:
             animation = obj.animation_data
             if all_figures:
                 track = animation.nla_tracks.get("Armature RL") if animation else None
-                baked = [s.action.get("armrl_figure") for s in track.strips] if track else []
+                baked = [s.action.get("armrl_figure") if s.action else None for s in track.strips] if track else []
             else:
                 baked = [animation.action.get("armrl_figure")] if animation and animation.action else []
             if baked != [item.name for item in items]:
@@ -339,6 +339,12 @@ class Fuzz:
         scene = bpy.context.scene
         scene.frame_start, scene.frame_end = sorted(self.rng.sample(range(0, 400), 2))
 
+    def scrub(self) -> None:
+        """The user moves the playhead (so a bake's or a preview's frame is not the one already shown)."""
+        frame = self.rng.randrange(0, 400)
+        self.log.append(f"scrub to {frame}")
+        bpy.context.scene.frame_set(frame)
+
     def save_and_reload(self) -> None:
         path = self.folder / "fuzz.blend"
         self.log.append("save and reload")
@@ -348,7 +354,7 @@ class Fuzz:
     STEPS = (("create_rig", 3), ("choose_rig", 2), ("rename_rig", 1), ("rename_bone", 1), ("delete_bone", 1),
              ("edit_rig_property", 2), ("user_keys_rig", 2), ("delete_rig", 0.5), ("import_alphabet", 4),
              ("train", 2), ("bake", 5), ("preview", 2), ("choose_figure", 2), ("rename_figure", 1),
-             ("remove_figure", 1), ("frame_range", 1), ("save_and_reload", 1))
+             ("remove_figure", 1), ("frame_range", 1), ("scrub", 1), ("save_and_reload", 1))
 
     def step(self) -> None:
         names, weights = zip(*self.STEPS)
