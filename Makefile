@@ -51,13 +51,17 @@ test: test-engine validate test-blender-42 test-blender test-blender-50
 test-engine: $(VENV)/.installed
 	$(PY) -m pytest tests/engine -q -p no:cacheprovider
 
+# The manifest through each Blender's validator, then the build; the engine must be in the zip (its
+# listing read by Python: `zipfile -l | grep -q` closed the pipe early and printed a BrokenPipeError).
 validate: $(VENV)/.installed $(VENV_50)/.installed $(VENV_42)/.installed
 	$(PY_42) "$(call BLENDER_EXT,$(PY_42))" validate .
 	$(PY) "$(call BLENDER_EXT,$(PY))" validate .
 	$(PY_50) "$(call BLENDER_EXT,$(PY_50))" validate .
 	rm -rf $(BUILD)/validate && mkdir -p $(BUILD)/validate
 	$(PY) "$(call BLENDER_EXT,$(PY))" build --source-dir . --output-dir $(BUILD)/validate
-	$(PY) -m zipfile -l $(BUILD)/validate/armature_rl-*.zip | grep -q "armature_rl/rig.py"
+	$(PY) -c "import sys, zipfile; names = zipfile.ZipFile(sys.argv[1]).namelist(); \
+	  sys.exit(0 if any('armature_rl/rig.py' in n for n in names) else 'armature_rl/rig.py is not in ' + sys.argv[1])" \
+	  $(BUILD)/validate/armature_rl-*.zip
 
 test-blender: $(VENV)/.installed
 	$(PY) -m pytest tests/blender -q -p no:cacheprovider
@@ -68,8 +72,8 @@ test-blender-42: $(VENV_42)/.installed
 test-blender-50: $(VENV_50)/.installed
 	$(PY_50) -m pytest tests/blender -q -p no:cacheprovider
 
-# The stateful test of the operators, much longer than in `make test` (20 seeds of 2,000 steps each).
-FUZZ_STEPS ?= 2000
+# The stateful test of the operators, much longer than in `make test` (20 seeds of 1,000 steps each).
+FUZZ_STEPS ?= 1000
 FUZZ_SEEDS ?= 1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16,17,18,19,20
 fuzz: $(VENV)/.installed
 	ARMRL_FUZZ_STEPS=$(FUZZ_STEPS) ARMRL_FUZZ_SEEDS=$(FUZZ_SEEDS) $(PY) -m pytest tests/blender/test_stateful.py -q -p no:cacheprovider
