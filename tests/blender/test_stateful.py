@@ -222,11 +222,11 @@ class Fuzz:
             kept = [] if replace_all else old
             expected = [] if replace_all else [entry[0] for entry in before["alphabet"]]
             expected += [n for n in imported if n not in expected]
-            now = {item.name: item for item in props().alphabet}
-            if list(now) != expected:
-                return f"the alphabet is {list(now)}, not {expected}"
+            names = [item.name for item in props().alphabet]  # names may repeat (a user's renaming)
+            if names != expected:
+                return f"the alphabet is {names}, not {expected}"
             for figure, record in imported.items():
-                if json.loads(now[figure].record_json)["actions"] != record["actions"]:
+                if json.loads(props().alphabet[figure].record_json)["actions"] != record["actions"]:
                     return f"{figure!r} is not the file's"
             if [e for e in alphabet_entries() if e[0] in {k[0] for k in kept}] != kept:
                 return "the figures the file does not name were changed"
