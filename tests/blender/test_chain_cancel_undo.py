@@ -80,6 +80,8 @@ def test_undo_of_a_chain_bake_gives_the_user_action_back(rigify, ext):
     p.task, p.figure, p.solver = 'FIGURE', "quartercircle", 'planner'
     assert bpy.ops.armrl.train() == {'FINISHED'}
     keys = keys_of(wave)
+    ik = obj.pose.bones["forearm.L"].constraints.new('IK')  # the user's own IK: the bake mutes it
+    ik.name, ik.chain_count = "User IK", 2
     name = obj.name
     # The pose as the user's action puts it at this frame (undo evaluates the animation again).
     bpy.context.scene.frame_set(bpy.context.scene.frame_current)
@@ -91,6 +93,7 @@ def test_undo_of_a_chain_bake_gives_the_user_action_back(rigify, ext):
     assert baked.name != "User Wave" and baked.get("armrl_chain") is not None
     assert {c.data_path.split('"')[1] for c in fcurves_of(baked)} <= set(CHAIN)
     assert p.alphabet["quartercircle"].frame_end > 0
+    assert obj.pose.bones["forearm.L"].constraints["User IK"].mute is True
     bpy.ops.ed.undo()
     obj = bpy.data.objects[name]  # undo reloads the file's data: the old Python objects are stale
     assert obj.animation_data.action is not None and obj.animation_data.action.name == "User Wave"
@@ -99,4 +102,4 @@ def test_undo_of_a_chain_bake_gives_the_user_action_back(rigify, ext):
     assert [t.name for t in obj.animation_data.nla_tracks] == []
     assert props().alphabet["quartercircle"].frame_end == 0
     assert everything(obj) == before
-    assert all(c.mute is False for b in obj.pose.bones for c in b.constraints if c.get("armrl_muted"))
+    assert obj.pose.bones["forearm.L"].constraints["User IK"].mute is False  # the user's IK is live again
