@@ -528,9 +528,13 @@ def test_the_drawn_blend_is_an_armature_rl_scene_for_the_panel(drawn):
     assert props.episodes == int(EPISODES) and props.seed == SEED
     assert props.timing == "FRAMES" and props.frames_per_action == FPA and props.gap_frames == GAP
     # So Train, Bake and Preview work on it as they are, with no second rig.
+    active = props.alphabet[props.alphabet_index]
     assert bpy.ops.armrl.preview(at='END') == {'FINISHED'}
+    assert bpy.context.scene.frame_current == active.frame_end  # the baked figure's own last frame
     assert bpy.ops.armrl.bake(all_figures=True) == {'FINISHED'}
     assert len([o for o in bpy.data.objects if o.type == 'ARMATURE']) == 1
+    strips = props.armature.animation_data.nla_tracks["Armature RL"].strips
+    assert [s.action["armrl_figure"] for s in strips] == list(FIGURES)
 
 
 def test_the_fbx_is_one_take_over_the_whole_timeline(drawn):
@@ -556,13 +560,26 @@ def test_the_svg_holds_what_the_chalk_drew_per_figure(drawn, alphabet):
 
 
 def test_the_contact_sheet_has_a_tile_per_figure(drawn):
-    image = bpy.data.images.load(str(drawn["sheet"]))
+    """A tile per figure side by side, each a picture (not blank) of its own figure (not another's)."""
+    image = bpy.data.images.load(str(drawn["sheet"]), check_existing=False)
     try:
         width, height = image.size
+        pixels = np.empty(width * height * 4, dtype=np.float32)
+        image.pixels.foreach_get(pixels)
     finally:
         bpy.data.images.remove(image)
     tile = (SIZE[0] // 3, SIZE[1] // 3)
     assert (width, height) == (tile[0] * len(FIGURES), tile[1])
+    rgb = pixels.reshape(height, width, 4)[:, :, :3]
+    tiles = [rgb[:, k * tile[0]:(k + 1) * tile[0]] for k in range(len(FIGURES))]
+    print("SHEET", [float(t.std()) for t in tiles], float(np.abs(tiles[0] - tiles[1]).mean()), float(np.abs(tiles[0] - tiles[1]).max()))
+    for k, picture in enumerate(tiles):
+        # Not blank: the render (board, body, chalk, label) varies across the tile.
+        assert picture.std() > 0.02 and np.ptp(picture) > 0.2, (FIGURES[k], picture.std())
+    # Each tile its own figure: the chalk and the label differ from tile to tile.
+    for a in range(len(tiles)):
+        for b in range(a + 1, len(tiles)):
+            assert np.abs(tiles[a] - tiles[b]).max() > 0.1, (FIGURES[a], FIGURES[b])
 
 
 def test_baking_more_figures_onto_a_blend_keeps_every_guide(batch, drawn, tmp_path, prefix):

@@ -8,12 +8,13 @@ check what the user sees: the reports, the alphabet, the scene.
 from __future__ import annotations
 
 import json
+import struct
 
 import bpy
 import mathutils
 import numpy as np
 import pytest
-from _helpers import alphabet_state, create_rig, is_training, op_error, props, traces_of_scene, train
+from _helpers import alphabet_state, create_rig, hand_at, is_training, op_error, props, traces_of_scene, train
 
 
 def quarter(episodes=10, solver="qlearning", preset="tuned"):
@@ -299,8 +300,13 @@ def test_deleted_board_then_bake_and_train(ext):
     for obj in list(bpy.context.scene.objects):
         if obj.type != 'ARMATURE':
             bpy.data.objects.remove(obj)
-    quarter(episodes=5)
+    item = quarter(episodes=5)
     assert bpy.ops.armrl.bake() == {'FINISHED'}
+    # The bake without its board: the keys play the record (the hand at its last point), the chalk is made.
+    obj, record = props().armature, json.loads(item.record_json)
+    assert obj.animation_data.action["armrl_figure"] == "quartercircle" and 0 < item.frame_start < item.frame_end
+    assert np.linalg.norm(hand_at(ext, bpy.context.scene, obj, item.frame_end) - record["hand"][-1]) < 1e-3
+    assert traces_of_scene() == ["quartercircle"]
 
 
 def test_export_fbx_writes_a_file(ext, tmp_path):
@@ -309,9 +315,15 @@ def test_export_fbx_writes_a_file(ext, tmp_path):
     bpy.ops.armrl.bake()
     path = tmp_path / "arm.fbx"
     assert bpy.ops.armrl.export_fbx(filepath=str(path)) == {'FINISHED'}
-    assert path.stat().st_size > 1000
+    written = path.read_bytes()
+    assert written.startswith(b"Kaydara FBX Binary") and len(written) > 1000
+    assert b"forearm" in written and b"AnimationCurve" in written  # the rig's bones and the baked keys
     assert "exists" in op_error(bpy.ops.armrl.export_fbx, filepath=str(path))
+    assert path.read_bytes() == written  # refused: the file kept
+    path.write_bytes(b"not an FBX")
     assert bpy.ops.armrl.export_fbx(filepath=str(path), force=True) == {'FINISHED'}
+    again = path.read_bytes()  # replaced by a whole FBX of the same scene
+    assert again.startswith(b"Kaydara FBX Binary") and abs(len(again) - len(written)) < 0.01 * len(written)
 
 
 def test_save_blend_copy_and_glb(ext, tmp_path):
@@ -321,10 +333,19 @@ def test_save_blend_copy_and_glb(ext, tmp_path):
     blend = tmp_path / "copy.blend"
     assert bpy.ops.armrl.save_blend_copy(filepath=str(blend)) == {'FINISHED'}
     assert blend.is_file() and bpy.data.filepath != str(blend)
+    assert blend.read_bytes()[:7] == b"BLENDER"
     assert "exists" in op_error(bpy.ops.armrl.save_blend_copy, filepath=str(blend))
     glb = tmp_path / "scene.glb"
     assert bpy.ops.armrl.export_glb(filepath=str(glb)) == {'FINISHED'}
-    assert glb.stat().st_size > 1000
+    data = glb.read_bytes()
+    assert data[:4] == b"glTF" and len(data) > 1000
+    length, kind = struct.unpack_from("<II", data, 12)  # the first chunk: the JSON
+    document = json.loads(data[20:20 + length])
+    assert kind == 0x4E4F534A and document["animations"] and "forearm" in {n.get("name") for n in document["nodes"]}
+    # The copy is the scene: opened, it has the rig, its alphabet and the baked action.
+    bpy.ops.wm.open_mainfile(filepath=str(blend))
+    assert [i.name for i in props().alphabet] == ["quartercircle"]
+    assert props().armature.animation_data.action["armrl_figure"] == "quartercircle"
 
 
 def test_undo_bake_and_train(ext):
@@ -374,7 +395,11 @@ def test_a_renamed_figure_bakes_under_its_new_name(ext, tmp_path):
     assert "both named" in op_error(bpy.ops.armrl.export_alphabet, filepath=str(tmp_path / "twice.json"))
     assert (sorted(bpy.data.actions.keys()), [s.name for s in strips], traces_of_scene()) == before
     assert bpy.ops.armrl.bake() == {'FINISHED'}  # one figure alone bakes
+    item = p.alphabet[p.alphabet_index]
+    assert obj.animation_data.action["armrl_figure"] == "vline" and 0 < item.frame_start < item.frame_end
+    bpy.context.scene.frame_set(item.frame_end)
     assert bpy.ops.armrl.preview(at='START') == {'FINISHED'}
+    assert bpy.context.scene.frame_current == item.frame_start
 
 
 def test_the_panel_bake_removes_stale_traces(ext):

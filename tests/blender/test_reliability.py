@@ -258,6 +258,10 @@ def test_blend_opens_with_the_extension_disabled_and_again_enabled(ext, tmp_path
         records = [ext.store.item_record(item) for item in props().alphabet]
         assert [r["figure"]["name"] for r in records] == ["quartercircle", "hline"]
     assert bpy.ops.armrl.bake(all_figures=True) == {'FINISHED'}  # and it works on
+    strips = props().armature.animation_data.nla_tracks["Armature RL"].strips
+    assert [s.action["armrl_figure"] for s in strips] == ["quartercircle", "hline"]
+    for item, strip in zip(props().alphabet, strips):  # the items' frames are their strips' (human timing: to a frame)
+        assert item.frame_start == strip.frame_start and abs(item.frame_end - strip.frame_end) < 1, item.name
 
 
 # -- load ---------------------------------------------------------------------------------------------
