@@ -190,6 +190,31 @@ def test_baking_twice_leaves_one_action_per_figure(ext):
     assert [t.name for t in props().armature.animation_data.nla_tracks] == ["Armature RL"]
 
 
+def test_baking_one_figure_after_all_leaves_no_strip_playing_nothing(ext):
+    """Found by the stateful test: the active figure baked after the whole alphabet retired the
+    strip's action, and the strip stayed on our track playing nothing (the track, no longer told as
+    ours, then stayed beside the next bake-all's own, two tracks named "Armature RL")."""
+    obj = create_rig()
+    train("vline")
+    train("hline")
+
+    def tracks():
+        return [(t.name, [s.action.get("armrl_figure") if s.action else None for s in t.strips])
+                for t in obj.animation_data.nla_tracks]
+
+    assert bpy.ops.armrl.bake(all_figures=True) == {'FINISHED'}
+    assert tracks() == [("Armature RL", ["vline", "hline"])]
+    props().alphabet_index = props().alphabet.find("hline")
+    assert bpy.ops.armrl.bake() == {'FINISHED'}
+    assert tracks() == [("Armature RL", ["vline"])] and obj.animation_data.action["armrl_figure"] == "hline"
+    props().alphabet_index = props().alphabet.find("vline")
+    assert bpy.ops.armrl.bake() == {'FINISHED'}
+    assert tracks() == [] and obj.animation_data.action["armrl_figure"] == "vline"  # the empty track gone
+    assert bpy.ops.armrl.bake(all_figures=True) == {'FINISHED'}
+    assert tracks() == [("Armature RL", ["vline", "hline"])] and obj.animation_data.action is None
+    assert sorted(a["armrl_figure"] for a in our_actions()) == ["hline", "vline"]
+
+
 # -- reload with the extension disabled ------------------------------------------------------------
 def test_blend_opens_with_the_extension_disabled_and_again_enabled(ext, tmp_path, capfd):
     module = ext.module
@@ -233,6 +258,10 @@ def test_blend_opens_with_the_extension_disabled_and_again_enabled(ext, tmp_path
         records = [ext.store.item_record(item) for item in props().alphabet]
         assert [r["figure"]["name"] for r in records] == ["quartercircle", "hline"]
     assert bpy.ops.armrl.bake(all_figures=True) == {'FINISHED'}  # and it works on
+    strips = props().armature.animation_data.nla_tracks["Armature RL"].strips
+    assert [s.action["armrl_figure"] for s in strips] == ["quartercircle", "hline"]
+    for item, strip in zip(props().alphabet, strips):  # the items' frames are their strips' (human timing: to a frame)
+        assert item.frame_start == strip.frame_start and abs(item.frame_end - strip.frame_end) < 1, item.name
 
 
 # -- load ---------------------------------------------------------------------------------------------
