@@ -10,8 +10,8 @@ learns figures on it and bakes them onto the user's armature.
 The rig JSON is `Rig.to_dict()` of `scene.chain.read_chain` (``"kinematics": "chain"``): the
 engine learns on it in plain Python, with no Blender.
 
-``draw --chain`` learns with ``--preset tuned`` unless told otherwise (a 10 degree grid: a 6 DOF arm
-at ``fine``'s 1 degree is a far larger world).  Without ``--board`` the board is our own plane at
+``draw --chain`` learns with ``--preset fine`` unless told otherwise, as on our arm (its corridor
+holds a 6-DOF arm's figures: the metarig's alphabet completes).  Without ``--board`` the board is our own plane at
 the thesis's z = 63 in the chain's task frame (straight in front of the shoulder, 0.45 of the chain's
 length away); with one, the user's plane.  Each figure is centred on the board (the middle of its
 outline's bounds on the board's origin) at ``--size`` metres (a circle's or arc's diameter, a
@@ -29,6 +29,7 @@ import json
 import os
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import bpy
@@ -43,15 +44,16 @@ from ..armature_rl.world import GridWorld
 from ..scene.bake import bake
 from ..scene.board import add_guides, build_chain_board, guides_of_record
 from ..scene.chain import fighting_constraints, read_chain
+from ..scene.chain_view import chain_camera
 from ..scene.convention import scene_of
 from ..scene.presets import preset_folders
 from ..scene.user_chain import BOARD_Z, STEP, board_centre, place_on_chain, prepare_chain_bake
 from .commands import _blender_failures, command_draw, open_blend, say, write_outputs
-from .options import COMMAND, OUTPUT_SUFFIXES, bake_options, check_numbers, check_outputs
+from .options import COMMAND, OUTPUT_SUFFIXES, bake_options, check_numbers, check_outputs, check_video_figure
 
-# draw's files that --chain writes (and the text outputs); the renders are refused with it for now
-# (the camera frames our own rig).
-CHAIN_OUTPUTS = ("blend", "fbx", "glb", "svg")
+# draw's and write's files that --chain writes (and the text outputs); the renders go through the
+# user's camera or ours (`scene.chain_view`).
+CHAIN_OUTPUTS = ("blend", "fbx", "glb", "svg", "render", "sheet", "video")
 
 
 def armature_of(name: str):
@@ -72,13 +74,16 @@ def board_of(name: str | None):
     return obj
 
 
-def add_chain_options(parser: argparse.ArgumentParser, required: bool = True) -> None:
+def add_chain_options(parser: argparse.ArgumentParser, required: bool = True, camera: bool = True) -> None:
     parser.add_argument("--open", dest="scene", required=required, help="the .blend holding the armature")
     parser.add_argument("--armature", required=required, help="the armature object's name")
     parser.add_argument("--chain", required=required, help="FIRST:LAST bone names (e.g. upper_arm.L:forearm.L)")
     parser.add_argument("--end-effector", help="a bone (its tail) or an object (its origin) the hand holds; "
                                                "default: the last bone's tail")
     parser.add_argument("--board", help="a plane object: the task frame faces it, board_z is its distance")
+    if camera:
+        parser.add_argument("--camera", help="with --render, --sheet, --video: the camera object to render through "
+                                             "(default: the scene's camera, else ours behind the shoulder)")
 
 
 CONSTRAINT_CHOICES = ("mute", "stop")
@@ -124,95 +129,140 @@ def command_rig(args) -> int:
     return engine_cli.EXIT_OK
 
 
-def command_draw_chain(args) -> int:
-    """``draw --chain``: learn the figures on the chain, bake them onto the user's armature (see the module)."""
-    refused = [engine_cli.flag(dest) for dest in ("source", "render", "sheet", "video")
-               if getattr(args, dest, None)]
+def check_chain_command(args, text_outputs: tuple) -> None:
+    """The checks ``draw --chain`` and ``write --chain`` make before any work: flags that do not go
+    with a chain, numbers out of range, and every output (none may replace the scene read)."""
+    refused = [engine_cli.flag(dest) for dest in ("source",) if getattr(args, dest, None)]
     if args.rig != "arm4" or args.links is not None:
         refused += ["--rig", "--links"]
     if refused:
-        raise engine_cli.UsageError(f"{', '.join(refused)}: not built yet with --chain (it learns on the chain "
-                                    f"and writes --blend, --fbx, --glb, --svg, --report, --report-md, --curves "
-                                    f"and --save-alphabet)")
-    if args.size is not None and not 0 < args.size <= 100:
-        raise engine_cli.UsageError(f"--size {args.size:g}: expected metres above 0, at most 100")
+        raise engine_cli.UsageError(f"{', '.join(refused)}: not with --chain (it learns on the chain of --open's "
+                                    f"armature)")
     check_numbers(args)
     if Path(args.scene).is_file() and Path(args.blend).is_file() and os.path.samefile(args.scene, args.blend):
         raise engine_cli.UsageError(f"--blend {args.blend} is the file --open reads: writing it would replace "
                                     f"your scene")
-    check_outputs(args, {k: OUTPUT_SUFFIXES[k] for k in CHAIN_OUTPUTS if k in OUTPUT_SUFFIXES},
-                  ("report", "report_md", "curves", "save_alphabet"))
-    began = time.perf_counter()
-    _world, params = engine_cli.learning_setup(args)
-    figures = engine_cli.figures_from_args(args)
+    check_outputs(args, {k: OUTPUT_SUFFIXES[k] for k in CHAIN_OUTPUTS}, text_outputs)
+
+
+@dataclass
+class OpenedChain:
+    """A user's chain read from the file --open names: its armature, board (None: ours is made),
+    rig, world, the board's centre in the task frame and the camera renders go through (None: no
+    render asked for)."""
+
+    obj: object
+    board: object
+    rig: object
+    world: GridWorld
+    centre: tuple
+    camera_name: str | None
+
+    @property
+    def metres(self) -> float:
+        """World metres per task unit."""
+        return self.rig.chain.unit * self.obj.matrix_world.to_scale()[0]
+
+
+def open_chain(args, params) -> OpenedChain:
+    """Open --open's file and read the chain on the learning's grid; refused before any learning: a
+    wrong armature, board or camera, the chain's own faults, constraints with --constraints stop."""
     open_blend(args.scene)
     obj = armature_of(args.armature)
     board = board_of(args.board)
+    camera = getattr(args, "camera", None)
+    if camera is not None:
+        found = bpy.data.objects.get(camera)
+        if found is None or found.type != 'CAMERA':
+            cameras = [o.name for o in bpy.data.objects if o.type == 'CAMERA']
+            raise engine_cli.UsageError(f"--camera {camera!r} is not a camera object of the file; it has "
+                                        f"{', '.join(cameras) or 'none'}")
     try:
         rig = read_chain(obj, args.chain, args.end_effector, step=params.grid_step or STEP, board=board,
                          board_z=None if board is not None else BOARD_Z)
     except ArmatureRLError as error:
         raise ArmatureRLError(f"{args.scene}: {error}") from None
     refuse_fighting(obj, rig, args)
-    world = GridWorld(rig)
-    centre = board_centre(obj, rig, board)
-    metres = rig.chain.unit * obj.matrix_world.to_scale()[0]
-    figures = place_on_chain(obj, rig, figures, params, preset_folders(), centre, args.size, COMMAND_LINE_HINTS)
-    for figure in figures:
-        say(f"{figure.name}: {figure_size(figure) * metres:.3g} m on the board")
-    say(f"learning on {rig.id!r}: {len(rig.joints)} joints, {rig.state_count:,} states at {rig.step:g} degrees")
-    records, results = engine_cli.run_learning(world, [Task(figure) for figure in figures], params, args.seed)
-    learned_seconds = time.perf_counter() - began
-    print(plain_table(records), end="", flush=True)
+    return OpenedChain(obj, board, rig, GridWorld(rig), board_centre(obj, rig, board), camera)
 
+
+def bake_on_chain(args, chain: OpenedChain, records: list) -> tuple:
+    """The records baked onto the user's chain, on their board (ours made where they gave none), with
+    the constraints muted and the user's action kept: (the scene, what `bake` made, the camera
+    renders go through or None)."""
+    obj, rig = chain.obj, chain.rig
     scene = scene_of(obj)
     guides = [g for r in records for g in guides_of_record(r)]
-    if board is None:
-        build_chain_board(scene, rig, obj, centre, guides)
+    if chain.board is None:
+        build_chain_board(scene, rig, obj, chain.centre, guides)
     else:
         add_guides(scene, rig, obj, guides)
+        obj["armrl_board"] = chain.board.name  # the board a later render or sheet frames
     for line in prepare_chain_bake(obj, [rig], mute=True).lines():
         say(line)
     baked = bake(scene, obj, rig, records, bake_options(args))
     for record, (first, last) in zip(records, baked.frames):
         say(f"  {record['figure']['name']}: {len(record['actions'])} actions, frames {first}-{last}")
     say(f"drew {len(baked.traces)} chalk stroke(s)")
+    camera = None
+    if any(getattr(args, kind, None) for kind in ("render", "sheet", "video")):
+        camera = chain_camera(scene, obj, rig, chain.board, chain.camera_name)
+        say(f"rendering through camera {camera.name!r}"
+            + (" (ours, behind the shoulder)" if camera.get("armrl_role") == "camera" else ""))
+    return scene, baked, camera
+
+
+def command_draw_chain(args) -> int:
+    """``draw --chain``: learn the figures on the chain, bake them onto the user's armature (see the module)."""
+    check_chain_command(args, ("report", "report_md", "curves", "save_alphabet"))
+    if args.size is not None and not 0 < args.size <= 100:
+        raise engine_cli.UsageError(f"--size {args.size:g}: expected metres above 0, at most 100")
+    began = time.perf_counter()
+    _world, params = engine_cli.learning_setup(args)
+    figures = engine_cli.figures_from_args(args)
+    check_video_figure(args, [figure.name for figure in figures])
+    chain = open_chain(args, params)
+    obj, rig = chain.obj, chain.rig
+    figures = place_on_chain(obj, rig, figures, params, preset_folders(), chain.centre, args.size,
+                             COMMAND_LINE_HINTS)
+    for figure in figures:
+        say(f"{figure.name}: {figure_size(figure) * chain.metres:.3g} m on the board")
+    say(f"learning on {rig.id!r}: {len(rig.joints)} joints, {rig.state_count:,} states at {rig.step:g} degrees")
+    records, results = engine_cli.run_learning(chain.world, [Task(figure) for figure in figures], params, args.seed)
+    learned_seconds = time.perf_counter() - began
+    print(plain_table(records), end="", flush=True)
+    scene, baked, camera = bake_on_chain(args, chain, records)
     return write_outputs(args, scene, obj, rig, records, baked.frames, results, began, learned_seconds, "draw",
-                         camera=False)
+                         camera=camera)
 
 
 def command_draw_either(args) -> int:
     """``draw``: on a user's chain with --chain, else on our own rig (`command_draw`)."""
-    if args.preset is None:
-        args.preset = "tuned" if args.chain else "fine"
     if args.chain:
         if not (args.scene and args.armature):
             raise engine_cli.UsageError("--chain needs --open SCENE.blend and --armature OBJECT")
         return command_draw_chain(args)
     given = [flag for flag, value in (("--open", args.scene), ("--armature", args.armature),
                                       ("--end-effector", args.end_effector), ("--board", args.board),
-                                      ("--size", args.size)) if value is not None]
+                                      ("--size", args.size), ("--camera", args.camera)) if value is not None]
     if given:
         raise engine_cli.UsageError(f"{', '.join(given)}: only with --chain FIRST:LAST")
     return command_draw(args)
 
 
 def extend_draw(draw: argparse.ArgumentParser) -> None:
-    """The chain options of ``draw``; its preset defaults by the rig (tuned on a chain, else fine)."""
+    """The chain options of ``draw``."""
     add_chain_options(draw, required=False)
     add_constraints_option(draw)
     draw.add_argument("--size", type=float, help="with --chain: each figure's size on the board in metres (a "
                                                  "circle's diameter, a line's length); default the largest "
                                                  "reachable up to the thesis's")
-    preset = next(action for action in draw._actions if action.dest == "preset")
-    preset.default = None
-    preset.help = "learning preset: thesis, tuned or fine (default fine; tuned with --chain)"
     draw.set_defaults(handler=_blender_failures(command_draw_either))
 
 
 def extend(commands) -> None:
     rig = commands.add_parser("rig", help="write a rig preset JSON from a bone chain of an armature")
-    add_chain_options(rig)
+    add_chain_options(rig, camera=False)
     rig.add_argument("--step", type=float, default=STEP, help=f"grid step in degrees (default {STEP:g})")
     rig.add_argument("--id", help="the rig's id (default OBJECT:FIRST:LAST)")
     rig.add_argument("--out", required=True, help="the rig JSON to write")

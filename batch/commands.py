@@ -179,11 +179,12 @@ def command_draw(args) -> int:
     return write_outputs(args, scene, arm_obj, rig, records, baked.frames, results, began, learned_seconds, "draw")
 
 def write_outputs(args, scene, arm_obj, rig: Rig, records: list[dict], frames: list, results: list,
-                  began: float, learned_seconds: float, command: str, camera: bool = True) -> int:
-    """Frame the camera (``camera``: our rig's view) and write every output the options name (`draw`,
-    `write`, `draw --chain`): a failed one is told and the others still go; the exit status as
-    `finish` gives it, or failed."""
-    if camera:
+                  began: float, learned_seconds: float, command: str, camera=None) -> int:
+    """Frame the camera and write every output the options name (`draw`, `write`, and both with
+    --chain): a failed one is told and the others still go; the exit status as `finish` gives it,
+    or failed.  ``camera``: on a user's chain, the camera its renders go through
+    (`chain_view.chain_camera`); on our rig, ours, framed for each render's size."""
+    if rig.chain is None:
         frame_camera(scene, arm_obj, rig)
     scene.frame_set(scene.frame_end)
 
@@ -197,19 +198,19 @@ def write_outputs(args, scene, arm_obj, rig: Rig, records: list[dict], frames: l
         say(f"rendering {args.render} ({args.engine}, {args.width}x{args.height})")
         _write("render", written, failed, lambda: render_still(
             scene, args.render, args.width, args.height, frame=scene.frame_end, engine=args.engine,
-            samples=args.samples, arm_obj=arm_obj, force=args.force))
+            samples=args.samples, arm_obj=arm_obj, force=args.force, camera=camera))
     if args.sheet:
         say(f"rendering the contact sheet {args.sheet}")
         tiles = [(name, last) for name, (_first, last) in zip([r["figure"]["name"] for r in records], frames)]
         _write("sheet", written, failed, lambda: render_sheet(
             scene, args.sheet, arm_obj, rig, tiles, (args.width // 3, args.height // 3), engine=args.engine,
-            samples=args.samples, force=args.force))
+            samples=args.samples, force=args.force, camera=camera))
     if args.video:
         say(f"rendering the video {args.video}")
         span = dict(zip([r["figure"]["name"] for r in records], frames)).get(getattr(args, 'video_figure', None)) \
             if getattr(args, 'video_figure', None) else None
         _write("video", written, failed, lambda: render_video(
-            scene, args.video, arm_obj, frame_step=args.video_step, frames=span, force=args.force))
+            scene, args.video, arm_obj, frame_step=args.video_step, frames=span, force=args.force, camera=camera))
     if args.svg:
         _write("svg", written, failed, lambda: write_text_safely(args.svg, drawing_svg(records, rig), args.force))
     if getattr(args, 'save_alphabet', None):

@@ -13,7 +13,7 @@ from ..scene.presets import addon_preferences, preset_folders
 from ..scene.rig import build_rig, require_rig, set_pose
 from ..scene.store import active_item, item_record
 from ..scene.timeline import replay_record
-from ..scene.user_chain import STEP, use_chain
+from ..scene.user_chain import STEP, text_centre, use_chain
 from .common import poll_object_mode, poll_rig_chosen, user_errors
 
 
@@ -87,6 +87,8 @@ class ARMRL_OT_use_chain(bpy.types.Operator):
         rig, fighting = use_chain(props.chain_armature, props.chain_first, props.chain_last,
                                   props.chain_end_effector, props.chain_board, step)
         props.armature = props.chain_armature
+        # A text is written where figures are drawn: centred on the chain's board.
+        props.centre_u, props.centre_v = text_centre(props.chain_armature["armrl_chain_centre"])
         if props.task in {'CURSOR', 'EMPTY'}:
             props.task = 'FIGURE'
         joints = ", ".join(f"{j.name} {j.minimum:g}..{j.maximum:g}" for j in rig.joints)

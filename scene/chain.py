@@ -9,7 +9,8 @@ non-DOF axes hold now, the chain's parent pose, and the task frame.
 The task frame (see `armature_rl.chain`): origin at the first bone's head as
 posed now, thesis x = world X, y = world Z (up), z = world -Y (the front a
 Blender character faces), or with a board object z along the board's normal
-away from the shoulder and x along the board's own X; lengths scaled so the
+away from the shoulder and x level along it (y the board's up; on a board lying flat, x along its
+own X), the drawing plane the contact distance in front of its surface; lengths scaled so the
 chain measures `TASK_LENGTH` (140, the thesis arm), so the board distance,
 figure sizes and tolerances of the presets keep their meaning.
 
@@ -31,6 +32,7 @@ import bpy
 import numpy as np
 from mathutils import Euler, Matrix, Quaternion, Vector
 
+from ..armature_rl.drawing import DEFAULT_CONTACT
 from ..armature_rl.chain import EULER_ORDERS, TASK_LENGTH, euler_matrices
 from ..armature_rl.errors import ArmatureRLError
 from ..armature_rl.rig import Rig, rig_from_dict
@@ -40,6 +42,8 @@ from .convention import update
 # Constraint types that leave keyed rotations as they are (a Limit Rotation clamps only outside
 # the ranges, which the grid stays inside).
 HARMLESS = {"LIMIT_ROTATION"}
+# A board whose normal is within this cosine of the vertical lies flat: its own X gives the task's x.
+BOARD_LEVEL = 0.95
 @dataclass(frozen=True)
 class Fields:
     """How a message on a chain names what the user gave: the command line's flags, or the panel's
@@ -154,7 +158,13 @@ def _task_frame(obj, origin_world: Vector, length_world: float, board=None) -> M
         z = rotation.col[2].normalized()
         if z.dot(board.matrix_world.translation - origin_world) < 0:
             z = -z
-        x = rotation.col[0] - rotation.col[0].dot(z) * z
+        up = Vector((0, 0, 1))
+        if abs(z.dot(up)) < BOARD_LEVEL:
+            # x level on the board, so y is the board's up as the world has it: text written on it
+            # reads upright whichever way the plane object was turned about its normal.
+            x = up.cross(z)
+        else:  # a board lying almost flat (a table): its own X, laid in its plane
+            x = rotation.col[0] - rotation.col[0].dot(z) * z
         x.normalize()
     y = z.cross(x)
     matrix = Matrix.Identity(4)
@@ -240,7 +250,11 @@ def read_chain(obj, chain: str | tuple[str, str], end_effector: str | None = Non
                                   f"the shoulder {first!r}, facing its back): an arm cannot draw on it facing it "
                                   f"with a human elbow; put the board in front of the character")
         local = world_from_task.inverted_safe() @ board.matrix_world.translation
-        board_z = float(local[2])
+        # The drawing plane z = board_z lies the contact distance in front of the user's surface, as
+        # our own board stands that far beyond it (`board.BOARD_GAP_BOARD`): the tip, within the
+        # contact distance of the drawing plane while it draws, touches the surface and never goes
+        # into it (with board_z on the surface it sank a contact distance, 4.3 mm on a metarig arm).
+        board_z = float(local[2]) - DEFAULT_CONTACT
     data = {"id": rig_id or f"{obj.name}:{first}:{last}", "name": f"{obj.name} {first} to {last}",
             "description": f"bones {', '.join(names)} of armature {obj.name!r}; end effector {end_name}",
             "kinematics": "chain", "joints": joints, "bones": bones,

@@ -16,6 +16,7 @@ from ..armature_rl.errors import ArmatureRLError
 from ..armature_rl.rig import Rig
 from .board import BOARD_SIZE, board_local_y, drawing_local_y
 from .convention import check_output, find_rig_object, is_ours, link, mark, our_children, parent_local, to_local
+from .chain_view import chain_camera
 from .rig import HEAD, rig_of_object
 
 
@@ -53,6 +54,8 @@ def frame_camera(scene, arm_obj, rig: Rig | None = None) -> bpy.types.Object:
     from the front, its board behind it.
     """
     rig = rig if rig is not None else rig_of_object(arm_obj)
+    if rig.chain is not None:  # a user's armature: its scene's camera, or ours behind the shoulder
+        return chain_camera(scene, arm_obj, rig)
     x0, x1, y0, y1 = _board_bounds(arm_obj)
     u = rig.unit
 
@@ -198,12 +201,13 @@ class RenderSettings:
     made inside; the scene's own render settings and frame are put back after."""
 
     def __init__(self, scene, arm_obj, width: int, height: int, engine: str = "CYCLES", samples: int = 16,
-                 short_log: bool = True):
+                 short_log: bool = True, camera=None):
         if width < 4 or height < 4:
             raise ArmatureRLError(f"image size {width}x{height} is too small")
         self.scene, self.arm_obj = scene, arm_obj
         self.width, self.height, self.engine, self.samples = int(width), int(height), engine_name(engine), samples
         self.short_log = short_log
+        self.camera = camera  # a camera object to render through, else `frame_camera`'s
 
     def __enter__(self):
         scene, render = self.scene, self.scene.render
@@ -221,7 +225,10 @@ class RenderSettings:
             mark(world, "world")
             world.color = (0.16, 0.16, 0.17)
             scene.world = world
-        frame_camera(scene, self.arm_obj)
+        if self.camera is not None:
+            scene.camera = self.camera
+        else:
+            frame_camera(scene, self.arm_obj)
         return self
 
     def render(self, path: Path, frame: int | None = None, animation: bool = False) -> None:
@@ -242,20 +249,21 @@ class RenderSettings:
 
 def render_still(scene, path, width: int = 640, height: int = 480, frame: int | None = None,
                  engine: str = 'CYCLES', samples: int = 16, arm_obj=None, force: bool = False,
-                 short_log: bool = True) -> Path:
+                 short_log: bool = True, camera=None) -> Path:
     """Render one PNG over the character's shoulder with our camera and light (see `frame_camera`).
 
     Cycles runs on the CPU and Workbench works headless; EEVEE is accepted
     but slow without a GPU.  The scene's render settings and frame are put
     back afterwards; the camera becomes the scene camera.  ``short_log``
     drops Blender 4.x's per-sample status lines from a background run's
-    stdout (see `_ShortRenderLog`).
+    stdout (see `_ShortRenderLog`).  ``camera``: render through this camera
+    object instead (a user's scene, `chain_view.chain_camera`).
     """
     path = check_output(path, force, (".png",))
     frame = int(frame if frame is not None else scene.frame_end)
     check_frame(scene, frame)
     arm_obj = arm_obj if arm_obj is not None else find_rig_object(scene, several="first")
-    with RenderSettings(scene, arm_obj, width, height, engine, samples, short_log) as settings:
+    with RenderSettings(scene, arm_obj, width, height, engine, samples, short_log, camera) as settings:
         scene.render.image_settings.file_format = 'PNG'
         settings.render(path, frame)
     if not path.exists():

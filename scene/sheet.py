@@ -17,11 +17,13 @@ from typing import Sequence
 
 import bpy
 import numpy as np
-from mathutils import Euler
+from mathutils import Euler, Matrix, Vector
 
 from ..armature_rl.errors import ArmatureRLError
 from ..armature_rl.rig import Rig
 from .board import drawing_local_y
+from .chain import task_to_local
+from .chain_view import board_bounds, chain_board
 from .convention import check_output, link, mark, material, our_children, parent_local, remove_object
 from .render import RenderSettings, check_frame
 
@@ -42,8 +44,17 @@ def _label(scene, arm_obj, rig: Rig, text: str, bounds) -> bpy.types.Object:
     # On the board, facing the arm's side (+y), reading left to right from there:
     # the viewer's left is the thesis +x side.
     u = rig.unit
-    obj.location = ((x1 - 8.0) * u, drawing_local_y(rig) + 0.3 * u, (y1 - 8.0 - LABEL_SIZE) * u)
-    obj.rotation_euler = Euler((math.pi / 2, 0.0, math.pi), 'XYZ')
+    if rig.chain is not None:
+        # In the chain's task frame, just in front of the drawing plane: the label's x is the
+        # viewer's right (-x), its y the board's up, its normal toward the shoulder (-z).
+        frame = np.asarray(rig.chain.frame, dtype=float)
+        axes = frame[:3, :3] / np.linalg.norm(frame[:3, :3], axis=0)
+        obj.matrix_basis = Matrix.Translation(Vector(task_to_local(rig, [(x1 - 8.0, y1 - 8.0 - LABEL_SIZE,
+                                                                          rig.board_z - 0.3)])[0])) @ \
+            Matrix(np.column_stack([-axes[:, 0], axes[:, 1], -axes[:, 2]]).tolist()).to_4x4()
+    else:
+        obj.location = ((x1 - 8.0) * u, drawing_local_y(rig) + 0.3 * u, (y1 - 8.0 - LABEL_SIZE) * u)
+        obj.rotation_euler = Euler((math.pi / 2, 0.0, math.pi), 'XYZ')
     link(obj, scene.collection)
     return obj
 
@@ -72,7 +83,8 @@ def _save_png(pixels: np.ndarray, path: Path) -> None:
 
 
 def render_sheet(scene, path, arm_obj, rig: Rig, figures: Sequence[tuple[str, int]], tile: tuple = (320, 240),
-                 columns: int = 4, engine: str = "CYCLES", samples: int = 16, force: bool = False) -> Path:
+                 columns: int = 4, engine: str = "CYCLES", samples: int = 16, force: bool = False,
+                 camera=None) -> Path:
     """A PNG with one tile per (figure name, frame): the figure's own chalk at that frame, and its name."""
     path = check_output(path, force, (".png",))
     if not figures:
@@ -85,11 +97,14 @@ def render_sheet(scene, path, arm_obj, rig: Rig, figures: Sequence[tuple[str, in
     sheet = None
     strokes = our_children(arm_obj, "trace")
     hidden = {obj: obj.hide_render for obj in strokes}
-    board = next(iter(our_children(arm_obj, "board")), None)
-    bounds = tuple(board["armrl_bounds"]) if board is not None and "armrl_bounds" in board else (-90, 90, -110, 80)
+    if rig.chain is not None:  # a user's chain: its board (ours or the user's) in its task frame
+        bounds = board_bounds(arm_obj, rig, chain_board(arm_obj)) or (-90, 90, -110, 80)
+    else:
+        board = next(iter(our_children(arm_obj, "board")), None)
+        bounds = tuple(board["armrl_bounds"]) if board is not None and "armrl_bounds" in board else (-90, 90, -110, 80)
     with tempfile.TemporaryDirectory(prefix="armrl-sheet-") as folder:
         try:
-            with RenderSettings(scene, arm_obj, width, height, engine, samples) as settings:
+            with RenderSettings(scene, arm_obj, width, height, engine, samples, camera=camera) as settings:
                 scene.render.image_settings.file_format = 'PNG'
                 for index, (name, frame) in enumerate(figures):
                     for obj in strokes:
@@ -118,7 +133,7 @@ def render_sheet(scene, path, arm_obj, rig: Rig, figures: Sequence[tuple[str, in
 
 def render_video(scene, path, arm_obj, width: int = 360, height: int = 270, frame_step: int = 2,
                  frames: tuple | None = None, engine: str = "WORKBENCH", samples: int = 8,
-                 force: bool = False) -> Path:
+                 force: bool = False, camera=None) -> Path:
     """An MP4 (H.264) of the timeline, or of ``frames`` (first, last), every ``frame_step``-th frame,
     played back in real time.  Workbench by default: about twice as fast as Cycles on the CPU."""
     path = check_output(path, force, (".mp4",))
@@ -131,7 +146,8 @@ def render_video(scene, path, arm_obj, width: int = 360, height: int = 270, fram
     render = scene.render
     fps = (render.fps, render.fps_base)
     # H.264 wants an even size.
-    with RenderSettings(scene, arm_obj, width - width % 2, height - height % 2, engine, samples) as settings:
+    with RenderSettings(scene, arm_obj, width - width % 2, height - height % 2, engine, samples,
+                        camera=camera) as settings:
         try:
             render.image_settings.file_format = 'FFMPEG'
             render.ffmpeg.format = 'MPEG4'

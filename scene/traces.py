@@ -10,6 +10,7 @@ import numpy as np
 from ..armature_rl.drawing import DEFAULT_CONTACT, contact_runs, pen_at_frames, pen_mask
 from .convention import (belongs_to, chalk_material, is_ours, link, mark, our_children, owner_key, parent_local,
                          poly_curve, remove_object, to_local)
+from .board import BOARD_GAP_BOARD
 from .chain import channels_of_curves, rotations_of_channels, task_to_local
 from .keys import assign, fill, interpolation_value, new_channels
 from .timeline import LaidFigure
@@ -99,8 +100,16 @@ def build_trace(scene, arm_obj, figure: LaidFigure, curves: Sequence, collection
         # reveal keyed at the points' own frames (Blender's bevel counts distinct points only).
         kept = np.flatnonzero(np.concatenate([[True], np.any(np.diff(hand[begin:end + 1], axis=0) != 0, axis=1)]))
         times = frames[begin:end + 1][kept]
-        points = (to_local(hand[begin:end + 1][kept], rig.unit) if rig.chain is None
-                  else task_to_local(rig, hand[begin:end + 1][kept]))
+        if rig.chain is None:
+            points = to_local(hand[begin:end + 1][kept], rig.unit)
+        else:
+            # On a user's chain the chalk lies on the board's surface (the tip touches anywhere
+            # within the contact distance in front of it): the tip's place in the plane, the
+            # chalk's radius in front of the surface, so it is not drawn floating over a board
+            # seen at an angle.
+            on_board = hand[begin:end + 1][kept].copy()
+            on_board[:, 2] = rig.board_z + BOARD_GAP_BOARD - 0.5 * chalk_width
+            points = task_to_local(rig, on_board)
         if len(points) == 1 or np.ptp(points, axis=0).max() < 1e-9:  # a touch still shows a dot
             points = np.vstack([points[:1], points[:1] + [1e-4 * rig.unit, 0, 0]])
         name = f"{arm_obj.name} trace {figure.name} {number + 1}"

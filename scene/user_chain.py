@@ -20,6 +20,7 @@ from ..armature_rl.errors import ArmatureRLError
 from ..armature_rl.params import LearningParams, load_params
 from ..armature_rl.placement import place_figures
 from ..armature_rl.rig import Rig
+from ..armature_rl.text_layout import to_board
 from ..armature_rl.world import GridWorld
 from .bake import keep_user_action
 from .board import build_chain_board
@@ -42,6 +43,14 @@ def board_centre(obj, rig: Rig, board) -> tuple[float, float]:
     return float(local[0]), float(local[1])
 
 
+def text_centre(centre) -> tuple[float, float]:
+    """Where a text is centred on a chain's board, in the board's reading coordinates (the text
+    options' Centre Across and Centre Up: u = -x, v = y): on the board's ``centre`` (task x, y),
+    where figures are centred."""
+    u, v = to_board(np.array([[float(centre[0]), float(centre[1]), 0.0]]))[0]
+    return round(float(u), 3) + 0.0, round(float(v), 3) + 0.0
+
+
 def use_chain(obj, first: str, last: str, end_effector: str | None = None, board=None,
               step: float = STEP) -> tuple[Rig, list[str]]:
     """Read the chain of ``obj`` and make it the armature's rig (see the module): (the rig, the
@@ -55,6 +64,10 @@ def use_chain(obj, first: str, last: str, end_effector: str | None = None, board
     obj["armrl_chain_centre"] = list(centre)
     if board is None:
         build_chain_board(scene_of(obj), rig, obj, centre, [])
+        if "armrl_board" in obj:
+            del obj["armrl_board"]
+    else:
+        obj["armrl_board"] = board.name  # the board a render frames (`chain_view.chain_board`)
     return rig, fighting_constraints(obj, [bone.name for bone in rig.chain.bones])
 
 
