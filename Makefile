@@ -34,7 +34,8 @@ $(VENV_42)/.installed:
 	$(VENV_42)/bin/pip install --quiet --disable-pip-version-check $(BPY_42) $(PYTEST)
 	touch $@
 
-# The main job: learn the seven-figure alphabet finely and draw it in Blender; then write a word.
+# The main job: learn the seven-figure alphabet finely and draw it in Blender; then write a word;
+# then a user's character (Rigify's metarig with a mannequin, tools/character.py) writes HI with its right arm.
 demo: $(VENV)/.installed
 	mkdir -p $(OUT)
 	$(PY) tools/launcher.py draw --rig arm4 --alphabet --preset fine --seed 0 \
@@ -45,6 +46,10 @@ demo: $(VENV)/.installed
 	$(PY) tools/launcher.py write "HELLO WORLD" --preset fine --seed 0 \
 	  --blend $(OUT)/word.blend --json $(OUT)/word.json --svg $(OUT)/word.svg --glb $(OUT)/word.glb \
 	  --render $(OUT)/word.png --video $(OUT)/word.mp4 --width 960 --height 720 --force
+	$(PY) tools/character.py $(OUT)/character_scene.blend
+	$(PY) tools/launcher.py write "HI" --open $(OUT)/character_scene.blend --armature metarig \
+	  --chain upper_arm.R:hand.R --board Board --seed 0 --blend $(OUT)/character.blend \
+	  --render $(OUT)/character.png --video $(OUT)/character.mp4 --engine WORKBENCH --width 640 --height 480 --force
 
 test: test-engine validate test-blender-42 test-blender test-blender-50
 

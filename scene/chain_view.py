@@ -93,15 +93,16 @@ def _place_camera(scene, obj, rig: Rig, camera, points: list) -> None:
     camera.data.lens = LENS_MM
     camera.data.sensor_fit = 'AUTO'
     field = 2 * math.atan(camera.data.sensor_width / (2 * LENS_MM))
-    distance = 0.5 * span / math.tan(field / 2)
+    # From near, stepped back until everything is in the picture: the tightest framing on the grid.
+    distance = 0.2 * span / math.tan(field / 2)
     camera.rotation_mode = 'QUATERNION'
-    for _ in range(40):
+    for _ in range(80):
         camera.location = target + direction * distance
         camera.rotation_quaternion = (target - camera.location).to_track_quat('-Z', 'Y')
         bpy.context.view_layer.update()
         if framed(scene, camera, every):
             break
-        distance *= 1.08
+        distance *= 1.04
     camera.data.clip_start = min(0.01, distance / 100)
     camera.data.clip_end = (distance + span) * 4
 

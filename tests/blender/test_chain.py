@@ -214,7 +214,7 @@ def test_rig_command_writes_a_preset_that_learns_the_same_strings_without_blende
                              "upper_arm.L:forearm.L", "--board", "Board", "--out", str(rig_path)])
     assert status == 0
     data = json.loads(rig_path.read_text())
-    assert data["kinematics"] == "chain" and data["board_z"] == pytest.approx(0.25 / (0.551 / 140), rel=0.02)
+    assert data["kinematics"] == "chain" and data["board_z"] == pytest.approx(0.25 / (0.551 / 140) - 1.0, rel=0.01)  # the contact distance in front
     obj = bpy.data.objects[name]  # the file was opened again
     rig = chain_module(ext).read_chain(obj, "upper_arm.L:forearm.L", board=bpy.data.objects["Board"])
     engine = ext.engine

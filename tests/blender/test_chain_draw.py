@@ -1,7 +1,8 @@
 """draw --chain: figures learned on a user's bone chain and baked onto the user's own armature.
 
 A Rigify human metarig's left arm (upper_arm.L to hand.L: shoulder 3 DOF, elbow 1, wrist 2, all
-quaternion bones) draws a quarter circle with ``--preset tuned`` on a board we make in front of it;
+quaternion bones) draws a quarter circle with ``--preset tuned`` (fast; ``fine``, the default, is
+tested by `test_chain_write`) on a board we make in front of it;
 a hand-built armature of Euler bones (scaled 0.01, turned) draws it on the user's own plane.
 """
 
@@ -79,7 +80,7 @@ def test_metarig_arm_draws_a_quarter_circle_onto_its_own_bones(rigify, ext, tmp_
     assert f"would override the bake's keys: hand.L: {ik_name} (IK" in refused.err and "learning" not in refused.err
     assert not out.exists()
     status = ext.batch.main(["draw", "--open", str(scene_path), "--armature", name, "--chain", "upper_arm.L:hand.L",
-                             "--figures", "quartercircle", "--seed", "1", "--blend", str(out),
+                             "--figures", "quartercircle", "--preset", "tuned", "--seed", "1", "--blend", str(out),
                              "--save-alphabet", str(alphabet)])
     told = capsys.readouterr().out
     assert status == 0, told
@@ -131,7 +132,7 @@ def test_euler_bones_and_a_chalk_draw_on_the_users_board(ext, tmp_path):
     chain = "mixamorig:LeftArm:mixamorig:LeftHand"
     rig = chain_module(ext).read_chain(obj, chain, "Chalk", step=10.0, board=bpy.data.objects["Board"])
     assert ext.batch.main(["draw", "--open", str(scene_path), "--armature", "Character", "--chain", chain,
-                           "--end-effector", "Chalk", "--board", "Board", "--figures", "quartercircle",
+                           "--end-effector", "Chalk", "--board", "Board", "--figures", "quartercircle", "--preset", "tuned",
                            "--blend", str(out), "--save-alphabet", str(alphabet)]) == 0
     record, = json.loads(alphabet.read_text())["figures"]
     bpy.ops.wm.open_mainfile(filepath=str(out))
@@ -185,7 +186,7 @@ def test_draw_on_a_chain_exports_fbx_glb_svg_and_a_report(ext, tmp_path):
     out = {key: tmp_path / name for key, name in (("blend", "out.blend"), ("fbx", "out.fbx"), ("glb", "out.glb"),
                                                   ("svg", "out.svg"), ("report", "report.json"))}
     assert ext.batch.main(["draw", "--open", str(scene_path), "--armature", "Character",
-                           "--chain", "mixamorig:LeftArm:mixamorig:LeftHand", "--figures", "quartercircle",
+                           "--chain", "mixamorig:LeftArm:mixamorig:LeftHand", "--figures", "quartercircle", "--preset", "tuned",
                            *[a for key, path in out.items() for a in (f"--{key}", str(path))]]) == 0
     report = json.loads(out["report"].read_text())
     assert [r["figure"]["name"] for r in report["figures"]] == ["quartercircle"]
