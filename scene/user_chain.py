@@ -20,7 +20,6 @@ from ..armature_rl.errors import ArmatureRLError
 from ..armature_rl.params import LearningParams, load_params
 from ..armature_rl.placement import place_figures
 from ..armature_rl.rig import Rig
-from ..armature_rl.text_layout import to_board
 from ..armature_rl.world import GridWorld
 from .bake import keep_user_action
 from .board import build_chain_board
@@ -47,8 +46,8 @@ def text_centre(centre) -> tuple[float, float]:
     """Where a text is centred on a chain's board, in the board's reading coordinates (the text
     options' Centre Across and Centre Up: u = -x, v = y): on the board's ``centre`` (task x, y),
     where figures are centred."""
-    u, v = to_board(np.array([[float(centre[0]), float(centre[1]), 0.0]]))[0]
-    return round(float(u), 3) + 0.0, round(float(v), 3) + 0.0
+    # The layout's own convention (`text_layout.to_thesis`: x = -u, y = v) turned round.
+    return round(-float(centre[0]), 3) + 0.0, round(float(centre[1]), 3) + 0.0
 
 
 def use_chain(obj, first: str, last: str, end_effector: str | None = None, board=None,

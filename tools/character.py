@@ -86,6 +86,8 @@ def mannequin(armature) -> bpy.types.Object:
     body.matrix_world = armature.matrix_world
     for name, indices in groups.items():
         body.vertex_groups.new(name=name).add(indices, 1.0, 'REPLACE')
+    for bone in bones:  # rigid parts: a B-Bone's curve would bend a forearm toward a turned hand
+        bone.bbone_segments = 1
     modifier = body.modifiers.new("Armature", 'ARMATURE')
     modifier.object = armature
     body.parent = armature
