@@ -207,14 +207,15 @@ def test_rig_command_writes_a_preset_that_learns_the_same_strings_without_blende
     import sys
 
     name = metarig().name
-    board_in_front(bpy.data.objects[name], "upper_arm.L", 0.25, 0.1)
+    # The drawing plane lies the contact distance (1 unit, 0.551 / 140 m) in front of the user's plane.
+    board_in_front(bpy.data.objects[name], "upper_arm.L", 0.25 + 0.551 / 140, 0.1)
     scene_path, rig_path = tmp_path / "metarig.blend", tmp_path / "arm.json"
     bpy.ops.wm.save_as_mainfile(filepath=str(scene_path))
     status = ext.batch.main(["rig", "--open", str(scene_path), "--armature", name, "--chain",
                              "upper_arm.L:forearm.L", "--board", "Board", "--out", str(rig_path)])
     assert status == 0
     data = json.loads(rig_path.read_text())
-    assert data["kinematics"] == "chain" and data["board_z"] == pytest.approx(0.25 / (0.551 / 140) - 1.0, rel=0.01)  # the contact distance in front
+    assert data["kinematics"] == "chain" and data["board_z"] == pytest.approx(0.25 / (0.551 / 140), rel=0.005)
     obj = bpy.data.objects[name]  # the file was opened again
     rig = chain_module(ext).read_chain(obj, "upper_arm.L:forearm.L", board=bpy.data.objects["Board"])
     engine = ext.engine

@@ -147,7 +147,7 @@ def test_write_chain_refuses_bad_input_before_any_work(rigify, ext, tmp_path, ca
         (base + ["--blend", str(out), "--board", "Nope"], "--board 'Nope' is not an object of the file"),
         (base + ["--blend", str(scene_path), "--force"], "is the file --open reads"),
         (base + ["--blend", str(out), "--rig", "arm2"], "--rig, --links: not with --chain"),
-        (base + ["--blend", str(out), "--centre-up", "400"], "out of reach"),
+        (base + ["--blend", str(out), "--centre-up", "400"], "beyond the reach of rig"),
         (["write", "HI", "--blend", str(out), "--camera", "Camera"], "--camera: only with --chain"),
     ]
     for argv, message in cases:
