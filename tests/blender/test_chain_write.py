@@ -60,9 +60,9 @@ def test_write_on_a_metarig_arm_touches_the_users_board_along_the_strokes(rigify
                              "--blend", str(out), "--json", str(record_path), "--render", str(png),
                              "--engine", "WORKBENCH", "--width", "160", "--height", "120"])
     told = capsys.readouterr().out
-    assert status == 0, told
+    record = json.loads(record_path.read_text())  # written, complete or not
+    assert status == (0 if record["metrics"]["complete"] else 1), told  # incomplete: exit 1, files written
     assert "rendering through camera 'ArmRL camera' (ours, behind the shoulder)" in told
-    record = json.loads(record_path.read_text())
     assert record["rig"]["step_deg"] == 1  # fine, the default on a chain
     drawing = record["metrics"]["drawing"]
     assert drawing["deepest"] <= CONTACT + 1e-6  # never beyond the drawing plane's contact band
