@@ -17,7 +17,7 @@ OUT        := out
 BUILD      := build
 BLENDER_EXT = $(shell $(1) -c "import pathlib, bpy; print(pathlib.Path(bpy.__file__).parents[2] / 'addons_core/bl_pkg/cli/blender_ext.py')")
 
-.PHONY: demo test test-engine test-blender test-blender-42 test-blender-50 validate build bench clean fuzz mutants
+.PHONY: demo character test test-engine test-blender test-blender-42 test-blender-50 validate build bench clean fuzz mutants
 
 $(VENV)/.installed:
 	$(PYTHON) -m venv $(VENV)
@@ -34,8 +34,7 @@ $(VENV_42)/.installed:
 	$(VENV_42)/bin/pip install --quiet --disable-pip-version-check $(BPY_42) $(PYTEST)
 	touch $@
 
-# The main job: learn the seven-figure alphabet finely and draw it in Blender; then write a word;
-# then a user's character (Rigify's metarig with a mannequin, tools/character.py) writes HI with its right arm.
+# The main job: learn the seven-figure alphabet finely and draw it in Blender; then write a word.
 demo: $(VENV)/.installed
 	mkdir -p $(OUT)
 	$(PY) tools/launcher.py draw --rig arm4 --alphabet --preset fine --seed 0 \
@@ -46,6 +45,12 @@ demo: $(VENV)/.installed
 	$(PY) tools/launcher.py write "HELLO WORLD" --preset fine --seed 0 \
 	  --blend $(OUT)/word.blend --json $(OUT)/word.json --svg $(OUT)/word.svg --glb $(OUT)/word.glb \
 	  --render $(OUT)/word.png --video $(OUT)/word.mp4 --width 960 --height 720 --force
+
+# A user's character (Rigify's metarig with a mannequin, tools/character.py) writes HI with its right arm,
+# through the path a user takes. Not yet part of `make demo`: on the 6-DOF arm the text ends incomplete
+# (exit 1; the files are still written).
+character: $(VENV)/.installed
+	mkdir -p $(OUT)
 	$(PY) tools/character.py $(OUT)/character_scene.blend
 	$(PY) tools/launcher.py write "HI" --open $(OUT)/character_scene.blend --armature metarig \
 	  --chain upper_arm.R:hand.R --board Board --seed 0 --blend $(OUT)/character.blend \

@@ -75,7 +75,8 @@ def section_corpus(cfg: dict) -> dict:
     params = load_params("fine")
     world = GridWorld(load_rig("arm4").with_step(params.grid_step))
     glyphs = [c for c in glyph_set().glyphs if c.strip()]
-    cases = ([(t, o, "text") for t, o in CORPUS] + [(c, {}, "glyph") for c in glyphs[:cfg.get("corpus_glyphs")]]
+    cases = ([(t, o, "text") for t, o in CORPUS[:cfg.get("corpus_texts")]]
+             + [(c, {}, "glyph") for c in glyphs[:cfg.get("corpus_glyphs")]]
              + [(w, WORD_OPTIONS, "word") for w in corpus_words(cfg.get("corpus_words", WORD_COUNT))])
     rows = []
     for text, options, kind in cases:
@@ -88,7 +89,7 @@ def section_corpus(cfg: dict) -> dict:
     words_ok = sum(r["ok"] for r in by_kind["word"])
     seconds = [r["seconds"] for r in rows]
     status = all(r["ok"] for r in by_kind["text"] + by_kind["glyph"]) and words_ok >= len(by_kind["word"]) - 1
-    return {"title": "Any text on the built-in arm", "status": "PASS" if status else "FAIL",
+    return {"title": "Any text on the built-in arm", "status": "PASS" if status else "FALLS SHORT",
             "target": (f"every corpus text and glyph complete, chalk within {NEAR} units both ways, contact >= "
                        f"{CONTACT:.0%}, no stray chalk; of {len(by_kind['word'])} words at least "
                        f"{len(by_kind['word']) - 1}"),
@@ -167,7 +168,9 @@ def section_chains(cfg: dict) -> dict:
         within = ((case["seconds_max"] is None or out["seconds"] <= case["seconds_max"])
                   and (case["bytes_max"] is None or out["peak_rss_bytes"] <= case["bytes_max"]))
         cases.append({**case, **out, "ok": bool(within and all(r["ok"] for r in out["rows"]))})
-    return {"title": "Any arm", "status": "PASS" if all(c["ok"] for c in cases) else "FAIL", "cases": cases}
+    return {"title": "Any arm", "status": "PASS" if all(c["ok"] for c in cases) else "FALLS SHORT",
+            "target": (f"each case complete, chalk within {NEAR} units of each figure, contact >= {CONTACT:.0%}, "
+                       f"within its time and memory (the metarig arm's alphabet 90 s and 1 GB)"), "cases": cases}
 
 
 def markdown_corpus(c: dict) -> list:
@@ -193,7 +196,7 @@ def markdown_corpus(c: dict) -> list:
 
 
 def markdown_chains(c: dict) -> list:
-    out = ["## 11. Any arm", "", f"Status: **{c['status']}**.", "",
+    out = ["## 11. Any arm", "", f"Target: {c['target']}. Status: **{c['status']}**.", "",
            "| Case | Figure or text | OK | Complete | Path->figure max | Figure->path max | Contact | Corridor states | "
            "Seconds | Peak RSS of the case |", "|---|---|---|---|---|---|---|---|---|---|"]
     for case in c["cases"]:

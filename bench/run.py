@@ -94,6 +94,7 @@ FULL = {
     "arm7_figures": None,          # None: ARM7_FIGURES
     "arm7_runs": 3,
     "arm7_fine": True,
+    "corpus_texts": None,          # None: every text of robust.CORPUS
     "corpus_glyphs": None,         # None: every glyph of the set
     "corpus_words": 50,
     "chain_cases": None,           # None: every case of robust.CHAIN_CASES
@@ -113,8 +114,9 @@ QUICK = {
     "arm7_figures": ["vline"],     # about 3 s
     "arm7_runs": 1,
     "arm7_fine": False,
-    "corpus_glyphs": 2,
-    "corpus_words": 2,
+    "corpus_texts": 0,
+    "corpus_glyphs": 1,
+    "corpus_words": 1,
     "chain_cases": 0,
 }
 

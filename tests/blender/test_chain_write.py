@@ -57,13 +57,16 @@ def test_write_on_a_metarig_arm_touches_the_users_board_along_the_strokes(rigify
     bpy.ops.wm.save_as_mainfile(filepath=str(scene_path))
     status = ext.batch.main(["write", "HI", "--open", str(scene_path), "--armature", name,
                              "--chain", "upper_arm.L:hand.L", "--board", "Board", "--seed", "0",
+                             # tuned, not the default fine: fine takes minutes on this 6-DOF arm and does not
+                             # complete "HI" yet (bench section 11); what is checked here is the Blender side.
+                             "--preset", "tuned",
                              "--blend", str(out), "--json", str(record_path), "--render", str(png),
                              "--engine", "WORKBENCH", "--width", "160", "--height", "120"])
     told = capsys.readouterr().out
     record = json.loads(record_path.read_text())  # written, complete or not
     assert status == (0 if record["metrics"]["complete"] else 1), told  # incomplete: exit 1, files written
     assert "rendering through camera 'ArmRL camera' (ours, behind the shoulder)" in told
-    assert record["rig"]["step_deg"] == 1  # fine, the default on a chain
+    assert record["rig"]["step_deg"] == 10  # tuned's grid
     drawing = record["metrics"]["drawing"]
     assert drawing["deepest"] <= CONTACT + 1e-6  # never beyond the drawing plane's contact band
     assert png.is_file()
