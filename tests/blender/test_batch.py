@@ -572,7 +572,6 @@ def test_the_contact_sheet_has_a_tile_per_figure(drawn):
     assert (width, height) == (tile[0] * len(FIGURES), tile[1])
     rgb = pixels.reshape(height, width, 4)[:, :, :3]
     tiles = [rgb[:, k * tile[0]:(k + 1) * tile[0]] for k in range(len(FIGURES))]
-    print("SHEET", [float(t.std()) for t in tiles], float(np.abs(tiles[0] - tiles[1]).mean()), float(np.abs(tiles[0] - tiles[1]).max()))
     for k, picture in enumerate(tiles):
         # Not blank: the render (board, body, chalk, label) varies across the tile.
         assert picture.std() > 0.02 and np.ptp(picture) > 0.2, (FIGURES[k], picture.std())

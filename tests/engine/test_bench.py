@@ -1,5 +1,6 @@
 """The benchmark harness runs end to end in its quick setting (no timing assertions)."""
 
+import importlib.util
 import json
 import math
 import subprocess
@@ -90,7 +91,10 @@ def test_measured_values_positive(quick_results):
     assert reach["seconds_median"] > 0 and reach["peak_rss_bytes"] > 0
 
     b = s["bake"]
-    if b["status"] != "SKIPPED":
+    # SKIPPED only where bpy does not import; the engine tests run in .venv, which has it.
+    has_bpy = importlib.util.find_spec("bpy") is not None
+    assert (b["status"] == "SKIPPED") == (not has_bpy), b
+    if has_bpy:
         assert b["keys_per_curve"] > 0 and b["curves"] == 3
         assert b["seconds_median"] > 0
         assert all(x > 0 for x in b["seconds_runs"])

@@ -112,6 +112,7 @@ def test_pen_has_a_flag_per_pose_down_on_strokes_up_between(record, result, rig)
     assert pen[0] is True  # the start is on the first stroke
     lift = TextOptions().lift
     segments = record["segments"]
+    landings = 0
     for index, (segment, span) in enumerate(zip(segments, segment_poses(record))):
         # A landing's last pose is the next stroke's first: the pen is down there, so its chalk starts
         # where the stroke does; every other pose takes its segment's flag.
@@ -120,11 +121,13 @@ def test_pen_has_a_flag_per_pose_down_on_strokes_up_between(record, result, rig)
         assert {pen[k] for k in inner} <= {segment["pen"]}, segment
         if lands and len(span):
             assert pen[span[-1]] is True
+            landings += 1
         if not segment["pen"]:  # pen up: the move off the board, or the landing onto the next stroke
             to = segment["to"][2]
             assert to == pytest.approx(rig.board_z - lift) or abs(to - rig.board_z) <= 1.0, segment
     strokes = sum(len(letter["strokes"]) for letter in record["letters"])
     assert len(runs_of(pen)) == strokes == 4  # one run of pen-down poses per stroke
+    assert landings == strokes - 1  # the landing check above ran for every stroke after the first
     assert pen[-1] is False  # the hand ends with the pen up
     # The pen is up over every travel segment's poses, and the hand there is off the board.
     hand = np.array(record["hand"])

@@ -276,8 +276,8 @@ def test_no_stray_chalk_and_never_into_the_board(written, layout, rig):
     assert offset.max() <= contact + 1e-9  # never deeper into the board than the contact distance
     lifted = ~down & (np.abs(offset) <= contact)  # pen up, yet touching: only lifting off and landing
     assert lifted.sum() < 0.2 * (~down).sum()
-    if lifted.any():
-        assert nearest(hand[lifted, :2], layout.points()[:, :2]).max() <= NEAR
+    # There are such poses (the landings end on the board) and every one is near a stroke.
+    assert lifted.any() and nearest(hand[lifted, :2], layout.points()[:, :2]).max() <= NEAR
     # Most of every pen-up move is well off the board.
     assert np.median(offset[~down]) < -contact
 
