@@ -8,7 +8,7 @@ from ..armature_rl.errors import ArmatureRLError
 from ..armature_rl.records import check_record_fits
 from ..scene.bake import bake
 from ..scene.rig import require_rig
-from ..scene.store import active_item, item_record, scene_records, set_baked_frames
+from ..scene.store import active_item, item_record, scene_records
 from ..scene.timeline import BAKE_SPECS, BakeOptions
 from ..scene.user_chain import prepare_chain_bake
 from .common import poll_alphabet, user_errors
@@ -51,7 +51,10 @@ class ARMRL_OT_bake(bpy.types.Operator):
                               traces=props.build_traces and rig.board_z is not None, wipe=props.wipe,
                               active_action=not self.all_figures)
         baked = bake(scene, obj, rig, records, options)
-        set_baked_frames(props, [item.name for item in items], baked.frames)
+        # On the items baked, not by name: a user's renaming may give two items one name (a bake of
+        # the active one then marked the other's frames, and Preview showed the wrong ones).
+        for item, (first, last) in zip(items, baked.frames):
+            item.frame_start, item.frame_end = int(first), int(last)
         first_frame, last_frame = baked.frames[0][0], baked.frames[-1][1]
         scene.frame_set(first_frame)
         self.report({'INFO'}, f"Baked {len(records)} figure(s) into {len(baked.actions)} action(s), "

@@ -394,9 +394,15 @@ def test_a_renamed_figure_bakes_under_its_new_name(ext, tmp_path):
     assert "both named 'vline'" in error and "Traceback" not in error
     assert "both named" in op_error(bpy.ops.armrl.export_alphabet, filepath=str(tmp_path / "twice.json"))
     assert (sorted(bpy.data.actions.keys()), [s.name for s in strips], traces_of_scene()) == before
+    first = p.alphabet[0]
+    kept = (first.frame_start, first.frame_end)
     assert bpy.ops.armrl.bake() == {'FINISHED'}  # one figure alone bakes
     item = p.alphabet[p.alphabet_index]
-    assert obj.animation_data.action["armrl_figure"] == "vline" and 0 < item.frame_start < item.frame_end
+    action = obj.animation_data.action
+    assert action["armrl_figure"] == "vline" and action["armrl_actions"] == item.actions
+    # The frames are the active item's (the other 'vline' keeps its own: found by name, it took them).
+    assert (first.frame_start, first.frame_end) == kept != (item.frame_start, item.frame_end)
+    assert item.frame_start == bpy.context.scene.frame_current and abs(item.frame_end - action.frame_range[1]) <= 1
     bpy.context.scene.frame_set(item.frame_end)
     assert bpy.ops.armrl.preview(at='START') == {'FINISHED'}
     assert bpy.context.scene.frame_current == item.frame_start
