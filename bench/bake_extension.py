@@ -12,12 +12,13 @@ traces, at 6 frames per action, onto a fresh rig; the median of 3 bakes.
 from __future__ import annotations
 
 import importlib
-import importlib.util
 import json
 import statistics
 import sys
 import time
 from pathlib import Path
+
+from bpy_setup import enable_extension
 
 ROOT = Path(__file__).resolve().parents[1]
 FRAMES_PER_ACTION = 6
@@ -43,15 +44,11 @@ def walk(rig, count: int, seed: int = 0) -> str:
 
 def main(argv) -> int:
     lengths = [int(a) for a in argv[1:]] or [4000, 24000]
-    try:
-        import bpy
-    except Exception as error:
-        print(json.dumps({"skipped": f"bpy does not import: {type(error).__name__}: {error}"}))
+    enabled = enable_extension()
+    if enabled is None:
         return 0
-    spec = importlib.util.spec_from_file_location("armrl_launcher", ROOT / "tools" / "launcher.py")
-    launcher = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(launcher)
-    module, folder = launcher.enable_checkout(ROOT, "armrl_bench")
+    launcher, module, folder = enabled
+    import bpy
     try:
         bake = importlib.import_module(f"{module}.scene.bake")
         timeline = importlib.import_module(f"{module}.scene.timeline")

@@ -11,11 +11,12 @@ traces onto a fresh rig, at the default timing.
 from __future__ import annotations
 
 import importlib
-import importlib.util
 import json
 import sys
 import time
 from pathlib import Path
+
+from bpy_setup import enable_extension
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -30,15 +31,11 @@ def peak_rss_bytes() -> int:
 
 def main(argv) -> int:
     text = argv[1] if len(argv) > 1 else "HELLO WORLD"
-    try:
-        import bpy
-    except Exception as error:
-        print(json.dumps({"skipped": f"bpy does not import: {type(error).__name__}: {error}"}))
+    enabled = enable_extension()
+    if enabled is None:
         return 0
-    spec = importlib.util.spec_from_file_location("armrl_launcher", ROOT / "tools" / "launcher.py")
-    launcher = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(launcher)
-    module, folder = launcher.enable_checkout(ROOT, "armrl_bench")
+    launcher, module, folder = enabled
+    import bpy
     try:
         engine = lambda name: importlib.import_module(f"{module}.armature_rl.{name}")  # noqa: E731
         scene_of = lambda name: importlib.import_module(f"{module}.scene.{name}")  # noqa: E731
