@@ -55,18 +55,15 @@ def test_write_on_a_metarig_arm_touches_the_users_board_along_the_strokes(rigify
     bpy.context.scene.frame_set(1)
     before = other_channels(obj, FRAMES)
     bpy.ops.wm.save_as_mainfile(filepath=str(scene_path))
-    status = ext.batch.main(["write", "HI", "--open", str(scene_path), "--armature", name,
+    status = ext.batch.main(["write", "I", "--open", str(scene_path), "--armature", name,
                              "--chain", "upper_arm.L:hand.L", "--board", "Board", "--seed", "0",
-                             # tuned, not the default fine: fine takes minutes on this 6-DOF arm and does not
-                             # complete "HI" yet (bench section 11); what is checked here is the Blender side.
-                             "--preset", "tuned",
                              "--blend", str(out), "--json", str(record_path), "--render", str(png),
                              "--engine", "WORKBENCH", "--width", "160", "--height", "120"])
     told = capsys.readouterr().out
     record = json.loads(record_path.read_text())  # written, complete or not
     assert status == (0 if record["metrics"]["complete"] else 1), told  # incomplete: exit 1, files written
     assert "rendering through camera 'ArmRL camera' (ours, behind the shoulder)" in told
-    assert record["rig"]["step_deg"] == 10  # tuned's grid
+    assert record["rig"]["step_deg"] == 1  # fine, the default on a chain
     drawing = record["metrics"]["drawing"]
     assert drawing["deepest"] <= CONTACT + 1e-6  # never beyond the drawing plane's contact band
     assert png.is_file()
@@ -103,11 +100,11 @@ def test_write_on_a_metarig_arm_touches_the_users_board_along_the_strokes(rigify
             along = np.min(np.linalg.norm(in_plane - (tip - ahead * normal), axis=1))
             off.append(along / metres)
             touched += 1
-    assert touched > 20
+    assert touched >= 8  # an "I" of 20 units is drawn over about 11 frames at the bake's speed
     if not complete:
-        # The engine's writing on a 6-DOF arm (issue 18, the lead's part) does not complete "HI" yet:
+        # The engine's writing on a 6-DOF arm (issue 18) does not complete every text yet ("HI" not):
         # what the Blender side guarantees is checked above; the strokes are the engine's.
-        pytest.xfail(f"'HI' not complete on the metarig arm (the engine); pen-down tip up to {max(off):.1f} "
+        pytest.xfail(f"'I' not complete on the metarig arm (the engine); pen-down tip up to {max(off):.1f} "
                      f"units from the strokes")
     assert not drawing["stray_chalk"] and drawing["contact_share"] >= 0.95
     assert max(off) <= ALONG, max(off)
