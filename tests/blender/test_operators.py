@@ -333,7 +333,7 @@ def test_save_blend_copy_and_glb(ext, tmp_path):
     blend = tmp_path / "copy.blend"
     assert bpy.ops.armrl.save_blend_copy(filepath=str(blend)) == {'FINISHED'}
     assert blend.is_file() and bpy.data.filepath != str(blend)
-    assert blend.read_bytes()[:7] == b"BLENDER"
+    assert blend.read_bytes()[:7] == b"BLENDER" or blend.read_bytes()[:4] == b"\x28\xb5\x2f\xfd"  # 5.0: zstd
     assert "exists" in op_error(bpy.ops.armrl.save_blend_copy, filepath=str(blend))
     glb = tmp_path / "scene.glb"
     assert bpy.ops.armrl.export_glb(filepath=str(glb)) == {'FINISHED'}
