@@ -11,7 +11,6 @@ traces, at 6 frames per action, onto a fresh rig; the median of 3 bakes.
 
 from __future__ import annotations
 
-import importlib
 import json
 import statistics
 import sys
@@ -44,16 +43,15 @@ def walk(rig, count: int, seed: int = 0) -> str:
 
 def main(argv) -> int:
     lengths = [int(a) for a in argv[1:]] or [4000, 24000]
-    enabled = enable_extension()
-    if enabled is None:
+    ext = enable_extension()
+    if ext is None:
         return 0
-    launcher, module, folder = enabled
     import bpy
     try:
-        bake = importlib.import_module(f"{module}.scene.bake")
-        timeline = importlib.import_module(f"{module}.scene.timeline")
-        scene_rig = importlib.import_module(f"{module}.scene.rig")
-        engine_rig = importlib.import_module(f"{module}.armature_rl.rig")
+        bake = ext.scene("bake")
+        timeline = ext.scene("timeline")
+        scene_rig = ext.scene("rig")
+        engine_rig = ext.engine("rig")
         rig = engine_rig.load_rig("arm4")
         options = timeline.BakeOptions(timing="FRAMES", frames_per_action=FRAMES_PER_ACTION)
         results = []
@@ -77,8 +75,8 @@ def main(argv) -> int:
         print(json.dumps({"bakes": results, "ratio": ratio,
                           "length_ratio": results[-1]["frames"] / results[0]["frames"] if len(results) > 1 else None}))
     finally:
-        launcher.disable_checkout(module, folder)
-    launcher.leave_if_exit_crashes(0)
+        ext.disable()
+    ext.leave(0)
     return 0
 
 

@@ -1,25 +1,48 @@
 """What the benchmark's bpy scripts (run as files in a child process) share: this checkout enabled as
-an extension through the launcher the tests use."""
+an extension through the launcher the tests use, and its modules by name."""
 
 from __future__ import annotations
 
+import importlib
 import importlib.util
 import json
+from dataclasses import dataclass
 from pathlib import Path
+from types import ModuleType
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def enable_extension(repository: str = "armrl_bench") -> tuple[object, str, Path] | None:
-    """(the launcher module, to disable the checkout and leave; the extension's module name; its
-    repository folder), or None, with the skip printed as the script's JSON result, where bpy does
-    not import."""
+@dataclass
+class Extension:
+    """The enabled checkout: its modules by name, and `close` to disable it and leave."""
+
+    launcher: ModuleType
+    module: str
+    folder: Path
+
+    def engine(self, name: str) -> ModuleType:
+        return importlib.import_module(f"{self.module}.armature_rl.{name}")
+
+    def scene(self, name: str) -> ModuleType:
+        return importlib.import_module(f"{self.module}.scene.{name}")
+
+    def disable(self) -> None:
+        self.launcher.disable_checkout(self.module, self.folder)
+
+    def leave(self, code: int = 0) -> None:
+        self.launcher.leave_if_exit_crashes(code)
+
+
+def enable_extension(repository: str = "armrl_bench") -> Extension | None:
+    """The checkout enabled as an extension; None, with the skip printed as the script's JSON
+    result, where bpy does not import."""
     try:
-        import bpy  # noqa: F401
+        import bpy  # noqa: F401  (only whether it imports)
     except Exception as error:
         print(json.dumps({"skipped": f"bpy does not import: {type(error).__name__}: {error}"}))
         return None
     spec = importlib.util.spec_from_file_location("armrl_launcher", ROOT / "tools" / "launcher.py")
     launcher = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(launcher)
-    return (launcher, *launcher.enable_checkout(ROOT, repository))
+    return Extension(launcher, *launcher.enable_checkout(ROOT, repository))

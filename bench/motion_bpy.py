@@ -11,7 +11,6 @@ down, as the traces draw it.
 
 from __future__ import annotations
 
-import importlib
 import json
 import sys
 from pathlib import Path
@@ -25,14 +24,12 @@ SAMPLES_PER_FRAME = 4
 
 
 def main() -> int:
-    enabled = enable_extension()
-    if enabled is None:
+    ext = enable_extension()
+    if ext is None:
         return 0
-    launcher, module, folder = enabled
     import bpy
     try:
-        engine = lambda name: importlib.import_module(f"{module}.armature_rl.{name}")  # noqa: E731
-        scene_of = lambda name: importlib.import_module(f"{module}.scene.{name}")  # noqa: E731
+        engine, scene_of = ext.engine, ext.scene
         params = engine("params").load_params("fine")
         rig = engine("rig").load_rig("arm4", step=params.grid_step)
         job = engine("job").LearningJob(engine("world").GridWorld(rig),
@@ -50,8 +47,8 @@ def main() -> int:
         out = {name: measure(bpy, engine, scene_of, rig, records) for name, records in cases.items()}
         print(json.dumps(out))
     finally:
-        launcher.disable_checkout(module, folder)
-    launcher.leave_if_exit_crashes(0)
+        ext.disable()
+    ext.leave(0)
     return 0
 
 

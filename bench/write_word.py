@@ -10,7 +10,6 @@ traces onto a fresh rig, at the default timing.
 
 from __future__ import annotations
 
-import importlib
 import json
 import sys
 import time
@@ -31,14 +30,12 @@ def peak_rss_bytes() -> int:
 
 def main(argv) -> int:
     text = argv[1] if len(argv) > 1 else "HELLO WORLD"
-    enabled = enable_extension()
-    if enabled is None:
+    ext = enable_extension()
+    if ext is None:
         return 0
-    launcher, module, folder = enabled
     import bpy
     try:
-        engine = lambda name: importlib.import_module(f"{module}.armature_rl.{name}")  # noqa: E731
-        scene_of = lambda name: importlib.import_module(f"{module}.scene.{name}")  # noqa: E731
+        engine, scene_of = ext.engine, ext.scene
         baseline = peak_rss_bytes()
         began = time.perf_counter()
         params = engine("params").load_params("fine")
@@ -66,8 +63,8 @@ def main(argv) -> int:
             "reused_segments": record["metrics"]["reused_segments"], "segments": len(record["segments"]),
             "drawing": drawing, "baseline_rss_bytes": baseline, "peak_rss_bytes": peak_rss_bytes()}))
     finally:
-        launcher.disable_checkout(module, folder)
-    launcher.leave_if_exit_crashes(0)
+        ext.disable()
+    ext.leave(0)
     return 0
 
 

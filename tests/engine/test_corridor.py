@@ -63,8 +63,8 @@ def test_a_region_may_be_one_state(world):
     start, goal = world.rig.state_of_pose(first), world.rig.state_of_pose(last)
     only_start = connected_corridor(world, attempts_of([()], lambda: Attempt(np.array([start]), "alone", keep=(goal,))),
                                     start, [Region(world.hand(goal), 1e9, state=goal)])
-    # The goal is kept in the corridor but is not a neighbour of the start (10 degrees is one step
-    # of the first joint: it is), so the search connects; two steps away it would not.
+    # The goal is kept in the corridor and is one step of the first joint from the start (10
+    # degrees on this grid): the two states alone connect.  Two steps away they do not.
     assert only_start.connected
     far = world.rig.state_of_pose([20.0, 90.0, 0.0, 100.0])
     apart = connected_corridor(world, attempts_of([()], lambda: Attempt(np.array([start]), "alone", keep=(far,))),
