@@ -18,7 +18,8 @@ import numpy as np
 
 from .errors import ArmatureRLError
 from .figures import Figure
-from .fine import MAX_CORRIDOR_STATES, CorridorBudgetError, MAX_RESEEDS, RESEED_EXCESS, build_corridor, figure_reference, start_candidates
+from .fine import (MAX_CORRIDOR_STATES, MAX_RESEEDS, RESEED_EXCESS, CorridorBudgetError, build_corridor,
+                   figure_reference, start_candidates)
 from .params import SEED_SPEC, LearningParams, load_params
 from .segments import SegmentResult, learn_segment_steps
 from .world import EAGER_TILE_STEPS, GridWorld, Goal
@@ -198,12 +199,13 @@ class LearningJob:
         self._prepared = []
         for task, original, vertices in zip(self.tasks, self._originals, own):
             limits = vertex_grid_limits(checked, vertices)
-            if coarse_tolerance is not None:
-                pass  # the coarse pass only anchors the configuration: the caller checked the reach (IK)
-            elif task.start_state is None:
-                check_reachable(checked, task.figure.name, vertices, limits, tolerance)
-            else:
-                check_reachable(checked, task.figure.name, vertices[1:], limits[1:], tolerance, 2)
+            # A caller's coarse pass that only anchors the configuration (a text's strokes) is not
+            # refused for a hole of its grid: the caller checked the reach by IK.
+            if coarse_tolerance is None:
+                if task.start_state is None:
+                    check_reachable(checked, task.figure.name, vertices, limits, tolerance)
+                else:
+                    check_reachable(checked, task.figure.name, vertices[1:], limits[1:], tolerance, 2)
             fine = task.vertices(world.rig.board_z) if self.corridor else vertices
             self._prepared.append((task, original, fine, vertices, limits))
         self.total_segments = sum(len(fine) - 1 + (len(own) - 1 if self.corridor else 0)
@@ -363,9 +365,13 @@ class LearningJob:
         coarse = self.coarse_world
         best = None
         starts = [start]
+        counted = None  # the progress after the first coarse pass: a retry is not more of the job
         while starts:
             first = starts.pop(0)
             segments, _, _ = yield from self._chain(coarse, self.coarse_params, first, own[1:])
+            if counted is None:
+                counted = self.done_segments
+            self.done_segments = counted
             anchors = np.array([coarse.pose(s) for s in [first] + [s.end_state for s in segments]])
             yield
             reference = figure_reference(self.world.rig, original, vertices, anchors)

@@ -321,3 +321,17 @@ def test_two_lines_and_a_high_lift_are_completed_to_the_rest_below_the_text(worl
     options = TextOptions(lift=lift)
     result = write_text(world, plan_text(rig, text, options), params, SEED, options)
     assert result.complete and not result.pen[-1]
+
+
+@pytest.mark.parametrize("text", ["0", "hello world"])
+def test_off_the_showcase_a_digit_and_lower_case_are_written_complete(world, params, text):
+    """A "0" alone in front of the shoulder needs the coarse pass learned again in another
+    configuration (its first one holds shRoll at its limit, 7 units off the figure); "hello world"'s
+    "o" is a closed stroke that once started at its own end, a loop away from its second vertex."""
+    from armature_rl.text_record import writing_record
+
+    record = writing_record(write_text(world, plan_text(world.rig, text), params, SEED))
+    drawing = record["metrics"]["drawing"]
+    assert record["metrics"]["complete"] and not drawing["stray_chalk"]
+    assert drawing["path_to_figure_max"] <= NEAR and drawing["figure_to_path_max"] <= NEAR
+    assert drawing["contact_share"] >= 0.95
