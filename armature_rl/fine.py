@@ -100,21 +100,32 @@ def points_at(outline: np.ndarray, fractions: np.ndarray) -> np.ndarray:
 
 
 def reference_poses(rig, outline: np.ndarray, anchors: np.ndarray, anchor_fractions: np.ndarray,
-                    fractions: np.ndarray) -> np.ndarray:
+                    fractions: np.ndarray) -> tuple[np.ndarray, float]:
     """Continuous poses with the hand on the figure at ``fractions`` of its length, the
-    redundant freedom pulled toward the anchor poses interpolated by arc length.
+    redundant freedom pulled toward the anchor poses interpolated by arc length; and how much
+    farther the hand is from the figure than the arm's reach allows (the most over the points).
 
-    Where that leaves the hand off the figure (the pull holds the arm against a joint limit the
-    figure needs it to leave: a metarig arm's full circle, 3.3 units off), the path is solved
-    again by continuation (`tracked_poses`) and kept if it comes nearer the figure."""
+    Where that leaves the hand off the figure by more than the reach does (the pull holds the arm
+    against a joint limit the figure needs it to leave: a metarig arm's full circle, 3.3 units off),
+    the path is solved again by continuation (`tracked_poses`) and kept if it comes nearer."""
     posture = np.column_stack([np.interp(fractions, anchor_fractions, anchors[:, j])
                                for j in range(anchors.shape[1])])
     targets = np.column_stack([points_at(outline, fractions), np.full(len(fractions), rig.board_z)])
     poses, left = solve_ik(rig, targets, posture, posture=posture)
-    if left.max() <= RESOLVE_RESIDUAL:
-        return poses
-    tracked, tracked_left = tracked_poses(rig, targets, posture, fractions, poses[np.argmin(fractions)])
-    return tracked if tracked_left.max() < left.max() - RESOLVE_RESIDUAL else poses
+    excess = _excess(rig, targets, left)
+    if excess > RESOLVE_RESIDUAL:
+        tracked, tracked_left = tracked_poses(rig, targets, posture, fractions, poses[np.argmin(fractions)])
+        if tracked_left.max() < left.max() - RESOLVE_RESIDUAL:
+            poses, excess = tracked, _excess(rig, targets, tracked_left)
+    return poses, excess
+
+
+def _excess(rig, targets: np.ndarray, left: np.ndarray) -> float:
+    """How much farther than the arm's reach the hands (``left`` from their targets) are, at most;
+    0 where every hand is within `RESOLVE_RESIDUAL` (the horizontal line's ends lie beyond arm4's
+    reach: no path comes nearer there)."""
+    far = left > RESOLVE_RESIDUAL
+    return max(float((left[far] - reach_distances(rig, targets[far])).max()), 0.0) if far.any() else 0.0
 
 
 def tracked_poses(rig, targets: np.ndarray, posture: np.ndarray, fractions: np.ndarray,
@@ -177,15 +188,9 @@ def figure_reference(rig, figure: Figure, vertices: np.ndarray, anchors: np.ndar
     anchor_fractions = arc_fractions(np.asarray(figure.points, dtype=float))
     sample_fractions = np.linspace(0.0, 1.0, max(2, int(np.ceil(length / REFERENCE_SPACING)) + 1))
     fractions = np.concatenate([sample_fractions, arc_fractions(vertices)])
-    poses = reference_poses(rig, outline, anchors, anchor_fractions, fractions)
-    targets = np.column_stack([points_at(outline, fractions), np.full(len(fractions), rig.board_z)])
-    left = np.linalg.norm(rig.forward_kinematics(poses) - targets, axis=1)
-    excess = 0.0
-    if left.max() > RESOLVE_RESIDUAL:  # off the figure somewhere: by more than the reach there?
-        far = left > RESOLVE_RESIDUAL
-        excess = float((left[far] - reach_distances(rig, targets[far])).max())
+    poses, excess = reference_poses(rig, outline, anchors, anchor_fractions, fractions)
     samples = len(sample_fractions)
-    return Reference(filled(poses[:samples], rig.steps), poses[samples:], max(excess, 0.0))
+    return Reference(filled(poses[:samples], rig.steps), poses[samples:], excess)
 
 
 def start_candidates(world: GridWorld, point, tolerance: float, count: int = 8) -> list[int]:
