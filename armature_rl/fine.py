@@ -45,7 +45,7 @@ import numpy as np
 from .drawing import distances_to_segments
 from .errors import ArmatureRLError
 from .figures import Figure
-from .corridor import Attempt, CorridorSearch, Region, box_states, connected_corridor, filled, tip_moves
+from .corridor import Attempt, CorridorSearch, Region, box_states, component, connected_corridor, filled, tip_moves
 from .kinematics import atlas, reach_distances, solve_ik
 from .params import LearningParams
 from .world import GridWorld, Goal
@@ -68,6 +68,10 @@ LIFT_STEP, MAX_LIFT, LIFT_REACH, MAX_LIFTS = 0.5, 3.0, 3, 24
 START_SLACK = 0.25
 # Corridor states above which a figure is refused before it is learned (about 200 bytes each).
 MAX_CORRIDOR_STATES = 5_000_000
+# A segment learned again in its section of the corridor (`Corridor.section`) may use the states
+# near the reference path from SECTION_BACK vertex spacings before its start to its end vertex,
+# and may end only where the pose is near the reference path within SECTION_END spacings of it.
+SECTION_BACK, SECTION_END = 1.0, 0.5
 
 
 class CorridorBudgetError(ArmatureRLError):
@@ -84,6 +88,61 @@ class Corridor:
     limits: list  # per vertex, the nearest corridor state's distance (the grid limit inside the corridor)
     states: int
     search: CorridorSearch  # whether it joins every vertex to the start, and if not, where and why
+    sections: "Sections | None" = None  # the reference path the corridor was built around
+
+    def section(self, index: int, state: int) -> tuple[GridWorld, Goal]:
+        """The world and goal of segment ``index`` (toward vertex ``index + 1``) learned from
+        ``state`` in its section of the corridor (`Sections`), or the whole corridor's where the
+        section does not join ``state`` to the goal."""
+        point, radius, pose = self.goals.specs[index]
+        world = self.sections.world(self.world, index, state, point, radius) if self.sections else None
+        world = self.world if world is None else world
+        params = self.goals.params
+        return world, Goal(world, point, params, radius=radius, posture=(pose, params.posture_weight))
+
+
+@dataclass
+class Sections:
+    """A corridor's reference path, cut per segment: the second way for a figure whose segments
+    missed.  The corridor holds every pose near the whole path, so where a figure passes a place
+    twice (the bowl of a "g", an "n"'s stem drawn down and up again) it holds the second pass's
+    configuration there too; a segment that ends in it (its goal is the hand's position only)
+    leaves the arm at a joint limit the rest of the first pass cannot get past.  A segment's
+    section holds only the corridor states near the path around that segment, and its goal region
+    only the states near the path at its end vertex, so each segment hands the next one a pose
+    of the reference's configuration."""
+
+    path: np.ndarray  # the reference path (P, J), filled
+    widths: np.ndarray  # per path pose, the box's width per joint (P, J)
+    path_fractions: np.ndarray  # per path pose, its hand's share of the way along the path
+    vertex_fractions: np.ndarray  # per vertex, the same
+
+    def world(self, corridor: GridWorld, index: int, state: int, point, radius: float) -> GridWorld | None:
+        """Segment ``index``'s section of ``corridor`` from ``state``; None where it does not join
+        ``state`` to a goal state."""
+        fractions, at = self.path_fractions, self.vertex_fractions
+        spacing = at[1] - at[0] if len(at) > 1 else 1.0
+        around = (fractions >= at[index] - SECTION_BACK * spacing) & (fractions <= at[index + 1] + SECTION_END * spacing)
+        ends = np.abs(fractions - at[index + 1]) <= SECTION_END * spacing
+        inside = np.fromiter(corridor.allowed, dtype=np.int64, count=len(corridor.allowed))
+        section = np.intersect1d(self._boxes(corridor, around), inside)
+        in_goal = np.linalg.norm(corridor.hands_of(section) - np.asarray(point, dtype=float), axis=1) <= radius
+        section = section[~in_goal | np.isin(section, self._boxes(corridor, ends))]
+        section = np.union1d(section, [int(state)])
+        hands = corridor.hands_of(section)
+        world = corridor.restricted(section, hands)
+        joined = np.isin(section, component(world, section, int(state)))
+        in_goal = np.linalg.norm(hands - np.asarray(point, dtype=float), axis=1) <= radius
+        return world if np.any(joined & in_goal) else None
+
+    def _boxes(self, world: GridWorld, mask: np.ndarray) -> np.ndarray:
+        if not mask.any():
+            return np.zeros(0, dtype=np.int64)
+        widths = self.widths[mask]
+        keys, rows = np.unique(widths, axis=0, return_inverse=True)
+        rows = np.asarray(rows).reshape(-1)
+        return np.unique(np.concatenate([box_states(world, self.path[mask][rows == k], key)
+                                         for k, key in enumerate(keys)]))
 
 
 def arc_fractions(points: np.ndarray) -> np.ndarray:
@@ -281,7 +340,9 @@ def build_corridor(world: GridWorld, figure: Figure, vertices: np.ndarray, ancho
     search = connected_corridor(world, attempt, nearest.start, nearest.regions)
     _states, limits, radii = nearest(search.states, search.hands)
     goals = Goals(search.world, params, list(zip(vertices[1:], radii[1:], vertex_poses[1:])))
-    return Corridor(search.world, search.start, goals, limits, len(allowed), search)
+    boxes = np.where(pinned[None], 1, widths.astype(int)[:, None])
+    sections = Sections(path, boxes, arc_fractions(reference_hands), vertex_fractions)
+    return Corridor(search.world, search.start, goals, limits, len(allowed), search, sections)
 
 
 class _NearestVertices:

@@ -314,6 +314,26 @@ class LearningJob:
             self._episode = 0
         return segments, reused, backtracks
 
+    def _chain_corridor(self, corridor, params: LearningParams, start: int, where: tuple):
+        """`_chain` in a figure's corridor; where a segment misses, the second way: the figure learned
+        again from ``start`` a segment at a time, each in its section of the corridor
+        (`fine.Sections`), and the chain with fewer misses kept (the nearer one on a tie)."""
+        segments, reused, backtracks = yield from self._chain(corridor.world, params, start, corridor.goals, where)
+        if all(s.reached for s in segments) or corridor.sections is None:
+            return segments, reused, backtracks
+        again, state = [], start
+        for index in range(len(corridor.goals)):
+            world, goal = corridor.section(index, state)
+            yield
+            result, cached = yield from self._learn(world, params, state, goal, 0, where + ("section",))
+            reused += cached
+            again.append(result)
+            state = result.end_state
+        missed = [sum(not s.reached for s in chain) for chain in (segments, again)]
+        if missed[1] < missed[0] or (missed[1] == missed[0] and max(s.error for s in again) < max(s.error for s in segments)):
+            return again, reused, backtracks
+        return segments, reused, backtracks
+
     def _run(self):
         for task, original, vertices, own, limits in self._prepared:
             self.current_figure = task.figure.name
@@ -332,13 +352,14 @@ class LearningJob:
                     yield
                     continue
                 yield
-                world, start, goals, limits = corridor.world, corridor.start_state, corridor.goals, corridor.limits
+                start, limits = corridor.start_state, corridor.limits
                 source, corridor_states, where = "corridor", corridor.states, (task.figure.name,)
                 corridor_note = corridor.search.reason
+                segments, reused, backtracks = yield from self._chain_corridor(corridor, self.params, start, where)
             else:
                 world, goals, where = self.world, vertices[1:], ()
                 start = task.start_state if task.start_state is not None else world.nearest_state(vertices[0])[0]
-            segments, reused, backtracks = yield from self._chain(world, self.params, start, goals, where)
+                segments, reused, backtracks = yield from self._chain(world, self.params, start, goals, where)
             self.results.append(FigureResult(task.figure, vertices, self.params, self.seed, start,
                                              segments, limits, time.perf_counter() - began, reused,
                                              backtracks, source, corridor_states, corridor_note))

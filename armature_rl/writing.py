@@ -307,7 +307,7 @@ class WritingJob(LearningJob):
                 self.started.append(f"{letter.char} (letter {self.stroke_letters[stroke] + 1} of "
                                     f"{len(self.layout.letters)})")
             pose = None if result is None or not result.segments else self.world.pose(result.segments[-1].end_state)
-            world, start, goals, where = yield from self._stroke_world(task, original, vertices, own, pose)
+            world, start, goals, where, corridor = yield from self._stroke_world(task, original, vertices, own, pose)
             if result is None:
                 result = WritingResult(self.layout, self.params, self.seed, start, self.world,
                                        options=self.options)
@@ -342,7 +342,11 @@ class WritingJob(LearningJob):
                     inside = np.union1d(sorted(world.allowed), [state])
                     world = world.restricted(inside, self.world.hands_of(inside))
                     goals = Goals(world, goals.params, goals.specs)  # their tables on the world with it
-            segments, reused, _ = yield from self._chain(world, self.params, state, goals, where)
+                    corridor = replace(corridor, world=world, goals=goals) if corridor is not None else None
+            if corridor is not None:
+                segments, reused, _ = yield from self._chain_corridor(corridor, self.params, state, where)
+            else:
+                segments, reused, _ = yield from self._chain(world, self.params, state, goals, where)
             self._extend(result, segments, goals, True, self.stroke_letters[stroke], reused)
         # Done: the hand lifts off the last stroke and moves, pen up, below the text's first letter,
         # so the arm does not hide the end of the text.
@@ -393,16 +397,16 @@ class WritingJob(LearningJob):
         return int(near[np.argmin(np.abs(poses[near] - np.asarray(pose, dtype=float)).sum(axis=1))])
 
     def _stroke_world(self, task, original, vertices, own, pose=None):
-        """The world, start state and goals a stroke is learned on (its corridor, with `fine`);
-        ``pose`` is where the previous stroke ended (None for the first)."""
+        """The world, start state, goals and cache key a stroke is learned on, and its corridor
+        (with `fine`; else None); ``pose`` is where the previous stroke ended (None for the first)."""
         if not self.corridor:
             world = self.world
-            return world, self._start_near(world, vertices[0], pose), vertices[1:], ()
+            return world, self._start_near(world, vertices[0], pose), vertices[1:], (), None
         start = self._start_near(self.coarse_world, own[0], pose)
         anchors, reference = yield from self._anchored_reference(original, vertices, own, start)
         corridor = build_corridor(self.world, original, vertices, anchors, self.params, reference)
         self._note(f"stroke {task.figure.name}", corridor.search)
-        return corridor.world, corridor.start_state, corridor.goals, (task.figure.name,)
+        return corridor.world, corridor.start_state, corridor.goals, (task.figure.name,), corridor
 
     @staticmethod
     def _extend(result: WritingResult, segments: list, goals, pen: bool, letter: int, reused: int) -> None:

@@ -323,11 +323,13 @@ def test_two_lines_and_a_high_lift_are_completed_to_the_rest_below_the_text(worl
     assert result.complete and not result.pen[-1]
 
 
-@pytest.mark.parametrize("text", ["0", "hello world"])
+@pytest.mark.parametrize("text", ["0", "hello world", "g"])
 def test_off_the_showcase_a_digit_and_lower_case_are_written_complete(world, params, text):
     """A "0" alone in front of the shoulder needs the coarse pass learned again in another
     configuration (its first one holds shRoll at its limit, 7 units off the figure); "hello world"'s
-    "o" is a closed stroke that once started at its own end, a loop away from its second vertex."""
+    "o" is a closed stroke that once started at its own end, a loop away from its second vertex; a
+    "g" passes its bowl's left side twice, and its first pass strands at shPitch's limit in the
+    second pass's configuration unless the stroke is learned again in sections (`fine.Sections`)."""
     from armature_rl.text_record import writing_record
 
     record = writing_record(write_text(world, plan_text(world.rig, text), params, SEED))
