@@ -282,6 +282,7 @@ def build_corridor(world: GridWorld, figure: Figure, vertices: np.ndarray, ancho
     path, vertex_poses = reference.path, reference.vertex_poses
     vertex_fractions = arc_fractions(vertices)
     reference_hands = rig.forward_kinematics(path)
+    path_fractions = arc_fractions(reference_hands)  # along the board, as the vertices' are
     allowed: dict = {}
     near_figure: dict = {}
     widths = np.full(len(path), params.corridor_width)
@@ -307,7 +308,10 @@ def build_corridor(world: GridWorld, figure: Figure, vertices: np.ndarray, ancho
             return None
         if last is not None and number - 1 < MAX_WIDENING:
             # Widen the path from a little before the broken vertex on: the arm is
-            # near full extension there, and stays so towards the figure's end.
+            # near full extension there, and stays so towards the figure's end.  "Before" is
+            # measured along the path of the first two joints, not along the board (its hands'
+            # `path_fractions`): measured on the board, the horizontal line stays disconnected at
+            # its far end (2.3 units off); measured so, it completes.
             spacing = vertex_fractions[1] - vertex_fractions[0] if len(vertex_fractions) > 1 else 1.0
             near = arc_fractions(path) >= vertex_fractions[last.broken] - 2.0 * spacing
             widths[near] += 1
@@ -341,7 +345,7 @@ def build_corridor(world: GridWorld, figure: Figure, vertices: np.ndarray, ancho
     _states, limits, radii = nearest(search.states, search.hands)
     goals = Goals(search.world, params, list(zip(vertices[1:], radii[1:], vertex_poses[1:])))
     boxes = np.where(pinned[None], 1, widths.astype(int)[:, None])
-    sections = Sections(path, boxes, arc_fractions(reference_hands), vertex_fractions)
+    sections = Sections(path, boxes, path_fractions, vertex_fractions)
     return Corridor(search.world, search.start, goals, limits, len(allowed), search, sections)
 
 
