@@ -38,7 +38,7 @@ The planner's optimum is A* on the same corridor graph.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -89,6 +89,15 @@ class Corridor:
     states: int
     search: CorridorSearch  # whether it joins every vertex to the start, and if not, where and why
     sections: "Sections | None" = None  # the reference path the corridor was built around
+
+    def including(self, state: int) -> "Corridor":
+        """This corridor with ``state`` one of its states (where a landing or a re-solved reference
+        left the hand just outside it), its goals' tables on the new world."""
+        if state in self.world.allowed:
+            return self
+        inside = np.union1d(np.fromiter(self.world.allowed, dtype=np.int64), [int(state)])
+        world = self.world.restricted(inside, self.world.hands_of(inside))
+        return replace(self, world=world, goals=Goals(world, self.goals.params, self.goals.specs))
 
     def section(self, index: int, state: int) -> tuple[GridWorld, Goal]:
         """The world and goal of segment ``index`` (toward vertex ``index + 1``) learned from

@@ -154,6 +154,11 @@ class Task:
         return self.figure.vertices(board_z)
 
 
+def _misses(chain: list) -> tuple:
+    """How far a chain of segments is from done: its unreached segments, then its worst error."""
+    return sum(not s.reached for s in chain), max((s.error for s in chain), default=0.0)
+
+
 class LearningJob:
     """Learn figures one segment at a time; advance in slices or run to the end.
 
@@ -314,25 +319,48 @@ class LearningJob:
             self._episode = 0
         return segments, reused, backtracks
 
-    def _chain_corridor(self, corridor, params: LearningParams, start: int, where: tuple):
-        """`_chain` in a figure's corridor; where a segment misses, the second way: the figure learned
-        again from ``start`` a segment at a time, each in its section of the corridor
-        (`fine.Sections`), and the chain with fewer misses kept (the nearer one on a tie)."""
-        segments, reused, backtracks = yield from self._chain(corridor.world, params, start, corridor.goals, where)
-        if all(s.reached for s in segments) or corridor.sections is None:
-            return segments, reused, backtracks
-        again, state = [], start
-        for index in range(len(corridor.goals)):
-            world, goal = corridor.section(index, state)
+    def _chain_corridor(self, corridor, params: LearningParams, start: int, where: tuple,
+                        figure: Figure | None = None, vertices: np.ndarray | None = None):
+        """`_chain` in a figure's corridor, with the second ways for a chain that misses a vertex:
+        learned again from ``start`` a segment at a time, each in its section of the corridor
+        (`fine.Sections`); then, given the ``figure`` and its dense ``vertices``, the same in a corridor
+        around a reference solved again from ``start``'s pose (`_resolved_corridor`).  The chain with
+        the fewest misses is kept (the nearest on a tie); returns (segments, reused, backtracks)."""
+        best, reused, backtracks = yield from self._chain(corridor.world, params, start, corridor.goals, where)
+        if all(s.reached for s in best):
+            return best, reused, backtracks
+        tries = []
+        if corridor.sections is not None:
+            again, state = [], start
+            for index in range(len(corridor.goals)):
+                world, goal = corridor.section(index, state)
+                yield
+                result, cached = yield from self._learn(world, params, state, goal, 0, where + ("section",))
+                reused += cached
+                again.append(result)
+                state = result.end_state
+            tries.append(again)
+        if figure is not None and not all(s.reached for s in min([best] + tries, key=_misses)):
+            resolved = self._resolved_corridor(figure, vertices, start)
             yield
-            result, cached = yield from self._learn(world, params, state, goal, 0, where + ("section",))
-            reused += cached
-            again.append(result)
-            state = result.end_state
-        missed = [sum(not s.reached for s in chain) for chain in (segments, again)]
-        if missed[1] < missed[0] or (missed[1] == missed[0] and max(s.error for s in again) < max(s.error for s in segments)):
-            return again, reused, backtracks
-        return segments, reused, backtracks
+            if resolved is not None:
+                again, more, _ = yield from self._chain_corridor(resolved, params, start, where + ("resolved",))
+                reused += more
+                tries.append(again)
+        return min([best] + tries, key=_misses), reused, backtracks
+
+    def _resolved_corridor(self, figure: Figure, vertices: np.ndarray, state: int):
+        """The corridor of ``figure`` around a reference path solved again from ``state``'s pose: the
+        IK pulled toward that one pose all along, so the arm keeps the configuration the hand is in
+        (the coarse pass may change configuration within a short stroke: a comma's reference swept
+        shYaw by 30 degrees over 4 units), with ``state`` in it; None over the corridor budget."""
+        pose = np.asarray(self.world.pose(state), dtype=float)
+        anchors = np.repeat(pose[None], len(figure.points), axis=0)
+        try:
+            corridor = build_corridor(self.world, figure, vertices, anchors, self.params)
+        except CorridorBudgetError:
+            return None
+        return corridor.including(state)
 
     def _run(self):
         for task, original, vertices, own, limits in self._prepared:
@@ -355,7 +383,8 @@ class LearningJob:
                 start, limits = corridor.start_state, corridor.limits
                 source, corridor_states, where = "corridor", corridor.states, (task.figure.name,)
                 corridor_note = corridor.search.reason
-                segments, reused, backtracks = yield from self._chain_corridor(corridor, self.params, start, where)
+                segments, reused, backtracks = yield from self._chain_corridor(corridor, self.params, start, where,
+                                                                              original, vertices)
             else:
                 world, goals, where = self.world, vertices[1:], ()
                 start = task.start_state if task.start_state is not None else world.nearest_state(vertices[0])[0]

@@ -24,7 +24,7 @@ from .drawing import distances_to_segments
 from .errors import ArmatureRLError
 from .figures import stroke_figure
 from .corridor import Attempt, Region, attempts_of, box_states, connected_corridor, filled
-from .fine import Goals, build_corridor
+from .fine import build_corridor
 from .glyphs import DEFAULT_GLYPH_SET, glyph_set
 from .job import LearningJob, Task
 from .kinematics import reach_distances, solve_ik
@@ -338,13 +338,11 @@ class WritingJob(LearningJob):
                 state = segments[-1].end_state
                 # The landing missed the stroke's first pose: the stroke starts from it (a corridor
                 # gets it as one of its states; a world without walls has it already).
-                if state != start and world.allowed is not None:
-                    inside = np.union1d(sorted(world.allowed), [state])
-                    world = world.restricted(inside, self.world.hands_of(inside))
-                    goals = Goals(world, goals.params, goals.specs)  # their tables on the world with it
-                    corridor = replace(corridor, world=world, goals=goals) if corridor is not None else None
+                if corridor is not None:
+                    corridor = corridor.including(state)
             if corridor is not None:
-                segments, reused, _ = yield from self._chain_corridor(corridor, self.params, state, where)
+                segments, reused, _ = yield from self._chain_corridor(corridor, self.params, state, where,
+                                                                      original, vertices)
             else:
                 segments, reused, _ = yield from self._chain(world, self.params, state, goals, where)
             self._extend(result, segments, goals, True, self.stroke_letters[stroke], reused)

@@ -323,16 +323,20 @@ def test_two_lines_and_a_high_lift_are_completed_to_the_rest_below_the_text(worl
     assert result.complete and not result.pen[-1]
 
 
-@pytest.mark.parametrize("text", ["0", "hello world", "g"])
-def test_off_the_showcase_a_digit_and_lower_case_are_written_complete(world, params, text):
+@pytest.mark.parametrize("text, width", [("0", None), ("hello world", None), ("g", None), ("YELLOW", 150.0)])
+def test_off_the_showcase_a_digit_and_lower_case_are_written_complete(world, params, text, width):
     """A "0" alone in front of the shoulder needs the coarse pass learned again in another
     configuration (its first one holds shRoll at its limit, 7 units off the figure); "hello world"'s
     "o" is a closed stroke that once started at its own end, a loop away from its second vertex; a
     "g" passes its bowl's left side twice, and its first pass strands at shPitch's limit in the
-    second pass's configuration unless the stroke is learned again in sections (`fine.Sections`)."""
+    second pass's configuration unless the stroke is learned again in sections (`fine.Sections`);
+    "YELLOW"'s W misses two vertices in its sections too, and completes around a reference solved
+    again from the pose where its hand is (`LearningJob._resolved_corridor`), on a line of 150 units
+    (as the benchmark's words are written)."""
     from armature_rl.text_record import writing_record
 
-    record = writing_record(write_text(world, plan_text(world.rig, text), params, SEED))
+    options = TextOptions() if width is None else TextOptions(max_width=width)
+    record = writing_record(write_text(world, plan_text(world.rig, text, options), params, SEED, options))
     drawing = record["metrics"]["drawing"]
     assert record["metrics"]["complete"] and not drawing["stray_chalk"]
     assert drawing["path_to_figure_max"] <= NEAR and drawing["figure_to_path_max"] <= NEAR
