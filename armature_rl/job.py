@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, replace
-from typing import Callable, Iterable, Sequence
+from typing import Callable, Iterable, NamedTuple, Sequence
 
 import numpy as np
 
@@ -154,6 +154,28 @@ class Task:
         return self.figure.vertices(board_z)
 
 
+class Prepared(NamedTuple):
+    """A task as the job learns it: the figure as given (``original``, before the vertex spacing),
+    the vertices learned (``vertices``: the fine grid's, every `vertex_spacing`), the vertices the
+    reach was checked at (``own``: the coarse pass's own under the corridor method, else
+    ``vertices``) and their grid limits."""
+
+    task: Task
+    original: Figure
+    vertices: np.ndarray
+    own: np.ndarray
+    limits: list
+
+
+class Chained(NamedTuple):
+    """What `LearningJob._chain` learned: the segments in order, how many came from the cache, and
+    how many backtracks it took."""
+
+    segments: list
+    reused: int
+    backtracks: int
+
+
 class LearningJob:
     """Learn figures one segment at a time; advance in slices or run to the end.
 
@@ -196,7 +218,7 @@ class LearningJob:
                else t.vertices(None) for t, o in zip(self.tasks, self._originals)]
         if own:  # every vertex at once: one pass over the grid where the limits are exact
             checked.grid_limits(np.concatenate(own))
-        self._prepared = []
+        self._prepared: list[Prepared] = []
         for task, original, vertices in zip(self.tasks, self._originals, own):
             limits = vertex_grid_limits(checked, vertices)
             # A caller's coarse pass that only anchors the configuration (a text's strokes) is not
@@ -207,9 +229,9 @@ class LearningJob:
                 else:
                     check_reachable(checked, task.figure.name, vertices[1:], limits[1:], tolerance, 2)
             fine = task.vertices(world.rig.board_z) if self.corridor else vertices
-            self._prepared.append((task, original, fine, vertices, limits))
-        self.total_segments = sum(len(fine) - 1 + (len(own) - 1 if self.corridor else 0)
-                                  for _, _, fine, own, _ in self._prepared)
+            self._prepared.append(Prepared(task, original, fine, vertices, limits))
+        self.total_segments = sum(len(p.vertices) - 1 + (len(p.own) - 1 if self.corridor else 0)
+                                  for p in self._prepared)
         if not self.corridor:
             check_budget(world, self.params, self.total_segments, len(self.tasks))
         self.done_segments = 0
@@ -232,7 +254,7 @@ class LearningJob:
             return (f"this run may visit up to {visited:,} of the {self.world.state_count:,} grid states "
                     f"({self.total_segments} segments of up to {self.params.budget_transitions():,} transitions, "
                     f"and up to {self.params.backtracks} backtracks per figure): up to about {size_text(need)}")
-        coarse_segments = sum(len(own) - 1 for _, _, _, own, _ in self._prepared)
+        coarse_segments = sum(len(p.own) - 1 for p in self._prepared)
         visited, need = memory_estimate(self.coarse_world, self.coarse_params, coarse_segments, len(self.tasks))
         return (f"the coarse pass may visit up to {visited:,} of the {self.coarse_world.state_count:,} states of "
                 f"its {self.params.coarse_step:g} degree grid: up to about {size_text(need)}; then each figure's corridor "
@@ -283,7 +305,7 @@ class LearningJob:
 
     def _chain(self, world: GridWorld, params: LearningParams, start: int, goals: Sequence, where: tuple = ()):
         """Sec. 6.2: the segments start -> goals[0] -> goals[1] ..., each from where the
-        previous ended, with backtracking; returns (segments, reused, backtracks)."""
+        previous ended, with backtracking (a generator, like every step of the job)."""
         segments: list = []
         reused = 0
         # Where a segment ends decides how far the next one is: when a
@@ -312,7 +334,7 @@ class LearningJob:
             index += 1
             self.done_segments += 1
             self._episode = 0
-        return segments, reused, backtracks
+        return Chained(segments, reused, backtracks)
 
     def _run(self):
         for task, original, vertices, own, limits in self._prepared:

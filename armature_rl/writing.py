@@ -17,18 +17,18 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field, replace
+from typing import NamedTuple
 
 import numpy as np
 
-from .drawing import distances_to_segments
 from .errors import ArmatureRLError
 from .figures import stroke_figure
-from .corridor import Attempt, Region, attempts_of, box_states, connected_corridor, filled
 from .fine import Goals, build_corridor
 from .glyphs import DEFAULT_GLYPH_SET, glyph_set
-from .job import LearningJob, Task
+from .job import LearningJob, Prepared, Task
 from .kinematics import reach_distances, solve_ik
 from .params import LearningParams, ParamSpec
+from .pen_up import TRAVEL_SPACING, PenUp
 from .rig import Rig
 from .text_layout import TextLayout, check_reachable, layout_text
 from .world import Goal, GridWorld
@@ -114,8 +114,6 @@ def plan_text(rig: Rig, text: str, options: TextOptions = TextOptions()) -> Text
 
 
 LIFT = _TEXT_BY_NAME["lift"].default
-HOVER_RADIUS = 2.0  # how near a pen-up point the hand must come: it only has to be off the board
-LANDING_RADIUS = 0.05  # the landing ends on the pose the next stroke starts from
 LANDING_RETRIES = 3  # a landing that misses is learned again with other seeds this many times at most
 # A stroke's coarse pass (it only fixes the arm's configuration along the stroke): a vertex about
 # every 10 units, each within 8 of a 10 degree pose (the 10 degree grid leaves holes of over 6
@@ -123,29 +121,18 @@ LANDING_RETRIES = 3  # a landing that misses is learned again with other seeds t
 COARSE_SPACING = 10.0
 COARSE_TOLERANCE = 8.0
 TRAVEL_STEP_CAP = 400
-TRAVEL_SPACING = 10.0  # thesis units between the IK points of a pen-up move across the board
-TRAVEL_WIDTH = 2  # grid steps per joint around a pen-up move's joint-space path
-TRAVEL_TOUCHING = 1.0
-# A pen-up move touches the board only this near a stroke in the board's plane, inside the text
-# metrics' `text_record.STRAY_DISTANCE` (1.5) with room for the path between two grid poses.
-TOUCH_NEAR_STROKE = 1.3
-NEAR_BOARD_MARGIN = 1.0
-# The corridors of a pen-up move tried in turn, (touching, width), until one is connected.
-SEARCH_ORDER = tuple((touching, width) for touching in (TRAVEL_TOUCHING, 1.5, 3.0)
-                     for width in range(TRAVEL_WIDTH, TRAVEL_WIDTH + 3))
 # A stroke after the first starts from the coarse pose nearest, in joint space, to where the last one
 # ended, among those whose hand is within START_SLACK units of the nearest one's distance to its start.
 START_SLACK = 3.0
 REST_BELOW = 1.0  # letter heights below the text where the hand ends
-# A pen-up move's posture weight when the learning has none of its own (the direct method): it needs
-# one to go downhill in joint space along its corridor.
-TRAVEL_POSTURE_WEIGHT = 1.0
+class StrokeWorld(NamedTuple):
+    """What a stroke is learned on: the world (its corridor's, with `fine`), the state it starts
+    from, its goals in order, and the cache key's tail (``where``) that keeps its segments apart."""
 
-
-def travel_posture_weight(params: LearningParams) -> float:
-    """The posture weight of pen-up moves and landings: the learning's own under the corridor method,
-    where it is a setting (an explicit 0 there is no posture term), else `TRAVEL_POSTURE_WEIGHT`."""
-    return params.posture_weight if params.method == "corridor" else TRAVEL_POSTURE_WEIGHT
+    world: GridWorld
+    start: int
+    goals: object  # `fine.Goals` in a corridor, else the vertices after the first
+    where: tuple
 
 
 @dataclass
@@ -202,6 +189,7 @@ class WritingJob(LearningJob):
         self.options = dict(options or {})
         # Pen-up moves: the stroke's own learner, with steps enough to cross the board.
         self.travel_params = replace(params, method="direct", slack=None, step_cap=TRAVEL_STEP_CAP).validate()
+        self.pen_up = PenUp(world, self.params, self.travel_params, self.lift)
         # Each pen-up move: a goal every TRAVEL_SPACING in front of the board, and the landing.
         for before, after in zip(strokes[:-1], strokes[1:]):
             gap = np.linalg.norm(np.subtract(after.definition["path"][0], before.definition["path"][-1]))
@@ -212,102 +200,21 @@ class WritingJob(LearningJob):
         self._notes: list[str] = []
         self.current_figure = layout.text
 
-    def _travel(self, end: int, start: int, strokes: tuple) -> tuple:
-        """The pen-up move from the state ``end`` (a stroke's last) to ``start`` (the next one's first):
-        (its world, its goals).  Up to ``lift`` in front of the board, across, and down: the poses of
-        the two points in front come from IK seeded by the two strokes' poses; the move is learned in
-        a corridor of the grid states around the joint-space path through them, every state with the
-        tip off the board except near the strokes' ends, each goal's pose in its reward."""
-        rig, board_z = self.world.rig, self.world.rig.board_z
-        first, last = np.asarray(self.world.pose(end), dtype=float), np.asarray(self.world.pose(start), dtype=float)
-        above = np.array([self.world.hand(end), self.world.hand(start)], dtype=float)
-        above[:, 2] = board_z - self.lift
-        # Points in front of the board from above the one end to above the other, every TRAVEL_SPACING:
-        # their poses (IK, seeded and pulled along the way from one stroke's pose to the other's)
-        # keep the joint-space path off the board on a long move across it.
-        count = max(int(np.ceil(np.linalg.norm(above[1] - above[0]) / TRAVEL_SPACING)), 1) + 1
-        fractions = np.linspace(0.0, 1.0, count)[:, None]
-        targets = above[0] + fractions * (above[1] - above[0])
-        pulls = first + fractions * (last - first)
-        # Each from its neighbour, for a continuous path: from the stroke that ends to the middle,
-        # and from the stroke that begins back to the middle, so both ends keep their configuration.
-        lifted = np.empty((count, len(first)))
-        half = (count + 1) // 2
-        for order, seed in ((range(half), first), (range(count - 1, half - 1, -1), last)):
-            for k in order:
-                pose, _ = solve_ik(rig, targets[k][None], seed[None], posture=pulls[k][None])
-                lifted[k] = seed = pose[0]
-        path = filled(np.vstack([first, lifted, last]), rig.steps)
-        # The strictest corridor that joins the stroke's end to the last point in front of the board:
-        # wider where the path is disconnected, and, where lifting off needs it, touching a little
-        # farther from the stroke's end.
-        ends = (np.asarray(self.world.hand(end)), np.asarray(self.world.hand(start)))
-        search = connected_corridor(self.world, attempts_of(SEARCH_ORDER, lambda touching, width: Attempt(
-            self._off_board(box_states(self.world, path, width), ends, touching, strokes), _try_label(width, touching),
-            keep=(start,))), end, [Region(tuple(targets[-1]), HOVER_RADIUS, name="the point above the next stroke")])
-        self._note(f"the pen-up move to {self.current_figure!r}", search)
-        world = search.world
-        # Chained as a figure's vertices are: every point in front of the board a goal (its pose in the
-        # reward, so the way there is downhill in joint space along the corridor).  The landing is
-        # learned on its own (`_landing`), from wherever the last of them was reached.
-        weight = travel_posture_weight(self.params)
-        goals = [Goal(world, target, self.travel_params, radius=HOVER_RADIUS, posture=(pose, weight))
-                 for target, pose in zip(targets, lifted)]
-        return world, goals
-
     def _note(self, what: str, search) -> None:
         if not search.connected:
             self._notes.append(f"{what}: {search.reason}")
 
-    def _off_board(self, candidates: np.ndarray, ends: tuple, touching: float, strokes: tuple) -> np.ndarray:
-        """The candidates a pen-up move may pass: off the board (the pen is up), or, in the board's
-        plane, within ``touching`` of one of ``ends`` (where a stroke ends or begins) and within
-        `TOUCH_NEAR_STROKE` of one of ``strokes`` (so a touch is never stray chalk); never deeper than
-        the contact distance.  A pose less than `NEAR_BOARD_MARGIN` in front of the contact band counts
-        as touching: the tip's way from it to a touching pose crosses the band in between."""
-        hands = self.world.hands_of(candidates)
-        # In the board's plane: a pose above a stroke's end, on its way down, is near it.
-        near = np.min([np.linalg.norm(hands[:, :2] - np.asarray(point)[:2], axis=1) for point in ends], axis=0)
-        offset = hands[:, 2] - self.world.rig.board_z
-        contact = self.params.contact
-        touches = (offset <= contact) & (offset >= -(contact + NEAR_BOARD_MARGIN)) & (near <= touching)
-        if touches.any():
-            to_strokes = np.min([distances_to_segments(hands[touches, :2], line[:-1], line[1:]) if len(line) > 1
-                                 else np.linalg.norm(hands[touches, :2] - line[0], axis=1) for line in strokes], axis=0)
-            touches[touches] = to_strokes <= TOUCH_NEAR_STROKE
-        return candidates[(offset < -(contact + NEAR_BOARD_MARGIN)) | touches]
-
-    def _landing(self, state: int, start: int, strokes: tuple) -> tuple:
-        """The move down from ``state`` (in front of the board, above the next stroke) onto ``start``,
-        the pose the stroke begins at: (its world, its goal).  It is learned in a box of grid states
-        around the joint-space line between the two poses, every state's tip off the board but
-        within `TRAVEL_TOUCHING` of the start (and there no deeper than the contact distance), with
-        the start's pose in the reward."""
-        path = filled(np.array([self.world.pose(state), self.world.pose(start)], dtype=float), self.world.rig.steps)
-        # Off the board until it is over the stroke's start (near it, never into the board).
-        ends = (np.asarray(self.world.hand(start)),)
-        search = connected_corridor(self.world, attempts_of(SEARCH_ORDER, lambda touching, width: Attempt(
-            self._off_board(box_states(self.world, path, width - 1), ends, touching, strokes),
-            _try_label(width - 1, touching),
-            keep=(start,))), state, [Region(self.world.hand(start), 0.0, state=start, name="the stroke's first pose")])
-        self._note(f"the landing on {self.current_figure!r}", search)
-        world = search.world
-        weight = travel_posture_weight(self.params)
-        goal = Goal(world, self.world.hand(start), self.travel_params, radius=LANDING_RADIUS,
-                    posture=(np.asarray(self.world.pose(start), dtype=float), weight))
-        return world, goal
-
     def _run(self):
         began = time.perf_counter()
         result = None
-        for stroke, (task, original, vertices, own, _limits) in enumerate(self._prepared):
+        for stroke, prepared in enumerate(self._prepared):
             letter = self.layout.letters[self.stroke_letters[stroke]]
             if not self.started or self.stroke_letters[stroke] != self.stroke_letters[stroke - 1]:
                 self.current_figure = letter.char
                 self.started.append(f"{letter.char} (letter {self.stroke_letters[stroke] + 1} of "
                                     f"{len(self.layout.letters)})")
             pose = None if result is None or not result.segments else self.world.pose(result.segments[-1].end_state)
-            world, start, goals, where = yield from self._stroke_world(task, original, vertices, own, pose)
+            world, start, goals, where = yield from self._stroke_world(prepared, pose)
             if result is None:
                 result = WritingResult(self.layout, self.params, self.seed, start, self.world,
                                        options=self.options)
@@ -315,12 +222,14 @@ class WritingJob(LearningJob):
             else:
                 end = result.segments[-1].end_state if result.segments else result.start_state
                 around = (self._stroke_paths[stroke - 1], self._stroke_paths[stroke])
-                travel_world, travel = self._travel(end, start, around)
+                travel_world, travel, search = self.pen_up.travel(end, start, around)
+                self._note(f"the pen-up move to {self.current_figure!r}", search)
                 yield
                 segments, reused, _ = yield from self._chain(travel_world, self.travel_params, end, travel, ("travel",))
                 self._extend(result, segments, travel, False, self.stroke_letters[stroke], reused)
                 above = segments[-1].end_state
-                landing_world, landing = self._landing(above, start, around)
+                landing_world, (landing,), search = self.pen_up.landing(above, start, around)
+                self._note(f"the landing on {self.current_figure!r}", search)
                 yield
                 segments, reused, _ = yield from self._chain(landing_world, self.travel_params, above, [landing],
                                                              ("landing",))
@@ -348,7 +257,8 @@ class WritingJob(LearningJob):
         # so the arm does not hide the end of the text.
         end = result.segments[-1].end_state if result.segments else result.start_state
         rest = self._rest_state(end)
-        rest_world, rest_goals = self._travel(end, rest, (self._stroke_paths[-1],))
+        rest_world, rest_goals, search = self.pen_up.travel(end, rest, (self._stroke_paths[-1],))
+        self._note(f"the pen-up move to {self.current_figure!r}", search)
         yield
         segments, reused, _ = yield from self._chain(rest_world, self.travel_params, end, rest_goals, ("travel",))
         self._extend(result, segments, rest_goals, False, self.stroke_letters[-1], reused)
@@ -392,17 +302,17 @@ class WritingJob(LearningJob):
         near = np.flatnonzero(np.linalg.norm(hands - point, axis=1) <= limit + START_SLACK)
         return int(near[np.argmin(np.abs(poses[near] - np.asarray(pose, dtype=float)).sum(axis=1))])
 
-    def _stroke_world(self, task, original, vertices, own, pose=None):
+    def _stroke_world(self, stroke: Prepared, pose=None):
         """The world, start state and goals a stroke is learned on (its corridor, with `fine`);
         ``pose`` is where the previous stroke ended (None for the first)."""
         if not self.corridor:
             world = self.world
-            return world, self._start_near(world, vertices[0], pose), vertices[1:], ()
-        start = self._start_near(self.coarse_world, own[0], pose)
-        anchors, reference = yield from self._anchored_reference(original, vertices, own, start)
-        corridor = build_corridor(self.world, original, vertices, anchors, self.params, reference)
-        self._note(f"stroke {task.figure.name}", corridor.search)
-        return corridor.world, corridor.start_state, corridor.goals, (task.figure.name,)
+            return StrokeWorld(world, self._start_near(world, stroke.vertices[0], pose), stroke.vertices[1:], ())
+        start = self._start_near(self.coarse_world, stroke.own[0], pose)
+        anchors, reference = yield from self._anchored_reference(stroke.original, stroke.vertices, stroke.own, start)
+        corridor = build_corridor(self.world, stroke.original, stroke.vertices, anchors, self.params, reference)
+        self._note(f"stroke {stroke.task.figure.name}", corridor.search)
+        return StrokeWorld(corridor.world, corridor.start_state, corridor.goals, (stroke.task.figure.name,))
 
     @staticmethod
     def _extend(result: WritingResult, segments: list, goals, pen: bool, letter: int, reused: int) -> None:
@@ -412,10 +322,6 @@ class WritingJob(LearningJob):
             result.letters.append(letter)
             result.goals.append(tuple(goal.point if isinstance(goal, Goal) else goal))
         result.reused += reused
-
-
-def _try_label(width: int, touching: float) -> str:
-    return f"{width} grid steps per joint, touching the board within {touching:g} of the stroke's ends"
 
 
 def write_text(world: GridWorld, layout: TextLayout, params: LearningParams, seed: int = 0,

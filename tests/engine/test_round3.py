@@ -29,7 +29,7 @@ def landing_goal(params):
     job = WritingJob(world, plan_text(rig, "I", TextOptions()), params, 0)
     end, start = world.nearest_state([0.0, -40.0, 50.0])[0], world.nearest_state([0.0, -30.0, 63.0])[0]
     around = (job._stroke_paths[0], job._stroke_paths[0])  # the strokes the move may touch near: I's one
-    return job._landing(end, start, around)[1]
+    return job.pen_up.landing(end, start, around).goals[0]
 
 
 def test_an_explicit_posture_weight_of_zero_stays_zero_for_pen_up_moves():
@@ -37,7 +37,7 @@ def test_an_explicit_posture_weight_of_zero_stays_zero_for_pen_up_moves():
     assert landing_goal(fine).posture[1] == fine.posture_weight  # the preset's own 1.5
     assert landing_goal(replace(fine, posture_weight=0.0)).posture is None  # the thesis's reward: no term
     # The direct method has no posture term of its own: its pen-up moves keep the documented 1.0.
-    from armature_rl.writing import TRAVEL_POSTURE_WEIGHT, travel_posture_weight
+    from armature_rl.pen_up import TRAVEL_POSTURE_WEIGHT, travel_posture_weight
 
     tuned = load_params("tuned")
     assert tuned.method == "direct" and travel_posture_weight(tuned) == TRAVEL_POSTURE_WEIGHT == 1.0
