@@ -472,6 +472,20 @@ def make_parser(prog: str = "armature_rl",
     return parser
 
 
+# What each failure of a command says on stderr and its exit code, the first kind that matches: an
+# output that could not be written is a failed run, any other of our errors the user's mistake.
+FAILURES: tuple[tuple[type, Callable[[BaseException], str], int], ...] = (
+    (UsageError, str, EXIT_USAGE),
+    (OutputError, str, EXIT_FAILED),
+    (ArmatureRLError, str, EXIT_USAGE),
+    (OSError, str, EXIT_FAILED),
+    # The estimate before learning is an upper bound, not a guarantee.
+    (MemoryError, lambda _error: "out of memory: use a coarser --step, fewer --episodes or the corridor method",
+     EXIT_FAILED),
+    (KeyboardInterrupt, lambda _error: "interrupted", 130),
+)
+
+
 def main(argv: Sequence[str] | None = None, parser: argparse.ArgumentParser | None = None) -> int:
     """Parse and run; user mistakes become one line on stderr and exit code 2."""
     parser = parser or make_parser()
@@ -484,22 +498,7 @@ def main(argv: Sequence[str] | None = None, parser: argparse.ArgumentParser | No
         return int(done.code or 0)
     try:
         return args.handler(args)
-    except UsageError as error:
-        print(one_line(f"{parser.prog}: {error}"), file=sys.stderr)
-        return EXIT_USAGE
-    except OutputError as error:
-        print(one_line(f"{parser.prog}: {error}"), file=sys.stderr)
-        return EXIT_FAILED
-    except ArmatureRLError as error:
-        print(one_line(f"{parser.prog}: {error}"), file=sys.stderr)
-        return EXIT_USAGE
-    except OSError as error:
-        print(one_line(f"{parser.prog}: {error}"), file=sys.stderr)
-        return EXIT_FAILED
-    except MemoryError:  # the estimate before learning is an upper bound, not a guarantee
-        print(f"{parser.prog}: out of memory: use a coarser --step, fewer --episodes or the corridor method",
-              file=sys.stderr)
-        return EXIT_FAILED
-    except KeyboardInterrupt:
-        print(f"{parser.prog}: interrupted", file=sys.stderr)
-        return 130
+    except (ArmatureRLError, OSError, MemoryError, KeyboardInterrupt) as error:
+        message, code = next((said(error), code) for kind, said, code in FAILURES if isinstance(error, kind))
+        print(one_line(f"{parser.prog}: {message}"), file=sys.stderr)
+        return code
