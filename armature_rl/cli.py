@@ -24,7 +24,7 @@ from .job import LearningJob, Task, reach_task
 from .params import PARAM_SPECS, SEED_SPEC, LearningParams, ParamSpec, load_params
 from .params import spec as param_spec
 from .presets import read_json_file
-from .records import alphabet_text, dumps, figure_record, record_text
+from .records import FigureRecord, alphabet_text, dumps, figure_record, record_text
 from .report import plain_table
 from .rig import load_rig, rig_names
 from .safe_io import check_output_path, write_text_safely
@@ -319,13 +319,13 @@ def command_learn(args: argparse.Namespace) -> int:
 
 
 def finish(records: Sequence[dict]) -> int:
-    incomplete = [r["figure"]["name"] for r in records if not r["metrics"]["complete"]]
+    incomplete = [r for r in map(FigureRecord, records) if not r.complete]
     if incomplete:
-        print(f"not completed: {', '.join(incomplete)} (segments not reached are marked in the output)",
-              file=sys.stderr)
-        for record in records:
-            if not record["metrics"]["complete"] and record["metrics"].get("corridor_note"):
-                print(f"  {record['figure']['name']}: {record['metrics']['corridor_note']}", file=sys.stderr)
+        print(f"not completed: {', '.join(r.name for r in incomplete)} (segments not reached are marked in the "
+              f"output)", file=sys.stderr)
+        for record in incomplete:
+            if record.metrics.get("corridor_note"):
+                print(f"  {record.name}: {record.metrics['corridor_note']}", file=sys.stderr)
         return EXIT_FAILED
     return EXIT_OK
 
@@ -390,16 +390,17 @@ def run_writing(world: GridWorld, text: str, options: TextOptions, params: Learn
 
 def letters_table(record: dict) -> str:
     """Per letter: the pen-down path's largest and mean distance from its strokes."""
+    view = FigureRecord(record)
+    drawing = view.drawing
     rows = [("letter", "line", "path max", "path mean", "strokes max", "contact")]
-    for letter, entry in zip(record["letters"], record["metrics"]["drawing"]["letters"]):
+    for letter, entry in zip(view.letters, drawing["letters"]):
         shown = [entry[k] for k in ("path_to_strokes_max", "path_to_strokes_mean", "strokes_to_path_max")]
         rows.append((letter["char"], str(letter["line"] + 1), *("-" if v is None else f"{v:.2f}" for v in shown),
                      f"{entry['contact_share']:.0%}"))
     widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
-    drawing = record["metrics"]["drawing"]
     summary = (f"stray chalk with the pen up: {'YES' if drawing['stray_chalk'] else 'no'} (farthest "
                f"touch from a stroke {drawing['stray_distance_max']:.2f}); learned in "
-               f"{record['metrics']['seconds']:.1f} s\n")
+               f"{view.metrics['seconds']:.1f} s\n")
     return "\n".join("  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in rows) + "\n" + summary
 
 

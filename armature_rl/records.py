@@ -10,14 +10,16 @@ written through `safe_io.write_text_safely`.
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Sequence
+from types import MappingProxyType
+from typing import Mapping, Sequence
 
 import numpy as np
 
 from . import __version__
 from .actions import allowed_digits, replay
-from .drawing import path_metrics
+from .drawing import DEFAULT_CONTACT, path_metrics
 from .errors import AlphabetFormatError, ArmatureRLError
 from .figures import MAX_NAME_BYTES
 from .job import FigureResult
@@ -39,6 +41,98 @@ def _round(value: float) -> float:
 
 def _points(array) -> list:
     return [[_round(c) for c in row] for row in np.asarray(array, dtype=float)]
+
+
+@dataclass(frozen=True)
+class FigureRecord:
+    """A read-only view of one figure record (a dict `figure_record` made or `validate_record`
+    accepted, whose shape it fixes): its fields by name, so no layer digs into the JSON by key.
+    ``data`` is the record itself, what is stored and written (the format stays as it is)."""
+
+    data: Mapping
+
+    @property
+    def figure(self) -> Mapping:
+        return MappingProxyType(self.data["figure"])
+
+    @property
+    def name(self) -> str:
+        return str(self.data["figure"]["name"])
+
+    @property
+    def definition(self) -> Mapping:
+        """The figure's definition (`figures.figure_from_dict` reads it), empty when a record has none."""
+        return MappingProxyType(self.data["figure"].get("definition") or {})
+
+    @property
+    def kind(self) -> str | None:
+        return self.definition.get("kind")
+
+    @property
+    def vertices(self) -> np.ndarray:
+        return np.asarray(self.data["figure"]["vertices"], dtype=float)
+
+    @property
+    def rig(self) -> Mapping:
+        """The rig summary (`Rig.summary`) the string was learned on."""
+        return MappingProxyType(self.data.get("rig") or {})
+
+    @property
+    def params(self) -> Mapping:
+        return MappingProxyType(self.data.get("params") or {})
+
+    @property
+    def contact(self) -> float:
+        """How near the board the chalk marks it, as the record was learned with."""
+        return float(self.params.get("contact") or DEFAULT_CONTACT)
+
+    @property
+    def seed(self) -> int:
+        return int(self.data["seed"])
+
+    @property
+    def start_pose(self) -> list[float]:
+        return [float(angle) for angle in self.data["start_pose"]]
+
+    @property
+    def actions(self) -> str:
+        return self.data["actions"]
+
+    @property
+    def poses(self) -> np.ndarray | None:
+        """The poses the record holds (None if it holds none); a bake replays the string instead."""
+        poses = self.data.get("poses")
+        return None if poses is None else np.asarray(poses, dtype=float)
+
+    @property
+    def pen(self) -> list | None:
+        """A written text's pen state, one flag per pose; None for a figure (the pen always down)."""
+        return self.data.get("pen")
+
+    @property
+    def letters(self) -> list | None:
+        """A written text's letters (char, line, strokes), None for a figure."""
+        letters = self.data.get("letters")
+        return letters if isinstance(letters, list) and self.kind == "text" else None
+
+    @property
+    def metrics(self) -> Mapping:
+        return MappingProxyType(self.data.get("metrics") or {})
+
+    @property
+    def drawing(self) -> Mapping:
+        """The chalk's metrics (`drawing.path_metrics`), empty for a reach."""
+        drawing = self.metrics.get("drawing")
+        return MappingProxyType(drawing if isinstance(drawing, dict) else {})
+
+    @property
+    def complete(self) -> bool:
+        return bool(self.metrics.get("complete", False))
+
+    def renamed(self, name: str) -> "FigureRecord":
+        """The same record under another figure name (its definition's name too); this one is left as it is."""
+        figure = dict(self.data["figure"], name=name, definition=dict(self.definition, name=name))
+        return FigureRecord({**self.data, "figure": figure})
 
 
 def segment_entries(rig: Rig, vertices, segments) -> list[dict]:
@@ -283,7 +377,25 @@ def validate_record(record: object, where: str = "figure") -> dict:
     for key in ("rig", "figure", "params", "seed", "start_pose", "actions", "segments", "metrics"):
         if key not in record:
             raise AlphabetFormatError(f"{where}: missing field {key!r}")
-    rig = _expect(record["rig"], (dict,), f"{where}.rig", "an object")
+    joints = _check_rig(record["rig"], where)
+    vertices = _check_figure(record["figure"], where)
+    params = _expect(record["params"], (dict,), f"{where}.params", "an object")
+    for param in PARAM_SPECS:  # what a bake reads back (the contact, ...): the spec's type and range
+        if param.name in params:
+            try:
+                param.check(params[param.name])
+            except ArmatureRLError as error:
+                raise AlphabetFormatError(f"{where}.params.{param.name}: {error}") from None
+    _whole(record["seed"], f"{where}.seed", SEED_SPEC.minimum, SEED_SPEC.maximum)
+    _numbers(record["start_pose"], f"{where}.start_pose", len(joints))
+    _check_actions(record, len(joints), len(vertices), where)
+    _check_metrics(record["metrics"], where)
+    return record
+
+
+def _check_rig(rig: object, where: str) -> list:
+    """A record's rig summary; its joints."""
+    rig = _expect(rig, (dict,), f"{where}.rig", "an object")
     _expect(rig.get("id"), (str,), f"{where}.rig.id", "text")
     joints = _expect(rig.get("joints"), (list,), f"{where}.rig.joints", "a list")
     if not joints:
@@ -302,7 +414,12 @@ def validate_record(record: object, where: str = "figure") -> dict:
     if rig.get("step_deg") is not None and _expect(rig["step_deg"], NUMBER, f"{where}.rig.step_deg",
                                                    "a number or null") <= 0:
         raise AlphabetFormatError(f"{where}.rig.step_deg: must be a positive angle, got {rig['step_deg']}")
-    figure = _expect(record["figure"], (dict,), f"{where}.figure", "an object")
+    return joints
+
+
+def _check_figure(figure: object, where: str) -> list:
+    """A record's figure: its name (one Blender can hold) and vertices; the vertices."""
+    figure = _expect(figure, (dict,), f"{where}.figure", "an object")
     name = _expect(figure.get("name"), (str,), f"{where}.figure.name", "text")
     if not name.strip():
         raise AlphabetFormatError(f"{where}.figure.name: must not be empty")
@@ -314,28 +431,23 @@ def validate_record(record: object, where: str = "figure") -> dict:
         raise AlphabetFormatError(f"{where}.figure.vertices: needs at least two vertices")
     for i, v in enumerate(vertices):
         _numbers(v, f"{where}.figure.vertices[{i}]", 3)
-    params = _expect(record["params"], (dict,), f"{where}.params", "an object")
-    for param in PARAM_SPECS:  # what a bake reads back (the contact, ...): the spec's type and range
-        if param.name in params:
-            try:
-                param.check(params[param.name])
-            except ArmatureRLError as error:
-                raise AlphabetFormatError(f"{where}.params.{param.name}: {error}") from None
-    _whole(record["seed"], f"{where}.seed", SEED_SPEC.minimum, SEED_SPEC.maximum)
-    _numbers(record["start_pose"], f"{where}.start_pose", len(joints))
+    return vertices
+
+
+def _check_actions(record: dict, joints: int, vertices: int, where: str) -> None:
+    """A record's action string (digits of a rig of ``joints`` joints), its segments (one per pair of
+    its ``vertices`` vertices, their strings joined the action string) and a text's pen state."""
     actions = _expect(record["actions"], (str,), f"{where}.actions", "text")
-    digits = allowed_digits(len(joints))
+    digits = allowed_digits(joints)
     for position, character in enumerate(actions, start=1):
         if character not in digits:
             raise AlphabetFormatError(
                 f"{where}.actions: position {position}: {character!r} is not an action of "
-                f"a {len(joints)}-joint rig (allowed: {digits})"
+                f"a {joints}-joint rig (allowed: {digits})"
             )
     segments = _expect(record["segments"], (list,), f"{where}.segments", "a list")
-    if len(segments) != len(vertices) - 1:
-        raise AlphabetFormatError(
-            f"{where}.segments: {len(vertices)} vertices need {len(vertices) - 1} segments, got {len(segments)}"
-        )
+    if len(segments) != vertices - 1:
+        raise AlphabetFormatError(f"{where}.segments: {vertices} vertices need {vertices - 1} segments, got {len(segments)}")
     joined = []
     for i, segment in enumerate(segments):
         at = f"{where}.segments[{i}]"
@@ -344,7 +456,7 @@ def validate_record(record: object, where: str = "figure") -> dict:
         _expect(segment.get("reached"), (bool,), f"{at}.reached", "true or false")
         _expect(segment.get("error"), NUMBER, f"{at}.error", "a number")
         if segment.get("start_pose") is not None:
-            _numbers(segment["start_pose"], f"{at}.start_pose", len(joints))
+            _numbers(segment["start_pose"], f"{at}.start_pose", joints)
     if "".join(joined) != actions:
         raise AlphabetFormatError(f"{where}.actions: is not the segments' strings joined in order")
     if record.get("pen") is not None:  # a written text's pen state: one flag per pose
@@ -352,7 +464,10 @@ def validate_record(record: object, where: str = "figure") -> dict:
         if len(pen) != len(actions) + 1 or not all(isinstance(flag, bool) for flag in pen):
             raise AlphabetFormatError(f"{where}.pen: needs one true or false per pose, {len(actions) + 1} "
                                       f"for {len(actions)} actions")
-    metrics = _expect(record["metrics"], (dict,), f"{where}.metrics", "an object")
+
+
+def _check_metrics(metrics: object, where: str) -> None:
+    metrics = _expect(metrics, (dict,), f"{where}.metrics", "an object")
     for key in ("max_vertex_error", "mean_vertex_error"):
         if _expect(metrics.get(key), NUMBER, f"{where}.metrics.{key}", "a number") < 0:
             raise AlphabetFormatError(f"{where}.metrics.{key}: must be >= 0")
@@ -361,4 +476,3 @@ def validate_record(record: object, where: str = "figure") -> dict:
     _whole(metrics.get("steps"), f"{where}.metrics.steps")
     if metrics.get("optimal_steps") is not None:
         _whole(metrics["optimal_steps"], f"{where}.metrics.optimal_steps")
-    return record

@@ -6,6 +6,8 @@ import html
 from dataclasses import dataclass
 from typing import Sequence
 
+from .records import FigureRecord
+
 # Sec. 6.3.8, the thesis's own Alphabet of Movement, for comparison only: its
 # start pose, link lengths and board distance were never published, so these
 # strings cannot be replayed faithfully on our geometry.
@@ -48,11 +50,10 @@ def markdown_table(records: Sequence[dict]) -> str:
         "action string | thesis string |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for record in records:
-        m = record["metrics"]
-        name = record["figure"]["name"]
+    for record in map(FigureRecord, records):
+        m, name = record.metrics, record.name
         drawing = m.get("drawing")
-        segments = len(record.get("segments") or [])
+        segments = len(record.data.get("segments") or [])
         reused = m.get("reused_segments") or 0
         train = f"{m.get('train_steps', 0):,}" + (f" ({reused} of {segments} reused)" if reused else "")
         lines.append(
@@ -63,7 +64,7 @@ def markdown_table(records: Sequence[dict]) -> str:
             f"{m['max_vertex_error']:.2f} | {m.get('max_grid_limit', 0):.2f} | "
             f"{m['steps']} | {m.get('optimal_steps') if m.get('optimal_steps') is not None else 'n/a'} | "
             f"{_ratio(m['steps'], m.get('optimal_steps'))} | {train} | "
-            f"{m.get('seconds', 0):.3f} | {_shown(record['actions'])} | `{THESIS_STRINGS.get(name, '-')}` |"
+            f"{m.get('seconds', 0):.3f} | {_shown(record.actions)} | `{THESIS_STRINGS.get(name, '-')}` |"
         )
     return "\n".join(lines) + "\n"
 
@@ -72,15 +73,15 @@ def plain_table(records: Sequence[dict], actions_shown: int = 40) -> str:
     """The terminal's table: done, vertex error against the grid limit, the chalk, steps, and the
     start of the action string (the whole string is in the JSON)."""
     rows = [("figure", "done", "max err", "limit", "chalk", "contact", "steps", "optimum", "actions")]
-    for record in records:
-        m = record["metrics"]
+    for record in map(FigureRecord, records):
+        m = record.metrics
         drawing = m.get("drawing")
         errors = [(drawing or {}).get(k) for k in ("path_to_figure_max", "figure_to_path_max")]
         chalk = f"{max(errors):.2f}" if drawing and None not in errors else "-"
-        actions = record["actions"] or "-"
+        actions = record.actions or "-"
         if len(actions) > actions_shown:
             actions = f"{actions[:actions_shown]}... ({len(actions)})"
-        rows.append((record["figure"]["name"], "yes" if m.get("complete") else "NO",
+        rows.append((record.name, "yes" if m.get("complete") else "NO",
                      f"{m['max_vertex_error']:.2f}", f"{m.get('max_grid_limit', 0):.2f}", chalk,
                      _metric(drawing, "contact_share", True) if drawing else "-",
                      str(m["steps"]), str(m.get("optimal_steps")), actions))

@@ -17,7 +17,7 @@ degrees from the IK pose (the posture term, a departure from the thesis's reward
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import Sequence
+from typing import NamedTuple, Sequence
 
 import time
 
@@ -28,12 +28,23 @@ from .corridor import Attempt, Region, attempts_of, box_states, connected_corrid
 from .job import FigureResult, LearningJob, reach_task
 from .kinematics import solve_ik
 from .params import LearningParams, load_params
-from .records import figure_record
+from .records import FigureRecord, figure_record
+from .rig import Rig
 from .segments import drain, learn_segment_steps
 from .world import Goal, GridWorld
 
 CORRIDOR_WIDTHS = (1, 2, 3)  # grid steps per joint around the joint-space line, tried in turn
 POSTURE_WEIGHT = 1.5  # as `fine`'s: the reward's degrees from the IK pose, per degree
+
+
+class Limb(NamedTuple):
+    """A limb to learn a reach for: its name (its record's figure name), its rig, its start pose
+    (degrees) and its goal (x, y, z) in its rig's task frame."""
+
+    name: str
+    rig: Rig
+    start: Sequence[float]
+    goal: Sequence[float]
 
 
 @dataclass
@@ -102,15 +113,13 @@ class CorridorReachJob(LearningJob):
         yield
 
 
-def learn_reaches(limbs: Sequence[tuple], params: LearningParams, seed: int = 0) -> list[LimbResult]:
-    """Each limb (name, rig, start pose (degrees), goal (x, y, z) in its task frame) learns its reach
+def learn_reaches(limbs: Sequence[Limb], params: LearningParams, seed: int = 0) -> list[LimbResult]:
+    """Each limb learns its reach
     (`corridor_reach`); the limbs in order, each with its own seed (``seed`` + its index)."""
     results = []
     for index, (name, rig, start, goal) in enumerate(limbs):
         result = corridor_reach(GridWorld(rig), start, goal, params, seed + index)
-        record = figure_record(result, rig)
-        record["figure"]["name"] = name
-        record["figure"]["definition"] = dict(record["figure"].get("definition") or {}, name=name)
+        record = FigureRecord(figure_record(result, rig)).renamed(name).data
         results.append(LimbResult(name, record, bool(result.complete)))
     return results
 

@@ -17,8 +17,8 @@ from typing import Sequence
 import numpy as np
 
 from .actions import replay
-from .drawing import DEFAULT_CONTACT, SAMPLES_PER_STEP, contact_runs, interpolated_poses, pen_mask, pen_of_samples
-from .records import record_rig
+from .drawing import SAMPLES_PER_STEP, contact_runs, interpolated_poses, pen_mask, pen_of_samples
+from .records import FigureRecord, record_rig
 from .rig import Rig
 
 MARGIN = 10.0  # board units around the drawing
@@ -28,11 +28,11 @@ STROKE_WIDTH = 1.2  # the chalk's width in board units
 def pen_down_strokes(record: dict, rig: Rig) -> list[np.ndarray]:
     """The strokes (each (m, 2) on the board) the tip draws along a record's string."""
     replay_on = record_rig(record, rig)
-    poses, _hand = replay(replay_on, record["start_pose"], record["actions"])
+    view = FigureRecord(record)
+    poses, _hand = replay(replay_on, view.start_pose, view.actions)
     hand = replay_on.forward_kinematics(interpolated_poses(poses, SAMPLES_PER_STEP))
-    contact = float((record.get("params") or {}).get("contact") or DEFAULT_CONTACT)
-    touching = pen_mask(hand, replay_on.board_z, contact)
-    down = pen_of_samples(record.get("pen"), SAMPLES_PER_STEP)  # a written text: chalk only with the pen down
+    touching = pen_mask(hand, replay_on.board_z, view.contact)
+    down = pen_of_samples(view.pen, SAMPLES_PER_STEP)  # a written text: chalk only with the pen down
     if down is not None and len(down) == len(touching):
         touching &= down
     return [hand[first:last + 1, :2] for first, last in contact_runs(touching)]
@@ -42,7 +42,7 @@ def drawing_svg(records: Sequence[dict], rig: Rig) -> str:
     """The SVG document of the records' pen-down paths."""
     # As the board is seen from behind the character (the renders' view, the way a written text
     # reads): the thesis's x points to the viewer's left.
-    groups = [(str(r["figure"]["name"]), [s * [-1.0, 1.0] for s in pen_down_strokes(r, rig)]) for r in records]
+    groups = [(FigureRecord(r).name, [s * [-1.0, 1.0] for s in pen_down_strokes(r, rig)]) for r in records]
     points = [p for _name, strokes in groups for stroke in strokes for p in stroke]
     if points:
         xy = np.asarray(points)

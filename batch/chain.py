@@ -30,6 +30,7 @@ import os
 import sys
 import time
 from dataclasses import dataclass
+from typing import NamedTuple
 from pathlib import Path
 
 import bpy
@@ -43,12 +44,12 @@ from ..armature_rl.safe_io import write_text_safely
 from ..armature_rl.world import GridWorld
 from ..scene.bake import bake
 from ..scene.board import add_guides, build_chain_board, guides_of_record
-from ..scene.chain import fighting_constraints, read_chain
+from ..scene.chain import read_chain
 from ..scene.chain_view import chain_camera
 from ..scene.convention import scene_of
 from ..scene.presets import preset_folders
-from ..scene.user_chain import BOARD_Z, STEP, board_centre, place_on_chain, prepare_chain_bake
-from .commands import _blender_failures, command_draw, open_blend, say, write_outputs
+from ..scene.user_chain import BOARD_Z, STEP, board_centre, fighting_constraints, place_on_chain, prepare_chain_bake
+from .commands import _blender_failures, command_draw, open_blend, say, say_baked, write_outputs
 from .options import COMMAND, OUTPUT_SUFFIXES, bake_options, check_numbers, check_outputs, check_video_figure
 
 # draw's and write's files that --chain writes (and the text outputs); the renders go through the
@@ -99,7 +100,7 @@ def refuse_fighting(obj, rig, args) -> None:
     """With --constraints stop, refuse before any learning a chain whose constraints would override the keys."""
     fighting = fighting_constraints(obj, [b.name for b in rig.chain.bones])
     if fighting and getattr(args, "constraints", "mute") == "stop":
-        raise engine_cli.UsageError(f"these constraints would override the bake's keys: {'; '.join(fighting)} "
+        raise engine_cli.UsageError(f"these constraints would override the bake's keys: {'; '.join(map(str, fighting))} "
                                     f"(mute them, or give --constraints mute)")
 
 
@@ -120,7 +121,7 @@ def command_rig(args) -> int:
     fighting = fighting_constraints(obj, [b.name for b in rig.chain.bones])
     if fighting:
         print(f"{COMMAND}: warning: these constraints would override keys on the chain (mute them for the bake): "
-              f"{'; '.join(fighting)}", file=sys.stderr)
+              f"{'; '.join(map(str, fighting))}", file=sys.stderr)
     path = write_text_safely(args.out, json.dumps(rig.to_dict(), indent=1) + "\n", args.force)
     joints = ", ".join(f"{j.name} {j.minimum:g}..{j.maximum:g}" for j in rig.joints)
     say(f"rig {rig.id!r}: {len(rig.chain.bones)} bones, {len(rig.joints)} joints ({joints}); "
@@ -186,10 +187,18 @@ def open_chain(args, params) -> OpenedChain:
     return OpenedChain(obj, board, rig, GridWorld(rig), board_centre(obj, rig, board), camera)
 
 
-def bake_on_chain(args, chain: OpenedChain, records: list) -> tuple:
+class ChainBake(NamedTuple):
+    """What `bake_on_chain` made: the scene, what `bake` made, and the camera renders go through
+    (None when no render is asked for)."""
+
+    scene: object
+    baked: object
+    camera: object
+
+
+def bake_on_chain(args, chain: OpenedChain, records: list) -> ChainBake:
     """The records baked onto the user's chain, on their board (ours made where they gave none), with
-    the constraints muted and the user's action kept: (the scene, what `bake` made, the camera
-    renders go through or None)."""
+    the constraints muted and the user's action kept."""
     obj, rig = chain.obj, chain.rig
     scene = scene_of(obj)
     guides = [g for r in records for g in guides_of_record(r)]
@@ -201,15 +210,14 @@ def bake_on_chain(args, chain: OpenedChain, records: list) -> tuple:
     for line in prepare_chain_bake(obj, [rig], mute=True).lines():
         say(line)
     baked = bake(scene, obj, rig, records, bake_options(args))
-    for record, (first, last) in zip(records, baked.frames):
-        say(f"  {record['figure']['name']}: {len(record['actions'])} actions, frames {first}-{last}")
+    say_baked(records, baked.frames)
     say(f"drew {len(baked.traces)} chalk stroke(s)")
     camera = None
     if any(getattr(args, kind, None) for kind in ("render", "sheet", "video")):
         camera = chain_camera(scene, obj, rig, chain.board, chain.camera_name)
         say(f"rendering through camera {camera.name!r}"
             + (" (ours, behind the shoulder)" if camera.get("armrl_role") == "camera" else ""))
-    return scene, baked, camera
+    return ChainBake(scene, baked, camera)
 
 
 def command_draw_chain(args) -> int:

@@ -19,14 +19,15 @@ import numpy as np
 
 from ..armature_rl import cli as engine_cli
 from ..armature_rl.errors import ArmatureRLError
+from ..armature_rl.records import FigureRecord
 from ..armature_rl.report import plain_table
 from ..armature_rl.safe_io import write_text_safely
-from ..armature_rl.two_limbs import arrival_starts, learn_reaches, reach_params
+from ..armature_rl.two_limbs import Limb, arrival_starts, learn_reaches, reach_params
 from ..scene.chain import read_chain
 from ..scene.convention import fit_name
 from ..scene.export import save_blend_copy
 from ..scene.presets import preset_folders
-from ..scene.two_arms import bake_arms, clap_point, hands_at, inside_body, metres_per_unit, point_problem, start_pose, to_task
+from ..scene.two_arms import Arm, bake_arms, clap_point, hands_at, inside_body, metres_per_unit, point_problem, start_pose, to_task
 from ..scene.user_chain import STEP, prepare_chain_bake
 from .chain import add_constraints_option, armature_of, refuse_fighting
 from .commands import _blender_failures, open_blend, say
@@ -95,7 +96,7 @@ def command_clap(args) -> int:
     if inside is not None:
         print(f"{COMMAND}: warning: {where} {inside}: the hands may meet inside the body", file=sys.stderr)
     names = [fit_name(f"clap {rig.chain.bones[0].name}") for rig in rigs]
-    limbs = [(name, rig, start_pose(rig), to_task(obj, rig, point)) for name, rig in zip(names, rigs)]
+    limbs = [Limb(name, rig, start_pose(rig), to_task(obj, rig, point)) for name, rig in zip(names, rigs)]
     for name, rig, _start, goal in limbs:
         say(f"{name}: {len(rig.joints)} joints, {rig.state_count:,} states at {rig.step:g} degrees; the point "
             f"is {np.linalg.norm(goal) * metres_per_unit(obj, rig):.3g} m from the shoulder")
@@ -107,9 +108,9 @@ def command_clap(args) -> int:
     for line in prepare_chain_bake(obj, rigs, mute=True).lines():
         say(line)
     # Both hands on the point on one frame: the arm with fewer actions starts later by the difference.
-    starts, meet = arrival_starts([len(r["actions"]) for r in records], options.frames_per_action,
+    starts, meet = arrival_starts([len(FigureRecord(r).actions) for r in records], options.frames_per_action,
                                   options.start_frame)
-    bake_arms(obj, [(rig, record, start) for rig, record, start in zip(rigs, records, starts)], options)
+    bake_arms(obj, [Arm(rig, record, start) for rig, record, start in zip(rigs, records, starts)], options)
     hands = hands_at(obj, rigs, meet)
     apart = float(np.linalg.norm(hands[0] - hands[1]))
     tolerance = sum(r["segments"][0]["goal_radius"] * metres_per_unit(obj, rig) for r, rig in zip(records, rigs))

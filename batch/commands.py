@@ -16,7 +16,7 @@ from ..armature_rl import cli as engine_cli
 from ..armature_rl.errors import ArmatureRLError, one_line
 from ..armature_rl.job import Task
 from ..armature_rl.params import LearningParams
-from ..armature_rl.records import alphabet_text, check_record_fits, load_alphabet
+from ..armature_rl.records import FigureRecord, alphabet_text, check_record_fits, load_alphabet
 from ..armature_rl.report import figure_curves, learning_curves_svg, markdown_table, plain_table
 from ..armature_rl.rig import Rig, load_rig
 from ..armature_rl.safe_io import write_text_safely
@@ -61,12 +61,12 @@ def open_blend(path: str) -> None:
 def select_records(records: list[dict], names: str | None) -> list[dict]:
     if not names:
         return records
-    by_name = {r["figure"]["name"]: r for r in records}
+    by_name = {FigureRecord(r).name: r for r in records}
     chosen = []
     for name in (n.strip() for n in names.split(",") if n.strip()):
         if name not in by_name:
             raise engine_cli.UsageError(f"figure {name!r} is not in the alphabet; it has {', '.join(by_name)}")
-        if any(r["figure"]["name"] == name for r in chosen):
+        if any(FigureRecord(r).name == name for r in chosen):
             raise engine_cli.UsageError(f"figure {name!r} is named twice in --figures")
         chosen.append(by_name[name])
     return chosen
@@ -83,7 +83,7 @@ def rig_of_records(records: list[dict], args: argparse.Namespace) -> Rig:
     --links and --step, when given, take the place of the records' (and a
     rig that does not fit is then refused by `check_records_fit`).
     """
-    learned = records[0]["rig"]
+    learned = FigureRecord(records[0]).rig
     links = args.links if args.links is not None else learned.get("links")
     step = args.grid_step if args.grid_step is not None else learned.get("step_deg")
     return load_rig(learned["id"], links=links, step=step)
@@ -97,10 +97,16 @@ def shared_settings(records: list[dict]) -> tuple:
     settings = {json.dumps([r.get("params"), r.get("seed")], sort_keys=True) for r in records}
     if len(settings) != 1:
         return None, None
+    first = FigureRecord(records[0])
     try:
-        return LearningParams.from_dict(records[0]["params"]), int(records[0]["seed"])
+        return LearningParams.from_dict(dict(first.params)), first.seed
     except (ArmatureRLError, TypeError, ValueError):
         return None, None
+
+def say_baked(records: list[dict], frames: list) -> None:
+    """Each figure baked: its actions and frames."""
+    for record, (first, last) in zip(map(FigureRecord, records), frames):
+        say(f"  {record.name}: {len(record.actions)} actions, frames {first}-{last}")
 
 def build_and_bake(scene: bpy.types.Scene, rig: Rig, records: list[dict], args: argparse.Namespace,
                    params=None, seed: int | None = None) -> tuple:
@@ -122,8 +128,7 @@ def bake_onto(scene: bpy.types.Scene, arm_obj: bpy.types.Object, rig: Rig, recor
     say(f"baking {len(records)} figure(s) onto {arm_obj.name!r}, {timing}")
     baked = bake(scene, arm_obj, rig, records, options)
     adopt_bake(scene, arm_obj, records, baked.frames, params, seed, options, replace_all)
-    for record, (first, last) in zip(records, baked.frames):
-        say(f"  {record['figure']['name']}: {len(record['actions'])} actions, frames {first}-{last}")
+    say_baked(records, baked.frames)
     if baked.removed_traces:
         say(f"removed the traces of figures no longer baked: {', '.join(baked.removed_traces)}")
     say(f"drew {len(baked.traces)} chalk stroke(s)")
@@ -155,7 +160,7 @@ def command_draw(args) -> int:
         records = load_records(args.source, args.figures)
         rig = rig_of_records(records, args)
         check_records_fit(records, rig)
-        check_video_figure(args, [r["figure"]["name"] for r in records])
+        check_video_figure(args, [FigureRecord(r).name for r in records])
         say(f"loaded {len(records)} figure(s) from {args.source}")
     else:
         world, params = engine_cli.learning_setup(args)
@@ -189,6 +194,7 @@ def write_outputs(args, scene, arm_obj, rig: Rig, records: list[dict], frames: l
     scene.frame_set(scene.frame_end)
 
     written, failed = {}, []
+    names = [FigureRecord(r).name for r in records]
     _write("blend", written, failed, lambda: save_blend_copy(args.blend, force=args.force))
     if args.fbx:
         _write("fbx", written, failed, lambda: export_fbx(args.fbx, arm_obj, force=args.force, takes=args.fbx_takes))
@@ -201,13 +207,13 @@ def write_outputs(args, scene, arm_obj, rig: Rig, records: list[dict], frames: l
             samples=args.samples, arm_obj=arm_obj, force=args.force, camera=camera))
     if args.sheet:
         say(f"rendering the contact sheet {args.sheet}")
-        tiles = [(name, last) for name, (_first, last) in zip([r["figure"]["name"] for r in records], frames)]
+        tiles = [(name, last) for name, (_first, last) in zip(names, frames)]
         _write("sheet", written, failed, lambda: render_sheet(
             scene, args.sheet, arm_obj, rig, tiles, (args.width // 3, args.height // 3), engine=args.engine,
             samples=args.samples, force=args.force, camera=camera))
     if args.video:
         say(f"rendering the video {args.video}")
-        span = dict(zip([r["figure"]["name"] for r in records], frames)).get(getattr(args, 'video_figure', None)) \
+        span = dict(zip(names, frames)).get(getattr(args, 'video_figure', None)) \
             if getattr(args, 'video_figure', None) else None
         _write("video", written, failed, lambda: render_video(
             scene, args.video, arm_obj, frame_step=args.video_step, frames=span, force=args.force, camera=camera))

@@ -94,7 +94,7 @@ class ARMRL_OT_use_chain(bpy.types.Operator):
         joints = ", ".join(f"{j.name} {j.minimum:g}..{j.maximum:g}" for j in rig.joints)
         self.report({'INFO'}, f"{rig.id}: {len(rig.joints)} degrees of freedom ({joints})")
         if fighting:
-            self.report({'WARNING'}, f"these constraints would override the keys: {'; '.join(fighting)} "
+            self.report({'WARNING'}, f"these constraints would override the keys: {'; '.join(map(str, fighting))} "
                                      f"({'muted for the bake' if props.mute_constraints else 'Bake refuses'})")
         return {'FINISHED'}
 

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..armature_rl.errors import ArmatureRLError, one_line
 from ..armature_rl.rig import Rig
-from .chain import bone_values
+from .chain_posing import bone_values
 from .convention import belongs_to, fit_name, is_ours, mark, owner_key, scene_of
 from .keys import assign, fill, interpolation_value, new_channels, thin_keys
 from .timeline import BakeOptions, LaidFigure, action_string, lay_out

@@ -9,8 +9,9 @@ import numpy as np
 
 from ..armature_rl.errors import ArmatureRLError
 from ..armature_rl.figures import figure_from_dict
+from ..armature_rl.records import FigureRecord
 from ..armature_rl.rig import Rig
-from .chain import task_to_local
+from .chain_posing import task_to_local
 from .convention import link, mark, material, our_children, parent_local, poly_curve, remove_object, to_local
 
 # Sizes in thesis units, chosen for arms of about the presets' size (links of 85 and 55).
@@ -39,21 +40,20 @@ def drawing_local_y(rig: Rig) -> float:
 
 def guide_of_record(record: dict) -> tuple[str, np.ndarray]:
     """(name, outline (m, 2) on the board) of a record's figure, from its definition."""
-    figure = record["figure"]
+    view = FigureRecord(record)
     try:
-        outline = figure_from_dict(dict(figure.get("definition") or {}, name=figure["name"])).outline()
+        outline = figure_from_dict(dict(view.definition, name=view.name)).outline()
     except ArmatureRLError:  # a definition this version cannot read: the vertices still show the figure
-        outline = np.asarray(figure["vertices"], dtype=float)[:, :2]
-    return str(figure["name"]), outline
+        outline = view.vertices[:, :2]
+    return view.name, outline
 
 
 def guides_of_record(record: dict) -> list[tuple[str, np.ndarray]]:
     """The guides of a record: its figure's outline, or each stroke of a written text's letters."""
-    letters = record.get("letters")
-    if isinstance(letters, list) and (record["figure"].get("definition") or {}).get("kind") == "text":
-        name = str(record["figure"]["name"])
-        strokes = [np.asarray(stroke, dtype=float)[:, :2] for letter in letters for stroke in letter["strokes"]]
-        return [(f"{name} {number}", stroke) for number, stroke in enumerate(strokes, start=1)]
+    view = FigureRecord(record)
+    if view.letters is not None:
+        strokes = [np.asarray(stroke, dtype=float)[:, :2] for letter in view.letters for stroke in letter["strokes"]]
+        return [(f"{view.name} {number}", stroke) for number, stroke in enumerate(strokes, start=1)]
     return [guide_of_record(record)]
 
 

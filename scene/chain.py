@@ -1,4 +1,7 @@
-"""A user's own bone chain as an engine rig (`armature_rl.chain`), its poses and its evaluated end effector.
+"""A user's own bone chain read into an engine rig (`armature_rl.chain`), and its pose now.
+
+Posing the chain and reading its evaluated end effector: `chain_posing`; the constraints that
+would override its keys: `user_chain`.
 
 `read_chain` turns the bones FIRST..LAST of any armature (a Rigify metarig's
 ``upper_arm.L:hand.L``, a Mixamo import's ``mixamorig:LeftArm:mixamorig:LeftHand``)
@@ -26,24 +29,22 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Sequence
 
 import bpy
 import numpy as np
-from mathutils import Euler, Matrix, Quaternion, Vector
+from mathutils import Matrix, Vector
 
 from ..armature_rl.drawing import DEFAULT_CONTACT
-from ..armature_rl.chain import EULER_ORDERS, TASK_LENGTH, euler_matrices
+from ..armature_rl.chain import EULER_ORDERS, TASK_LENGTH
 from ..armature_rl.errors import ArmatureRLError
 from ..armature_rl.rig import Rig, rig_from_dict
 from .chain_dofs import FRONT, default_dofs, elbow_forward
 from .convention import update
 
-# Constraint types that leave keyed rotations as they are (a Limit Rotation clamps only outside
-# the ranges, which the grid stays inside).
-HARMLESS = {"LIMIT_ROTATION"}
 # A board whose normal is within this cosine of the vertical lies flat: its own X gives the task's x.
 BOARD_LEVEL = 0.95
+
+
 @dataclass(frozen=True)
 class Fields:
     """How a message on a chain names what the user gave: the command line's flags, or the panel's
@@ -91,36 +92,6 @@ def chain_bones(obj, first: str, last: str, fields: Fields = FLAGS) -> list[str]
         bone = bone.parent
     raise ArmatureRLError(f"{fields.first} {first!r} is not {last!r} or one of its parents in {obj.name!r}: "
                           f"a chain goes from a bone down to one of its descendants")
-
-
-def fighting_constraints(obj, names: Sequence[str]) -> list[str]:
-    """The active constraints that would override keys on the chain's bones, as ``bone: name (TYPE)``:
-    any but Limit Rotation on a chain bone, and an IK whose chain reaches into it from below."""
-    chain = set(names)
-    found = []
-    for pbone in obj.pose.bones:
-        for constraint in pbone.constraints:
-            if constraint.mute or constraint.influence <= 0 or not getattr(constraint, "enabled", True):
-                continue
-            if pbone.name in chain and constraint.type not in HARMLESS:
-                found.append(f"{pbone.name}: {constraint.name} ({constraint.type})")
-            elif constraint.type in {"IK", "SPLINE_IK"}:
-                depth = constraint.chain_count
-                bone, reached = pbone.bone if constraint.use_tail else pbone.bone.parent, 0
-                while bone is not None and (depth == 0 or reached < depth):
-                    if bone.name in chain:
-                        found.append(f"{pbone.name}: {constraint.name} ({constraint.type}, reaching {bone.name})")
-                        break
-                    bone, reached = bone.parent, reached + 1
-    return found
-
-
-def mute_constraints(obj, found: Sequence[str]) -> None:
-    """Mute the constraints `fighting_constraints` named (the user asked to, for the bake)."""
-    for text in found:
-        bone, rest = text.split(": ", 1)
-        name = rest.rsplit(" (", 1)[0]
-        obj.pose.bones[bone].constraints[name].mute = True
 
 
 def _euler_angles(pbone) -> tuple[float, float, float]:
@@ -282,96 +253,3 @@ def chain_pose(obj, rig: Rig) -> list[float]:
     return pose
 
 
-def bone_values(rig: Rig, poses: np.ndarray) -> dict:
-    """Per bone, what its rotation channels hold at each pose (N, J degrees): (data path, indices,
-    values (N, k)); Euler bones only their DOF axes, quaternion and axis-angle bones all channels
-    (their signs kept continuous, so interpolation takes the short way)."""
-    poses = np.atleast_2d(np.asarray(poses, dtype=float))
-    chain = rig.chain
-    result = {}
-    for b, bone in enumerate(chain.bones):
-        axes = [axis for bone_index, axis in chain.dofs if bone_index == b]
-        if not axes:
-            continue
-        if bone.rotation_mode in EULER_ORDERS:
-            columns = [j for j, (bone_index, _axis) in enumerate(chain.dofs) if bone_index == b]
-            result[bone.name] = ("rotation_euler", axes, np.radians(poses[:, columns]))
-            continue
-        angles = np.tile(np.radians(np.asarray(bone.fixed, dtype=float)), (len(poses), 1))
-        for j, (bone_index, axis) in enumerate(chain.dofs):
-            if bone_index == b:
-                angles[:, axis] = np.radians(poses[:, j])
-        quaternions = np.array([tuple(Euler(a, 'XYZ').to_quaternion()) for a in angles])
-        for k in range(1, len(quaternions)):
-            if np.dot(quaternions[k], quaternions[k - 1]) < 0:
-                quaternions[k] = -quaternions[k]
-        if bone.rotation_mode == 'QUATERNION':
-            result[bone.name] = ("rotation_quaternion", [0, 1, 2, 3], quaternions)
-        else:
-            values = []
-            for q in quaternions:
-                axis, angle = Vector(q[1:]).normalized() if np.linalg.norm(q[1:]) > 1e-12 else Vector((0, 1, 0)), \
-                    2 * math.atan2(np.linalg.norm(q[1:]), q[0])
-                values.append((angle, *axis))
-            result[bone.name] = ("rotation_axis_angle", [0, 1, 2, 3], np.array(values))
-    return result
-
-
-def set_chain_pose(obj, rig: Rig, pose: Sequence[float]) -> None:
-    """Put the chain's bones at ``pose`` (degrees, one per joint) in each bone's rotation mode."""
-    for name, (path, indices, values) in bone_values(rig, [pose]).items():
-        channel = getattr(obj.pose.bones[name], path)
-        for index, value in zip(indices, values[0]):
-            channel[index] = float(value)
-    update(obj)
-
-
-def rotations_of_channels(rig: Rig, channels: dict) -> list[np.ndarray]:
-    """Each bone's local rotation (N, 3, 3) from what its channels hold at N instants, as Blender
-    evaluates them (a quaternion normalised): ``channels`` maps a bone to (path, indices, values (N, k));
-    a bone not given holds its fixed angles."""
-    chain = rig.chain
-    count = len(next(iter(channels.values()))[2])
-    rotations = []
-    for bone in chain.bones:
-        path, indices, values = channels.get(bone.name, (None, [], np.zeros((count, 0))))
-        if path == "rotation_quaternion":
-            rotations.append(np.array([np.array(Quaternion(row).normalized().to_matrix()) for row in values]))
-        elif path == "rotation_axis_angle":
-            rotations.append(np.array([np.array(Matrix.Rotation(row[0], 3, Vector(row[1:]))) for row in values]))
-        else:
-            angles = np.tile(np.radians(np.asarray(bone.fixed, dtype=float)), (count, 1))
-            for index, column in zip(indices, values.T):
-                angles[:, index] = column
-            rotations.append(euler_matrices(bone.order, angles))
-    return rotations
-
-
-def evaluated_end(obj, rig: Rig, depsgraph=None) -> np.ndarray:
-    """The end effector as Blender evaluates the armature now, in the rig's task frame."""
-    update(obj)
-    source = obj.evaluated_get(depsgraph) if depsgraph is not None else obj
-    chain = rig.chain
-    last = source.pose.bones[chain.bones[-1].name]
-    armature_point = last.matrix @ Vector(chain.end)
-    task = np.linalg.inv(np.asarray(chain.frame)) @ np.append(np.array(armature_point), 1.0)
-    return task[:3]
-
-
-def task_to_local(rig: Rig, points) -> np.ndarray:
-    """Task-frame points (n, 3) of a chain rig as armature-local points (what its children hold)."""
-    frame = np.asarray(rig.chain.frame, dtype=float)
-    return np.atleast_2d(np.asarray(points, dtype=float)) @ frame[:3, :3].T + frame[:3, 3]
-
-
-def channels_of_curves(curves, count: int, values_of) -> dict:
-    """`rotations_of_channels`' input from a chain bake's F-curves (grouped by bone, one data path per
-    bone): ``values_of(curve)`` gives a curve's values at the ``count`` instants sampled."""
-    channels = {}
-    for curve in curves:
-        path = curve.data_path.rsplit(".", 1)[1]
-        _path, indices, columns = channels.setdefault(curve.group.name, (path, [], []))
-        indices.append(curve.array_index)
-        columns.append(values_of(curve))
-    return {name: (path, indices, np.column_stack(columns).reshape(count, len(indices)))
-            for name, (path, indices, columns) in channels.items()}

@@ -11,7 +11,7 @@ Ranges are snapped inward to the grid.  The elbow's human range bends toward the
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from typing import NamedTuple, Sequence
 
 import numpy as np
 from mathutils import Vector
@@ -41,9 +41,17 @@ def _snap(lo: float, hi: float, step: float) -> tuple[float, float]:
     return step * math.ceil(lo / step - 1e-4) + 0.0, step * math.floor(hi / step + 1e-4) + 0.0
 
 
-def default_dofs(obj, names: Sequence[str], index: int, step: float) -> tuple[list[tuple[str, float, float]], bool]:
-    """(axis, min, max) of bone ``names[index]``'s degrees of freedom, by the precedence above, and
-    whether they are the human defaults."""
+class Dof(NamedTuple):
+    """One degree of freedom of a bone: its axis ('X', 'Y' or 'Z') and range in degrees."""
+
+    axis: str
+    minimum: float
+    maximum: float
+
+
+def default_dofs(obj, names: Sequence[str], index: int, step: float) -> tuple[list[Dof], bool]:
+    """Bone ``names[index]``'s degrees of freedom, by the precedence above, and whether they are
+    the human defaults."""
     pbone = obj.pose.bones[names[index]]
     limit = next((c for c in pbone.constraints if c.type == 'LIMIT_ROTATION' and not c.mute
                   and c.owner_space == 'LOCAL'), None)
@@ -74,8 +82,8 @@ def default_dofs(obj, names: Sequence[str], index: int, step: float) -> tuple[li
             continue
         lo, hi = _snap(lo, hi, step)
         if hi > lo:
-            dofs.append((axis, lo, hi))
-    return sorted(dofs, key=lambda d: AXES.index(d[0])), human
+            dofs.append(Dof(axis, lo, hi))
+    return sorted(dofs, key=lambda d: AXES.index(d.axis)), human
 
 
 def elbow_forward(rig: Rig, joint_index: int, front: np.ndarray) -> bool:

@@ -22,7 +22,7 @@ from mathutils import Euler, Matrix, Vector
 from ..armature_rl.errors import ArmatureRLError
 from ..armature_rl.rig import Rig
 from .board import drawing_local_y
-from .chain import task_to_local
+from .chain_posing import task_to_local
 from .chain_view import board_bounds, chain_board
 from .convention import check_output, link, mark, material, our_children, parent_local, remove_object
 from .render import RenderSettings, check_frame

@@ -10,31 +10,29 @@ from __future__ import annotations
 import json
 
 from ..armature_rl.errors import ArmatureRLError
-from ..armature_rl.records import validate_record
+from ..armature_rl.records import FigureRecord, validate_record
 from .timeline import BAKE_SPECS
 
 def item_values(record: dict) -> dict:
     """The alphabet item's fields of a record; raises ArmatureRLError for a bad one (the engine's
     check includes the name's length, which Blender cuts at 63 bytes)."""
-    validate_record(record)
-    name = record["figure"]["name"]
-    metrics = record.get("metrics", {})
+    view = FigureRecord(validate_record(record))
+    metrics, drawing = view.metrics, view.drawing
     optimal = metrics.get("optimal_steps")
-    drawing = metrics.get("drawing") if isinstance(metrics.get("drawing"), dict) else {}
     errors = [drawing.get(k) for k in ("path_to_figure_max", "figure_to_path_max")]
     chalk_error = max(errors) if all(isinstance(e, (int, float)) for e in errors) else -1.0
     contact = drawing.get("contact_share")
     return {
-        "name": name,
-        "actions": record["actions"],
+        "name": view.name,
+        "actions": view.actions,
         "record_json": json.dumps(record, ensure_ascii=False, separators=(",", ":"), allow_nan=False),
-        "rig_id": str(record.get("rig", {}).get("id", "")),
+        "rig_id": str(view.rig.get("id", "")),
         "max_vertex_error": float(metrics.get("max_vertex_error", 0.0)),
-        "steps": int(metrics.get("steps", len(record["actions"]))),
+        "steps": int(metrics.get("steps", len(view.actions))),
         "optimal_steps": -1 if optimal is None else int(optimal),
         "chalk_error": float(chalk_error),
         "contact_share": float(contact) if isinstance(contact, (int, float)) else -1.0,
-        "complete": bool(metrics.get("complete", False)),
+        "complete": view.complete,
         "frame_start": 0,
         "frame_end": 0,
     }

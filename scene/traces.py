@@ -7,11 +7,12 @@ from typing import Iterable, Sequence
 import bpy
 import numpy as np
 
-from ..armature_rl.drawing import DEFAULT_CONTACT, contact_runs, pen_at_frames, pen_mask
+from ..armature_rl.drawing import contact_runs, pen_at_frames, pen_mask
+from ..armature_rl.records import FigureRecord
 from .convention import (belongs_to, chalk_material, is_ours, link, mark, our_children, owner_key, parent_local,
                          poly_curve, remove_object, to_local)
 from .board import BOARD_GAP_BOARD
-from .chain import channels_of_curves, rotations_of_channels, task_to_local
+from .chain_posing import channels_of_curves, rotations_of_channels, task_to_local
 from .keys import assign, fill, interpolation_value, new_channels
 from .timeline import LaidFigure
 
@@ -89,10 +90,10 @@ def build_trace(scene, arm_obj, figure: LaidFigure, curves: Sequence, collection
             remove_object(old)
     _remove_trace_actions(figure.name, arm_obj)
     frames, hand = sample_tip(figure, curves)
-    contact = float((figure.record.get("params") or {}).get("contact") or DEFAULT_CONTACT)
+    record = FigureRecord(figure.record)
     strokes = []
-    touching = pen_mask(hand, rig.board_z, contact)
-    down = pen_at_frames(figure.record.get("pen"), figure.frames, frames)  # a written text: pen up between strokes
+    touching = pen_mask(hand, rig.board_z, record.contact)
+    down = pen_at_frames(record.pen, figure.frames, frames)  # a written text: pen up between strokes
     if down is not None:
         touching &= down
     for number, (begin, end) in enumerate(contact_runs(touching)):

@@ -8,26 +8,15 @@ to `modal_outcome`, so tests drive a session without a window.
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import bpy
-import numpy as np
 
 from ..armature_rl.errors import ArmatureRLError
-from ..armature_rl.figures import THESIS_FIGURES, load_figure
-from ..armature_rl.job import LearningJob, Task, reach_task
-from ..armature_rl.params import load_params
-from ..armature_rl.records import figure_record
+from ..armature_rl.job import LearningJob
+from ..armature_rl.records import FigureRecord, figure_record
 from ..armature_rl.text_record import writing_record
-from ..armature_rl.two_limbs import CorridorReachJob, reach_params
-from ..armature_rl.world import GridWorld
-from ..armature_rl.writing import WritingJob, plan_text
-from .presets import preset_folders
-from .rig import current_pose, require_rig, thesis_point
+from ..armature_rl.writing import WritingJob
+from .panel_jobs import build_job
 from .store import store_records, summary_text
-from .chain import chain_pose
-from .two_arms import to_task
-from .user_chain import place_on_chain
 
 TIMER_SECONDS = 0.05
 SLICE_SECONDS = 0.03
@@ -69,84 +58,14 @@ def is_running(session: TrainingSession) -> bool:
     return _SESSIONS.get(session.scene_pointer) is session
 
 
-def build_job(context) -> tuple[LearningJob, object, list]:
-    """The engine job of the panel's task and settings; raises ArmatureRLError."""
-    scene = context.scene
-    props = scene.armrl
-    obj, rig = require_rig(scene)
-    params = props.learning_params()
-    if props.task in {'CURSOR', 'EMPTY'} and params.method == "corridor":
-        # The corridor follows a figure on the board; a reach task (sec. 5.3) learns directly,
-        # with the coarse pass's settings on its grid.
-        params = replace(load_params(params.coarse_preset, preset_folders()), grid_step=params.coarse_step)
-    if params.grid_step is not None:  # the same arm, learned on the preset's grid
-        rig = rig.with_step(params.grid_step)
-    world = GridWorld(rig)
-    extra = preset_folders()
-    names: list = []
-    if props.task == 'TEXT':  # a text: its layout refused before any work where it is out of reach
-        options = props.text_options()
-        layout = plan_text(rig, props.text.replace("\\n", "\n"), options)
-        job = WritingJob(world, layout, params, int(props.seed), options.lift, options=options.to_dict())
-        return job, rig, names
-    if props.task == 'FIGURE':
-        if props.figure == 'NONE':
-            raise ArmatureRLError("no figure preset found (presets/figures is empty)")
-        tasks = [Task(load_figure(props.figure, extra))]
-    elif props.task == 'ALPHABET':
-        # The thesis's seven figures in its order, as on the command line.
-        tasks = [Task(load_figure(name, extra)) for name in THESIS_FIGURES]
-    else:
-        if props.task == 'CURSOR':
-            goal_world = scene.cursor.location.copy()
-            names = ["reach_cursor"]
-        else:
-            target = props.target
-            if target is None:
-                raise ArmatureRLError("choose the Empty to reach (Target in the Task panel)")
-            try:
-                context.view_layer.update()  # a just moved Empty's matrix is stale until then
-                goal_world = target.matrix_world.translation.copy()
-            except ReferenceError:
-                raise ArmatureRLError("the target Empty was deleted: choose another") from None
-            names = [f"reach_{target.name}"]
-        if rig.chain is not None:  # a user's chain: the reach learned in its corridor (as the clap's arms)
-            goal = to_task(obj, rig, goal_world)
-            try:
-                job = CorridorReachJob(world, chain_pose(obj, rig), goal, reach_params(params, extra),
-                                       int(props.seed))
-            except ArmatureRLError as error:
-                shown = ", ".join(f"{c:.2f}" for c in goal_world)
-                raise ArmatureRLError(f"the goal at ({shown}) m: {error}") from None
-            return job, rig, names
-        goal = thesis_point(obj, rig, goal_world)
-        tasks = [reach_task(world, current_pose(obj, rig), goal)]
-        try:
-            job = LearningJob(world, tasks, params, seed=int(props.seed))
-        except ArmatureRLError:
-            # The engine speaks in thesis units and axes; a user placed the goal in the scene.
-            shown = ", ".join(f"{c:.2f}" for c in goal_world)
-            away = float(np.linalg.norm(goal)) * rig.unit
-            raise ArmatureRLError(f"the goal at ({shown}) m is out of the arm's reach: it is {away:.2f} m from "
-                                  f"the shoulder, and the hand reaches {rig.reach * rig.unit:.2f} m at most "
-                                  f"(and less where the joints' ranges end)") from None
-        return job, rig, names
-    if rig.chain is not None:  # a user's chain: each figure centred on its board at the largest reachable size
-        tasks = [Task(figure) for figure in place_on_chain(obj, rig, [t.figure for t in tasks], params, extra)]
-    job = LearningJob(world, tasks, params, seed=int(props.seed))
-    return job, rig, names
-
-
 def records_of(session: TrainingSession) -> list:
     if isinstance(session.job, WritingJob):
         return [writing_record(session.job.result)] if session.job.result is not None else []
     records = []
     for k, result in enumerate(session.job.results):
         record = figure_record(result, session.rig)
-        if k < len(session.names):
-            record["figure"]["name"] = session.names[k]
-            record["figure"]["definition"] = dict(record["figure"].get("definition") or {},
-                                                  name=session.names[k])
+        if k < len(session.names):  # a reach is named after its goal
+            record = FigureRecord(record).renamed(session.names[k]).data
         records.append(record)
     return records
 

@@ -10,14 +10,14 @@ character's front, its y up: `chain._task_frame`).
 from __future__ import annotations
 
 from dataclasses import replace
-from typing import Sequence
+from typing import NamedTuple, Sequence
 
 import numpy as np
 from mathutils import Vector
 
 from ..armature_rl.rig import Rig
 from .bake import bake, set_frame_range
-from .chain import evaluated_end
+from .chain_posing import evaluated_end
 from .convention import scene_of, update
 from .timeline import BakeOptions
 
@@ -93,12 +93,20 @@ def start_pose(rig: Rig) -> list[float]:
             for j in rig.joints]
 
 
-def bake_arms(obj, arms: Sequence[tuple], options: BakeOptions) -> list:
-    """Bake each (rig, record, start frame) onto ``obj`` (its own track), keys only (a reach leaves
-    no chalk); the scene's range then spans them all.  What each `bake` made, in order."""
+class Arm(NamedTuple):
+    """One arm of a two-arm bake: its chain's rig, the record it plays and the frame it starts at."""
+
+    rig: Rig
+    record: dict
+    start_frame: int
+
+
+def bake_arms(obj, arms: Sequence[Arm], options: BakeOptions) -> list:
+    """Bake each arm onto ``obj`` (its own track), keys only (a reach leaves no chalk); the scene's
+    range then spans them all.  What each `bake` made, in order."""
     scene = scene_of(obj)
-    made = [bake(scene, obj, rig, [record], replace(options, start_frame=int(start), traces=False))
-            for rig, record, start in arms]
+    made = [bake(scene, obj, arm.rig, [arm.record], replace(options, start_frame=int(arm.start_frame), traces=False))
+            for arm in arms]
     frames = [span for baked in made for span in baked.frames]
     set_frame_range(scene, min(f for f, _ in frames), max(last for _, last in frames))
     return made

@@ -5,7 +5,8 @@
 same way; without a board object of the user's, our board stands at the thesis's z = 63 in the
 chain's task frame.  The figures are placed on the board at the largest size the grid reaches
 (`armature_rl.placement`); the bake keys the chain's bones only, with the user's own action
-playing on below, and the constraints that would override the keys muted (or refused).
+playing on below, and the constraints that would override the keys (`fighting_constraints`) muted
+(or refused).
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from ..armature_rl.rig import Rig
 from ..armature_rl.world import GridWorld
 from .bake import keep_user_action
 from .board import build_chain_board
-from .chain import PANEL, fighting_constraints, mute_constraints, read_chain
+from .chain import PANEL, read_chain
 from .convention import scene_of
 from .rigify import set_fk_switches
 
@@ -50,8 +51,56 @@ def text_centre(centre) -> tuple[float, float]:
     return round(-float(centre[0]), 3) + 0.0, round(float(centre[1]), 3) + 0.0
 
 
+# Constraint types that leave keyed rotations as they are (a Limit Rotation clamps only outside
+# the ranges, which the grid stays inside).
+HARMLESS = {"LIMIT_ROTATION"}
+
+
+@dataclass(frozen=True)
+class FightingConstraint:
+    """A constraint that would override keys on a chain's bones: on bone ``bone``, named ``name``
+    (a name may hold ": " or " ("), of Blender's type ``kind``; ``reaching`` the chain bone an IK
+    from below reaches, else None.  Its text names it for the user."""
+
+    bone: str
+    name: str
+    kind: str
+    reaching: str | None = None
+
+    def __str__(self) -> str:
+        return f"{self.bone}: {self.name} ({self.kind}{f', reaching {self.reaching}' if self.reaching else ''})"
+
+
+def fighting_constraints(obj, names: Sequence[str]) -> list[FightingConstraint]:
+    """The active constraints that would override keys on the chain's bones ``names``: any but Limit
+    Rotation on a chain bone, and an IK whose chain reaches into it from below."""
+    chain = set(names)
+    found = []
+    for pbone in obj.pose.bones:
+        for constraint in pbone.constraints:
+            if constraint.mute or constraint.influence <= 0 or not getattr(constraint, "enabled", True):
+                continue
+            if pbone.name in chain and constraint.type not in HARMLESS:
+                found.append(FightingConstraint(pbone.name, constraint.name, constraint.type))
+            elif constraint.type in {"IK", "SPLINE_IK"}:
+                depth = constraint.chain_count
+                bone, reached = pbone.bone if constraint.use_tail else pbone.bone.parent, 0
+                while bone is not None and (depth == 0 or reached < depth):
+                    if bone.name in chain:
+                        found.append(FightingConstraint(pbone.name, constraint.name, constraint.type, bone.name))
+                        break
+                    bone, reached = bone.parent, reached + 1
+    return found
+
+
+def mute_constraints(obj, found: Sequence[FightingConstraint]) -> None:
+    """Mute the constraints `fighting_constraints` found (the user asked to, for the bake)."""
+    for constraint in found:
+        obj.pose.bones[constraint.bone].constraints[constraint.name].mute = True
+
+
 def use_chain(obj, first: str, last: str, end_effector: str | None = None, board=None,
-              step: float = STEP) -> tuple[Rig, list[str]]:
+              step: float = STEP) -> tuple[Rig, list[FightingConstraint]]:
     """Read the chain of ``obj`` and make it the armature's rig (see the module): (the rig, the
     constraints on the chain that would override its keys)."""
     if not first or not last:
@@ -87,12 +136,12 @@ def place_on_chain(obj, rig: Rig, figures: list, params: LearningParams, extra=(
 class BakePrepared:
     """What `prepare_chain_bake` changed, to tell the user."""
 
-    muted: list  # constraints muted for the bake
+    muted: list  # the `FightingConstraint`s muted for the bake
     switched: list  # Rigify FK/IK switches set to FK
     kept: str | None  # the user's action moved to a track that plays on below ours
 
     def lines(self) -> list[str]:
-        return ([f"muted for the bake (they would override its keys): {'; '.join(self.muted)}"] * bool(self.muted)
+        return ([f"muted for the bake (they would override its keys): {'; '.join(map(str, self.muted))}"] * bool(self.muted)
                 + [f"set to FK, so the deform bones follow the keys on the FK controls: {', '.join(self.switched)}"]
                 * bool(self.switched)
                 + [f"your action {self.kept!r} plays on from an NLA track below the bake's"] * bool(self.kept))
@@ -106,7 +155,7 @@ def prepare_chain_bake(obj, rigs: Sequence[Rig], mute: bool) -> BakePrepared:
     bones = [bone.name for rig in rigs for bone in rig.chain.bones]
     fighting = fighting_constraints(obj, bones)
     if fighting and not mute:
-        raise ArmatureRLError(f"these constraints would override the bake's keys: {'; '.join(fighting)}; "
+        raise ArmatureRLError(f"these constraints would override the bake's keys: {'; '.join(map(str, fighting))}; "
                               f"turn on Mute Constraints, or mute them yourself")
     if fighting:
         mute_constraints(obj, fighting)

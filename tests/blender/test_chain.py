@@ -22,8 +22,18 @@ LENGTH_TOLERANCE = 1e-4  # of the chain's length
 
 
 def chain_module(ext):
-    """The installed copy's scene/chain.py."""
+    """The installed copy's scene/chain.py (reading a chain)."""
     return importlib.import_module(f"{ext.module}.scene.chain")
+
+
+def posing_module(ext):
+    """The installed copy's scene/chain_posing.py (posing a chain, its evaluated end)."""
+    return importlib.import_module(f"{ext.module}.scene.chain_posing")
+
+
+def user_chain_module(ext):
+    """The installed copy's scene/user_chain.py (the constraints that fight the keys)."""
+    return importlib.import_module(f"{ext.module}.scene.user_chain")
 
 
 @pytest.fixture
@@ -91,9 +101,9 @@ def fk_errors(ext, obj, rig, poses, world_point=None) -> np.ndarray:
     errors = []
     frame = np.asarray(rig.chain.frame)
     for pose in poses:
-        chain_module(ext).set_chain_pose(obj, rig, pose)
+        posing_module(ext).set_chain_pose(obj, rig, pose)
         if world_point is None:
-            blender = chain_module(ext).evaluated_end(obj, rig)
+            blender = posing_module(ext).evaluated_end(obj, rig)
         else:
             local = obj.matrix_world.inverted() @ world_point()
             blender = (np.linalg.inv(frame) @ np.append(np.array(local), 1.0))[:3]
@@ -150,11 +160,31 @@ def test_chain_errors_and_fighting_constraints(ext):
     hand = obj.pose.bones["mixamorig:LeftHand"]
     ik = hand.constraints.new('IK')
     ik.chain_count = 2
-    found = chain_module(ext).fighting_constraints(obj, ["mixamorig:LeftArm", "mixamorig:LeftForeArm"])
-    assert found == [f"mixamorig:LeftHand: {ik.name} (IK, reaching mixamorig:LeftForeArm)"]
-    assert chain_module(ext).fighting_constraints(obj, ["mixamorig:LeftHand"]) == [f"mixamorig:LeftHand: {ik.name} (IK)"]
-    chain_module(ext).mute_constraints(obj, found)
-    assert ik.mute and chain_module(ext).fighting_constraints(obj, ["mixamorig:LeftArm", "mixamorig:LeftForeArm"]) == []
+    found = user_chain_module(ext).fighting_constraints(obj, ["mixamorig:LeftArm", "mixamorig:LeftForeArm"])
+    assert [str(c) for c in found] == [f"mixamorig:LeftHand: {ik.name} (IK, reaching mixamorig:LeftForeArm)"]
+    assert [str(c) for c in user_chain_module(ext).fighting_constraints(obj, ["mixamorig:LeftHand"])] == \
+        [f"mixamorig:LeftHand: {ik.name} (IK)"]
+    user_chain_module(ext).mute_constraints(obj, found)
+    assert ik.mute and user_chain_module(ext).fighting_constraints(obj, ["mixamorig:LeftArm", "mixamorig:LeftForeArm"]) == []
+
+
+def test_a_constraint_named_with_a_colon_and_a_bracket_is_muted(ext):
+    """A constraint's name may hold ": " and " (" (the text that names it): muting finds it by its
+    bone and name, not by reading that text back (on bone mixamorig:LeftHand, itself with a colon)."""
+    obj, _chalk = hand_built(bpy.context.scene)
+    hand = obj.pose.bones["mixamorig:LeftHand"]
+    copy = hand.constraints.new('COPY_ROTATION')
+    copy.name = "rig: copy (from the mocap)"
+    other = hand.constraints.new('COPY_LOCATION')
+    other.name = "rig"  # the first part of the name above: the one a split on ": " would have muted
+    module = user_chain_module(ext)
+    found = module.fighting_constraints(obj, ["mixamorig:LeftHand"])
+    assert [(c.bone, c.name, c.kind) for c in found] == [("mixamorig:LeftHand", "rig: copy (from the mocap)",
+                                                          "COPY_ROTATION"), ("mixamorig:LeftHand", "rig", "COPY_LOCATION")]
+    assert str(found[0]) == "mixamorig:LeftHand: rig: copy (from the mocap) (COPY_ROTATION)"
+    module.mute_constraints(obj, found[:1])
+    assert copy.mute and not other.mute
+    assert [c.name for c in module.fighting_constraints(obj, ["mixamorig:LeftHand"])] == ["rig"]
 
 
 def test_dof_defaults_from_limit_rotation_then_ik_then_human(ext):
@@ -172,7 +202,7 @@ def test_dof_defaults_from_limit_rotation_then_ik_then_human(ext):
     assert ranges == [("mixamorig:LeftArm.x", -40, 70), ("mixamorig:LeftArm.z", -20, 20),
                       ("mixamorig:LeftForeArm.x", -30, 140),
                       ("mixamorig:LeftHand.x", -60, 60), ("mixamorig:LeftHand.z", -30, 30)]
-    assert chain_module(ext).fighting_constraints(obj, [b.name for b in rig.chain.bones]) == []
+    assert user_chain_module(ext).fighting_constraints(obj, [b.name for b in rig.chain.bones]) == []
 
 
 LEARN_SCRIPT = """

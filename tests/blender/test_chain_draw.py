@@ -14,7 +14,7 @@ import math
 import bpy
 import numpy as np
 
-from .test_chain import board_in_front, chain_module, hand_built, metarig, rigify  # noqa: F401 - a fixture
+from .test_chain import board_in_front, chain_module, hand_built, metarig, posing_module, rigify  # noqa: F401 - a fixture
 
 CHAIN = ("upper_arm.L", "forearm.L", "hand.L")
 VERTEX_SLACK = 1e-3  # of the chain's length, beyond the record's own vertex error
@@ -117,7 +117,7 @@ def vertex_misses(ext, obj, rig, record) -> list:
     for k, pose_index in enumerate(laid.vertex_poses):
         frame = float(laid.frames[pose_index])
         scene.frame_set(int(math.floor(frame)), subframe=frame - math.floor(frame))
-        hand = chain_module(ext).evaluated_end(obj, rig)
+        hand = posing_module(ext).evaluated_end(obj, rig)
         misses.append(float(np.linalg.norm(hand - record["figure"]["vertices"][k]) - errors[k]))
     return misses
 

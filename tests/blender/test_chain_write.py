@@ -133,7 +133,7 @@ def test_use_bone_chain_centres_the_panels_text_on_the_users_board(rigify, ext):
     u0, v0, u1, v1 = job.layout.bounds()
     assert abs((u0 + u1) / 2 - p.centre_u) < 1.0
     # The letters' up on the board is the world's up there: the task frame's y rises.
-    chain = importlib.import_module(f"{ext.module}.scene.chain")
+    chain = importlib.import_module(f"{ext.module}.scene.chain_posing")
     low, high = chain.task_to_local(rig, [(0.0, 0.0, rig.board_z), (0.0, 10.0, rig.board_z)])
     assert (obj.matrix_world @ Vector(high)).z > (obj.matrix_world @ Vector(low)).z + 0.03
     # The drawing plane is the contact distance in front of the user's surface.

@@ -41,7 +41,7 @@ def test_the_panel_learns_and_bakes_on_a_metarig_arm(rigify, ext):
     assert keyed and keyed <= set(CHAIN)
     # Blender plays the bake: the hand is at the figure's last vertex at the end.
     bpy.context.scene.frame_set(item.frame_end)
-    hand = importlib.import_module(f"{ext.module}.scene.chain").evaluated_end(obj, rig)
+    hand = importlib.import_module(f"{ext.module}.scene.chain_posing").evaluated_end(obj, rig)
     assert np.linalg.norm(hand - np.asarray(record["hand"][-1])) < 1e-3 * rig.chain.length()
     assert bpy.ops.armrl.preview(at='START') == {'FINISHED'}
     assert {b.name: tuple(b.rotation_quaternion) for b in obj.pose.bones if b.name not in CHAIN} == before
@@ -65,7 +65,7 @@ def test_the_panel_reaches_the_3d_cursor_with_a_metarig_arm(rigify, ext):
     assert item.complete
     assert bpy.ops.armrl.bake() == {'FINISHED'}
     bpy.context.scene.frame_set(item.frame_end)
-    chain = importlib.import_module(f"{ext.module}.scene.chain")
+    chain = importlib.import_module(f"{ext.module}.scene.chain_posing")
     two_arms = importlib.import_module(f"{ext.module}.scene.two_arms")
     hand = two_arms.to_world(obj, rig, chain.evaluated_end(obj, rig))
     radius = record["segments"][0]["goal_radius"] * two_arms.metres_per_unit(obj, rig)

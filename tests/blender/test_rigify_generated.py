@@ -11,7 +11,7 @@ import bpy
 import numpy as np
 import pytest
 
-from .test_chain import chain_module, metarig, rigify  # noqa: F401 - a fixture
+from .test_chain import chain_module, metarig, posing_module, rigify  # noqa: F401 - a fixture
 
 FK_CHAIN = "upper_arm_fk.L:forearm_fk.L"
 DEFORM_TIP = "DEF-forearm.L.001"  # the forearm's second deform segment: its tail is the wrist
@@ -49,7 +49,7 @@ def test_fk_controls_are_the_deform_bones_kinematics_with_the_switch_at_fk(gener
     rng = np.random.default_rng(3)
     for _ in range(6):
         pose = [rng.uniform(j.minimum, j.maximum) for j in rig.joints]
-        module.set_chain_pose(obj, rig, pose)
+        posing_module(ext).set_chain_pose(obj, rig, pose)
         bpy.context.view_layer.update()
         engine = rig.forward_kinematics(np.array([pose]))[0]
         assert np.linalg.norm(deform_tip_in_task(obj, rig) - engine) < 1e-4 * rig.chain.length()

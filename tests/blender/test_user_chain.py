@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from _helpers import op_error, props
 
-from .test_chain import board_in_front, chain_module, hand_built, metarig, rigify  # noqa: F401 - a fixture
+from .test_chain import board_in_front, chain_module, hand_built, metarig, posing_module, rigify  # noqa: F401 - a fixture
 
 
 def board_behind(obj, bone: str, distance: float, drop: float):
@@ -203,7 +203,7 @@ def test_quaternion_keys_keep_their_sign_across_180_degrees(ext):
     poses = np.zeros((7, len(rig.joints)))
     poses[:, joint] = (120, 150, 170, 180, 190, 210, 240)
     bone = rig.chain.bones[rig.chain.dofs[joint][0]]
-    path, _indices, values = chain_module(ext).bone_values(rig, poses)[bone.name]
+    path, _indices, values = posing_module(ext).bone_values(rig, poses)[bone.name]
     assert path == "rotation_quaternion"
     assert all(np.dot(a, b) >= 0 for a, b in zip(values, values[1:]))
     for pose, value in zip(poses, values):
