@@ -355,6 +355,40 @@ def rig_from_dict(data: dict) -> Rig:
         raise ArmatureRLError(
             f"{where}: {len(joints_data)} joints; at most {MAX_JOINTS} (two action digits 0-9, a-z per joint)"
         )
+    joints = _joints_of(joints_data, where)
+    kind = data.get("kinematics", "dh")
+    if kind == "chain":
+        return _chain_rig(data, joints, joints_data, where)
+    if kind != "dh":
+        raise ArmatureRLError(f"{where}: 'kinematics' must be 'dh' or 'chain', got {kind!r:.40}")
+    dh_data = data.get("dh")
+    if not isinstance(dh_data, list) or len(dh_data) != len(joints):
+        raise ArmatureRLError(f"{where}: 'dh' needs one row per joint ({len(joints)})")
+    dh_rows = _dh_rows_of(dh_data, links, where)
+    base_array = _base_of(data, where)
+    board = data.get("board_z")
+    board_z = None if board is None else _number(data, "board_z", where)
+    unit = _number(data, "unit", where, 0.005)
+    if unit <= 0:
+        raise ArmatureRLError(f"{where}: 'unit' must be positive")
+    rig = Rig(
+        id=rig_id,
+        joints=joints,
+        dh_rows=dh_rows,
+        links={k: float(v) for k, v in links.items()},
+        base=tuple(tuple(map(float, r)) for r in base_array),
+        board_z=board_z,
+        unit=unit,
+        name=str(data.get("name", rig_id)),
+        description=str(data.get("description", "")),
+        link_names=tuple(links.keys()),
+    )
+    check_state_space(rig)
+    return rig
+
+
+def _joints_of(joints_data: list, where: str) -> tuple[Joint, ...]:
+    """A rig's joints from its JSON list: each with a name, a range its step divides, and distinct names."""
     joints = []
     for k, item in enumerate(joints_data):
         if not isinstance(item, dict) or not isinstance(item.get("name"), str):
@@ -373,14 +407,11 @@ def rig_from_dict(data: dict) -> Rig:
     names = [j.name for j in joints]
     if len(set(names)) != len(names):
         raise ArmatureRLError(f"{where}: joint names must be distinct")
-    kind = data.get("kinematics", "dh")
-    if kind == "chain":
-        return _chain_rig(data, tuple(joints), joints_data, where)
-    if kind != "dh":
-        raise ArmatureRLError(f"{where}: 'kinematics' must be 'dh' or 'chain', got {kind!r:.40}")
-    dh_data = data.get("dh")
-    if not isinstance(dh_data, list) or len(dh_data) != len(joints):
-        raise ArmatureRLError(f"{where}: 'dh' needs one row per joint ({len(joints)})")
+    return tuple(joints)
+
+
+def _dh_rows_of(dh_data: list, links: dict, where: str) -> tuple[dict, ...]:
+    """A DH rig's rows: each value a number, or the name of one of its ``links``."""
     dh_rows = []
     for k, row in enumerate(dh_data):
         if not isinstance(row, dict):
@@ -395,6 +426,11 @@ def rig_from_dict(data: dict) -> Rig:
             else:
                 checked[key] = _number({key: value}, key, f"{where} dh row {k + 1}")
         dh_rows.append(checked)
+    return tuple(dh_rows)
+
+
+def _base_of(data: dict, where: str) -> np.ndarray:
+    """A DH rig's base rotation (the identity when it gives none), a proper 3x3 rotation."""
     base = data.get("base", [[1, 0, 0], [0, 1, 0], [0, 0, 1]])
     try:
         base_array = np.asarray(base, dtype=float) if isinstance(base, list) else None
@@ -404,25 +440,7 @@ def rig_from_dict(data: dict) -> Rig:
         base_array @ base_array.T, np.eye(3), atol=1e-9
     ) or np.linalg.det(base_array) < 0:
         raise ArmatureRLError(f"{where}: 'base' must be a 3x3 rotation matrix")
-    board = data.get("board_z")
-    board_z = None if board is None else _number(data, "board_z", where)
-    unit = _number(data, "unit", where, 0.005)
-    if unit <= 0:
-        raise ArmatureRLError(f"{where}: 'unit' must be positive")
-    rig = Rig(
-        id=rig_id,
-        joints=tuple(joints),
-        dh_rows=tuple(dh_rows),
-        links={k: float(v) for k, v in links.items()},
-        base=tuple(tuple(map(float, r)) for r in base_array),
-        board_z=board_z,
-        unit=unit,
-        name=str(data.get("name", rig_id)),
-        description=str(data.get("description", "")),
-        link_names=tuple(links.keys()),
-    )
-    check_state_space(rig)
-    return rig
+    return base_array
 
 
 def _chain_rig(data: dict, joints: tuple, joints_data: list, where: str) -> Rig:

@@ -146,35 +146,50 @@ def layout_text(text: str, glyphs: GlyphSet, height: float, *,
     units, between words. Strokes are sampled every ``spacing`` board units
     (at most), their corners kept.
     """
+    text, height, settings = _validated(text, glyphs, height, centre=centre, origin=origin, line_spacing=line_spacing,
+                                        letter_spacing=letter_spacing, align=align, max_width=max_width,
+                                        spacing=spacing, board_z=board_z)
+    lines = _wrapped_lines(text, glyphs, height, settings)
+    letters = _placed_letters(lines, glyphs, height, settings)
+    return TextLayout(text, tuple(lines), height, float(board_z), tuple(letters), glyphs, settings)
+
+
+def _validated(text: str, glyphs: GlyphSet, height: float, **settings) -> tuple[str, float, dict]:
+    """`layout_text`'s arguments checked: (the text, its line ends as '\\n'; the letter height; the
+    layout's settings, as `TextLayout.settings` keeps them)."""
     if not isinstance(text, str):
         raise ArmatureRLError(f"the text must be a string, got {type(text).__name__}")
     text = text.replace("\r\n", "\n")
     height = _positive(height, "the letter height")
-    line_spacing = _positive(line_spacing, "the line spacing")
-    spacing = _positive(spacing, "the stroke spacing")
-    if not is_real(letter_spacing):
-        raise ArmatureRLError(f"the letter spacing must be a number, got {letter_spacing!r:.40}")
-    if not is_real(board_z):
-        raise ArmatureRLError(f"the board distance must be a number, got {board_z!r:.40}")
-    if align not in ALIGNMENTS:
-        raise ArmatureRLError(f"align must be one of {', '.join(ALIGNMENTS)}, got {align!r:.40}")
-    if centre is not None and origin is not None:
+    settings["line_spacing"] = _positive(settings["line_spacing"], "the line spacing")
+    spacing = settings["spacing"] = _positive(settings["spacing"], "the stroke spacing")
+    if not is_real(settings["letter_spacing"]):
+        raise ArmatureRLError(f"the letter spacing must be a number, got {settings['letter_spacing']!r:.40}")
+    if not is_real(settings["board_z"]):
+        raise ArmatureRLError(f"the board distance must be a number, got {settings['board_z']!r:.40}")
+    if settings["align"] not in ALIGNMENTS:
+        raise ArmatureRLError(f"align must be one of {', '.join(ALIGNMENTS)}, got {settings['align']!r:.40}")
+    if settings["centre"] is not None and settings["origin"] is not None:
         raise ArmatureRLError("give the text's centre or its origin, not both")
-    if max_width is not None:
-        max_width = _positive(max_width, "the maximum line width")
+    if settings["max_width"] is not None:
+        settings["max_width"] = _positive(settings["max_width"], "the maximum line width")
     for index, char in enumerate(text):
         if char != "\n" and char not in glyphs:
             raise ArmatureRLError(f"glyph set {glyphs.name!r} has no glyph for {char!r} "
                                   f"(character {index + 1} of {_shown(text)})")
     if not any(glyphs[c].strokes for c in text if c != "\n"):
         raise ArmatureRLError(f"the text {_shown(text)} has nothing to write")
-    settings = dict(centre=centre, origin=origin, line_spacing=line_spacing, letter_spacing=letter_spacing,
-                    align=align, max_width=max_width, spacing=spacing, board_z=board_z)
     length = sum(glyphs[c].length() for c in text if c != "\n") * height
     if length / spacing > MAX_POINTS:
         raise ArmatureRLError(f"{_shown(text)} at height {height:g} would get about {length / spacing:.0f} "
                               f"stroke points at spacing {spacing:g}; at most {MAX_POINTS}: use a larger spacing")
+    return text, height, settings
 
+
+def _wrapped_lines(text: str, glyphs: GlyphSet, height: float, settings: dict) -> list[str]:
+    """The text's lines: broken at '\\n' and, given a maximum width, between words; a word wider than
+    that is refused (`TextDoesNotFit`, with the largest letter height at which it fits)."""
+    max_width, letter_spacing = settings["max_width"], settings["letter_spacing"]
     lines: list[str] = []
     for line in text.split("\n"):
         if max_width is None:
@@ -190,11 +205,18 @@ def layout_text(text: str, glyphs: GlyphSet, height: float, *,
                 raise TextDoesNotFit(f"the word {_shown(word)} is {width:.1f} units wide at height {height:g}, "
                                      f"wider than the maximum line width {max_width:g}: {fix}", largest)
             lines.append(wrapped)
+    return lines
 
+
+def _placed_letters(lines: list[str], glyphs: GlyphSet, height: float, settings: dict) -> list[PlacedLetter]:
+    """Each letter with strokes placed on the board: the block of ``lines`` by its centre or its origin,
+    each line aligned in it, its strokes sampled every ``spacing``."""
+    letter_spacing, spacing, board_z = settings["letter_spacing"], settings["spacing"], settings["board_z"]
+    centre, origin = settings["centre"], settings["origin"]
     widths = [_line_width(line, glyphs, letter_spacing) * height for line in lines]
     block = max(widths)
-    pitch = line_spacing * height
-    share = ALIGNMENTS.index(align) / 2  # how much of a line's slack goes before it: 0, 1/2, 1
+    pitch = settings["line_spacing"] * height
+    share = ALIGNMENTS.index(settings["align"]) / 2  # how much of a line's slack goes before it: 0, 1/2, 1
     if origin is not None:
         u0, v0 = _uv(origin, "the text's origin")
         left = u0 - share * block  # the block's left edge
@@ -202,7 +224,6 @@ def layout_text(text: str, glyphs: GlyphSet, height: float, *,
         cu, cv = _uv(centre if centre is not None else (0.0, 0.0), "the text's centre")
         left = cu - block / 2
         v0 = cv + ((len(lines) - 1) * pitch - glyphs.cap_height * height) / 2
-
     letters = []
     for number, (line, width) in enumerate(zip(lines, widths)):
         u = left + share * (block - width)
@@ -214,7 +235,7 @@ def layout_text(text: str, glyphs: GlyphSet, height: float, *,
                 uv = tuple(np.array([u, v]) + stroke * height for stroke in cell)
                 letters.append(PlacedLetter(char, number, (u, v), uv, tuple(to_thesis(s, board_z) for s in uv)))
             u += (glyph.advance + letter_spacing) * height
-    return TextLayout(text, tuple(lines), height, float(board_z), tuple(letters), glyphs, settings)
+    return letters
 
 
 class TextDoesNotFit(ArmatureRLError):

@@ -70,11 +70,39 @@ def test_layers_import_only_downwards():
             assert theirs < mine or target.split(".")[0] == module.split(".")[0], f"{module} imports {target}"
 
 
+MAX_BPY_FILE_LINES = 350
+MAX_FUNCTION_LINES = 80
+
+
 def test_bpy_layer_files_are_small():
     for module, path in extension_modules().items():
         if not module.startswith("armature_rl"):
             lines = len(path.read_text(encoding="utf-8").splitlines())
-            assert lines <= 400, f"{path.relative_to(ROOT)} has {lines} lines"
+            assert lines <= MAX_BPY_FILE_LINES, f"{path.relative_to(ROOT)} has {lines} lines"
+
+
+def long_functions(source: str, limit: int = MAX_FUNCTION_LINES) -> list[tuple[str, int]]:
+    """(name, lines) of every function or method of ``source`` longer than ``limit`` lines, its
+    decorators and docstring included."""
+    found = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            first = min([node.lineno] + [d.lineno for d in node.decorator_list])
+            if node.end_lineno - first + 1 > limit:
+                found.append((node.name, node.end_lineno - first + 1))
+    return found
+
+
+def test_no_function_is_longer_than_80_lines():
+    for module, path in extension_modules().items():
+        found = long_functions(path.read_text(encoding="utf-8"))
+        assert not found, f"{path.relative_to(ROOT)}: " + ", ".join(f"{name} has {n} lines" for name, n in found)
+
+
+def test_the_length_check_sees_a_long_method():
+    body = "\n".join(f"        x = {k}" for k in range(MAX_FUNCTION_LINES))
+    assert long_functions(f"class A:\n    def run(self):\n{body}\n") == [("run", MAX_FUNCTION_LINES + 1)]
+    assert long_functions(f"def short():\n{body[:-len(body.splitlines()[-1]) - 1]}\n".replace("        ", "    ")) == []
 
 
 def test_the_scene_library_defines_no_operator_or_panel():
