@@ -81,19 +81,6 @@ class Chain:
             angles[bone][:, axis] = np.radians(poses[:, joint])
         return [euler_matrices(bone.order, values) for bone, values in zip(self.bones, angles)]
 
-    def bone_frames(self, poses: np.ndarray) -> np.ndarray:
-        """Each bone's posed frame in the task frame, (N, bones, 4, 4)."""
-        poses = np.atleast_2d(np.asarray(poses, dtype=float))
-        current = np.broadcast_to(self.base_matrix(), (poses.shape[0], 4, 4)).copy()
-        frames = np.empty((poses.shape[0], len(self.bones), 4, 4))
-        for k, (bone, rotation) in enumerate(zip(self.bones, self.bone_rotations(poses))):
-            posed = np.zeros((poses.shape[0], 4, 4))
-            posed[:, :3, :3] = rotation
-            posed[:, 3, 3] = 1.0
-            current = current @ np.asarray(bone.rest, dtype=float) @ posed
-            frames[:, k] = current
-        return frames
-
     def forward_kinematics(self, poses: np.ndarray) -> np.ndarray:
         """The end effector (N, 3) in the task frame for poses (N, J) in degrees.
 

@@ -7,14 +7,14 @@ touches the scene: a bad file is reported and the alphabet keeps every item.
 from __future__ import annotations
 
 import bpy
-from bpy_extras.io_utils import ExportHelper, ImportHelper
+from bpy_extras.io_utils import ImportHelper
 
 from ..armature_rl.errors import ArmatureRLError
 from ..armature_rl.params import load_params
 from ..armature_rl.records import load_alphabet, save_alphabet
 from ..scene.presets import preset_folders
 from ..scene.store import active_item, scene_records, store_records
-from .common import poll_alphabet, poll_scene, user_errors
+from .common import ExportBase, poll_alphabet, poll_scene, user_errors
 
 
 class ARMRL_OT_remove_figure(bpy.types.Operator):
@@ -72,7 +72,7 @@ class ARMRL_OT_import_alphabet(ImportHelper, bpy.types.Operator):
         return {'FINISHED'}
 
 
-class ARMRL_OT_export_alphabet(ExportHelper, bpy.types.Operator):
+class ARMRL_OT_export_alphabet(ExportBase, bpy.types.Operator):
     """Write the scene's alphabet to a JSON file (the engine's format, readable by the command line)"""
 
     bl_idname = "armrl.export_alphabet"
@@ -81,21 +81,12 @@ class ARMRL_OT_export_alphabet(ExportHelper, bpy.types.Operator):
     bl_options = {'REGISTER'}
 
     filename_ext = ".json"
+    default_name = "alphabet.json"
     filter_glob: bpy.props.StringProperty(default="*.json", options={'HIDDEN'})
-    force: bpy.props.BoolProperty(
-        name="Overwrite",
-        description="Replace the file if it exists (otherwise an existing file is kept and nothing is written)",
-        default=False,
-    )
 
     @classmethod
     def poll(cls, context):
         return poll_alphabet(cls, context)
-
-    def invoke(self, context, event):
-        if not self.filepath:
-            self.filepath = "alphabet.json"
-        return ExportHelper.invoke(self, context, event)
 
     @user_errors
     def execute(self, context):

@@ -1,4 +1,4 @@
-"""What every operator shares: user mistakes as reports, and the polls.
+"""What every operator shares: user mistakes as reports, the polls, and the file exports' base.
 
 Blender checks the argument count of operator methods, hence one wrapper
 per signature (`user_errors` for ``execute``, `user_errors_invoke` for ``invoke``).
@@ -8,6 +8,9 @@ from __future__ import annotations
 
 import functools
 from typing import Callable
+
+import bpy
+from bpy_extras.io_utils import ExportHelper
 
 from ..armature_rl.errors import ArmatureRLError
 from ..scene.training import session_of
@@ -95,3 +98,20 @@ def redraw_ui(context) -> None:
         for area in screen.areas:
             if area.type == 'VIEW_3D':
                 area.tag_redraw()
+
+
+_FORCE_DESCRIPTION = "Replace the file if it exists (otherwise an existing file is kept and nothing is written)"
+
+
+class ExportBase(ExportHelper):
+    """An operator that writes a file from a file browser: an existing file is kept unless Overwrite
+    is ticked; the browser first offers ``default_name``, or the .blend file's name."""
+
+    default_name = ""
+    force: bpy.props.BoolProperty(name="Overwrite", description=_FORCE_DESCRIPTION, default=False)
+
+    def invoke(self, context, event):
+        if not self.filepath:
+            stem = bpy.path.display_name_to_filepath(bpy.path.basename(bpy.data.filepath)[:-6] or "armature_rl")
+            self.filepath = self.default_name or stem + self.filename_ext
+        return ExportHelper.invoke(self, context, event)

@@ -7,7 +7,6 @@ ticked.  The writing itself is `scene.export`'s.
 from __future__ import annotations
 
 import bpy
-from bpy_extras.io_utils import ExportHelper
 
 from ..armature_rl.records import check_record_fits
 from ..armature_rl.safe_io import write_text_safely
@@ -16,22 +15,10 @@ from ..scene.convention import check_output
 from ..scene.export import export_fbx, export_glb, save_blend_copy
 from ..scene.rig import require_rig
 from ..scene.store import scene_records
-from .common import poll_alphabet, poll_rig_chosen, poll_scene, user_errors
-
-_FORCE_DESCRIPTION = "Replace the file if it exists (otherwise an existing file is kept and nothing is written)"
+from .common import ExportBase, poll_alphabet, poll_rig_chosen, poll_scene, user_errors
 
 
-class _ExportBase(ExportHelper):
-    force: bpy.props.BoolProperty(name="Overwrite", description=_FORCE_DESCRIPTION, default=False)
-
-    def invoke(self, context, event):
-        if not self.filepath:
-            stem = bpy.path.display_name_to_filepath(bpy.path.basename(bpy.data.filepath)[:-6] or "armature_rl")
-            self.filepath = stem + self.filename_ext
-        return ExportHelper.invoke(self, context, event)
-
-
-class _RigExport(_ExportBase):
+class _RigExport(ExportBase):
     """An export of the scene's rig; subclasses name the format and its writer."""
 
     # Undo off (bl_options without UNDO): writes a file; the scene is left as it was.
@@ -83,7 +70,7 @@ class ARMRL_OT_export_glb(_RigExport, bpy.types.Operator):
     writer = staticmethod(export_glb)
 
 
-class ARMRL_OT_save_blend_copy(_ExportBase, bpy.types.Operator):
+class ARMRL_OT_save_blend_copy(ExportBase, bpy.types.Operator):
     """Save a copy of the .blend file (the alphabet is stored in it); the open file stays as it is"""
 
     bl_idname = "armrl.save_blend_copy"
@@ -105,7 +92,7 @@ class ARMRL_OT_save_blend_copy(_ExportBase, bpy.types.Operator):
         return {'FINISHED'}
 
 
-class ARMRL_OT_export_svg(_ExportBase, bpy.types.Operator):
+class ARMRL_OT_export_svg(ExportBase, bpy.types.Operator):
     """Write what the chalk drew (the pen-down path of every figure of the alphabet) as SVG"""
 
     bl_idname = "armrl.export_svg"

@@ -46,3 +46,18 @@ def disc_reach(radius: float, centre: Sequence[float] = (0.0, 0.0)):
     return distances
 
 
+
+
+def bone_frames(chain, poses: np.ndarray) -> np.ndarray:
+    """Each bone's posed frame in the task frame, (N, bones, 4, 4), of a `chain.Chain`: the plain
+    product of 4x4 matrices its fast forward kinematics must agree with."""
+    poses = np.atleast_2d(np.asarray(poses, dtype=float))
+    current = np.broadcast_to(chain.base_matrix(), (poses.shape[0], 4, 4)).copy()
+    frames = np.empty((poses.shape[0], len(chain.bones), 4, 4))
+    for k, (bone, rotation) in enumerate(zip(chain.bones, chain.bone_rotations(poses))):
+        posed = np.zeros((poses.shape[0], 4, 4))
+        posed[:, :3, :3] = rotation
+        posed[:, 3, 3] = 1.0
+        current = current @ np.asarray(bone.rest, dtype=float) @ posed
+        frames[:, k] = current
+    return frames

@@ -12,6 +12,8 @@ from armature_rl.params import LearningParams
 from armature_rl.rig import load_rig, rig_from_dict
 from armature_rl.world import GridWorld
 
+from .oracles import bone_frames
+
 
 def rotation(axis: str, degrees: float) -> np.ndarray:
     """Rodrigues' formula about a unit axis: a construction independent of the module's."""
@@ -100,7 +102,7 @@ def test_chain_forward_kinematics_equals_4x4_products():
     poses = lo + (hi - lo) * rng.random((40, len(lo)))
     expected = np.array([reference_hand(HAND_BUILT, pose) for pose in poses])
     np.testing.assert_allclose(rig.forward_kinematics(poses), expected, atol=1e-9)
-    frames = rig.chain.bone_frames(poses)
+    frames = bone_frames(rig.chain, poses)
     np.testing.assert_allclose((frames[:, -1] @ np.append(HAND_BUILT["end_effector"]["point"], 1.0))[:, :3],
                                expected, atol=1e-9)
     assert rig.unit == pytest.approx(0.005)
