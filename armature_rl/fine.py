@@ -39,6 +39,7 @@ The planner's optimum is A* on the same corridor graph.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -280,7 +281,7 @@ def build_corridor(world: GridWorld, figure: Figure, vertices: np.ndarray, ancho
     nearest = _NearestVertices(world, vertices, vertex_poses[0], params)
     search = connected_corridor(world, attempt, nearest.start, nearest.regions)
     _states, limits, radii = nearest(search.states, search.hands)
-    goals = Goals(search.world, params, list(zip(vertices[1:], radii[1:], vertex_poses[1:])))
+    goals = Goals(search.world, params, [GoalSpec(*spec) for spec in zip(vertices[1:], radii[1:], vertex_poses[1:])])
     return Corridor(search.world, search.start, goals, limits, len(allowed), search)
 
 
@@ -319,16 +320,26 @@ class _NearestVertices:
                 for k, (v, r) in enumerate(zip(self.vertices, radii))]
 
 
+class GoalSpec(NamedTuple):
+    """A corridor goal before it is made: the vertex, the goal region's radius, and the pose the
+    reward pulls toward (the reference path's at that vertex)."""
+
+    point: np.ndarray
+    radius: float
+    pose: np.ndarray
+
+
 class Goals:
     """A corridor's goals, each made when its segment is learned: a goal's tables
     grow with the states its segment visits, so only one is alive at a time."""
 
-    def __init__(self, world: GridWorld, params: LearningParams, specs: list):
+    def __init__(self, world: GridWorld, params: LearningParams, specs: list[GoalSpec]):
         self.world, self.params, self.specs = world, params, specs
 
     def __len__(self) -> int:
         return len(self.specs)
 
     def __getitem__(self, index: int) -> Goal:
-        point, radius, pose = self.specs[index]
-        return Goal(self.world, point, self.params, radius=radius, posture=(pose, self.params.posture_weight))
+        spec = self.specs[index]
+        return Goal(self.world, spec.point, self.params, radius=spec.radius,
+                    posture=(spec.pose, self.params.posture_weight))
