@@ -168,20 +168,26 @@ def contact_runs(mask: Sequence[bool]) -> list[tuple[int, int]]:
 
 def pen_of_samples(pen: Sequence[bool] | None, samples_per_step: int = SAMPLES_PER_STEP) -> np.ndarray | None:
     """A written text's pen state (one flag per pose) at `interpolated_poses`' samples: down between
-    two poses when both are down; None for a record without one (a figure: the pen is always down)."""
+    two poses when both are down, and at a pose itself when it is (a stroke shorter than one grid
+    move, the dot of an "i" at small heights, is that one pose: a tap of the tip between a landing
+    and a lift); None for a record without one (a figure: the pen is always down)."""
     if pen is None:
         return None
     flags = np.asarray(pen, dtype=bool)
-    return np.append(np.repeat(flags[:-1] & flags[1:], samples_per_step), flags[-1])
+    inner = np.repeat(flags[:-1] & flags[1:], samples_per_step)
+    inner[::samples_per_step] = flags[:-1]
+    return np.append(inner, flags[-1])
 
 
 def pen_at_frames(pen: Sequence[bool] | None, pose_frames: np.ndarray, frames: np.ndarray) -> np.ndarray | None:
     """The pen state at any ``frames`` of a bake whose poses are at ``pose_frames``: down between two
-    poses when both are down (a pose's own frame takes the move that ends there)."""
+    poses when both are down, and at a pose's own frame when that pose is (a tap: see
+    `pen_of_samples`)."""
     if pen is None:
         return None
     flags = np.asarray(pen, dtype=bool)
-    down = pen_of_samples(flags, 1)  # the move from pose i to pose i+1
-    index = np.clip(np.searchsorted(np.asarray(pose_frames, dtype=float), frames, side="left") - 1, 0, len(flags) - 1)
-    return down[index] | (np.isclose(frames, pose_frames[0]) & flags[0])
-
+    pose_frames = np.asarray(pose_frames, dtype=float)
+    down = np.asarray(flags[:-1] & flags[1:]) if len(flags) > 1 else np.zeros(1, dtype=bool)
+    index = np.clip(np.searchsorted(pose_frames, frames, side="left") - 1, 0, len(down) - 1)
+    at = np.clip(np.searchsorted(pose_frames, frames, side="left"), 0, len(flags) - 1)
+    return down[index] | (np.isclose(frames, pose_frames[at]) & flags[at])

@@ -51,7 +51,10 @@ def text_metrics(rig, poses: np.ndarray, pen: Sequence[bool], owners: np.ndarray
     hand = rig.forward_kinematics(interpolated_poses(poses, k))
     down = pen_of_samples(pen, k)
     touching = pen_mask(hand, rig.board_z, contact)
-    owner = np.append(np.repeat(np.asarray(owners)[1:], k), owners[-1])  # a sample takes the pose it moves to
+    # A sample takes the pose it moves to, and a sample at a pose that pose (a tap's is its letter's).
+    owner = np.repeat(np.asarray(owners)[1:], k)
+    owner[::k] = np.asarray(owners)[:-1]
+    owner = np.append(owner, owners[-1])
     letters, worst, means = [], [], []
     for index, letter in enumerate(layout.letters):
         mine = down & (owner == index)

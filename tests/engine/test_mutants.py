@@ -57,8 +57,8 @@ def test_pen_at_frames_at_the_first_frame_and_between_poses():
     pose_frames = np.array([1.0, 5.0, 9.0, 13.0])
     pen = [True, True, False, True]
     at = pen_at_frames(pen, pose_frames, np.array([1.0, 3.0, 5.0, 7.0, 9.0, 11.0, 13.0]))
-    # the first pose's own frame is down when it is; after: the move ending there (down only when both ends are)
-    assert at.tolist() == [True, True, True, False, False, False, False]
+    # a pose's own frame is down when the pose is (the first's too); between poses only when both ends are
+    assert at.tolist() == [True, True, True, False, False, False, True]
     assert pen_at_frames([False, True], np.array([1.0, 5.0]), np.array([1.0]))[0] == False  # noqa: E712
     assert pen_at_frames([True, False], np.array([1.0, 5.0]), np.array([1.0]))[0] == True  # noqa: E712
     assert pen_at_frames(None, pose_frames, pose_frames) is None

@@ -222,14 +222,18 @@ def test_metrics_see_chalk_where_the_pen_is_up(result, record, rig):
 
 def test_pen_of_samples_and_at_frames():
     pen = [True, True, False, False, True, True]
-    # Down between two poses when both are down; the last pose its own flag.
-    assert pen_of_samples(pen, 2).tolist() == [True, True, False, False, False, False, False, False,
+    # Down between two poses when both are down; a sample at a pose (and the last) its own flag.
+    assert pen_of_samples(pen, 2).tolist() == [True, True, True, False, False, False, False, False,
                                                True, True, True]
+    # A tap: one pose down between poses up is drawn at that pose only.
+    assert pen_of_samples([False, True, False], 4).tolist() == [False] * 4 + [True] + [False] * 3 + [False]
     assert pen_of_samples(None) is None
     frames = np.array([1.0, 3.0, 5.0, 7.0, 9.0, 11.0])
     at = [1, 2, 3, 4, 5, 8, 9, 10, 11]
     assert pen_at_frames(pen, frames, np.array(at, dtype=float)).tolist() == [
-        True, True, True, False, False, False, False, True, True]
+        True, True, True, False, False, False, True, True, True]
+    assert pen_at_frames([False, True, False], np.array([1.0, 2.0, 3.0]), np.array([1.5, 2.0, 2.5])).tolist() == [
+        False, True, False]
     assert pen_at_frames(None, frames, frames) is None
 
 
