@@ -73,6 +73,9 @@ MAX_CORRIDOR_STATES = 5_000_000
 # near the reference path from SECTION_BACK vertex spacings before its start to its end vertex,
 # and may end only where the pose is near the reference path within SECTION_END spacings of it.
 SECTION_BACK, SECTION_END = 1.0, 0.5
+# A move between two corridor states may take the hand this much beyond the tube, at its middle,
+# before one of them is cut (`cut_chords`): the text metrics' 1.5 less the tube's 1.2, less 0.1.
+CHORD_ROOM = 0.2
 
 
 class CorridorBudgetError(ArmatureRLError):
@@ -238,6 +241,38 @@ def admitted(world: GridWorld, states: np.ndarray, outline: np.ndarray, referenc
     return ok
 
 
+def cut_chords(world: GridWorld, states: np.ndarray, outline: np.ndarray, tube: float) -> np.ndarray:
+    """``states`` (sorted) without those that make a move cut across the figure's turns: Blender
+    moves the hand between two keys along the chord of the two poses, and between two poses each
+    within ``tube`` of the figure, on the inside of a tight turn (an "e", a "W"'s corners), the
+    chord passes up to 0.4 farther.  For each move between two such states whose midpoint is more
+    than `CHORD_ROOM` beyond ``tube`` from the figure in the board plane, the state of the two
+    farther from the figure goes, until no such move is left.  States beyond ``tube`` (held for
+    a part of the figure out of reach) are left as they are."""
+    steps, strides, shape = world.rig.steps, world.strides, world.shape
+    while len(states):
+        poses = world.poses_of(states)
+        near = distances_to_segments(world.hands_of(states)[:, :2], outline[:-1], outline[1:])
+        cut = np.zeros(len(states), dtype=bool)
+        for joint in range(len(shape)):
+            after = states + strides[joint]
+            index = np.clip(np.searchsorted(states, after), 0, len(states) - 1)
+            pair = (states[index] == after) & (poses[:, joint] < world.rig.joints[joint].maximum - 0.5 * steps[joint])
+            pair &= (near <= tube) & (near[index] <= tube)
+            if not pair.any():
+                continue
+            middle = poses[pair].copy()
+            middle[:, joint] += 0.5 * steps[joint]
+            hands = world.rig.forward_kinematics(middle)[:, :2]
+            far = distances_to_segments(hands, outline[:-1], outline[1:]) > tube + CHORD_ROOM
+            first, second = np.flatnonzero(pair)[far], index[pair][far]
+            cut[np.where(near[first] >= near[second], first, second)] = True
+        if not cut.any():
+            return states
+        states = states[~cut]
+    return states
+
+
 @dataclass(frozen=True)
 class Reference:
     """A figure's reference path around coarse anchors: the filled joint-space path, the poses at the
@@ -313,7 +348,15 @@ def build_corridor(world: GridWorld, figure: Figure, vertices: np.ndarray, ancho
         nearest = np.argmin(((hands[:, None, :] - planar[None]) ** 2).sum(-1), axis=1)
         return lifts[nearest]
 
+    # The first attempt cuts the chords (`cut_chords`); where that leaves the corridor disconnected,
+    # the next is the same corridor with them, and the widening and lifts go on from there uncut.
+    uncut: dict = {}  # "states": the first attempt's before the cut, until they are tried
+
     def attempt(number: int, last: CorridorSearch | None) -> Attempt | None:
+        if last is not None and uncut.get("states") is not None:
+            inside, uncut["states"] = uncut["states"], None
+            return Attempt(inside, last.label + ", no chord cut")
+        number -= len(uncut)
         if number > MAX_WIDENING + MAX_LIFTS:
             return None
         if last is not None and number - 1 < MAX_WIDENING:
@@ -343,6 +386,10 @@ def build_corridor(world: GridWorld, figure: Figure, vertices: np.ndarray, ancho
         allowed.update(zip(fresh.tolist(), admitted(world, fresh, outline, reference_hands, params,
                                                     lift_of(fresh), near_figure).tolist()))
         inside = np.sort(np.array([s for s, ok in allowed.items() if ok], dtype=np.int64))
+        if not uncut:
+            cut = cut_chords(world, inside, outline, params.corridor_tube)
+            uncut["states"] = inside if len(cut) < len(inside) else None
+            inside = cut
         if not len(inside):
             raise ArmatureRLError(f"figure {figure.name!r}: no grid pose near it has the tip within the contact "
                                   f"distance {params.contact:g} of the board")

@@ -121,6 +121,7 @@ def greedy_path(world: GridWorld, start_state: int, table: dict, goal: Goal, par
     """
     action_count = world.action_count
     distance = goal.distance
+    walled = world.allowed is not None
     state = start_state
     coordinates = world.coordinates(start_state)
     actions: list[int] = []
@@ -132,7 +133,13 @@ def greedy_path(world: GridWorld, start_state: int, table: dict, goal: Goal, par
         best = max(row)
         ties = [a for a in range(action_count) if row[a] == best]
         action = ties[int(rng.random() * len(ties))] if len(ties) > 1 else ties[0]
-        state = world.step(state, coordinates, action)
+        moved = world.step(state, coordinates, action)
+        if moved == state and walled:
+            # Into a wall of a corridor: no move, so no action in the string, which is replayed without
+            # the walls (recorded, the bump would move the arm there, and every pose after it).  A bump
+            # at a joint's limit replays as no move, and stays (the thesis's strings keep theirs).
+            continue
+        state = moved
         actions.append(action)
         states.append(state)
         if goal.is_terminal(distance[state]):

@@ -75,3 +75,21 @@ def test_an_unreached_walk_is_cut_at_its_closest_approach():
     up = {state: [1.0, 0.0] for state in range(world.state_count)}
     actions, states, reached = greedy_path(world, 0, up, between, params, np.random.default_rng(0))
     assert not reached and actions == "00" and states == [0, 1, 2]
+
+
+def test_a_walk_into_a_corridor_wall_records_no_action():
+    """A greedy move into a wall of a corridor leaves the arm where it is; the string is replayed without
+    the walls, so the bump must not be in it (recorded, it moved the arm in the replay, and every pose
+    after it: "Horse" once drew its e 2 degrees off)."""
+    from armature_rl.actions import replay
+
+    world = one_joint_world(5)
+    params = LearningParams(step_cap=6, tolerance=0.1)
+    goal = Goal(world, np.array(world.hand(0)), params)
+    walled = world.restricted([0, 1, 2], world.hands_of([0, 1, 2]))  # 30 and 40 degrees are walls
+    # At 20 degrees up (into the wall) and down tie; at 10, down; seed 2 picks up twice first at 20.
+    table = {2: [1.0, 1.0], 1: [0.0, 1.0], 0: [0.0, 0.0]}
+    actions, states, reached = greedy_path(walled, 2, table, goal, params, np.random.default_rng(2))
+    assert reached and states == [2, 1, 0] and actions == "11"
+    poses, _ = replay(world.rig, world.pose(2), actions)
+    assert world.rig.state_of_pose(poses[-1]) == 0

@@ -323,7 +323,8 @@ def test_two_lines_and_a_high_lift_are_completed_to_the_rest_below_the_text(worl
     assert result.complete and not result.pen[-1]
 
 
-@pytest.mark.parametrize("text, width", [("0", None), ("hello world", None), ("g", None), ("YELLOW", 150.0)])
+@pytest.mark.parametrize("text, width", [("0", None), ("hello world", None), ("g", None), ("YELLOW", 150.0),
+                                         ("NEW", 150.0)])
 def test_off_the_showcase_a_digit_and_lower_case_are_written_complete(world, params, text, width):
     """A "0" alone in front of the shoulder needs the coarse pass learned again in another
     configuration (its first one holds shRoll at its limit, 7 units off the figure); "hello world"'s
@@ -332,7 +333,8 @@ def test_off_the_showcase_a_digit_and_lower_case_are_written_complete(world, par
     second pass's configuration unless the stroke is learned again in sections (`fine.Sections`);
     "YELLOW"'s W misses two vertices in its sections too, and completes around a reference solved
     again from the pose where its hand is (`LearningJob._resolved_corridor`), on a line of 150 units
-    (as the benchmark's words are written)."""
+    (as the benchmark's words are written); "NEW"'s W drew 1.54 from its strokes where a move between
+    two poses of the corridor cut across the inside of a corner (`fine.cut_chords`)."""
     from armature_rl.text_record import writing_record
 
     options = TextOptions() if width is None else TextOptions(max_width=width)
