@@ -17,7 +17,7 @@ OUT        := out
 BUILD      := build
 BLENDER_EXT = $(shell $(1) -c "import pathlib, bpy; print(pathlib.Path(bpy.__file__).parents[2] / 'addons_core/bl_pkg/cli/blender_ext.py')")
 
-.PHONY: demo character test test-engine test-blender test-blender-42 test-blender-50 validate build bench clean fuzz mutants
+.PHONY: demo demo-alphabet demo-word character test test-engine test-blender test-blender-42 test-blender-50 validate build bench clean fuzz mutants
 
 $(VENV)/.installed:
 	$(PYTHON) -m venv $(VENV)
@@ -35,16 +35,30 @@ $(VENV_42)/.installed:
 	touch $@
 
 # The main job: learn the seven-figure alphabet finely and draw it in Blender; then write a word.
+# The two commands run at once (each learns on one core; their renders share both), each line
+# of their log headed by its command and the seconds since it began (tools/launcher.py).
+# The stills: Cycles at 4 samples, denoised (OpenImageDenoise ships in the bpy wheel), the contact
+# sheet's tiles at a third of the size; the videos: Workbench with FXAA (scene/sheet.py).
+DEMO_RENDER := --width 960 --height 720 --samples 4 --denoise --force
+
 demo: $(VENV)/.installed
-	mkdir -p $(OUT)
-	$(PY) tools/launcher.py draw --rig arm4 --alphabet --preset fine --seed 0 \
+	@mkdir -p $(OUT)
+	@began=$$(date +%s); $(MAKE) --no-print-directory -j2 demo-alphabet demo-word && \
+	  echo "make demo: wrote $(OUT)/ in $$(( $$(date +%s) - began )) s"
+
+demo-alphabet: $(VENV)/.installed
+	@mkdir -p $(OUT)
+	@ARMRL_LOG_PREFIX=alphabet $(PY) tools/launcher.py draw --rig arm4 --alphabet --preset fine --seed 0 \
 	  --blend $(OUT)/alphabet.blend --fbx $(OUT)/alphabet.fbx --glb $(OUT)/alphabet.glb --svg $(OUT)/alphabet.svg \
 	  --save-alphabet $(OUT)/alphabet.json --report $(OUT)/report.json --report-md $(OUT)/report.md \
 	  --curves $(OUT)/learning_curves.svg --render $(OUT)/still.png --sheet $(OUT)/preview.png \
-	  --video $(OUT)/drawing.mp4 --video-figure circle --width 960 --height 720 --force
-	$(PY) tools/launcher.py write "HELLO WORLD" --preset fine --seed 0 \
+	  --video $(OUT)/drawing.mp4 --video-figure circle $(DEMO_RENDER)
+
+demo-word: $(VENV)/.installed
+	@mkdir -p $(OUT)
+	@ARMRL_LOG_PREFIX=word $(PY) tools/launcher.py write "HELLO WORLD" --preset fine --seed 0 \
 	  --blend $(OUT)/word.blend --json $(OUT)/word.json --svg $(OUT)/word.svg --glb $(OUT)/word.glb \
-	  --render $(OUT)/word.png --video $(OUT)/word.mp4 --width 960 --height 720 --force
+	  --render $(OUT)/word.png --video $(OUT)/word.mp4 $(DEMO_RENDER)
 
 # A user's character (Rigify's metarig with a mannequin, tools/character.py) writes HI with its right arm,
 # through the path a user takes. Not yet part of `make demo`: on the 6-DOF arm the text ends incomplete

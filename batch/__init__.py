@@ -17,7 +17,7 @@ from ..armature_rl import cli as engine_cli
 from ..scene.convention import MAX_FRAME
 from . import chain, clap, writing
 from .commands import _blender_failures, command_bake, command_render
-from .options import COMMAND, IMAGE_SIZE, SAMPLES, add_output_options, add_scene_options, whole
+from .options import COMMAND, IMAGE_SIZE, SAMPLES, add_denoise_option, add_output_options, add_scene_options, whole
 
 _handle = None
 
@@ -55,6 +55,7 @@ def extend(commands) -> None:
     render.add_argument("--height", type=whole(*IMAGE_SIZE), default=720)
     render.add_argument("--engine", choices=("CYCLES", "WORKBENCH"), default="CYCLES")
     render.add_argument("--samples", type=whole(*SAMPLES), default=16)
+    add_denoise_option(render)
     render.set_defaults(handler=_blender_failures(command_render))
 
     chain.extend(commands)  # rig: a user's bone chain as a rig preset

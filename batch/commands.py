@@ -25,7 +25,7 @@ from ..scene.bake import bake
 from ..scene.board import add_guides, build_board, guides_of_record
 from ..scene.convention import find_rig_object, is_ours, scene_of
 from ..scene.export import export_fbx, export_glb, save_blend_copy
-from ..scene.render import frame_camera, render_still
+from ..scene.render import can_denoise, frame_camera, render_still
 from ..scene.rig import build_rig, rig_of_object
 from ..scene.sheet import render_sheet, render_video
 from ..scene.store import adopt_bake
@@ -129,10 +129,23 @@ def bake_onto(scene: bpy.types.Scene, arm_obj: bpy.types.Object, rig: Rig, recor
     say(f"drew {len(baked.traces)} chalk stroke(s)")
     return baked
 
+_seconds: dict = {}  # the seconds each output of the last `_write`s took, by kind
+
+
+def render_kind(args) -> str:
+    """How the stills are rendered, for the log: the engine, and Cycles's samples."""
+    if args.engine != "CYCLES":
+        return args.engine
+    return f"CYCLES, {args.samples} samples" + (", denoised" if args.denoise and can_denoise() else "")
+
+
 def _write(kind: str, written: dict, failed: list, write) -> None:
-    """Write one output; a failure is told on one line and the other outputs still go."""
+    """Write one output; a failure is told on one line and the other outputs still go.
+    ``written`` gets the path; `write_outputs` tells each with the seconds it took."""
+    began = time.perf_counter()
     try:
         written[kind] = str(write())
+        _seconds[kind] = time.perf_counter() - began
     except (ArmatureRLError, OSError, RuntimeError) as error:
         message = one_line(str(error)) if isinstance(error, RuntimeError) else str(error)
         print(f"{COMMAND}: could not write the {kind}: {message}", file=sys.stderr)
@@ -189,24 +202,26 @@ def write_outputs(args, scene, arm_obj, rig: Rig, records: list[dict], frames: l
     scene.frame_set(scene.frame_end)
 
     written, failed = {}, []
+    _seconds.clear()
     _write("blend", written, failed, lambda: save_blend_copy(args.blend, force=args.force))
     if args.fbx:
         _write("fbx", written, failed, lambda: export_fbx(args.fbx, arm_obj, force=args.force, takes=args.fbx_takes))
     if args.glb:
         _write("glb", written, failed, lambda: export_glb(args.glb, arm_obj, force=args.force))
     if args.render:
-        say(f"rendering {args.render} ({args.engine}, {args.width}x{args.height})")
+        say(f"rendering {args.render} ({render_kind(args)}, {args.width}x{args.height})")
         _write("render", written, failed, lambda: render_still(
             scene, args.render, args.width, args.height, frame=scene.frame_end, engine=args.engine,
-            samples=args.samples, arm_obj=arm_obj, force=args.force, camera=camera))
+            samples=args.samples, arm_obj=arm_obj, force=args.force, camera=camera, denoise=args.denoise))
     if args.sheet:
-        say(f"rendering the contact sheet {args.sheet}")
+        say(f"rendering the contact sheet {args.sheet} ({render_kind(args)}, tiles of "
+            f"{args.width // 3}x{args.height // 3})")
         tiles = [(name, last) for name, (_first, last) in zip([r["figure"]["name"] for r in records], frames)]
         _write("sheet", written, failed, lambda: render_sheet(
             scene, args.sheet, arm_obj, rig, tiles, (args.width // 3, args.height // 3), engine=args.engine,
-            samples=args.samples, force=args.force, camera=camera))
+            samples=args.samples, force=args.force, camera=camera, denoise=args.denoise))
     if args.video:
-        say(f"rendering the video {args.video}")
+        say(f"rendering the video {args.video} (Workbench)")
         span = dict(zip([r["figure"]["name"] for r in records], frames)).get(getattr(args, 'video_figure', None)) \
             if getattr(args, 'video_figure', None) else None
         _write("video", written, failed, lambda: render_video(
@@ -237,7 +252,7 @@ def write_outputs(args, scene, arm_obj, rig: Rig, records: list[dict], frames: l
         _write("report", written, failed, lambda: write_text_safely(
             args.report, json.dumps(report, indent=1) + "\n", args.force))
     for kind, path in written.items():
-        say(f"wrote {kind}: {path}")
+        say(f"wrote {kind}: {path}" + (f" ({_seconds[kind]:.1f} s)" if _seconds.get(kind, 0) >= 0.05 else ""))
     status = engine_cli.finish(records)
     return engine_cli.EXIT_FAILED if failed else status
 
@@ -271,8 +286,8 @@ def command_render(args) -> int:
     except ArmatureRLError as error:
         raise ArmatureRLError(f"{args.blend}: {error}") from None
     frame = args.frame if args.frame is not None else scene.frame_end
-    say(f"rendering {args.out} at frame {frame} ({args.engine}, {args.width}x{args.height})")
+    say(f"rendering {args.out} at frame {frame} ({render_kind(args)}, {args.width}x{args.height})")
     path = render_still(scene, args.out, args.width, args.height, frame=frame, engine=args.engine,
-                                    samples=args.samples, arm_obj=arm_obj, force=args.force)
+                                    samples=args.samples, arm_obj=arm_obj, force=args.force, denoise=args.denoise)
     say(f"wrote render: {path}")
     return engine_cli.EXIT_OK

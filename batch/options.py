@@ -91,6 +91,13 @@ def add_output_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--height", type=whole(*IMAGE_SIZE), default=720, help="image height in pixels (default 720)")
     parser.add_argument("--engine", choices=("CYCLES", "WORKBENCH"), default="CYCLES")
     parser.add_argument("--samples", type=whole(*SAMPLES), default=16, help="Cycles samples (default 16)")
+    add_denoise_option(parser)
+
+
+def add_denoise_option(parser) -> None:
+    parser.add_argument("--denoise", action="store_true",
+                        help="denoise the Cycles renders with OpenImageDenoise (shipped with Blender): "
+                             "then a few samples are enough, e.g. --samples 4")
 
 def check_numbers(args) -> None:
     """Refuse, before any work, a bake option out of its range (the others are checked while parsing)."""

@@ -196,30 +196,63 @@ def engine_name(engine: str) -> str:
     return name
 
 
+def can_denoise() -> bool:
+    """Whether this Blender's Cycles has OpenImageDenoise (the bpy wheels 4.2, 4.5 and 5.0 ship it)."""
+    try:
+        import _cycles
+    except ImportError:
+        return False
+    return bool(getattr(_cycles, "with_openimagedenoise", False))
+
+
+# Workbench's anti-aliasing: '8' samples (Blender's default), 'FXAA' (one sample and a filter: on a
+# CPU's software OpenGL about three times as fast, and at a video's size it looks the same), 'OFF'.
+WORKBENCH_AA = ('OFF', 'FXAA', '5', '8', '11', '16', '32')
+
+
 class RenderSettings:
     """Our camera, lights and world, the size, engine and samples, for the renders
-    made inside; the scene's own render settings and frame are put back after."""
+    made inside; the scene's own render settings and frame are put back after.
+
+    ``denoise``: Cycles denoises with OpenImageDenoise on the CPU where this
+    Blender has it (`can_denoise`), so a few samples give a clean picture: 4
+    samples denoised at 960 x 720 look smoother than 16 without, in about a
+    third of the time.  ``workbench_aa``: Workbench's anti-aliasing while
+    inside (`WORKBENCH_AA`), else the scene's own.
+    """
 
     def __init__(self, scene, arm_obj, width: int, height: int, engine: str = "CYCLES", samples: int = 16,
-                 short_log: bool = True, camera=None):
+                 short_log: bool = True, camera=None, denoise: bool = False, workbench_aa: str | None = None):
         if width < 4 or height < 4:
             raise ArmatureRLError(f"image size {width}x{height} is too small")
+        if workbench_aa is not None and workbench_aa not in WORKBENCH_AA:
+            raise ArmatureRLError(f"Workbench anti-aliasing {workbench_aa!r} is not one of {', '.join(WORKBENCH_AA)}")
         self.scene, self.arm_obj = scene, arm_obj
         self.width, self.height, self.engine, self.samples = int(width), int(height), engine_name(engine), samples
         self.short_log = short_log
         self.camera = camera  # a camera object to render through, else `frame_camera`'s
+        self.denoise, self.workbench_aa = bool(denoise), workbench_aa
 
     def __enter__(self):
         scene, render = self.scene, self.scene.render
         self.saved = (render.engine, render.resolution_x, render.resolution_y, render.resolution_percentage,
                       render.filepath, render.image_settings.file_format, scene.frame_current,
                       scene.frame_start, scene.frame_end, scene.frame_step)
+        self.saved_aa = scene.display.render_aa
         render.engine = self.engine
         render.resolution_x, render.resolution_y, render.resolution_percentage = self.width, self.height, 100
+        if self.workbench_aa is not None:
+            scene.display.render_aa = self.workbench_aa
         if self.engine == 'CYCLES':
             scene.cycles.device = 'CPU'
             scene.cycles.samples = int(self.samples)
-            scene.cycles.use_denoising = False
+            scene.cycles.use_denoising = self.denoise and can_denoise()
+            if scene.cycles.use_denoising:
+                scene.cycles.denoiser = 'OPENIMAGEDENOISE'
+                # The albedo and normal passes as rendered (not denoised first): at a few samples
+                # they are clean enough, and their own denoising would double the cost.
+                scene.cycles.denoising_prefilter = 'FAST'
+                scene.cycles.denoising_input_passes = 'RGB_ALBEDO_NORMAL'
         if scene.world is None:
             world = bpy.data.worlds.new("ArmRL world")
             mark(world, "world")
@@ -243,13 +276,14 @@ class RenderSettings:
         (render.engine, render.resolution_x, render.resolution_y, render.resolution_percentage,
          render.filepath, render.image_settings.file_format, frame_now,
          scene.frame_start, scene.frame_end, scene.frame_step) = self.saved
+        scene.display.render_aa = self.saved_aa
         scene.frame_set(frame_now)
         return False
 
 
 def render_still(scene, path, width: int = 640, height: int = 480, frame: int | None = None,
                  engine: str = 'CYCLES', samples: int = 16, arm_obj=None, force: bool = False,
-                 short_log: bool = True, camera=None) -> Path:
+                 short_log: bool = True, camera=None, denoise: bool = False) -> Path:
     """Render one PNG over the character's shoulder with our camera and light (see `frame_camera`).
 
     Cycles runs on the CPU and Workbench works headless; EEVEE is accepted
@@ -257,13 +291,14 @@ def render_still(scene, path, width: int = 640, height: int = 480, frame: int | 
     back afterwards; the camera becomes the scene camera.  ``short_log``
     drops Blender 4.x's per-sample status lines from a background run's
     stdout (see `_ShortRenderLog`).  ``camera``: render through this camera
-    object instead (a user's scene, `chain_view.chain_camera`).
+    object instead (a user's scene, `chain_view.chain_camera`).  ``denoise``:
+    Cycles's OpenImageDenoise (see `RenderSettings`).
     """
     path = check_output(path, force, (".png",))
     frame = int(frame if frame is not None else scene.frame_end)
     check_frame(scene, frame)
     arm_obj = arm_obj if arm_obj is not None else find_rig_object(scene, several="first")
-    with RenderSettings(scene, arm_obj, width, height, engine, samples, short_log, camera) as settings:
+    with RenderSettings(scene, arm_obj, width, height, engine, samples, short_log, camera, denoise) as settings:
         scene.render.image_settings.file_format = 'PNG'
         settings.render(path, frame)
     if not path.exists():

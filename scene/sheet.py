@@ -84,8 +84,9 @@ def _save_png(pixels: np.ndarray, path: Path) -> None:
 
 def render_sheet(scene, path, arm_obj, rig: Rig, figures: Sequence[tuple[str, int]], tile: tuple = (320, 240),
                  columns: int = 4, engine: str = "CYCLES", samples: int = 16, force: bool = False,
-                 camera=None) -> Path:
-    """A PNG with one tile per (figure name, frame): the figure's own chalk at that frame, and its name."""
+                 camera=None, denoise: bool = False) -> Path:
+    """A PNG with one tile per (figure name, frame): the figure's own chalk at that frame, and its name.
+    ``denoise``: Cycles's OpenImageDenoise (see `render.RenderSettings`)."""
     path = check_output(path, force, (".png",))
     if not figures:
         raise ArmatureRLError("no figures for a contact sheet: bake some first")
@@ -104,7 +105,8 @@ def render_sheet(scene, path, arm_obj, rig: Rig, figures: Sequence[tuple[str, in
         bounds = tuple(board["armrl_bounds"]) if board is not None and "armrl_bounds" in board else (-90, 90, -110, 80)
     with tempfile.TemporaryDirectory(prefix="armrl-sheet-") as folder:
         try:
-            with RenderSettings(scene, arm_obj, width, height, engine, samples, camera=camera) as settings:
+            with RenderSettings(scene, arm_obj, width, height, engine, samples, camera=camera,
+                                denoise=denoise) as settings:
                 scene.render.image_settings.file_format = 'PNG'
                 for index, (name, frame) in enumerate(figures):
                     for obj in strokes:
@@ -133,9 +135,11 @@ def render_sheet(scene, path, arm_obj, rig: Rig, figures: Sequence[tuple[str, in
 
 def render_video(scene, path, arm_obj, width: int = 360, height: int = 270, frame_step: int = 2,
                  frames: tuple | None = None, engine: str = "WORKBENCH", samples: int = 8,
-                 force: bool = False, camera=None) -> Path:
+                 force: bool = False, camera=None, workbench_aa: str = 'FXAA') -> Path:
     """An MP4 (H.264) of the timeline, or of ``frames`` (first, last), every ``frame_step``-th frame,
-    played back in real time.  Workbench by default: about twice as fast as Cycles on the CPU."""
+    played back in real time.  Workbench by default: about twice as fast as Cycles on the CPU;
+    ``workbench_aa`` its anti-aliasing (`render.WORKBENCH_AA`), FXAA by default: Blender's 8
+    samples cost three times as much per frame on a CPU's OpenGL and look the same at this size."""
     path = check_output(path, force, (".mp4",))
     if not bpy.app.build_options.codec_ffmpeg:
         raise ArmatureRLError("this Blender has no FFmpeg: it cannot write a video")
@@ -147,7 +151,7 @@ def render_video(scene, path, arm_obj, width: int = 360, height: int = 270, fram
     fps = (render.fps, render.fps_base)
     # H.264 wants an even size.
     with RenderSettings(scene, arm_obj, width - width % 2, height - height % 2, engine, samples,
-                        camera=camera) as settings:
+                        camera=camera, workbench_aa=workbench_aa) as settings:
         try:
             render.image_settings.file_format = 'FFMPEG'
             render.ffmpeg.format = 'MPEG4'

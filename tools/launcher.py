@@ -8,6 +8,16 @@ repository whose folder links to the checkout as ``armature_rl``) and calls
 the same handler, `batch.main`.  Run as a file, not imported by
 the extension.  BLENDER_USER_RESOURCES points at a temporary folder unless
 set, so the user's own Blender settings are never touched.
+
+The work runs in a child process whose output this one passes on line by
+line (`run_quietly`), each line headed by the seconds since the start (and by
+ARMRL_LOG_PREFIX, when set: `make demo` runs two commands at once and names
+them), without the lines that mean nothing to a user: the bpy module's
+``EGL Error (0x3009): EGL_BAD_MATCH`` (its OpenGL setup in background tries
+contexts the CPU's Mesa cannot make before one it can: harmless, Workbench
+renders), blank lines, Blender's ``Saved:`` and export chatter (the command
+tells each file it wrote itself) and glTF's Draco notice.  ARMRL_RAW_LOG=1
+passes everything on unchanged, in this process.
 """
 
 from __future__ import annotations
@@ -17,8 +27,11 @@ import ctypes
 import importlib
 import os
 import shutil
+import subprocess
 import sys
 import tempfile
+import threading
+import time
 from pathlib import Path
 
 CHECKOUT = Path(__file__).resolve().parents[1]
@@ -132,7 +145,51 @@ def main(argv: list[str]) -> int:
             shutil.rmtree(own_resources, ignore_errors=True)
 
 
+# Lines a user need not see (see the module's docstring), by how they begin.
+QUIET = (b"EGL Error (0x3009)", b"Saved: '", b"Info: Saved copy as", b"FBX export starting",
+         b"export finished in", b"INFO Draco mesh compression is available")
+CHILD = "ARMRL_LAUNCHER_CHILD"
+
+
+def shown(line: bytes) -> bool:
+    text = line.strip()
+    return bool(text) and not text.startswith(QUIET)
+
+
+def run_quietly(argv: list[str]) -> int:
+    """Run this launcher in a child process on ``argv``, its output passed on as `shown` keeps it."""
+    prefix = os.environ.get("ARMRL_LOG_PREFIX", "")
+    began = time.perf_counter()
+    child = subprocess.Popen([sys.executable, str(Path(__file__).resolve()), *argv],
+                             env={**os.environ, CHILD: "1"}, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+
+    def relay(source, target) -> None:
+        for line in iter(source.readline, b""):
+            if shown(line):
+                head = f"{prefix:<9}{time.perf_counter() - began:6.1f} s  " if prefix else \
+                    f"{time.perf_counter() - began:6.1f} s  "
+                target.write(head.encode() + line.rstrip(b"\r\n") + b"\n")
+                target.flush()
+        source.close()
+
+    relays = [threading.Thread(target=relay, args=(child.stdout, sys.stdout.buffer), daemon=True),
+              threading.Thread(target=relay, args=(child.stderr, sys.stderr.buffer), daemon=True)]
+    for thread in relays:
+        thread.start()
+    while True:
+        try:
+            status = child.wait()
+            break
+        except KeyboardInterrupt:  # the child has the terminal's Ctrl-C too: let it end its own way
+            continue
+    for thread in relays:
+        thread.join()
+    return status if status >= 0 else 128 - status  # ended by a signal: as a shell tells it
+
+
 if __name__ == "__main__":
+    if os.environ.get(CHILD) is None and os.environ.get("ARMRL_RAW_LOG", "") in ("", "0"):
+        sys.exit(run_quietly(sys.argv[1:]))
     status = main(sys.argv[1:])
     leave_if_exit_crashes(status)
     sys.exit(status)

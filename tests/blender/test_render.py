@@ -93,3 +93,44 @@ def check_in_view(scene, camera, obj):
     for point in points:
         x, y, depth = world_to_camera_view(scene, camera, point)
         assert 0.0 <= x <= 1.0 and 0.0 <= y <= 1.0 and depth > 0, (tuple(point), (x, y, depth))
+
+
+def test_a_denoised_still_and_the_workbench_aa_put_back(ext, records, tmp_path):
+    """A few Cycles samples denoised by OpenImageDenoise (it ships in the bpy wheels) still show
+    the chalk; Workbench's anti-aliasing, set for a render, is the scene's own again after."""
+    scene = bpy.context.scene
+    rig = ext.engine.rig.load_rig("arm4")
+    obj = ext.rig.build_rig(scene, rig)
+    vline = records[1]
+    ext.board.build_board(scene, rig, obj, [(vline["figure"]["name"], vline["figure"]["vertices"])])
+    ext.bake.bake(scene, obj, rig, [vline])
+    assert ext.render.can_denoise()
+    path = ext.render.render_still(scene, tmp_path / "denoised.png", width=160, height=120, samples=2, denoise=True)
+    assert scene.cycles.use_denoising and scene.cycles.denoiser == 'OPENIMAGEDENOISE'
+    image = bpy.data.images.load(str(path))
+    try:
+        pixels = np.empty(160 * 120 * 4, dtype=np.float32)
+        image.pixels.foreach_get(pixels)
+    finally:
+        bpy.data.images.remove(image)
+    bright = pixels.reshape(120, 160, 4)[..., :3].mean(axis=2) > 0.6
+    assert bright.sum() > 5 and np.nonzero(bright)[1].mean() < 80
+    scene.display.render_aa = '8'
+    with ext.render.RenderSettings(scene, obj, 40, 30, engine="WORKBENCH", workbench_aa='FXAA'):
+        assert scene.display.render_aa == 'FXAA'
+    assert scene.display.render_aa == '8'
+    with pytest.raises(ext.errors.ArmatureRLError, match="anti-aliasing"):
+        ext.render.RenderSettings(scene, obj, 40, 30, workbench_aa='4')
+
+
+def test_the_launcher_keeps_what_a_user_reads():
+    """tools/launcher.py passes a run's log on without the bpy module's EGL noise and Blender's
+    chatter about files the command tells itself."""
+    import _install
+
+    shown = _install.load_launcher().shown
+    assert not shown(b"EGL Error (0x3009): EGL_BAD_MATCH: Arguments are inconsistent (for example, ...).\n")
+    assert not shown(b"Saved: '/tmp/armrl-sheet-x/tile0.png'\n") and not shown(b"\n")
+    assert not shown(b"INFO Draco mesh compression is available, use library at /x/libextern_draco.so\n")
+    assert shown(b"learning circle (0%)\n") and shown(b"wrote render: out/still.png (5.1 s)\n")
+    assert shown(b"armature_rl: could not write the video: this Blender has no FFmpeg\n")
