@@ -7,6 +7,7 @@ from __future__ import annotations
 import importlib
 import json
 
+import addon_utils
 import bpy
 import numpy as np
 import pytest
@@ -17,19 +18,39 @@ FK_CHAIN = "upper_arm_fk.L:forearm_fk.L"
 DEFORM_TIP = "DEF-forearm.L.001"  # the forearm's second deform segment: its tail is the wrist
 
 
-@pytest.fixture
-def generated(rigify, ext, tmp_path):
-    metarig()
-    bpy.ops.pose.rigify_generate()
-    obj = next(o for o in bpy.data.objects if o.type == 'ARMATURE' and o.data.get("rig_id") is not None)
-    rig_id = obj.data["rig_id"]
-    path = tmp_path / "generated.blend"
-    bpy.ops.wm.save_as_mainfile(filepath=str(path))
-    yield obj.name, path
+@pytest.fixture(scope="module")
+def _generated_file(addon, tmp_path_factory):
+    """Rigify's human metarig generated once for the module (generation is the slow part, 10 to 25 s
+    under load), saved to a .blend: (the generated rig's name, the file)."""
+    addon_utils.enable("rigify", default_set=True)
+    try:
+        bpy.ops.wm.read_homefile(use_empty=True)
+        metarig()
+        bpy.ops.pose.rigify_generate()
+        obj = next(o for o in bpy.data.objects if o.type == 'ARMATURE' and o.data.get("rig_id") is not None)
+        name, rig_id = obj.name, obj.data["rig_id"]
+        path = tmp_path_factory.mktemp("rigify") / "generated.blend"
+        bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    finally:
+        addon_utils.disable("rigify", default_set=True)
+    yield name, path, rig_id
     # Generation runs the rig's UI script, which registers its panels and operators (named after the
     # rig's id); a class still registered at exit makes the bpy module hang (blender-notes).
+    unregister_rig_ui(rig_id)
+
+
+def unregister_rig_ui(rig_id: str) -> None:
     for type_name in [n for n in dir(bpy.types) if rig_id in n]:
         bpy.utils.unregister_class(getattr(bpy.types, type_name))
+
+
+@pytest.fixture
+def generated(_generated_file, rigify, ext):
+    """The generated rig, as generated: the module's file opened afresh (name, path)."""
+    name, path, rig_id = _generated_file
+    bpy.ops.wm.open_mainfile(filepath=str(path))
+    yield name, path
+    unregister_rig_ui(rig_id)  # in case opening the file ran the rig's UI script again
 
 
 def deform_tip_in_task(obj, rig) -> np.ndarray:
