@@ -17,7 +17,7 @@ OUT        := out
 BUILD      := build
 BLENDER_EXT = $(shell $(1) -c "import pathlib, bpy; print(pathlib.Path(bpy.__file__).parents[2] / 'addons_core/bl_pkg/cli/blender_ext.py')")
 
-.PHONY: demo demo-alphabet demo-word character test test-engine test-blender test-blender-42 test-blender-50 validate build bench clean fuzz mutants
+.PHONY: demo demo-alphabet demo-word character test test-serial test-engine test-blender test-blender-42 test-blender-50 validate build bench clean fuzz mutants
 
 $(VENV)/.installed:
 	$(PYTHON) -m venv $(VENV)
@@ -70,7 +70,17 @@ character: $(VENV)/.installed
 	  --chain upper_arm.R:hand.R --board Board --seed 0 --blend $(OUT)/character.blend \
 	  --render $(OUT)/character.png --video $(OUT)/character.mp4 --engine WORKBENCH --width 640 --height 480 --force
 
-test: test-engine validate test-blender-42 test-blender test-blender-50
+# The five tiers two at a time (the machines have 2 cores; each tier runs in one process), the
+# engine's (the longest) in one slot while the three bpy tiers and the validator take turns in the
+# other; each tier's output is shown whole when it ends (--output-sync), so the logs do not mix.
+# `make test-serial` runs them one after another.
+TIERS := test-engine test-blender-42 test-blender test-blender-50 validate
+
+test:
+	@echo "make test: $(words $(TIERS)) tiers, two at a time; each tier's log is shown when it ends"
+	@$(MAKE) --no-print-directory -j2 --output-sync=target $(TIERS)
+
+test-serial: $(TIERS)
 
 test-engine: $(VENV)/.installed
 	$(PY) -m pytest tests/engine -q -p no:cacheprovider
