@@ -10,9 +10,9 @@ the extension.  BLENDER_USER_RESOURCES points at a temporary folder unless
 set, so the user's own Blender settings are never touched.
 
 The work runs in a child process whose output this one passes on line by
-line (`run_quietly`), each line headed by the seconds since the start (and by
-ARMRL_LOG_PREFIX, when set: `make demo` runs two commands at once and names
-them), without the lines that mean nothing to a user: the bpy module's
+line (`run_quietly`), each line headed by ARMRL_LOG_PREFIX and the seconds
+since the start when that is set (`make demo` runs two commands at once and
+names them), without the lines that mean nothing to a user: the bpy module's
 ``EGL Error (0x3009): EGL_BAD_MATCH`` (its OpenGL setup in background tries
 contexts the CPU's Mesa cannot make before one it can: harmless, Workbench
 renders), blank lines, Blender's ``Saved:`` and export chatter (the command
@@ -166,8 +166,7 @@ def run_quietly(argv: list[str]) -> int:
     def relay(source, target) -> None:
         for line in iter(source.readline, b""):
             if shown(line):
-                head = f"{prefix:<9}{time.perf_counter() - began:6.1f} s  " if prefix else \
-                    f"{time.perf_counter() - began:6.1f} s  "
+                head = f"{prefix:<9}{time.perf_counter() - began:6.1f} s  " if prefix else ""
                 target.write(head.encode() + line.rstrip(b"\r\n") + b"\n")
                 target.flush()
         source.close()
