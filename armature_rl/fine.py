@@ -350,13 +350,13 @@ def build_corridor(world: GridWorld, figure: Figure, vertices: np.ndarray, ancho
 
     # The first attempt cuts the chords (`cut_chords`); where that leaves the corridor disconnected,
     # the next is the same corridor with them, and the widening and lifts go on from there uncut.
-    uncut: dict = {}  # "states": the first attempt's before the cut, until they are tried
+    uncut: dict = {"states": None, "tried": 0}  # the first attempt's states before the cut, while untried
 
     def attempt(number: int, last: CorridorSearch | None) -> Attempt | None:
-        if last is not None and uncut.get("states") is not None:
-            inside, uncut["states"] = uncut["states"], None
+        if last is not None and uncut["states"] is not None:
+            inside, uncut["states"], uncut["tried"] = uncut["states"], None, 1
             return Attempt(inside, last.label + ", no chord cut")
-        number -= len(uncut)
+        number -= uncut["tried"]
         if number > MAX_WIDENING + MAX_LIFTS:
             return None
         if last is not None and number - 1 < MAX_WIDENING:
@@ -386,7 +386,7 @@ def build_corridor(world: GridWorld, figure: Figure, vertices: np.ndarray, ancho
         allowed.update(zip(fresh.tolist(), admitted(world, fresh, outline, reference_hands, params,
                                                     lift_of(fresh), near_figure).tolist()))
         inside = np.sort(np.array([s for s, ok in allowed.items() if ok], dtype=np.int64))
-        if not uncut:
+        if number == 0:
             cut = cut_chords(world, inside, outline, params.corridor_tube)
             uncut["states"] = inside if len(cut) < len(inside) else None
             inside = cut

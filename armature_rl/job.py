@@ -371,18 +371,19 @@ class LearningJob:
                 tries.append(again)
         return Chained(min([best] + tries, key=_misses), reused, backtracks)
 
-    def _resolved_corridor(self, figure: Figure, vertices: np.ndarray, state: int):
+    def _resolved_corridor(self, figure: Figure, vertices: np.ndarray, state: int, include: bool = True):
         """The corridor of ``figure`` around a reference path solved again from ``state``'s pose: the
         IK pulled toward that one pose all along, so the arm keeps the configuration the hand is in
         (the coarse pass may change configuration within a short stroke: a comma's reference swept
-        shYaw by 30 degrees over 4 units), with ``state`` in it; None over the corridor budget."""
+        shYaw by 30 degrees over 4 units), with ``state`` in it unless ``include`` is False (a pose in
+        front of the board, that lands on it); None over the corridor budget."""
         pose = np.asarray(self.world.pose(state), dtype=float)
         anchors = np.repeat(pose[None], len(figure.points), axis=0)
         try:
             corridor = build_corridor(self.world, figure, vertices, anchors, self.params)
         except CorridorBudgetError:
             return None
-        return corridor.including(state)
+        return corridor.including(state) if include else corridor
 
     def _run(self):
         for task, original, vertices, own, limits in self._prepared:

@@ -230,6 +230,16 @@ class WritingJob(LearningJob):
                 self._extend(result, segments, travel, False, self.stroke_letters[stroke], reused)
                 above = segments[-1].end_state
                 landing_world, (landing,), search = self.pen_up.landing(above, start, around)
+                if not search.connected and corridor is not None:
+                    # A second way for a landing whose corridor does not join the hand to the stroke's
+                    # first pose (the pen-up move ended in another configuration of a redundant arm):
+                    # the stroke's reference solved again from the pose the hand is in, and the
+                    # landing onto that corridor's first pose.
+                    resolved = self._resolved_corridor(prepared.original, prepared.vertices, above, include=False)
+                    moved = self.pen_up.landing(above, resolved.start_state, around) if resolved is not None else None
+                    if moved is not None and moved.search.connected:
+                        corridor, start, where = resolved, resolved.start_state, where + ("resolved",)
+                        landing_world, (landing,), search = moved
                 self._note(f"the landing on {self.current_figure!r}", search)
                 yield
                 segments, reused, _ = yield from self._chain(landing_world, self.travel_params, above, [landing],
