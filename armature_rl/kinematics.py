@@ -19,6 +19,7 @@ from typing import Sequence
 import numpy as np
 
 from .rig import Rig
+from .threads import one_blas_thread
 
 # The 5 degree arm4 grid (1,067,857 states) is searched exhaustively in about 0.3 s.
 EXACT_LIMIT_STATES = 2_000_000
@@ -64,20 +65,21 @@ def solve_ik(rig: Rig, targets: np.ndarray, seeds: np.ndarray, posture: np.ndarr
     q = np.clip(np.array(seeds, dtype=float), lo, hi)
     targets = np.atleast_2d(np.asarray(targets, dtype=float))
     eye = np.eye(q.shape[1])
-    for _ in range(iterations):
-        hand, jac = jacobian(rig, q)
-        jt = np.transpose(jac, (0, 2, 1))
-        pinv = jt @ np.linalg.inv(jac @ jt + damping * np.eye(3)[None])
-        dq = (pinv @ (targets - hand)[:, :, None])[:, :, 0]
+    with one_blas_thread():  # a pool's hand-off per 3x3 inverse costs more than the inverse
+        for _ in range(iterations):
+            hand, jac = jacobian(rig, q)
+            jt = np.transpose(jac, (0, 2, 1))
+            pinv = jt @ np.linalg.inv(jac @ jt + damping * np.eye(3)[None])
+            dq = (pinv @ (targets - hand)[:, :, None])[:, :, 0]
+            if posture is not None:
+                dq += posture_gain * ((eye[None] - pinv @ jac) @ (posture - q)[:, :, None])[:, :, 0]
+            # A bounded step (degrees) keeps the linearisation valid.
+            norm = np.linalg.norm(dq, axis=1, keepdims=True)
+            q = np.clip(q + dq * np.minimum(1.0, 10.0 / np.maximum(norm, 1e-12)), lo, hi)
         if posture is not None:
-            dq += posture_gain * ((eye[None] - pinv @ jac) @ (posture - q)[:, :, None])[:, :, 0]
-        # A bounded step (degrees) keeps the linearisation valid.
-        norm = np.linalg.norm(dq, axis=1, keepdims=True)
-        q = np.clip(q + dq * np.minimum(1.0, 10.0 / np.maximum(norm, 1e-12)), lo, hi)
-    if posture is not None:
-        # The damped pseudo-inverse leaks some of the posture pull into the
-        # task; a few undamped iterations remove what it left behind.
-        q, _ = solve_ik(rig, targets, q, iterations=15, damping=1e-4)
+            # The damped pseudo-inverse leaks some of the posture pull into the
+            # task; a few undamped iterations remove what it left behind.
+            q, _ = solve_ik(rig, targets, q, iterations=15, damping=1e-4)
     return q, np.linalg.norm(rig.forward_kinematics(q) - targets, axis=1)
 
 
