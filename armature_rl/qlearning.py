@@ -4,8 +4,9 @@ An episode starts at the segment's start pose and ends when the hand enters
 the goal region (terminal: no bootstrap) or after ``step_cap`` steps
 (truncated).  epsilon is ``1 - elapsed / total`` at the start of each
 episode; rewards and the terminal test are the `world.Goal`'s.  Q rows are
-created on first visit (a dict by state), so memory grows with the states
-visited, not with the grid.  All randomness comes from the generator passed in.
+created on first visit (a list by the world's compact state ids, returned
+as a dict by state), so memory grows with the states visited, not with the
+grid.  All randomness comes from the generator passed in.
 """
 
 from __future__ import annotations
@@ -33,36 +34,41 @@ def q_learning_episodes(world: GridWorld, start_state: int, goal: Goal, params: 
                         rng: np.random.Generator) -> Generator[None, None, Episodes]:
     """Run the episodes of Fig. 3.2, yielding after each; returns `Episodes`.
 
-    The loop is plain Python over lists: numpy scalar indexing costs more
-    than the arithmetic it would replace (measured in bench/).
+    The loop is plain Python over lists and arrays indexed by id: numpy scalar
+    indexing costs more than the arithmetic it would replace (measured in bench/).
     """
     action_count = world.action_count
-    shape, allowed = world.shape, world.allowed
-    action_joint, action_direction, action_delta = world.action_joint, world.action_direction, world.action_delta
-    terminal, rewards, fill = goal.terminal, goal.rewards, goal.fill
+    # The step is list and array indexing by the compact ids of `world.StateIndex`: the states'
+    # next ids, the goal's rewards and terminal flags, and the Q rows, each grown when a move first
+    # enters a new block (the slow path, `resolve`).
+    index = world.index
+    next_ids = index.next_ids
+    tables = goal.distance
+    rewards, terminal = tables.id_rewards, tables.id_terminal
     alpha, gamma = float(params.alpha), float(params.gamma)
     episodes, cap = params.episodes, params.step_cap
     # With "distance" a row starts at the return of staying put forever,
     # -cost * horizon (gamma = 1 would make that infinite, so the horizon is
     # then the step cap); with "zero" at 0.  A row made on entering a state
     # outside the goal region starts at its reward (-cost) * horizon.
-    rows: dict = {}
     if params.q_init == "distance":
         horizon = 1.0 / (1.0 - gamma) if gamma < 1.0 else float(cap)
     else:
         horizon = 0.0
     start_row = [-goal.cost(start_state) * horizon] * action_count
-    start_coordinates = world.coordinates(start_state)
+    start_id = index.id_of(int(start_state))
+    rows: list = [None] * index.count
+    visited = [start_id]  # the ids with a row, in the order their rows were made
+    tables.grow(index.count)
     returns, steps = [], []
     for episode in range(episodes):
         epsilon = 1.0 - episode / episodes
         draws = rng.random(2 * cap).tolist()
         explore, picks = draws[:cap], draws[cap:]
-        state = start_state
-        coordinates = list(start_coordinates)
-        row = rows.get(state)
+        here = start_id
+        row = rows[here]
         if row is None:
-            row = rows[state] = list(start_row)
+            row = rows[here] = list(start_row)
         best = max(row)
         total = 0.0
         taken = cap
@@ -75,40 +81,36 @@ def q_learning_episodes(world: GridWorld, start_state: int, goal: Goal, params: 
             else:
                 ties = [a for a in range(action_count) if row[a] == best]
                 action = ties[int(picks[t] * len(ties))]
-            # `GridWorld.step`, inlined: this loop is the learner's cost.
-            joint = action_joint[action]
-            moved = coordinates[joint] + action_direction[action]
-            next_state = state
-            if 0 <= moved < shape[joint]:
-                next_state = state + action_delta[action]
-                if allowed is None or next_state in allowed:
-                    coordinates[joint] = moved
-                else:
-                    next_state = state
-            try:
-                reward = rewards[next_state]
-            except KeyError:
-                fill(next_state)
-                reward = rewards[next_state]
-            if next_state in terminal:
+            there = next_ids[here * action_count + action]
+            if there < 0:
+                there = index.resolve(here, action)
+                if index.count > len(rows):
+                    rows.extend([None] * (index.count - len(rows)))
+                    tables.grow(index.count)
+            reward = rewards[there]
+            if reward is None:
+                tables.fill_id(index, there)
+                reward = rewards[there]
+            if terminal[there]:
                 row[action] += alpha * (reward - row[action])
                 total += reward
                 taken = t + 1
                 break
-            next_row = rows.get(next_state)
+            next_row = rows[there]
             if next_row is None:
-                next_row = rows[next_state] = [reward * horizon] * action_count
+                next_row = rows[there] = [reward * horizon] * action_count
+                visited.append(there)
             next_best = max(next_row)
             row[action] += alpha * (gamma * next_best + reward - row[action])
             total += reward
             # A move into a limit stays in the same row, just updated.
-            best = next_best if next_state != state else max(row)
-            state = next_state
+            best = next_best if there != here else max(row)
+            here = there
             row = next_row
         returns.append(total)
         steps.append(taken)
         yield
-    return Episodes(rows, returns, steps)
+    return Episodes(index.table(rows, visited), returns, steps)
 
 
 def greedy_path(world: GridWorld, start_state: int, table: dict, goal: Goal, params: LearningParams,

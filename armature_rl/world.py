@@ -20,6 +20,8 @@ over the whole grid would hold, bit for bit.
 from __future__ import annotations
 
 import math
+from array import array
+from bisect import bisect_right
 from typing import Sequence
 
 import numpy as np
@@ -85,6 +87,14 @@ class GridWorld:
         self._tiles, self._limits = _caches if _caches is not None else ({}, {})
         # A* results (`planner.shortest_path`) by start, goal and budget: they depend on the walls.
         self.optima: dict = {}
+        self._index: StateIndex | None = None
+
+    @property
+    def index(self) -> "StateIndex":
+        """The compact ids of the states the learner has entered (made on first use)."""
+        if self._index is None:
+            self._index = StateIndex(self)
+        return self._index
 
     def restricted(self, allowed: Sequence[int], hands: np.ndarray) -> "GridWorld":
         """The same grid with every state outside ``allowed`` a wall; ``hands`` (N, 3) are
@@ -205,6 +215,145 @@ class GridWorld:
         return states[0], distances[0]
 
 
+class StateIndex:
+    """Compact ids for the states a world's learners enter, and each id's next id under every action.
+
+    The learner's step is then list and array indexing, not a dictionary lookup per step and a
+    Python call (`GridWorld.step`): on a world of wide blocks (`EAGER_TILE_STEPS`) a block's
+    states get consecutive ids the first time one of them is entered, and their moves inside the
+    block are computed for the whole block at once; a move into another block (or, on narrow
+    blocks, where each state gets its id alone, any move) is worked out the first time it is taken
+    (`resolve`) and kept.  ``next_ids[id * action_count + action]`` is the next id, -1 where not
+    yet worked out.  Ids cover the entered blocks only, so memory still grows with the states
+    visited, not with the grid.
+    """
+
+    def __init__(self, world: GridWorld):
+        self.world = world
+        self.wide = world.tile_steps >= EAGER_TILE_STEPS
+        self.count = 0
+        self.states = array("q")  # id -> state
+        self.next_ids = array("q")
+        self.firsts: list[int] = []  # per entered block (wide) in id order: its first id, its key
+        self.keys: list[int] = []
+        self._first_of: dict = {}  # block key -> first id (wide); state -> id (narrow)
+
+    def id_of(self, state: int) -> int:
+        """The id of ``state``, entering its block (or, on narrow blocks, the state) if new;
+        KeyError for a state a world with walls does not allow."""
+        world = self.world
+        if not self.wide:
+            found = self._first_of.get(state)
+            if found is None:
+                if world.allowed is not None and state not in world.allowed:
+                    raise KeyError(state)
+                found = self._first_of[state] = self.count
+                self.count += 1
+                self.states.append(state)
+                self.next_ids.extend([-1] * world.action_count)
+            return found
+        key, states, _hands = world.block(state)
+        first = self._first_of.get(key)
+        if first is None:
+            first = self._enter(key, states)
+        return first + block_index(states, state)
+
+    def _enter(self, key: int, states: np.ndarray) -> int:
+        """Ids for a block's states, and its states' moves into itself and into the blocks entered
+        before it, whose moves into it are filled in too (`resolve` is left the moves into blocks
+        not yet entered)."""
+        world = self.world
+        first = self._first_of[key] = self.count
+        self.firsts.append(first)
+        self.keys.append(key)
+        self.count += len(states)
+        self.states.extend(states.tolist())
+        table = np.empty((len(states), world.action_count), dtype=np.int64)
+        coordinates = np.stack(np.unravel_index(states, world.shape), axis=1)
+        patches = []
+        cube = (coordinates[0] // world.tile_steps).tolist()
+        for action in range(world.action_count):
+            table[:, action] = self._moves(key, states, coordinates, first, action)
+            # The block behind this block along the move: its states' moves into this one.
+            joint, direction = world.action_joint[action], world.action_direction[action]
+            other = None
+            if 0 <= cube[joint] - direction < -(-world.shape[joint] // world.tile_steps):
+                behind = key - direction * world._tile_strides[joint]
+                other = self._first_of.get(behind)
+            if other is not None:
+                other_states = world._tiles[behind][0]
+                other_coordinates = np.stack(np.unravel_index(other_states, world.shape), axis=1)
+                ids = self._moves(behind, other_states, other_coordinates, other, action, into=key)
+                where = np.flatnonzero(ids >= 0)
+                patches.append(((other + where) * world.action_count + action, ids[where]))
+        self.next_ids.extend(table.ravel().tolist())
+        next_ids = self.next_ids
+        for positions, ids in patches:
+            for position, ident in zip(positions.tolist(), ids.tolist()):
+                next_ids[position] = ident
+        return first
+
+    def _moves(self, key: int, states: np.ndarray, coordinates: np.ndarray, first: int, action: int,
+               into: int | None = None) -> np.ndarray:
+        """The next ids of a block's states under ``action`` (the block's own id where the arm stays:
+        a joint's limit, a wall), -1 into a block not entered yet; with ``into``, only the moves into
+        that block are given, -1 elsewhere."""
+        world = self.world
+        joint, direction = world.action_joint[action], world.action_direction[action]
+        own = np.arange(first, first + len(states), dtype=np.int64)
+        moved = coordinates[:, joint] + direction
+        size = world.tile_steps
+        found = np.full(len(states), -1, dtype=np.int64)
+        inside = (moved >= 0) & (moved < world.shape[joint])
+        crossing = inside & (moved // size != coordinates[:, joint] // size)
+        if into is None:
+            found[~inside] = own[~inside]
+            groups = [(key, inside & ~crossing), (key + direction * world._tile_strides[joint], crossing)]
+        else:
+            groups = [(into, crossing)]
+        for target_key, chosen in groups:
+            if not chosen.any():
+                continue
+            target_first = first if target_key == key else self._first_of.get(target_key)
+            tile = world._tiles.get(target_key)
+            if target_first is None and (world.allowed is None or tile is not None):
+                continue  # a block not entered yet: worked out when first taken, or when it is entered
+            targets = states[chosen] + world.action_delta[action]
+            if tile is None:  # a world with walls holds no state of that block
+                found[chosen] = own[chosen]
+                continue
+            block_states = tile[0]
+            at = np.clip(np.searchsorted(block_states, targets), 0, len(block_states) - 1)
+            # A block holds every state of its cube that the world allows: one it lacks is a wall.
+            found[chosen] = np.where(block_states[at] == targets, target_first + at, own[chosen])
+        return found
+
+    def resolve(self, ident: int, action: int) -> int:
+        """The next id of ``ident`` under ``action``, worked out and kept (entering a block if new)."""
+        world = self.world
+        state = self.states[ident]
+        joint = world.action_joint[action]
+        moved = (state // world.strides[joint]) % world.shape[joint] + world.action_direction[action]
+        found = ident
+        if 0 <= moved < world.shape[joint]:
+            target = state + world.action_delta[action]
+            if world.allowed is None or target in world.allowed:
+                found = self.id_of(target)
+        self.next_ids[ident * world.action_count + action] = found
+        return found
+
+    def block_of(self, ident: int) -> tuple[int, np.ndarray, np.ndarray]:
+        """The first id of the block holding ``ident`` (wide blocks), its states and hands."""
+        number = bisect_right(self.firsts, ident) - 1
+        states, hands = self.world._tiles[self.keys[number]]
+        return self.firsts[number], states, hands
+
+    def table(self, rows: list, visited: Sequence[int]) -> dict:
+        """The rows by id of the ``visited`` ids as a dictionary by state, in that order."""
+        states = self.states
+        return {states[ident]: rows[ident] for ident in visited}
+
+
 class Goal:
     """A point for the hand, its goal region and the reward of reaching it.
 
@@ -274,6 +423,9 @@ class _Tables(dict):
         self.rewards: dict = {}
         self.terminal: set = set()
         self._blocks: dict = {}  # block key -> (distances, rewards, in the region), arrays in the block's order
+        # The learner's view, by `StateIndex` id: a reward (None where not yet filled) and a terminal flag.
+        self.id_rewards: list = []
+        self.id_terminal = bytearray()
 
     def reward(self, d, extra=0.0):
         if self.posture is None:
@@ -309,6 +461,32 @@ class _Tables(dict):
         self.rewards[state] = rewards.item(index)
         if inside.item(index):
             self.terminal.add(state)
+
+    def grow(self, count: int) -> None:
+        """Room in the by-id numbers for ``count`` ids."""
+        missing = count - len(self.id_rewards)
+        if missing > 0:
+            self.id_rewards.extend([None] * missing)
+            self.id_terminal.extend(bytes(missing))
+
+    def fill_id(self, index: StateIndex, ident: int) -> None:
+        """The by-id reward and terminal flag of ``ident``'s block (wide blocks) or of ``ident``,
+        the same numbers `fill` enters by state."""
+        if index.wide:
+            first, states, hands = index.block_of(ident)
+            distances, rewards, inside = self._numbers(states, hands)
+            end = first + len(states)
+            self.id_rewards[first:end] = rewards.tolist()
+            self.id_terminal[first:end] = inside.astype(np.uint8).tobytes()
+            return
+        state = index.states[ident]
+        key, states, hands = self.world.block(state)
+        numbers = self._blocks.get(key)
+        if numbers is None:
+            numbers = self._blocks[key] = self._numbers(states, hands)
+        at = block_index(states, state)
+        self.id_rewards[ident] = numbers[1].item(at)
+        self.id_terminal[ident] = bool(numbers[2].item(at))
 
     def _numbers(self, states: np.ndarray, hands: np.ndarray) -> tuple:
         """Distances, rewards and terminal flags of a block's states."""

@@ -116,3 +116,58 @@ def test_a_goal_asked_for_a_wall_says_key_error_not_recursion(arm4, world4):
     assert goal.distance[centre] == 0.0
     with pytest.raises(KeyError):
         goal.distance[wall]
+
+
+def _walk_the_index(world: GridWorld, states: list, rng: np.random.Generator, steps: int) -> None:
+    """Random walks through the compact ids, each step checked against `GridWorld.step`; then every
+    next id worked out so far checked against it too."""
+    index = world.index
+    for start in states:
+        here, state, coordinates = index.id_of(start), start, world.coordinates(start)
+        for action in rng.integers(0, world.action_count, steps).tolist():
+            there = index.next_ids[here * world.action_count + action]
+            if there < 0:
+                there = index.resolve(here, action)
+            state = world.step(state, coordinates, action)
+            assert index.states[there] == state and index.id_of(state) == there
+            here = there
+    for ident in range(index.count):
+        expected = world.neighbours(index.states[ident])
+        for action, there in enumerate(index.next_ids[ident * world.action_count:(ident + 1) * world.action_count]):
+            assert there == -1 or index.states[there] == expected[action], (ident, action)
+
+
+def test_the_learners_ids_move_as_the_world_does(arm2, arm4):
+    rng = np.random.default_rng(5)
+    # Wide blocks (4 steps per joint), entered in random order from far apart, the grid's ends
+    # included: moves into a block are filled in when it is entered, whichever came first.
+    _walk_the_index(GridWorld(arm4), [0, arm4.state_count - 1, arm4.state_of_pose([40, 90, 120, 70])], rng, 3000)
+    _walk_the_index(GridWorld(arm2), [0, 5], rng, 500)
+    # Every block entered, in random order: each move between two blocks is filled in by whichever
+    # block came second, so none is left to work out.
+    for rig in (arm2, arm4):
+        world = GridWorld(rig)
+        for state in rng.permutation(rig.state_count).tolist():
+            world.index.id_of(state)
+        assert world.index.count == rig.state_count and min(world.index.next_ids) >= 0
+        _walk_the_index(world, [], rng, 0)
+    # A world with walls: a corridor of the states within 2 steps of a line through the grid.
+    world = GridWorld(arm4)
+    line = [arm4.state_of_pose([40 + 10 * k, 90, 120 - 10 * k, 70]) for k in range(5)]
+    coords = np.stack(np.unravel_index(line, arm4.shape), axis=1)
+    box = np.stack(np.meshgrid(*[np.arange(-2, 3)] * 4, indexing="ij"), -1).reshape(-1, 4)
+    near = (coords[:, None, :] + box[None]).reshape(-1, 4)
+    near = near[(near >= 0).all(axis=1) & (near < np.array(arm4.shape)).all(axis=1)]
+    allowed = np.unique(np.ravel_multi_index(near.T, arm4.shape))
+    allowed = allowed[rng.random(len(allowed)) < 0.8]  # holes: walls inside the blocks too
+    allowed = np.union1d(allowed, line)
+    walled = world.restricted(allowed, world.hands_of(allowed))
+    _walk_the_index(walled, line, rng, 3000)
+    assert set(walled.index.states.tolist()) <= set(allowed.tolist())
+    # Narrow blocks (a chain of seven joints): an id per state, every move worked out when taken.
+    from armature_rl.rig import load_rig
+    from pathlib import Path
+    arm7 = load_rig(str(Path(__file__).resolve().parents[2] / "bench" / "rigs" / "arm7.json"))
+    seven = GridWorld(arm7)
+    assert not seven.index.wide
+    _walk_the_index(seven, [seven.rig.state_of_pose([j.minimum for j in arm7.joints])], rng, 500)
