@@ -237,6 +237,10 @@ class StateIndex:
         self.firsts: list[int] = []  # per entered block (wide) in id order: its first id, its key
         self.keys: list[int] = []
         self._first_of: dict = {}  # block key -> first id (wide); state -> id (narrow)
+        # Per action (one column each): its joint, its direction, its change of state; the joint's count.
+        self._actions = (np.array(world.action_joint), np.array(world.action_direction),
+                         np.array(world.action_delta, dtype=np.int64))
+        self._counts = np.array(world.shape, dtype=np.int64)[self._actions[0]]
 
     def id_of(self, state: int) -> int:
         """The id of ``state``, entering its block (or, on narrow blocks, the state) if new;
@@ -260,73 +264,55 @@ class StateIndex:
 
     def _enter(self, key: int, states: np.ndarray) -> int:
         """Ids for a block's states, and its states' moves into itself and into the blocks entered
-        before it, whose moves into it are filled in too (`resolve` is left the moves into blocks
-        not yet entered)."""
+        before it, whose moves back into it are filled in too (a move is undone by the action of the
+        same joint the other way); `resolve` is left the moves into blocks not yet entered."""
         world = self.world
+        count, action_count = len(states), world.action_count
         first = self._first_of[key] = self.count
         self.firsts.append(first)
         self.keys.append(key)
-        self.count += len(states)
+        self.count += count
         self.states.extend(states.tolist())
-        table = np.empty((len(states), world.action_count), dtype=np.int64)
-        coordinates = np.stack(np.unravel_index(states, world.shape), axis=1)
-        patches = []
-        cube = (coordinates[0] // world.tile_steps).tolist()
-        for action in range(world.action_count):
-            table[:, action] = self._moves(key, states, coordinates, first, action)
-            # The block behind this block along the move: its states' moves into this one.
-            joint, direction = world.action_joint[action], world.action_direction[action]
-            other = None
-            if 0 <= cube[joint] - direction < -(-world.shape[joint] // world.tile_steps):
-                behind = key - direction * world._tile_strides[joint]
-                other = self._first_of.get(behind)
-            if other is not None:
-                other_states = world._tiles[behind][0]
-                other_coordinates = np.stack(np.unravel_index(other_states, world.shape), axis=1)
-                ids = self._moves(behind, other_states, other_coordinates, other, action, into=key)
-                where = np.flatnonzero(ids >= 0)
-                patches.append(((other + where) * world.action_count + action, ids[where]))
-        self.next_ids.extend(table.ravel().tolist())
+        own = np.arange(first, first + count, dtype=np.int64)
+        joints, directions, deltas = self._actions
+        size = world.tile_steps
+        coordinates = np.stack(np.unravel_index(states, world.shape), axis=1)[:, joints]  # (T, A)
+        moved = coordinates + directions
+        inside = (moved >= 0) & (moved < self._counts)
+        crossing = inside & (moved // size != coordinates // size)
+        targets = states[:, None] + deltas
+        table = np.broadcast_to(own[:, None], (count, action_count)).copy()  # past a limit the arm stays
+        same = inside & ~crossing
+        at = np.minimum(np.searchsorted(states, targets[same]), count - 1)
+        # A block holds every state of its cube the world allows: one it lacks is a wall.
+        table[same] = np.where(states[at] == targets[same], first + at, own[np.nonzero(same)[0]])
         next_ids = self.next_ids
+        patches = []
+        for action in range(action_count):
+            rows = np.flatnonzero(crossing[:, action])
+            if not len(rows):
+                continue
+            joint, direction = world.action_joint[action], world.action_direction[action]
+            other = key + direction * world._tile_strides[joint]
+            other_first = self._first_of.get(other)
+            tile = world._tiles.get(other)
+            if other_first is None:
+                # Not entered yet: worked out when first taken, or filled in when it is entered;
+                # a world with walls that holds no state of that block makes them all walls.
+                table[rows, action] = -1 if world.allowed is None or tile is not None else own[rows]
+                continue
+            other_states = tile[0]
+            wanted = targets[rows, action]
+            at = np.minimum(np.searchsorted(other_states, wanted), len(other_states) - 1)
+            hit = other_states[at] == wanted
+            table[rows, action] = np.where(hit, other_first + at, own[rows])
+            # Action ^ 1 is the same joint the other way (`actions.action_move`): the move back.
+            patches.append(((other_first + at[hit]) * action_count + (action ^ 1), own[rows[hit]]))
+        next_ids.extend(table.ravel().tolist())
         for positions, ids in patches:
             for position, ident in zip(positions.tolist(), ids.tolist()):
                 next_ids[position] = ident
         return first
-
-    def _moves(self, key: int, states: np.ndarray, coordinates: np.ndarray, first: int, action: int,
-               into: int | None = None) -> np.ndarray:
-        """The next ids of a block's states under ``action`` (the block's own id where the arm stays:
-        a joint's limit, a wall), -1 into a block not entered yet; with ``into``, only the moves into
-        that block are given, -1 elsewhere."""
-        world = self.world
-        joint, direction = world.action_joint[action], world.action_direction[action]
-        own = np.arange(first, first + len(states), dtype=np.int64)
-        moved = coordinates[:, joint] + direction
-        size = world.tile_steps
-        found = np.full(len(states), -1, dtype=np.int64)
-        inside = (moved >= 0) & (moved < world.shape[joint])
-        crossing = inside & (moved // size != coordinates[:, joint] // size)
-        if into is None:
-            found[~inside] = own[~inside]
-            groups = [(key, inside & ~crossing), (key + direction * world._tile_strides[joint], crossing)]
-        else:
-            groups = [(into, crossing)]
-        for target_key, chosen in groups:
-            if not chosen.any():
-                continue
-            target_first = first if target_key == key else self._first_of.get(target_key)
-            tile = world._tiles.get(target_key)
-            if target_first is None and (world.allowed is None or tile is not None):
-                continue  # a block not entered yet: worked out when first taken, or when it is entered
-            targets = states[chosen] + world.action_delta[action]
-            if tile is None:  # a world with walls holds no state of that block
-                found[chosen] = own[chosen]
-                continue
-            block_states = tile[0]
-            at = np.clip(np.searchsorted(block_states, targets), 0, len(block_states) - 1)
-            # A block holds every state of its cube that the world allows: one it lacks is a wall.
-            found[chosen] = np.where(block_states[at] == targets, target_first + at, own[chosen])
-        return found
 
     def resolve(self, ident: int, action: int) -> int:
         """The next id of ``ident`` under ``action``, worked out and kept (entering a block if new)."""
@@ -342,11 +328,12 @@ class StateIndex:
         self.next_ids[ident * world.action_count + action] = found
         return found
 
-    def block_of(self, ident: int) -> tuple[int, np.ndarray, np.ndarray]:
-        """The first id of the block holding ``ident`` (wide blocks), its states and hands."""
+    def block_of(self, ident: int) -> tuple[int, int, np.ndarray, np.ndarray]:
+        """The key of the block holding ``ident`` (wide blocks), its first id, states and hands."""
         number = bisect_right(self.firsts, ident) - 1
-        states, hands = self.world._tiles[self.keys[number]]
-        return self.firsts[number], states, hands
+        key = self.keys[number]
+        states, hands = self.world._tiles[key]
+        return key, self.firsts[number], states, hands
 
     def table(self, rows: list, visited: Sequence[int]) -> dict:
         """The rows by id of the ``visited`` ids as a dictionary by state, in that order."""
@@ -445,18 +432,15 @@ class _Tables(dict):
         ``state`` (KeyError for a state a world with walls does not allow)."""
         key, states, hands = self.world.block(state)
         if self.world.tile_steps >= EAGER_TILE_STEPS:
-            distances, rewards, inside = self._numbers(states, hands)
+            distances, rewards, inside = self._block_numbers(key, states, hands)
             listed = states.tolist()
             self.update(zip(listed, distances.tolist()))
             self.rewards.update(zip(listed, rewards.tolist()))
             if inside.any():
                 self.terminal.update(s for s, t in zip(listed, inside.tolist()) if t)
             return
-        numbers = self._blocks.get(key)
-        if numbers is None:
-            numbers = self._blocks[key] = self._numbers(states, hands)
         index = block_index(states, state)
-        distances, rewards, inside = numbers
+        distances, rewards, inside = self._block_numbers(key, states, hands)
         dict.__setitem__(self, state, distances.item(index))
         self.rewards[state] = rewards.item(index)
         if inside.item(index):
@@ -473,20 +457,26 @@ class _Tables(dict):
         """The by-id reward and terminal flag of ``ident``'s block (wide blocks) or of ``ident``,
         the same numbers `fill` enters by state."""
         if index.wide:
-            first, states, hands = index.block_of(ident)
-            distances, rewards, inside = self._numbers(states, hands)
+            key, first, states, hands = index.block_of(ident)
+            distances, rewards, inside = self._block_numbers(key, states, hands)
             end = first + len(states)
             self.id_rewards[first:end] = rewards.tolist()
             self.id_terminal[first:end] = inside.astype(np.uint8).tobytes()
             return
         state = index.states[ident]
         key, states, hands = self.world.block(state)
-        numbers = self._blocks.get(key)
-        if numbers is None:
-            numbers = self._blocks[key] = self._numbers(states, hands)
+        numbers = self._block_numbers(key, states, hands)
         at = block_index(states, state)
         self.id_rewards[ident] = numbers[1].item(at)
         self.id_terminal[ident] = bool(numbers[2].item(at))
+
+    def _block_numbers(self, key: int, states: np.ndarray, hands: np.ndarray) -> tuple:
+        """`_numbers` of a block, kept for the goal's life: the planner and the greedy walk ask by
+        state, the learner by id, often for the same blocks."""
+        numbers = self._blocks.get(key)
+        if numbers is None:
+            numbers = self._blocks[key] = self._numbers(states, hands)
+        return numbers
 
     def _numbers(self, states: np.ndarray, hands: np.ndarray) -> tuple:
         """Distances, rewards and terminal flags of a block's states."""
