@@ -131,6 +131,21 @@ def atlas(rig: Rig, step: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     return poses, rig.forward_kinematics(poses)
 
 
+def _distances_to(hands: tuple, block: np.ndarray) -> np.ndarray:
+    """Distances (B, P) of a block of targets (B, 3) to hands given as three contiguous columns:
+    the numbers of ``np.linalg.norm(hands[None] - block[:, None], axis=2)`` bit for bit (a sum of
+    three squares in the same order) without its (B, P, 3) temporaries, several times faster."""
+    x, y, z = hands
+    d = np.square(x[None] - block[:, 0:1])
+    d += np.square(y[None] - block[:, 1:2])
+    d += np.square(z[None] - block[:, 2:3])
+    return np.sqrt(d, out=d)
+
+
+def _columns(hands: np.ndarray) -> tuple:
+    return tuple(np.ascontiguousarray(hands[:, k]) for k in range(3))
+
+
 def _rows_per_block(atlas_poses: int) -> int:
     """Targets per block against the atlas: temporaries of at most 256 x 17,017 hands (arm4's)."""
     return max(1, min(256, (256 * 17_017) // max(atlas_poses, 1)))
@@ -147,9 +162,10 @@ def estimate_grid_limits(rig: Rig, targets: Sequence[Sequence[float]], starts: i
     starts = min(starts, len(poses))
     seeds = np.empty((n, starts, jn))
     rows = _rows_per_block(len(poses))
+    columns = _columns(hands)
     for begin in range(0, n, rows):  # bounded temporaries
         block = targets[begin:begin + rows]
-        d = np.linalg.norm(hands[None] - block[:, None], axis=2)
+        d = _distances_to(columns, block)
         seeds[begin:begin + rows] = poses[np.argpartition(d, starts - 1, axis=1)[:, :starts]]
     q, _ = solve_ik(rig, np.repeat(targets, starts, axis=0), seeds.reshape(-1, jn), iterations=40)
     corners = cell_corners(rig, q).reshape(n, -1, jn)
@@ -196,9 +212,10 @@ def reach_distances(rig: Rig, targets: Sequence[Sequence[float]], starts: int = 
     jn = poses.shape[1]
     best = np.empty(len(targets))
     rows = _rows_per_block(len(poses))
+    columns = _columns(hands)
     for begin in range(0, len(targets), rows):  # bounded temporaries
         block = targets[begin:begin + rows]
-        d = np.linalg.norm(hands[None] - block[:, None], axis=2)
+        d = _distances_to(columns, block)
         seeds = poses[np.argpartition(d, starts - 1, axis=1)[:, :starts]].reshape(-1, jn)
         _, left = solve_ik(rig, np.repeat(block, starts, axis=0), seeds, iterations=25)
         best[begin:begin + rows] = left.reshape(len(block), starts).min(axis=1)
