@@ -37,7 +37,8 @@ def box_states(world: GridWorld, path: np.ndarray, width) -> np.ndarray:
     jn = path.shape[1]
     widths = np.broadcast_to(np.asarray(width, dtype=int), (jn,))
     offsets = np.stack(np.meshgrid(*[np.arange(-w + 1, w + 1) for w in widths], indexing="ij"), -1).reshape(-1, jn)
-    base = np.floor((path - lo) / steps).astype(np.int64)
+    # A path filled at half a grid step has several poses in most cells: each cell's box once.
+    base = np.unique(np.floor((path - lo) / steps).astype(np.int64), axis=0)
     counts = np.array(world.shape)
     states = []
     # Bounded temporaries: at most 512 path poses, and about a million coordinates (a box of

@@ -39,6 +39,9 @@ def interpolated_poses(poses: np.ndarray, samples_per_step: int = SAMPLES_PER_ST
     return np.concatenate([inner.reshape(-1, poses.shape[1]), poses[-1:]])
 
 
+PAIRS_PER_RUN = 1 << 17  # (point, segment) pairs measured at once by `_nearby_distances` (a few MB)
+
+
 def _brute_distances(points: np.ndarray, starts: np.ndarray, ends: np.ndarray, pairs: int) -> np.ndarray:
     direction = ends - starts
     length2 = np.einsum("ij,ij->i", direction, direction)
@@ -77,13 +80,27 @@ def _nearby_distances(points: np.ndarray, starts: np.ndarray, ends: np.ndarray, 
     for offset in np.stack(np.meshgrid(*[(-1, 0, 1)] * dims, indexing="ij"), -1).reshape(-1, dims):
         key = (home + offset) @ weights
         first, last = np.searchsorted(keys, key, "left"), np.searchsorted(keys, key, "right")
-        for k in range(int((last - first).max(initial=0))):
-            has = first + k < last
-            which = order[first[has] + k]
-            rel = points[has] - starts[which]
-            t = np.clip(np.einsum("ij,ij->i", rel, direction[which]) / safe2[which], 0.0, 1.0)
-            gap = np.sqrt(((rel - t[:, None] * direction[which]) ** 2).sum(-1))
-            best[has] = np.minimum(best[has], gap)
+        counts = last - first
+        # Every (point, segment) pair of this offset at once, point by point, in runs of about
+        # PAIRS_PER_RUN pairs: a cell crowded with a dense path's segments once cost a pass per segment.
+        ends_at = np.cumsum(counts)
+        begin = 0
+        while begin < len(points):
+            stop = int(np.searchsorted(ends_at, ends_at[begin] - counts[begin] + PAIRS_PER_RUN, "right"))
+            stop = max(stop, begin + 1)
+            run = counts[begin:stop]
+            total = int(run.sum())
+            if total:
+                owner = np.repeat(np.arange(begin, stop), run)
+                within = np.arange(total) - np.repeat(np.cumsum(run) - run, run)
+                which = order[first[owner] + within]
+                rel = points[owner] - starts[which]
+                t = np.clip(np.einsum("ij,ij->i", rel, direction[which]) / safe2[which], 0.0, 1.0)
+                gap = np.sqrt(((rel - t[:, None] * direction[which]) ** 2).sum(-1))
+                has = np.flatnonzero(run) + begin
+                heads = np.concatenate([[0], np.cumsum(run[run > 0])[:-1]])
+                best[has] = np.minimum(best[has], np.minimum.reduceat(gap, heads))
+            begin = stop
     best[best > radius] = np.inf
     return best
 

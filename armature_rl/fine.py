@@ -239,8 +239,16 @@ def build_corridor(world: GridWorld, figure: Figure, vertices: np.ndarray, ancho
     def lift_of(states: np.ndarray) -> np.ndarray:
         if not lifts.any():
             return np.zeros(len(states))
-        hands = world.hands_of(states)[:, :2]
-        nearest = np.argmin(((hands[:, None, :] - planar[None]) ** 2).sum(-1), axis=1)
+        hands = world.hands_of(states)
+        # The squared planar distances to every vertex, column by column (the same numbers as
+        # ((hands[:, None, :2] - planar[None]) ** 2).sum(-1) without its (N, V, 2) temporary).
+        nearest = np.empty(len(states), dtype=np.int64)
+        rows = max(1, (1 << 20) // len(planar))
+        for begin in range(0, len(states), rows):
+            x, y = hands[begin:begin + rows, 0], hands[begin:begin + rows, 1]
+            d = np.square(x[:, None] - planar[None, :, 0])
+            d += np.square(y[:, None] - planar[None, :, 1])
+            nearest[begin:begin + rows] = np.argmin(d, axis=1)
         return lifts[nearest]
 
     def attempt(number: int, last: CorridorSearch | None) -> Attempt | None:

@@ -67,3 +67,17 @@ def test_helpers():
     assert d.tolist() == pytest.approx([3.0, 4.0])
     assert contact_runs([False, True, True, False, True]) == [(1, 2), (4, 4)]
     assert contact_runs([False, False]) == []
+
+
+def test_distances_near_a_dense_path_are_brute_forces_in_any_runs(monkeypatch):
+    # A path filled at a fraction of a unit (a reference path's hands): hundreds of segments per
+    # cell, measured in runs of pairs; the runs are made tiny here so a point's pairs straddle them.
+    from armature_rl import drawing
+    rng = np.random.default_rng(4)
+    path = np.cumsum(rng.normal(scale=0.05, size=(2000, 3)), axis=0)
+    points = path[rng.integers(0, len(path), 500)] + rng.normal(scale=1.0, size=(500, 3))
+    brute = drawing._brute_distances(points, path[:-1], path[1:], 1 << 16)
+    whole = distances_to_segments(points, path[:-1], path[1:])
+    np.testing.assert_allclose(whole, brute, rtol=0, atol=1e-12)  # brute force rounds otherwise
+    monkeypatch.setattr(drawing, "PAIRS_PER_RUN", 7)
+    assert np.array_equal(distances_to_segments(points, path[:-1], path[1:]), whole)
