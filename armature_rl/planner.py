@@ -60,12 +60,15 @@ def _search(world: GridWorld, start_state: int, goal: Goal, budget: int) -> Sear
     def h(state: int) -> int:
         return max(0, math.ceil((distance[state] - radius) / move))
 
+    moves, start_id = _moves(world, start_state)
     parent = {start_state: (start_state, -1)}
     cost = {start_state: 0}
-    queue = [(h(start_state), 0, start_state)]
+    # A state's id rides in the queue after it: (f, g, state) never ties for two entries (a state
+    # is pushed again only with a smaller g), so the order is by state on ties, as before the ids.
+    queue = [(h(start_state), 0, start_state, start_id)]
     expanded = 0
     while queue:
-        _, g, state = heapq.heappop(queue)
+        _, g, state, ident = heapq.heappop(queue)
         if g > cost[state]:
             continue
         if distance[state] <= radius:
@@ -78,9 +81,31 @@ def _search(world: GridWorld, start_state: int, goal: Goal, budget: int) -> Sear
         if expanded >= budget:
             return Search(None, None, expanded, "budget")
         expanded += 1
-        for action, nxt in enumerate(world.neighbours(state)):
+        for action, nxt, there in moves(state, ident):
             if g + 1 < cost.get(nxt, math.inf):
                 cost[nxt] = g + 1
                 parent[nxt] = (state, action)
-                heapq.heappush(queue, (g + 1 + h(nxt), g + 1, nxt))
+                heapq.heappush(queue, (g + 1 + h(nxt), g + 1, nxt, there))
     return Search(None, None, expanded, "unreachable")
+
+
+def _moves(world: GridWorld, start_state: int):
+    """A function of (state, its id) giving (action, next state, its id) per action, and the
+    start's id: through the learner's compact ids (`world.StateIndex`, which the learner then
+    reuses) on wide blocks, through `GridWorld.neighbours` (ids None) on narrow ones, where an id
+    per state would keep one for each of a search's hundreds of thousands of states (a chain of
+    seven joints) when the learner enters a few."""
+    if not world.index.wide:
+        return (lambda state, _ident: [(action, nxt, None) for action, nxt in enumerate(world.neighbours(state))]), None
+    index = world.index
+    next_ids, state_of, action_count = index.next_ids, index.states, world.action_count
+
+    def moves(_state: int, here: int) -> list:
+        found = []
+        for action in range(action_count):
+            there = next_ids[here * action_count + action]
+            if there < 0:
+                there = index.resolve(here, action)
+            found.append((action, state_of[there], there))
+        return found
+    return moves, index.id_of(start_state)

@@ -197,17 +197,21 @@ class Rig:
         # Only the translation column is needed, so chain (rotation, origin)
         # instead of full 4x4 products: about three times faster for the
         # whole grid, and this runs once per rig and learning task.
-        rotation = np.broadcast_to(np.asarray(self.base, dtype=float), (poses.shape[0], 3, 3))
-        origin = np.zeros((poses.shape[0], 3))
+        # The rotation is kept as its three columns (N, 3) each: the same products in the same
+        # order as the stacked (N, 3, 3) form, without a stack and strided reads per link.
+        base = np.asarray(self.base, dtype=float)
+        count = poses.shape[0]
+        first, second, third = (np.broadcast_to(base[:, k], (count, 3)) for k in range(3))
+        origin = np.zeros((count, 3))
         for k, link in enumerate(self.dh):
             theta = np.radians(poses[:, k] + link.theta_offset)
-            c, s = np.cos(theta), np.sin(theta)
+            c, s = np.cos(theta)[:, None], np.sin(theta)[:, None]
             ca, sa = math.cos(math.radians(link.alpha)), math.sin(math.radians(link.alpha))
-            x_axis = rotation[:, :, 0] * c[:, None] + rotation[:, :, 1] * s[:, None]
-            y_axis = -rotation[:, :, 0] * s[:, None] + rotation[:, :, 1] * c[:, None]
-            z_axis = rotation[:, :, 2]
+            x_axis = first * c + second * s
+            y_axis = -first * s + second * c
+            z_axis = third
             origin = origin + link.a * x_axis + link.d * z_axis
-            rotation = np.stack([x_axis, y_axis * ca + z_axis * sa, -y_axis * sa + z_axis * ca], axis=2)
+            first, second, third = x_axis, y_axis * ca + z_axis * sa, -y_axis * sa + z_axis * ca
         return origin
 
     def hand_positions(self) -> np.ndarray:
