@@ -241,6 +241,8 @@ class StateIndex:
         self._actions = (np.array(world.action_joint), np.array(world.action_direction),
                          np.array(world.action_delta, dtype=np.int64))
         self._counts = np.array(world.shape, dtype=np.int64)[self._actions[0]]
+        # Per action, how its move across a block's face changes the block key.
+        self._key_steps = self._actions[1] * np.array(world._tile_strides, dtype=np.int64)[self._actions[0]]
 
     def id_of(self, state: int) -> int:
         """The id of ``state``, entering its block (or, on narrow blocks, the state) if new;
@@ -286,32 +288,46 @@ class StateIndex:
         at = np.minimum(np.searchsorted(states, targets[same]), count - 1)
         # A block holds every state of its cube the world allows: one it lacks is a wall.
         table[same] = np.where(states[at] == targets[same], first + at, own[np.nonzero(same)[0]])
-        next_ids = self.next_ids
-        patches = []
-        for action in range(action_count):
-            rows = np.flatnonzero(crossing[:, action])
-            if not len(rows):
-                continue
-            joint, direction = world.action_joint[action], world.action_direction[action]
-            other = key + direction * world._tile_strides[joint]
-            other_first = self._first_of.get(other)
-            tile = world._tiles.get(other)
-            if other_first is None:
-                # Not entered yet: worked out when first taken, or filled in when it is entered;
-                # a world with walls that holds no state of that block makes them all walls.
-                table[rows, action] = -1 if world.allowed is None or tile is not None else own[rows]
-                continue
-            other_states = tile[0]
-            wanted = targets[rows, action]
-            at = np.minimum(np.searchsorted(other_states, wanted), len(other_states) - 1)
-            hit = other_states[at] == wanted
-            table[rows, action] = np.where(hit, other_first + at, own[rows])
-            # Action ^ 1 is the same joint the other way (`actions.action_move`): the move back.
-            patches.append(((other_first + at[hit]) * action_count + (action ^ 1), own[rows[hit]]))
-        next_ids.extend(table.ravel().tolist())
-        for positions, ids in patches:
-            for position, ident in zip(positions.tolist(), ids.tolist()):
-                next_ids[position] = ident
+        rows, actions = np.nonzero(crossing)
+        patch_at = patch_ids = None
+        if len(rows):
+            # The moves into the neighbouring blocks: at most one per action, so a few; the states
+            # of those entered are pooled and every crossing move looked up in the pool at once.
+            keys = key + self._key_steps[actions]
+            neighbours = np.unique(keys).tolist()
+            pool_states, pool_ids = [], []
+            walled = []
+            for other in neighbours:
+                other_first = self._first_of.get(other)
+                tile = world._tiles.get(other)
+                if other_first is not None:
+                    pool_states.append(tile[0])
+                    pool_ids.append(np.arange(other_first, other_first + len(tile[0]), dtype=np.int64))
+                elif world.allowed is not None and tile is None:
+                    walled.append(other)  # a world with walls that holds no state of that block
+            values = np.full(len(rows), -1, dtype=np.int64)  # not entered: worked out when first taken
+            if walled:
+                values[np.isin(keys, walled)] = own[rows[np.isin(keys, walled)]]
+            if pool_states:
+                pool, ids = np.concatenate(pool_states), np.concatenate(pool_ids)
+                order = np.argsort(pool, kind="stable")
+                pool, ids = pool[order], ids[order]
+                wanted = targets[rows, actions]
+                at = np.minimum(np.searchsorted(pool, wanted), len(pool) - 1)
+                hit = pool[at] == wanted
+                entered = np.isin(keys, [k for k in neighbours if k in self._first_of])
+                # A block holds every state of its cube the world allows: one it lacks is a wall.
+                values[entered] = np.where(hit, ids[at], own[rows])[entered]
+                hit &= entered
+                # Action ^ 1 is the same joint the other way (`actions.action_move`): the move back.
+                patch_at = ids[at[hit]] * action_count + (actions[hit] ^ 1)
+                patch_ids = own[rows[hit]]
+            table[rows, actions] = values
+        self.next_ids.extend(table.ravel().tolist())
+        if patch_at is not None and len(patch_at):
+            view = np.frombuffer(self.next_ids, dtype=np.int64)
+            view[patch_at] = patch_ids
+            del view  # an array exporting its buffer cannot grow
         return first
 
     def resolve(self, ident: int, action: int) -> int:
