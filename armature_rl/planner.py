@@ -51,27 +51,26 @@ def shortest_path(world: GridWorld, start_state: int, goal: Goal, budget: int = 
 
 
 def _search(world: GridWorld, start_state: int, goal: Goal, budget: int) -> Search:
-    distance = goal.distance
     move = world.max_hand_move()
     radius = goal.radius
     if goal.grid_limit is not None and goal.grid_limit > radius and not world.limits_estimated:
         return Search(None, None, 0, "unreachable")
+    moves, start_id, distance = _moves(world, start_state, goal)
 
-    def h(state: int) -> int:
-        return max(0, math.ceil((distance[state] - radius) / move))
+    def h(state: int, ident) -> int:
+        return max(0, math.ceil((distance(state, ident) - radius) / move))
 
-    moves, start_id = _moves(world, start_state)
     parent = {start_state: (start_state, -1)}
     cost = {start_state: 0}
     # A state's id rides in the queue after it: (f, g, state) never ties for two entries (a state
     # is pushed again only with a smaller g), so the order is by state on ties, as before the ids.
-    queue = [(h(start_state), 0, start_state, start_id)]
+    queue = [(h(start_state, start_id), 0, start_state, start_id)]
     expanded = 0
     while queue:
         _, g, state, ident = heapq.heappop(queue)
         if g > cost[state]:
             continue
-        if distance[state] <= radius:
+        if distance(state, ident) <= radius:
             actions, states = [], [state]
             while states[-1] != start_state:
                 before, action = parent[states[-1]]
@@ -85,20 +84,26 @@ def _search(world: GridWorld, start_state: int, goal: Goal, budget: int) -> Sear
             if g + 1 < cost.get(nxt, math.inf):
                 cost[nxt] = g + 1
                 parent[nxt] = (state, action)
-                heapq.heappush(queue, (g + 1 + h(nxt), g + 1, nxt, there))
+                heapq.heappush(queue, (g + 1 + h(nxt, there), g + 1, nxt, there))
     return Search(None, None, expanded, "unreachable")
 
 
-def _moves(world: GridWorld, start_state: int):
-    """A function of (state, its id) giving (action, next state, its id) per action, and the
-    start's id: through the learner's compact ids (`world.StateIndex`, which the learner then
-    reuses) on wide blocks, through `GridWorld.neighbours` (ids None) on narrow ones, where an id
-    per state would keep one for each of a search's hundreds of thousands of states (a chain of
-    seven joints) when the learner enters a few."""
+def _moves(world: GridWorld, start_state: int, goal: Goal):
+    """The moves and distances a search walks by: a function of (state, its id) giving (action,
+    next state, its id) per action, the start's id, and a function of (state, id) giving the
+    hand's distance to the goal.  Through the learner's compact ids (`world.StateIndex`, which
+    the learner then reuses, and the goal's numbers by id) on wide blocks; through
+    `GridWorld.neighbours` and the goal's tables by state (ids None) on narrow ones, where an id per
+    state would keep one for each of a search's hundreds of thousands of states (a chain of seven
+    joints) when the learner enters a few."""
     if not world.index.wide:
-        return (lambda state, _ident: [(action, nxt, None) for action, nxt in enumerate(world.neighbours(state))]), None
+        by_state = goal.distance
+        return ((lambda state, _ident: [(action, nxt, None) for action, nxt in enumerate(world.neighbours(state))]),
+                None, lambda state, _ident: by_state[state])
     index = world.index
     next_ids, state_of, action_count = index.next_ids, index.states, world.action_count
+    tables = goal.distance
+    distances = tables.id_distances
 
     def moves(_state: int, here: int) -> list:
         found = []
@@ -106,6 +111,17 @@ def _moves(world: GridWorld, start_state: int):
             there = next_ids[here * action_count + action]
             if there < 0:
                 there = index.resolve(here, action)
+                tables.grow(index.count)
             found.append((action, state_of[there], there))
         return found
-    return moves, index.id_of(start_state)
+
+    def distance(_state: int, ident: int) -> float:
+        d = distances[ident]
+        if d is None:
+            tables.fill_id(index, ident)
+            d = distances[ident]
+        return d
+
+    start_id = index.id_of(start_state)
+    tables.grow(index.count)
+    return moves, start_id, distance

@@ -426,7 +426,9 @@ class _Tables(dict):
         self.rewards: dict = {}
         self.terminal: set = set()
         self._blocks: dict = {}  # block key -> (distances, rewards, in the region), arrays in the block's order
-        # The learner's view, by `StateIndex` id: a reward (None where not yet filled) and a terminal flag.
+        # The learner's and the planner's view, by `StateIndex` id: a distance and a reward (None where
+        # not yet filled) and a terminal flag.
+        self.id_distances: list = []
         self.id_rewards: list = []
         self.id_terminal = bytearray()
 
@@ -466,6 +468,7 @@ class _Tables(dict):
         """Room in the by-id numbers for ``count`` ids."""
         missing = count - len(self.id_rewards)
         if missing > 0:
+            self.id_distances.extend([None] * missing)
             self.id_rewards.extend([None] * missing)
             self.id_terminal.extend(bytes(missing))
 
@@ -476,6 +479,7 @@ class _Tables(dict):
             key, first, states, hands = index.block_of(ident)
             distances, rewards, inside = self._block_numbers(key, states, hands)
             end = first + len(states)
+            self.id_distances[first:end] = distances.tolist()
             self.id_rewards[first:end] = rewards.tolist()
             self.id_terminal[first:end] = inside.astype(np.uint8).tobytes()
             return
@@ -483,6 +487,7 @@ class _Tables(dict):
         key, states, hands = self.world.block(state)
         numbers = self._block_numbers(key, states, hands)
         at = block_index(states, state)
+        self.id_distances[ident] = numbers[0].item(at)
         self.id_rewards[ident] = numbers[1].item(at)
         self.id_terminal[ident] = bool(numbers[2].item(at))
 
