@@ -293,21 +293,22 @@ class StateIndex:
         if len(rows):
             # The moves into the neighbouring blocks: at most one per action, so a few; the states
             # of those entered are pooled and every crossing move looked up in the pool at once.
-            keys = key + self._key_steps[actions]
-            neighbours = np.unique(keys).tolist()
+            neighbours, which = np.unique(key + self._key_steps[actions], return_inverse=True)
+            entered = np.zeros(len(neighbours), dtype=bool)
+            walled = np.zeros(len(neighbours), dtype=bool)
             pool_states, pool_ids = [], []
-            walled = []
-            for other in neighbours:
+            for number, other in enumerate(neighbours.tolist()):
                 other_first = self._first_of.get(other)
                 tile = world._tiles.get(other)
                 if other_first is not None:
+                    entered[number] = True
                     pool_states.append(tile[0])
                     pool_ids.append(np.arange(other_first, other_first + len(tile[0]), dtype=np.int64))
-                elif world.allowed is not None and tile is None:
-                    walled.append(other)  # a world with walls that holds no state of that block
+                else:  # a world with walls that holds no state of that block
+                    walled[number] = world.allowed is not None and tile is None
             values = np.full(len(rows), -1, dtype=np.int64)  # not entered: worked out when first taken
-            if walled:
-                values[np.isin(keys, walled)] = own[rows[np.isin(keys, walled)]]
+            walls = walled[which]
+            values[walls] = own[rows[walls]]
             if pool_states:
                 pool, ids = np.concatenate(pool_states), np.concatenate(pool_ids)
                 order = np.argsort(pool, kind="stable")
@@ -315,10 +316,10 @@ class StateIndex:
                 wanted = targets[rows, actions]
                 at = np.minimum(np.searchsorted(pool, wanted), len(pool) - 1)
                 hit = pool[at] == wanted
-                entered = np.isin(keys, [k for k in neighbours if k in self._first_of])
+                into = entered[which]
                 # A block holds every state of its cube the world allows: one it lacks is a wall.
-                values[entered] = np.where(hit, ids[at], own[rows])[entered]
-                hit &= entered
+                values[into] = np.where(hit, ids[at], own[rows])[into]
+                hit &= into
                 # Action ^ 1 is the same joint the other way (`actions.action_move`): the move back.
                 patch_at = ids[at[hit]] * action_count + (actions[hit] ^ 1)
                 patch_ids = own[rows[hit]]
