@@ -15,6 +15,10 @@ call per block of at most `TILE_STATES` poses, kept for the world's life), and
 a `Goal`'s distances, rewards and terminal flags are computed per block on
 first use and entered per state.  The results are the same numbers as tables
 over the whole grid would hold, bit for bit.
+
+The learner and the planner walk the states they enter by compact ids
+(`StateIndex`): dense arrays and lists indexed by id, grown a block at a
+time, so a step is indexing, not a dictionary lookup and a Python call.
 """
 
 from __future__ import annotations
@@ -377,7 +381,8 @@ class Goal:
     the whole block at once, or, on a world of narrow blocks (a chain of many
     joints, where the learner meets a new block every few steps and uses few
     of its states: `EAGER_TILE_STEPS`), kept per block as arrays and entered
-    a state at a time when it is asked for.
+    a state at a time when it is asked for.  The learner and the planner read
+    the same numbers by the world's `StateIndex` ids instead (`_Tables.fill_id`).
     """
 
     def __init__(self, world: GridWorld, point: Sequence[float], params: LearningParams,
