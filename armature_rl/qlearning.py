@@ -58,6 +58,8 @@ def q_learning_episodes(world: GridWorld, start_state: int, goal: Goal, params: 
     start_row = [-goal.cost(start_state) * horizon] * action_count
     start_id = index.id_of(int(start_state))
     rows: list = [None] * index.count
+    # Each row's max, kept as the row changes: a step reads the next row's instead of taking it.
+    maxes: list = [None] * index.count
     visited = [start_id]  # the ids with a row, in the order their rows were made
     tables.grow(index.count)
     returns, steps = [], []
@@ -69,7 +71,8 @@ def q_learning_episodes(world: GridWorld, start_state: int, goal: Goal, params: 
         row = rows[here]
         if row is None:
             row = rows[here] = list(start_row)
-        best = max(row)
+            maxes[here] = max(row)
+        best = maxes[here]
         total = 0.0
         taken = cap
         for t in range(cap):
@@ -85,26 +88,40 @@ def q_learning_episodes(world: GridWorld, start_state: int, goal: Goal, params: 
             if there < 0:
                 there = index.resolve(here, action)
                 if index.count > len(rows):
-                    rows.extend([None] * (index.count - len(rows)))
+                    grown = index.count - len(rows)
+                    rows.extend([None] * grown)
+                    maxes.extend([None] * grown)
                     tables.grow(index.count)
             reward = rewards[there]
             if reward is None:
                 tables.fill_id(index, there)
                 reward = rewards[there]
+            old = row[action]
             if terminal[there]:
-                row[action] += alpha * (reward - row[action])
+                row[action] = new = old + alpha * (reward - old)
+                if new > best:
+                    maxes[here] = new
+                elif old == best and new < best:
+                    maxes[here] = max(row)
                 total += reward
                 taken = t + 1
                 break
-            next_row = rows[there]
-            if next_row is None:
+            next_best = maxes[there]
+            if next_best is None:
                 next_row = rows[there] = [reward * horizon] * action_count
+                next_best = maxes[there] = reward * horizon
                 visited.append(there)
-            next_best = max(next_row)
-            row[action] += alpha * (gamma * next_best + reward - row[action])
+            else:
+                next_row = rows[there]
+            # The same sum in the same order as `row[action] += alpha * (...)`.
+            row[action] = new = old + alpha * (gamma * next_best + reward - old)
+            if new > best:
+                maxes[here] = new
+            elif old == best and new < best:
+                maxes[here] = max(row)  # the max may have been this action's
             total += reward
             # A move into a limit stays in the same row, just updated.
-            best = next_best if there != here else max(row)
+            best = next_best if there != here else maxes[here]
             here = there
             row = next_row
         returns.append(total)
