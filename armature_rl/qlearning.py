@@ -20,6 +20,8 @@ from .actions import encode_actions
 from .params import LearningParams
 from .world import GridWorld, Goal
 
+DRAWS_CHUNK = 32  # an episode's random draws made Python floats this many at a time
+
 
 @dataclass
 class Episodes:
@@ -65,8 +67,11 @@ def q_learning_episodes(world: GridWorld, start_state: int, goal: Goal, params: 
     returns, steps = [], []
     for episode in range(episodes):
         epsilon = 1.0 - episode / episodes
-        draws = rng.random(2 * cap).tolist()
-        explore, picks = draws[:cap], draws[cap:]
+        # The draws of the whole cap are taken (the stream must not depend on when an episode
+        # ends) but made Python floats a few at a time: a pen-up move's cap is 400 steps, its
+        # episodes often a handful.
+        draws = rng.random(2 * cap)
+        explore, picks = draws[:DRAWS_CHUNK].tolist(), draws[cap:cap + DRAWS_CHUNK].tolist()
         here = start_id
         row = rows[here]
         if row is None:
@@ -76,8 +81,14 @@ def q_learning_episodes(world: GridWorld, start_state: int, goal: Goal, params: 
         total = 0.0
         taken = cap
         for t in range(cap):
+            try:
+                chance = explore[t]
+            except IndexError:
+                explore += draws[t:t + DRAWS_CHUNK].tolist()
+                picks += draws[cap + t:cap + t + DRAWS_CHUNK].tolist()
+                chance = explore[t]
             # `best` is max(row), carried over from the previous update.
-            if explore[t] < epsilon:
+            if chance < epsilon:
                 action = int(picks[t] * action_count)
             elif row.count(best) == 1:
                 action = row.index(best)

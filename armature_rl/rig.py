@@ -198,11 +198,11 @@ class Rig:
         # instead of full 4x4 products: about three times faster for the
         # whole grid, and this runs once per rig and learning task.
         # The rotation is kept as its three columns (N, 3) each: the same products in the same
-        # order as the stacked (N, 3, 3) form, without a stack and strided reads per link.
+        # order as the stacked (N, 3, 3) form, without a stack and strided reads per link.  The
+        # base's columns (3,) broadcast against the first link's (N, 1) angles by themselves.
         base = np.asarray(self.base, dtype=float)
-        count = poses.shape[0]
-        first, second, third = (np.broadcast_to(base[:, k], (count, 3)) for k in range(3))
-        origin = np.zeros((count, 3))
+        first, second, third = base[:, 0], base[:, 1], base[:, 2]
+        origin = np.zeros((poses.shape[0], 3))
         for k, link in enumerate(self.dh):
             theta = np.radians(poses[:, k] + link.theta_offset)
             c, s = np.cos(theta)[:, None], np.sin(theta)[:, None]

@@ -237,7 +237,8 @@ class StateIndex:
         self.wide = world.tile_steps >= EAGER_TILE_STEPS
         self.count = 0
         self.states = array("q")  # id -> state
-        self.next_ids = array("q")
+        # A C int per move, half of an int64's memory; an id past 2^31 raises on storing, never wraps.
+        self.next_ids = array("i")
         self.firsts: list[int] = []  # per entered block (wide) in id order: its first id, its key
         self.keys: list[int] = []
         self._first_of: dict = {}  # block key -> first id (wide); state -> id (narrow)
@@ -330,7 +331,7 @@ class StateIndex:
             table[rows, actions] = values
         self.next_ids.extend(table.ravel().tolist())
         if patch_at is not None and len(patch_at):
-            view = np.frombuffer(self.next_ids, dtype=np.int64)
+            view = np.frombuffer(self.next_ids, dtype=np.intc)
             view[patch_at] = patch_ids
             del view  # an array exporting its buffer cannot grow
         return first
