@@ -55,7 +55,28 @@ def _search(world: GridWorld, start_state: int, goal: Goal, budget: int) -> Sear
     radius = goal.radius
     if goal.grid_limit is not None and goal.grid_limit > radius and not world.limits_estimated:
         return Search(None, None, 0, "unreachable")
-    moves, start_id, distance = _moves(world, start_state, goal)
+    action_count = world.action_count
+    # On wide blocks the moves go through the learner's compact ids (`world.StateIndex`, which the
+    # learner then reuses) and the distances are the goal's by id; on narrow ones (a chain of seven
+    # joints), where an id per state would keep one for each of a search's hundreds of thousands of
+    # states when the learner enters a few, through `GridWorld.neighbours` and the goal's tables.
+    wide = world.index.wide
+    if wide:
+        index, tables = world.index, goal.distance
+        next_ids, state_of, distances = index.next_ids, index.states, tables.id_distances
+        start_id = index.id_of(start_state)
+        tables.grow(index.count)
+    else:
+        by_state, start_id = goal.distance, None
+
+    def distance(state: int, ident) -> float:
+        if not wide:
+            return by_state[state]
+        d = distances[ident]
+        if d is None:
+            tables.fill_id(index, ident)
+            d = distances[ident]
+        return d
 
     def h(state: int, ident) -> int:
         return max(0, math.ceil((distance(state, ident) - radius) / move))
@@ -80,48 +101,23 @@ def _search(world: GridWorld, start_state: int, goal: Goal, budget: int) -> Sear
         if expanded >= budget:
             return Search(None, None, expanded, "budget")
         expanded += 1
-        for action, nxt, there in moves(state, ident):
-            if g + 1 < cost.get(nxt, math.inf):
-                cost[nxt] = g + 1
-                parent[nxt] = (state, action)
-                heapq.heappush(queue, (g + 1 + h(nxt, there), g + 1, nxt, there))
+        step = g + 1
+        if wide:
+            base = ident * action_count
+            for action in range(action_count):
+                there = next_ids[base + action]
+                if there < 0:
+                    there = index.resolve(ident, action)
+                    tables.grow(index.count)
+                nxt = state_of[there]
+                if step < cost.get(nxt, math.inf):
+                    cost[nxt] = step
+                    parent[nxt] = (state, action)
+                    heapq.heappush(queue, (step + h(nxt, there), step, nxt, there))
+        else:
+            for action, nxt in enumerate(world.neighbours(state)):
+                if step < cost.get(nxt, math.inf):
+                    cost[nxt] = step
+                    parent[nxt] = (state, action)
+                    heapq.heappush(queue, (step + h(nxt, None), step, nxt, None))
     return Search(None, None, expanded, "unreachable")
-
-
-def _moves(world: GridWorld, start_state: int, goal: Goal):
-    """The moves and distances a search walks by: a function of (state, its id) giving (action,
-    next state, its id) per action, the start's id, and a function of (state, id) giving the
-    hand's distance to the goal.  Through the learner's compact ids (`world.StateIndex`, which
-    the learner then reuses, and the goal's numbers by id) on wide blocks; through
-    `GridWorld.neighbours` and the goal's tables by state (ids None) on narrow ones, where an id per
-    state would keep one for each of a search's hundreds of thousands of states (a chain of seven
-    joints) when the learner enters a few."""
-    if not world.index.wide:
-        by_state = goal.distance
-        return ((lambda state, _ident: [(action, nxt, None) for action, nxt in enumerate(world.neighbours(state))]),
-                None, lambda state, _ident: by_state[state])
-    index = world.index
-    next_ids, state_of, action_count = index.next_ids, index.states, world.action_count
-    tables = goal.distance
-    distances = tables.id_distances
-
-    def moves(_state: int, here: int) -> list:
-        found = []
-        for action in range(action_count):
-            there = next_ids[here * action_count + action]
-            if there < 0:
-                there = index.resolve(here, action)
-                tables.grow(index.count)
-            found.append((action, state_of[there], there))
-        return found
-
-    def distance(_state: int, ident: int) -> float:
-        d = distances[ident]
-        if d is None:
-            tables.fill_id(index, ident)
-            d = distances[ident]
-        return d
-
-    start_id = index.id_of(start_state)
-    tables.grow(index.count)
-    return moves, start_id, distance
