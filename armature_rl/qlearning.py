@@ -66,6 +66,11 @@ def q_learning_episodes(world: GridWorld, start_state: int, goal: Goal, params: 
     tables.grow(index.count)
     returns, steps = [], []
     for episode in range(episodes):
+        if index.count > len(rows):  # another learner on this world entered blocks while this one paused
+            grown = index.count - len(rows)
+            rows.extend([None] * grown)
+            maxes.extend([None] * grown)
+            tables.grow(index.count)
         epsilon = 1.0 - episode / episodes
         # The draws of the whole cap are taken (the stream must not depend on when an episode
         # ends) but made Python floats a few at a time: a pen-up move's cap is 400 steps, its

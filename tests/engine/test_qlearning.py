@@ -75,3 +75,30 @@ def test_an_unreached_walk_is_cut_at_its_closest_approach():
     up = {state: [1.0, 0.0] for state in range(world.state_count)}
     actions, states, reached = greedy_path(world, 0, up, between, params, np.random.default_rng(0))
     assert not reached and actions == "00" and states == [0, 1, 2]
+
+
+def test_two_learners_paused_in_turn_on_one_world_learn_what_each_learns_alone(arm4):
+    # Each pauses after every episode (a panel's timer slices them so); while one waits the other
+    # enters blocks of the world they share, whose moves into the first one's blocks it fills in.
+    from armature_rl.world import GridWorld as World
+    params = LearningParams(episodes=60, step_cap=60, tolerance=4.0, goal_reward=100.0, q_init="distance")
+    # From one start toward two goals: each explores blocks around the start the other has not.
+    start = arm4.state_of_pose([40, 90, 120, 70])
+    starts = [start, start]
+    targets = [arm4.state_of_pose([70, 40, 60, 120]), arm4.state_of_pose([10, 150, 200, 30])]
+
+    def run(world, interleaved):
+        goals = [Goal(world, np.array(world.hand(t)), params) for t in targets]
+        runs = [q_learning_episodes(world, s, g, params, np.random.default_rng(k))
+                for k, (s, g) in enumerate(zip(starts, goals))]
+        results = [None, None]
+        order = [0, 1] * params.episodes if interleaved else [0] * params.episodes + [1] * params.episodes
+        for k in order + [0, 1]:
+            if results[k] is None:
+                try:
+                    next(runs[k])
+                except StopIteration as stop:
+                    results[k] = stop.value
+        return [(r.table, r.returns, r.steps) for r in results]
+
+    assert run(World(arm4), True) == run(World(arm4), False)
