@@ -19,6 +19,7 @@ from typing import Sequence
 import numpy as np
 
 from .rig import Rig
+from .threads import one_blas_thread
 
 # The 5 degree arm4 grid (1,067,857 states) is searched exhaustively in about 0.3 s.
 EXACT_LIMIT_STATES = 2_000_000
@@ -64,20 +65,21 @@ def solve_ik(rig: Rig, targets: np.ndarray, seeds: np.ndarray, posture: np.ndarr
     q = np.clip(np.array(seeds, dtype=float), lo, hi)
     targets = np.atleast_2d(np.asarray(targets, dtype=float))
     eye = np.eye(q.shape[1])
-    for _ in range(iterations):
-        hand, jac = jacobian(rig, q)
-        jt = np.transpose(jac, (0, 2, 1))
-        pinv = jt @ np.linalg.inv(jac @ jt + damping * np.eye(3)[None])
-        dq = (pinv @ (targets - hand)[:, :, None])[:, :, 0]
+    with one_blas_thread():  # a pool's hand-off per 3x3 inverse costs more than the inverse
+        for _ in range(iterations):
+            hand, jac = jacobian(rig, q)
+            jt = np.transpose(jac, (0, 2, 1))
+            pinv = jt @ np.linalg.inv(jac @ jt + damping * np.eye(3)[None])
+            dq = (pinv @ (targets - hand)[:, :, None])[:, :, 0]
+            if posture is not None:
+                dq += posture_gain * ((eye[None] - pinv @ jac) @ (posture - q)[:, :, None])[:, :, 0]
+            # A bounded step (degrees) keeps the linearisation valid.
+            norm = np.linalg.norm(dq, axis=1, keepdims=True)
+            q = np.clip(q + dq * np.minimum(1.0, 10.0 / np.maximum(norm, 1e-12)), lo, hi)
         if posture is not None:
-            dq += posture_gain * ((eye[None] - pinv @ jac) @ (posture - q)[:, :, None])[:, :, 0]
-        # A bounded step (degrees) keeps the linearisation valid.
-        norm = np.linalg.norm(dq, axis=1, keepdims=True)
-        q = np.clip(q + dq * np.minimum(1.0, 10.0 / np.maximum(norm, 1e-12)), lo, hi)
-    if posture is not None:
-        # The damped pseudo-inverse leaks some of the posture pull into the
-        # task; a few undamped iterations remove what it left behind.
-        q, _ = solve_ik(rig, targets, q, iterations=15, damping=1e-4)
+            # The damped pseudo-inverse leaks some of the posture pull into the
+            # task; a few undamped iterations remove what it left behind.
+            q, _ = solve_ik(rig, targets, q, iterations=15, damping=1e-4)
     return q, np.linalg.norm(rig.forward_kinematics(q) - targets, axis=1)
 
 
@@ -129,6 +131,21 @@ def atlas(rig: Rig, step: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     return poses, rig.forward_kinematics(poses)
 
 
+def _distances_to(hands: tuple, block: np.ndarray) -> np.ndarray:
+    """Distances (B, P) of a block of targets (B, 3) to hands given as three contiguous columns:
+    the numbers of ``np.linalg.norm(hands[None] - block[:, None], axis=2)`` bit for bit (a sum of
+    three squares in the same order) without its (B, P, 3) temporaries, several times faster."""
+    x, y, z = hands
+    d = np.square(x[None] - block[:, 0:1])
+    d += np.square(y[None] - block[:, 1:2])
+    d += np.square(z[None] - block[:, 2:3])
+    return np.sqrt(d, out=d)
+
+
+def _columns(hands: np.ndarray) -> tuple:
+    return tuple(np.ascontiguousarray(hands[:, k]) for k in range(3))
+
+
 def _rows_per_block(atlas_poses: int) -> int:
     """Targets per block against the atlas: temporaries of at most 256 x 17,017 hands (arm4's)."""
     return max(1, min(256, (256 * 17_017) // max(atlas_poses, 1)))
@@ -145,9 +162,10 @@ def estimate_grid_limits(rig: Rig, targets: Sequence[Sequence[float]], starts: i
     starts = min(starts, len(poses))
     seeds = np.empty((n, starts, jn))
     rows = _rows_per_block(len(poses))
+    columns = _columns(hands)
     for begin in range(0, n, rows):  # bounded temporaries
         block = targets[begin:begin + rows]
-        d = np.linalg.norm(hands[None] - block[:, None], axis=2)
+        d = _distances_to(columns, block)
         seeds[begin:begin + rows] = poses[np.argpartition(d, starts - 1, axis=1)[:, :starts]]
     q, _ = solve_ik(rig, np.repeat(targets, starts, axis=0), seeds.reshape(-1, jn), iterations=40)
     corners = cell_corners(rig, q).reshape(n, -1, jn)
@@ -194,9 +212,10 @@ def reach_distances(rig: Rig, targets: Sequence[Sequence[float]], starts: int = 
     jn = poses.shape[1]
     best = np.empty(len(targets))
     rows = _rows_per_block(len(poses))
+    columns = _columns(hands)
     for begin in range(0, len(targets), rows):  # bounded temporaries
         block = targets[begin:begin + rows]
-        d = np.linalg.norm(hands[None] - block[:, None], axis=2)
+        d = _distances_to(columns, block)
         seeds = poses[np.argpartition(d, starts - 1, axis=1)[:, :starts]].reshape(-1, jn)
         _, left = solve_ik(rig, np.repeat(block, starts, axis=0), seeds, iterations=25)
         best[begin:begin + rows] = left.reshape(len(block), starts).min(axis=1)

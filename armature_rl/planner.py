@@ -51,24 +51,47 @@ def shortest_path(world: GridWorld, start_state: int, goal: Goal, budget: int = 
 
 
 def _search(world: GridWorld, start_state: int, goal: Goal, budget: int) -> Search:
-    distance = goal.distance
     move = world.max_hand_move()
     radius = goal.radius
     if goal.grid_limit is not None and goal.grid_limit > radius and not world.limits_estimated:
         return Search(None, None, 0, "unreachable")
+    action_count = world.action_count
+    # On wide blocks the moves go through the learner's compact ids (`world.StateIndex`, which the
+    # learner then reuses) and the distances are the goal's by id; on narrow ones (a chain of seven
+    # joints), where an id per state would keep one for each of a search's hundreds of thousands of
+    # states when the learner enters a few, through `GridWorld.neighbours` and the goal's tables.
+    wide = world.index.wide
+    if wide:
+        index, tables = world.index, goal.distance
+        next_ids, state_of, distances = index.next_ids, index.states, tables.id_distances
+        start_id = index.id_of(start_state)
+        tables.grow(index.count)
+    else:
+        by_state, start_id = goal.distance, None
 
-    def h(state: int) -> int:
-        return max(0, math.ceil((distance[state] - radius) / move))
+    def distance(state: int, ident) -> float:
+        if not wide:
+            return by_state[state]
+        d = distances[ident]
+        if d is None:
+            tables.fill_id(index, ident)
+            d = distances[ident]
+        return d
+
+    def h(state: int, ident) -> int:
+        return max(0, math.ceil((distance(state, ident) - radius) / move))
 
     parent = {start_state: (start_state, -1)}
     cost = {start_state: 0}
-    queue = [(h(start_state), 0, start_state)]
+    # A state's id rides in the queue after it: (f, g, state) never ties for two entries (a state
+    # is pushed again only with a smaller g), so the order is by state on ties, as before the ids.
+    queue = [(h(start_state, start_id), 0, start_state, start_id)]
     expanded = 0
     while queue:
-        _, g, state = heapq.heappop(queue)
+        _, g, state, ident = heapq.heappop(queue)
         if g > cost[state]:
             continue
-        if distance[state] <= radius:
+        if distance(state, ident) <= radius:
             actions, states = [], [state]
             while states[-1] != start_state:
                 before, action = parent[states[-1]]
@@ -78,9 +101,23 @@ def _search(world: GridWorld, start_state: int, goal: Goal, budget: int) -> Sear
         if expanded >= budget:
             return Search(None, None, expanded, "budget")
         expanded += 1
-        for action, nxt in enumerate(world.neighbours(state)):
-            if g + 1 < cost.get(nxt, math.inf):
-                cost[nxt] = g + 1
-                parent[nxt] = (state, action)
-                heapq.heappush(queue, (g + 1 + h(nxt), g + 1, nxt))
+        step = g + 1
+        if wide:
+            base = ident * action_count
+            for action in range(action_count):
+                there = next_ids[base + action]
+                if there < 0:
+                    there = index.resolve(ident, action)
+                    tables.grow(index.count)
+                nxt = state_of[there]
+                if step < cost.get(nxt, math.inf):
+                    cost[nxt] = step
+                    parent[nxt] = (state, action)
+                    heapq.heappush(queue, (step + h(nxt, there), step, nxt, there))
+        else:
+            for action, nxt in enumerate(world.neighbours(state)):
+                if step < cost.get(nxt, math.inf):
+                    cost[nxt] = step
+                    parent[nxt] = (state, action)
+                    heapq.heappush(queue, (step + h(nxt, None), step, nxt, None))
     return Search(None, None, expanded, "unreachable")

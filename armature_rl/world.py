@@ -15,11 +15,17 @@ call per block of at most `TILE_STATES` poses, kept for the world's life), and
 a `Goal`'s distances, rewards and terminal flags are computed per block on
 first use and entered per state.  The results are the same numbers as tables
 over the whole grid would hold, bit for bit.
+
+The learner and the planner walk the states they enter by compact ids
+(`StateIndex`): dense arrays and lists indexed by id, grown a block at a
+time, so a step is indexing, not a dictionary lookup and a Python call.
 """
 
 from __future__ import annotations
 
 import math
+from array import array
+from bisect import bisect_right
 from typing import Sequence
 
 import numpy as np
@@ -85,6 +91,14 @@ class GridWorld:
         self._tiles, self._limits = _caches if _caches is not None else ({}, {})
         # A* results (`planner.shortest_path`) by start, goal and budget: they depend on the walls.
         self.optima: dict = {}
+        self._index: StateIndex | None = None
+
+    @property
+    def index(self) -> "StateIndex":
+        """The compact ids of the states the learner has entered (made on first use)."""
+        if self._index is None:
+            self._index = StateIndex(self)
+        return self._index
 
     def restricted(self, allowed: Sequence[int], hands: np.ndarray) -> "GridWorld":
         """The same grid with every state outside ``allowed`` a wall; ``hands`` (N, 3) are
@@ -205,6 +219,150 @@ class GridWorld:
         return states[0], distances[0]
 
 
+class StateIndex:
+    """Compact ids for the states a world's learners enter, and each id's next id under every action.
+
+    The learner's step is then list and array indexing, not a dictionary lookup per step and a
+    Python call (`GridWorld.step`): on a world of wide blocks (`EAGER_TILE_STEPS`) a block's
+    states get consecutive ids the first time one of them is entered, and their moves inside the
+    block are computed for the whole block at once; a move into another block (or, on narrow
+    blocks, where each state gets its id alone, any move) is worked out the first time it is taken
+    (`resolve`) and kept.  ``next_ids[id * action_count + action]`` is the next id, -1 where not
+    yet worked out.  Ids cover the entered blocks only, so memory still grows with the states
+    visited, not with the grid.
+    """
+
+    def __init__(self, world: GridWorld):
+        self.world = world
+        self.wide = world.tile_steps >= EAGER_TILE_STEPS
+        self.count = 0
+        self.states = array("q")  # id -> state
+        # A C int per move, half of an int64's memory; an id past 2^31 raises on storing, never wraps.
+        self.next_ids = array("i")
+        self.firsts: list[int] = []  # per entered block (wide) in id order: its first id, its key
+        self.keys: list[int] = []
+        self._first_of: dict = {}  # block key -> first id (wide); state -> id (narrow)
+        # Per action (one column each): its joint, its direction, its change of state; the joint's count.
+        self._actions = (np.array(world.action_joint), np.array(world.action_direction),
+                         np.array(world.action_delta, dtype=np.int64))
+        self._counts = np.array(world.shape, dtype=np.int64)[self._actions[0]]
+        # Per action, how its move across a block's face changes the block key.
+        self._key_steps = self._actions[1] * np.array(world._tile_strides, dtype=np.int64)[self._actions[0]]
+
+    def id_of(self, state: int) -> int:
+        """The id of ``state``, entering its block (or, on narrow blocks, the state) if new;
+        KeyError for a state a world with walls does not allow."""
+        world = self.world
+        if not self.wide:
+            found = self._first_of.get(state)
+            if found is None:
+                if world.allowed is not None and state not in world.allowed:
+                    raise KeyError(state)
+                found = self._first_of[state] = self.count
+                self.count += 1
+                self.states.append(state)
+                self.next_ids.extend([-1] * world.action_count)
+            return found
+        key, states, _hands = world.block(state)
+        first = self._first_of.get(key)
+        if first is None:
+            first = self._enter(key, states)
+        return first + block_index(states, state)
+
+    def _enter(self, key: int, states: np.ndarray) -> int:
+        """Ids for a block's states, and its states' moves into itself and into the blocks entered
+        before it, whose moves back into it are filled in too (a move is undone by the action of the
+        same joint the other way); `resolve` is left the moves into blocks not yet entered."""
+        world = self.world
+        count, action_count = len(states), world.action_count
+        first = self._first_of[key] = self.count
+        self.firsts.append(first)
+        self.keys.append(key)
+        self.count += count
+        self.states.extend(states.tolist())
+        own = np.arange(first, first + count, dtype=np.int64)
+        joints, directions, deltas = self._actions
+        size = world.tile_steps
+        coordinates = np.stack(np.unravel_index(states, world.shape), axis=1)[:, joints]  # (T, A)
+        moved = coordinates + directions
+        inside = (moved >= 0) & (moved < self._counts)
+        crossing = inside & (moved // size != coordinates // size)
+        targets = states[:, None] + deltas
+        table = np.broadcast_to(own[:, None], (count, action_count)).copy()  # past a limit the arm stays
+        same = inside & ~crossing
+        at = np.minimum(np.searchsorted(states, targets[same]), count - 1)
+        # A block holds every state of its cube the world allows: one it lacks is a wall.
+        table[same] = np.where(states[at] == targets[same], first + at, own[np.nonzero(same)[0]])
+        rows, actions = np.nonzero(crossing)
+        patch_at = patch_ids = None
+        if len(rows):
+            # The moves into the neighbouring blocks: at most one per action, so a few; the states
+            # of those entered are pooled and every crossing move looked up in the pool at once.
+            neighbours, which = np.unique(key + self._key_steps[actions], return_inverse=True)
+            entered = np.zeros(len(neighbours), dtype=bool)
+            walled = np.zeros(len(neighbours), dtype=bool)
+            pool_states, pool_ids = [], []
+            for number, other in enumerate(neighbours.tolist()):
+                other_first = self._first_of.get(other)
+                tile = world._tiles.get(other)
+                if other_first is not None:
+                    entered[number] = True
+                    pool_states.append(tile[0])
+                    pool_ids.append(np.arange(other_first, other_first + len(tile[0]), dtype=np.int64))
+                else:  # a world with walls that holds no state of that block
+                    walled[number] = world.allowed is not None and tile is None
+            values = np.full(len(rows), -1, dtype=np.int64)  # not entered: worked out when first taken
+            walls = walled[which]
+            values[walls] = own[rows[walls]]
+            if pool_states:
+                pool, ids = np.concatenate(pool_states), np.concatenate(pool_ids)
+                order = np.argsort(pool, kind="stable")
+                pool, ids = pool[order], ids[order]
+                wanted = targets[rows, actions]
+                at = np.minimum(np.searchsorted(pool, wanted), len(pool) - 1)
+                hit = pool[at] == wanted
+                into = entered[which]
+                # A block holds every state of its cube the world allows: one it lacks is a wall.
+                values[into] = np.where(hit, ids[at], own[rows])[into]
+                hit &= into
+                # Action ^ 1 is the same joint the other way (`actions.action_move`): the move back.
+                patch_at = ids[at[hit]] * action_count + (actions[hit] ^ 1)
+                patch_ids = own[rows[hit]]
+            table[rows, actions] = values
+        self.next_ids.extend(table.ravel().tolist())
+        if patch_at is not None and len(patch_at):
+            view = np.frombuffer(self.next_ids, dtype=np.intc)
+            view[patch_at] = patch_ids
+            del view  # an array exporting its buffer cannot grow
+        return first
+
+    def resolve(self, ident: int, action: int) -> int:
+        """The next id of ``ident`` under ``action``, worked out and kept (entering a block if new)."""
+        world = self.world
+        state = self.states[ident]
+        joint = world.action_joint[action]
+        moved = (state // world.strides[joint]) % world.shape[joint] + world.action_direction[action]
+        found = ident
+        if 0 <= moved < world.shape[joint]:
+            target = state + world.action_delta[action]
+            if world.allowed is None or target in world.allowed:
+                found = self.id_of(target)
+        self.next_ids[ident * world.action_count + action] = found
+        return found
+
+    def block_of(self, ident: int) -> tuple[int, int, np.ndarray, np.ndarray]:
+        """The key of the block holding ``ident`` (wide blocks), its first id, states and hands."""
+        number = bisect_right(self.firsts, ident) - 1
+        key = self.keys[number]
+        states, hands = self.world._tiles[key]
+        return key, self.firsts[number], states, hands
+
+    def table(self, rows: list, visited: Sequence[int]) -> dict:
+        """The rows by id of the ``visited`` ids as a dictionary by state, in that order."""
+        states = self.states
+        return {states[ident]: rows[ident] for ident in visited}
+
+
 class Goal:
     """A point for the hand, its goal region and the reward of reaching it.
 
@@ -224,7 +382,8 @@ class Goal:
     the whole block at once, or, on a world of narrow blocks (a chain of many
     joints, where the learner meets a new block every few steps and uses few
     of its states: `EAGER_TILE_STEPS`), kept per block as arrays and entered
-    a state at a time when it is asked for.
+    a state at a time when it is asked for.  The learner and the planner read
+    the same numbers by the world's `StateIndex` ids instead (`_Tables.fill_id`).
     """
 
     def __init__(self, world: GridWorld, point: Sequence[float], params: LearningParams,
@@ -274,6 +433,11 @@ class _Tables(dict):
         self.rewards: dict = {}
         self.terminal: set = set()
         self._blocks: dict = {}  # block key -> (distances, rewards, in the region), arrays in the block's order
+        # The learner's and the planner's view, by `StateIndex` id: a distance and a reward (None where
+        # not yet filled) and a terminal flag.
+        self.id_distances: list = []
+        self.id_rewards: list = []
+        self.id_terminal = bytearray()
 
     def reward(self, d, extra=0.0):
         if self.posture is None:
@@ -293,22 +457,54 @@ class _Tables(dict):
         ``state`` (KeyError for a state a world with walls does not allow)."""
         key, states, hands = self.world.block(state)
         if self.world.tile_steps >= EAGER_TILE_STEPS:
-            distances, rewards, inside = self._numbers(states, hands)
+            distances, rewards, inside = self._block_numbers(key, states, hands)
             listed = states.tolist()
             self.update(zip(listed, distances.tolist()))
             self.rewards.update(zip(listed, rewards.tolist()))
             if inside.any():
                 self.terminal.update(s for s, t in zip(listed, inside.tolist()) if t)
             return
-        numbers = self._blocks.get(key)
-        if numbers is None:
-            numbers = self._blocks[key] = self._numbers(states, hands)
         index = block_index(states, state)
-        distances, rewards, inside = numbers
+        distances, rewards, inside = self._block_numbers(key, states, hands)
         dict.__setitem__(self, state, distances.item(index))
         self.rewards[state] = rewards.item(index)
         if inside.item(index):
             self.terminal.add(state)
+
+    def grow(self, count: int) -> None:
+        """Room in the by-id numbers for ``count`` ids."""
+        missing = count - len(self.id_rewards)
+        if missing > 0:
+            self.id_distances.extend([None] * missing)
+            self.id_rewards.extend([None] * missing)
+            self.id_terminal.extend(bytes(missing))
+
+    def fill_id(self, index: StateIndex, ident: int) -> None:
+        """The by-id reward and terminal flag of ``ident``'s block (wide blocks) or of ``ident``,
+        the same numbers `fill` enters by state."""
+        if index.wide:
+            key, first, states, hands = index.block_of(ident)
+            distances, rewards, inside = self._block_numbers(key, states, hands)
+            end = first + len(states)
+            self.id_distances[first:end] = distances.tolist()
+            self.id_rewards[first:end] = rewards.tolist()
+            self.id_terminal[first:end] = inside.astype(np.uint8).tobytes()
+            return
+        state = index.states[ident]
+        key, states, hands = self.world.block(state)
+        numbers = self._block_numbers(key, states, hands)
+        at = block_index(states, state)
+        self.id_distances[ident] = numbers[0].item(at)
+        self.id_rewards[ident] = numbers[1].item(at)
+        self.id_terminal[ident] = bool(numbers[2].item(at))
+
+    def _block_numbers(self, key: int, states: np.ndarray, hands: np.ndarray) -> tuple:
+        """`_numbers` of a block, kept for the goal's life: the planner and the greedy walk ask by
+        state, the learner by id, often for the same blocks."""
+        numbers = self._blocks.get(key)
+        if numbers is None:
+            numbers = self._blocks[key] = self._numbers(states, hands)
+        return numbers
 
     def _numbers(self, states: np.ndarray, hands: np.ndarray) -> tuple:
         """Distances, rewards and terminal flags of a block's states."""
