@@ -273,6 +273,40 @@ def cut_chords(world: GridWorld, states: np.ndarray, outline: np.ndarray, tube: 
     return states
 
 
+def _chords_cut_first(attempt, world: GridWorld, outline: np.ndarray, tube: float):
+    """``attempt`` (for `connected_corridor`) with the chords of its first corridor cut (`cut_chords`);
+    where that leaves it disconnected, the next try is the same corridor uncut, and ``attempt``'s
+    own next tries (its widening and lifts) follow from there, uncut."""
+    held: dict = {"uncut": None, "offset": 0}
+
+    def first_cut(number: int, last: CorridorSearch | None):
+        if last is not None and held["uncut"] is not None:
+            trial, held["uncut"], held["offset"] = held["uncut"], None, 1
+            return Attempt(trial.states, trial.label + ", no chord cut", trial.keep)
+        trial = attempt(number - held["offset"], last)
+        if number == 0 and isinstance(trial, Attempt):
+            cut = cut_chords(world, trial.states, outline, tube)
+            if len(cut) < len(trial.states):
+                held["uncut"] = trial
+                return Attempt(cut, trial.label, trial.keep)
+        return trial
+    return first_cut
+
+
+def _nearest_in_plane(hands: np.ndarray, planar: np.ndarray) -> np.ndarray:
+    """Per hand, the index of the nearest of ``planar``'s points in the board plane: column by column
+    (the same numbers as ((hands[:, None, :2] - planar[None]) ** 2).sum(-1) without its (N, V, 2)
+    temporary)."""
+    nearest = np.empty(len(hands), dtype=np.int64)
+    rows = max(1, (1 << 20) // len(planar))
+    for begin in range(0, len(hands), rows):
+        x, y = hands[begin:begin + rows, 0], hands[begin:begin + rows, 1]
+        d = np.square(x[:, None] - planar[None, :, 0])
+        d += np.square(y[:, None] - planar[None, :, 1])
+        nearest[begin:begin + rows] = np.argmin(d, axis=1)
+    return nearest
+
+
 @dataclass(frozen=True)
 class Reference:
     """A figure's reference path around coarse anchors: the filled joint-space path, the poses at the
@@ -344,27 +378,9 @@ def build_corridor(world: GridWorld, figure: Figure, vertices: np.ndarray, ancho
     def lift_of(states: np.ndarray) -> np.ndarray:
         if not lifts.any():
             return np.zeros(len(states))
-        hands = world.hands_of(states)
-        # The squared planar distances to every vertex, column by column (the same numbers as
-        # ((hands[:, None, :2] - planar[None]) ** 2).sum(-1) without its (N, V, 2) temporary).
-        nearest = np.empty(len(states), dtype=np.int64)
-        rows = max(1, (1 << 20) // len(planar))
-        for begin in range(0, len(states), rows):
-            x, y = hands[begin:begin + rows, 0], hands[begin:begin + rows, 1]
-            d = np.square(x[:, None] - planar[None, :, 0])
-            d += np.square(y[:, None] - planar[None, :, 1])
-            nearest[begin:begin + rows] = np.argmin(d, axis=1)
-        return lifts[nearest]
-
-    # The first attempt cuts the chords (`cut_chords`); where that leaves the corridor disconnected,
-    # the next is the same corridor with them, and the widening and lifts go on from there uncut.
-    uncut: dict = {"states": None, "tried": 0}  # the first attempt's states before the cut, while untried
+        return lifts[_nearest_in_plane(world.hands_of(states), planar)]
 
     def attempt(number: int, last: CorridorSearch | None) -> Attempt | None:
-        if last is not None and uncut["states"] is not None:
-            inside, uncut["states"], uncut["tried"] = uncut["states"], None, 1
-            return Attempt(inside, last.label + ", no chord cut")
-        number -= uncut["tried"]
         if number > MAX_WIDENING + MAX_LIFTS:
             return None
         if last is not None and number - 1 < MAX_WIDENING:
@@ -394,10 +410,6 @@ def build_corridor(world: GridWorld, figure: Figure, vertices: np.ndarray, ancho
         allowed.update(zip(fresh.tolist(), admitted(world, fresh, outline, reference_hands, params,
                                                     lift_of(fresh), near_figure).tolist()))
         inside = np.sort(np.array([s for s, ok in allowed.items() if ok], dtype=np.int64))
-        if number == 0:
-            cut = cut_chords(world, inside, outline, params.corridor_tube)
-            uncut["states"] = inside if len(cut) < len(inside) else None
-            inside = cut
         if not len(inside):
             raise ArmatureRLError(f"figure {figure.name!r}: no grid pose near it has the tip within the contact "
                                   f"distance {params.contact:g} of the board")
@@ -406,7 +418,8 @@ def build_corridor(world: GridWorld, figure: Figure, vertices: np.ndarray, ancho
         return Attempt(inside, label)
 
     nearest = _NearestVertices(world, vertices, vertex_poses[0], params)
-    search = connected_corridor(world, attempt, nearest.start, nearest.regions)
+    search = connected_corridor(world, _chords_cut_first(attempt, world, outline, params.corridor_tube),
+                                nearest.start, nearest.regions)
     _states, limits, radii = nearest(search.states, search.hands)
     goals = Goals(search.world, params, [GoalSpec(*spec) for spec in zip(vertices[1:], radii[1:], vertex_poses[1:])])
     boxes = np.where(pinned[None], 1, widths.astype(int)[:, None])

@@ -39,52 +39,69 @@ def q_learning_episodes(world: GridWorld, start_state: int, goal: Goal, params: 
     The loop is plain Python over lists and arrays indexed by id: numpy scalar
     indexing costs more than the arithmetic it would replace (measured in bench/).
     """
-    action_count = world.action_count
-    # The step is list and array indexing by the compact ids of `world.StateIndex`: the states'
-    # next ids, the goal's rewards and terminal flags, and the Q rows, each grown when a move first
-    # enters a new block (the slow path, `resolve`).
-    index = world.index
-    next_ids = index.next_ids
-    tables = goal.distance
-    rewards, terminal = tables.id_rewards, tables.id_terminal
-    alpha, gamma = float(params.alpha), float(params.gamma)
+    run = _Episodes(world, start_state, goal, params)
     episodes, cap = params.episodes, params.step_cap
-    # With "distance" a row starts at the return of staying put forever,
-    # -cost * horizon (gamma = 1 would make that infinite, so the horizon is
-    # then the step cap); with "zero" at 0.  A row made on entering a state
-    # outside the goal region starts at its reward (-cost) * horizon.
-    if params.q_init == "distance":
-        horizon = 1.0 / (1.0 - gamma) if gamma < 1.0 else float(cap)
-    else:
-        horizon = 0.0
-    start_row = [-goal.cost(start_state) * horizon] * action_count
-    start_id = index.id_of(int(start_state))
-    rows: list = [None] * index.count
-    # Each row's max, kept as the row changes: a step reads the next row's instead of taking it.
-    maxes: list = [None] * index.count
-    visited = [start_id]  # the ids with a row, in the order their rows were made
-    tables.grow(index.count)
     returns, steps = [], []
     for episode in range(episodes):
-        if index.count > len(rows):  # another learner on this world entered blocks while this one paused
-            grown = index.count - len(rows)
-            rows.extend([None] * grown)
-            maxes.extend([None] * grown)
-            tables.grow(index.count)
-        epsilon = 1.0 - episode / episodes
-        # The draws of the whole cap are taken (the stream must not depend on when an episode
-        # ends) but made Python floats a few at a time: a pen-up move's cap is 400 steps, its
-        # episodes often a handful.
-        draws = rng.random(2 * cap)
+        run.grow()  # another learner on this world may have entered blocks while this one paused
+        # The draws of the whole cap are taken (the stream must not depend on when an episode ends).
+        total, taken = run.episode(1.0 - episode / episodes, rng.random(2 * cap))
+        returns.append(total)
+        steps.append(taken)
+        yield
+    return Episodes(run.index.table(run.rows, run.visited), returns, steps)
+
+
+class _Episodes:
+    """The state the episodes of one segment share: the step is list and array indexing by the compact
+    ids of `world.StateIndex` (the states' next ids, the goal's rewards and terminal flags, the Q rows),
+    each grown when a move first enters a new block (the slow path, `StateIndex.resolve`)."""
+
+    def __init__(self, world: GridWorld, start_state: int, goal: Goal, params: LearningParams):
+        self.action_count = world.action_count
+        self.index = world.index
+        self.tables = goal.distance
+        self.alpha, self.gamma = float(params.alpha), float(params.gamma)
+        self.cap = params.step_cap
+        # With "distance" a row starts at the return of staying put forever,
+        # -cost * horizon (gamma = 1 would make that infinite, so the horizon is
+        # then the step cap); with "zero" at 0.  A row made on entering a state
+        # outside the goal region starts at its reward (-cost) * horizon.
+        if params.q_init == "distance":
+            self.horizon = 1.0 / (1.0 - self.gamma) if self.gamma < 1.0 else float(self.cap)
+        else:
+            self.horizon = 0.0
+        self.start_row = [-goal.cost(start_state) * self.horizon] * self.action_count
+        self.start_id = self.index.id_of(int(start_state))
+        self.rows: list = [None] * self.index.count
+        # Each row's max, kept as the row changes: a step reads the next row's instead of taking it.
+        self.maxes: list = [None] * self.index.count
+        self.visited = [self.start_id]  # the ids with a row, in the order their rows were made
+        self.tables.grow(self.index.count)
+
+    def grow(self) -> None:
+        """Rows (and the goal's numbers) for the ids entered since: lists grown in place."""
+        if self.index.count > len(self.rows):
+            grown = self.index.count - len(self.rows)
+            self.rows.extend([None] * grown)
+            self.maxes.extend([None] * grown)
+            self.tables.grow(self.index.count)
+
+    def episode(self, epsilon: float, draws: np.ndarray) -> tuple[float, int]:
+        """One episode from the start: (its return, its steps)."""
+        action_count, index, tables, cap = self.action_count, self.index, self.tables, self.cap
+        next_ids, rewards, terminal = index.next_ids, tables.id_rewards, tables.id_terminal
+        alpha, gamma, horizon = self.alpha, self.gamma, self.horizon
+        rows, maxes, visited = self.rows, self.maxes, self.visited
+        # Made Python floats a few at a time: a pen-up move's cap is 400 steps, its episodes often a handful.
         explore, picks = draws[:DRAWS_CHUNK].tolist(), draws[cap:cap + DRAWS_CHUNK].tolist()
-        here = start_id
+        here = self.start_id
         row = rows[here]
         if row is None:
-            row = rows[here] = list(start_row)
+            row = rows[here] = list(self.start_row)
             maxes[here] = max(row)
         best = maxes[here]
         total = 0.0
-        taken = cap
         for t in range(cap):
             try:
                 chance = explore[t]
@@ -103,11 +120,7 @@ def q_learning_episodes(world: GridWorld, start_state: int, goal: Goal, params: 
             there = next_ids[here * action_count + action]
             if there < 0:
                 there = index.resolve(here, action)
-                if index.count > len(rows):
-                    grown = index.count - len(rows)
-                    rows.extend([None] * grown)
-                    maxes.extend([None] * grown)
-                    tables.grow(index.count)
+                self.grow()
             reward = rewards[there]
             if reward is None:
                 tables.fill_id(index, there)
@@ -119,9 +132,7 @@ def q_learning_episodes(world: GridWorld, start_state: int, goal: Goal, params: 
                     maxes[here] = new
                 elif old == best and new < best:
                     maxes[here] = max(row)
-                total += reward
-                taken = t + 1
-                break
+                return total + reward, t + 1
             next_best = maxes[there]
             if next_best is None:
                 next_row = rows[there] = [reward * horizon] * action_count
@@ -140,10 +151,7 @@ def q_learning_episodes(world: GridWorld, start_state: int, goal: Goal, params: 
             best = next_best if there != here else maxes[here]
             here = there
             row = next_row
-        returns.append(total)
-        steps.append(taken)
-        yield
-    return Episodes(index.table(rows, visited), returns, steps)
+        return total, cap
 
 
 def greedy_path(world: GridWorld, start_state: int, table: dict, goal: Goal, params: LearningParams,
