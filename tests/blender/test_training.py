@@ -210,10 +210,11 @@ def test_the_scene_deleted_during_training_cancels(ext):
     other.collection.objects.link(obj)
     other.armrl.armature = obj
     other.armrl.task, other.armrl.solver = 'FIGURE', 'planner'
-    bpy.context.window.scene = other
-    session = T.start_session(bpy.context)
+    # Started in the other scene by a context override, not by switching the window's scene: removing
+    # a scene the window showed a moment before crashed bpy 4.2 once in a full run (make -j2).
+    with bpy.context.temp_override(scene=other):
+        session = T.start_session(bpy.context)
     assert T.session_of(other) is session and T.session_of(first) is None
-    bpy.context.window.scene = first
     bpy.data.scenes.remove(other)
     assert T.step_session(session) == 'CANCELLED' and T._SESSIONS == {}
     with pytest.raises(ext.errors.ArmatureRLError, match="deleted; nothing was stored"):
