@@ -136,6 +136,18 @@ class StrokeWorld(NamedTuple):
     corridor: Corridor | None = None  # with `fine`: the corridor, for its second ways (`LearningJob._chain_corridor`)
 
 
+class Landed(NamedTuple):
+    """What `WritingJob._land` did: the landing's segments, how many came from the cache, its goal, and
+    the stroke's corridor, first pose and cache key's tail (another's where the landing was re-seeded)."""
+
+    segments: list
+    reused: int
+    goal: Goal
+    corridor: "Corridor | None"
+    start: int
+    where: tuple
+
+
 @dataclass
 class WritingResult:
     """A learned text: its segments in order, each with its pen state and letter."""
@@ -149,6 +161,9 @@ class WritingResult:
     pen: list = field(default_factory=list)  # per segment: True while drawing a stroke
     letters: list = field(default_factory=list)  # per segment: the letter's index in the layout
     goals: list = field(default_factory=list)  # per segment: its goal point
+    # Per segment: whether the text needs it reached.  A stroke's and a landing's do; a pen-up move's
+    # waypoints in front of the board (and the move below the text) guide the hand and may be missed.
+    required: list = field(default_factory=list)
     seconds: float = 0.0
     reused: int = 0
     options: dict = field(default_factory=dict)  # the TextOptions it was written with
@@ -161,7 +176,7 @@ class WritingResult:
 
     @property
     def complete(self) -> bool:
-        return all(s.reached for s in self.segments)
+        return all(s.reached for s, needed in zip(self.segments, self.required) if needed)
 
 
 class WritingJob(LearningJob):
@@ -227,33 +242,10 @@ class WritingJob(LearningJob):
                 self._note(f"the pen-up move to {self.current_figure!r}", search)
                 yield
                 segments, reused, _ = yield from self._chain(travel_world, self.travel_params, end, travel, ("travel",))
-                self._extend(result, segments, travel, False, self.stroke_letters[stroke], reused)
+                self._extend(result, segments, travel, False, self.stroke_letters[stroke], reused, required=False)
                 above = segments[-1].end_state
-                landing_world, (landing,), search = self.pen_up.landing(above, start, around)
-                if not search.connected and corridor is not None:
-                    # A second way for a landing whose corridor does not join the hand to the stroke's
-                    # first pose (the pen-up move ended in another configuration of a redundant arm):
-                    # the stroke's reference solved again from the pose the hand is in, and the
-                    # landing onto that corridor's first pose.
-                    resolved = self._resolved_corridor(prepared.original, prepared.vertices, above, include=False)
-                    moved = self.pen_up.landing(above, resolved.start_state, around) if resolved is not None else None
-                    if moved is not None and moved.search.connected:
-                        corridor, start, where = resolved, resolved.start_state, where + ("resolved",)
-                        landing_world, (landing,), search = moved
-                self._note(f"the landing on {self.current_figure!r}", search)
-                yield
-                segments, reused, _ = yield from self._chain(landing_world, self.travel_params, above, [landing],
-                                                             ("landing",))
-                # A second way for a landing that misses (a stroke begun off its corridor is stranded):
-                # learned again with other seeds, the nearest kept.
-                for variant in range(1, LANDING_RETRIES + 1):
-                    if segments[-1].reached:
-                        break
-                    again, cached = yield from self._learn(landing_world, self.travel_params, above, landing,
-                                                           variant, ("landing",))
-                    reused += cached
-                    if again.reached or again.error < segments[-1].error:
-                        segments = [again]
+                landed = yield from self._land(prepared, above, start, around, corridor, where)
+                segments, reused, landing, corridor, start, where = landed
                 self._extend(result, segments, [landing], False, self.stroke_letters[stroke], reused)
                 state = segments[-1].end_state
                 # The landing missed the stroke's first pose: the stroke starts from it (a corridor
@@ -274,12 +266,53 @@ class WritingJob(LearningJob):
         self._note(f"the pen-up move to {self.current_figure!r}", search)
         yield
         segments, reused, _ = yield from self._chain(rest_world, self.travel_params, end, rest_goals, ("travel",))
-        self._extend(result, segments, rest_goals, False, self.stroke_letters[-1], reused)
+        self._extend(result, segments, rest_goals, False, self.stroke_letters[-1], reused, required=False)
         result.seconds = time.perf_counter() - began
         result.corridor_notes = list(self._notes)
         self.result = result
         self.results = [result]
         yield
+
+    def _land(self, prepared: Prepared, above: int, start: int, around: tuple, corridor, where: tuple):
+        """The landing from ``above`` (in front of the board) onto the stroke's first pose ``start``,
+        with its second ways; a `Landed` (the stroke's corridor, start and cache key may change)."""
+        landing_world, (landing,), search = self.pen_up.landing(above, start, around)
+        if not search.connected and corridor is not None:
+            # A landing whose corridor does not join the hand to the stroke's first pose (the pen-up
+            # move ended in another configuration of a redundant arm): the stroke's reference solved
+            # again from the pose the hand is in, and the landing onto that corridor's first pose.
+            resolved = self._resolved_corridor(prepared.original, prepared.vertices, above, include=False)
+            moved = self.pen_up.landing(above, resolved.start_state, around) if resolved is not None else None
+            if moved is not None and moved.search.connected:
+                corridor, start, where = resolved, resolved.start_state, where + ("resolved",)
+                landing_world, (landing,), search = moved
+        self._note(f"the landing on {self.current_figure!r}", search)
+        yield
+        segments, reused, _ = yield from self._chain(landing_world, self.travel_params, above, [landing],
+                                                     ("landing",))
+        # A landing that misses (a stroke begun off its corridor is stranded): learned again with
+        # other seeds, the nearest kept.
+        for variant in range(1, LANDING_RETRIES + 1):
+            if segments[-1].reached:
+                break
+            again, cached = yield from self._learn(landing_world, self.travel_params, above, landing,
+                                                   variant, ("landing",))
+            reused += cached
+            if again.reached or again.error < segments[-1].error:
+                segments = [again]
+        if not segments[-1].reached and corridor is not None:
+            # Still missed: landed instead on the first pose of the stroke's corridor solved again from
+            # the pose the hand is in, where that lands (the metarig's H: its crossbar's landing).
+            resolved = self._resolved_corridor(prepared.original, prepared.vertices, above, include=False)
+            if resolved is not None:
+                moved = self.pen_up.landing(above, resolved.start_state, around)
+                again, cached = yield from self._learn(moved.world, self.travel_params, above,
+                                                       moved.goals[0], 0, ("landing", "resolved"))
+                reused += cached
+                if again.reached:
+                    segments, landing = [again], moved.goals[0]
+                    corridor, start, where = resolved, resolved.start_state, where + ("resolved",)
+        return Landed(segments, reused, landing, corridor, start, where)
 
     def _rest_state(self, end: int) -> int:
         """Where the hand ends: on the board `REST_BELOW` letter heights below the text's lowest ink,
@@ -328,9 +361,11 @@ class WritingJob(LearningJob):
         return StrokeWorld(corridor.world, corridor.start_state, corridor.goals, (stroke.task.figure.name,), corridor)
 
     @staticmethod
-    def _extend(result: WritingResult, segments: list, goals, pen: bool, letter: int, reused: int) -> None:
+    def _extend(result: WritingResult, segments: list, goals, pen: bool, letter: int, reused: int,
+                required: bool = True) -> None:
         for segment, goal in zip(segments, goals):
             result.segments.append(segment)
+            result.required.append(required)
             result.pen.append(pen)
             result.letters.append(letter)
             result.goals.append(tuple(goal.point if isinstance(goal, Goal) else goal))
