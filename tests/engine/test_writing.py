@@ -343,3 +343,18 @@ def test_off_the_showcase_a_digit_and_lower_case_are_written_complete(world, par
     assert record["metrics"]["complete"] and not drawing["stray_chalk"]
     assert drawing["path_to_figure_max"] <= NEAR and drawing["figure_to_path_max"] <= NEAR
     assert drawing["contact_share"] >= 0.95
+
+
+def test_a_text_is_complete_when_its_strokes_and_landings_are_reached(written):
+    """A pen-up move's waypoints in front of the board only guide the hand: one missed leaves the text
+    complete; a stroke's or a landing's segment missed does not."""
+    result = replace(written[0], segments=list(written[0].segments), required=list(written[0].required))
+    assert result.complete and result.required.count(False) > 0
+    travel = result.required.index(False)
+    stroke = result.pen.index(True)
+    landing = next(k for k in range(1, len(result.pen)) if result.pen[k] is False and result.required[k]
+                   and result.pen[k + 1])
+    for index, stays in ((travel, True), (stroke, False), (landing, False)):
+        missed = list(written[0].segments)
+        missed[index] = replace(missed[index], reached=False)
+        assert replace(result, segments=missed).complete is stays, index
