@@ -43,7 +43,7 @@ DEMO_RENDER := --width 960 --height 720 --samples 4 --denoise --force
 
 demo: $(VENV)/.installed
 	@mkdir -p $(OUT)
-	@began=$$(date +%s); $(MAKE) --no-print-directory -j2 demo-alphabet demo-word && \
+	@began=$$(date +%s); $(MAKE) --no-print-directory -j3 demo-alphabet demo-word character && \
 	  echo "make demo: wrote $(OUT)/ in $$(( $$(date +%s) - began )) s"
 
 demo-alphabet: $(VENV)/.installed
@@ -61,12 +61,11 @@ demo-word: $(VENV)/.installed
 	  --render $(OUT)/word.png --video $(OUT)/word.mp4 $(DEMO_RENDER)
 
 # A user's character (Rigify's metarig with a mannequin, tools/character.py) writes HI with its right arm,
-# through the path a user takes. Not yet part of `make demo`: on the 6-DOF arm the text ends incomplete
-# (exit 1; the files are still written).
+# through the path a user takes (write --open ... --chain); part of `make demo`, beside the other two.
 character: $(VENV)/.installed
-	mkdir -p $(OUT)
-	$(PY) tools/character.py $(OUT)/character_scene.blend
-	$(PY) tools/launcher.py write "HI" --open $(OUT)/character_scene.blend --armature metarig \
+	@mkdir -p $(OUT)
+	@$(PY) tools/character.py $(OUT)/character_scene.blend
+	@ARMRL_LOG_PREFIX=character $(PY) tools/launcher.py write "HI" --open $(OUT)/character_scene.blend --armature metarig \
 	  --chain upper_arm.R:hand.R --board Board --seed 0 --blend $(OUT)/character.blend \
 	  --render $(OUT)/character.png --video $(OUT)/character.mp4 --engine WORKBENCH --width 640 --height 480 --force
 
