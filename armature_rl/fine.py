@@ -38,7 +38,7 @@ The planner's optimum is A* on the same corridor graph.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import NamedTuple
 
 import numpy as np
@@ -129,6 +129,7 @@ class Sections:
     widths: np.ndarray  # per path pose, the box's width per joint (P, J)
     path_fractions: np.ndarray  # per path pose, its hand's share of the way along the path
     vertex_fractions: np.ndarray  # per vertex, the same
+    _inside: np.ndarray | None = field(default=None, repr=False)  # the corridor's states, sorted, once
 
     def world(self, corridor: GridWorld, index: int, state: int, point, radius: float) -> GridWorld | None:
         """Segment ``index``'s section of ``corridor`` from ``state``; None where it does not join
@@ -137,8 +138,9 @@ class Sections:
         spacing = at[1] - at[0] if len(at) > 1 else 1.0
         around = (fractions >= at[index] - SECTION_BACK * spacing) & (fractions <= at[index + 1] + SECTION_END * spacing)
         ends = np.abs(fractions - at[index + 1]) <= SECTION_END * spacing
-        inside = np.fromiter(corridor.allowed, dtype=np.int64, count=len(corridor.allowed))
-        section = np.intersect1d(self._boxes(corridor, around), inside)
+        if self._inside is None or len(self._inside) != len(corridor.allowed):  # once per corridor world
+            self._inside = np.sort(np.fromiter(corridor.allowed, dtype=np.int64, count=len(corridor.allowed)))
+        section = np.intersect1d(self._boxes(corridor, around), self._inside, assume_unique=True)
         in_goal = np.linalg.norm(corridor.hands_of(section) - np.asarray(point, dtype=float), axis=1) <= radius
         section = section[~in_goal | np.isin(section, self._boxes(corridor, ends))]
         section = np.union1d(section, [int(state)])

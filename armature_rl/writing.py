@@ -275,17 +275,21 @@ class WritingJob(LearningJob):
 
     def _land(self, prepared: Prepared, above: int, start: int, around: tuple, corridor, where: tuple):
         """The landing from ``above`` (in front of the board) onto the stroke's first pose ``start``,
-        with its second ways; a `Landed` (the stroke's corridor, start and cache key may change)."""
+        with its second ways; a `Landed` (the stroke's corridor, start and cache key may change).
+
+        Where the landing's corridor does not join the hand to the stroke's first pose, or the landing
+        still misses after its retries, the pen-up move ended in another configuration of a redundant
+        arm (the metarig's H: its crossbar): the stroke's reference is solved again from the pose the
+        hand is in (once), and the hand lands on that corridor's first pose instead."""
         landing_world, (landing,), search = self.pen_up.landing(above, start, around)
+        resolved = moved = None
         if not search.connected and corridor is not None:
-            # A landing whose corridor does not join the hand to the stroke's first pose (the pen-up
-            # move ended in another configuration of a redundant arm): the stroke's reference solved
-            # again from the pose the hand is in, and the landing onto that corridor's first pose.
             resolved = self._resolved_corridor(prepared.original, prepared.vertices, above, include=False)
             moved = self.pen_up.landing(above, resolved.start_state, around) if resolved is not None else None
             if moved is not None and moved.search.connected:
                 corridor, start, where = resolved, resolved.start_state, where + ("resolved",)
                 landing_world, (landing,), search = moved
+                resolved = None  # taken: no second try of it below
         self._note(f"the landing on {self.current_figure!r}", search)
         yield
         segments, reused, _ = yield from self._chain(landing_world, self.travel_params, above, [landing],
@@ -300,12 +304,11 @@ class WritingJob(LearningJob):
             reused += cached
             if again.reached or again.error < segments[-1].error:
                 segments = [again]
-        if not segments[-1].reached and corridor is not None:
-            # Still missed: landed instead on the first pose of the stroke's corridor solved again from
-            # the pose the hand is in, where that lands (the metarig's H: its crossbar's landing).
-            resolved = self._resolved_corridor(prepared.original, prepared.vertices, above, include=False)
-            if resolved is not None:
-                moved = self.pen_up.landing(above, resolved.start_state, around)
+        if not segments[-1].reached and corridor is not None and "resolved" not in where:
+            if moved is None:
+                resolved = self._resolved_corridor(prepared.original, prepared.vertices, above, include=False)
+                moved = self.pen_up.landing(above, resolved.start_state, around) if resolved is not None else None
+            if resolved is not None and moved is not None and moved.search.connected:
                 again, cached = yield from self._learn(moved.world, self.travel_params, above,
                                                        moved.goals[0], 0, ("landing", "resolved"))
                 reused += cached
