@@ -12,12 +12,15 @@ where and why it stayed disconnected, so the record and the terminal can say it.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, Sequence
+from typing import Callable, NamedTuple, Sequence
 
 import numpy as np
 
-from .kinematics import jacobian
+from .kinematics import jacobian, solve_ik
 from .world import GridWorld
+
+REACH_WIDTHS = (1, 2, 3)  # grid steps per joint around a reach's joint-space line, tried in turn
+REACH_POSTURE_WEIGHT = 1.5  # as `fine`'s: a reach's reward less this per degree from the IK pose
 
 
 def filled(poses: np.ndarray, steps: np.ndarray) -> np.ndarray:
@@ -186,3 +189,39 @@ def attempts_of(tries: Sequence, make: Callable[..., "Attempt"]) -> Callable[[in
     def attempt(number: int, _last: CorridorSearch | None) -> Attempt | None:
         return make(*tries[number]) if number < len(tries) else None
     return attempt
+
+
+class ReachCorridor(NamedTuple):
+    """A reach's corridor (`reach_corridor`): the search, the IK pose that puts the hand on the goal
+    (degrees, (J,)) and how far that pose's hand is from the goal."""
+
+    search: CorridorSearch
+    pose: np.ndarray
+    left: float
+
+
+def reach_corridor(world: GridWorld, start_state: int, target: Sequence[float], radius: float) -> ReachCorridor:
+    """The corridor of a reach from ``start_state`` to within ``radius`` of ``target``: IK puts the
+    hand on the target from the start pose, pulled toward it (a redundant arm keeps its posture), and
+    the corridor is the grid poses within `REACH_WIDTHS` steps per joint of the joint-space line
+    between the two poses, the first width that joins the start to the goal region."""
+    first = np.asarray(world.pose(start_state), dtype=float)
+    goal = np.asarray(target, dtype=float)
+    pose, left = solve_ik(world.rig, goal[None], first[None], posture=first[None])
+    path = filled(np.vstack([first, pose]), world.rig.steps)
+    search = connected_corridor(world, attempts_of([(w,) for w in REACH_WIDTHS], lambda width: Attempt(
+        box_states(world, path, width), f"{width} grid steps per joint")), int(start_state),
+        [Region(tuple(goal.tolist()), float(radius), name="the goal")])
+    return ReachCorridor(search, pose[0], float(left[0]))
+
+
+def nearest_pose_in_region(search: CorridorSearch, point: Sequence[float], radius: float,
+                           pose: np.ndarray) -> np.ndarray | None:
+    """Of the poses of a search's corridor joined to its start whose hand is within ``radius`` of
+    ``point``, the one nearest ``pose`` (summed degrees); None when there is none."""
+    joined = np.isin(search.states, component(search.world, search.states, search.start))
+    inside = joined & (np.linalg.norm(search.hands - np.asarray(point, dtype=float), axis=1) <= radius)
+    if not inside.any():
+        return None
+    poses = search.world.poses_of(search.states[inside])
+    return poses[int(np.argmin(np.abs(poses - pose).sum(axis=1)))]

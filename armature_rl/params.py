@@ -111,6 +111,14 @@ PARAM_SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("backtracks", "Backtracks",
               "times per figure the segments before an unreached one are learned again with new random "
               "numbers (0 in the thesis)", "int", 0, 0, 100, cli="--backtracks"),
+    ParamSpec("second_way", "Second Way",
+              "what a segment still unreached after its restarts tries before it is given up (direct method)",
+              "choice", "none",
+              choices=(("none", "None", "the segment is given up, as in the thesis"),
+                       ("corridor", "Reach Corridor",
+                        "learned again in a corridor: the grid poses within a few steps per joint of the joint "
+                        "path by which IK puts the hand on the goal, with a posture term in the reward")),
+              cli="--second-way"),
     # Fig. 3.2 says "Initialize Q(s, a) arbitrarily".  "zero" is the usual
     # reading; "distance" starts a state's row at -d(s) / (1 - gamma), the
     # return of staying where it is, which equals potential-based shaping
@@ -202,6 +210,9 @@ class LearningParams:
     # A figure's segment not reached makes the one before it learn again
     # with new seeds (it may end elsewhere), up to this many times per figure.
     backtracks: int = _BY_NAME["backtracks"].default
+    # A segment still unreached after its restarts may be learned once more in a corridor around the
+    # joint path IK reaches its goal by (`segments`), before it is given up or backtracked over.
+    second_way: str = _BY_NAME["second_way"].default
     vertex_spacing: float | None = _BY_NAME["vertex_spacing"].default
     grid_step: float | None = _BY_NAME["grid_step"].default
     contact: float = _BY_NAME["contact"].default

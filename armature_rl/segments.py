@@ -13,6 +13,7 @@ from typing import Generator, Sequence
 
 import numpy as np
 
+from .corridor import REACH_POSTURE_WEIGHT, nearest_pose_in_region, reach_corridor
 from .params import LearningParams
 from .planner import shortest_path
 from .qlearning import greedy_path, q_learning_episodes
@@ -98,7 +99,38 @@ def learn_segment_steps(world: GridWorld, start_state: int, goal_point: Sequence
     best.train_steps = int(sum(steps))
     best.attempts = attempt + 1
     best.episode_returns, best.episode_steps = returns, steps
+    if not best.reached and params.second_way == "corridor" and world.allowed is None:
+        again = yield from _learned_in_reach_corridor(world, start_state, goal, params, seed, variant)
+        if again is not None and again.reached:
+            again.optimal_steps, again.optimal_reason = optimal_steps, reason
+            again.error = float(goal.distance[again.end_state])
+            again.train_steps += best.train_steps
+            again.attempts += best.attempts
+            again.episode_returns, again.episode_steps = returns + again.episode_returns, steps + again.episode_steps
+            again.solver = "qlearning in a reach corridor"
+            return again
     return best
+
+
+def _learned_in_reach_corridor(world: GridWorld, start_state: int, goal: Goal, params: LearningParams, seed: int,
+                               variant: int) -> Generator[None, None, "SegmentResult | None"]:
+    """The segment's second way (``second_way`` "corridor"): the same Q-learning in the corridor
+    around the joint path IK reaches the goal by (`corridor.reach_corridor`), with a posture term
+    toward the IK pose; None where that corridor does not join the start to the goal region.
+    On a 10 degree grid of seven joints the whole grid's distance has plateaus near full extension
+    that 300 episodes of mostly random moves rarely cross (arm7's horizontal line)."""
+    reach = reach_corridor(world, start_state, goal.point, goal.radius)
+    # The posture term pulls toward the goal region's grid pose nearest the IK pose, not toward the IK
+    # pose itself: on a 10 degree grid the pose nearest that one may have its hand several units off,
+    # outside a region of 2 to 3 units, and the learner would stop there.  It is per grid step (1.5),
+    # not per degree: 1.5 a degree would outweigh the distance tenfold at 10 degrees.
+    target = nearest_pose_in_region(reach.search, goal.point, goal.radius, reach.pose) \
+        if reach.search.connected else None
+    if target is None:
+        return None
+    weight = REACH_POSTURE_WEIGHT / float(np.max(world.rig.steps))
+    inside = Goal(reach.search.world, goal.point, params, radius=goal.radius, posture=(target, weight))
+    return (yield from learn_segment_steps(reach.search.world, start_state, inside, params, seed, variant))
 
 
 def drain(generator: Generator) -> object:

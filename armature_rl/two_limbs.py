@@ -24,17 +24,14 @@ import time
 import numpy as np
 
 from .errors import ArmatureRLError
-from .corridor import Attempt, Region, attempts_of, box_states, connected_corridor, filled
+from .corridor import REACH_POSTURE_WEIGHT, reach_corridor
 from .job import FigureResult, LearningJob, reach_task
-from .kinematics import solve_ik
 from .params import LearningParams, load_params
 from .records import FigureRecord, figure_record
 from .rig import Rig
 from .segments import drain, learn_segment_steps
 from .world import Goal, GridWorld
 
-CORRIDOR_WIDTHS = (1, 2, 3)  # grid steps per joint around the joint-space line, tried in turn
-POSTURE_WEIGHT = 1.5  # as `fine`'s: the reward's degrees from the IK pose, per degree
 
 
 class Limb(NamedTuple):
@@ -72,22 +69,18 @@ def corridor_reach(world: GridWorld, start: Sequence[float], goal: Sequence[floa
     rig = world.rig
     task = reach_task(world, start, goal)
     start_state = world.rig.state_of_pose(start)
-    first = np.asarray(world.pose(start_state), dtype=float)
     target = np.asarray(goal, dtype=float)
-    pose, left = solve_ik(rig, target[None], first[None], posture=first[None])
-    if left[0] > params.tolerance:
-        raise ArmatureRLError(f"the goal ({', '.join(f'{c:.1f}' for c in target)}) is out of reach of rig "
-                              f"{rig.id!r}: the nearest the hand comes is {left[0]:.1f} units, over the tolerance "
-                              f"{params.tolerance:g}")
-    path = filled(np.vstack([first, pose]), rig.steps)
     began = time.perf_counter()
-    search = connected_corridor(world, attempts_of([(w,) for w in CORRIDOR_WIDTHS], lambda width: Attempt(
-        box_states(world, path, width), f"{width} grid steps per joint")), start_state,
-        [Region(tuple(target), params.tolerance, name="the goal")])
+    reach = reach_corridor(world, start_state, target, params.tolerance)
+    if reach.left > params.tolerance:
+        raise ArmatureRLError(f"the goal ({', '.join(f'{c:.1f}' for c in target)}) is out of reach of rig "
+                              f"{rig.id!r}: the nearest the hand comes is {reach.left:.1f} units, over the tolerance "
+                              f"{params.tolerance:g}")
+    search, pose = reach.search, reach.pose
     corridor = search.world
-    goal_region = Goal(corridor, target, params, radius=params.tolerance, posture=(pose[0], POSTURE_WEIGHT))
+    goal_region = Goal(corridor, target, params, radius=params.tolerance, posture=(pose, REACH_POSTURE_WEIGHT))
     segment = drain(learn_segment_steps(corridor, start_state, goal_region, params, seed))
-    limits = [0.0, float(left[0])]
+    limits = [0.0, reach.left]
     return FigureResult(task.figure, np.asarray(task.goals, dtype=float), params, seed, start_state, [segment],
                         limits, time.perf_counter() - began, limits_source="corridor",
                         corridor_states=len(search.states), corridor_note=search.reason)

@@ -51,3 +51,34 @@ def test_a_variant_learns_afresh_and_reproducibly(world4, arm4):
     variant = drain(learn_segment_steps(world4, start, goal, params, 0, variant=1))
     assert variant.episode_steps != base.episode_steps
     assert drain(learn_segment_steps(world4, start, goal, params, 0, variant=1)).actions == variant.actions
+
+
+def _circle_segment(world4):
+    """The thesis circle's fifth segment from where the thesis preset (seed 0) ends the fourth: a
+    segment the thesis's learner does not reach (measured)."""
+    from armature_rl.figures import load_figure
+
+    vertices = load_figure("circle").vertices(world4.rig.board_z)
+    thesis = load_params("thesis")
+    state = world4.nearest_state(vertices[0])[0]
+    for vertex in vertices[1:5]:
+        state = learn_segment(world4, state, vertex, thesis, 0).end_state
+    return state, vertices[5], thesis
+
+
+def test_second_way_learns_an_unreached_segment_again_in_a_reach_corridor(world4):
+    from dataclasses import replace
+
+    state, vertex, thesis = _circle_segment(world4)
+    given_up = learn_segment(world4, state, vertex, thesis, 0)
+    assert not given_up.reached and given_up.solver == "qlearning"
+    again = learn_segment(world4, state, vertex, replace(thesis, second_way="corridor"), 0)
+    assert again.reached and again.solver == "qlearning in a reach corridor"
+    assert again.error <= again.goal_radius == given_up.goal_radius  # the same goal region
+    assert again.optimal_steps == given_up.optimal_steps  # the whole grid's optimum, not the corridor's
+    assert again.attempts > given_up.attempts and again.train_steps > given_up.train_steps
+    # The string replays on the whole grid (no wall in it) through the learned states.
+    from armature_rl.actions import replay
+
+    poses, _hands = replay(world4.rig, world4.pose(state), again.actions)
+    assert np.array_equal(poses, world4.poses_of(again.states))
