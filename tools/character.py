@@ -54,27 +54,33 @@ def mannequin(armature) -> bpy.types.Object:
     """One mesh: a capsule along each bone of RADII and a ball on the head, each part weighted
     fully to its bone, deformed by ``armature`` through an Armature modifier."""
     mesh = bmesh.new()
-    groups: dict[str, list[int]] = {}
+    # Each part's vertices get their bone's weight as they are made (a deform layer): not by index
+    # ranges, since a sphere's ops free vertices whose slots later parts reuse, so the mesh's
+    # vertex order is not the order they were made in (the arms' capsules followed other bones).
+    weights = mesh.verts.layers.deform.verify()
+    names = list(RADII) + [HEAD]
     bones = armature.data.bones
-    for name, radius in list(RADII.items()) + [(HEAD, HEAD_RADIUS)]:
+    for group, name in enumerate(names):
         bone = bones[name]
-        first = len(mesh.verts)
+        made = []
         if name == HEAD:
-            bmesh.ops.create_uvsphere(mesh, u_segments=16, v_segments=10, radius=radius,
-                                      matrix=Matrix.Translation(bone.head_local.lerp(bone.tail_local, 0.5)))
+            centre = Matrix.Translation(bone.head_local.lerp(bone.tail_local, 0.5))
+            made += bmesh.ops.create_uvsphere(mesh, u_segments=16, v_segments=10, radius=HEAD_RADIUS,
+                                              matrix=centre)["verts"]
         else:
             # A cylinder along the bone's y (its length), capped by two balls: a capsule.
-            length = bone.length
+            radius, length = RADII[name], bone.length
             along = bone.matrix_local.to_3x3().to_4x4()
             flat = Matrix.Diagonal((1.0, 1.0, 0.45, 1.0)) if name.startswith("hand") else Matrix.Identity(4)
             place = Matrix.Translation(bone.head_local) @ along @ Matrix.Rotation(-math.pi / 2, 4, 'X') @ flat
-            bmesh.ops.create_cone(mesh, cap_ends=True, segments=12, radius1=radius, radius2=radius * 0.9,
-                                  depth=length, matrix=place @ Matrix.Translation((0, 0, length / 2)))
+            made += bmesh.ops.create_cone(mesh, cap_ends=True, segments=12, radius1=radius, radius2=radius * 0.9,
+                                          depth=length,
+                                          matrix=place @ Matrix.Translation((0, 0, length / 2)))["verts"]
             for end, size in ((bone.head_local, radius), (bone.tail_local, radius * 0.9)):
-                bmesh.ops.create_uvsphere(mesh, u_segments=12, v_segments=6, radius=size,
-                                          matrix=Matrix.Translation(end) @ along @ flat)
-        mesh.verts.ensure_lookup_table()
-        groups[name] = list(range(first, len(mesh.verts)))
+                made += bmesh.ops.create_uvsphere(mesh, u_segments=12, v_segments=6, radius=size,
+                                                  matrix=Matrix.Translation(end) @ along @ flat)["verts"]
+        for vertex in made:
+            vertex[weights][group] = 1.0
     data = bpy.data.meshes.new("Mannequin")
     mesh.to_mesh(data)
     mesh.free()
@@ -84,8 +90,8 @@ def mannequin(armature) -> bpy.types.Object:
     body = bpy.data.objects.new("Mannequin", data)
     bpy.context.scene.collection.objects.link(body)
     body.matrix_world = armature.matrix_world
-    for name, indices in groups.items():
-        body.vertex_groups.new(name=name).add(indices, 1.0, 'REPLACE')
+    for name in names:  # in the deform layer's order: group k is names[k]
+        body.vertex_groups.new(name=name)
     for bone in bones:  # rigid parts: a B-Bone's curve would bend a forearm toward a turned hand
         bone.bbone_segments = 1
     modifier = body.modifiers.new("Armature", 'ARMATURE')
