@@ -11,6 +11,7 @@ down, as the traces draw it.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -20,7 +21,7 @@ import numpy as np
 from bpy_setup import enable_extension
 
 ROOT = Path(__file__).resolve().parents[1]
-SAMPLES_PER_FRAME = 4
+SAMPLES_PER_FRAME = 8  # and at every key's frame, where the played path's corners are
 
 
 def main() -> int:
@@ -52,19 +53,25 @@ def main() -> int:
     return 0
 
 
-def play(bpy, engine, scene_of, rig, records, timing: str, interpolation: str = "LINEAR") -> list:
-    """Bake ``records`` with ``timing`` onto a fresh rig; per figure, what Blender plays."""
+def play(bpy, engine, scene_of, rig, records, timing: str, interpolation: str = "LINEAR",
+         key_tolerance: float | None = None) -> list:
+    """Bake ``records`` with ``timing`` onto a fresh rig; per figure, what Blender plays, sampled
+    `SAMPLES_PER_FRAME` times a frame and at every key (so the samples hold every corner of the played
+    path whatever the timing)."""
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
     obj = scene_of("rig").build_rig(scene, rig)
     timeline = scene_of("timeline")
     options = timeline.BakeOptions(timing=timing, interpolation=interpolation, traces=False)
+    if key_tolerance is not None:
+        options = dataclasses.replace(options, key_tolerance=key_tolerance)
     fps = scene.render.fps / scene.render.fps_base
     laid = timeline.lay_out(rig, records, options, fps=fps)
     baked = scene_of("bake").bake(scene, obj, rig, records, options)
     played = []
     for figure, action in zip(laid, baked.actions):
         times = np.linspace(figure.first, figure.last, int((figure.last - figure.first) * SAMPLES_PER_FRAME) + 1)
+        times = np.union1d(times, [t for t in _key_frames(action) if figure.first <= t <= figure.last])
         tip = []
         for frame in times:
             whole = int(np.floor(frame))
@@ -83,6 +90,15 @@ def play(bpy, engine, scene_of, rig, records, timing: str, interpolation: str = 
     return played
 
 
+def _key_frames(action) -> np.ndarray:
+    frames = []
+    for curve in _curves(action):
+        co = np.empty(2 * len(curve.keyframe_points), dtype=np.float32)
+        curve.keyframe_points.foreach_get("co", co)
+        frames.append(co[0::2].astype(float))
+    return np.unique(np.round(np.concatenate(frames), 6))
+
+
 def _curves(action) -> list:
     if hasattr(action, "layers") and len(action.layers):
         return [c for strip in action.layers[0].strips for bag in strip.channelbags for c in bag.fcurves]
@@ -94,6 +110,7 @@ def measure(bpy, engine, scene_of, rig, records) -> dict:
     human = play(bpy, engine, scene_of, rig, records, "HUMAN")
     constant = play(bpy, engine, scene_of, rig, records, "SPEED")
     bezier = play(bpy, engine, scene_of, rig, records, "HUMAN", "BEZIER")
+    staircase = play(bpy, engine, scene_of, rig, records, "SPEED", key_tolerance=0.0)  # the bake before the fit
     speeds, curvatures, steadies, moving, jerk = [], [], [], [], []
     for figure in human:
         runs = engine("drawing").contact_runs(figure["down"])
@@ -114,12 +131,14 @@ def measure(bpy, engine, scene_of, rig, records) -> dict:
     fit_curved = timing.power_law_fit(np.concatenate(speeds), np.concatenate(curvatures), np.concatenate(steadies),
                                       least_curvature=0.02)
     every = np.concatenate(moving)
-    chalk_change, contact = [], []
-    for record, a, b in zip(records, human, constant):
+    chalk_change, contact, chalk_pairs, staircase_change = [], [], [], []
+    for record, a, b, c in zip(records, human, constant, staircase):
         ideal = _ideal(engine, record)
-        ma, mb = _chalk_metrics(engine, a, ideal), _chalk_metrics(engine, b, ideal)
+        ma, mb, mc = (_chalk_metrics(engine, x, ideal) for x in (a, b, c))
         chalk_change.append(max(abs(x - y) for x, y in zip(ma, mb)))
-        contact.append(abs(float(np.mean(a["touch"][a["down"]])) - float(np.mean(b["touch"][b["down"]]))))
+        staircase_change.append(max(abs(x - y) for x, y in zip(ma, mc)))
+        chalk_pairs.append((ma, mb, mc))
+        contact.append(max(abs(_contact(a) - _contact(b)), abs(_contact(a) - _contact(c))))
     return {
         "exponent": fit.exponent, "r2": fit.r2, "samples": fit.samples, "left_out": fit.left_out,
         "exponent_curved": fit_curved.exponent, "r2_curved": fit_curved.r2,
@@ -130,8 +149,14 @@ def measure(bpy, engine, scene_of, rig, records) -> dict:
         "keys_per_second_per_joint_bezier": float(np.mean([f["keys_per_second_per_joint"] for f in bezier])),
         "keys_per_second_per_joint_constant": float(np.mean([f["keys_per_second_per_joint"] for f in constant])),
         "seconds": sum(f["seconds"] for f in human), "seconds_constant": sum(f["seconds"] for f in constant),
-        "chalk_gap_max": max(chalk_change), "contact_share_change_max": max(contact),
+        "keys_per_second_per_joint_staircase": float(np.mean([f["keys_per_second_per_joint"] for f in staircase])),
+        "chalk_gap_max": max(chalk_change), "chalk_gap_staircase_max": max(staircase_change),
+        "chalk_metrics": chalk_pairs, "contact_share_change_max": max(contact),
     }
+
+
+def _contact(figure: dict) -> float:
+    return float(np.mean(figure["touch"][figure["down"]]))
 
 
 def _ideal(engine, record: dict) -> list:

@@ -637,16 +637,19 @@ def markdown_motion(m: dict) -> list:
     if "cases" not in m:
         return lines + [f"({m.get('reason', '')})", ""]
     lines += ["| case | exponent (R²) | exponent, curvature >= 0.02 (R²) | pen-up R² min / median (moves) | "
-              "max / mean speed | keys / s / joint: human linear, human Bezier, constant | duration human / constant | "
-              "chalk metrics' largest change, contact share's change |", "|---|---|---|---|---|---|---|---|"]
+              "max / mean speed | keys / s / joint: human linear, human Bezier, constant; the staircase | "
+              "duration human / constant | chalk metrics' largest change against the constant speed; against the "
+              "staircase; contact share's |", "|---|---|---|---|---|---|---|---|"]
     for name, c in m["cases"].items():
         up = (f"{c['pen_up_r2_min']:.3f} / {c['pen_up_r2_median']:.3f} ({c['pen_up_moves']})"
               if c["pen_up_moves"] else "-")
         gap = f"{c['chalk_gap_max']:.3f}"
         lines.append(f"| {name} | {c['exponent']:.3f} ({c['r2']:.3f}) | {c['exponent_curved']:.3f} ({c['r2_curved']:.3f}) "
                      f"| {up} | {c['max_over_mean_speed']:.2f} | {c['keys_per_second_per_joint']:.1f}, "
-                     f"{c['keys_per_second_per_joint_bezier']:.1f}, {c['keys_per_second_per_joint_constant']:.1f} "
-                     f"| {c['seconds']:.2f} / {c['seconds_constant']:.2f} s | {gap}, {c['contact_share_change_max']:.3f} |")
+                     f"{c['keys_per_second_per_joint_bezier']:.1f}, {c['keys_per_second_per_joint_constant']:.1f}; "
+                     f"{c['keys_per_second_per_joint_staircase']:.1f} "
+                     f"| {c['seconds']:.2f} / {c['seconds_constant']:.2f} s | {gap}; {c['chalk_gap_staircase_max']:.3f}; "
+                     f"{c['contact_share_change_max']:.3f} |")
     return lines + [""]
 
 

@@ -18,10 +18,12 @@ import bpy
 import numpy as np
 
 from ..armature_rl.errors import ArmatureRLError, one_line
+from ..armature_rl.key_fit import fit_keys, test_times
+from ..armature_rl.records import FigureRecord
 from ..armature_rl.rig import Rig
 from .chain_posing import bone_values
 from .convention import belongs_to, fit_name, is_ours, mark, owner_key, scene_of
-from .keys import assign, fill, interpolation_value, new_channels, thin_keys
+from .keys import assign, clear_keys, fill, interpolation_value, new_channels, thin_keys
 from .timeline import BakeOptions, LaidFigure, action_string, lay_out
 from .traces import build_trace, remove_traces, traces_collection
 
@@ -55,7 +57,8 @@ def _make_action(arm_obj, rig: Rig, figure: LaidFigure, options: BakeOptions):
          armrl_actions=action_string(record), armrl_start_frame=int(figure.first),
          armrl_timing=options.timing, armrl_speed=options.speed,
          armrl_frames_per_action=options.frames_per_action, armrl_seed=int(record.get("seed", 0) or 0),
-         armrl_params=json.dumps(record.get("params", {})), armrl_interpolation=options.interpolation)
+         armrl_params=json.dumps(record.get("params", {})), armrl_interpolation=options.interpolation,
+         armrl_key_tolerance=options.key_tolerance)
     action.use_fake_user = True
     if rig.chain is not None:
         return _chain_action(action, arm_obj, rig, figure, options)
@@ -65,6 +68,11 @@ def _make_action(arm_obj, rig: Rig, figure: LaidFigure, options: BakeOptions):
     interpolation = interpolation_value(options.interpolation)
     frames, index = figure.keys()
     keep = _vertex_keys(figure, index)
+    if options.interpolation != "CONSTANT" and options.key_tolerance > 0 and options.thinning > 0:
+        # The fit keeps a rest's two keys (the hold), not every vertex's: `fine` has a vertex every 2
+        # units, and the played path passes within the tolerance of each anyway.
+        _fit_curves(curves, figure, frames, index, _rest_keys(index), options)
+        return action, slot, curves
     for k, curve in enumerate(curves):
         angles = figure.poses[index, k]
         kept = thin_keys(frames, angles, options.thinning, keep, options.interpolation)
@@ -72,9 +80,42 @@ def _make_action(arm_obj, rig: Rig, figure: LaidFigure, options: BakeOptions):
     return action, slot, curves
 
 
+def _fit_curves(curves: Sequence, figure: LaidFigure, frames: np.ndarray, index: np.ndarray, keep: list,
+                options: BakeOptions) -> None:
+    """Each joint's fewest keys that keep the tip, as Blender plays them, within the key tolerance of the
+    learned path and its timing (`key_fit.fit_keys`); Bezier curves are judged by Blender's own evaluation."""
+    rig, poses = figure.rig, figure.poses[index]
+    interpolation = interpolation_value(options.interpolation)
+    board = (rig.board_z, FigureRecord(figure.record).contact) if rig.board_z is not None else None
+
+    def write(masks: np.ndarray) -> None:
+        for k, curve in enumerate(curves):
+            clear_keys(curve)
+            fill(curve, frames[masks[:, k]], np.radians(poses[masks[:, k], k]), interpolation)
+
+    def played(masks: np.ndarray) -> np.ndarray:  # Blender's Bezier between the kept keys, at the test times
+        write(masks)
+        return np.degrees(np.column_stack([[curve.evaluate(t) for t in at] for curve in curves]))
+
+    at = test_times(frames)
+    masks = fit_keys(frames, poses, rig.forward_kinematics, keep, options.key_tolerance, board,
+                     played if options.interpolation == "BEZIER" else None)
+    # Bezier between a staircase's keys eases off the path, and the fit may then need more keys than
+    # the thinning in degrees keeps: the fewer of the two is written.
+    thinned = np.column_stack([thin_keys(frames, poses[:, k], options.thinning, keep, options.interpolation)
+                               for k in range(poses.shape[1])])
+    write(masks if masks.sum() <= thinned.sum() else thinned)
+
+
 def _vertex_keys(figure: LaidFigure, index: np.ndarray) -> list:
     """The keys at a vertex's pose (both of a pose that rests), which thinning keeps."""
     return np.flatnonzero(np.isin(index, figure.vertex_poses)).tolist()
+
+
+def _rest_keys(index: np.ndarray) -> list:
+    """The two keys of each pose that rests (a pose keyed twice)."""
+    twice = np.flatnonzero(index[1:] == index[:-1])
+    return sorted({*twice.tolist(), *(twice + 1).tolist()})
 
 
 def _chain_action(action, arm_obj, rig: Rig, figure: LaidFigure, options: BakeOptions):

@@ -73,6 +73,16 @@ def fill(curve, frames: np.ndarray, values: np.ndarray, interpolation: int) -> N
     curve.update()
 
 
+def clear_keys(curve) -> None:
+    """Remove every key of one F-curve (to fill it anew)."""
+    points = curve.keyframe_points
+    if hasattr(points, "clear"):
+        points.clear()
+        return
+    while len(points):  # older Blenders: from the end, so none moves
+        points.remove(points[len(points) - 1], fast=True)
+
+
 def assign(block, action, slot) -> None:
     """Make ``action`` (and its ``slot``, on layered actions) the active action of ``block``."""
     animation = block.animation_data_create()

@@ -57,6 +57,11 @@ BAKE_SPECS = (
     ParamSpec("thinning", "Key Thinning", "drop keys a joint's curve passes within this many degrees of "
               "anyway (as Clean Keyframes does); every vertex's pose keeps its key; 0 keeps every key",
               "float", 0.05, 0.0, 10.0, soft_maximum=1.0, precision=4, cli="--thinning"),
+    ParamSpec("key_tolerance", "Key Tolerance", "keep the fewest keys per joint (linear and Bezier) that keep the "
+              "tip as played within this many thesis units of the learned path and of where the timing has it, "
+              "touching the board where it does (0.5 is half the chalk radius); 0 keeps the grid staircase, "
+              "thinned by Key Thinning (Key Thinning 0 keeps every key)", "float", 0.5, 0.0, 10.0, soft_maximum=2.0, precision=3,
+              cli="--key-tolerance"),
 )
 assert tuple(value for value, _label, _help in BAKE_SPECS[5].choices) == INTERPOLATIONS
 
@@ -72,6 +77,7 @@ class BakeOptions:
     gap_frames: int = 12
     interpolation: str = "LINEAR"
     thinning: float = 0.05
+    key_tolerance: float = 0.5
     traces: bool = True
     wipe: bool = True  # each figure's chalk goes when the next figure starts
     active_action: bool = False

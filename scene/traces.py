@@ -44,11 +44,23 @@ def sample_tip(figure: LaidFigure, curves: Sequence, samples_per_frame: int = SA
     """
     count = max(int(round((figure.last - figure.first) * samples_per_frame)), 1) + 1
     frames = np.linspace(figure.first, figure.last, count)
+    # And at every key: the played path's corners are there, so the chalk passes through each of them
+    # whatever the timing (samples evenly in time alone cut them where the hand is fast).
+    keyed = np.concatenate([key_frames(curve) for curve in curves]) if len(curves) else np.zeros(0)
+    frames = np.unique(np.concatenate([frames, keyed[(keyed > figure.first) & (keyed < figure.last)]]))
+    count = len(frames)
     if figure.rig.chain is not None:  # a user's bone chain: its bones' channels, as Blender plays them
         channels = channels_of_curves(curves, count, lambda curve: curve_values(curve, frames))
         return frames, figure.rig.chain.end_of_rotations(rotations_of_channels(figure.rig, channels))
     angles = np.column_stack([curve_values(curve, frames) for curve in curves])
     return frames, figure.rig.forward_kinematics(np.degrees(angles))
+
+
+def key_frames(curve) -> np.ndarray:
+    """The frames of one F-curve's keys."""
+    keys = np.empty(2 * len(curve.keyframe_points), dtype=np.float32)
+    curve.keyframe_points.foreach_get("co", keys)
+    return keys[0::2].astype(float)
 
 
 def curve_values(curve, frames: np.ndarray) -> np.ndarray:

@@ -170,7 +170,9 @@ class ARMRL_PT_bake(_SubPanel, bpy.types.Panel):
         inactive = {"speed" if props.timing == 'FRAMES' else "frames_per_action"}
         if not props.bake_all:
             inactive.add("gap_frames")
-        if props.interpolation == 'BEZIER':
+        if props.interpolation == 'CONSTANT':  # the grid's own staircase: thinned in degrees
+            inactive.add("key_tolerance")
+        elif props.key_tolerance > 0 or props.interpolation == 'BEZIER':
             inactive.add("thinning")
         for spec in BAKE_SPECS:
             if spec.name == "gap_frames":

@@ -213,7 +213,7 @@ def test_the_speed_timing_follows_the_hand(ext, records):
     scene, rig, obj = arm4(ext)
     T = ext.timeline
     fps = scene.render.fps / scene.render.fps_base
-    options = T.BakeOptions(timing="SPEED", speed=40.0, active_action=True, traces=False)
+    options = T.BakeOptions(timing="SPEED", speed=40.0, active_action=True, traces=False, key_tolerance=0.0)
     (laid,) = T.lay_out(rig, records[:1], options, fps=fps)
     hand = np.asarray(records[0]["hand"])
     moves = np.linalg.norm(np.diff(hand, axis=0), axis=1) / 40.0 * fps
@@ -276,8 +276,11 @@ def test_by_default_the_timing_is_a_persons_on_the_learned_poses(ext, written_lt
     hands = np.asarray(written_lt["hand"])
     vertices = list(laid.vertex_poses)
     chosen = sorted({*vertices[::5], *np.flatnonzero(laid.holds).tolist(), *range(0, len(hands), 37)})
-    for pose in chosen:  # a vertex keeps its key; another pose's may be thinned within 0.05 degrees
-        atol = 1e-3 if pose in vertices else 0.15
+    # A rest keeps its two keys (and the first and last pose theirs); another pose's key may go while
+    # the tip stays within the key tolerance (0.5) of the path and 0.25 along it of its time.
+    exact = {0, len(hands) - 1, *np.flatnonzero(laid.holds).tolist()}
+    for pose in chosen:
+        atol = 1e-3 if pose in exact else 0.5 + 0.25
         np.testing.assert_allclose(hand_at_subframe(ext, scene, obj, laid.frames[pose]), hands[pose], atol=atol)
         if laid.holds[pose] > 0:  # resting: still there at the end of the rest
             np.testing.assert_allclose(hand_at_subframe(ext, scene, obj, laid.frames[pose] + laid.holds[pose]),
@@ -286,4 +289,4 @@ def test_by_default_the_timing_is_a_persons_on_the_learned_poses(ext, written_lt
     path = rig.forward_kinematics(ext.engine.drawing.interpolated_poses(np.asarray(written_lt["poses"]), 16))
     for frame in np.linspace(laid.first, laid.last, 60):
         tip = hand_at_subframe(ext, scene, obj, frame)
-        assert np.linalg.norm(path - tip, axis=1).min() <= 0.15, frame
+        assert np.linalg.norm(path - tip, axis=1).min() <= 0.5 + 0.05, frame

@@ -46,7 +46,8 @@ def test_strokes_are_where_the_tip_touches_the_board(ext, hline):
 
 
 def test_a_stroke_grows_with_the_animation(ext, hline):
-    """At an even pace (the constant speed) the reveal is linear in frames; with rests, see the next test."""
+    """The reveal grows with the frames, a point at a time as they are drawn: the chalk is sampled evenly in
+    time and at every key (the played path's corners), so its share is near, not exactly, the frames'."""
     scene, rig, obj, baked = baked_arm4(ext, [hline], timing="SPEED")
     stroke = max(baked.traces, key=lambda s: s["armrl_last_frame"] - s["armrl_first_frame"])
     first, last = stroke["armrl_first_frame"], stroke["armrl_last_frame"]
@@ -61,8 +62,8 @@ def test_a_stroke_grows_with_the_animation(ext, hline):
         counts.append(len(mesh.vertices))
         evaluated.to_mesh_clear()
     assert factors[0] < factors[1] < factors[2]
-    assert factors[0] == pytest.approx((frames[0] - first) / (last - first), abs=1e-4)
-    assert factors[2] == pytest.approx((frames[2] - first) / (last - first), abs=1e-4)
+    assert factors[0] == pytest.approx((frames[0] - first) / (last - first), abs=0.1)
+    assert factors[2] == pytest.approx((frames[2] - first) / (last - first), abs=0.1)
     assert counts[0] < counts[1] < counts[2]
 
 

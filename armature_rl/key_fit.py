@@ -1,0 +1,171 @@
+"""Fewer keys on a baked path, judged by where the TIP goes, not by each joint's degrees.
+
+The learned poses move one joint one grid step at a time, so every joint's
+curve is a staircase: on `fine`'s 1 degree grid a joint steps about 20 times
+a second, and a curve that must pass within 0.05 degrees of every step keeps
+a key at both edges of each (about 37 keys per second per joint).  The tip
+itself zigzags by about half a grid step around the figure (a 1 degree step
+of the arm4's shoulder moves it about 1.1 units), so a joint curve that runs
+straight through its steps leaves the tip within the zigzag's own band.
+
+`fit_keys` keeps, per joint, the fewest keys (Ramer-Douglas-Peucker on each
+joint's curve in time, then keys added back where the tip as played is off)
+such that the tip, played from the kept keys with the joints interpolated as
+Blender does, at every key's time and halfway between two:
+
+- lies within ``tolerance`` units of the learned path (the tip's polyline
+  through the learned poses: the chalk stays in the band the grid's zigzag
+  already sweeps);
+- is within ``tolerance`` units along that path of where the learned timing
+  has it (so the speed profile of the re-timing survives);
+- touches the board exactly where the learned path does (the contact band:
+  no chalk gained or lost, none laid with the pen up).
+
+The kept keys are the learned poses' own values at their own frames (a
+joint's key sits on its staircase), so the strings and poses are untouched:
+only which keys are written changes.  Pure numpy.
+"""
+
+from __future__ import annotations
+
+from typing import Callable, Sequence
+
+import numpy as np
+
+from .drawing import pen_mask
+from .timing import arc_length, smoothed_path
+
+TOLERANCE = 0.5  # thesis units at the tip: half the chalk's radius, about half a 1 degree step of the arm
+TIMING_TOLERANCE = 0.25  # thesis units along the path: under a tenth of a frame at 80 units/s
+ROUNDS = 40  # refinement rounds at most; each adds a key at the worst sample of every stretch still off
+WINDOW = 8  # learned moves on each side of a sample searched for the nearest point of the learned path
+
+Played = Callable[[np.ndarray], np.ndarray]  # masks (n, J) -> joint values (m, J) at the test times
+
+
+def _rdp(times: np.ndarray, values: np.ndarray, tolerance: float, mask: np.ndarray) -> np.ndarray:
+    """``mask`` with the keys one curve needs so that the straight lines between kept keys pass within
+    ``tolerance`` of every key (Ramer-Douglas-Peucker in time; the keys already in ``mask`` stay)."""
+    kept = np.flatnonzero(mask)
+    stack = list(zip(kept[:-1].tolist(), kept[1:].tolist()))
+    while stack:
+        a, b = stack.pop()
+        if b - a < 2:
+            continue
+        span = max(times[b] - times[a], 1e-12)
+        line = values[a] + (values[b] - values[a]) * (times[a + 1:b] - times[a]) / span
+        error = np.abs(line - values[a + 1:b])
+        worst = int(np.argmax(error))
+        if error[worst] > tolerance:
+            middle = a + 1 + worst
+            mask[middle] = True
+            stack += [(a, middle), (middle, b)]
+    return mask
+
+
+def linear_play(times: np.ndarray, poses: np.ndarray, at: np.ndarray) -> Played:
+    """The joints as a LINEAR F-curve plays each joint's kept keys, at the times ``at``."""
+    def play(masks: np.ndarray) -> np.ndarray:
+        return np.column_stack([np.interp(at, times[masks[:, j]], poses[masks[:, j], j])
+                                for j in range(poses.shape[1])])
+    return play
+
+
+def test_times(times: np.ndarray) -> np.ndarray:
+    """Every key's time and the time halfway between two keys: where the played tip is judged."""
+    middles = 0.5 * (times[1:] + times[:-1])
+    return np.column_stack([times, np.append(middles, times[-1])]).ravel()[:-1]
+
+
+def _near_path(tips: np.ndarray, path: np.ndarray, near: np.ndarray) -> np.ndarray:
+    """Each tip's distance to the polyline ``path`` (k, 3), searched over `WINDOW` segments each side of
+    the segment ``near`` gives it (the learned move it is played at: the path crosses itself in a text)."""
+    best = np.full(len(tips), np.inf)
+    last = len(path) - 2
+    for offset in range(-WINDOW, WINDOW + 1):
+        segment = np.clip(near + offset, 0, max(last, 0))
+        start, end = path[segment], path[np.minimum(segment + 1, len(path) - 1)]
+        along = end - start
+        share = np.clip(np.sum((tips - start) * along, axis=1) / np.maximum(np.sum(along * along, axis=1), 1e-12),
+                        0.0, 1.0)
+        best = np.minimum(best, np.linalg.norm(tips - (start + share[:, None] * along), axis=1))
+    return best
+
+
+def _tangents(hands: np.ndarray) -> np.ndarray:
+    """The unit tangent of the smoothed path (timing's 3 units) at each of ``hands``: along-path errors
+    are measured on it, so the zigzag is not counted as the hand being early or late."""
+    path = smoothed_path(hands)
+    if len(path.points) < 2:
+        return np.zeros_like(hands)
+    tangent = np.gradient(path.points, axis=0)
+    at = np.column_stack([np.interp(arc_length(hands), path.raw, tangent[:, k]) for k in range(hands.shape[1])])
+    return at / np.maximum(np.linalg.norm(at, axis=1), 1e-12)[:, None]
+
+
+def fit_keys(times: np.ndarray, poses: np.ndarray, forward_kinematics: Callable[[np.ndarray], np.ndarray],
+             keep: Sequence[int] = (), tolerance: float = TOLERANCE, board: tuple[float, float] | None = None,
+             play: Played | None = None, timing_tolerance: float | None = None) -> np.ndarray:
+    """Which keys each joint keeps (a bool mask (n, J)) of keys at ``times`` (n,) holding ``poses`` (n, J).
+
+    ``board`` is (board_z, contact): the played tip must touch it exactly where
+    the learned path does.  ``play`` plays the masks at `test_times` (default:
+    LINEAR, `linear_play`); a caller whose curves Blender plays otherwise
+    (Bezier) passes Blender's own evaluation.  The first and last keys and
+    those in ``keep`` stay on every joint.  Where a stretch is still off after
+    `ROUNDS`, every key of it stays.
+    """
+    times, poses = np.asarray(times, dtype=float), np.asarray(poses, dtype=float)
+    count, joints = poses.shape
+    base = np.zeros(count, dtype=bool)
+    base[[0, count - 1]] = True
+    base[list(keep)] = True
+    if tolerance <= 0 or count < 3:
+        return np.ones((count, joints), dtype=bool)
+    timing = TIMING_TOLERANCE if timing_tolerance is None else max(timing_tolerance, 1e-6)
+    at = test_times(times)
+    play = play or linear_play(times, poses, at)
+    learned_at = linear_play(times, poses, at)(np.ones((count, joints), dtype=bool))
+    target = forward_kinematics(learned_at)
+    hands = forward_kinematics(poses)
+    near = np.arange(len(at)) // 2  # the learned move each test time falls in
+    tangent = np.repeat(_tangents(hands), 2, axis=0)[:len(at)]
+    touching = pen_mask(target, *board) if board is not None else None
+    masks = np.column_stack([_rdp(times, poses[:, j], tolerance / _lever(forward_kinematics, poses, j), base.copy())
+                             for j in range(joints)])
+    for _round in range(ROUNDS + 1):
+        tips = forward_kinematics(play(masks))
+        along = np.abs(np.sum((tips - target) * tangent, axis=1)) * (tolerance / timing)
+        error = np.maximum(_near_path(tips, hands, near), along)
+        if touching is not None:
+            error[pen_mask(tips, *board) != touching] = np.inf
+        off = error > tolerance
+        if not off.any():
+            break
+        for first, last in _stretches(off):
+            sample = first + int(np.argmax(error[first:last + 1]))
+            if _round == ROUNDS:
+                masks[near[first]:min(near[last] + 2, count)] = True
+            else:
+                masks[min(near[sample] + (sample % 2), count - 1)] = True  # a middle's nearer key: the next one
+    return masks
+
+
+def _lever(forward_kinematics: Callable[[np.ndarray], np.ndarray], poses: np.ndarray, joint: int) -> float:
+    """Units the tip moves per degree of ``joint``, the median over the poses (at least 1e-3): a joint's
+    first pass keeps its curve within the tolerance's share of it."""
+    step = np.zeros(poses.shape[1])
+    step[joint] = 1.0
+    sample = poses[:: max(len(poses) // 64, 1)]
+    moved = np.linalg.norm(forward_kinematics(sample + step) - forward_kinematics(sample), axis=1)
+    return max(float(np.median(moved)), 1e-3)
+
+
+def _stretches(mask: np.ndarray) -> list[tuple[int, int]]:
+    edges = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
+    return list(zip(np.flatnonzero(edges == 1).tolist(), (np.flatnonzero(edges == -1) - 1).tolist()))
+
+
+def keys_per_second(masks: np.ndarray, seconds: float) -> float:
+    """The mean number of keys per joint per second of ``masks`` (n, J)."""
+    return float(np.asarray(masks).sum(axis=0).mean() / max(seconds, 1e-12))

@@ -1,0 +1,94 @@
+"""armature_rl/key_fit.py: fewer keys on a grid staircase, judged by the tip."""
+
+import numpy as np
+import pytest
+
+from armature_rl import key_fit
+from armature_rl.drawing import interpolated_poses
+
+
+def staircase(count: int = 400) -> tuple[np.ndarray, np.ndarray]:
+    """A diagonal walked on a 1 unit grid, one joint a step (x, x, y, x, x, y, ...): times and poses."""
+    poses = [np.zeros(3)]
+    for k in range(count):
+        step = np.zeros(3)
+        step[1 if k % 3 == 2 else 0] = 1.0
+        poses.append(poses[-1] + step)
+    return np.arange(count + 1, dtype=float) * 0.3, np.array(poses)
+
+
+def identity(poses: np.ndarray) -> np.ndarray:
+    return np.atleast_2d(np.asarray(poses, dtype=float))
+
+
+def played(times, poses, masks, at):
+    return key_fit.linear_play(times, poses, at)(masks)
+
+
+def distance_to_polyline(points, line):
+    start, end = line[:-1], line[1:]
+    along = end - start
+    share = np.clip(np.einsum("mij,ij->mi", points[:, None] - start, along) / np.sum(along * along, axis=1), 0, 1)
+    nearest = start + share[..., None] * along
+    return np.linalg.norm(points[:, None] - nearest, axis=2).min(axis=1)
+
+
+def test_a_staircase_keeps_far_fewer_keys_and_the_tip_stays_within_the_tolerance():
+    times, poses = staircase()
+    # The steps' corners are 0.89 off the diagonal, which passes within 0.5 of the steps themselves
+    # (and each joint's curve within 0.67 of its line).
+    masks = key_fit.fit_keys(times, poses, identity, tolerance=0.75, timing_tolerance=0.75)
+    assert masks.shape == poses.shape and masks[[0, -1]].all()
+    assert masks[:, :2].sum(axis=0).max() < 0.1 * len(times)  # a straight line through the steps
+    at = key_fit.test_times(times)
+    path = interpolated_poses(poses, 2)
+    assert distance_to_polyline(played(times, poses, masks, at), path).max() <= 0.75 + 1e-6
+    # Without the tolerance every key stays, and 0.05 keeps more than 0.5.
+    assert key_fit.fit_keys(times, poses, identity, tolerance=0.0).all()
+    tight = key_fit.fit_keys(times, poses, identity, tolerance=0.25)
+    assert tight.sum() > masks.sum()
+
+
+def test_the_timing_along_the_path_is_kept_within_its_tolerance():
+    times, poses = staircase(300)
+    times = times ** 1.5 / times[-1] ** 0.5  # the hand speeds up along the path
+    masks = key_fit.fit_keys(times, poses, identity, tolerance=0.5, timing_tolerance=0.1)
+    at = key_fit.test_times(times)
+    tips = played(times, poses, masks, at)
+    learned = played(times, poses, np.ones_like(masks), at)
+    direction = np.array([2.0, 1.0, 0.0]) / np.sqrt(5.0)
+    assert np.abs((tips - learned) @ direction).max() <= 0.1 + 1e-6
+    loose = key_fit.fit_keys(times, poses, identity, tolerance=0.5, timing_tolerance=0.5)
+    assert loose.sum() < masks.sum()
+
+
+def test_kept_keys_and_the_contact_band_hold():
+    times, poses = staircase(200)
+    poses[:, 2] = np.where(np.arange(len(poses)) < 100, 0.0, 3.0)  # touching the board at z = 0, then lifted
+    keep = [37, 38]
+    masks = key_fit.fit_keys(times, poses, identity, keep=keep, tolerance=2.0, board=(0.0, 1.0),
+                             timing_tolerance=2.0)
+    assert masks[keep].all()
+    at = key_fit.test_times(times)
+    tips = played(times, poses, masks, at)
+    learned = played(times, poses, np.ones_like(masks), at)
+    np.testing.assert_array_equal(np.abs(tips[:, 2]) <= 1.0, np.abs(learned[:, 2]) <= 1.0)
+
+
+def test_a_player_other_than_linear_is_what_is_judged():
+    """A caller's own playback (Blender's Bezier) decides: one that lags the keys by a unit gets more keys."""
+    times, poses = staircase(150)
+
+    def lagging(masks):
+        values = played(times, poses, masks, key_fit.test_times(times))
+        return values - np.array([0.6, 0.0, 0.0])
+
+    masks = key_fit.fit_keys(times, poses, identity, tolerance=0.6, timing_tolerance=0.6, play=lagging)
+    assert masks.sum() > 2 * key_fit.fit_keys(times, poses, identity, tolerance=0.6, timing_tolerance=0.6).sum()
+
+
+@pytest.mark.parametrize("count", [1, 2])
+def test_short_paths_keep_their_keys(count):
+    times, poses = np.arange(count, dtype=float), np.zeros((count, 3))
+    assert key_fit.fit_keys(times, poses, identity).all()
+    assert key_fit.keys_per_second(np.ones((4, 2), dtype=bool), 2.0) == 2.0
