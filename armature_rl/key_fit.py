@@ -32,7 +32,8 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from .drawing import pen_mask
+from .drawing import distances_to_segments, pen_mask
+from .figures import densify
 from .timing import arc_length, smoothed_path
 
 TOLERANCE = 0.5  # thesis units at the tip: half the chalk's radius, about half a 1 degree step of the arm
@@ -164,6 +165,83 @@ def _lever(forward_kinematics: Callable[[np.ndarray], np.ndarray], poses: np.nda
 def _stretches(mask: np.ndarray) -> list[tuple[int, int]]:
     edges = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
     return list(zip(np.flatnonzero(edges == 1).tolist(), (np.flatnonzero(edges == -1) - 1).tolist()))
+
+
+CHALK_SLACK = 0.02  # thesis units: a chalk metric of the fitted keys at most this far from the learned path's
+CHALK_SAMPLES = 4  # samples per learned move where the chalk is judged (the moves' corners included)
+CHALK_ROUNDS = 40
+
+
+def chalk_times(times: np.ndarray, samples: int = CHALK_SAMPLES) -> np.ndarray:
+    """Every key's time and ``samples`` - 1 more inside each move: where the chalk is judged, the same
+    places along the path whatever the timing (samples evenly in time cut its corners where the hand is
+    fast, so two timings of one path would measure two chalks)."""
+    times = np.asarray(times, dtype=float)
+    share = np.arange(samples) / samples
+    inner = (times[:-1, None] + share[None, :] * np.diff(times)[:, None]).ravel()
+    return np.append(inner, times[-1])
+
+
+def chalk_metrics(tips: np.ndarray, down: np.ndarray, ideal: Sequence[np.ndarray], board: tuple[float, float],
+                  dense: np.ndarray | None = None) -> tuple[float, float, float, int, np.ndarray]:
+    """(chalk to figure max, its mean, figure to chalk max, the sample farthest from the figure, the
+    figure's point farthest from the chalk) of the tip's samples ``tips`` with the pen ``down``, as the
+    records' metrics measure them (the figure every 0.25 units, ``dense`` if given)."""
+    chalk = down & pen_mask(tips, *board)
+    both = chalk[:-1] & chalk[1:]
+    starts = np.concatenate([line[:-1] for line in ideal])
+    ends = np.concatenate([line[1:] for line in ideal])
+    if not both.any():
+        return 0.0, 0.0, 0.0, 0, ideal[0][0]
+    to_figure = np.full(len(tips), -1.0)
+    to_figure[chalk] = distances_to_segments(tips[chalk, :2], starts, ends)
+    dense = np.concatenate([densify(line, 0.25) for line in ideal]) if dense is None else dense
+    to_chalk = distances_to_segments(dense, tips[:-1, :2][both], tips[1:, :2][both])
+    far = int(np.argmax(to_figure))
+    return (float(to_figure.max()), float(to_figure[chalk].mean()), float(to_chalk.max()), far,
+            dense[int(np.argmax(to_chalk))])
+
+
+def _nearest_chalk(tips: np.ndarray, down: np.ndarray, board: tuple[float, float], point: np.ndarray) -> int:
+    """The chalk sample nearest ``point`` (in the board's plane)."""
+    chalk = np.flatnonzero(down & pen_mask(tips, *board))
+    return int(chalk[np.argmin(np.linalg.norm(tips[chalk, :2] - point[:2], axis=1))])
+
+
+def keep_chalk(times: np.ndarray, poses: np.ndarray, masks: np.ndarray,
+               forward_kinematics: Callable[[np.ndarray], np.ndarray], ideal: Sequence[np.ndarray],
+               board: tuple[float, float], down: np.ndarray | None = None, play: Played | None = None,
+               slack: float = CHALK_SLACK) -> np.ndarray:
+    """``masks`` with keys added back (on every joint) until the chalk's metrics against the ``ideal``
+    figure (polylines in the board's plane) are within ``slack`` of the learned path's, judged at
+    `chalk_times` (``down``: the pen there, None for a figure; ``play`` plays masks at those times).
+
+    A max that grew is fixed where the fitted chalk is worst, one that shrank where the learned
+    chalk was (the fit cut the corner that made it), by the learned move there; the mean follows (the fit runs through the
+    middle of the zigzag, so it falls a little: it is reported, not forced).
+    """
+    times, poses, masks = np.asarray(times, dtype=float), np.asarray(poses, dtype=float), masks.copy()
+    at = chalk_times(times)
+    down = np.ones(len(at), dtype=bool) if down is None else np.asarray(down, dtype=bool)
+    play = play or linear_play(times, poses, at)
+    learned = forward_kinematics(linear_play(times, poses, at)(np.ones_like(masks)))
+    ideal = [np.atleast_2d(np.asarray(line, dtype=float))[:, :2] for line in ideal]
+    dense = np.concatenate([densify(line, 0.25) for line in ideal])
+    goal = chalk_metrics(learned, down, ideal, board, dense)
+    for _round in range(CHALK_ROUNDS):
+        tips = forward_kinematics(play(masks))
+        now = chalk_metrics(tips, down, ideal, board, dense)
+        samples = []
+        if abs(now[0] - goal[0]) > slack:
+            samples.append(now[3] if now[0] > goal[0] else goal[3])
+        if abs(now[2] - goal[2]) > slack:
+            samples.append(_nearest_chalk(learned, down, board, now[4] if now[2] > goal[2] else goal[4]))
+        if not samples:
+            break
+        for sample in samples:  # the move the sample is in: both its keys
+            move = min(sample // CHALK_SAMPLES, len(times) - 2)
+            masks[move:move + 2] = True
+    return masks
 
 
 def keys_per_second(masks: np.ndarray, seconds: float) -> float:

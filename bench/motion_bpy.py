@@ -72,22 +72,35 @@ def play(bpy, engine, scene_of, rig, records, timing: str, interpolation: str = 
     for figure, action in zip(laid, baked.actions):
         times = np.linspace(figure.first, figure.last, int((figure.last - figure.first) * SAMPLES_PER_FRAME) + 1)
         times = np.union1d(times, [t for t in _key_frames(action) if figure.first <= t <= figure.last])
-        tip = []
-        for frame in times:
-            whole = int(np.floor(frame))
-            scene.frame_set(whole, subframe=float(frame - whole))
-            tip.append(scene_of("rig").evaluated_hand(obj))
-        tip = np.array(tip)
+        tip = _tip_at(scene, scene_of, obj, times)
         drawing = engine("drawing")
         contact = float(figure.record["params"].get("contact") or drawing.DEFAULT_CONTACT)
         pen = drawing.pen_at_frames(figure.record.get("pen"), figure.frames, times)
         down = np.ones(len(times), dtype=bool) if pen is None else pen
+        # The chalk at the same places along the path whatever the timing: every learned pose's frame
+        # and 3 more inside each move (`key_fit.chalk_times`), where the bake's fit judges it too.
+        chalk_times = engine("key_fit").chalk_times(figure.keys()[0])
+        chalk_tip = _tip_at(scene, scene_of, obj, chalk_times)
+        chalk_pen = drawing.pen_at_frames(figure.record.get("pen"), figure.frames, chalk_times)
+        chalk_down = np.ones(len(chalk_times), dtype=bool) if chalk_pen is None else chalk_pen
         curves = _curves(action)
         keys = sum(len(curve.keyframe_points) for curve in curves)
         seconds = (figure.last - figure.first) / fps
         played.append({"times": times, "tip": tip, "down": down, "touch": drawing.pen_mask(tip, rig.board_z, contact),
+                       "chalk_tip": chalk_tip, "chalk_down": chalk_down,
+                       "chalk_touch": drawing.pen_mask(chalk_tip, rig.board_z, contact),
                        "keys_per_second_per_joint": keys / len(curves) / seconds, "seconds": seconds})
     return played
+
+
+def _tip_at(scene, scene_of, obj, times: np.ndarray) -> np.ndarray:
+    """Blender's evaluated hand at each of ``times`` (fractional frames)."""
+    tip = []
+    for frame in times:
+        whole = int(np.floor(frame))
+        scene.frame_set(whole, subframe=float(frame - whole))
+        tip.append(scene_of("rig").evaluated_hand(obj))
+    return np.array(tip)
 
 
 def _key_frames(action) -> np.ndarray:
@@ -156,7 +169,7 @@ def measure(bpy, engine, scene_of, rig, records) -> dict:
 
 
 def _contact(figure: dict) -> float:
-    return float(np.mean(figure["touch"][figure["down"]]))
+    return float(np.mean(figure["chalk_touch"][figure["chalk_down"]]))
 
 
 def _ideal(engine, record: dict) -> list:
@@ -169,9 +182,9 @@ def _ideal(engine, record: dict) -> list:
 def _chalk_metrics(engine, figure: dict, ideal: list) -> tuple:
     """(chalk to figure max, chalk to figure mean, figure to chalk max) of a played figure."""
     distances = engine("drawing").distances_to_segments
-    chalk = figure["down"] & figure["touch"]
+    chalk = figure["chalk_down"] & figure["chalk_touch"]
     both = chalk[:-1] & chalk[1:]
-    planar = figure["tip"][:, :2]
+    planar = figure["chalk_tip"][:, :2]
     starts = np.concatenate([line[:-1] for line in ideal])
     ends = np.concatenate([line[1:] for line in ideal])
     to_figure = distances(planar[chalk], starts, ends)

@@ -18,7 +18,9 @@ import bpy
 import numpy as np
 
 from ..armature_rl.errors import ArmatureRLError, one_line
-from ..armature_rl.key_fit import fit_keys, test_times
+from ..armature_rl.drawing import pen_at_frames
+from ..armature_rl.figures import figure_from_dict
+from ..armature_rl.key_fit import chalk_times, fit_keys, keep_chalk, test_times
 from ..armature_rl.records import FigureRecord
 from ..armature_rl.rig import Rig
 from .chain_posing import bone_values
@@ -93,13 +95,19 @@ def _fit_curves(curves: Sequence, figure: LaidFigure, frames: np.ndarray, index:
             clear_keys(curve)
             fill(curve, frames[masks[:, k]], np.radians(poses[masks[:, k], k]), interpolation)
 
-    def played(masks: np.ndarray) -> np.ndarray:  # Blender's Bezier between the kept keys, at the test times
-        write(masks)
-        return np.degrees(np.column_stack([[curve.evaluate(t) for t in at] for curve in curves]))
+    def player(at: np.ndarray):
+        def played(masks: np.ndarray) -> np.ndarray:  # Blender's Bezier between the kept keys, at ``at``
+            write(masks)
+            return np.degrees(np.column_stack([[curve.evaluate(t) for t in at] for curve in curves]))
+        return played if options.interpolation == "BEZIER" else None
 
-    at = test_times(frames)
     masks = fit_keys(frames, poses, rig.forward_kinematics, keep, options.key_tolerance, board,
-                     played if options.interpolation == "BEZIER" else None)
+                     player(test_times(frames)))
+    ideal = _ideal(figure.record)
+    if ideal and board is not None:  # the chalk's metrics as the learned path's (within 0.02)
+        at = chalk_times(frames)
+        down = pen_at_frames(FigureRecord(figure.record).pen, figure.frames, at)
+        masks = keep_chalk(frames, poses, masks, rig.forward_kinematics, ideal, board, down, player(at))
     # Bezier between a staircase's keys eases off the path, and the fit may then need more keys than
     # the thinning in degrees keeps: the fewer of the two is written.
     thinned = np.column_stack([thin_keys(frames, poses[:, k], options.thinning, keep, options.interpolation)
@@ -110,6 +118,20 @@ def _fit_curves(curves: Sequence, figure: LaidFigure, frames: np.ndarray, index:
 def _vertex_keys(figure: LaidFigure, index: np.ndarray) -> list:
     """The keys at a vertex's pose (both of a pose that rests), which thinning keeps."""
     return np.flatnonzero(np.isin(index, figure.vertex_poses)).tolist()
+
+
+def _ideal(record: dict) -> list | None:
+    """The figure the chalk is judged against, polylines in the board's plane: a text's strokes, a
+    figure's outline; None for a reach (no chalk) or a record whose figure cannot be read."""
+    view = FigureRecord(record)
+    try:
+        if view.letters:
+            return [np.asarray(stroke, dtype=float)[:, :2] for letter in view.letters for stroke in letter["strokes"]]
+        if view.kind == "reach" or not view.definition:
+            return None
+        return [figure_from_dict(dict(view.definition)).outline()[:, :2]]
+    except (ArmatureRLError, KeyError, TypeError, ValueError):
+        return None
 
 
 def _rest_keys(index: np.ndarray) -> list:
