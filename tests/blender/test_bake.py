@@ -290,3 +290,9 @@ def test_by_default_the_timing_is_a_persons_on_the_learned_poses(ext, written_lt
     for frame in np.linspace(laid.first, laid.last, 60):
         tip = hand_at_subframe(ext, scene, obj, frame)
         assert np.linalg.norm(path - tip, axis=1).min() <= 0.5 + 0.05, frame
+    # Fewer keys than the grid's staircase thinned within 0.05 degrees (Key Tolerance 0); Bezier never more
+    # (two short letters with their rests: 435 against 525 linear here, HELLO WORLD's 31 against 37 a second).
+    fitted = sum(len(c.keyframe_points) for c in fcurves_of(action))
+    (staircase,) = ext.bake.bake(scene, obj, rig, [written_lt], dataclasses.replace(options, key_tolerance=0.0)).actions
+    stair = sum(len(c.keyframe_points) for c in fcurves_of(staircase))
+    assert fitted <= (0.9 if interpolation == "LINEAR" else 1.0) * stair, (fitted, stair)

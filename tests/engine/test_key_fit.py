@@ -92,3 +92,34 @@ def test_short_paths_keep_their_keys(count):
     times, poses = np.arange(count, dtype=float), np.zeros((count, 3))
     assert key_fit.fit_keys(times, poses, identity).all()
     assert key_fit.keys_per_second(np.ones((4, 2), dtype=bool), 2.0) == 2.0
+
+
+def test_chalk_times_hold_every_key_and_are_the_same_places_whatever_the_timing():
+    even = np.arange(5, dtype=float)
+    uneven = np.array([0.0, 0.5, 2.5, 3.0, 7.0])
+    for times in (even, uneven):
+        at = key_fit.chalk_times(times, 4)
+        assert len(at) == 4 * (len(times) - 1) + 1 and set(times) <= set(at.tolist())
+        share = np.interp(at, times, np.arange(len(times), dtype=float))  # in moves, not frames
+        np.testing.assert_allclose(share, np.arange(len(at)) / 4)
+
+
+def test_the_chalk_keeps_its_metrics_when_the_fit_cuts_a_corner():
+    """A staircase along y = 0 with one tooth out to y = 2: a fit within 2.5 units cuts the tooth off,
+    and the chalk then lies nearer the figure than the learned chalk did. keep_chalk puts the tooth's
+    keys back, so the chalk's worst distance to the figure is the learned one again."""
+    times, poses = staircase(120)
+    poses[:, 1] = 0.0
+    poses[60, 1] = 2.0  # the tooth, one pose
+    ideal = [np.array([[0.0, 0.0], [poses[-1, 0], 0.0]])]
+    board = (0.0, 1.0)
+    fitted = key_fit.fit_keys(times, poses, identity, tolerance=2.5, timing_tolerance=2.5)
+    at = key_fit.chalk_times(times)
+    learned = key_fit.chalk_metrics(played(times, poses, np.ones_like(fitted), at), np.ones(len(at), bool),
+                                    ideal, board)
+    cut = key_fit.chalk_metrics(played(times, poses, fitted, at), np.ones(len(at), bool), ideal, board)
+    assert learned[0] == pytest.approx(2.0) and cut[0] < 1.5
+    kept = key_fit.keep_chalk(times, poses, fitted, identity, ideal, board)
+    assert kept[[59, 60, 61]].all() and kept.sum() < 0.5 * kept.size
+    again = key_fit.chalk_metrics(played(times, poses, kept, at), np.ones(len(at), bool), ideal, board)
+    assert abs(again[0] - learned[0]) <= key_fit.CHALK_SLACK and abs(again[2] - learned[2]) <= key_fit.CHALK_SLACK
