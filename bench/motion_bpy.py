@@ -11,6 +11,7 @@ down, as the traces draw it.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -20,7 +21,7 @@ import numpy as np
 from bpy_setup import enable_extension
 
 ROOT = Path(__file__).resolve().parents[1]
-SAMPLES_PER_FRAME = 4
+SAMPLES_PER_FRAME = 8  # and at every key's frame, where the played path's corners are
 
 
 def main() -> int:
@@ -52,35 +53,63 @@ def main() -> int:
     return 0
 
 
-def play(bpy, engine, scene_of, rig, records, timing: str, interpolation: str = "LINEAR") -> list:
-    """Bake ``records`` with ``timing`` onto a fresh rig; per figure, what Blender plays."""
+def play(bpy, engine, scene_of, rig, records, timing: str, interpolation: str = "LINEAR",
+         key_tolerance: float | None = None) -> list:
+    """Bake ``records`` with ``timing`` onto a fresh rig; per figure, what Blender plays, sampled
+    `SAMPLES_PER_FRAME` times a frame and at every key (so the samples hold every corner of the played
+    path whatever the timing)."""
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
     obj = scene_of("rig").build_rig(scene, rig)
     timeline = scene_of("timeline")
     options = timeline.BakeOptions(timing=timing, interpolation=interpolation, traces=False)
+    if key_tolerance is not None:
+        options = dataclasses.replace(options, key_tolerance=key_tolerance)
     fps = scene.render.fps / scene.render.fps_base
     laid = timeline.lay_out(rig, records, options, fps=fps)
     baked = scene_of("bake").bake(scene, obj, rig, records, options)
     played = []
     for figure, action in zip(laid, baked.actions):
         times = np.linspace(figure.first, figure.last, int((figure.last - figure.first) * SAMPLES_PER_FRAME) + 1)
-        tip = []
-        for frame in times:
-            whole = int(np.floor(frame))
-            scene.frame_set(whole, subframe=float(frame - whole))
-            tip.append(scene_of("rig").evaluated_hand(obj))
-        tip = np.array(tip)
+        times = np.union1d(times, [t for t in _key_frames(action) if figure.first <= t <= figure.last])
+        tip = _tip_at(scene, scene_of, obj, times)
         drawing = engine("drawing")
         contact = float(figure.record["params"].get("contact") or drawing.DEFAULT_CONTACT)
         pen = drawing.pen_at_frames(figure.record.get("pen"), figure.frames, times)
         down = np.ones(len(times), dtype=bool) if pen is None else pen
+        # The chalk at the same places along the path whatever the timing: every learned pose's frame
+        # and 3 more inside each move (`key_fit.chalk_times`), where the bake's fit judges it too.
+        chalk_times = engine("key_fit").chalk_times(figure.keys()[0])
+        chalk_tip = _tip_at(scene, scene_of, obj, chalk_times)
+        chalk_pen = drawing.pen_at_frames(figure.record.get("pen"), figure.frames, chalk_times)
+        chalk_down = np.ones(len(chalk_times), dtype=bool) if chalk_pen is None else chalk_pen
         curves = _curves(action)
         keys = sum(len(curve.keyframe_points) for curve in curves)
         seconds = (figure.last - figure.first) / fps
         played.append({"times": times, "tip": tip, "down": down, "touch": drawing.pen_mask(tip, rig.board_z, contact),
+                       "chalk_tip": chalk_tip, "chalk_down": chalk_down,
+                       "chalk_touch": drawing.pen_mask(chalk_tip, rig.board_z, contact),
                        "keys_per_second_per_joint": keys / len(curves) / seconds, "seconds": seconds})
     return played
+
+
+def _tip_at(scene, scene_of, obj, times: np.ndarray) -> np.ndarray:
+    """Blender's evaluated hand at each of ``times`` (fractional frames)."""
+    tip = []
+    for frame in times:
+        whole = int(np.floor(frame))
+        scene.frame_set(whole, subframe=float(frame - whole))
+        tip.append(scene_of("rig").evaluated_hand(obj))
+    return np.array(tip)
+
+
+def _key_frames(action) -> np.ndarray:
+    frames = []
+    for curve in _curves(action):
+        co = np.empty(2 * len(curve.keyframe_points), dtype=np.float32)
+        curve.keyframe_points.foreach_get("co", co)
+        frames.append(co[0::2].astype(float))
+    return np.unique(np.round(np.concatenate(frames), 6))
 
 
 def _curves(action) -> list:
@@ -94,6 +123,7 @@ def measure(bpy, engine, scene_of, rig, records) -> dict:
     human = play(bpy, engine, scene_of, rig, records, "HUMAN")
     constant = play(bpy, engine, scene_of, rig, records, "SPEED")
     bezier = play(bpy, engine, scene_of, rig, records, "HUMAN", "BEZIER")
+    staircase = play(bpy, engine, scene_of, rig, records, "SPEED", key_tolerance=0.0)  # the bake before the fit
     speeds, curvatures, steadies, moving, jerk = [], [], [], [], []
     for figure in human:
         runs = engine("drawing").contact_runs(figure["down"])
@@ -114,12 +144,14 @@ def measure(bpy, engine, scene_of, rig, records) -> dict:
     fit_curved = timing.power_law_fit(np.concatenate(speeds), np.concatenate(curvatures), np.concatenate(steadies),
                                       least_curvature=0.02)
     every = np.concatenate(moving)
-    chalk_change, contact = [], []
-    for record, a, b in zip(records, human, constant):
+    chalk_change, contact, chalk_pairs, staircase_change = [], [], [], []
+    for record, a, b, c in zip(records, human, constant, staircase):
         ideal = _ideal(engine, record)
-        ma, mb = _chalk_metrics(engine, a, ideal), _chalk_metrics(engine, b, ideal)
+        ma, mb, mc = (_chalk_metrics(engine, x, ideal) for x in (a, b, c))
         chalk_change.append(max(abs(x - y) for x, y in zip(ma, mb)))
-        contact.append(abs(float(np.mean(a["touch"][a["down"]])) - float(np.mean(b["touch"][b["down"]]))))
+        staircase_change.append(max(abs(x - y) for x, y in zip(ma, mc)))
+        chalk_pairs.append((ma, mb, mc))
+        contact.append(max(abs(_contact(a) - _contact(b)), abs(_contact(a) - _contact(c))))
     return {
         "exponent": fit.exponent, "r2": fit.r2, "samples": fit.samples, "left_out": fit.left_out,
         "exponent_curved": fit_curved.exponent, "r2_curved": fit_curved.r2,
@@ -130,8 +162,14 @@ def measure(bpy, engine, scene_of, rig, records) -> dict:
         "keys_per_second_per_joint_bezier": float(np.mean([f["keys_per_second_per_joint"] for f in bezier])),
         "keys_per_second_per_joint_constant": float(np.mean([f["keys_per_second_per_joint"] for f in constant])),
         "seconds": sum(f["seconds"] for f in human), "seconds_constant": sum(f["seconds"] for f in constant),
-        "chalk_gap_max": max(chalk_change), "contact_share_change_max": max(contact),
+        "keys_per_second_per_joint_staircase": float(np.mean([f["keys_per_second_per_joint"] for f in staircase])),
+        "chalk_gap_max": max(chalk_change), "chalk_gap_staircase_max": max(staircase_change),
+        "chalk_metrics": chalk_pairs, "contact_share_change_max": max(contact),
     }
+
+
+def _contact(figure: dict) -> float:
+    return float(np.mean(figure["chalk_touch"][figure["chalk_down"]]))
 
 
 def _ideal(engine, record: dict) -> list:
@@ -144,9 +182,9 @@ def _ideal(engine, record: dict) -> list:
 def _chalk_metrics(engine, figure: dict, ideal: list) -> tuple:
     """(chalk to figure max, chalk to figure mean, figure to chalk max) of a played figure."""
     distances = engine("drawing").distances_to_segments
-    chalk = figure["down"] & figure["touch"]
+    chalk = figure["chalk_down"] & figure["chalk_touch"]
     both = chalk[:-1] & chalk[1:]
-    planar = figure["tip"][:, :2]
+    planar = figure["chalk_tip"][:, :2]
     starts = np.concatenate([line[:-1] for line in ideal])
     ends = np.concatenate([line[1:] for line in ideal])
     to_figure = distances(planar[chalk], starts, ends)

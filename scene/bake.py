@@ -18,10 +18,14 @@ import bpy
 import numpy as np
 
 from ..armature_rl.errors import ArmatureRLError, one_line
+from ..armature_rl.drawing import pen_at_frames
+from ..armature_rl.figures import figure_from_dict
+from ..armature_rl.key_fit import chalk_times, fit_keys, keep_chalk, test_times
+from ..armature_rl.records import FigureRecord
 from ..armature_rl.rig import Rig
 from .chain_posing import bone_values
 from .convention import belongs_to, fit_name, is_ours, mark, owner_key, scene_of
-from .keys import assign, fill, interpolation_value, new_channels, thin_keys
+from .keys import assign, clear_keys, fill, interpolation_value, new_channels, thin_keys
 from .timeline import BakeOptions, LaidFigure, action_string, lay_out
 from .traces import build_trace, remove_traces, traces_collection
 
@@ -55,7 +59,8 @@ def _make_action(arm_obj, rig: Rig, figure: LaidFigure, options: BakeOptions):
          armrl_actions=action_string(record), armrl_start_frame=int(figure.first),
          armrl_timing=options.timing, armrl_speed=options.speed,
          armrl_frames_per_action=options.frames_per_action, armrl_seed=int(record.get("seed", 0) or 0),
-         armrl_params=json.dumps(record.get("params", {})), armrl_interpolation=options.interpolation)
+         armrl_params=json.dumps(record.get("params", {})), armrl_interpolation=options.interpolation,
+         armrl_key_tolerance=options.key_tolerance)
     action.use_fake_user = True
     if rig.chain is not None:
         return _chain_action(action, arm_obj, rig, figure, options)
@@ -65,6 +70,11 @@ def _make_action(arm_obj, rig: Rig, figure: LaidFigure, options: BakeOptions):
     interpolation = interpolation_value(options.interpolation)
     frames, index = figure.keys()
     keep = _vertex_keys(figure, index)
+    if options.interpolation != "CONSTANT" and options.key_tolerance > 0 and options.thinning > 0:
+        # The fit keeps a rest's two keys (the hold), not every vertex's: `fine` has a vertex every 2
+        # units, and the played path passes within the tolerance of each anyway.
+        _fit_curves(curves, figure, frames, index, _rest_keys(index), options)
+        return action, slot, curves
     for k, curve in enumerate(curves):
         angles = figure.poses[index, k]
         kept = thin_keys(frames, angles, options.thinning, keep, options.interpolation)
@@ -72,9 +82,62 @@ def _make_action(arm_obj, rig: Rig, figure: LaidFigure, options: BakeOptions):
     return action, slot, curves
 
 
+def _fit_curves(curves: Sequence, figure: LaidFigure, frames: np.ndarray, index: np.ndarray, keep: list,
+                options: BakeOptions) -> None:
+    """Each joint's fewest keys that keep the tip, as Blender plays them, within the key tolerance of the
+    learned path and its timing (`key_fit.fit_keys`); Bezier curves are judged by Blender's own evaluation."""
+    rig, poses = figure.rig, figure.poses[index]
+    interpolation = interpolation_value(options.interpolation)
+    board = (rig.board_z, FigureRecord(figure.record).contact) if rig.board_z is not None else None
+
+    def write(masks: np.ndarray) -> None:
+        for k, curve in enumerate(curves):
+            clear_keys(curve)
+            fill(curve, frames[masks[:, k]], np.radians(poses[masks[:, k], k]), interpolation)
+
+    def player(at: np.ndarray):
+        def played(masks: np.ndarray) -> np.ndarray:  # Blender's Bezier between the kept keys, at ``at``
+            write(masks)
+            return np.degrees(np.column_stack([[curve.evaluate(t) for t in at] for curve in curves]))
+        return played if options.interpolation == "BEZIER" else None
+
+    masks = fit_keys(frames, poses, rig.forward_kinematics, keep, options.key_tolerance, board,
+                     player(test_times(frames)))
+    ideal = _ideal(figure.record)
+    if ideal and board is not None:  # the chalk's metrics as the learned path's (within 0.02)
+        at = chalk_times(frames)
+        down = pen_at_frames(FigureRecord(figure.record).pen, figure.frames, at)
+        masks = keep_chalk(frames, poses, masks, rig.forward_kinematics, ideal, board, down, player(at))
+    # Bezier between a staircase's keys eases off the path, and the fit may then need more keys than
+    # the thinning in degrees keeps: the fewer of the two is written.
+    thinned = np.column_stack([thin_keys(frames, poses[:, k], options.thinning, keep, options.interpolation)
+                               for k in range(poses.shape[1])])
+    write(masks if masks.sum() <= thinned.sum() else thinned)
+
+
 def _vertex_keys(figure: LaidFigure, index: np.ndarray) -> list:
     """The keys at a vertex's pose (both of a pose that rests), which thinning keeps."""
     return np.flatnonzero(np.isin(index, figure.vertex_poses)).tolist()
+
+
+def _ideal(record: dict) -> list | None:
+    """The figure the chalk is judged against, polylines in the board's plane: a text's strokes, a
+    figure's outline; None for a reach (no chalk) or a record whose figure cannot be read."""
+    view = FigureRecord(record)
+    try:
+        if view.letters:
+            return [np.asarray(stroke, dtype=float)[:, :2] for letter in view.letters for stroke in letter["strokes"]]
+        if view.kind == "reach" or not view.definition:
+            return None
+        return [figure_from_dict(dict(view.definition)).outline()[:, :2]]
+    except (ArmatureRLError, KeyError, TypeError, ValueError):
+        return None
+
+
+def _rest_keys(index: np.ndarray) -> list:
+    """The two keys of each pose that rests (a pose keyed twice)."""
+    twice = np.flatnonzero(index[1:] == index[:-1])
+    return sorted({*twice.tolist(), *(twice + 1).tolist()})
 
 
 def _chain_action(action, arm_obj, rig: Rig, figure: LaidFigure, options: BakeOptions):
