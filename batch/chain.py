@@ -48,7 +48,8 @@ from ..scene.chain import read_chain
 from ..scene.chain_view import chain_camera
 from ..scene.convention import scene_of
 from ..scene.presets import preset_folders
-from ..scene.user_chain import BOARD_Z, STEP, board_centre, fighting_constraints, place_on_chain, prepare_chain_bake
+from ..scene.user_chain import (BOARD_Z, STEP, board_centre, fighting_constraints, place_on_chain, prepare_chain_bake,
+                                 remember_chain)
 from .commands import _blender_failures, command_draw, open_blend, say, say_baked, write_outputs
 from .options import COMMAND, OUTPUT_SUFFIXES, bake_options, check_numbers, check_outputs, check_video_figure
 
@@ -202,11 +203,11 @@ def bake_on_chain(args, chain: OpenedChain, records: list) -> ChainBake:
     obj, rig = chain.obj, chain.rig
     scene = scene_of(obj)
     guides = [g for r in records for g in guides_of_record(r)]
+    remember_chain(obj, rig, chain.centre, chain.board)
     if chain.board is None:
         build_chain_board(scene, rig, obj, chain.centre, guides)
     else:
         add_guides(scene, rig, obj, guides)
-        obj["armrl_board"] = chain.board.name  # the board a later render or sheet frames
     for line in prepare_chain_bake(obj, [rig], mute=True).lines():
         say(line)
     baked = bake(scene, obj, rig, records, bake_options(args))

@@ -4,7 +4,8 @@ A render of a user's own armature goes through the scene's camera where it has o
 the user names), with the user's lights and materials as they are.  Without a camera we place ours
 behind the chain's shoulder, past its outer side and above it (as ours looks over the thesis arm's
 shoulder), stepped back until the board's corners and the chain's bones and hand are in the
-picture; without any light we add a sun from the camera's side.  The board is seen from the
+picture, and further past the shoulder where the user's meshes (a character's head) would hide the
+drawing; without any light we add a sun from the camera's side.  The board is seen from the
 shoulder's side, where the writing reads correctly (`armature_rl.text_layout`: u = -x).
 """
 
@@ -22,9 +23,11 @@ from ..armature_rl.rig import Rig
 from .convention import is_ours, link, mark, our_children
 
 LENS_MM = 35.0
-# From the middle of what is framed toward our camera, in the chain's task frame (x the chain's
-# outer side, y up, z toward the board): behind the shoulder, past it and above.
-BEHIND_THE_SHOULDER = (0.55, 0.45, -1.0)
+# From what the camera looks at toward it, in the chain's task frame (x the chain's outer side, y
+# up, z toward the board): 1 behind the shoulder, and this far past it and this high, tried in turn
+# until the user's meshes (a character's head) do not hide the drawing: the first clear view.
+VIEWS = ((0.55, 0.45), (0.9, 0.45), (1.3, 0.6), (0.9, 1.0), (1.8, 0.8), (0.55, 1.5))
+HIDDEN_AT_MOST = 0.02  # of the drawing's points, behind a mesh that is not ours
 MARGIN = 0.03  # of the picture, around everything framed
 
 
@@ -78,16 +81,50 @@ def framed(scene, camera, points, margin: float = MARGIN) -> bool:
     return all(margin <= s.x <= 1 - margin and margin <= s.y <= 1 - margin and s.z > 0 for s in seen)
 
 
-def _place_camera(scene, obj, rig: Rig, camera, points: list) -> None:
+def hidden_share(scene, camera, points: list) -> float:
+    """The share of world ``points`` that a mesh not of ours hides from ``camera`` (a ray cast from
+    the camera stopping just short of each point: the user's board, which they lie on, never counts)."""
+    if not points:
+        return 0.0
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    origin = camera.matrix_world.translation
+    hidden = 0
+    for point in points:
+        ray = point - origin
+        hit, _where, _normal, _face, what, _matrix = scene.ray_cast(depsgraph, origin, ray.normalized(),
+                                                                    distance=max(ray.length * 0.98, 0.0))
+        hidden += bool(hit and not is_ours(what.original))
+    return hidden / len(points)
+
+
+def place_camera(scene, obj, rig: Rig, camera, points: list, drawing: list = ()) -> None:
+    """``camera`` behind the chain's shoulder, framing every world point of ``points`` (the board's
+    corners, the chain) and looking at the middle of ``drawing`` (what the chalk draws) where there
+    is one, moved further past the shoulder and higher (`VIEWS`) while the user's meshes hide more
+    than `HIDDEN_AT_MOST` of the drawing; the clearest view if none is clear."""
+    drawing = list(drawing)
+    target = sum(drawing, Vector()) / len(drawing) if drawing else None
+    best = None
+    for outer, up in VIEWS:
+        _frame_from(scene, obj, rig, camera, points, outer, up, target)
+        hidden = hidden_share(scene, camera, drawing)
+        if best is None or hidden < best[0]:
+            best = (hidden, outer, up)
+        if hidden <= HIDDEN_AT_MOST:
+            return
+    _frame_from(scene, obj, rig, camera, points, best[1], best[2], target)
+
+
+def _frame_from(scene, obj, rig: Rig, camera, points: list, outer: float, up: float, target=None) -> None:
     world_from_task = np.array(obj.matrix_world) @ np.asarray(rig.chain.frame, dtype=float)
     axes = [Vector(world_from_task[:3, k]).normalized() for k in range(3)]
-    shoulder = points[0] if points else obj.matrix_world.translation
-    # The chain's outer side: away from the armature's middle along the task's x.
-    side = 1.0 if (shoulder - obj.matrix_world.translation).dot(axes[0]) >= 0 else -1.0
-    away = BEHIND_THE_SHOULDER
-    direction = (side * away[0] * axes[0] + away[1] * axes[1] + away[2] * axes[2]).normalized()
     every = list(points)
-    target = sum(every, Vector()) / len(every)
+    shoulder = obj.matrix_world @ obj.pose.bones[rig.chain.bones[0].name].head
+    # The chain's outer side: away from the middle of the armature's bones along the task's x.
+    middle = obj.matrix_world @ (sum((b.head_local for b in obj.data.bones), Vector()) / max(len(obj.data.bones), 1))
+    side = 1.0 if (shoulder - middle).dot(axes[0]) >= 0 else -1.0
+    direction = (side * outer * axes[0] + up * axes[1] - axes[2]).normalized()
+    target = sum(every, Vector()) / len(every) if target is None else target
     span = max((p - target).length for p in every) * 2 + 1e-3
     camera.data.type = 'PERSP'
     camera.data.lens = LENS_MM
@@ -105,6 +142,16 @@ def _place_camera(scene, obj, rig: Rig, camera, points: list) -> None:
         distance *= 1.04
     camera.data.clip_start = min(0.01, distance / 100)
     camera.data.clip_end = (distance + span) * 4
+
+
+def drawing_points(obj) -> list[Vector]:
+    """World points along what the chain draws: its guides on the board (every few points)."""
+    points = []
+    for guide in our_children(obj, "guide"):
+        spline = guide.data.splines[0] if guide.type == 'CURVE' and guide.data.splines else None
+        if spline is not None:
+            points += [guide.matrix_world @ p.co.to_3d() for k, p in enumerate(spline.points) if k % 3 == 0]
+    return points
 
 
 def _ours(scene, obj, role: str, make):
@@ -139,7 +186,7 @@ def chain_camera(scene, obj, rig: Rig, board=None, name: str | None = None, fiel
             return bpy.data.objects.new("ArmRL camera", data)
 
         camera = _ours(scene, obj, "camera", make)
-        _place_camera(scene, obj, rig, camera, board_corners(board) + chain_points(obj, rig))
+        place_camera(scene, obj, rig, camera, board_corners(board) + chain_points(obj, rig), drawing_points(obj))
     scene.camera = camera
     if not any(o.type == 'LIGHT' and not o.hide_render for o in scene.objects):
         def make_light():

@@ -108,15 +108,22 @@ def use_chain(obj, first: str, last: str, end_effector: str | None = None, board
     rig = read_chain(obj, (first, last), end_effector or None, step=step, board=board,
                      board_z=None if board is not None else BOARD_Z, fields=PANEL)
     centre = board_centre(obj, rig, board)
-    obj["armrl_rig"] = json.dumps(rig.to_dict())
-    obj["armrl_chain_centre"] = list(centre)
+    remember_chain(obj, rig, centre, board)
     if board is None:
         build_chain_board(scene_of(obj), rig, obj, centre, [])
+    return rig, fighting_constraints(obj, [bone.name for bone in rig.chain.bones])
+
+
+def remember_chain(obj, rig: Rig, centre, board=None) -> None:
+    """Make the chain ``obj``'s rig, kept on the armature: a file saved after it (Use Bone Chain, or
+    ``draw``/``write --chain``) is an Armature RL scene the panel, ``render`` and ``bake`` work on."""
+    obj["armrl_rig"] = json.dumps(rig.to_dict())
+    obj["armrl_chain_centre"] = [float(c) for c in centre]
+    if board is None:
         if "armrl_board" in obj:
             del obj["armrl_board"]
     else:
         obj["armrl_board"] = board.name  # the board a render frames (`chain_view.chain_board`)
-    return rig, fighting_constraints(obj, [bone.name for bone in rig.chain.bones])
 
 
 def place_on_chain(obj, rig: Rig, figures: list, params: LearningParams, extra=(), centre=None,

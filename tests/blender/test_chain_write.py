@@ -68,10 +68,17 @@ def test_write_on_a_metarig_arm_touches_the_users_board_along_the_strokes(rigify
     assert drawing["deepest"] <= CONTACT + 1e-6  # never beyond the drawing plane's contact band
     assert png.is_file()
 
+    # The file written is an Armature RL scene: `render` renders it again (the chain kept as its rig).
+    again = tmp_path / "again.png"
+    assert ext.batch.main(["render", "--blend", str(out), "--out", str(again), "--engine", "WORKBENCH",
+                           "--width", "160", "--height", "120"]) == 0, capsys.readouterr().out
+    assert again.is_file()
+
     bpy.ops.wm.open_mainfile(filepath=str(out))
     scene = bpy.context.scene
     obj, board = bpy.data.objects[name], bpy.data.objects["Board"]
     assert other_channels(obj, FRAMES) == before  # the bake keys the chain's bones only
+    assert ext.rig.rig_of_object(obj).id == record["rig"]["id"] and obj["armrl_board"] == "Board"
     point, normal = plane_of(board)
     metres = sum(obj.data.bones[b].length for b in CHAIN) / 140.0  # per task unit (the chain measures 140)
     guides = np.concatenate([np.array([obj.matrix_world @ p.co.to_3d() for p in o.data.splines[0].points])
