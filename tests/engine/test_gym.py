@@ -237,7 +237,7 @@ def test_mistakes_are_told():
 
 def test_without_gymnasium_the_message_says_how_to_get_it_and_nothing_else_imports_it():
     code = ("import sys; sys.modules['gymnasium'] = None\n"
-            "import armature_rl, armature_rl.cli, armature_rl.job\n"
+            "import armature_rl, armature_rl.cli, armature_rl.job, armature_rl.sweep\n"
             "assert 'ray' not in sys.modules\n"
             "try:\n    import armature_rl.gym\nexcept ImportError as error:\n    print(error)\n")
     done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=60)

@@ -1,0 +1,373 @@
+"""The thesis's experiments as a sweep: ``python -m armature_rl sweep``.
+
+Every combination of rig, figure, learning preset and seed is one run,
+learned by the engine's own `LearningJob` and scored by its own
+`records.figure_record` (the numbers `learn` prints), in a worker: a local
+process per run (``--workers``), or a Ray task on a cluster (``--ray ADDRESS``
+or ``RAY_ADDRESS``).  Both go through one scheduler (`drive`) and one run
+function (`guarded_run`): a worker that dies (killed, out of memory) has its
+run started again once, then the run is reported as failed, never dropped.
+
+Each finished run is one JSON line appended to ``OUT/runs.jsonl`` and synced
+before the next is told, so a sweep stopped anywhere keeps every finished
+run, and started again with the same ``--out`` runs only what is not there
+(a run failed by a dead worker or an error is tried again).  The summary
+(`sweep_report`) is written from every line at the end.
+
+``ray`` is an optional extra, imported only for ``--ray``; the extension never
+loads this module.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing
+import multiprocessing.connection
+import os
+import re
+import resource
+import sys
+import time
+from collections import deque
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Callable, Iterable, Sequence
+
+from .errors import ArmatureRLError, one_line
+from .figures import THESIS_FIGURES, load_figure
+from .job import LearningJob, Task
+from .params import SEED_SPEC, LearningParams, load_params
+from .presets import SHIPPED_PRESETS, read_json_file
+from .records import figure_record
+from .rig import load_rig
+from .world import GridWorld
+
+RUNS_FILE = "runs.jsonl"
+ATTEMPTS = 2  # a run whose worker dies is started once more, then reported as failed
+FINISHED = ("ok",)  # a run that raised or whose worker died twice is run again by the next start
+# What a Ray job's upload of the checkout leaves out: environments, outputs, history.
+RAY_EXCLUDES = [".venv*", ".git", "out", "results", "build", "bench/_results", "bench/_tmp", "**/__pycache__"]
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of the sweep."""
+
+    rig: str
+    figure: str
+    preset: str
+    seed: int
+
+    @property
+    def key(self) -> tuple:
+        return (self.rig, self.figure, self.preset, self.seed)
+
+
+def parse_seeds(text: str) -> list[int]:
+    """Seeds as ``0-19``, ``3`` or ``0,4,10-12``, each in the seed's range, in order, once each."""
+    seeds: list[int] = []
+    for part in (p.strip() for p in str(text).split(",")):
+        match = re.fullmatch(r"(\d+)(?:\s*-\s*(\d+))?", part)
+        if not match:
+            raise ArmatureRLError(f"--seeds: {part!r:.40} is not a seed or a range like 0-19")
+        low, high = int(match.group(1)), int(match.group(2) or match.group(1))
+        if high < low:
+            raise ArmatureRLError(f"--seeds: the range {part} runs backwards")
+        for seed in range(low, high + 1):
+            SEED_SPEC.check(seed)
+            if seed not in seeds:
+                seeds.append(seed)
+    return seeds
+
+
+def names(text: str, what: str) -> list[str]:
+    listed = [p.strip() for p in str(text).split(",") if p.strip()]
+    if not listed:
+        raise ArmatureRLError(f"--{what}: name at least one")
+    return list(dict.fromkeys(listed))
+
+
+def preset_params(preset: str) -> LearningParams:
+    """A learning preset by name, or a preset JSON file by its path."""
+    if preset.lower().endswith(".json"):
+        return LearningParams.from_dict(read_json_file(preset)).validate()
+    return load_params(preset).validate()
+
+
+def sweep_specs(rigs: Sequence[str], figures: Sequence[str], presets: Sequence[str],
+                seeds: Sequence[int]) -> list[RunSpec]:
+    """Every run of the sweep, each input checked before any work (a rig without a board, an unknown
+    name); the longest kinds first (the fine grid, then the longer figures), so the workers end together."""
+    figures = list(THESIS_FIGURES) if list(figures) == ["all"] else list(figures)
+    for rig in rigs:
+        if load_rig(rig).board_z is None:
+            raise ArmatureRLError(f"rig {rig!r} has no board (board_z): it learns reach tasks, not figures")
+    for figure in figures:
+        load_figure(figure)
+    cost = {preset: preset_params(preset).budget_transitions() * (10.0 / (preset_params(preset).grid_step or 10.0))
+            for preset in presets}
+    points = {figure: len(load_figure(figure).points) for figure in figures}
+    specs = [RunSpec(r, f, p, s) for r in rigs for p in presets for f in figures for s in seeds]
+    return sorted(specs, key=lambda s: (-cost[s.preset], -points[s.figure]))
+
+
+def reset_peak_memory() -> None:
+    """Start the process's peak resident memory (VmHWM) afresh (Linux: /proc/self/clear_refs 5), so
+    a worker that runs many runs (a Ray worker) reports each run's own peak."""
+    try:
+        with open("/proc/self/clear_refs", "w") as handle:
+            handle.write("5")
+    except OSError:
+        pass
+
+
+def peak_memory_mib() -> float:
+    """The process's peak resident memory since `reset_peak_memory`, in MiB (elsewhere: since it began)."""
+    try:
+        with open("/proc/self/status") as handle:
+            for line in handle:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return peak / 2**20 if sys.platform == "darwin" else peak / 1024
+
+
+def execute_run(spec: RunSpec) -> dict:
+    """Learn one run with the engine and score it as `learn` does: its JSON line."""
+    reset_peak_memory()
+    began = time.perf_counter()
+    params = preset_params(spec.preset)
+    world = GridWorld(load_rig(spec.rig, step=params.grid_step))
+    result = LearningJob(world, [Task(load_figure(spec.figure))], params, spec.seed).run()[0]
+    metrics = figure_record(result, world.rig)["metrics"]
+    optimum = metrics["optimal_steps"]
+    return asdict(spec) | {
+        "status": "ok", "complete": metrics["complete"],
+        "max_vertex_error": metrics["max_vertex_error"], "mean_vertex_error": metrics["mean_vertex_error"],
+        "max_grid_limit": metrics["max_grid_limit"], "steps": metrics["steps"], "optimal_steps": optimum,
+        "steps_over_optimum": round(metrics["steps"] / optimum, 6) if optimum else None,
+        "train_steps": metrics["train_steps"], "backtracks": metrics["backtracks"],
+        "chalk": metrics["drawing"], "actions": result.actions,
+        "seconds": metrics["seconds"], "run_seconds": round(time.perf_counter() - began, 6),
+        "peak_memory_mib": round(peak_memory_mib(), 1), "worker": f"{os.uname().nodename}:{os.getpid()}",
+    }
+
+
+def guarded_run(spec: RunSpec) -> dict:
+    """`execute_run`, with an error of the run (an exception, not a dead worker) as its line."""
+    try:
+        return execute_run(spec)
+    except Exception as error:  # noqa: BLE001 - any failure of one run is that run's result
+        return asdict(spec) | {"status": "error", "error": one_line(f"{type(error).__name__}: {error}")}
+
+
+def failed_row(spec: RunSpec, reason: str, attempts: int) -> dict:
+    return asdict(spec) | {"status": "failed", "error": reason, "attempts": attempts}
+
+
+# -- the scheduler both backends share ----------------------------------------------------------
+class LocalBackend:
+    """A forked process per run (so a dead one loses only its run), at most ``workers`` at once."""
+
+    def __init__(self, workers: int):
+        self.capacity = workers
+        self._context = multiprocessing.get_context("fork")
+        self._running: dict = {}  # the result pipe -> (process, handle)
+
+    def submit(self, spec: RunSpec, handle: object) -> None:
+        receive, send = self._context.Pipe(duplex=False)
+        process = self._context.Process(target=_child, args=(spec, send), daemon=True)
+        process.start()
+        send.close()
+        self._running[receive] = (process, handle)
+
+    def wait(self) -> list[tuple[object, dict | None, str]]:
+        """The runs that ended: (handle, row, ""), or (handle, None, why) for a worker that died."""
+        ended = []
+        for receive in multiprocessing.connection.wait(list(self._running)):
+            process, handle = self._running.pop(receive)
+            try:
+                row = receive.recv()
+            except (EOFError, OSError):
+                row = None
+            receive.close()
+            process.join()
+            code = process.exitcode
+            ended.append((handle, row, "" if row is not None else
+                          f"worker exited with {'signal ' + str(-code) if code and code < 0 else 'code ' + str(code)}"))
+        return ended
+
+    def close(self) -> None:
+        for process, _ in self._running.values():
+            process.kill()
+
+
+def _child(spec: RunSpec, send) -> None:
+    send.send(guarded_run(spec))
+    send.close()
+
+
+class RayBackend:
+    """A Ray task per run on the cluster at ``address`` (Ray's own retries off: `drive` retries)."""
+
+    def __init__(self, address: str | None):
+        try:
+            import ray
+        except ImportError:
+            raise ArmatureRLError("--ray needs ray, an optional extra: pip install 'ray>=2.50'") from None
+        self.ray = ray
+        if not ray.is_initialized():
+            # The checkout (the engine and its presets, beside it) goes to the cluster with the job, so
+            # workers elsewhere run this same code; a caller that started Ray itself gives its own
+            # runtime_env, or runs where the checkout is.
+            ray.init(address=address, log_to_driver=False, include_dashboard=False,
+                     runtime_env={"working_dir": str(SHIPPED_PRESETS.parent), "excludes": RAY_EXCLUDES})
+        self._remote = ray.remote(guarded_run).options(num_cpus=1, max_retries=0)
+        self.capacity = max(int(ray.cluster_resources().get("CPU", 1)) * 2, 1)
+        self._running: dict = {}
+
+    def submit(self, spec: RunSpec, handle: object) -> None:
+        self._running[self._remote.remote(spec)] = handle
+
+    def wait(self) -> list[tuple[object, dict | None, str]]:
+        done, _ = self.ray.wait(list(self._running), num_returns=1)
+        ended = []
+        for ref in done:
+            handle = self._running.pop(ref)
+            try:
+                ended.append((handle, self.ray.get(ref), ""))
+            except self.ray.exceptions.RayError as error:  # the worker or its node died
+                ended.append((handle, None, one_line(f"{type(error).__name__}: {error}")[:300]))
+        return ended
+
+    def close(self) -> None:
+        for ref in self._running:
+            self.ray.cancel(ref, force=True)
+
+
+def drive(specs: Sequence[RunSpec], backend, sink: Callable[[dict], None]) -> None:
+    """Run every spec on the backend, ``sink`` told each run's line as it ends; a run whose worker
+    died is started again once (first in the queue), then told as failed."""
+    pending = deque((spec, 1) for spec in specs)
+    running = 0
+    try:
+        while pending or running:
+            while pending and running < backend.capacity:
+                spec, attempt = pending.popleft()
+                backend.submit(spec, (spec, attempt))
+                running += 1
+            for (spec, attempt), row, why in backend.wait():
+                running -= 1
+                if row is not None:
+                    sink(row | {"attempts": attempt})
+                elif attempt < ATTEMPTS:
+                    print(f"sweep: {'/'.join(map(str, spec.key))}: {why}; starting it again", file=sys.stderr)
+                    pending.appendleft((spec, attempt + 1))
+                else:
+                    sink(failed_row(spec, why, attempt))
+    finally:
+        backend.close()
+
+
+# -- the results file -------------------------------------------------------------------------------
+def row_key(row: dict) -> tuple:
+    return (row.get("rig"), row.get("figure"), row.get("preset"), row.get("seed"))
+
+
+def read_runs(path: Path) -> list[dict]:
+    """The lines of a runs file; a last line cut short (the sweep stopped while writing it) is
+    removed from the file, so the next line appended starts on a line of its own."""
+    if not path.is_file():
+        return []
+    data = path.read_bytes()
+    if data and not data.endswith(b"\n"):
+        data = data[:data.rfind(b"\n") + 1]
+        with open(path, "r+b") as handle:
+            handle.truncate(len(data))
+    rows = []
+    for number, line in enumerate(data.decode("utf-8").splitlines(), start=1):
+        try:
+            row = json.loads(line)
+        except ValueError:
+            raise ArmatureRLError(f"{path}: line {number} is not JSON: not a sweep's runs file") from None
+        if not isinstance(row, dict) or "status" not in row:
+            raise ArmatureRLError(f"{path}: line {number} is not a run: not a sweep's runs file")
+        rows.append(row)
+    return rows
+
+
+def append_run(handle, row: dict) -> None:
+    """One run's line, on disk before the next run is told (a sweep killed now keeps it)."""
+    handle.write(json.dumps(row, sort_keys=True) + "\n")
+    handle.flush()
+    os.fsync(handle.fileno())
+
+
+def run_sweep(specs: Sequence[RunSpec], out: Path | str, workers: int | None = None,
+              ray_address: str | None = None, use_ray: bool = False, log=None) -> dict:
+    """Run what ``out`` does not hold yet, then write the summary of every spec; returns the summary."""
+    from .sweep_report import write_summary
+
+    log = log if log is not None else sys.stderr
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / RUNS_FILE
+    rows = read_runs(path)
+    finished = {row_key(row) for row in rows if row["status"] in FINISHED}
+    todo = [spec for spec in specs if spec.key not in finished]
+    print(f"sweep: {len(specs)} runs, {len(specs) - len(todo)} already in {path}, {len(todo)} to run", file=log)
+    began = time.perf_counter()
+    backend = None
+    if todo:
+        backend = RayBackend(ray_address) if use_ray else LocalBackend(workers or os.cpu_count() or 1)
+    fresh: list[dict] = []
+    with open(path, "a", encoding="utf-8") as handle:
+        def sink(row: dict) -> None:
+            append_run(handle, row)
+            rows.append(row)
+            fresh.append(row)
+            said = ("complete" if row.get("complete") else "not complete") if row["status"] == "ok" else row["status"]
+            print(f"[{len(fresh)}/{len(todo)}] {'/'.join(map(str, row_key(row)))}: {said}, "
+                  f"{row.get('steps', '-')} steps, {row.get('seconds', 0):.2f} s", file=log, flush=True)
+        if backend is not None:
+            drive(todo, backend, sink)
+    timing = {"runs": len(fresh), "wall_seconds": round(time.perf_counter() - began, 3),
+              "learning_seconds": round(sum(r.get("seconds", 0.0) for r in fresh), 3),
+              "run_seconds": round(sum(r.get("run_seconds", 0.0) for r in fresh), 3),
+              "workers": ("ray " + str(ray_address or "")).strip() if use_ray else (workers or os.cpu_count() or 1)}
+    return write_summary(out, specs, rows, timing)
+
+
+# -- the command ------------------------------------------------------------------------------------------
+def command_sweep(args: argparse.Namespace) -> int:
+    if not 1 <= args.workers <= 256:
+        raise ArmatureRLError(f"--workers {args.workers}: allowed 1 to 256")
+    address = args.ray if args.ray is not None else os.environ.get("RAY_ADDRESS") or None
+    specs = sweep_specs(names(args.rigs, "rigs"), names(args.figures, "figures"),
+                        names(args.presets, "presets"), parse_seeds(args.seeds))
+    summary = run_sweep(specs, args.out, args.workers, address, use_ray=address is not None)
+    print(Path(summary["markdown_path"]).read_text(encoding="utf-8"), end="")
+    failed = [g for g in summary["groups"] if g["failed"]]
+    return 1 if failed else 0
+
+
+def add_sweep_command(commands) -> None:
+    """The ``sweep`` command of the engine's command line."""
+    sweep = commands.add_parser("sweep", help="learn every rig x figure x preset x seed in parallel; "
+                                "runs.jsonl and a summary with confidence intervals")
+    sweep.add_argument("--rigs", default="arm4", help="rig presets or rig JSON files, comma separated (default arm4)")
+    sweep.add_argument("--figures", default="all", help="figure presets, comma separated, or all (the thesis's "
+                       "seven; default all)")
+    sweep.add_argument("--presets", default="thesis,tuned", help="learning presets (names or JSON files), comma "
+                       "separated (default thesis,tuned)")
+    sweep.add_argument("--seeds", default="0-19", help="seeds: 0-19, 3 or 0,4,10-12 (default 0-19)")
+    sweep.add_argument("--out", required=True, help="folder of runs.jsonl and the summary; a sweep started "
+                       "again with the same folder runs only what it does not hold")
+    sweep.add_argument("--workers", type=int, default=os.cpu_count() or 1,
+                       help=f"local worker processes (default the cores, {os.cpu_count() or 1})")
+    sweep.add_argument("--ray", metavar="ADDRESS", help="run as Ray tasks on the cluster at ADDRESS (auto, "
+                       "local, host:port; default $RAY_ADDRESS if set); needs ray")
+    sweep.set_defaults(handler=command_sweep)

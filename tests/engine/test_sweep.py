@@ -1,0 +1,180 @@
+"""The experiment sweep (armature_rl/sweep.py, sweep_report.py): real worker processes and a real
+local Ray cluster on tiny sweeps, killed workers, a killed sweep, and resuming."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+import xml.etree.ElementTree as ElementTree
+from pathlib import Path
+
+import pytest
+
+from armature_rl.cli import main, make_parser
+from armature_rl.figures import load_figure
+from armature_rl.job import learn_figure
+from armature_rl.params import load_params
+from armature_rl.rig import load_rig
+from armature_rl.sweep import RunSpec, add_sweep_command, parse_seeds, run_sweep, sweep_specs
+from armature_rl.sweep_report import wilson_interval
+from armature_rl.world import GridWorld
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def sweep_process(*argv, **kwargs):
+    return subprocess.Popen([sys.executable, "-m", "armature_rl", "sweep", *map(str, argv)], cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kwargs)
+
+
+def lines(out: Path) -> list[dict]:
+    return [json.loads(line) for line in (out / "runs.jsonl").read_text().splitlines()]
+
+
+def engine_actions(figure: str, preset: str, seed: int) -> str:
+    params = load_params(preset)
+    return learn_figure(GridWorld(load_rig("arm4", step=params.grid_step)), load_figure(figure), params, seed).actions
+
+
+def test_wilson_interval_matches_the_formula_at_the_edges_and_the_middle():
+    assert wilson_interval(0, 20) == pytest.approx((0.0, 0.16113), abs=1e-5)
+    assert wilson_interval(20, 20) == pytest.approx((0.83887, 1.0), abs=1e-5)
+    assert wilson_interval(10, 20) == pytest.approx((0.29929, 0.70071), abs=1e-5)
+    assert wilson_interval(0, 0) == (0.0, 1.0)
+
+
+def test_seeds_and_specs():
+    assert parse_seeds("0-3,2,7") == [0, 1, 2, 3, 7]
+    specs = sweep_specs(["arm4"], ["all"], ["thesis", "tuned"], [0, 1])
+    assert len(specs) == 7 * 2 * 2 and len({s.key for s in specs}) == len(specs)
+
+
+@pytest.mark.parametrize("argv,said", [
+    (["--seeds", "5-2"], "runs backwards"),
+    (["--seeds", "x"], "not a seed"),
+    (["--figures", "zigzag"], "unknown figure"),
+    (["--rigs", "arm2"], "no board"),
+    (["--presets", "nosuch"], "unknown learning preset"),
+    (["--workers", "0"], "--workers 0"),
+])
+def test_mistakes_are_one_line_and_exit_2(tmp_path, capsys, argv, said):
+    code = main(["sweep", "--out", str(tmp_path / "out"), *argv], parser=make_parser(extend=add_sweep_command))
+    err = capsys.readouterr().err
+    assert code == 2 and said in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_sweep_in_processes_writes_the_engines_results_and_resuming_reruns_nothing(tmp_path):
+    out = tmp_path / "results"
+    args = ["--figures", "vline,quartercircle", "--presets", "thesis,tuned", "--seeds", "0-1", "--workers", "2",
+            "--out", out]
+    done = sweep_process(*args)
+    stdout, stderr = done.communicate(timeout=300)
+    assert done.returncode == 0, stderr
+    rows = lines(out)
+    assert len(rows) == 8 and {(r["figure"], r["preset"], r["seed"]) for r in rows} == \
+        {(f, p, s) for f in ("vline", "quartercircle") for p in ("thesis", "tuned") for s in (0, 1)}
+    for row in rows:  # the engine's own learning, in a worker
+        assert row["status"] == "ok" and row["attempts"] == 1
+        assert row["actions"] == engine_actions(row["figure"], row["preset"], row["seed"])
+        assert row["steps"] == len(row["actions"]) and row["peak_memory_mib"] > 10
+    summary = (out / "summary.md").read_text()
+    assert "| arm4 | vline | thesis | 2 | 2 | 100% [34%, 100%] | 18 | 8 |" in summary  # the thesis's 8 steps
+    assert summary in stdout
+    ElementTree.fromstring((out / "summary.svg").read_text())
+    before = (out / "runs.jsonl").read_bytes()
+    again = sweep_process(*args)
+    _, stderr = again.communicate(timeout=120)
+    assert again.returncode == 0 and "8 already in" in stderr and "0 to run" in stderr
+    assert (out / "runs.jsonl").read_bytes() == before
+
+
+def children(pid: int) -> list[int]:
+    try:
+        return [int(p) for p in Path(f"/proc/{pid}/task/{pid}/children").read_text().split()]
+    except OSError:
+        return []
+
+
+def kill_workers(process, count: int) -> list[int]:
+    """SIGKILL the sweep's first ``count`` worker processes, each as soon as it is seen."""
+    killed = []
+    deadline = time.monotonic() + 120
+    while len(killed) < count and time.monotonic() < deadline and process.poll() is None:
+        for child in children(process.pid):
+            if child not in killed:
+                os.kill(child, signal.SIGKILL)
+                killed.append(child)
+        time.sleep(0.005)
+    return killed
+
+
+@pytest.mark.skipif(not Path(f"/proc/{os.getpid()}/task/{os.getpid()}/children").exists(),
+                    reason="needs Linux's /proc children list to find the workers")
+def test_killed_workers_are_retried_once_then_reported_and_a_killed_sweep_resumes(tmp_path):
+    out = tmp_path / "results"
+    args = ["--figures", "circle,vline", "--presets", "thesis", "--seeds", "0", "--workers", "1", "--out", out]
+    process = sweep_process(*args)
+    assert len(kill_workers(process, 2)) == 2  # the circle (longest first), then its one retry
+    _, stderr = process.communicate(timeout=300)
+    assert process.returncode == 1, stderr
+    assert "worker exited with signal 9; starting it again" in stderr
+    rows = {r["figure"]: r for r in lines(out)}
+    assert rows["circle"]["status"] == "failed" and rows["circle"]["attempts"] == 2
+    assert "signal 9" in rows["circle"]["error"]
+    assert rows["vline"]["status"] == "ok"
+    # Started again: only the failed run; a worker killed once is retried and its run kept.
+    process = sweep_process(*args)
+    assert len(kill_workers(process, 1)) == 1
+    _, stderr = process.communicate(timeout=300)
+    assert process.returncode == 0 and "1 already in" in stderr and "1 to run" in stderr
+    latest = lines(out)[-1]
+    assert latest["figure"] == "circle" and latest["status"] == "ok" and latest["attempts"] == 2
+    assert latest["actions"] == engine_actions("circle", "thesis", 0)
+
+
+def test_a_sweep_killed_midway_keeps_what_finished_and_resumes_without_repeating(tmp_path):
+    out = tmp_path / "results"
+    args = ["--figures", "vline,quartercircle,sline", "--presets", "thesis", "--seeds", "0-2", "--workers", "2",
+            "--out", out]
+    process = sweep_process(*args)
+    runs = out / "runs.jsonl"
+    deadline = time.monotonic() + 120
+    while (not runs.exists() or runs.read_text().count("\n") < 2) and time.monotonic() < deadline:
+        time.sleep(0.01)
+    process.kill()  # SIGKILL: no chance to tidy up
+    process.communicate(timeout=60)
+    kept = lines(out)
+    assert 2 <= len(kept) < 9
+    process = sweep_process(*args)
+    _, stderr = process.communicate(timeout=300)
+    assert process.returncode == 0 and f"{len(kept)} already in" in stderr
+    rows = lines(out)
+    assert rows[:len(kept)] == kept and len(rows) == 9 == len({(r["figure"], r["seed"]) for r in rows})
+
+
+def test_a_sweep_on_a_local_ray_cluster_gives_the_processes_results(tmp_path):
+    ray = pytest.importorskip("ray")  # the Makefile installs it; a checkout without it skips only this
+    specs = [RunSpec("arm4", "quartercircle", "tuned", 0), RunSpec("arm4", "vline", "thesis", 1),
+             RunSpec("arm4", "sline", "tuned", 2)]
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        summary = run_sweep(specs, tmp_path / "ray", use_ray=True)
+    finally:
+        ray.shutdown()
+    run_sweep(specs, tmp_path / "local", workers=2)
+    by_ray, local = (sorted(lines(tmp_path / name), key=lambda r: r["figure"]) for name in ("ray", "local"))
+    assert [r["actions"] for r in by_ray] == [r["actions"] for r in local]
+    assert all(r["status"] == "ok" and r["worker"] != local[0]["worker"] for r in by_ray)
+    assert summary["timing"]["workers"] == "ray" and sum(g["runs"] for g in summary["groups"]) == 3
+
+
+def test_without_ray_the_message_says_how_to_get_it(tmp_path):
+    code = ("import sys; sys.modules['ray'] = None\n"
+            "from armature_rl.cli import main, make_parser\nfrom armature_rl.sweep import add_sweep_command\n"
+            f"sys.exit(main(['sweep', '--figures', 'vline', '--seeds', '0', '--ray', 'auto', '--out', "
+            f"{str(tmp_path / 'out')!r}], parser=make_parser(extend=add_sweep_command)))\n")
+    done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2 and "pip install" in done.stderr and "Traceback" not in done.stderr
