@@ -17,7 +17,7 @@ from ..armature_rl import cli as engine_cli
 from ..scene.convention import MAX_FRAME
 from . import chain, clap, writing
 from .commands import _blender_failures, command_bake, command_render
-from .options import COMMAND, IMAGE_SIZE, SAMPLES, add_denoise_option, add_output_options, add_scene_options, whole
+from .options import COMMAND, IMAGE_SIZE, SAMPLES, add_bvh_option, add_denoise_option, add_output_options, add_scene_options, whole
 
 _handle = None
 
@@ -43,6 +43,7 @@ def extend(commands) -> None:
     bake.add_argument("--out", required=True, help="the .blend to write")
     bake.add_argument("--figures", help="only these figures of the alphabet, comma separated")
     bake.add_argument("--rig-object", help="the armature object's name, when the file holds several")
+    add_bvh_option(bake)
     add_scene_options(bake)
     bake.set_defaults(handler=_blender_failures(command_bake))
 

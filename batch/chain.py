@@ -54,7 +54,7 @@ from .options import COMMAND, OUTPUT_SUFFIXES, bake_options, check_numbers, chec
 
 # draw's and write's files that --chain writes (and the text outputs); the renders go through the
 # user's camera or ours (`scene.chain_view`).
-CHAIN_OUTPUTS = ("blend", "fbx", "glb", "svg", "render", "sheet", "video")
+CHAIN_OUTPUTS = ("blend", "fbx", "bvh", "glb", "svg", "render", "sheet", "video")
 
 
 def armature_of(name: str):

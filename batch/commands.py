@@ -24,7 +24,7 @@ from ..armature_rl.vector import drawing_svg
 from ..scene.bake import bake
 from ..scene.board import add_guides, build_board, guides_of_record
 from ..scene.convention import find_rig_object, is_ours, scene_of
-from ..scene.export import export_fbx, export_glb, save_blend_copy
+from ..scene.export import export_bvh, export_fbx, export_glb, save_blend_copy
 from ..scene.render import can_denoise, frame_camera, render_still
 from ..scene.rig import build_rig, rig_of_object
 from ..scene.sheet import render_sheet, render_video
@@ -165,7 +165,7 @@ def command_draw(args) -> int:
         raise engine_cli.UsageError("--video-figure chooses what --video shows: name the video too")
     if args.source and args.curves:
         raise engine_cli.UsageError("--curves needs learning in this run, not --from")
-    check_outputs(args, {k: OUTPUT_SUFFIXES[k] for k in ("blend", "fbx", "glb", "render", "svg", "sheet", "video")},
+    check_outputs(args, {k: OUTPUT_SUFFIXES[k] for k in ("blend", "fbx", "bvh", "glb", "render", "svg", "sheet", "video")},
                   ("report", "report_md", "curves", "save_alphabet"))
     began = time.perf_counter()
     results = []
@@ -212,6 +212,8 @@ def write_outputs(args, scene, arm_obj, rig: Rig, records: list[dict], frames: l
     _write("blend", written, failed, lambda: save_blend_copy(args.blend, force=args.force))
     if args.fbx:
         _write("fbx", written, failed, lambda: export_fbx(args.fbx, arm_obj, force=args.force, takes=args.fbx_takes))
+    if getattr(args, 'bvh', None):
+        _write("bvh", written, failed, lambda: export_bvh(args.bvh, arm_obj, force=args.force))
     if args.glb:
         _write("glb", written, failed, lambda: export_glb(args.glb, arm_obj, force=args.force))
     if args.render:
@@ -264,7 +266,7 @@ def write_outputs(args, scene, arm_obj, rig: Rig, records: list[dict], frames: l
 
 def command_bake(args) -> int:
     check_numbers(args)
-    check_outputs(args, {"out": OUTPUT_SUFFIXES["out"]})
+    check_outputs(args, {k: OUTPUT_SUFFIXES[k] for k in ("out", "bvh")})
     records = load_records(args.source, args.figures)
     open_blend(args.blend)
     try:
@@ -280,6 +282,8 @@ def command_bake(args) -> int:
     bake_onto(scene, arm_obj, rig, records, args, params, seed)
     path = save_blend_copy(args.out, force=args.force)
     say(f"wrote blend: {path}")
+    if args.bvh:
+        say(f"wrote bvh: {export_bvh(args.bvh, arm_obj, force=args.force)}")
     return engine_cli.finish(records)
 
 def command_render(args) -> int:

@@ -34,7 +34,7 @@ def whole(low: int, high: int):
 
 # Every option naming a file: made absolute once, as given, before any work (a .blend
 # opened later must not change what a relative path means).
-PATH_OPTIONS = ("scene", "blend", "out", "fbx", "glb", "render", "svg", "sheet", "video", "report", "report_md", "curves",
+PATH_OPTIONS = ("scene", "blend", "out", "fbx", "bvh", "glb", "render", "svg", "sheet", "video", "report", "report_md", "curves",
                 "save_alphabet", "source", "json", "figure_file")
 
 def absolute_paths(args: argparse.Namespace) -> None:
@@ -79,6 +79,7 @@ def add_output_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fbx", help="export FBX with the baked animation")
     parser.add_argument("--fbx-takes", choices=FBX_TAKES, default="SCENE",
                         help="SCENE: one take of the whole timeline (default); FIGURES: a take per figure")
+    add_bvh_option(parser)
     parser.add_argument("--glb", help="export glTF binary")
     parser.add_argument("--render", help="render a PNG of the board at the last frame")
     parser.add_argument("--svg", help="write what the chalk drew (the pen-down path) as SVG")
@@ -94,6 +95,11 @@ def add_output_options(parser: argparse.ArgumentParser) -> None:
     add_denoise_option(parser)
 
 
+def add_bvh_option(parser) -> None:
+    parser.add_argument("--bvh", help="export the armature's baked animation as BVH (motion capture), by "
+                        "Blender's own exporter")
+
+
 def add_denoise_option(parser) -> None:
     parser.add_argument("--denoise", action="store_true",
                         help="denoise the Cycles renders with OpenImageDenoise (shipped with Blender): "
@@ -105,7 +111,7 @@ def check_numbers(args) -> None:
         bake_options(args)
 
 # The files the scene layer writes, by option, with the suffix each needs.
-OUTPUT_SUFFIXES = {"blend": (".blend",), "out": (".blend",), "fbx": (".fbx",), "glb": (".glb",), "render": (".png",),
+OUTPUT_SUFFIXES = {"blend": (".blend",), "out": (".blend",), "fbx": (".fbx",), "bvh": (".bvh",), "glb": (".glb",), "render": (".png",),
                    "svg": (".svg",), "sheet": (".png",), "video": (".mp4",)}
 
 def check_outputs(args, scene_options: dict, text_options: tuple = ()) -> None:

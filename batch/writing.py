@@ -68,7 +68,7 @@ def command_write_either(args) -> int:
 
 def command_write(args) -> int:
     check_numbers(args)
-    check_outputs(args, {k: OUTPUT_SUFFIXES[k] for k in ("blend", "fbx", "glb", "render", "svg", "sheet", "video")},
+    check_outputs(args, {k: OUTPUT_SUFFIXES[k] for k in ("blend", "fbx", "bvh", "glb", "render", "svg", "sheet", "video")},
                   TEXT_OUTPUTS)
     began = time.perf_counter()
     world, params = engine_cli.learning_setup(args)

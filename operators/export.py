@@ -1,4 +1,4 @@
-"""Export the animated rig (FBX, glTF) and save a copy of the .blend file.
+"""Export the animated rig (FBX, glTF, BVH) and save a copy of the .blend file.
 
 Each opens a file browser; an existing file is kept unless Overwrite is
 ticked.  The writing itself is `scene.export`'s.
@@ -12,7 +12,7 @@ from ..armature_rl.records import check_record_fits
 from ..armature_rl.safe_io import write_text_safely
 from ..armature_rl.vector import drawing_svg
 from ..scene.convention import check_output
-from ..scene.export import export_fbx, export_glb, save_blend_copy
+from ..scene.export import export_bvh, export_fbx, export_glb, save_blend_copy
 from ..scene.rig import require_rig
 from ..scene.store import scene_records
 from .common import ExportBase, poll_alphabet, poll_rig_chosen, poll_scene, user_errors
@@ -70,6 +70,16 @@ class ARMRL_OT_export_glb(_RigExport, bpy.types.Operator):
     writer = staticmethod(export_glb)
 
 
+class ARMRL_OT_export_bvh(_RigExport, bpy.types.Operator):
+    """Export the armature's baked animation as BVH (motion capture), by Blender's own BVH exporter"""
+
+    bl_idname = "armrl.export_bvh"
+    bl_label = "Export BVH"
+    filename_ext = ".bvh"
+    filter_glob: bpy.props.StringProperty(default="*.bvh", options={'HIDDEN'})
+    writer = staticmethod(export_bvh)
+
+
 class ARMRL_OT_save_blend_copy(ExportBase, bpy.types.Operator):
     """Save a copy of the .blend file (the alphabet is stored in it); the open file stays as it is"""
 
@@ -122,6 +132,7 @@ class ARMRL_OT_export_svg(ExportBase, bpy.types.Operator):
 CLASSES = (
     ARMRL_OT_export_fbx,
     ARMRL_OT_export_glb,
+    ARMRL_OT_export_bvh,
     ARMRL_OT_save_blend_copy,
     ARMRL_OT_export_svg,
 )

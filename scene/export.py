@@ -1,4 +1,4 @@
-"""Files: FBX and glTF of the rig with its animation, and a copy of the .blend."""
+"""Files: FBX, glTF and BVH of the rig with its animation, and a copy of the .blend."""
 
 from __future__ import annotations
 
@@ -183,6 +183,25 @@ def export_glb(path, arm_obj, objects=None, force: bool = False, frame: int | No
         bpy.app.debug_value = debug_value
     if 'FINISHED' not in result or not path.exists():
         raise ArmatureRLError(f"{path}: the glTF exporter did not write the file")
+    return path
+
+
+def export_bvh(path, arm_obj, force: bool = False) -> Path:
+    """BVH (motion capture) of the armature's baked animation over the scene's frame range, by Blender's
+    own exporter (``io_anim_bvh``, a core add-on: enabled here if it is not), each bone in its own
+    rotation order; the hierarchy is the armature's whole (BVH holds bones only, no meshes or chalk)."""
+    import addon_utils
+
+    path = check_output(path, force, (".bvh",))
+    if not hasattr(bpy.ops.export_anim, "bvh") or not addon_utils.check("io_anim_bvh")[1]:
+        addon_utils.enable("io_anim_bvh", default_set=False)
+    scene = scene_of(arm_obj)
+    with _Exporting(arm_obj, [], None):
+        result = bpy.ops.export_anim.bvh(filepath=str(path), check_existing=False, global_scale=1.0,
+                                         frame_start=scene.frame_start, frame_end=scene.frame_end,
+                                         rotate_mode='NATIVE', root_transform_only=False)
+    if 'FINISHED' not in result or not path.exists():
+        raise ArmatureRLError(f"{path}: the BVH exporter did not write the file")
     return path
 
 

@@ -196,6 +196,7 @@ class ARMRL_PT_export(_SubPanel, bpy.types.Panel):
         col = self.layout.column(align=True)
         col.operator("armrl.export_fbx", icon='EXPORT')
         col.operator("armrl.export_glb", icon='EXPORT')
+        col.operator("armrl.export_bvh", icon='EXPORT')
         col.operator("armrl.export_svg", icon='GREASEPENCIL')
         col.operator("armrl.save_blend_copy", icon='FILE_BLEND')
         col.operator("armrl.export_alphabet", icon='FILE_TEXT')

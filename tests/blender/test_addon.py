@@ -17,7 +17,7 @@ PANELS = ("ARMRL_PT_main", "ARMRL_PT_rig", "ARMRL_PT_task", "ARMRL_PT_alphabet",
           "ARMRL_PT_export")
 OPERATORS = ("ARMRL_OT_create_rig", "ARMRL_OT_train", "ARMRL_OT_cancel_train", "ARMRL_OT_bake",
              "ARMRL_OT_preview", "ARMRL_OT_remove_figure", "ARMRL_OT_import_alphabet",
-             "ARMRL_OT_export_alphabet", "ARMRL_OT_export_fbx", "ARMRL_OT_export_glb",
+             "ARMRL_OT_export_alphabet", "ARMRL_OT_export_fbx", "ARMRL_OT_export_glb", "ARMRL_OT_export_bvh",
              "ARMRL_OT_save_blend_copy", "ARMRL_OT_apply_preset")
 
 

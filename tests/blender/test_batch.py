@@ -57,7 +57,8 @@ def drawn(batch, tmp_path_factory):
     bpy.context.preferences.filepaths.save_version = 0
     out = tmp_path_factory.mktemp("draw")
     files = {
-        "blend": out / "arm.blend", "fbx": out / "arm.fbx", "glb": out / "arm.glb", "render": out / "arm.png",
+        "blend": out / "arm.blend", "fbx": out / "arm.fbx", "bvh": out / "arm.bvh", "glb": out / "arm.glb",
+        "render": out / "arm.png",
         "report": out / "report.json", "report_md": out / "report.md", "curves": out / "curves.svg",
         "save_alphabet": out / "alphabet.json", "svg": out / "drawing.svg", "sheet": out / "sheet.png",
     }
@@ -165,6 +166,15 @@ def test_blend_reopens_with_rig_actions_and_traces(drawn, alphabet):
         assert scene.frame_end == start - GAP
     finally:
         bpy.ops.wm.read_homefile(use_empty=True)
+
+
+def test_bvh_holds_the_rigs_bones_over_the_whole_timeline(drawn):
+    text = drawn["bvh"].read_text()
+    report = json.loads(drawn["report"].read_text())
+    assert text.startswith("HIERARCHY\nROOT shoulder_roll") and "JOINT forearm" in text
+    assert f"Frames: {report['frame_end']}\n" in text  # frames 1 to the end, one line each
+    assert len(text.split("MOTION\n")[1].splitlines()) == 2 + report["frame_end"]
+    assert report["outputs"]["bvh"] == str(drawn["bvh"])
 
 
 def test_fbx_reimports_an_animated_armature_and_whole_traces(drawn, strokes, unit):
@@ -314,10 +324,14 @@ def test_curves_svg_is_xml(drawn):
 def test_bake_onto_the_drawn_file(batch, drawn, alphabet, tmp_path, capfd):
     out = tmp_path / "baked.blend"
     code = run(batch, "bake", "--from", drawn["save_alphabet"], "--blend", drawn["blend"], "--out", out,
-               "--figures", "vline", "--timing", "FRAMES", "--frames-per-action", 2, "--gap-frames", 0)
+               "--figures", "vline", "--timing", "FRAMES", "--frames-per-action", 2, "--gap-frames", 0,
+               "--bvh", tmp_path / "baked.bvh")
     captured = capfd.readouterr()
     assert code == 0, captured.err
-    assert "vline" in captured.out and "wrote blend" in captured.out
+    assert "vline" in captured.out and "wrote blend" in captured.out and "wrote bvh" in captured.out
+    vline_actions = next(r for r in json.loads(drawn["save_alphabet"].read_text())["figures"]
+                         if r["figure"]["name"] == "vline")["actions"]
+    assert f"Frames: {1 + 2 * len(vline_actions)}\n" in (tmp_path / "baked.bvh").read_text()
     bpy.ops.wm.open_mainfile(filepath=str(out), load_ui=False)
     try:
         arm = next(o for o in bpy.data.objects if o.type == 'ARMATURE' and "armrl_rig" in o)

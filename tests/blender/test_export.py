@@ -107,3 +107,42 @@ def test_output_checks_are_the_engines(ext, tmp_path):
         check(tmp_path / "missing" / "a.blend")
     assert check(tmp_path / "new.blend") == (tmp_path / "new.blend").resolve()
     assert check(tmp_path / "new.png", suffixes=(".png",)) == (tmp_path / "new.png").resolve()
+
+
+def hand_path(scene, obj, frames, bone: str = "forearm") -> np.ndarray:
+    """The hand (the tail of ``bone``) in the armature's own space at each frame, as Blender evaluates it."""
+    points = []
+    for frame in frames:
+        scene.frame_set(frame)
+        bpy.context.view_layer.update()
+        points.append(tuple(obj.pose.bones[bone].tail))
+    return np.array(points)
+
+
+def test_bvh_round_trip_keeps_the_hands_path(ext, records, tmp_path):
+    scene, rig, obj = scene_with_alphabet(ext, records, guides=False)
+    frames = range(scene.frame_start, scene.frame_end + 1)
+    baked = hand_path(scene, obj, frames)
+    assert np.ptp(baked, axis=0).max() > 0.05  # the hand moves: a still path would prove nothing
+    scene.frame_set(5)
+    path = ext.export.export_bvh(tmp_path / "arm.bvh", obj)
+    assert path.read_text().startswith("HIERARCHY") and scene.frame_current == 5  # the frame put back
+    with pytest.raises(ext.errors.ArmatureRLError, match="exists"):
+        ext.export.export_bvh(tmp_path / "arm.bvh", obj)
+    with pytest.raises(ext.errors.ArmatureRLError, match="must end with"):
+        ext.export.export_bvh(tmp_path / "arm.fbx", obj)
+    start, length = scene.frame_start, len(frames)
+
+    bpy.ops.wm.read_homefile(use_empty=True)
+    # The exporter writes the armature's own space (Z up); read it back unturned (Y forward, Z up).
+    assert bpy.ops.import_anim.bvh(filepath=str(path), axis_forward='Y', axis_up='Z', global_scale=1.0,
+                                   frame_start=start, use_fps_scale=False, rotate_mode='NATIVE') == {'FINISHED'}
+    (imported,) = [o for o in bpy.data.objects if o.type == 'ARMATURE']
+    assert {j.bone for j in rig.joints} <= set(imported.pose.bones.keys())
+    again = hand_path(bpy.context.scene, imported, range(start, start + length))
+    # BVH stores offsets (metres) and rotations (degrees) as text with 6 decimals: 1e-6 degree moves a
+    # hand 0.7 m from the shoulder by about 1e-8 m a joint, and Blender's float32 bones at 0.8 m are good
+    # to about 1e-7 m (measured here: 2.4e-7 m at most).  1e-5 m (0.01 mm) is far above both and
+    # far below any real mistake: a wrong rotation order or a frame off by one moves the hand by
+    # up to a grid step, 10 degrees, about 0.1 m.
+    assert np.abs(again - baked).max() < 1e-5

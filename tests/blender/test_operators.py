@@ -326,6 +326,20 @@ def test_export_fbx_writes_a_file(ext, tmp_path):
     assert again.startswith(b"Kaydara FBX Binary") and abs(len(again) - len(written)) < 0.01 * len(written)
 
 
+def test_export_bvh(ext, tmp_path):
+    create_rig()
+    quarter(episodes=5)
+    bpy.ops.armrl.bake()
+    path = tmp_path / "arm.bvh"
+    assert bpy.ops.armrl.export_bvh(filepath=str(path)) == {'FINISHED'}
+    text = path.read_text()
+    scene = bpy.context.scene
+    assert text.startswith("HIERARCHY") and f"Frames: {scene.frame_end - scene.frame_start + 1}\n" in text
+    assert "exists" in op_error(bpy.ops.armrl.export_bvh, filepath=str(path))
+    assert path.read_text() == text  # refused: the file kept
+    assert bpy.ops.armrl.export_bvh(filepath=str(path), force=True) == {'FINISHED'}
+
+
 def test_save_blend_copy_and_glb(ext, tmp_path):
     create_rig()
     quarter(episodes=5)

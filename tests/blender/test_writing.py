@@ -42,7 +42,8 @@ def written(prefix, tmp_path_factory):
     bpy.context.preferences.filepaths.save_version = 0
     batch = importlib.import_module(prefix + ".batch")
     out = tmp_path_factory.mktemp("write")
-    files = {"blend": out / "hi.blend", "svg": out / "hi.svg", "json": out / "hi.json", "report": out / "report.json"}
+    files = {"blend": out / "hi.blend", "svg": out / "hi.svg", "json": out / "hi.json", "report": out / "report.json",
+             "bvh": out / "hi.bvh"}
     options = [value for kind, path in files.items() for value in (f"--{kind}", str(path))]
     code = batch.main(["write", TEXT, "--seed", str(SEED), *options])
     bpy.ops.wm.read_homefile(use_empty=True)
@@ -119,7 +120,7 @@ def ideal_segments(record):
 
 def test_write_makes_every_file(written, record):
     assert written["code"] == 0
-    for kind in ("blend", "svg", "json", "report"):
+    for kind in ("blend", "svg", "json", "report", "bvh"):
         assert written[kind].is_file() and written[kind].stat().st_size > 0, kind
     assert not written["blend"].with_suffix(".blend1").exists()
     assert record["text"] == TEXT and record["metrics"]["complete"] is True
