@@ -45,6 +45,10 @@ from .world import GridWorld
 
 RUNS_FILE = "runs.jsonl"
 ATTEMPTS = 2  # a run whose worker dies is started once more, then reported as failed
+# Grid limits (the nearest grid pose to each vertex) by rig and grid step: one search of the whole
+# grid per figure is a sixth of a 10 degree run's setup, and the same for every seed.  Filled in the
+# sweep's process before the workers fork (they inherit it), and kept by a Ray worker between tasks.
+_LIMITS: dict = {}
 FINISHED = ("ok",)  # a run that raised or whose worker died twice is run again by the next start
 # What a Ray job's upload of the checkout leaves out: environments, outputs, history.
 RAY_EXCLUDES = [".venv*", ".git", "out", "results", "build", "bench/_results", "bench/_tmp", "**/__pycache__"]
@@ -135,12 +139,34 @@ def peak_memory_mib() -> float:
     return peak / 2**20 if sys.platform == "darwin" else peak / 1024
 
 
+def run_world(rig: str, params: LearningParams) -> GridWorld:
+    """A fresh world of the run's rig and grid, sharing only the grid limits already found (a point's
+    limit is the same number however it is asked for: `kinematics.exact_grid_limits` is per point)."""
+    chosen = load_rig(rig, step=params.grid_step)
+    limits = _LIMITS.setdefault((rig, chosen.step), {})
+    return GridWorld(chosen, None, ({}, limits))
+
+
+def prepare_limits(specs: Sequence[RunSpec]) -> None:
+    """The grid limits of every figure's vertices, one pass over each exact grid (an estimated one,
+    a fine grid, is left to its runs: its estimate is IK from starts that depend on the batch)."""
+    wanted: dict = {}
+    for spec in specs:
+        wanted.setdefault((spec.rig, spec.preset), set()).add(spec.figure)
+    for (rig, preset), figures in wanted.items():
+        params = preset_params(preset)
+        world = run_world(rig, params)
+        if world.limits_estimated or params.method == "corridor" or params.vertex_spacing:
+            continue
+        world.grid_limits([tuple(v) for f in sorted(figures) for v in load_figure(f).vertices(world.rig.board_z)])
+
+
 def execute_run(spec: RunSpec) -> dict:
     """Learn one run with the engine and score it as `learn` does: its JSON line."""
     reset_peak_memory()
     began = time.perf_counter()
     params = preset_params(spec.preset)
-    world = GridWorld(load_rig(spec.rig, step=params.grid_step))
+    world = run_world(spec.rig, params)
     result = LearningJob(world, [Task(load_figure(spec.figure))], params, spec.seed).run()[0]
     metrics = figure_record(result, world.rig)["metrics"]
     optimum = metrics["optimal_steps"]
@@ -322,6 +348,7 @@ def run_sweep(specs: Sequence[RunSpec], out: Path | str, workers: int | None = N
     began = time.perf_counter()
     backend = None
     if todo:
+        prepare_limits(todo)
         backend = RayBackend(ray_address) if use_ray else LocalBackend(workers or os.cpu_count() or 1)
     fresh: list[dict] = []
     with open(path, "a", encoding="utf-8") as handle:
