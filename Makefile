@@ -10,6 +10,8 @@ BPY        := bpy==4.5.17
 BPY_50     := bpy==5.0.1
 BPY_42     := bpy==4.2.23 numpy==1.26.4
 PYTEST     := pytest==9.2.0
+# For research only (armature_rl/gym.py, the sweep's --ray), never in Blender: the engine tests use them.
+RESEARCH   := gymnasium==1.4.0 ray==2.61.0
 PY         := $(VENV)/bin/python
 PY_50      := $(VENV_50)/bin/python
 PY_42      := $(VENV_42)/bin/python
@@ -22,6 +24,11 @@ BLENDER_EXT = $(shell $(1) -c "import pathlib, bpy; print(pathlib.Path(bpy.__fil
 $(VENV)/.installed:
 	$(PYTHON) -m venv $(VENV)
 	$(VENV)/bin/pip install --quiet --disable-pip-version-check $(BPY) $(PYTEST)
+	touch $@
+
+# A stamp of its own, so a .venv made before these pins gets them too (ray: about 70 MB, 30 s).
+$(VENV)/.research: $(VENV)/.installed
+	$(VENV)/bin/pip install --quiet --disable-pip-version-check $(RESEARCH)
 	touch $@
 
 $(VENV_50)/.installed:
@@ -81,7 +88,7 @@ test:
 
 test-serial: $(TIERS)
 
-test-engine: $(VENV)/.installed
+test-engine: $(VENV)/.installed $(VENV)/.research
 	$(PY) -m pytest tests/engine -q -p no:cacheprovider
 
 # The manifest through each Blender's validator, then the build; the engine must be in the zip (its
