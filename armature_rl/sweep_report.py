@@ -53,6 +53,7 @@ def summarise(specs: Sequence, rows: Sequence[dict]) -> list[dict]:
             "rate": len(complete) / len(ok) if ok else None, "ci_low": low, "ci_high": high,
             "thesis_steps": len(thesis) if thesis else None,
             "median_steps_complete": _median([r["steps"] for r in complete]),
+            "median_steps": _median([r["steps"] for r in ok]),  # an unreached walk is cut at its closest
             "median_steps_over_optimum": _median([r["steps_over_optimum"] for r in complete]),
             "median_max_vertex_error": _median([r["max_vertex_error"] for r in ok]),
             "median_chalk_to_figure_max": _median([(r["chalk"] or {}).get("path_to_figure_max") for r in ok]),
@@ -68,7 +69,7 @@ def _shown(value, form: str = "{:.2f}") -> str:
 
 
 def summary_markdown(groups: Sequence[dict], timing: dict) -> str:
-    lines = ["| rig | figure | preset | runs | complete | rate [95 % CI] | median steps (complete) | "
+    lines = ["| rig | figure | preset | runs | complete | rate [95 % CI] | median steps: complete / all | "
              "thesis string | median steps / optimum | median max vertex error | median chalk to figure max | "
              "median contact | median seconds | median peak MiB |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
@@ -76,7 +77,8 @@ def summary_markdown(groups: Sequence[dict], timing: dict) -> str:
         rate = "-" if g["rate"] is None else f"{g['rate']:.0%} [{g['ci_low']:.0%}, {g['ci_high']:.0%}]"
         lost = "".join(f", {g[k]} {k}" for k in ("failed", "errors", "missing") if g[k])
         lines.append(f"| {g['rig']} | {g['figure']} | {g['preset']} | {g['runs']}{lost} | {g['complete']} | {rate} | "
-                     f"{_shown(g['median_steps_complete'], '{:g}')} | {_shown(g['thesis_steps'], '{:d}')} | "
+                     f"{_shown(g['median_steps_complete'], '{:g}')} / {_shown(g['median_steps'], '{:g}')} | "
+                     f"{_shown(g['thesis_steps'], '{:d}')} | "
                      f"{_shown(g['median_steps_over_optimum'])} | {_shown(g['median_max_vertex_error'])} | "
                      f"{_shown(g['median_chalk_to_figure_max'])} | {_shown(g['median_contact_share'], '{:.0%}')} | "
                      f"{_shown(g['median_seconds'])} | {_shown(g['median_peak_memory_mib'], '{:.0f}')} |")

@@ -81,7 +81,7 @@ def test_a_sweep_in_processes_writes_the_engines_results_and_resuming_reruns_not
         assert row["actions"] == engine_actions(row["figure"], row["preset"], row["seed"])
         assert row["steps"] == len(row["actions"]) and row["peak_memory_mib"] > 10
     summary = (out / "summary.md").read_text()
-    assert "| arm4 | vline | thesis | 2 | 2 | 100% [34%, 100%] | 18 | 8 |" in summary  # the thesis's 8 steps
+    assert "| arm4 | vline | thesis | 2 | 2 | 100% [34%, 100%] | 18 / 18 | 8 |" in summary  # the thesis's 8 steps
     assert summary in stdout
     ElementTree.fromstring((out / "summary.svg").read_text())
     before = (out / "runs.jsonl").read_bytes()
