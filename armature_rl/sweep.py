@@ -22,8 +22,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import multiprocessing
-import multiprocessing.connection
 import os
 import re
 import resource
@@ -199,7 +197,12 @@ class LocalBackend:
     """A forked process per run (so a dead one loses only its run), at most ``workers`` at once."""
 
     def __init__(self, workers: int):
+        # Imported here: multiprocessing brings in socket, which the engine's modules never import
+        # (tests/engine/test_package.py); only a local sweep needs it.
+        import multiprocessing.connection
+
         self.capacity = workers
+        self._wait = multiprocessing.connection.wait
         self._context = multiprocessing.get_context("fork")
         self._running: dict = {}  # the result pipe -> (process, handle)
 
@@ -213,7 +216,7 @@ class LocalBackend:
     def wait(self) -> list[tuple[object, dict | None, str]]:
         """The runs that ended: (handle, row, ""), or (handle, None, why) for a worker that died."""
         ended = []
-        for receive in multiprocessing.connection.wait(list(self._running)):
+        for receive in self._wait(list(self._running)):
             process, handle = self._running.pop(receive)
             try:
                 row = receive.recv()

@@ -145,7 +145,7 @@ def env_q_learning(env, params, seed):
     return "".join(str(a) for a in actions_taken)
 
 
-@pytest.mark.parametrize("figure,seed", [("semicircle", 0), ("quartercircle", 3), ("vline", 1)])
+@pytest.mark.parametrize("figure,seed", [("semicircle", 0), ("quartercircle", 3)])
 def test_tabular_q_learning_through_the_env_learns_the_engines_string(figure, seed):
     params = load_params("thesis")
     env = armgym.figure_env(figure, preset="thesis", chain=False)

@@ -32,9 +32,15 @@ def test_sources_use_no_code_loading_or_network_modules():
     assert found == []
 
 
+# For research, never loaded by Blender: the Gymnasium environments need gymnasium, an optional extra
+# whose own import brings in socket (it opens none); no other engine module imports it.
+RESEARCH_ONLY = ("gym",)
+
+
 def test_engine_never_imports_bpy():
     # (numpy itself imports pickle, so the data-loader check is the source scan above.)
-    names = sorted(p.stem for p in (ROOT / "armature_rl").glob("*.py") if p.stem not in ("__init__", "__main__"))
+    names = sorted(p.stem for p in (ROOT / "armature_rl").glob("*.py")
+                   if p.stem not in ("__init__", "__main__", *RESEARCH_ONLY))
     script = (
         "import importlib, sys\n"
         f"for name in {names!r}:\n"
@@ -48,6 +54,16 @@ def test_engine_never_imports_bpy():
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "[]"
     assert len(names) >= 10
+
+
+def test_no_engine_module_imports_the_research_only_ones():
+    for path in (ROOT / "armature_rl").glob("*.py"):
+        if path.stem in RESEARCH_ONLY:
+            continue
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom) and node.level == 1:
+                imported = {node.module} if node.module else {alias.name for alias in node.names}
+                assert not imported & set(RESEARCH_ONLY), f"{path.name} imports {imported & set(RESEARCH_ONLY)}"
 
 
 def test_engine_never_imports_from_its_parent():
