@@ -26,7 +26,8 @@ $(VENV)/.installed:
 	$(VENV)/bin/pip install --quiet --disable-pip-version-check $(BPY) $(PYTEST)
 	touch $@
 
-# A stamp of its own, so a .venv made before these pins gets them too (ray: about 70 MB, 30 s).
+# A stamp of its own, so a .venv made before these pins gets them too (the ray wheel is 81 MB, 246 MB
+# installed; with bpy, pytest and gymnasium a fresh .venv took 33 s here).
 $(VENV)/.research: $(VENV)/.installed
 	$(VENV)/bin/pip install --quiet --disable-pip-version-check $(RESEARCH)
 	touch $@
