@@ -42,7 +42,8 @@ BOARD_AHEAD, BOARD_DROP, BOARD_ASIDE = 0.32, 0.12, -0.12
 def material(name: str, colour: tuple, roughness: float = 0.8) -> bpy.types.Material:
     made = bpy.data.materials.new(name)
     made.diffuse_color = (*colour, 1.0)  # what Workbench shows
-    made.use_nodes = True
+    if made.node_tree is None:  # 5.0 always uses nodes and deprecates the switch; 4.x needs it on
+        made.use_nodes = True
     bsdf = made.node_tree.nodes.get("Principled BSDF")
     if bsdf is not None:
         bsdf.inputs["Base Color"].default_value = (*colour, 1.0)
