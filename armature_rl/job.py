@@ -42,6 +42,9 @@ BYTES_PER_CORRIDOR_STATE = 200
 # A run announces how long it has left once it has run this long (seconds) and would take over a minute.
 REMAINING_AFTER = 3.0
 LONG_RUN_SECONDS = 60.0
+# A figure's chain that still misses a vertex after its second ways is learned once more in its
+# corridor with this many times the episodes per segment (`LearningJob._chain_corridor`).
+LONGER_SEARCH = 4
 MAX_SEED = SEED_SPEC.maximum
 
 
@@ -369,6 +372,16 @@ class LearningJob:
                 again, more, _ = yield from self._chain_corridor(resolved, params, start, where + ("resolved",))
                 reused += more
                 tries.append(again)
+        if figure is not None and not all(s.reached for s in min([best] + tries, key=_misses)):
+            # Last, a longer search in the first corridor: near full extension a vertex 2 units on may
+            # be 14 one-degree moves away round a bend, which 40 episodes did not find (arm4's
+            # horizontal line on 4 seeds of 20, one segment each, 1.16 from a region of 1).
+            longer = replace(params, episodes=params.episodes * LONGER_SEARCH)
+            counted = self.done_segments  # the progress of the figure's first chain: this is not more of the job
+            again, more, _ = yield from self._chain(corridor.world, longer, start, corridor.goals, where + ("longer",))
+            self.done_segments = counted
+            reused += more
+            tries.append(again)
         return Chained(min([best] + tries, key=_misses), reused, backtracks)
 
     def _resolved_corridor(self, figure: Figure, vertices: np.ndarray, state: int, include: bool = True):

@@ -94,3 +94,22 @@ def test_a_figure_over_the_corridor_budget_fails_alone_and_the_others_are_kept(c
     circle = records["circle"]
     assert circle["metrics"]["complete"] is False and "over the budget" in circle["metrics"]["corridor_note"]
     assert validate_record(circle) and circle["actions"] == ""
+
+
+def test_a_chain_that_still_misses_is_learned_once_more_with_longer_searches(monkeypatch):
+    """arm4's horizontal line, seed 3: after the sections and the re-solved reference, its 77th segment
+    still ended 1.16 from a region of 1 (its optimum 14 one-degree moves round a bend near full
+    extension); learned again with four times the episodes, the line completes."""
+    import armature_rl.job as job_module
+
+    params = load_params("fine")
+    world = GridWorld(load_rig("arm4", step=params.grid_step))
+    figure = load_figure("hline")
+    monkeypatch.setattr(job_module, "LONGER_SEARCH", 1)  # the same search again: no second chance
+    without = LearningJob(world, [Task(figure)], params, 3).run()[0]
+    assert not without.complete and sum(not s.reached for s in without.segments) == 1
+    monkeypatch.setattr(job_module, "LONGER_SEARCH", 4)
+    result = LearningJob(world, [Task(figure)], params, 3).run()[0]
+    assert result.complete
+    drawing = figure_record(result, world.rig)["metrics"]["drawing"]
+    assert drawing["path_to_figure_max"] <= 1.7 and drawing["contact_share"] >= 0.95
