@@ -29,6 +29,7 @@ CORPUS = (
     ("Is it 3.5, or 4?", {}),
 )
 WORD_OPTIONS = {"max_width": 150.0}
+CASE_TIMEOUT = 900.0  # seconds a case of section 11 may run before it is stopped and reported
 CHAIN_FIGURES = ("circle", "semicircle", "quartercircle", "hline", "vline", "sline", "bsline")
 
 
@@ -117,10 +118,11 @@ def chain_case(spec: dict) -> dict:
     figures = [load_figure(n) for n in names]
     if spec.get("place"):  # as `draw --chain` places them: centred before the shoulder, the largest that fits
         corridor = params.method == "corridor"
-        checked = GridWorld(rig.with_step(params.coarse_step if corridor else params.grid_step))
+        step = params.coarse_step if corridor else params.grid_step
+        checked = GridWorld(rig.with_step(step) if step else rig)
         tolerance = load_params(params.coarse_preset).tolerance if corridor else params.tolerance
         figures = place_figures(checked, figures, (0.0, 0.0), tolerance, rig.unit, None)
-    world = GridWorld(rig.with_step(params.grid_step))
+    world = GridWorld(rig.with_step(params.grid_step) if params.grid_step else rig)  # tuned: the rig's own grid
     rows = []
     if spec.get("text"):
         rows.append(write_row(world, spec["text"], spec.get("options", {}), params))
@@ -146,11 +148,10 @@ CHAIN_CASES = (
      "seconds_max": 90.0, "bytes_max": 1e9},
     {"name": "metarig upper_arm.L:forearm.L (4 DOF), the circle, default preset", "rig": "metarig_arm_l4.json",
      "preset": "fine", "place": True, "figures": ["circle"], "seconds_max": None, "bytes_max": None},
-    {"name": "arm7 (7 DOF), the alphabet, tuned", "rig": "arm7.json", "preset": "tuned", "seconds_max": 420.0,
-     "bytes_max": 1e9},
-    {"name": "arm7 (7 DOF), the alphabet, fine", "rig": "arm7.json", "preset": "fine", "seconds_max": 420.0,
-     "bytes_max": 1e9},
-)
+) + tuple(  # the issue's target on arm7: each figure within 60 s and 1 GB, so a case per figure, cold
+    {"name": f"arm7 (7 DOF), {figure}, {preset}", "rig": "arm7.json", "preset": preset, "figures": [figure],
+     "seconds_max": 60.0, "bytes_max": 1e9}
+    for preset in ("tuned", "fine") for figure in CHAIN_FIGURES)
 
 
 def section_chains(cfg: dict) -> dict:
@@ -158,9 +159,13 @@ def section_chains(cfg: dict) -> dict:
     for case in CHAIN_CASES[:cfg.get("chain_cases")]:
         print(f"[bench] 11. {case['name']}", file=sys.stderr, flush=True)
         spec = {k: v for k, v in case.items() if k not in ("name", "seconds_max", "bytes_max")}
-        done = subprocess.run([sys.executable, str(Path(__file__)), json.dumps(spec)], capture_output=True,
-                              text=True, cwd=str(ROOT), timeout=1800,
-                              env={**os.environ, "PYTHONPATH": str(ROOT)})
+        try:
+            done = subprocess.run([sys.executable, str(Path(__file__)), json.dumps(spec)], capture_output=True,
+                                  text=True, cwd=str(ROOT), timeout=CASE_TIMEOUT,
+                                  env={**os.environ, "PYTHONPATH": str(ROOT)})
+        except subprocess.TimeoutExpired:  # a case that does not end is a result too (arm7's fine bsline)
+            cases.append({**case, "ok": False, "error": f"stopped after {CASE_TIMEOUT:g} s"})
+            continue
         if done.returncode != 0:
             cases.append({**case, "ok": False, "error": done.stderr.strip()[-1500:]})
             continue
