@@ -408,7 +408,10 @@ def test_draw_with_a_figure_not_completed_writes_and_fails(batch, tmp_path, capf
     files = {"blend": tmp_path / "x.blend", "report": tmp_path / "x.json", "save-alphabet": tmp_path / "a.json",
              "glb": tmp_path / "x.glb"}
     options = [str(a) for kind, path in files.items() for a in (f"--{kind}", path)]
-    code = run(batch, "draw", "--figures", "quartercircle", "--episodes", 1, "--restarts", 0, *options)
+    # The thesis's learner with one episode and no restart (fine's second ways and the segments' second
+    # way would complete it): the figure is not reached.
+    code = run(batch, "draw", "--figures", "quartercircle", "--preset", "thesis", "--episodes", 1, "--restarts", 0,
+               *options)
     captured = capfd.readouterr()
     assert code == 1, captured.err
     assert "not completed: quartercircle" in captured.err

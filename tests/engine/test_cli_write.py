@@ -50,9 +50,10 @@ def test_write_to_a_file_prints_the_tables(tmp_path, capsys):
 
 
 def test_an_incomplete_text_is_a_failed_run(capsys):
-    # One episode, no restarts, no backtracking: the strokes are not all reached.
-    code, out, err = run(capsys, "write", "I", "--episodes", "1", "--restarts", "0", "--backtracks", "0",
-                         "--json", "-")
+    # The thesis's learner, one episode, no restarts: the strokes are not all reached (fine's second ways
+    # and the segments' second way would reach them).
+    code, out, err = run(capsys, "write", "I", "--preset", "thesis", "--episodes", "1", "--restarts", "0",
+                         "--backtracks", "0", "--json", "-")
     assert code == 1
     assert "not completed: I" in err
     assert json.loads(out)["metrics"]["complete"] is False  # the record is still written
