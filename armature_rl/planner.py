@@ -17,6 +17,8 @@ import heapq
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from .actions import encode_actions
 from .world import GridWorld, Goal
 
@@ -56,6 +58,8 @@ def _search(world: GridWorld, start_state: int, goal: Goal, budget: int) -> Sear
     if goal.grid_limit is not None and goal.grid_limit > radius and not world.limits_estimated:
         return Search(None, None, 0, "unreachable")
     action_count = world.action_count
+    if world.corridor is not None and not world.index.wide:
+        return _search_corridor(world, start_state, goal, budget, move)
     # On wide blocks the moves go through the learner's compact ids (`world.StateIndex`, which the
     # learner then reuses) and the distances are the goal's by id; on narrow ones (a chain of seven
     # joints), where an id per state would keep one for each of a search's hundreds of thousands of
@@ -120,4 +124,53 @@ def _search(world: GridWorld, start_state: int, goal: Goal, budget: int) -> Sear
                     cost[nxt] = step
                     parent[nxt] = (state, action)
                     heapq.heappush(queue, (step + h(nxt, None), step, nxt, None))
+    return Search(None, None, expanded, "unreachable")
+
+
+def _search_corridor(world: GridWorld, start_state: int, goal: Goal, budget: int, move: float) -> Search:
+    """`_search` on a corridor of narrow blocks (a chain of six or seven joints): the same A*, the same
+    order (the queue's ties by state), the same distances (`Goal`'s arithmetic on the corridor's
+    hands), with the moves read from the corridor's table instead of `GridWorld.neighbours`."""
+    states, table = world.corridor_moves()
+    hands = world.corridor[1]
+    gx, gy, gz = goal.point
+    # Column arithmetic in the order `world._Tables` uses, so the numbers agree bit for bit.
+    total = np.square(hands[:, 0] - gx)
+    total += np.square(hands[:, 1] - gy)
+    total += np.square(hands[:, 2] - gz)
+    distances = np.sqrt(total, out=total).tolist()
+    radius, action_count = goal.radius, world.action_count
+    start = int(np.searchsorted(world.corridor[0], start_state))
+    if start == len(states) or states[start] != start_state:
+        raise KeyError(start_state)  # as the goal's tables do for a state the corridor does not hold
+
+    def h(index: int) -> int:
+        return max(0, math.ceil((distances[index] - radius) / move))
+
+    parent = {start: (start, -1)}
+    cost = {start: 0}
+    queue = [(h(start), 0, start_state, start)]
+    expanded = 0
+    while queue:
+        _, g, state, index = heapq.heappop(queue)
+        if g > cost[index]:
+            continue
+        if distances[index] <= radius:
+            actions, path = [], [index]
+            while path[-1] != start:
+                before, action = parent[path[-1]]
+                actions.append(action)
+                path.append(before)
+            return Search(encode_actions(actions[::-1]), [states[i] for i in path[::-1]], expanded)
+        if expanded >= budget:
+            return Search(None, None, expanded, "budget")
+        expanded += 1
+        step = g + 1
+        base = index * action_count
+        for action in range(action_count):
+            there = table[base + action]
+            if step < cost.get(there, math.inf):
+                cost[there] = step
+                parent[there] = (index, action)
+                heapq.heappush(queue, (step + h(there), step, states[there], there))
     return Search(None, None, expanded, "unreachable")

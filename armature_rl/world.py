@@ -43,6 +43,7 @@ TILE_STATES = 256  # at most this many poses in one block: fewer steps per joint
 # each state's when it is asked for, which on arm7 holds a fifth of the memory.
 EAGER_TILE_STEPS = 3
 HANDS_CHUNK = 1 << 16  # poses per FK call of `GridWorld.hands_of` (a fine corridor on arm7: 770,000)
+MOVES_CHUNK = 1 << 16  # states per pass of `GridWorld.corridor_moves`
 
 
 def tile_steps(joints: int) -> int:
@@ -92,6 +93,10 @@ class GridWorld:
         # A* results (`planner.shortest_path`) by start, goal and budget: they depend on the walls.
         self.optima: dict = {}
         self._index: StateIndex | None = None
+        # A world with walls made by `restricted`: its states (ascending) and their hands, and the
+        # moves between them as one table (`corridor_moves`), made when first asked for.
+        self.corridor: tuple | None = None
+        self._corridor_moves: tuple | None = None
 
     @property
     def index(self) -> "StateIndex":
@@ -111,7 +116,34 @@ class GridWorld:
         bounds = np.flatnonzero(np.diff(keys)) + 1
         tiles = {int(block_keys[0]): (block_states, block_hands) for block_keys, block_states, block_hands
                  in zip(np.split(keys, bounds), np.split(states, bounds), np.split(hands, bounds))}
-        return GridWorld(self.rig, set(states.tolist()), (tiles, self._limits))
+        world = GridWorld(self.rig, set(states.tolist()), (tiles, self._limits))
+        ascending = np.argsort(states, kind="stable")
+        world.corridor = (states[ascending], hands[ascending])
+        return world
+
+    def corridor_moves(self) -> tuple:
+        """A world from `restricted`: (its states ascending as an array('q'), each state's next index
+        under every action as one array('i') of states x actions, a wall or a limit its own index),
+        made once: the planner's moves on a corridor of narrow blocks, where `neighbours` in Python
+        cost most of a search (a 6-DOF arm's "H": 816 of 1,175 s)."""
+        if self._corridor_moves is None:
+            states = self.corridor[0]
+            joints = np.array(self.action_joint)
+            directions = np.array(self.action_direction)
+            deltas = np.array(self.action_delta, dtype=np.int64)
+            strides = np.array(self.strides, dtype=np.int64)[joints]
+            counts = np.array(self.shape, dtype=np.int64)[joints]
+            table = array("i")
+            for begin in range(0, len(states), MOVES_CHUNK):  # bounded temporaries on a large corridor
+                part = states[begin:begin + MOVES_CHUNK, None]
+                moved = part // strides % counts + directions
+                targets = part + deltas
+                at = np.minimum(np.searchsorted(states, targets), len(states) - 1)
+                ok = (moved >= 0) & (moved < counts) & (states[at] == targets)
+                own = np.arange(begin, begin + len(part))[:, None]
+                table.frombytes(np.where(ok, at, own).astype(np.intc).tobytes())
+            self._corridor_moves = (array("q", states.tobytes()), table)
+        return self._corridor_moves
 
     # -- grid arithmetic ----------------------------------------------------
     def coordinates(self, state: int) -> list[int]:

@@ -70,3 +70,31 @@ def test_learned_path_reaches_and_is_no_shorter_than_the_optimum(world4, arm4):
     assert result.reached and result.error <= 5.0
     assert len(result.actions) >= result.optimal_steps
     assert shortest_path(world4, start, Goal(world4, point, params)).steps == result.optimal_steps
+
+
+def test_a_corridor_of_narrow_blocks_is_searched_on_its_move_table_as_on_its_neighbours():
+    """On a corridor of a seven-joint arm (narrow blocks) A* reads its moves from the corridor's table
+    (`GridWorld.corridor_moves`); the same searches through `GridWorld.neighbours` (the corridor's
+    arrays set aside) give the same actions, states and expansions, and both agree with BFS."""
+    from pathlib import Path
+
+    from armature_rl.corridor import box_states, filled
+    from armature_rl.rig import load_rig
+
+    rig = load_rig(str(Path(__file__).resolve().parents[2] / "bench" / "rigs" / "arm7.json"))
+    world = GridWorld(rig)
+    assert not world.index.wide
+    ends = np.array([[20.0, -30.0, 10.0, 20.0, 40.0, 60.0, 0.0], [40.0, -10.0, 30.0, 60.0, 30.0, 50.0, 10.0]])
+    states = box_states(world, filled(ends, rig.steps), 1)
+    corridor = world.restricted(states, world.hands_of(states))
+    start = rig.state_of_pose(ends[0])
+    params = LearningParams(tolerance=3.0)
+    for pose in ([30.0, -20.0, 20.0, 40.0, 40.0, 60.0, 0.0], [40.0, -10.0, 30.0, 60.0, 30.0, 50.0, 10.0]):
+        goal = Goal(corridor, corridor.hand(rig.state_of_pose(pose)), params, radius=3.0)
+        tabled = shortest_path(corridor, start, goal)
+        corridor.corridor, corridor.optima = None, {}  # the narrow search, through `neighbours`
+        listed = shortest_path(corridor, start, goal)
+        corridor.corridor, corridor.optima = (np.sort(states), world.hands_of(np.sort(states))), {}
+        assert tabled.actions is not None and tabled.steps >= 1
+        assert (tabled.actions, tabled.states, tabled.expanded) == (listed.actions, listed.states, listed.expanded)
+        assert tabled.steps == breadth_first_steps(corridor, start, goal)
