@@ -116,6 +116,7 @@ class CorridorSearch:
     broken: int | None = None  # the index of the first region not joined, or None
     gap: float | None = None  # how near the start's component comes to that region's point
     stopped: str | None = None  # why no looser attempt was tried (a budget), if that is why it ended
+    joined: np.ndarray | None = None  # per state of ``states``, whether the start's component holds it
 
     @property
     def connected(self) -> bool:
@@ -179,7 +180,8 @@ def connected_corridor(world: GridWorld, attempt: Callable[[int, "CorridorSearch
         targets = tuple(regions(states, hands) if callable(regions) else regions)
         joined = np.isin(states, component(corridor, states, first))
         broken, gap = _first_unjoined(states, hands, joined, targets)
-        found = CorridorSearch(corridor, states, hands, first, targets, number, trial.label, broken, gap)
+        found = CorridorSearch(corridor, states, hands, first, targets, number, trial.label, broken, gap,
+                               joined=joined)
         if broken is None:
             return found
 
@@ -219,8 +221,7 @@ def nearest_pose_in_region(search: CorridorSearch, point: Sequence[float], radiu
                            pose: np.ndarray) -> np.ndarray | None:
     """Of the poses of a search's corridor joined to its start whose hand is within ``radius`` of
     ``point``, the one nearest ``pose`` (summed degrees); None when there is none."""
-    joined = np.isin(search.states, component(search.world, search.states, search.start))
-    inside = joined & (np.linalg.norm(search.hands - np.asarray(point, dtype=float), axis=1) <= radius)
+    inside = search.joined & (np.linalg.norm(search.hands - np.asarray(point, dtype=float), axis=1) <= radius)
     if not inside.any():
         return None
     poses = search.world.poses_of(search.states[inside])

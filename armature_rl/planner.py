@@ -96,12 +96,8 @@ def _search(world: GridWorld, start_state: int, goal: Goal, budget: int) -> Sear
         if g > cost[state]:
             continue
         if distance(state, ident) <= radius:
-            actions, states = [], [state]
-            while states[-1] != start_state:
-                before, action = parent[states[-1]]
-                actions.append(action)
-                states.append(before)
-            return Search(encode_actions(actions[::-1]), states[::-1], expanded)
+            actions, states = _walked_back(parent, start_state, state)
+            return Search(actions, states, expanded)
         if expanded >= budget:
             return Search(None, None, expanded, "budget")
         expanded += 1
@@ -156,12 +152,8 @@ def _search_corridor(world: GridWorld, start_state: int, goal: Goal, budget: int
         if g > cost[index]:
             continue
         if distances[index] <= radius:
-            actions, path = [], [index]
-            while path[-1] != start:
-                before, action = parent[path[-1]]
-                actions.append(action)
-                path.append(before)
-            return Search(encode_actions(actions[::-1]), [states[i] for i in path[::-1]], expanded)
+            actions, path = _walked_back(parent, start, index)
+            return Search(actions, [states[i] for i in path], expanded)
         if expanded >= budget:
             return Search(None, None, expanded, "budget")
         expanded += 1
@@ -174,3 +166,13 @@ def _search_corridor(world: GridWorld, start_state: int, goal: Goal, budget: int
                 parent[there] = (index, action)
                 heapq.heappush(queue, (step + h(there), step, states[there], there))
     return Search(None, None, expanded, "unreachable")
+
+
+def _walked_back(parent: dict, start, end) -> tuple[str, list]:
+    """The action string and the nodes from ``start`` to ``end`` by the search's ``parent`` links."""
+    actions, nodes = [], [end]
+    while nodes[-1] != start:
+        before, action = parent[nodes[-1]]
+        actions.append(action)
+        nodes.append(before)
+    return encode_actions(actions[::-1]), nodes[::-1]

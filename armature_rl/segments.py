@@ -116,7 +116,7 @@ def _learned_in_reach_corridor(world: GridWorld, start_state: int, goal: Goal, p
                                variant: int) -> Generator[None, None, "SegmentResult | None"]:
     """The segment's second way (``second_way`` "corridor"): the same Q-learning in the corridor
     around the joint path IK reaches the goal by (`corridor.reach_corridor`), with a posture term
-    toward the IK pose; None where that corridor does not join the start to the goal region.
+    toward the goal region's corridor pose nearest the IK pose; None where that corridor does not join the start to the goal region.
     On a 10 degree grid of seven joints the whole grid's distance has plateaus near full extension
     that 300 episodes of mostly random moves rarely cross (arm7's horizontal line)."""
     reach = reach_corridor(world, start_state, goal.point, goal.radius)
