@@ -127,6 +127,17 @@ def distances_to_segments(points: np.ndarray, starts: np.ndarray, ends: np.ndarr
     return result
 
 
+def distances_within(points: np.ndarray, starts: np.ndarray, ends: np.ndarray, radius: float) -> np.ndarray:
+    """`distances_to_segments` where it is at most ``radius``, inf beyond: all a caller that compares
+    the distances with ``radius`` (a corridor's tube) needs, without measuring the far points against
+    every segment, and with cells as narrow as ``radius`` allows."""
+    points = np.atleast_2d(np.asarray(points, dtype=float))
+    starts, ends = np.atleast_2d(np.asarray(starts, dtype=float)), np.atleast_2d(np.asarray(ends, dtype=float))
+    if len(starts) == 0 or len(points) == 0:
+        return np.full(len(points), np.inf)
+    return _nearby_distances(points, starts, ends, float(radius))
+
+
 def drawing_metrics(hand: np.ndarray, ideal: np.ndarray, board_z: float,
                     contact: float = DEFAULT_CONTACT) -> dict:
     """The metrics of a sampled hand path (m, 3) against an ideal figure polyline (n, 2) on z = board_z."""

@@ -43,7 +43,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .drawing import distances_to_segments
+from .drawing import distances_within
 from .errors import ArmatureRLError
 from .figures import Figure
 from .corridor import Attempt, CorridorSearch, Region, box_states, component, connected_corridor, filled, tip_moves
@@ -233,11 +233,12 @@ def admitted(world: GridWorld, states: np.ndarray, outline: np.ndarray, referenc
     near_figure = {} if near_figure is None else near_figure
     unknown = np.array([k for k in np.flatnonzero(ok) if int(states[k]) not in near_figure], dtype=np.int64)
     if len(unknown):
-        to_figure = distances_to_segments(hands[unknown, :2], outline[:-1], outline[1:])
-        to_reference = distances_to_segments(hands[unknown], reference_hands[:-1], reference_hands[1:])
+        near = distances_within(hands[unknown, :2], outline[:-1], outline[1:], params.corridor_tube) < np.inf
         # Where the figure is out of reach the reference path runs along the edge of the reach,
         # as close to the figure as the arm comes: there the corridor hugs it, a little narrower.
-        near = (to_figure <= params.corridor_tube) | (to_reference <= 0.9 * params.corridor_tube)
+        far = np.flatnonzero(~near)
+        near[far] = distances_within(hands[unknown[far]], reference_hands[:-1], reference_hands[1:],
+                                     0.9 * params.corridor_tube) < np.inf
         near_figure.update(zip(states[unknown].tolist(), near.tolist()))
     ok[ok] = [near_figure[int(state)] for state in states[ok]]
     return ok
@@ -254,7 +255,7 @@ def cut_chords(world: GridWorld, states: np.ndarray, outline: np.ndarray, tube: 
     steps, strides, shape = world.rig.steps, world.strides, world.shape
     while len(states):
         poses = world.poses_of(states)
-        near = distances_to_segments(world.hands_of(states)[:, :2], outline[:-1], outline[1:])
+        near = distances_within(world.hands_of(states)[:, :2], outline[:-1], outline[1:], tube)
         cut = np.zeros(len(states), dtype=bool)
         for joint in range(len(shape)):
             after = states + strides[joint]
@@ -266,7 +267,7 @@ def cut_chords(world: GridWorld, states: np.ndarray, outline: np.ndarray, tube: 
             middle = poses[pair].copy()
             middle[:, joint] += 0.5 * steps[joint]
             hands = world.rig.forward_kinematics(middle)[:, :2]
-            far = distances_to_segments(hands, outline[:-1], outline[1:]) > tube + CHORD_ROOM
+            far = distances_within(hands, outline[:-1], outline[1:], tube + CHORD_ROOM) == np.inf
             first, second = np.flatnonzero(pair)[far], index[pair][far]
             cut[np.where(near[first] >= near[second], first, second)] = True
         if not cut.any():

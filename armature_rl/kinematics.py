@@ -151,6 +151,52 @@ def _rows_per_block(atlas_poses: int) -> int:
     return max(1, min(256, (256 * 17_017) // max(atlas_poses, 1)))
 
 
+_IK_ROWS = 256  # targets per IK batch in `reach_distances` (as many as a block against the atlas)
+SLAB = 12.0  # units above and below the targets' heights within which the atlas hands are searched first
+
+
+def _nearest_first(d: np.ndarray, count: int) -> np.ndarray:
+    """Per row of distances, the columns of the ``count`` smallest, smallest first (ties by column)."""
+    picked = np.sort(np.argpartition(d, count - 1, axis=1)[:, :count], axis=1)
+    order = np.argsort(np.take_along_axis(d, picked, axis=1), axis=1, kind="stable")
+    return np.take_along_axis(picked, order, axis=1)
+
+
+def nearest_atlas_poses(rig: Rig, targets: np.ndarray, count: int) -> np.ndarray:
+    """The ``count`` atlas poses (`atlas`) whose hands are nearest each target: (N, count, J), nearest
+    first.  Searched first among the hands within `SLAB` of the targets' heights (a text's
+    or a figure's points lie in the board's plane; arm4's atlas has a tenth of its hands there); a
+    target whose ``count``-th nearest there is farther than `SLAB` is searched over the whole atlas.
+    The same poses either way: a hand outside the slab is farther than `SLAB` from every target."""
+    targets = np.atleast_2d(np.asarray(targets, dtype=float))
+    poses, hands = atlas(rig)
+    count = min(count, len(poses))
+    seeds = np.empty((len(targets), count, poses.shape[1]))
+    if not len(targets):
+        return seeds
+    low, high = targets[:, 2].min() - SLAB, targets[:, 2].max() + SLAB
+    inside = np.flatnonzero((hands[:, 2] >= low) & (hands[:, 2] <= high))
+    unsure = np.arange(len(targets))
+    if len(inside) >= count:
+        near_columns = _columns(hands[inside])
+        rows = _rows_per_block(len(inside))
+        sure = np.zeros(len(targets), dtype=bool)
+        for begin in range(0, len(targets), rows):  # bounded temporaries
+            d = _distances_to(near_columns, targets[begin:begin + rows])
+            picked = _nearest_first(d, count)
+            seeds[begin:begin + rows] = poses[inside[picked]]
+            sure[begin:begin + rows] = np.take_along_axis(d, picked[:, -1:], axis=1)[:, 0] <= SLAB
+        unsure = np.flatnonzero(~sure)
+    if len(unsure):
+        columns = _columns(hands)
+        rows = _rows_per_block(len(poses))
+        for begin in range(0, len(unsure), rows):
+            chosen = unsure[begin:begin + rows]
+            d = _distances_to(columns, targets[chosen])
+            seeds[chosen] = poses[_nearest_first(d, count)]
+    return seeds
+
+
 def estimate_grid_limits(rig: Rig, targets: Sequence[Sequence[float]], starts: int = IK_STARTS,
                          keep: int = 4) -> tuple[np.ndarray, np.ndarray]:
     """Estimated nearest grid pose of each target without enumerating the grid:
@@ -158,15 +204,8 @@ def estimate_grid_limits(rig: Rig, targets: Sequence[Sequence[float]], starts: i
     targets = np.atleast_2d(np.asarray(targets, dtype=float))
     lo, steps, _ = _grid(rig)
     n, jn = len(targets), len(lo)
-    poses, hands = atlas(rig)
-    starts = min(starts, len(poses))
-    seeds = np.empty((n, starts, jn))
-    rows = _rows_per_block(len(poses))
-    columns = _columns(hands)
-    for begin in range(0, n, rows):  # bounded temporaries
-        block = targets[begin:begin + rows]
-        d = _distances_to(columns, block)
-        seeds[begin:begin + rows] = poses[np.argpartition(d, starts - 1, axis=1)[:, :starts]]
+    seeds = nearest_atlas_poses(rig, targets, starts)
+    starts = seeds.shape[1]
     q, _ = solve_ik(rig, np.repeat(targets, starts, axis=0), seeds.reshape(-1, jn), iterations=40)
     corners = cell_corners(rig, q).reshape(n, -1, jn)
     corner_hands = rig.forward_kinematics((lo + steps * corners).reshape(-1, jn)).reshape(n, -1, 3)
@@ -201,22 +240,30 @@ def exact_grid_limits(rig: Rig, targets: Sequence[Sequence[float]]) -> tuple[np.
     return states, best
 
 
-def reach_distances(rig: Rig, targets: Sequence[Sequence[float]], starts: int = 4) -> np.ndarray:
+def reach_distances(rig: Rig, targets: Sequence[Sequence[float]], starts: int = 4,
+                    enough: float | None = None) -> np.ndarray:
     """How far each target (N, 3) is from the nearest hand position of any pose within the joint
     limits (0 where the hand can be put on it), by IK from the ``starts`` nearest atlas poses.
     An estimate for checking a layout before learning: the grid's own limits (`estimate_grid_limits`)
-    cost a local search per point, and on a fine grid they differ from these by under a step's move."""
+    cost a local search per point, and on a fine grid they differ from these by under a step's move.
+
+    With ``enough``, a target whose IK from the nearest atlas pose alone ends within ``enough`` keeps
+    that distance (at most ``enough``, an upper bound of the exact one) without the other starts: a
+    caller that asks only which targets are within ``enough`` gets the same answer for a quarter of
+    the IK; every other target's distance is the one without ``enough``."""
     targets = np.atleast_2d(np.asarray(targets, dtype=float))
-    poses, hands = atlas(rig)
-    starts = min(starts, len(poses))
-    jn = poses.shape[1]
+    seeds = nearest_atlas_poses(rig, targets, starts)
+    starts, jn = seeds.shape[1], seeds.shape[2]
     best = np.empty(len(targets))
-    rows = _rows_per_block(len(poses))
-    columns = _columns(hands)
-    for begin in range(0, len(targets), rows):  # bounded temporaries
-        block = targets[begin:begin + rows]
-        d = _distances_to(columns, block)
-        seeds = poses[np.argpartition(d, starts - 1, axis=1)[:, :starts]].reshape(-1, jn)
-        _, left = solve_ik(rig, np.repeat(block, starts, axis=0), seeds, iterations=25)
-        best[begin:begin + rows] = left.reshape(len(block), starts).min(axis=1)
+    rest = np.arange(len(targets))
+    if enough is not None and starts > 1:
+        _, left = solve_ik(rig, targets, seeds[:, 0], iterations=25)
+        settled = left <= enough
+        best[settled] = left[settled]
+        rest = np.flatnonzero(~settled)
+    for begin in range(0, len(rest), _IK_ROWS):  # bounded temporaries
+        chosen = rest[begin:begin + _IK_ROWS]
+        _, left = solve_ik(rig, np.repeat(targets[chosen], starts, axis=0), seeds[chosen].reshape(-1, jn),
+                           iterations=25)
+        best[chosen] = left.reshape(len(chosen), starts).min(axis=1)
     return best

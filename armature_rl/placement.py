@@ -59,7 +59,7 @@ def outline_in_reach(rig, figure: Figure) -> bool:
     """Whether IK puts the hand within `REACH_TOLERANCE` of every point of ``figure``'s outline on
     the board, checked every `REACH_SPACING` units."""
     points = figure.with_spacing(REACH_SPACING).vertices(rig.board_z)
-    return bool(reach_distances(rig, points).max() <= REACH_TOLERANCE)
+    return bool(reach_distances(rig, points, enough=REACH_TOLERANCE).max() <= REACH_TOLERANCE)
 
 
 def place_figures(world: GridWorld, figures: list, centre, tolerance: float, metres: float,

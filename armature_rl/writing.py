@@ -107,7 +107,7 @@ def plan_text(rig: Rig, text: str, options: TextOptions = TextOptions()) -> Text
     coarse = layout_text(text, glyphs, options.letter_height,
                          spacing=max(REACH_SPACING, options.letter_height / 10), **settings)
     # No hand is farther from the shoulder (the origin) than the rig's reach: a cheap refusal first.
-    check_reachable(coarse, lambda points: reach_distances(rig, points), tolerance=REACH_TOLERANCE,
+    check_reachable(coarse, lambda points: reach_distances(rig, points, enough=REACH_TOLERANCE), tolerance=REACH_TOLERANCE,
                     reach=f"the reach of rig {rig.id!r}",
                     bound=lambda points: np.linalg.norm(points, axis=1) - rig.reach)
     return layout_text(text, glyphs, options.letter_height, spacing=STROKE_SPACING, **settings)

@@ -2,7 +2,8 @@
 alphabet and "HELLO WORLD", each baked with the default (HUMAN) timing and with the constant speed.
 
 Run by bench/run.py (`--only motion`) in its own process with the bpy module.  Usage: python
-bench/motion_bpy.py; prints one JSON object on its last line.  The tip is Blender's evaluated hand
+bench/motion_bpy.py [all|quick] (quick, for `--quick`: the circle learned alone and "HI"); prints one
+JSON object on its last line.  The tip is Blender's evaluated hand
 at SAMPLES_PER_FRAME sub-frames per frame (`scene.frame_set` with a subframe); speed and curvature
 are `armature_rl.timing.sampled_motion`'s: the progress along the path smoothed over 3 units, from a
 frame to the next, and that path's curvature.  Chalk is where the tip touches the board with the pen
@@ -31,20 +32,24 @@ def main() -> int:
     import bpy
     try:
         engine, scene_of = ext.engine, ext.scene
+        quick = len(sys.argv) > 1 and sys.argv[1] == "quick"
         params = engine("params").load_params("fine")
         rig = engine("rig").load_rig("arm4", step=params.grid_step)
+        names = ["circle"] if quick else engine("figures").THESIS_FIGURES
         job = engine("job").LearningJob(engine("world").GridWorld(rig),
-                                        [engine("job").Task(engine("figures").load_figure(n))
-                                         for n in engine("figures").THESIS_FIGURES], params, seed=0)
+                                        [engine("job").Task(engine("figures").load_figure(n)) for n in names],
+                                        params, seed=0)
         job.run()
         alphabet = [engine("records").figure_record(result, rig) for result in job.results]
         writing = engine("writing")
         options = writing.TextOptions()
-        layout = writing.plan_text(rig, "HELLO WORLD", options)
+        text = "HI" if quick else "HELLO WORLD"
+        layout = writing.plan_text(rig, text, options)
         word = engine("text_record").writing_record(
             writing.write_text(engine("world").GridWorld(rig), layout, params, 0, options))
-        cases = {"circle": [r for r in alphabet if r["figure"]["name"] == "circle"],
-                 "alphabet": alphabet, "HELLO WORLD": [word]}
+        cases = {"circle": [r for r in alphabet if r["figure"]["name"] == "circle"], text: [word]}
+        if not quick:
+            cases = {"circle": cases["circle"], "alphabet": alphabet, text: [word]}
         out = {name: measure(bpy, engine, scene_of, rig, records) for name, records in cases.items()}
         print(json.dumps(out))
     finally:

@@ -98,6 +98,7 @@ FULL = {
     "corpus_glyphs": None,         # None: every glyph of the set
     "corpus_words": 50,
     "chain_cases": None,           # None: every case of robust.CHAIN_CASES
+    "motion_cases": "all",         # the fine circle, the fine alphabet and HELLO WORLD
 }
 QUICK = {
     "episodes": 20,
@@ -118,6 +119,7 @@ QUICK = {
     "corpus_glyphs": 1,
     "corpus_words": 1,
     "chain_cases": 0,
+    "motion_cases": "quick",       # the circle learned alone, "HI": the harness in a tenth of the time
 }
 
 TARGETS = {
@@ -618,14 +620,14 @@ def section_motion(cfg: dict) -> dict:
             "target": ("pen-down exponent in [-0.38, -0.28] with R2 >= 0.6 (goal 0.8) on HELLO WORLD and the "
                        "circle; pen-up R2 >= 0.9 against minimum jerk; max speed <= 3 x mean; chalk within 0.05 "
                        "of the constant speed's; duration within 20 %")}
-    measured = run_bpy_script("motion_bpy.py", [], 900)
+    measured = run_bpy_script("motion_bpy.py", [cfg["motion_cases"]], 900)
     if "status" in measured:
         return {**base, **measured}
     ok = True
     for name, m in measured.items():
         ok &= m["max_over_mean_speed"] <= 3.0 and abs(m["seconds"] / m["seconds_constant"] - 1) <= 0.2
         ok &= m["chalk_gap_max"] <= 0.05 and m["contact_share_change_max"] <= 0.05
-        if name in ("circle", "HELLO WORLD"):
+        if name in ("circle", "HELLO WORLD", "HI"):
             ok &= -0.38 <= m["exponent"] <= -0.28 and m["r2"] >= 0.6
         if m["pen_up_moves"]:
             ok &= m["pen_up_r2_min"] >= 0.9
