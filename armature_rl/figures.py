@@ -88,11 +88,19 @@ class Figure:
 
 def densify(points: np.ndarray, spacing: float) -> np.ndarray:
     """A polyline (n, d) with points added so no two consecutive are farther apart than ``spacing``."""
-    out = [points[:1]]
-    for a, b in zip(points[:-1], points[1:]):
-        count = max(int(math.ceil(np.linalg.norm(b - a) / spacing)), 1)
-        out.append(a + (b - a) * (np.arange(1, count + 1) / count)[:, None])
-    return np.concatenate(out)
+    points = np.asarray(points)
+    if len(points) < 2:
+        return points[:1].astype(float)
+    gaps = points[1:] - points[:-1]
+    pieces = np.sqrt(np.einsum("ij,ij->i", gaps, gaps)) / spacing
+    # Where a length is within rounding of a whole number of spacings, it is measured again as the 1-D
+    # norm it always was: the row-wise sum may differ in the last bit, and ceil would cut once more.
+    edge = np.flatnonzero(np.abs(pieces - np.round(pieces)) < 1e-9)
+    pieces[edge] = [np.linalg.norm(gaps[k]) / spacing for k in edge]
+    counts = np.maximum(np.ceil(pieces).astype(np.int64), 1)
+    owner = np.repeat(np.arange(len(gaps)), counts)
+    share = (np.arange(len(owner)) - np.repeat(np.cumsum(counts) - counts, counts) + 1) / counts[owner]
+    return np.concatenate([points[:1], points[:-1][owner] + gaps[owner] * share[:, None]])
 
 
 def _pair(value, where: str) -> tuple[float, float]:

@@ -81,16 +81,14 @@ def test_times(times: np.ndarray) -> np.ndarray:
 def _near_path(tips: np.ndarray, path: np.ndarray, near: np.ndarray) -> np.ndarray:
     """Each tip's distance to the polyline ``path`` (k, 3), searched over `WINDOW` segments each side of
     the segment ``near`` gives it (the learned move it is played at: the path crosses itself in a text)."""
-    best = np.full(len(tips), np.inf)
     last = len(path) - 2
-    for offset in range(-WINDOW, WINDOW + 1):
-        segment = np.clip(near + offset, 0, max(last, 0))
-        start, end = path[segment], path[np.minimum(segment + 1, len(path) - 1)]
-        along = end - start
-        share = np.clip(np.sum((tips - start) * along, axis=1) / np.maximum(np.sum(along * along, axis=1), 1e-12),
-                        0.0, 1.0)
-        best = np.minimum(best, np.linalg.norm(tips - (start + share[:, None] * along), axis=1))
-    return best
+    # Every offset at once (2 WINDOW + 1, tips, 3): the numbers of one offset at a time, in one pass.
+    segment = np.clip(near[None, :] + np.arange(-WINDOW, WINDOW + 1)[:, None], 0, max(last, 0))
+    start, end = path[segment], path[np.minimum(segment + 1, len(path) - 1)]
+    along = end - start
+    share = np.clip(np.sum((tips - start) * along, axis=2) / np.maximum(np.sum(along * along, axis=2), 1e-12),
+                    0.0, 1.0)
+    return np.linalg.norm(tips - (start + share[..., None] * along), axis=2).min(axis=0)
 
 
 def _tangents(hands: np.ndarray) -> np.ndarray:
