@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import heapq
 import math
+from bisect import bisect_left
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,21 +36,72 @@ class Search:
     states: list | None
     expanded: int
     reason: str | None = None  # None when found; else "unreachable" or "budget"
+    length: int | None = None  # the fewest actions where only their number was asked for (no path)
 
     @property
     def steps(self) -> int | None:
-        return None if self.actions is None else len(self.actions)
+        return self.length if self.actions is None else len(self.actions)
 
 
-def shortest_path(world: GridWorld, start_state: int, goal: Goal, budget: int = SEARCH_BUDGET) -> Search:
+def shortest_path(world: GridWorld, start_state: int, goal: Goal, budget: int = SEARCH_BUDGET,
+                  length_only: bool = False) -> Search:
     """The fewest actions from ``start_state`` into the goal's region, by A*; searched once per
     world, start, goal point and radius (a segment learned again after a backtrack, from the same
-    start, asks again: on a chain of seven joints one search may take seconds)."""
-    key = (int(start_state), goal.point, goal.radius, goal.grid_limit is None, budget)
+    start, asks again: on a chain of seven joints one search may take seconds).
+
+    ``length_only``: only their number is wanted (what a learned segment is measured against). On a
+    corridor of narrow blocks that is a breadth-first search over the whole corridor in arrays
+    (`_corridor_length`, no budget: the corridor is in memory already), not A* in Python, whose weak
+    bound there (a wrist's step barely moves the tip) has it expand tens of thousands of states per
+    segment: a third of a 6-DOF arm's "HI"."""
+    start_state = int(start_state)
+    narrow_corridor = world.corridor is not None and not world.index.wide
+    if length_only and narrow_corridor:
+        key = (start_state, goal.point, goal.radius, goal.grid_limit is None, "length")
+        found = world.optima.get(key)
+        if found is None:
+            found = world.optima[key] = _corridor_length(world, start_state, goal)
+        return found
+    key = (start_state, goal.point, goal.radius, goal.grid_limit is None, budget)
     found = world.optima.get(key)
     if found is None:
-        found = world.optima[key] = _search(world, int(start_state), goal, budget)
+        found = world.optima[key] = _search(world, start_state, goal, budget)
     return found
+
+
+def _corridor_distances(world: GridWorld, goal: Goal) -> np.ndarray:
+    """The goal's distances of a corridor's states, in `world._Tables`'s column arithmetic (bit for bit)."""
+    hands = world.corridor[1]
+    gx, gy, gz = goal.point
+    total = np.square(hands[:, 0] - gx)
+    total += np.square(hands[:, 1] - gy)
+    total += np.square(hands[:, 2] - gz)
+    return np.sqrt(total, out=total)
+
+
+def _corridor_length(world: GridWorld, start_state: int, goal: Goal) -> Search:
+    """The fewest actions from ``start_state`` into the goal's region on a corridor (the length A*
+    finds), breadth first a whole frontier at a time over `GridWorld.corridor_moves`' table."""
+    if goal.grid_limit is not None and goal.grid_limit > goal.radius and not world.limits_estimated:
+        return Search(None, None, 0, "unreachable")
+    states, table = world.corridor_moves()
+    moves = np.frombuffer(table, dtype=np.intc).reshape(len(states), world.action_count)
+    start = bisect_left(states, start_state)
+    if start == len(states) or states[start] != start_state:
+        raise KeyError(start_state)  # as the goal's tables do for a state the corridor does not hold
+    inside = _corridor_distances(world, goal) <= goal.radius
+    seen = np.zeros(len(states), dtype=bool)
+    seen[start] = True
+    frontier, depth, expanded = np.array([start]), 0, 0
+    while len(frontier):
+        if inside[frontier].any():
+            return Search(None, None, expanded, length=depth)
+        expanded += len(frontier)
+        reached = np.unique(moves[frontier])
+        frontier = reached[~seen[reached]]
+        seen[frontier] = True
+        depth += 1
+    return Search(None, None, expanded, "unreachable")
 
 
 def _search(world: GridWorld, start_state: int, goal: Goal, budget: int) -> Search:
@@ -128,13 +180,7 @@ def _search_corridor(world: GridWorld, start_state: int, goal: Goal, budget: int
     order (the queue's ties by state), the same distances (`Goal`'s arithmetic on the corridor's
     hands), with the moves read from the corridor's table instead of `GridWorld.neighbours`."""
     states, table = world.corridor_moves()
-    hands = world.corridor[1]
-    gx, gy, gz = goal.point
-    # Column arithmetic in the order `world._Tables` uses, so the numbers agree bit for bit.
-    total = np.square(hands[:, 0] - gx)
-    total += np.square(hands[:, 1] - gy)
-    total += np.square(hands[:, 2] - gz)
-    distances = np.sqrt(total, out=total).tolist()
+    distances = _corridor_distances(world, goal).tolist()
     radius, action_count = goal.radius, world.action_count
     start = int(np.searchsorted(world.corridor[0], start_state))
     if start == len(states) or states[start] != start_state:

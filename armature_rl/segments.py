@@ -66,7 +66,7 @@ def learn_segment_steps(world: GridWorld, start_state: int, goal_point: Sequence
     """
     goal = goal_point if isinstance(goal_point, Goal) else Goal(world, goal_point, params)
     start_state = int(start_state)
-    optimum = shortest_path(world, start_state, goal)
+    optimum = shortest_path(world, start_state, goal, length_only=params.solver != "planner")
     optimal_steps, reason = optimum.steps, optimum.reason
     # A pause after the setup (the A* optimum), so a caller slicing time,
     # such as the panel's timer, can return to the interface before the

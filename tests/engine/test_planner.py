@@ -98,3 +98,34 @@ def test_a_corridor_of_narrow_blocks_is_searched_on_its_move_table_as_on_its_nei
         assert tabled.actions is not None and tabled.steps >= 1
         assert (tabled.actions, tabled.states, tabled.expanded) == (listed.actions, listed.states, listed.expanded)
         assert tabled.steps == breadth_first_steps(corridor, start, goal)
+
+
+def test_the_length_alone_on_a_narrow_corridor_is_a_stars_by_breadth_first_arrays():
+    """Where only the number of actions is wanted (a learned segment's optimum), a corridor of narrow
+    blocks is searched breadth first over its move table in arrays: the same length as A*, with no
+    path, and "unreachable" where no corridor state is in the region."""
+    from pathlib import Path
+
+    from armature_rl.corridor import box_states, filled
+    from armature_rl.rig import load_rig
+
+    rig = load_rig(str(Path(__file__).resolve().parents[2] / "bench" / "rigs" / "arm7.json"))
+    world = GridWorld(rig)
+    ends = np.array([[20.0, -30.0, 10.0, 20.0, 40.0, 60.0, 0.0], [50.0, 0.0, 40.0, 70.0, 20.0, 40.0, 20.0]])
+    states = box_states(world, filled(ends, rig.steps), 1)
+    corridor = world.restricted(states, world.hands_of(states))
+    start = rig.state_of_pose(ends[0])
+    params = LearningParams(tolerance=3.0)
+    lengths = []
+    for pose in ([20.0, -30.0, 10.0, 20.0, 40.0, 60.0, 0.0], [30.0, -20.0, 20.0, 40.0, 40.0, 60.0, 0.0],
+                 [40.0, -10.0, 30.0, 60.0, 30.0, 50.0, 10.0], [50.0, 0.0, 40.0, 70.0, 20.0, 40.0, 20.0]):
+        for radius in (0.5, 3.0):
+            goal = Goal(corridor, corridor.hand(rig.state_of_pose(pose)), params, radius=radius)
+            counted = shortest_path(corridor, start, goal, length_only=True)
+            searched = shortest_path(corridor, start, goal)
+            assert counted.actions is None and counted.reason is None
+            assert counted.steps == searched.steps == breadth_first_steps(corridor, start, goal)
+            lengths.append(counted.steps)
+    assert lengths[0] == 0 and max(lengths) >= 5  # the start's own region, and a walk of several moves
+    far = Goal(corridor, (500.0, 500.0, 500.0), params, radius=1.0)
+    assert shortest_path(corridor, start, far, length_only=True).reason == "unreachable"
