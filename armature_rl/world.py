@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 from array import array
-from bisect import bisect_right
+from bisect import bisect_left, bisect_right
 from typing import Sequence
 
 import numpy as np
@@ -44,6 +44,9 @@ TILE_STATES = 256  # at most this many poses in one block: fewer steps per joint
 EAGER_TILE_STEPS = 3
 HANDS_CHUNK = 1 << 16  # poses per FK call of `GridWorld.hands_of` (a fine corridor on arm7: 770,000)
 MOVES_CHUNK = 1 << 16  # states per pass of `GridWorld.corridor_moves`
+# Corridor positions whose goal numbers are filled at once on a corridor of narrow blocks (about a
+# block's worth, 2^6 on six joints, which cost as much for one state before).
+FILL_RUN = 64
 
 
 def tile_steps(joints: int) -> int:
@@ -267,10 +270,19 @@ class StateIndex:
     def __init__(self, world: GridWorld):
         self.world = world
         self.wide = world.tile_steps >= EAGER_TILE_STEPS
+        # On a corridor of narrow blocks (a chain of six or seven joints) every state is known before
+        # learning and its moves are a table already (`GridWorld.corridor_moves`, the planner's): the
+        # ids are the corridor's positions and the moves that table, so a step never stops to work out
+        # a move (a 6-DOF arm's "HI" worked out 2.45 million one at a time), and the goals' numbers are
+        # filled a run of positions at a time (`_Tables.fill_id`).
+        self.positional = world.corridor is not None and not self.wide
         self.count = 0
         self.states = array("q")  # id -> state
         # A C int per move, half of an int64's memory; an id past 2^31 raises on storing, never wraps.
         self.next_ids = array("i")
+        if self.positional:
+            self.states, self.next_ids = world.corridor_moves()
+            self.count = len(self.states)
         self.firsts: list[int] = []  # per entered block (wide) in id order: its first id, its key
         self.keys: list[int] = []
         self._first_of: dict = {}  # block key -> first id (wide); state -> id (narrow)
@@ -285,6 +297,11 @@ class StateIndex:
         """The id of ``state``, entering its block (or, on narrow blocks, the state) if new;
         KeyError for a state a world with walls does not allow."""
         world = self.world
+        if self.positional:
+            at = bisect_left(self.states, state)
+            if at == self.count or self.states[at] != state:
+                raise KeyError(state)
+            return at
         if not self.wide:
             found = self._first_of.get(state)
             if found is None:
@@ -521,6 +538,15 @@ class _Tables(dict):
             self.id_distances[first:end] = distances.tolist()
             self.id_rewards[first:end] = rewards.tolist()
             self.id_terminal[first:end] = inside.astype(np.uint8).tobytes()
+            return
+        if index.positional:
+            begin = ident - ident % FILL_RUN
+            end = min(begin + FILL_RUN, index.count)
+            states, hands = self.world.corridor
+            distances, rewards, inside = self._numbers(states[begin:end], hands[begin:end])
+            self.id_distances[begin:end] = distances.tolist()
+            self.id_rewards[begin:end] = rewards.tolist()
+            self.id_terminal[begin:end] = inside.astype(np.uint8).tobytes()
             return
         state = index.states[ident]
         key, states, hands = self.world.block(state)

@@ -1,7 +1,9 @@
 import numpy as np
 import pytest
 
-from armature_rl.params import LearningParams
+from dataclasses import replace
+
+from armature_rl.params import LearningParams, load_params
 from armature_rl.world import GridWorld, Goal
 
 
@@ -171,3 +173,37 @@ def test_the_learners_ids_move_as_the_world_does(arm2, arm4):
     seven = GridWorld(arm7)
     assert not seven.index.wide
     _walk_the_index(seven, [seven.rig.state_of_pose([j.minimum for j in arm7.joints])], rng, 500)
+
+
+def test_on_a_narrow_corridor_the_ids_are_its_positions_and_learning_is_unchanged():
+    """A corridor of narrow blocks (a seven-joint arm) gives its states positional ids and its move
+    table as the learner's moves; a segment learned so is the one learned with ids made state by state
+    (the corridor's arrays set aside), move for move, with the same goal numbers."""
+    from pathlib import Path
+
+    from armature_rl.corridor import box_states, filled
+    from armature_rl.rig import load_rig
+    from armature_rl.segments import learn_segment
+
+    rig = load_rig(str(Path(__file__).resolve().parents[2] / "bench" / "rigs" / "arm7.json"))
+    world = GridWorld(rig)
+    ends = np.array([[20.0, -30.0, 10.0, 20.0, 40.0, 60.0, 0.0], [40.0, -10.0, 30.0, 40.0, 40.0, 60.0, 0.0]])
+    states = box_states(world, filled(ends, rig.steps), 1)
+    params = replace(load_params("tuned"), tolerance=2.0).validate()
+    start, point = rig.state_of_pose(ends[0]), world.hand(rig.state_of_pose(ends[1]))
+    results = []
+    for positional in (True, False):
+        corridor = world.restricted(states, world.hands_of(states))
+        if not positional:
+            corridor.corridor = None  # ids made state by state, moves worked out one at a time
+        goal = Goal(corridor, point, params, radius=2.0)
+        assert corridor.index.positional is positional
+        if positional:
+            assert corridor.index.count == len(states)
+            assert [corridor.index.id_of(int(s)) for s in np.sort(states)[:50:7]] == list(range(0, 50, 7))
+            with pytest.raises(KeyError):
+                corridor.index.id_of(int(states.min()) - 1)  # below the corridor's first state: a wall
+        result = learn_segment(corridor, start, goal, params, seed=3)
+        results.append((result.actions, result.states, result.reached, result.error, result.train_steps))
+    assert results[0] == results[1]
+    assert results[0][2] and len(results[0][0]) >= 5  # it reached the goal, several moves away
