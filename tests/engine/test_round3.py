@@ -66,7 +66,8 @@ def test_the_reach_refusal_of_a_long_text_checks_few_points(monkeypatch):
 
     counted = []
     real = writing.reach_distances
-    monkeypatch.setattr(writing, "reach_distances", lambda rig, points: counted.append(len(points)) or real(rig, points))
+    monkeypatch.setattr(writing, "reach_distances",
+                        lambda rig, points, **options: counted.append(len(points)) or real(rig, points, **options))
     text = "THE QUICK BROWN FOX JUMPS OVER THE LAZY DOG AGAIN AND AGAIN"
     with pytest.raises(TextDoesNotFit) as error:
         plan_text(load_rig("arm4"), text, TextOptions())
