@@ -47,7 +47,7 @@ from .drawing import distances_to_segments
 from .errors import ArmatureRLError
 from .figures import Figure
 from .corridor import Attempt, CorridorSearch, Region, box_states, component, connected_corridor, filled, tip_moves
-from .kinematics import atlas, reach_distances, solve_ik
+from .kinematics import atlas, cell_corners, jacobian, reach_distances, solve_ik
 from .params import LearningParams
 from .world import GridWorld, Goal
 
@@ -59,6 +59,9 @@ RESOLVE_RESIDUAL, MAX_TRACK_JUMP, TRACK_ITERATIONS = 0.25, 3.0, 12
 # that cannot draw it (a joint at its limit): the coarse pass is tried again from another start,
 # up to MAX_RESEEDS times, each start at least CANDIDATE_APART degrees from the others on a joint.
 RESEED_EXCESS, MAX_RESEEDS, CANDIDATE_APART = 1.0, 3, 30.0
+# `tracking_starts`: IK solutions of a figure's first vertex from this many of the atlas's poses
+# nearest it, at most TRACK_CANDIDATES of them tracked along the figure, at a point every TRACK_SPACING units.
+TRACK_SEEDS, TRACK_CANDIDATES, TRACK_SPACING = 256, 24, 2.0
 PINNED_TIP_MOVE = 0.5  # thesis units: a joint moving the tip less than this per step keeps width 1
 MAX_WIDENING = 3  # extra grid steps the corridor may grow by where it is disconnected
 # Then the tip may lift in front of the board around a vertex still disconnected: by this
@@ -350,6 +353,78 @@ def start_candidates(world: GridWorld, point, tolerance: float, count: int = 8) 
         if all(np.abs(snapped[k] - snapped[j]).max() >= CANDIDATE_APART for j in kept):
             kept.append(k)
     return [rig.state_of_pose(snapped[k]) for k in kept]
+
+
+def tracking_starts(world: GridWorld, figure: Figure, tolerance: float, board_z: float) -> list[int]:
+    """Grid states with the hand within ``tolerance`` of ``figure``'s first vertex from which IK by
+    continuation (each pose from the one before, pulled toward the start: `tracked_poses`) follows the
+    whole figure to within `RESEED_EXCESS` of the arm's reach, nearest the vertex first, each at least
+    `CANDIDATE_APART` degrees (on some joint) from those before.
+
+    Unlike `start_candidates` (IK from the atlas poses nearest the vertex, which on a 7-DOF arm differ
+    in the wrist only), the candidates are kept apart before they are judged, so the shoulder's other
+    configurations are among them: arm7's backslash line starts with the shoulder abducted over the
+    head there, and two segments on it is at its limits with the line's middle still to draw."""
+    rig = world.rig
+    outline = figure.outline()
+    length = float(np.linalg.norm(np.diff(outline, axis=0), axis=1).sum())
+    fractions = np.linspace(0.0, 1.0, max(2, int(np.ceil(length / TRACK_SPACING)) + 1))
+    targets = np.column_stack([points_at(outline, fractions), np.full(len(fractions), board_z)])
+    first = targets[0]
+    poses, hands = atlas(rig)
+    seeds = poses[np.argsort(np.linalg.norm(hands - first, axis=1), kind="stable")[:TRACK_SEEDS]]
+    solved, left = solve_ik(rig, np.repeat(first[None], len(seeds), axis=0), seeds)
+    solved = solved[left <= tolerance]
+    if not len(solved):
+        return []
+    # Apart first, and apart where it moves the tip: the nearest atlas poses crowd one configuration,
+    # and 30 degrees of a wrist (a lever of 10 units on arm7) is not another one.  A joint's degrees
+    # are weighed by how far a degree of it moves the tip; apart is 30 degrees of half the largest.
+    levers = np.linalg.norm(jacobian(rig, solved)[1], axis=1).max(axis=0)
+    weighed = solved * levers
+    apart = CANDIDATE_APART * 0.5 * levers.max()
+    kept: list = []
+    for k in range(len(solved)):
+        if len(kept) == TRACK_CANDIDATES:
+            break
+        if all(np.abs(weighed[k] - weighed[j]).max() >= apart for j in kept):
+            kept.append(k)
+    if not kept:
+        return []
+    # Each on the grid: the corner of its grid cell whose hand is nearest the vertex.
+    corners = cell_corners(rig, solved[kept])
+    corner_poses = rig.lows + rig.steps * corners
+    jn = corners.shape[2]
+    misses = np.linalg.norm(rig.forward_kinematics(corner_poses.reshape(-1, jn)).reshape(len(kept), -1, 3)
+                            - first, axis=2)
+    pick = np.argmin(misses, axis=1)
+    starts, misses = corner_poses[np.arange(len(kept)), pick], misses[np.arange(len(kept)), pick]
+    excess = _tracked_excess(rig, targets, starts)
+    order = [k for k in np.argsort(misses, kind="stable") if misses[k] <= tolerance and excess[k] <= RESEED_EXCESS]
+    chosen: list = []
+    for k in order:
+        if all(np.abs(starts[k] - starts[j]).max() >= CANDIDATE_APART for j in chosen):
+            chosen.append(k)
+    return [rig.state_of_pose(starts[k]) for k in chosen]
+
+
+def _tracked_excess(rig, targets: np.ndarray, firsts: np.ndarray) -> np.ndarray:
+    """`tracked_poses` for several starts at once (C, J), each pulled toward itself: per start, how
+    much farther than the arm's reach its track leaves the hand from ``targets`` (`_excess`)."""
+    jump = MAX_TRACK_JUMP * rig.steps.max()
+    here = np.array(firsts, dtype=float)
+    left = np.empty((len(here), len(targets)))
+    for k, target in enumerate(targets):
+        goal = np.repeat(target[None], len(here), axis=0)
+        pose, missed = solve_ik(rig, goal, here, posture=firsts, iterations=TRACK_ITERATIONS)
+        bad = (missed > RESOLVE_RESIDUAL) | (np.abs(pose - here).max(axis=1) > jump)
+        if bad.any():
+            pose[bad], missed[bad] = solve_ik(rig, goal[bad], here[bad], iterations=TRACK_ITERATIONS)
+        left[:, k] = missed
+        here = pose
+    beyond = reach_distances(rig, targets)
+    far = left > RESOLVE_RESIDUAL
+    return np.where(far, left - beyond[None], 0.0).max(axis=1).clip(0.0)
 
 
 def build_corridor(world: GridWorld, figure: Figure, vertices: np.ndarray, anchors: np.ndarray,

@@ -19,7 +19,8 @@ import numpy as np
 from .errors import ArmatureRLError
 from .figures import Figure
 from .fine import (MAX_CORRIDOR_STATES, MAX_RESEEDS, RESEED_EXCESS, CorridorBudgetError, build_corridor,
-                   figure_reference, start_candidates)
+                   figure_reference, start_candidates, tracking_starts)
+from .kinematics import solve_ik
 from .params import SEED_SPEC, LearningParams, load_params
 from .segments import SegmentResult, learn_segment_steps
 from .world import EAGER_TILE_STEPS, GridWorld, Goal
@@ -311,11 +312,21 @@ class LearningJob:
         self.cache[key] = result
         return result, False
 
-    def _chain(self, world: GridWorld, params: LearningParams, start: int, goals: Sequence, where: tuple = ()):
+    def _chain(self, world: GridWorld, params: LearningParams, start: int, goals: Sequence, where: tuple = (),
+               figure: Figure | None = None):
         """Sec. 6.2: the segments start -> goals[0] -> goals[1] ..., each from where the
-        previous ended, with backtracking (a generator, like every step of the job)."""
+        previous ended, with backtracking (a generator, like every step of the job).
+
+        Given the ``figure`` (one drawn on the board from the grid pose nearest its first vertex, on
+        the whole grid, with the segments' second way), a segment still unreached from a dead end (IK
+        from its start cannot put the hand in its goal region: a configuration that cannot go on) makes
+        the chain start again, once, from a start whose configuration can follow the whole figure
+        (`fine.tracking_starts`) instead of backtracking: the segments before it are learned again with
+        new seeds, but from the same start, and end in the same configuration (arm7's backslash line,
+        6 backtracks).  The chain's start is its first segment's."""
         segments: list = []
         reused = 0
+        reseed = figure is not None and world.allowed is None and params.second_way == "corridor"
         # Where a segment ends decides how far the next one is: when a
         # segment is not reached, learn the ones before it again with new
         # seeds (a "variant"), one segment back the first time it fails,
@@ -330,6 +341,16 @@ class LearningJob:
             reused += cached
             del segments[index:]
             segments.append(result)
+            if not result.reached and reseed and self._dead_end(world, state, result):
+                reseed = False
+                yield
+                starts = [s for s in tracking_starts(world, figure, params.tolerance, world.rig.board_z)
+                          if s != start]
+                if starts:
+                    self.done_segments -= index  # the progress waits until the new chain passes it again
+                    start, segments, index = starts[0], [], 0
+                    variants, failures, backtracks = [0] * len(goals), [0] * len(goals), 0
+                    continue
             if not result.reached and index > 0 and backtracks < params.backtracks:
                 backtracks += 1
                 failures[index] += 1
@@ -343,6 +364,14 @@ class LearningJob:
             self.done_segments += 1
             self._episode = 0
         return Chained(segments, reused, backtracks)
+
+    @staticmethod
+    def _dead_end(world: GridWorld, state: int, result: SegmentResult) -> bool:
+        """Whether IK from ``state``'s pose, pulled toward it, leaves the hand outside the goal region
+        of the unreached segment ``result``: the arm is in a configuration that cannot reach it."""
+        pose = np.asarray(world.pose(state), dtype=float)[None]
+        _solved, left = solve_ik(world.rig, np.asarray(result.goal, dtype=float)[None], pose, posture=pose)
+        return bool(left[0] > result.goal_radius)
 
     def _chain_corridor(self, corridor, params: LearningParams, start: int, where: tuple,
                         figure: Figure | None = None, vertices: np.ndarray | None = None):
@@ -424,7 +453,9 @@ class LearningJob:
             else:
                 world, goals, where = self.world, vertices[1:], ()
                 start = task.start_state if task.start_state is not None else world.nearest_state(vertices[0])[0]
-                segments, reused, backtracks = yield from self._chain(world, self.params, start, goals, where)
+                figure = original if task.start_state is None and task.goals is None else None
+                segments, reused, backtracks = yield from self._chain(world, self.params, start, goals, where, figure)
+                start = segments[0].start_state if segments else start
             self.results.append(FigureResult(task.figure, vertices, self.params, self.seed, start,
                                              segments, limits, time.perf_counter() - began, reused,
                                              backtracks, source, corridor_states, corridor_note))
@@ -453,8 +484,9 @@ class LearningJob:
         starts = [start]
         counted = None  # the progress after the first coarse pass: a retry is not more of the job
         while starts:
-            first = starts.pop(0)
-            segments, _, _ = yield from self._chain(coarse, self.coarse_params, first, own[1:])
+            asked = first = starts.pop(0)
+            segments, _, _ = yield from self._chain(coarse, self.coarse_params, first, own[1:], (), original)
+            first = segments[0].start_state if segments else first  # where a dead end made it start again
             if counted is None:
                 counted = self.done_segments
             self.done_segments = counted
@@ -465,7 +497,7 @@ class LearningJob:
                 best = (anchors, reference)
             if best[1].excess <= RESEED_EXCESS:
                 break
-            if first == start:  # the other configurations, tried only when the first cannot draw
+            if asked == start:  # the other configurations, tried only when the first cannot draw
                 tolerance = self.coarse_params.tolerance
                 starts = [s for s in start_candidates(coarse, own[0], tolerance) if s != start][:MAX_RESEEDS]
         return best
