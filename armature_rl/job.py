@@ -22,7 +22,7 @@ from .fine import (MAX_CORRIDOR_STATES, MAX_RESEEDS, RESEED_EXCESS, CorridorBudg
                    figure_reference, start_candidates, tracking_starts)
 from .kinematics import solve_ik
 from .params import SEED_SPEC, LearningParams, load_params
-from .segments import SegmentResult, learn_segment_steps
+from .segments import NEAR_OPTIMUM_SEARCH, SegmentResult, learn_near_optimum_steps, learn_segment_steps
 from .world import EAGER_TILE_STEPS, GridWorld, Goal
 
 # What a direct run may hold: the states it can visit (each segment enters at
@@ -292,15 +292,17 @@ class LearningJob:
         self._progress = max(self._progress, min((self.done_segments + inner) / max(self.total_segments, 1), 1.0))
         return self._progress
 
-    def _learn(self, world: GridWorld, params: LearningParams, state: int, goal, variant: int, where: tuple):
-        """One segment, from the cache or learned episode by episode (yielding)."""
+    def _learn(self, world: GridWorld, params: LearningParams, state: int, goal, variant: int, where: tuple,
+               near: bool = False):
+        """One segment, from the cache or learned episode by episode (yielding); with ``near``, its second
+        way near its A* optimum (`segments.learn_near_optimum_steps`: a result, or None)."""
         point = goal.point if isinstance(goal, Goal) else goal
-        key = (state, tuple(np.round(point, 9)), params, self.seed, variant) + where
-        result = self.cache.get(key)
-        if result is not None:
-            return result, True
-        self._episode, self._episodes = 0, params.episodes
-        generator = learn_segment_steps(world, state, goal, params, self.seed, variant)
+        key = (state, tuple(np.round(point, 9)), params, self.seed, variant) + where + (("near",) if near else ())
+        if key in self.cache:
+            return self.cache[key], True
+        self._episode, self._episodes = 0, params.episodes * (NEAR_OPTIMUM_SEARCH if near else 1)
+        generator = (learn_near_optimum_steps if near else learn_segment_steps)(world, state, goal, params,
+                                                                                 self.seed, variant)
         while True:
             try:
                 next(generator)
@@ -313,7 +315,7 @@ class LearningJob:
         return result, False
 
     def _chain(self, world: GridWorld, params: LearningParams, start: int, goals: Sequence, where: tuple = (),
-               figure: Figure | None = None):
+               figure: Figure | None = None, near: bool = False):
         """Sec. 6.2: the segments start -> goals[0] -> goals[1] ..., each from where the
         previous ended, with backtracking (a generator, like every step of the job).
 
@@ -323,7 +325,9 @@ class LearningJob:
         the chain start again, once, from a start whose configuration can follow the whole figure
         (`fine.tracking_starts`) instead of backtracking: the segments before it are learned again with
         new seeds, but from the same start, and end in the same configuration (arm7's backslash line,
-        6 backtracks).  The chain's start is its first segment's."""
+        6 backtracks).  The chain's start is its first segment's.  With ``near`` (a corridor's chain
+        learned again, `_chain_corridor`), a segment unreached is learned once more near its A*
+        optimum (`segments.learn_near_optimum_steps`) before the segments before it are."""
         segments: list = []
         reused = 0
         reseed = figure is not None and world.allowed is None and params.second_way == "corridor"
@@ -351,6 +355,13 @@ class LearningJob:
                     start, segments, index = starts[0], [], 0
                     variants, failures, backtracks = [0] * len(goals), [0] * len(goals), 0
                     continue
+            if not result.reached and near and world.allowed is not None:
+                # Before a backtrack, the segment's second way: near its A* optimum.
+                again, cached = yield from self._learn(world, params, state, goals[index], variants[index],
+                                                       where, near=True)
+                reused += cached
+                if again is not None and again.reached:
+                    result = segments[index] = again
             if not result.reached and index > 0 and backtracks < params.backtracks:
                 backtracks += 1
                 failures[index] += 1
@@ -376,7 +387,8 @@ class LearningJob:
     def _chain_corridor(self, corridor, params: LearningParams, start: int, where: tuple,
                         figure: Figure | None = None, vertices: np.ndarray | None = None):
         """`_chain` in a figure's corridor, with the second ways for a chain that misses a vertex:
-        learned again from ``start`` a segment at a time, each in its section of the corridor
+        learned again with each segment that misses learned near its A* optimum before it is
+        backtracked over (`_chain`'s ``near``); then from ``start`` a segment at a time, each in its section of the corridor
         (`fine.Sections`); then, given the ``figure`` and its dense ``vertices``, the same in a corridor
         around a reference solved again from ``start``'s pose (`_resolved_corridor`).  The chain with
         the fewest misses is kept (the nearest on a tie)."""
@@ -384,7 +396,16 @@ class LearningJob:
         if all(s.reached for s in best):
             return Chained(best, reused, backtracks)
         tries = []
-        if corridor.sections is not None:
+        # First, the chain again with each segment that misses learned near its A* optimum before it is
+        # backtracked over: in a corridor of seven joints a vertex 6 moves away round a bend stalled
+        # arm7's horizontal line at its 4th of 78 segments through 20 backtracks.
+        counted = self.done_segments  # the progress of the figure's first chain: this is not more of the job
+        again, more, _ = yield from self._chain(corridor.world, params, start, corridor.goals, where + ("near",),
+                                                near=True)
+        self.done_segments = counted
+        reused += more
+        tries.append(again)
+        if corridor.sections is not None and not all(s.reached for s in again):
             again, state = [], start
             for index in range(len(corridor.goals)):
                 world, goal = corridor.section(index, state)

@@ -8,7 +8,7 @@ same action string, and a segment shared by two figures is learned once.
 from __future__ import annotations
 
 import zlib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Generator, Sequence
 
 import numpy as np
@@ -18,6 +18,8 @@ from .params import LearningParams
 from .planner import shortest_path
 from .qlearning import greedy_path, q_learning_episodes
 from .world import GridWorld, Goal
+
+NEAR_OPTIMUM_SEARCH = 4  # times the episodes a segment learned again near its A* optimum has
 
 
 @dataclass
@@ -131,6 +133,45 @@ def _learned_in_reach_corridor(world: GridWorld, start_state: int, goal: Goal, p
     weight = REACH_POSTURE_WEIGHT / float(np.max(world.rig.steps))
     inside = Goal(reach.search.world, goal.point, params, radius=goal.radius, posture=(target, weight))
     return (yield from learn_segment_steps(reach.search.world, start_state, inside, params, seed, variant))
+
+
+def learn_near_optimum_steps(world: GridWorld, start_state: int, goal: "Goal | Sequence[float]", params: LearningParams, seed: int,
+                             variant: int = 0) -> Generator[None, None, "SegmentResult | None"]:
+    """A corridor segment's second way (`job.LearningJob._chain`, where a segment of the corridor method
+    misses and the chain has no backtrack left): the same Q-learning, with the same goal region, in the
+    part of its corridor within one grid step per joint of the states of its A* optimum (the planner only
+    builds the walls: the learner still finds its way among a few thousand states), with
+    `NEAR_OPTIMUM_SEARCH` times the episodes.  Near full extension a vertex 2 units on may be 6 to 14
+    one-degree moves away round a bend of the corridor, which 40 episodes of 30 steps among its
+    hundreds of thousands of states rarely find (arm7's horizontal line).  None where there is no
+    optimum or it is the start alone."""
+    goal = goal if isinstance(goal, Goal) else Goal(world, goal, params)
+    optimum = shortest_path(world, int(start_state), goal)  # the segment's own search, kept with the world
+    optimal = optimum.states
+    if optimal is None or len(optimal) < 2:
+        return None
+    jn = len(world.shape)
+    offsets = np.stack(np.meshgrid(*[np.arange(-1, 2)] * jn, indexing="ij"), -1).reshape(-1, jn)
+    coords = np.stack(np.unravel_index(np.asarray(optimal, dtype=np.int64), world.shape), axis=1)
+    near = (coords[:, None, :] + offsets[None]).reshape(-1, jn)
+    near = near[np.all((near >= 0) & (near < np.array(world.shape)), axis=1)]
+    states = np.unique(near @ np.array(world.strides, dtype=np.int64))
+    if world.allowed is not None:
+        states = states[np.fromiter((int(s) in world.allowed for s in states.tolist()), dtype=bool,
+                                    count=len(states))]
+    part = world.restricted(states, world.hands_of(states))
+    # The posture term pulls toward the optimum's last pose, not the vertex's reference pose: each move
+    # of the optimum brings the pose a step nearer it, so the cost falls along the optimum, where toward
+    # the reference pose it had a basin 1.3 to 1.7 from a region of 1 (arm7's horizontal line).
+    weight = goal.posture[1] if goal.posture is not None else params.posture_weight
+    inside = Goal(part, goal.point, params, radius=goal.radius,
+                  posture=(np.asarray(world.pose(optimal[-1]), dtype=float), weight))
+    longer = replace(params, episodes=params.episodes * NEAR_OPTIMUM_SEARCH)
+    again = yield from learn_segment_steps(part, start_state, inside, longer, seed, variant)
+    again.optimal_steps, again.optimal_reason = optimum.steps, optimum.reason
+    again.error = float(goal.distance[again.end_state])
+    again.solver = "qlearning near the optimum"
+    return again
 
 
 def drain(generator: Generator) -> object:
