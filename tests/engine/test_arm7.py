@@ -115,3 +115,76 @@ def test_the_memory_estimate_counts_narrow_blocks_dearer(arm7):
     assert need == arm7.state_count * (job_module.BYTES_PER_VISITED_STATE + job_module.BYTES_PER_BLOCK_STATE)
     assert math.isclose(job_module.memory_estimate(GridWorld(load_rig("arm4")), params, 3, 1)[1],
                         min(76_000, visited) * job_module.BYTES_PER_VISITED_STATE)
+
+
+def test_tracking_starts_leave_the_configuration_that_cannot_draw_the_backslash_line(arm7):
+    # The grid pose nearest bsline's first vertex has the shoulder abducted over the head: IK tracking
+    # the line from it ends at the joint limits 59 units from the line's end; the tracking starts can
+    # follow it, each with the hand near the first vertex.
+    from armature_rl import fine
+
+    world = GridWorld(arm7)
+    figure = load_figure("bsline")
+    first = figure.vertices(arm7.board_z)[0]
+    nearest = world.nearest_state(first)[0]
+    starts = fine.tracking_starts(world, figure, 5.0, arm7.board_z)
+    assert starts and nearest not in starts
+    assert all(np.linalg.norm(np.array(world.hand(s)) - first) <= 5.0 for s in starts)
+    outline = figure.outline()
+    points = fine.points_at(outline, np.linspace(0.0, 1.0, 40))
+    targets = np.column_stack([points, np.full(len(points), arm7.board_z)])
+    excess = fine._tracked_excess(arm7, targets, world.poses_of([nearest, starts[0]]))
+    assert excess[0] > 10 * fine.RESEED_EXCESS and excess[1] <= fine.RESEED_EXCESS
+
+
+def test_a_dead_end_is_where_ik_from_the_start_cannot_reach_the_goal(arm7):
+    from armature_rl.segments import SegmentResult
+
+    world = GridWorld(arm7)
+    stuck = arm7.state_of_pose([-50, -160, 20, 140, 10, -50, -20])  # bsline's 2nd segment's end, tuned, seed 0
+    vertices = load_figure("bsline").vertices(arm7.board_z)
+
+    def unreached(goal):
+        return SegmentResult(stuck, tuple(goal), "", [stuck], False, 20.0, None, 0, 1, "qlearning", 2.5)
+
+    assert LearningJob._dead_end(world, stuck, unreached(vertices[3]))  # 23 units short, at the limits
+    assert not LearningJob._dead_end(world, stuck, unreached(vertices[2]))  # where it is
+
+
+def test_a_segment_learned_near_its_optimum_stays_within_a_step_of_it(arm7):
+    from armature_rl.corridor import reach_corridor
+    from armature_rl.segments import drain, learn_near_optimum_steps
+
+    world = GridWorld(arm7)
+    start = arm7.state_of_pose([60, -20, 0, 60, 0, 0, 0])
+    goal_point = np.array(world.hand(arm7.state_of_pose([80, -30, 10, 70, 0, 0, 0]))) + [1.0, -0.5, 0.5]
+    corridor = reach_corridor(world, start, goal_point, 2.0).search.world
+    params = replace(load_params("fine"), episodes=40)
+    goal = Goal(corridor, goal_point, params, radius=2.0)
+    result = drain(learn_near_optimum_steps(corridor, start, goal, params, 0))
+    optimum = planner.shortest_path(corridor, start, goal)
+    assert result.reached and result.solver == "qlearning near the optimum"
+    assert result.optimal_steps == optimum.steps and len(result.actions) >= optimum.steps
+    near = world.poses_of(optimum.states)
+    for pose in world.poses_of(result.states):
+        assert np.abs(near - pose).max(axis=1).min() <= 10.0  # within one 10 degree step per joint
+    assert all(s in corridor.allowed for s in result.states)
+
+
+def test_a_chain_at_a_dead_end_starts_again_once_from_a_tracking_start(monkeypatch):
+    # The wiring, on arm4 with too few episodes to reach: the first unreached segment at a dead end
+    # makes the chain start again from the first tracking start, once; the figure records that start.
+    world = GridWorld(load_rig("arm4"))
+    figure = load_figure("quartercircle")
+    nearest = world.nearest_state(figure.vertices(63.0)[0])[0]
+    other = nearest + world.strides[0]
+    calls = []
+    monkeypatch.setattr(job_module, "tracking_starts", lambda *args: calls.append(args) or [nearest, other])
+    monkeypatch.setattr(LearningJob, "_dead_end", staticmethod(lambda world, state, result: True))
+    params = replace(load_params("tuned"), episodes=1, step_cap=2, restarts=0, backtracks=1, second_way="none")
+    result = LearningJob(world, [Task(figure)], params).run()[0]
+    assert not result.complete  # the second way is what the tuned preset adds; here, no reach
+    assert len(calls) == 0  # only with the segments' second way (tuned's)
+    params = replace(params, second_way="corridor")
+    result = LearningJob(world, [Task(figure)], params).run()[0]
+    assert len(calls) == 1 and result.start_state == other == result.segments[0].start_state
