@@ -79,11 +79,13 @@ class GridWorld:
         self.action_joint = tuple(joint for joint, _ in moves)
         self.action_direction = tuple(direction for _, direction in moves)
         self.action_delta = tuple(d * self.strides[j] for j, d in zip(self.action_joint, self.action_direction))
+        self._moves = tuple(zip(self.action_joint, self.action_direction, self.action_delta))
         self._lo, self._steps = rig.lows, rig.steps
         self.tile_steps = tile_steps(len(self.shape))
         tiles = [math.ceil(count / self.tile_steps) for count in self.shape]
         self._tile_strides = tuple(math.prod(tiles[k + 1:]) for k in range(len(tiles)))
         # A block's grid coordinates are its first corner plus these, in state order.
+        self._tile_size = self.tile_steps ** len(self.shape)
         self._tile_offsets = np.stack([g.ravel() for g in np.meshgrid(
             *[np.arange(self.tile_steps)] * len(self.shape), indexing="ij")], axis=1).astype(np.int64)
         self._shape_array = np.array(self.shape, dtype=np.int64)
@@ -172,9 +174,19 @@ class GridWorld:
         return state
 
     def neighbours(self, state: int) -> list[int]:
-        """The next state under every action."""
+        """The next state under every action (`step` of each, without a copy of the coordinates per
+        action: the whole-grid A* on a chain of seven joints calls this for every state it expands)."""
         coordinates = self.coordinates(state)
-        return [self.step(state, list(coordinates), action) for action in range(self.action_count)]
+        allowed, shape = self.allowed, self.shape
+        found = []
+        for joint, direction, delta in self._moves:
+            new = state
+            if 0 <= coordinates[joint] + direction < shape[joint]:
+                new = state + delta
+                if allowed is not None and new not in allowed:
+                    new = state
+            found.append(new)
+        return found
 
     # -- hands, per block -----------------------------------------------------
     def tile(self, state: int) -> tuple[np.ndarray, np.ndarray]:
@@ -184,6 +196,13 @@ class GridWorld:
 
     def block(self, state: int) -> tuple[int, np.ndarray, np.ndarray]:
         """`tile` with the block's key (its number among the blocks)."""
+        return self.locate(state)[:3]
+
+    def locate(self, state: int) -> tuple[int, np.ndarray, np.ndarray, int]:
+        """`block` with where ``state`` is among the block's states: in a whole block (every state
+        of its cube, in ascending order, which is the order of its offsets) by arithmetic, else by
+        search (`block_index`; KeyError for a wall).  A learner on a chain of seven joints meets a new
+        state every step or two, and the search cost a tenth of its time."""
         coordinates = self.coordinates(state)
         size = self.tile_steps
         key = sum((c // size) * s for c, s in zip(coordinates, self._tile_strides))
@@ -195,12 +214,19 @@ class GridWorld:
                 grid = grid[(grid < self._shape_array).all(axis=1)]
             states = grid @ self._strides_array
             found = self._tiles[key] = (states, self.rig.forward_kinematics(self._lo + self._steps * grid))
-        return key, found[0], found[1]
+        states = found[0]
+        if len(states) == self._tile_size:
+            index = 0
+            for c in coordinates:
+                index = index * size + c % size
+        else:
+            index = block_index(states, state)
+        return key, states, found[1], index
 
     def hand(self, state: int) -> tuple[float, float, float]:
         """The hand at ``state`` in the thesis frame."""
-        states, hands = self.tile(state)
-        return tuple(hands[block_index(states, state)].tolist())
+        _key, _states, hands, index = self.locate(state)
+        return tuple(hands[index].tolist())
 
     def hands_of(self, states: Sequence[int]) -> np.ndarray:
         """Hands (N, 3) of any states, in FK calls of at most `HANDS_CHUNK` poses (not kept: for
@@ -487,7 +513,7 @@ class _Tables(dict):
         """The distances, rewards and terminal flags of the block holding ``state`` (in a world with
         walls, of its allowed states: the others are never entered), or on narrow blocks those of
         ``state`` (KeyError for a state a world with walls does not allow)."""
-        key, states, hands = self.world.block(state)
+        key, states, hands, index = self.world.locate(state)
         if self.world.tile_steps >= EAGER_TILE_STEPS:
             distances, rewards, inside = self._block_numbers(key, states, hands)
             listed = states.tolist()
@@ -496,7 +522,6 @@ class _Tables(dict):
             if inside.any():
                 self.terminal.update(s for s, t in zip(listed, inside.tolist()) if t)
             return
-        index = block_index(states, state)
         distances, rewards, inside = self._block_numbers(key, states, hands)
         dict.__setitem__(self, state, distances.item(index))
         self.rewards[state] = rewards.item(index)
@@ -523,9 +548,8 @@ class _Tables(dict):
             self.id_terminal[first:end] = inside.astype(np.uint8).tobytes()
             return
         state = index.states[ident]
-        key, states, hands = self.world.block(state)
+        key, states, hands, at = self.world.locate(state)
         numbers = self._block_numbers(key, states, hands)
-        at = block_index(states, state)
         self.id_distances[ident] = numbers[0].item(at)
         self.id_rewards[ident] = numbers[1].item(at)
         self.id_terminal[ident] = bool(numbers[2].item(at))
