@@ -293,16 +293,20 @@ class LearningJob:
         return self._progress
 
     def _learn(self, world: GridWorld, params: LearningParams, state: int, goal, variant: int, where: tuple,
-               near: bool = False):
+               near: bool = False, score: bool = True):
         """One segment, from the cache or learned episode by episode (yielding); with ``near``, its second
-        way near its A* optimum (`segments.learn_near_optimum_steps`: a result, or None)."""
+        way near its A* optimum (`segments.learn_near_optimum_steps`: a result, or None); without
+        ``score``, without its A* optimum (`segments.learn_segment_steps`)."""
         point = goal.point if isinstance(goal, Goal) else goal
-        key = (state, tuple(np.round(point, 9)), params, self.seed, variant) + where + (("near",) if near else ())
+        key = ((state, tuple(np.round(point, 9)), params, self.seed, variant) + where
+               + (("near",) if near else ()) + (() if score else ("not scored",)))
         if key in self.cache:
             return self.cache[key], True
         self._episode, self._episodes = 0, params.episodes * (NEAR_OPTIMUM_SEARCH if near else 1)
-        generator = (learn_near_optimum_steps if near else learn_segment_steps)(world, state, goal, params,
-                                                                                 self.seed, variant)
+        if near:
+            generator = learn_near_optimum_steps(world, state, goal, params, self.seed, variant)
+        else:
+            generator = learn_segment_steps(world, state, goal, params, self.seed, variant, score)
         while True:
             try:
                 next(generator)
@@ -315,7 +319,7 @@ class LearningJob:
         return result, False
 
     def _chain(self, world: GridWorld, params: LearningParams, start: int, goals: Sequence, where: tuple = (),
-               figure: Figure | None = None, near: bool = False):
+               figure: Figure | None = None, near: bool = False, score: bool = True):
         """Sec. 6.2: the segments start -> goals[0] -> goals[1] ..., each from where the
         previous ended, with backtracking (a generator, like every step of the job).
 
@@ -327,7 +331,8 @@ class LearningJob:
         new seeds, but from the same start, and end in the same configuration (arm7's backslash line,
         6 backtracks).  The chain's start is its first segment's.  With ``near`` (a corridor's chain
         learned again, `_chain_corridor`), a segment unreached is learned once more near its A*
-        optimum (`segments.learn_near_optimum_steps`) before the segments before it are."""
+        optimum (`segments.learn_near_optimum_steps`) before the segments before it are.  Without
+        ``score`` its segments are learned without their A* optimum (a coarse pass)."""
         segments: list = []
         reused = 0
         reseed = figure is not None and world.allowed is None and params.second_way == "corridor"
@@ -341,7 +346,8 @@ class LearningJob:
         index = 0
         while index < len(goals):
             state = start if index == 0 else segments[index - 1].end_state
-            result, cached = yield from self._learn(world, params, state, goals[index], variants[index], where)
+            result, cached = yield from self._learn(world, params, state, goals[index], variants[index], where,
+                                                    score=score)
             reused += cached
             del segments[index:]
             segments.append(result)
@@ -506,7 +512,9 @@ class LearningJob:
         counted = None  # the progress after the first coarse pass: a retry is not more of the job
         while starts:
             asked = first = starts.pop(0)
-            segments, _, _ = yield from self._chain(coarse, self.coarse_params, first, own[1:], (), original)
+            # Its segments only anchor the configuration: not scored against the optimum.
+            segments, _, _ = yield from self._chain(coarse, self.coarse_params, first, own[1:], (), original,
+                                                    score=False)
             first = segments[0].start_state if segments else first  # where a dead end made it start again
             if counted is None:
                 counted = self.done_segments

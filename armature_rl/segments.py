@@ -15,7 +15,7 @@ import numpy as np
 
 from .corridor import REACH_POSTURE_WEIGHT, nearest_pose_in_region, reach_corridor
 from .params import LearningParams
-from .planner import shortest_path
+from .planner import Search, shortest_path
 from .qlearning import greedy_path, q_learning_episodes
 from .world import GridWorld, Goal
 
@@ -56,7 +56,7 @@ def attempt_rng(seed: int, start_state: int, goal: Sequence[float], attempt: int
 
 def learn_segment_steps(world: GridWorld, start_state: int, goal_point: Sequence[float] | Goal,
                         params: LearningParams, seed: int,
-                        variant: int = 0) -> Generator[None, None, SegmentResult]:
+                        variant: int = 0, score: bool = True) -> Generator[None, None, SegmentResult]:
     """Learn to move the hand from ``start_state`` to ``goal_point``, yielding per episode.
 
     ``goal_point`` is a point or a `Goal` made by the caller (its own radius
@@ -64,11 +64,15 @@ def learn_segment_steps(world: GridWorld, start_state: int, goal_point: Sequence
     unreached segment with fresh generators; the first attempt that reaches
     wins, else the closest.  ``variant`` k draws from the generators of
     attempts after the k-th round, so a backtracked segment is learned
-    afresh, yet reproducibly.
+    afresh, yet reproducibly.  With ``score`` False (a pass whose segments only anchor a
+    configuration: `fine`'s coarse pass) the A* optimum is not searched (``optimal_steps`` None,
+    ``optimal_reason`` "not scored"): it measures, and on the whole 10 degree grid of a chain of seven
+    joints it took a fifth of arm7's fine horizontal line.  What is learned is the same.
     """
     goal = goal_point if isinstance(goal_point, Goal) else Goal(world, goal_point, params)
     start_state = int(start_state)
-    optimum = shortest_path(world, start_state, goal)
+    planned = score or params.solver == "planner"
+    optimum = shortest_path(world, start_state, goal) if planned else Search(None, None, 0, "not scored")
     optimal_steps, reason = optimum.steps, optimum.reason
     # A pause after the setup (the A* optimum), so a caller slicing time,
     # such as the panel's timer, can return to the interface before the

@@ -105,11 +105,30 @@ def test_a_chain_that_still_misses_is_learned_once_more_with_longer_searches(mon
     params = load_params("fine")
     world = GridWorld(load_rig("arm4", step=params.grid_step))
     figure = load_figure("hline")
+
+    def no_near(*args):  # without the second way near the optimum, which completes the line first
+        return None
+        yield
+
+    monkeypatch.setattr(job_module, "learn_near_optimum_steps", no_near)
     monkeypatch.setattr(job_module, "LONGER_SEARCH", 1)  # the same search again: no second chance
     without = LearningJob(world, [Task(figure)], params, 3).run()[0]
     assert not without.complete and sum(not s.reached for s in without.segments) == 1
     monkeypatch.setattr(job_module, "LONGER_SEARCH", 4)
     result = LearningJob(world, [Task(figure)], params, 3).run()[0]
     assert result.complete
+    drawing = figure_record(result, world.rig)["metrics"]["drawing"]
+    assert drawing["path_to_figure_max"] <= 1.7 and drawing["contact_share"] >= 0.95
+
+
+def test_a_chain_that_misses_is_learned_again_near_the_optimum_of_each_segment_that_misses():
+    """arm4's horizontal line, seed 3 (see above): the chain learned again, each segment that misses
+    learned near its A* optimum before it is backtracked over, completes before the longer search."""
+    params = load_params("fine")
+    world = GridWorld(load_rig("arm4", step=params.grid_step))
+    figure = load_figure("hline")
+    result = LearningJob(world, [Task(figure)], params, 3).run()[0]
+    assert result.complete
+    assert any(s.solver == "qlearning near the optimum" for s in result.segments)
     drawing = figure_record(result, world.rig)["metrics"]["drawing"]
     assert drawing["path_to_figure_max"] <= 1.7 and drawing["contact_share"] >= 0.95
