@@ -32,6 +32,9 @@ import numpy as np
 
 from .errors import ArmatureRLError
 
+# numpy 2 names it trapezoid (trapz is gone from 2.4); numpy 1.26, Blender's, has only trapz.
+_trapezoid = getattr(np, "trapezoid", None) or np.trapz
+
 SMOOTHING = 3.0  # thesis units of raw path: the Gaussian's sigma that removes the grid's zigzag
 SPACING = 0.25  # thesis units: the raw path's resampling step
 EXPONENT = -1.0 / 3.0  # the power law's: v = k * curvature ** EXPONENT
@@ -345,7 +348,7 @@ def minimum_jerk_r2(times: np.ndarray, speed: np.ndarray) -> float:
     duration = times[-1] - times[0]
     if duration <= 0 or len(times) < 3:
         return float("nan")
-    mean = np.trapz(speed, times) / duration
+    mean = _trapezoid(speed, times) / duration
     model = mean * minimum_jerk_speed((times - times[0]) / duration)
     spread = np.sum((speed - speed.mean()) ** 2)
     return float(1.0 - np.sum((speed - model) ** 2) / spread) if spread > 0 else float("nan")
