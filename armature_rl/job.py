@@ -394,10 +394,10 @@ class LearningJob:
                         figure: Figure | None = None, vertices: np.ndarray | None = None):
         """`_chain` in a figure's corridor, with the second ways for a chain that misses a vertex:
         learned again with each segment that misses learned near its A* optimum before it is
-        backtracked over (`_chain`'s ``near``); then from ``start`` a segment at a time, each in its section of the corridor
-        (`fine.Sections`); then, given the ``figure`` and its dense ``vertices``, the same in a corridor
-        around a reference solved again from ``start``'s pose (`_resolved_corridor`).  The chain with
-        the fewest misses is kept (the nearest on a tie)."""
+        backtracked over (`_chain`'s ``near``); then from ``start`` a segment at a time, each in its
+        section of the corridor (`fine.Sections`); then, given the ``figure`` and its dense
+        ``vertices``, the same in a corridor around a reference solved again from ``start``'s pose
+        (`_resolved_corridor`).  The chain with the fewest misses is kept (the nearest on a tie)."""
         best, reused, backtracks = yield from self._chain(corridor.world, params, start, corridor.goals, where)
         if all(s.reached for s in best):
             return Chained(best, reused, backtracks)

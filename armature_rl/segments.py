@@ -139,8 +139,8 @@ def _learned_in_reach_corridor(world: GridWorld, start_state: int, goal: Goal, p
     return (yield from learn_segment_steps(reach.search.world, start_state, inside, params, seed, variant))
 
 
-def learn_near_optimum_steps(world: GridWorld, start_state: int, goal: "Goal | Sequence[float]", params: LearningParams, seed: int,
-                             variant: int = 0) -> Generator[None, None, "SegmentResult | None"]:
+def learn_near_optimum_steps(world: GridWorld, start_state: int, goal: "Goal | Sequence[float]",
+                             params: LearningParams, seed: int, variant: int = 0) -> Generator[None, None, "SegmentResult | None"]:
     """A corridor segment's second way (`job.LearningJob._chain`, where a segment of the corridor method
     misses and the chain has no backtrack left): the same Q-learning, with the same goal region, in the
     part of its corridor within one grid step per joint of the states of its A* optimum (the planner only
