@@ -31,6 +31,8 @@ import math
 from dataclasses import dataclass
 from functools import cached_property
 
+from typing import Sequence
+
 import numpy as np
 
 from .errors import ArmatureRLError
@@ -105,6 +107,44 @@ class Chain:
             else:
                 origin = origin + rotation @ rest[:3, 3]
                 rotation = rotation @ turned
+        hand = origin + rotation @ end
+        return hand @ base[:3, :3].T + base[:3, 3]
+
+    def grid_kinematics(self, axes: Sequence[np.ndarray]) -> np.ndarray | None:
+        """`forward_kinematics` of every pose of the grid ``axes[0] x axes[1] x ...`` (degrees per joint;
+        row-major, the last joint fastest), the same numbers bit for bit, or None where the joints are
+        not listed bone by bone.  A block of a chain of seven joints (two values a joint, 128 poses)
+        holds 8 combinations of the shoulder's three joints and 4 of the forearm's and of the hand's:
+        each bone's rotation is made once per combination of its own joints' values, and the chain's
+        product once per combination of the bones up to it (every product the one `forward_kinematics`
+        makes for that pose, on the same numbers, in arrays as contiguous as its own)."""
+        base, bones, end = self._fast
+        owned = [[joint for _axis, joint, _angle in factors if joint is not None] for _rest, factors in bones]
+        if [j for joints in owned for j in sorted(joints)] != list(range(len(axes))):
+            return None
+        axes = [np.asarray(a, dtype=float) for a in axes]
+        rotation = origin = None
+        for (rest, factors), joints in zip(bones, owned):
+            mine = sorted(joints)
+            counts = [len(axes[j]) for j in mine]
+            count = math.prod(counts)
+            # Row-major over the bone's joints: each value repeated for the joints after it, the run
+            # tiled for the joints before it.
+            values_of = {j: np.tile(np.repeat(axes[j], math.prod(counts[k + 1:])), math.prod(counts[:k]))
+                         for k, j in enumerate(mine)}
+            local = None
+            for axis, joint, angle in factors:
+                values = np.radians(values_of[joint]) if joint is not None else np.full(count, angle)
+                r = axis_rotations(axis, values)
+                local = r if local is None else r @ local
+            turned = rest[:3, :3] @ local if local is not None else np.broadcast_to(rest[:3, :3], (count, 3, 3))
+            if rotation is None:
+                origin = np.broadcast_to(rest[:3, 3], (count, 3)).copy()
+                rotation = turned
+            else:
+                before = len(rotation)
+                origin = np.repeat(origin + rotation @ rest[:3, 3], count, axis=0)
+                rotation = np.repeat(rotation, count, axis=0) @ np.tile(turned, (before, 1, 1))
         hand = origin + rotation @ end
         return hand @ base[:3, :3].T + base[:3, 3]
 

@@ -213,7 +213,7 @@ class GridWorld:
             if any(c + size > count for c, count in zip(corner, self.shape)):  # a block cut by the grid's end
                 grid = grid[(grid < self._shape_array).all(axis=1)]
             states = grid @ self._strides_array
-            found = self._tiles[key] = (states, self.rig.forward_kinematics(self._lo + self._steps * grid))
+            found = self._tiles[key] = (states, self._block_hands(corner, grid))
         states = found[0]
         if len(states) == self._tile_size:
             index = 0
@@ -222,6 +222,19 @@ class GridWorld:
         else:
             index = block_index(states, state)
         return key, states, found[1], index
+
+    def _block_hands(self, corner: list, grid: np.ndarray) -> np.ndarray:
+        """The hands of a block's grid coordinates (in state order) starting at ``corner``: for a chain,
+        by its per-bone products (`chain.Chain.grid_kinematics`, the same numbers; a learner on seven
+        joints enters a block every few steps and its forward kinematics was a third of its time)."""
+        chain = self.rig.chain
+        if chain is not None:
+            axes = [self._lo[j] + self._steps[j] * np.arange(c, min(c + self.tile_steps, count), dtype=np.int64)
+                    for j, (c, count) in enumerate(zip(corner, self.shape))]
+            hands = chain.grid_kinematics(axes)
+            if hands is not None:
+                return hands
+        return self.rig.forward_kinematics(self._lo + self._steps * grid)
 
     def hand(self, state: int) -> tuple[float, float, float]:
         """The hand at ``state`` in the thesis frame."""

@@ -188,3 +188,17 @@ def test_a_chain_at_a_dead_end_starts_again_once_from_a_tracking_start(monkeypat
     params = replace(params, second_way="corridor")
     result = LearningJob(world, [Task(figure)], params).run()[0]
     assert len(calls) == 1 and result.start_state == other == result.segments[0].start_state
+
+
+def test_a_blocks_hands_by_its_bones_are_the_chains_numbers_bit_for_bit(arm7):
+    # world.GridWorld enters a chain's blocks by chain.Chain.grid_kinematics: whole blocks and those
+    # cut by the grid's end, on arm7's 10 and 1 degree grids and on the metarig's 6-joint arm.
+    rigs = [arm7, arm7.with_step(1.0), load_rig(str(ROOT / "bench" / "rigs" / "metarig_arm_l.json"))]
+    for rig in rigs:
+        world = GridWorld(rig)
+        states = np.random.default_rng(3).integers(0, rig.state_count, 60).tolist() + [rig.state_count - 1]
+        for state in states:
+            _key, block_states, hands, index = world.locate(state)
+            assert block_states[index] == state
+            assert np.array_equal(hands, rig.forward_kinematics(world.poses_of(block_states)))
+    assert arm7.chain.grid_kinematics([np.zeros(1)] * 6) is None  # not one value list per joint
