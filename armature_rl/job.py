@@ -19,9 +19,10 @@ import numpy as np
 from .errors import ArmatureRLError
 from .figures import Figure
 from .fine import (MAX_CORRIDOR_STATES, MAX_RESEEDS, RESEED_EXCESS, CorridorBudgetError, build_corridor,
-                   figure_reference, start_candidates)
+                   figure_reference, start_candidates, tracking_starts)
+from .kinematics import solve_ik
 from .params import SEED_SPEC, LearningParams, load_params
-from .segments import SegmentResult, learn_segment_steps
+from .segments import NEAR_OPTIMUM_SEARCH, SegmentResult, learn_near_optimum_steps, learn_segment_steps
 from .world import EAGER_TILE_STEPS, GridWorld, Goal
 
 # What a direct run may hold: the states it can visit (each segment enters at
@@ -291,15 +292,21 @@ class LearningJob:
         self._progress = max(self._progress, min((self.done_segments + inner) / max(self.total_segments, 1), 1.0))
         return self._progress
 
-    def _learn(self, world: GridWorld, params: LearningParams, state: int, goal, variant: int, where: tuple):
-        """One segment, from the cache or learned episode by episode (yielding)."""
+    def _learn(self, world: GridWorld, params: LearningParams, state: int, goal, variant: int, where: tuple,
+               near: bool = False, score: bool = True):
+        """One segment, from the cache or learned episode by episode (yielding); with ``near``, its second
+        way near its A* optimum (`segments.learn_near_optimum_steps`: a result, or None); without
+        ``score``, without its A* optimum (`segments.learn_segment_steps`)."""
         point = goal.point if isinstance(goal, Goal) else goal
-        key = (state, tuple(np.round(point, 9)), params, self.seed, variant) + where
-        result = self.cache.get(key)
-        if result is not None:
-            return result, True
-        self._episode, self._episodes = 0, params.episodes
-        generator = learn_segment_steps(world, state, goal, params, self.seed, variant)
+        key = ((state, tuple(np.round(point, 9)), params, self.seed, variant) + where
+               + (("near",) if near else ()) + (() if score else ("not scored",)))
+        if key in self.cache:
+            return self.cache[key], True
+        self._episode, self._episodes = 0, params.episodes * (NEAR_OPTIMUM_SEARCH if near else 1)
+        if near:
+            generator = learn_near_optimum_steps(world, state, goal, params, self.seed, variant)
+        else:
+            generator = learn_segment_steps(world, state, goal, params, self.seed, variant, score)
         while True:
             try:
                 next(generator)
@@ -311,11 +318,24 @@ class LearningJob:
         self.cache[key] = result
         return result, False
 
-    def _chain(self, world: GridWorld, params: LearningParams, start: int, goals: Sequence, where: tuple = ()):
+    def _chain(self, world: GridWorld, params: LearningParams, start: int, goals: Sequence, where: tuple = (),
+               figure: Figure | None = None, near: bool = False, score: bool = True):
         """Sec. 6.2: the segments start -> goals[0] -> goals[1] ..., each from where the
-        previous ended, with backtracking (a generator, like every step of the job)."""
+        previous ended, with backtracking (a generator, like every step of the job).
+
+        Given the ``figure`` (one drawn on the board from the grid pose nearest its first vertex, on
+        the whole grid, with the segments' second way), a segment still unreached from a dead end (IK
+        from its start cannot put the hand in its goal region: a configuration that cannot go on) makes
+        the chain start again, once, from a start whose configuration can follow the whole figure
+        (`fine.tracking_starts`) instead of backtracking: the segments before it are learned again with
+        new seeds, but from the same start, and end in the same configuration (arm7's backslash line,
+        6 backtracks).  The chain's start is its first segment's.  With ``near`` (a corridor's chain
+        learned again, `_chain_corridor`), a segment unreached is learned once more near its A*
+        optimum (`segments.learn_near_optimum_steps`) before the segments before it are.  Without
+        ``score`` its segments are learned without their A* optimum (a coarse pass)."""
         segments: list = []
         reused = 0
+        reseed = figure is not None and world.allowed is None and params.second_way == "corridor"
         # Where a segment ends decides how far the next one is: when a
         # segment is not reached, learn the ones before it again with new
         # seeds (a "variant"), one segment back the first time it fails,
@@ -326,10 +346,28 @@ class LearningJob:
         index = 0
         while index < len(goals):
             state = start if index == 0 else segments[index - 1].end_state
-            result, cached = yield from self._learn(world, params, state, goals[index], variants[index], where)
+            result, cached = yield from self._learn(world, params, state, goals[index], variants[index], where,
+                                                    score=score)
             reused += cached
             del segments[index:]
             segments.append(result)
+            if not result.reached and reseed and self._dead_end(world, state, result):
+                reseed = False
+                yield
+                starts = [s for s in tracking_starts(world, figure, params.tolerance, world.rig.board_z)
+                          if s != start]
+                if starts:
+                    self.done_segments -= index  # the progress waits until the new chain passes it again
+                    start, segments, index = starts[0], [], 0
+                    variants, failures, backtracks = [0] * len(goals), [0] * len(goals), 0
+                    continue
+            if not result.reached and near and world.allowed is not None:
+                # Before a backtrack, the segment's second way: near its A* optimum.
+                again, cached = yield from self._learn(world, params, state, goals[index], variants[index],
+                                                       where, near=True)
+                reused += cached
+                if again is not None and again.reached:
+                    result = segments[index] = again
             if not result.reached and index > 0 and backtracks < params.backtracks:
                 backtracks += 1
                 failures[index] += 1
@@ -344,18 +382,36 @@ class LearningJob:
             self._episode = 0
         return Chained(segments, reused, backtracks)
 
+    @staticmethod
+    def _dead_end(world: GridWorld, state: int, result: SegmentResult) -> bool:
+        """Whether IK from ``state``'s pose, pulled toward it, leaves the hand outside the goal region
+        of the unreached segment ``result``: the arm is in a configuration that cannot reach it."""
+        pose = np.asarray(world.pose(state), dtype=float)[None]
+        _solved, left = solve_ik(world.rig, np.asarray(result.goal, dtype=float)[None], pose, posture=pose)
+        return bool(left[0] > result.goal_radius)
+
     def _chain_corridor(self, corridor, params: LearningParams, start: int, where: tuple,
                         figure: Figure | None = None, vertices: np.ndarray | None = None):
         """`_chain` in a figure's corridor, with the second ways for a chain that misses a vertex:
-        learned again from ``start`` a segment at a time, each in its section of the corridor
-        (`fine.Sections`); then, given the ``figure`` and its dense ``vertices``, the same in a corridor
-        around a reference solved again from ``start``'s pose (`_resolved_corridor`).  The chain with
-        the fewest misses is kept (the nearest on a tie)."""
+        learned again with each segment that misses learned near its A* optimum before it is
+        backtracked over (`_chain`'s ``near``); then from ``start`` a segment at a time, each in its
+        section of the corridor (`fine.Sections`); then, given the ``figure`` and its dense
+        ``vertices``, the same in a corridor around a reference solved again from ``start``'s pose
+        (`_resolved_corridor`).  The chain with the fewest misses is kept (the nearest on a tie)."""
         best, reused, backtracks = yield from self._chain(corridor.world, params, start, corridor.goals, where)
         if all(s.reached for s in best):
             return Chained(best, reused, backtracks)
         tries = []
-        if corridor.sections is not None:
+        # First, the chain again with each segment that misses learned near its A* optimum before it is
+        # backtracked over: in a corridor of seven joints a vertex 6 moves away round a bend stalled
+        # arm7's horizontal line at its 4th of 78 segments through 20 backtracks.
+        counted = self.done_segments  # the progress of the figure's first chain: this is not more of the job
+        again, more, _ = yield from self._chain(corridor.world, params, start, corridor.goals, where + ("near",),
+                                                near=True)
+        self.done_segments = counted
+        reused += more
+        tries.append(again)
+        if corridor.sections is not None and not all(s.reached for s in again):
             again, state = [], start
             for index in range(len(corridor.goals)):
                 world, goal = corridor.section(index, state)
@@ -424,7 +480,9 @@ class LearningJob:
             else:
                 world, goals, where = self.world, vertices[1:], ()
                 start = task.start_state if task.start_state is not None else world.nearest_state(vertices[0])[0]
-                segments, reused, backtracks = yield from self._chain(world, self.params, start, goals, where)
+                figure = original if task.start_state is None and task.goals is None else None
+                segments, reused, backtracks = yield from self._chain(world, self.params, start, goals, where, figure)
+                start = segments[0].start_state if segments else start
             self.results.append(FigureResult(task.figure, vertices, self.params, self.seed, start,
                                              segments, limits, time.perf_counter() - began, reused,
                                              backtracks, source, corridor_states, corridor_note))
@@ -453,8 +511,11 @@ class LearningJob:
         starts = [start]
         counted = None  # the progress after the first coarse pass: a retry is not more of the job
         while starts:
-            first = starts.pop(0)
-            segments, _, _ = yield from self._chain(coarse, self.coarse_params, first, own[1:])
+            asked = first = starts.pop(0)
+            # Its segments only anchor the configuration: not scored against the optimum.
+            segments, _, _ = yield from self._chain(coarse, self.coarse_params, first, own[1:], (), original,
+                                                    score=False)
+            first = segments[0].start_state if segments else first  # where a dead end made it start again
             if counted is None:
                 counted = self.done_segments
             self.done_segments = counted
@@ -465,7 +526,7 @@ class LearningJob:
                 best = (anchors, reference)
             if best[1].excess <= RESEED_EXCESS:
                 break
-            if first == start:  # the other configurations, tried only when the first cannot draw
+            if asked == start:  # the other configurations, tried only when the first cannot draw
                 tolerance = self.coarse_params.tolerance
                 starts = [s for s in start_candidates(coarse, own[0], tolerance) if s != start][:MAX_RESEEDS]
         return best
