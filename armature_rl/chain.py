@@ -123,21 +123,19 @@ class Chain:
         if [j for joints in owned for j in sorted(joints)] != list(range(len(axes))):
             return None
         axes = [np.asarray(a, dtype=float) for a in axes]
+        turned_of = self._turned_blocks
+        if len(turned_of) > TURNED_BLOCKS:  # a long run on a fine whole grid: start the cache again
+            turned_of.clear()
         rotation = origin = None
-        for (rest, factors), joints in zip(bones, owned):
+        for number, ((rest, factors), joints) in enumerate(zip(bones, owned)):
             mine = sorted(joints)
-            counts = [len(axes[j]) for j in mine]
-            count = math.prod(counts)
-            # Row-major over the bone's joints: each value repeated for the joints after it, the run
-            # tiled for the joints before it.
-            values_of = {j: np.tile(np.repeat(axes[j], math.prod(counts[k + 1:])), math.prod(counts[:k]))
-                         for k, j in enumerate(mine)}
-            local = None
-            for axis, joint, angle in factors:
-                values = np.radians(values_of[joint]) if joint is not None else np.full(count, angle)
-                r = axis_rotations(axis, values)
-                local = r if local is None else r @ local
-            turned = rest[:3, :3] @ local if local is not None else np.broadcast_to(rest[:3, :3], (count, 3, 3))
+            # A bone's rotations depend only on its own joints' values: neighbouring blocks share them
+            # (the learner walks from block to block), so they are kept by those values.
+            key = (number, *(tuple(axes[j].tolist()) for j in mine))
+            turned = turned_of.get(key)
+            if turned is None:
+                turned = turned_of[key] = self._turned(rest, factors, [axes[j] for j in mine], mine)
+            count = len(turned)
             if rotation is None:
                 origin = np.broadcast_to(rest[:3, 3], (count, 3)).copy()
                 rotation = turned
@@ -147,6 +145,26 @@ class Chain:
                 rotation = np.repeat(rotation, count, axis=0) @ np.tile(turned, (before, 1, 1))
         hand = origin + rotation @ end
         return hand @ base[:3, :3].T + base[:3, 3]
+
+    @staticmethod
+    def _turned(rest: np.ndarray, factors: tuple, axes: list, mine: list) -> np.ndarray:
+        """A bone's rest rotation times its local rotation for every combination of its joints' values
+        (row-major: each value repeated for the joints after it, the run tiled for those before it)."""
+        counts = [len(a) for a in axes]
+        count = math.prod(counts)
+        values_of = {j: np.tile(np.repeat(a, math.prod(counts[k + 1:])), math.prod(counts[:k]))
+                     for k, (j, a) in enumerate(zip(mine, axes))}
+        local = None
+        for axis, joint, angle in factors:
+            values = np.radians(values_of[joint]) if joint is not None else np.full(count, angle)
+            r = axis_rotations(axis, values)
+            local = r if local is None else r @ local
+        return rest[:3, :3] @ local if local is not None else np.broadcast_to(rest[:3, :3], (count, 3, 3))
+
+    @cached_property
+    def _turned_blocks(self) -> dict:
+        """`grid_kinematics`' bone rotations by bone and its joints' values (see there)."""
+        return {}
 
     @cached_property
     def _fast(self) -> tuple:
@@ -199,6 +217,9 @@ class Chain:
             "parent": _rows(self.parent),
             "frame": _rows(self.frame),
         }
+
+
+TURNED_BLOCKS = 50_000  # bone rotations kept by `Chain.grid_kinematics` (a few 3x3 matrices each: about 30 MB at most)
 
 
 def euler_matrices(order: str, angles: np.ndarray) -> np.ndarray:
