@@ -114,15 +114,11 @@ def distances_to_segments(points: np.ndarray, starts: np.ndarray, ends: np.ndarr
     others, few where paths follow figures, are measured against every
     segment, about ``pairs`` (point, segment) pairs at a time so the
     temporaries stay a few MB."""
-    points = np.atleast_2d(np.asarray(points, dtype=float))
-    starts, ends = np.atleast_2d(np.asarray(starts, dtype=float)), np.atleast_2d(np.asarray(ends, dtype=float))
-    if len(starts) == 0:
-        return np.full(len(points), np.inf)
-    if len(points) == 0:
-        return np.empty(0)
-    result = _nearby_distances(points, starts, ends, radius)
+    result = distances_within(points, starts, ends, radius)
     far = ~np.isfinite(result)
-    if far.any():
+    if far.any() and len(np.atleast_2d(starts)):
+        points = np.atleast_2d(np.asarray(points, dtype=float))
+        starts, ends = np.atleast_2d(np.asarray(starts, dtype=float)), np.atleast_2d(np.asarray(ends, dtype=float))
         result[far] = _brute_distances(points[far], starts, ends, pairs)
     return result
 

@@ -253,17 +253,17 @@ def reach_distances(rig: Rig, targets: Sequence[Sequence[float]], starts: int = 
     the IK; every other target's distance is the one without ``enough``."""
     targets = np.atleast_2d(np.asarray(targets, dtype=float))
     seeds = nearest_atlas_poses(rig, targets, starts)
-    starts, jn = seeds.shape[1], seeds.shape[2]
-    best = np.empty(len(targets))
+    best = np.full(len(targets), np.inf)
     rest = np.arange(len(targets))
-    if enough is not None and starts > 1:
-        _, left = solve_ik(rig, targets, seeds[:, 0], iterations=25)
-        settled = left <= enough
-        best[settled] = left[settled]
-        rest = np.flatnonzero(~settled)
+    if enough is not None and seeds.shape[1] > 1:
+        # The nearest start for every target first; the others only where it did not reach (each
+        # start's IK is its own row's, so the minimum is the one of all the starts at once).
+        _, best = solve_ik(rig, targets, seeds[:, 0], iterations=25)
+        rest, seeds = np.flatnonzero(best > enough), seeds[:, 1:]
+    starts, jn = seeds.shape[1], seeds.shape[2]
     for begin in range(0, len(rest), _IK_ROWS):  # bounded temporaries
         chosen = rest[begin:begin + _IK_ROWS]
         _, left = solve_ik(rig, np.repeat(targets[chosen], starts, axis=0), seeds[chosen].reshape(-1, jn),
                            iterations=25)
-        best[chosen] = left.reshape(len(chosen), starts).min(axis=1)
+        best[chosen] = np.minimum(best[chosen], left.reshape(len(chosen), starts).min(axis=1))
     return best

@@ -69,6 +69,11 @@ def shortest_path(world: GridWorld, start_state: int, goal: Goal, budget: int = 
     return found
 
 
+def _no_grid_pose_in_region(world: GridWorld, goal: Goal) -> bool:
+    """Whether the goal's exact grid limit (a grid small enough to search whole) is outside its region."""
+    return goal.grid_limit is not None and goal.grid_limit > goal.radius and not world.limits_estimated
+
+
 def _corridor_distances(world: GridWorld, goal: Goal) -> np.ndarray:
     """The goal's distances of a corridor's states, in `world._Tables`'s column arithmetic (bit for bit)."""
     hands = world.corridor[1]
@@ -82,7 +87,7 @@ def _corridor_distances(world: GridWorld, goal: Goal) -> np.ndarray:
 def _corridor_length(world: GridWorld, start_state: int, goal: Goal) -> Search:
     """The fewest actions from ``start_state`` into the goal's region on a corridor (the length A*
     finds), breadth first a whole frontier at a time over `GridWorld.corridor_moves`' table."""
-    if goal.grid_limit is not None and goal.grid_limit > goal.radius and not world.limits_estimated:
+    if _no_grid_pose_in_region(world, goal):
         return Search(None, None, 0, "unreachable")
     states, table = world.corridor_moves()
     moves = np.frombuffer(table, dtype=np.intc).reshape(len(states), world.action_count)
@@ -107,7 +112,7 @@ def _corridor_length(world: GridWorld, start_state: int, goal: Goal) -> Search:
 def _search(world: GridWorld, start_state: int, goal: Goal, budget: int) -> Search:
     move = world.max_hand_move()
     radius = goal.radius
-    if goal.grid_limit is not None and goal.grid_limit > radius and not world.limits_estimated:
+    if _no_grid_pose_in_region(world, goal):
         return Search(None, None, 0, "unreachable")
     action_count = world.action_count
     if world.corridor is not None and not world.index.wide:

@@ -47,9 +47,8 @@ def main() -> int:
         layout = writing.plan_text(rig, text, options)
         word = engine("text_record").writing_record(
             writing.write_text(engine("world").GridWorld(rig), layout, params, 0, options))
-        cases = {"circle": [r for r in alphabet if r["figure"]["name"] == "circle"], text: [word]}
-        if not quick:
-            cases = {"circle": cases["circle"], "alphabet": alphabet, text: [word]}
+        cases = {"circle": [r for r in alphabet if r["figure"]["name"] == "circle"],
+                 **({} if quick else {"alphabet": alphabet}), text: [word]}
         out = {name: measure(bpy, engine, scene_of, rig, records) for name, records in cases.items()}
         print(json.dumps(out))
     finally:
