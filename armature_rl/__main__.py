@@ -1,8 +1,15 @@
 import sys
 
 from .cli import main, make_parser
+from .processes import add_workers_option
 from .sweep import add_sweep_command
 
-# The engine's own command line has `sweep` (the Blender layer's, which reuses `make_parser`, does not:
-# a sweep forks worker processes, for research outside Blender).
-sys.exit(main(parser=make_parser(extend=add_sweep_command)))
+
+def extend(commands) -> None:
+    """What only the engine's own command line has (the Blender layer's, which reuses `make_parser`, does
+    not): `sweep`, and `learn --workers`; both fork worker processes, which Blender's process must not."""
+    add_sweep_command(commands)
+    add_workers_option(commands.choices["learn"])
+
+
+sys.exit(main(parser=make_parser(extend=extend)))

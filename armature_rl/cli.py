@@ -24,6 +24,7 @@ from .job import LearningJob, Task, reach_task
 from .params import PARAM_SPECS, SEED_SPEC, LearningParams, ParamSpec, load_params
 from .params import spec as param_spec
 from .presets import read_json_file
+from .processes import run_in_processes
 from .records import FigureRecord, alphabet_text, dumps, figure_record, record_text
 from .report import plain_table
 from .rig import load_rig, rig_names
@@ -199,12 +200,13 @@ class TerminalProgress:
 
 
 def run_learning(world: GridWorld, tasks: Sequence[Task], params: LearningParams, seed: int,
-                 quiet: bool = False) -> tuple[list[dict], list]:
+                 quiet: bool = False, workers: int = 1) -> tuple[list[dict], list]:
     """Learn the tasks with terminal progress: (records, FigureResults) in task order; what the run
-    may hold in memory goes to stderr first."""
+    may hold in memory goes to stderr first.  ``workers`` above 1: the figures in that many forked
+    processes at once (`processes`; the engine's own command line only, never inside Blender)."""
     job = LearningJob(world, tasks, params, seed)
     print(job.memory_note(), file=sys.stderr, flush=True)
-    results = job.run(None if quiet else TerminalProgress())
+    results = run_in_processes(job, workers, None if quiet else TerminalProgress())
     return [figure_record(result, world.rig) for result in results], results
 
 
@@ -307,7 +309,8 @@ def command_learn(args: argparse.Namespace) -> int:
     check_outputs(args, ("json", "out"), stdout=("json",), inputs=("figure_file",))
     world, params = learning_setup(args)
     tasks = [Task(figure) for figure in figures_from_args(args)]
-    records, _ = run_learning(world, tasks, params, args.seed, quiet=args.json == "-")
+    records, _ = run_learning(world, tasks, params, args.seed, quiet=args.json == "-",
+                              workers=getattr(args, "workers", 1))  # `--workers`: `__main__`'s parser only
     if args.json is not None:
         emit_json(record_text(records[0]) if len(records) == 1 and not args.alphabet else alphabet_text(records),
                   args.json, args.force)

@@ -9,6 +9,7 @@ to the end (scripts, background, the command line): one code path for both.
 
 from __future__ import annotations
 
+import copy
 import math
 import time
 from dataclasses import dataclass, replace
@@ -239,8 +240,11 @@ class LearningJob:
                     check_reachable(checked, task.figure.name, vertices[1:], limits[1:], tolerance, 2)
             fine = task.vertices(world.rig.board_z) if self.corridor else vertices
             self._prepared.append(Prepared(task, original, fine, vertices, limits))
-        self.total_segments = sum(len(p.vertices) - 1 + (len(p.own) - 1 if self.corridor else 0)
-                                  for p in self._prepared)
+        # Per figure, the segments its progress counts (the corridor method's coarse pass too).
+        self.figure_segments = [len(p.vertices) - 1 + (len(p.own) - 1 if self.corridor else 0)
+                                for p in self._prepared]
+        self.figure_names = [p.task.figure.name for p in self._prepared]
+        self.total_segments = sum(self.figure_segments)
         if not self.corridor:
             check_budget(world, self.params, self.total_segments, len(self.tasks))
         self.done_segments = 0
@@ -531,12 +535,42 @@ class LearningJob:
                 starts = [s for s in start_candidates(coarse, own[0], tolerance) if s != start][:MAX_RESEEDS]
         return best
 
+    def only(self, index: int) -> "LearningJob":
+        """This job narrowed to its figure ``index``, not yet begun: a worker's share
+        (`processes.run_in_processes`).  The same world, coarse grid, parameters and cache, so the
+        figure is learned by the very code, and to the very strings, of the whole job."""
+        narrowed = copy.copy(self)
+        narrowed._prepared = [self._prepared[index]]
+        narrowed.figure_segments = [self.figure_segments[index]]
+        narrowed.figure_names = [self.figure_names[index]]
+        narrowed.total_segments = self.figure_segments[index]
+        narrowed.results, narrowed.started = [], []
+        narrowed.done_segments, narrowed._progress, narrowed._began, narrowed.finished = 0, 0.0, None, False
+        narrowed._generator = narrowed._run()
+        return narrowed
+
+    def begin(self) -> None:
+        """Start the clock `remaining_seconds` reads (the first `advance` does)."""
+        if self._began is None:
+            self._began = time.perf_counter()
+
+    def figure_done(self, index: int) -> None:
+        """Progress of a job whose figures are learned elsewhere (worker processes): figure ``index`` is done."""
+        self.started.append(self.figure_names[index])
+        self.done_segments += self.figure_segments[index]
+
+    def finished_with(self, results: list, progress: Callable[["LearningJob"], None] | None = None) -> list:
+        """End a job whose figures were learned elsewhere with their ``results`` (in the job's order)."""
+        self.results, self.finished = list(results), True
+        if progress is not None:
+            progress(self)
+        return self.results
+
     def advance(self, seconds: float = 0.03) -> bool:
         """Run for about ``seconds``; True once every figure is learned."""
         if self.finished:
             return True
-        if self._began is None:
-            self._began = time.perf_counter()
+        self.begin()
         deadline = time.perf_counter() + seconds
         try:
             while time.perf_counter() < deadline:

@@ -70,6 +70,7 @@ import robust  # noqa: E402
 from armature_rl import figures  # noqa: E402
 from armature_rl import job as alphabet  # noqa: E402
 from armature_rl import params as learning  # noqa: E402
+from armature_rl import processes  # noqa: E402
 from armature_rl import records as knowledge  # noqa: E402
 from armature_rl.segments import learn_segment  # noqa: E402
 from armature_rl.rig import load_rig  # noqa: E402
@@ -460,10 +461,14 @@ def child_main(spec: dict) -> dict:
         world = GridWorld(load_rig("arm4", step=params.grid_step))
         job = alphabet.LearningJob(world, [alphabet.Task(figures.load_figure(n)) for n in spec["figures"]],
                                    params, spec["seed"])
-        results = job.run()
+        workers = spec.get("workers", 1)
+        results = processes.run_in_processes(job, workers)  # 1: `job.run()`, the panel's one process
         seconds = time.perf_counter() - began
         rows = [drawing_summary(knowledge.figure_record(r, world.rig), r.seconds) for r in results]
-        return {"seconds": seconds, "states": world.state_count, "figures": rows,
+        # With workers, the largest worker's peak (the parent holds the job, not what is learned).
+        children = int(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss) * 1024 if workers > 1 else None
+        return {"seconds": seconds, "states": world.state_count, "figures": rows, "workers": workers,
+                "actions": [r.actions for r in results], "worker_peak_rss_bytes": children,
                 "baseline_rss_bytes": baseline, "peak_rss_bytes": peak_rss_bytes()}
     if spec["case"] == "arm7":
         # Cold: the rig file, the world, the reach checks (IK on its 234 million state grid) and learning.
@@ -826,6 +831,10 @@ def section_fine(cfg: dict) -> dict:
     names = cfg["fine_figures"]
     log("6. fine alphabet (1 degree)")
     fine = run_child({"case": "drawing", "preset": "fine", "seed": 0, "figures": names}, timeout=600)
+    workers = processes.default_workers()
+    log(f"6. fine alphabet in {workers} worker processes (learn --workers)")
+    parallel = run_child({"case": "drawing", "preset": "fine", "seed": 0, "figures": names, "workers": workers},
+                         timeout=600)
     log("6. fine method on the 5 degree grid")
     five = run_child({"case": "drawing", "preset": "fine", "seed": 0, "figures": names,
                       "changes": FIVE_DEGREE_FINE}, timeout=600)
@@ -838,16 +847,20 @@ def section_fine(cfg: dict) -> dict:
     figures_ok = all(fine_meets(row, contact) for row in fine["figures"])
     time_ok = fine["seconds"] <= TARGETS["fine_seconds_max"]
     memory_ok = fine["peak_rss_bytes"] <= TARGETS["fine_peak_bytes_max"]
+    same = parallel["actions"] == fine["actions"]  # the workers must learn what one process learns
     return {
         "title": "Fine drawing",
-        "status": status(figures_ok and time_ok and memory_ok),
+        "status": status(figures_ok and time_ok and memory_ok and same),
         "target": (f"fine alphabet complete, path within {TARGETS['fine_path_max']:g} of the figure and back, "
                    f">= {TARGETS['fine_contact_share_min']:.0%} in contact, no deeper than the contact distance; "
                    f"<= {TARGETS['fine_seconds_max']:g} s and {mib(TARGETS['fine_peak_bytes_max'])} cold"),
         "figures_status": status(figures_ok), "time_status": status(time_ok), "memory_status": status(memory_ok),
         "five_degree_status": status(all(row["complete"] for row in five["figures"])),
         "figures": names, "seed": 0,
-        "fine": fine, "five_degree": five, "five_degree_changes": FIVE_DEGREE_FINE, "side_by_side": side,
+        "fine": fine, "five_degree": five, "workers": {
+            "workers": parallel["workers"], "seconds": parallel["seconds"],
+            "parent_peak_rss_bytes": parallel["peak_rss_bytes"], "worker_peak_rss_bytes": parallel["worker_peak_rss_bytes"],
+            "same_strings": same}, "five_degree_changes": FIVE_DEGREE_FINE, "side_by_side": side,
     }
 
 
@@ -868,6 +881,11 @@ def markdown_fine(f: dict) -> list:
                    f"{cell(r['figure_to_path_max'])} | {100 * r['contact_share']:.1f} % | {cell(r['deepest'])} | "
                    f"{r['steps']} | {r['optimal_steps'] if r['optimal_steps'] is not None else '- (' + str(r['optimal_reason']) + ')'} "
                    f"| {cell(r['steps_ratio'], 3)} | {r['corridor_states']:,} | {r['seconds']:.2f} |")
+    par = f["workers"]
+    out += ["", f"The same alphabet in {par['workers']} worker processes (`python -m armature_rl learn --workers "
+            f"{par['workers']}`, a figure per process at a time; not in Blender): **{par['seconds']:.2f} s**, peak RSS "
+            f"{mib(par['parent_peak_rss_bytes'])} in the parent and {mib(par['worker_peak_rss_bytes'])} in the largest "
+            f"worker; the same strings as in one process: **{'yes' if par['same_strings'] else 'NO'}**."]
     five = f["five_degree"]
     out += ["", f"The same method on the 5 degree grid ({five['states']:,} states) with {f['five_degree_changes']}: "
             f"{sum(r['complete'] for r in five['figures'])} / {len(five['figures'])} complete "

@@ -1,0 +1,103 @@
+"""A job's figures in forked worker processes learn what one process learns (armature_rl/processes.py)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from armature_rl import figures, processes
+from armature_rl.job import LearningJob, Task
+from armature_rl.params import load_params
+from armature_rl.records import figure_record
+from armature_rl.rig import load_rig
+from armature_rl.world import GridWorld
+from armature_rl.writing import TextOptions, WritingJob, plan_text
+
+ROOT = Path(__file__).resolve().parents[2]
+# What may differ between the two: the time taken, and the segments a figure took from another's in
+# one process's cache (a worker has only its own figure's).
+PER_RUN = ("seconds", "reused_segments")
+
+pytestmark = pytest.mark.skipif(not processes.fork_available(), reason="worker processes need fork")
+
+
+def without_per_run(value):
+    if isinstance(value, dict):
+        return {k: without_per_run(v) for k, v in value.items() if k not in PER_RUN}
+    if isinstance(value, list):
+        return [without_per_run(v) for v in value]
+    return value
+
+
+def alphabet_job(preset: str, names=figures.THESIS_FIGURES) -> tuple[GridWorld, LearningJob]:
+    params = load_params(preset)
+    world = GridWorld(load_rig("arm4", step=params.grid_step))
+    return world, LearningJob(world, [Task(figures.load_figure(n)) for n in names], params, 0)
+
+
+@pytest.mark.parametrize("preset,names", [("tuned", figures.THESIS_FIGURES), ("fine", ("vline", "quartercircle"))])
+def test_workers_learn_the_records_of_one_process(preset, names):
+    world, job = alphabet_job(preset, names)
+    alone = [figure_record(r, world.rig) for r in job.run()]
+    world, job = alphabet_job(preset, names)
+    seen = []
+    results = processes.run_in_processes(job, 2, progress=lambda j: seen.append((j.progress, list(j.started))))
+    shared = [figure_record(r, world.rig) for r in results]
+    assert [r["figure"]["name"] for r in shared] == list(names)  # in the job's order, whichever finished first
+    assert without_per_run(shared) == without_per_run(alone)
+    assert job.finished and job.results == results
+    progress = [p for p, _ in seen]
+    assert progress == sorted(progress) and progress[-1] == 1.0
+    assert sorted(seen[-1][1]) == sorted(names)  # every figure reported once, as it finished
+
+
+def test_the_tuned_alphabets_reuse_differs_only_in_its_count():
+    # In one process a segment two figures share is learned once (the cache); in workers each figure
+    # learns its own, and reuses only its own (a backtrack's segments learned before).
+    world, job = alphabet_job("tuned")
+    alone = [figure_record(r, world.rig)["metrics"]["reused_segments"] for r in job.run()]
+    world, job = alphabet_job("tuned")
+    shared = [figure_record(r, world.rig)["metrics"]["reused_segments"] for r in processes.run_in_processes(job, 2)]
+    assert all(s <= a for s, a in zip(shared, alone)) and sum(shared) < sum(alone)
+
+
+def test_one_worker_a_single_figure_and_a_text_run_in_this_process(monkeypatch):
+    def no_fork(*args, **kwargs):
+        raise AssertionError("forked")
+
+    monkeypatch.setattr("concurrent.futures.ProcessPoolExecutor", no_fork)
+    world, job = alphabet_job("tuned", ("vline", "hline"))
+    assert [r.figure.name for r in processes.run_in_processes(job, 1)] == ["vline", "hline"]
+    world, job = alphabet_job("tuned", ("vline",))
+    assert len(processes.run_in_processes(job, 4)) == 1
+    params = load_params("tuned")
+    rig = load_rig("arm4", step=params.grid_step)
+    text = WritingJob(GridWorld(rig), plan_text(rig, "I", TextOptions()), params, 0)
+    assert processes.run_in_processes(text, 2)[0].layout.text == "I"  # strokes follow one another: one process
+
+
+def command(*arguments: str, cwd: Path) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "armature_rl", *arguments], capture_output=True, text=True,
+                          timeout=120, cwd=str(cwd), env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"})
+
+
+def test_learn_workers_writes_the_alphabet_of_one_process(tmp_path):
+    for workers in ("1", "2"):
+        done = command("learn", "--alphabet", "--preset", "tuned", "--workers", workers,
+                       "--out", f"w{workers}.json", cwd=tmp_path)
+        assert done.returncode == 0, done.stderr
+        assert "learned 7 figure(s)" in done.stderr
+    one, two = (json.loads((tmp_path / f"w{w}.json").read_text()) for w in "12")
+    assert without_per_run(one) == without_per_run(two)
+
+
+@pytest.mark.parametrize("value", ["0", "many", "65"])
+def test_a_bad_worker_count_is_one_line(tmp_path, value):
+    done = command("learn", "--alphabet", "--workers", value, cwd=tmp_path)
+    assert done.returncode == 2
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and "--workers" in lines[0] and "Traceback" not in done.stderr
