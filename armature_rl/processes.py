@@ -16,9 +16,10 @@ from __future__ import annotations
 
 import argparse
 import os
-import time
+import signal
 from typing import Callable
 
+from .errors import ArmatureRLError
 from .job import FigureResult, LearningJob
 
 # The job the workers learn from: set in the parent just before they fork, read by `_learn_one`.
@@ -55,37 +56,101 @@ def fork_available() -> bool:
     return "fork" in multiprocessing.get_all_start_methods()
 
 
+class ForkedWorkers:
+    """A forked process per piece of work (so a dead one loses only its piece), at most ``workers`` at
+    once, each calling ``run(argument)`` and sending back what it returns: the sweep's local backend
+    and `run_in_processes`' pool."""
+
+    def __init__(self, workers: int, run: Callable):
+        # Imported here: multiprocessing brings in socket, which the engine's modules never import
+        # (tests/engine/test_package.py); only work in processes needs it.
+        import multiprocessing.connection
+
+        self.capacity = workers
+        self._run = run
+        self._wait = multiprocessing.connection.wait
+        self._context = multiprocessing.get_context("fork")
+        self._running: dict = {}  # the result pipe -> (process, handle)
+
+    def submit(self, argument: object, handle: object) -> None:
+        receive, send = self._context.Pipe(duplex=False)
+        process = self._context.Process(target=_child, args=(self._run, argument, send), daemon=True)
+        self._running[receive] = (process, handle)  # before it starts: an interrupt then still stops it
+        process.start()
+        send.close()
+
+    @property
+    def running(self) -> int:
+        return len(self._running)
+
+    def wait(self, timeout: float | None = None) -> list[tuple[object, object | None, str]]:
+        """The pieces that ended (none after ``timeout`` seconds): (handle, result, ""), or (handle, None,
+        why) for a worker that died."""
+        ended = []
+        for receive in self._wait(list(self._running), timeout):
+            process, handle = self._running.pop(receive)
+            try:
+                result = receive.recv()
+            except (EOFError, OSError):
+                result = None
+            receive.close()
+            process.join()
+            code = process.exitcode
+            ended.append((handle, result, "" if result is not None else
+                          f"worker exited with {'signal ' + str(-code) if code and code < 0 else 'code ' + str(code)}"))
+        return ended
+
+    def close(self) -> None:
+        """Stop the workers still running (an interrupted run does not wait for them)."""
+        started = [process for process, _ in self._running.values() if process.pid is not None]
+        for process in started:
+            process.kill()
+        for process in started:
+            process.join()
+        self._running.clear()
+
+
+def _child(run: Callable, argument: object, send) -> None:
+    # Ctrl-C reaches the terminal's whole process group: the parent stops the workers (`close`), so a
+    # worker does not die of it half way through sending, nor print a traceback of its own.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    send.send(run(argument))
+    send.close()
+
+
 def run_in_processes(job: LearningJob, workers: int, progress: Callable[[LearningJob], None] | None = None,
                      every: float = 0.25) -> list[FigureResult]:
     """`LearningJob.run` with the figures learned by up to ``workers`` forked processes at once, the
-    longest first (by vertices); the results in the job's order, ``progress`` called as `run` calls it
-    (the share of segments of the figures finished).  One worker, one figure or no fork: `run` itself."""
+    longest first (by segments); the results in the job's order, ``progress`` called as `run` calls it
+    (the share of segments of the figures finished).  One worker, one figure, a text or no fork: `run`."""
     figures = len(job.figure_names)
     workers = min(int(workers), figures)
     # A text's strokes follow one another (each starts where the last ended): a `WritingJob` is one process's.
     if workers <= 1 or type(job) is not LearningJob or not fork_available():
         return job.run(progress, every)
-    import multiprocessing
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-
     global _JOB
     _JOB = job
     job.begin()
+    pending = sorted(range(figures), key=lambda i: -job.figure_segments[i])
     results: dict[int, FigureResult] = {}
+    pool = ForkedWorkers(workers, _learn_one)
     try:
-        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork")) as pool:
-            pending = {pool.submit(_learn_one, index): index
-                       for index in sorted(range(figures), key=lambda i: -job.figure_segments[i])}
-            job.current_figure = ", ".join(job.figure_names[i] for i in list(pending.values())[:workers])
-            while pending:
-                done, _ = wait(pending, timeout=every, return_when=FIRST_COMPLETED)
-                for future in done:
-                    index = pending.pop(future)
-                    results[index] = future.result()
-                    job.figure_done(index)
-                if progress is not None and pending:
-                    progress(job)
+        while pending or pool.running:
+            while pending and pool.running < workers:
+                index = pending.pop(0)
+                pool.submit(index, index)
+            job.current_figure = ", ".join(job.figure_names[i] for i in range(figures)
+                                           if i not in results and i not in pending)
+            for index, result, why in pool.wait(every):
+                if result is None:
+                    raise ArmatureRLError(f"the worker process learning {job.figure_names[index]!r} ended without "
+                                          f"its result ({why}): run again with --workers 1 to learn in one process")
+                results[index] = result
+                job.figure_done(index)
+            if progress is not None and (pending or pool.running):
+                progress(job)
     finally:
+        pool.close()
         _JOB = None
     return job.finished_with([results[index] for index in range(figures)], progress)
 

@@ -37,6 +37,7 @@ from .figures import THESIS_FIGURES, load_figure
 from .job import LearningJob, Task
 from .params import SEED_SPEC, LearningParams, load_params
 from .presets import SHIPPED_PRESETS, read_json_file
+from .processes import ForkedWorkers
 from .records import figure_record
 from .rig import load_rig
 from .world import GridWorld
@@ -192,53 +193,7 @@ def failed_row(spec: RunSpec, reason: str, attempts: int) -> dict:
     return asdict(spec) | {"status": "failed", "error": reason, "attempts": attempts}
 
 
-# -- the scheduler both backends share ----------------------------------------------------------
-class LocalBackend:
-    """A forked process per run (so a dead one loses only its run), at most ``workers`` at once."""
-
-    def __init__(self, workers: int):
-        # Imported here: multiprocessing brings in socket, which the engine's modules never import
-        # (tests/engine/test_package.py); only a local sweep needs it.
-        import multiprocessing.connection
-
-        self.capacity = workers
-        self._wait = multiprocessing.connection.wait
-        self._context = multiprocessing.get_context("fork")
-        self._running: dict = {}  # the result pipe -> (process, handle)
-
-    def submit(self, spec: RunSpec, handle: object) -> None:
-        receive, send = self._context.Pipe(duplex=False)
-        process = self._context.Process(target=_child, args=(spec, send), daemon=True)
-        process.start()
-        send.close()
-        self._running[receive] = (process, handle)
-
-    def wait(self) -> list[tuple[object, dict | None, str]]:
-        """The runs that ended: (handle, row, ""), or (handle, None, why) for a worker that died."""
-        ended = []
-        for receive in self._wait(list(self._running)):
-            process, handle = self._running.pop(receive)
-            try:
-                row = receive.recv()
-            except (EOFError, OSError):
-                row = None
-            receive.close()
-            process.join()
-            code = process.exitcode
-            ended.append((handle, row, "" if row is not None else
-                          f"worker exited with {'signal ' + str(-code) if code and code < 0 else 'code ' + str(code)}"))
-        return ended
-
-    def close(self) -> None:
-        for process, _ in self._running.values():
-            process.kill()
-
-
-def _child(spec: RunSpec, send) -> None:
-    send.send(guarded_run(spec))
-    send.close()
-
-
+# -- the backends (the local one is `processes.ForkedWorkers`) and the scheduler they share ---------
 class RayBackend:
     """A Ray task per run on the cluster at ``address`` (Ray's own retries off: `drive` retries)."""
 
@@ -352,7 +307,7 @@ def run_sweep(specs: Sequence[RunSpec], out: Path | str, workers: int | None = N
     backend = None
     if todo:
         prepare_limits(todo)
-        backend = RayBackend(ray_address) if use_ray else LocalBackend(workers or os.cpu_count() or 1)
+        backend = RayBackend(ray_address) if use_ray else ForkedWorkers(workers or os.cpu_count() or 1, guarded_run)
     fresh: list[dict] = []
     with open(path, "a", encoding="utf-8") as handle:
         def sink(row: dict) -> None:

@@ -3,13 +3,17 @@
 from __future__ import annotations
 
 import json
+import os
+import signal
 import subprocess
+import time
 import sys
 from pathlib import Path
 
 import pytest
 
 from armature_rl import figures, processes
+from armature_rl.errors import ArmatureRLError
 from armature_rl.job import LearningJob, Task
 from armature_rl.params import load_params
 from armature_rl.records import figure_record
@@ -101,3 +105,29 @@ def test_a_bad_worker_count_is_one_line(tmp_path, value):
     assert done.returncode == 2
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and "--workers" in lines[0] and "Traceback" not in done.stderr
+
+
+def test_a_worker_that_dies_is_a_clear_error_and_the_others_are_stopped(monkeypatch):
+    world, job = alphabet_job("tuned", ("vline", "hline", "circle"))
+    monkeypatch.setattr(LearningJob, "only", lambda self, index: os._exit(3))  # in the forked worker
+    with pytest.raises(ArmatureRLError, match=r"ended without its result \(worker exited with code 3\).*--workers 1"):
+        processes.run_in_processes(job, 2)
+
+
+def test_an_interrupt_stops_the_workers_at_once(tmp_path):
+    # Ctrl-C reaches the whole process group: the parent says so in one line, and no worker is left.
+    process = subprocess.Popen([sys.executable, "-m", "armature_rl", "learn", "--alphabet", "--workers", "2",
+                                "--out", "a.json"], cwd=str(tmp_path), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True, start_new_session=True, env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"})
+    deadline = time.monotonic() + 60
+    while "learning" not in (line := process.stderr.readline()) and time.monotonic() < deadline:
+        pass
+    os.killpg(process.pid, signal.SIGINT)
+    _, rest = process.communicate(timeout=60)
+    assert process.returncode == 130
+    assert rest.strip().splitlines()[-1] == "armature_rl: interrupted" and "Traceback" not in rest
+    assert not (tmp_path / "a.json").exists()
+    with pytest.raises(ProcessLookupError):  # the group is empty: every worker ended with the parent
+        for _ in range(50):
+            os.killpg(process.pid, 0)
+            time.sleep(0.1)
