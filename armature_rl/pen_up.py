@@ -81,12 +81,17 @@ class PenUp:
         pulls = first + fractions * (last - first)
         # Each from its neighbour, for a continuous path: from the stroke that ends to the middle,
         # and from the stroke that begins back to the middle, so both ends keep their configuration.
+        # The two walks are solved side by side, a point of each per IK call: each row of a call is
+        # its own solve (the same numbers as alone, tested), in half the calls, whose numpy overhead
+        # per iteration is what a one-point solve costs.
         lifted = np.empty((count, len(first)))
         half = (count + 1) // 2
-        for order, seed in ((range(half), first), (range(count - 1, half - 1, -1), last)):
-            for k in order:
-                pose, _ = solve_ik(rig, targets[k][None], seed[None], posture=pulls[k][None])
-                lifted[k] = seed = pose[0]
+        forward, backward = list(range(half)), list(range(count - 1, half - 1, -1))
+        seeds = np.array([first, last])
+        for step, k in enumerate(forward):
+            rows = [k] + backward[step:step + 1]
+            poses, _ = solve_ik(rig, targets[rows], seeds[:len(rows)], posture=pulls[rows])
+            lifted[rows] = seeds = poses
         path = filled(np.vstack([first, lifted, last]), rig.steps)
         # The strictest corridor that joins the stroke's end to the last point in front of the board:
         # wider where the path is disconnected, and, where lifting off needs it, touching a little

@@ -29,6 +29,23 @@ def test_estimate_equals_exhaustive_search_on_the_10_and_5_degree_grids(arm4, st
     np.testing.assert_allclose(estimate, exact, atol=1e-9)
 
 
+@pytest.mark.parametrize("rig_name", ["arm4", "bench/rigs/arm7.json"])
+def test_each_row_of_an_ik_call_is_its_own_solve(rig_name):
+    # pen_up.travel solves its two walks side by side, a point of each per call: the same numbers as alone.
+    from pathlib import Path
+    from armature_rl.rig import load_rig
+
+    rig = load_rig(rig_name if rig_name == "arm4" else str(Path(__file__).resolve().parents[2] / rig_name))
+    rng = np.random.default_rng(7)
+    lo, hi = kinematics.joint_limits(rig)
+    seeds, pulls = (lo + rng.random((3, len(lo))) * (hi - lo) for _ in range(2))
+    targets = rig.forward_kinematics(lo + rng.random((3, len(lo))) * (hi - lo)) + rng.normal(0, 3, (3, 3))
+    together, left = kinematics.solve_ik(rig, targets, seeds, posture=pulls)
+    for row in range(3):
+        alone, alone_left = kinematics.solve_ik(rig, targets[row][None], seeds[row][None], posture=pulls[row][None])
+        assert np.array_equal(alone[0], together[row]) and alone_left[0] == left[row]
+
+
 def test_ik_puts_the_hand_on_reachable_points(arm4):
     targets = arm4.forward_kinematics([[20, 60, 100, 40], [50, 120, 30, 90]])
     poses, errors = kinematics.solve_ik(arm4, targets, np.full((2, 4), 45.0))
