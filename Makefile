@@ -19,7 +19,7 @@ OUT        := out
 BUILD      := build
 BLENDER_EXT = $(shell $(1) -c "import pathlib, bpy; print(pathlib.Path(bpy.__file__).parents[2] / 'addons_core/bl_pkg/cli/blender_ext.py')")
 
-.PHONY: demo demo-alphabet demo-word character test test-serial test-engine test-blender test-blender-42 test-blender-50 validate build bench clean fuzz mutants
+.PHONY: demo demo-alphabet demo-word character test test-serial test-engine test-engine-1 test-engine-2 test-blender test-blender-42 test-blender-50 validate build bench clean fuzz mutants
 
 $(VENV)/.installed:
 	$(PYTHON) -m venv $(VENV)
@@ -77,20 +77,31 @@ character: $(VENV)/.installed
 	  --chain upper_arm.R:hand.R --board Board --seed 0 --blend $(OUT)/character.blend \
 	  --render $(OUT)/character.png --video $(OUT)/character.mp4 --engine WORKBENCH --width 640 --height 480 --force
 
-# The five tiers two at a time (the machines have 2 cores; each tier runs in one process), the
-# engine's (the longest) in one slot while the three bpy tiers and the validator take turns in the
-# other; each tier's output is shown whole when it ends (--output-sync), so the logs do not mix.
-# `make test-serial` runs them one after another.
-TIERS := test-engine test-blender-42 test-blender test-blender-50 validate
+# The five tiers two at a time (the machines have 2 cores; each tier runs in one process); each
+# tier's output is shown whole when it ends (--output-sync), so the logs do not mix. The engine tier
+# alone (220 s) took as long as the three bpy tiers (about 95 s each) one after another, so it runs
+# as two targets: test-engine-2, the test files of ENGINE_2, and test-engine-1, every other file of
+# tests/engine (a new file lands there), so each engine test runs once. make starts the targets in
+# the order of TIERS as slots free up: longest first, the short ones last fill the gaps, so both
+# slots end about together. `make test-engine` still runs the whole engine tier in one process, and
+# `make test-serial` the tiers one after another.
+ENGINE_2 := tests/engine/test_bench.py tests/engine/test_kinematics.py
+TIERS := test-engine-1 test-blender-42 test-blender test-blender-50 test-engine-2 validate
 
 test:
-	@echo "make test: $(words $(TIERS)) tiers, two at a time; each tier's log is shown when it ends"
+	@echo "make test: $(words $(TIERS)) targets (the engine tier in two), two at a time; each one's log is shown when it ends"
 	@$(MAKE) --no-print-directory -j2 --output-sync=target $(TIERS)
 
 test-serial: $(TIERS)
 
 test-engine: $(VENV)/.installed $(VENV)/.research
 	$(PY) -m pytest tests/engine -q -p no:cacheprovider
+
+test-engine-1: $(VENV)/.installed $(VENV)/.research
+	$(PY) -m pytest tests/engine $(addprefix --ignore=,$(ENGINE_2)) -q -p no:cacheprovider
+
+test-engine-2: $(VENV)/.installed $(VENV)/.research
+	$(PY) -m pytest $(ENGINE_2) -q -p no:cacheprovider
 
 # The manifest through each Blender's validator, then the build; the engine must be in the zip (its
 # listing read by Python: `zipfile -l | grep -q` closed the pipe early and printed a BrokenPipeError).
