@@ -2,7 +2,8 @@
 alphabet and "HELLO WORLD", each baked with the default (HUMAN) timing and with the constant speed.
 
 Run by bench/run.py (`--only motion`) in its own process with the bpy module.  Usage: python
-bench/motion_bpy.py [all|quick] (quick, for `--quick`: the circle learned alone and "HI"); prints one
+bench/motion_bpy.py [all|quick|smoke] (quick, for `--quick`: the circle learned alone and "HI";
+smoke, for `--smoke`: the quarter circle alone and "J", the harness alone); prints one
 JSON object on its last line.  The tip is Blender's evaluated hand
 at SAMPLES_PER_FRAME sub-frames per frame (`scene.frame_set` with a subframe); speed and curvature
 are `armature_rl.timing.sampled_motion`'s: the progress along the path smoothed over 3 units, from a
@@ -23,6 +24,9 @@ from bpy_setup import enable_extension
 
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLES_PER_FRAME = 8  # and at every key's frame, where the played path's corners are
+# Each setting's figures learned (None: the whole alphabet, measured one by one and together) and text.
+# The smoke's text is one curved letter: a straight stroke alone (an "I") has no curvature to fit.
+CASES = {"all": (None, "HELLO WORLD"), "quick": (["circle"], "HI"), "smoke": (["quartercircle"], "J")}
 
 
 def main() -> int:
@@ -32,10 +36,13 @@ def main() -> int:
     import bpy
     try:
         engine, scene_of = ext.engine, ext.scene
-        quick = len(sys.argv) > 1 and sys.argv[1] == "quick"
+        mode = sys.argv[1] if len(sys.argv) > 1 else "all"
+        if mode not in CASES:
+            raise SystemExit(f"motion_bpy.py: unknown setting {mode!r} (one of {', '.join(CASES)})")
+        figure_names, text = CASES[mode]
         params = engine("params").load_params("fine")
         rig = engine("rig").load_rig("arm4", step=params.grid_step)
-        names = ["circle"] if quick else engine("figures").THESIS_FIGURES
+        names = figure_names or engine("figures").THESIS_FIGURES
         job = engine("job").LearningJob(engine("world").GridWorld(rig),
                                         [engine("job").Task(engine("figures").load_figure(n)) for n in names],
                                         params, seed=0)
@@ -43,12 +50,12 @@ def main() -> int:
         alphabet = [engine("records").figure_record(result, rig) for result in job.results]
         writing = engine("writing")
         options = writing.TextOptions()
-        text = "HI" if quick else "HELLO WORLD"
         layout = writing.plan_text(rig, text, options)
         word = engine("text_record").writing_record(
             writing.write_text(engine("world").GridWorld(rig), layout, params, 0, options))
-        cases = {"circle": [r for r in alphabet if r["figure"]["name"] == "circle"],
-                 **({} if quick else {"alphabet": alphabet}), text: [word]}
+        first = names[0]  # the circle, or the smoke's quarter circle: one figure alone
+        cases = {first: [r for r in alphabet if r["figure"]["name"] == first],
+                 **({} if figure_names else {"alphabet": alphabet}), text: [word]}
         out = {name: measure(bpy, engine, scene_of, rig, records) for name, records in cases.items()}
         print(json.dumps(out))
     finally:

@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """The benchmark of Armature RL (``make bench``): speed, quality and scale, measured in one run.
 
-    python bench/run.py [--quick] [--out DIR]
+    python bench/run.py [--quick | --smoke] [--out DIR]
 
 Writes DIR/results.md (for people) and DIR/results.json (the same numbers,
 for programs); DIR defaults to bench/.  Every timing is the median of
@@ -35,7 +35,11 @@ and 8 alone.
 
 ``--quick`` runs a tiny setting (few episodes, one seed, one figure on the
 5 degree grid, a small bake) to check that the harness works; its numbers
-are not comparable to the targets.  Only numpy and the standard library are
+are not comparable to the targets.  ``--smoke`` is lighter still, for the
+test that the harness runs end to end (tests/engine/test_bench.py): the quick
+setting with fewer and smaller cases where a section's code is the same
+whatever the size (a short word, a shorter bake, one curved figure and one
+letter for the motion).  Only numpy and the standard library are
 used, and only the engine's public functions (docs/CONTRACT.md).
 """
 
@@ -99,6 +103,9 @@ FULL = {
     "corpus_words": 50,
     "chain_cases": None,           # None: every case of robust.CHAIN_CASES
     "motion_cases": "all",         # the fine circle, the fine alphabet and HELLO WORLD
+    "bake_lengths": [4000, 24000], # section 7's bake of the extension, frames
+    "writing_text": "HELLO WORLD",
+    "arm7_episodes": None,         # None: the presets' own
 }
 QUICK = {
     "episodes": 20,
@@ -120,6 +127,20 @@ QUICK = {
     "corpus_words": 1,
     "chain_cases": 0,
     "motion_cases": "quick",       # the circle learned alone, "HI": the harness in a tenth of the time
+    "bake_lengths": [4000, 24000],
+    "writing_text": "HELLO WORLD",
+    "arm7_episodes": None,         # the presets' own even here (see section_arm7)
+}
+# The test's setting (`--smoke`): the quick one with the cases each section runs the same code on,
+# only smaller (about 20 s instead of 50 here); its numbers say nothing but that the harness runs.
+SMOKE = {
+    **QUICK,
+    "episodes": 5,                 # sections 1 to 4 learn with the same code whatever the episodes
+    "corpus_words": 0,             # the glyph alone: a word is written by the same function
+    "motion_cases": "smoke",       # the quarter circle alone and "J" (a curve pen down, a move pen up)
+    "bake_lengths": [400, 2400],   # the same two bakes, a tenth as long
+    "writing_text": "HI",          # two letters, a pen-up move between: learned and baked as HELLO WORLD is
+    "arm7_episodes": 30,           # arm7's vertical line completes with 30 (2 s instead of 4.5 s here)
 }
 
 TARGETS = {
@@ -593,7 +614,7 @@ def section_writing(cfg: dict) -> dict:
             "target": (f"'HELLO WORLD' (two lines) learned and baked <= {TARGETS['writing_seconds_max']:g} s (goal 3 s), "
                        f"pen-down path within {TARGETS['fine_path_max']:g} of the strokes (goal 1.0), no chalk "
                        f"while the pen is up, every letter complete")}
-    measured = run_bpy_script("write_word.py", ["HELLO WORLD"], 300)
+    measured = run_bpy_script("write_word.py", [cfg["writing_text"]], 300)
     if "status" in measured:
         return {**base, **measured}
     drawing = measured["drawing"]
@@ -607,7 +628,7 @@ def section_bake_length(cfg: dict) -> dict:
     """The extension's bake (keys and chalk) of 4,000 and 24,000 frames: linear means about 6 times."""
     base = {"title": "The extension's bake against the animation's length",
             "target": "24,000 frames take about 6 x the time of 4,000 (linear)"}
-    measured = run_bpy_script("bake_extension.py", [4000, 24000], 300)
+    measured = run_bpy_script("bake_extension.py", cfg["bake_lengths"], 300)
     if "status" in measured:
         return {**base, **measured}
     # Linear, with room for the strokes: a longer random walk leaves the board more often.
@@ -665,10 +686,14 @@ def mib(value) -> str:
 def markdown(doc: dict) -> str:
     m, s = doc["machine"], doc["sections"]
     out = ["# Armature RL benchmark", ""]
-    if doc["quick"]:
+    flag = {"full": "", "quick": " --quick", "smoke": " --smoke"}[doc["setting"]]
+    if doc["setting"] == "smoke":
+        out += ["**Smoke setting** (`--smoke`): the quick setting with smaller cases, to check that the harness "
+                "runs end to end; the numbers are not comparable to the targets.", ""]
+    elif doc["quick"]:
         out += ["**Quick setting** (`--quick`): tiny episode counts and one seed, to check the harness; "
                 "the numbers are not comparable to the targets.", ""]
-    out += [f"Measured in one run of `python bench/run.py{' --quick' if doc['quick'] else ''}` on "
+    out += [f"Measured in one run of `python bench/run.py{flag}` on "
             f"{doc['date']}, {doc['total_seconds']:.1f} s in all.", "",
             f"- Machine: {m['cpu_model']}, {m['cores']} cores ({m['usable_cores']} usable), "
             f"{(m['memory_bytes'] or 0) / 2**30:.1f} GiB RAM, {m['platform']}",
@@ -900,8 +925,10 @@ def section_arm7(cfg: dict) -> dict:
         runs = []
         for k in range(cfg["arm7_runs"]):
             log(f"8. arm7 {name} ({preset}), run {k + 1} of {cfg['arm7_runs']}")
-            # The presets' own episodes even with --quick (fewer fail every segment and take longer).
-            runs.append(run_child({"case": "arm7", "preset": preset, "figure": name, "seed": 0}, timeout=900))
+            # The presets' own episodes even with --quick (20 fail every segment and take longer); the
+            # smoke's 30 complete its vertical line (cfg["arm7_episodes"]).
+            runs.append(run_child({"case": "arm7", "preset": preset, "figure": name, "seed": 0,
+                                   "episodes": cfg["arm7_episodes"]}, timeout=900))
         seconds = [r["seconds"] for r in runs]
         peak = max(r["peak_rss_bytes"] for r in runs)
         first = runs[0]
@@ -999,7 +1026,10 @@ ONLY = {
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--quick", action="store_true", help="a tiny setting that checks the harness (~20 s)")
+    size = parser.add_mutually_exclusive_group()
+    size.add_argument("--quick", action="store_true", help="a tiny setting that checks the harness (~50 s)")
+    size.add_argument("--smoke", action="store_true",
+                      help="lighter than --quick: that every section runs, for the tests (~20 s)")
     parser.add_argument("--out", default=str(BENCH / "_results"),
                         help="folder for results.md and results.json (default bench/_results/)")
     parser.add_argument("--only", choices=sorted(ONLY),
@@ -1012,9 +1042,11 @@ def main(argv=None) -> int:
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    cfg = QUICK if args.quick else FULL
+    setting = "smoke" if args.smoke else "quick" if args.quick else "full"
+    cfg = {"full": FULL, "quick": QUICK, "smoke": SMOKE}[setting]
     began = time.perf_counter()
-    doc = {"benchmark": "armature_rl", "quick": bool(args.quick),
+    # "quick": whether the numbers come from a reduced setting (--quick or --smoke); "setting": which.
+    doc = {"benchmark": "armature_rl", "quick": setting != "full", "setting": setting,
            "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
            "machine": machine(), "load_start": load_average(), "settings": cfg, "targets": TARGETS,
            "sections": {}}

@@ -1,4 +1,8 @@
-"""The benchmark harness runs end to end in its quick setting (no timing assertions)."""
+"""The benchmark harness runs end to end in its smoke setting (no timing assertions).
+
+`--smoke` is `--quick` with smaller cases where a section runs the same code whatever the size
+(bench/run.py's SMOKE): this test checks that every section runs and reports, not its numbers, and
+takes about 20 s instead of 50."""
 
 import importlib.util
 import json
@@ -11,6 +15,9 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 SECTIONS = ("learner_throughput", "alphabet_time", "quality", "scale", "bake", "arm7")
+# SECTIONS' numbers are checked below; the other sections' status is checked too (a section whose bpy
+# child fails is reported as ERROR, not raised: only its status tells).
+OTHER_SECTIONS = ("bake_length", "fine", "writing", "motion", "corpus", "chains")
 
 
 def numbers(value, where="results"):
@@ -30,7 +37,7 @@ def numbers(value, where="results"):
 @pytest.fixture(scope="module")
 def quick_results(tmp_path_factory):
     out = tmp_path_factory.mktemp("bench")
-    done = subprocess.run([sys.executable, str(ROOT / "bench" / "run.py"), "--quick", "--out", str(out)],
+    done = subprocess.run([sys.executable, str(ROOT / "bench" / "run.py"), "--smoke", "--out", str(out)],
                           capture_output=True, text=True, timeout=300, cwd=str(ROOT))
     assert done.returncode == 0, done.stderr[-3000:]
     assert (out / "results.md").read_text(encoding="utf-8").startswith("# Armature RL benchmark")
@@ -38,9 +45,9 @@ def quick_results(tmp_path_factory):
 
 
 def test_every_section_with_a_status(quick_results):
-    assert quick_results["quick"] is True
-    assert set(SECTIONS) <= set(quick_results["sections"])
-    for name in SECTIONS:
+    assert quick_results["quick"] is True and quick_results["setting"] == "smoke"
+    assert set(SECTIONS + OTHER_SECTIONS) <= set(quick_results["sections"])
+    for name in SECTIONS + OTHER_SECTIONS:
         section = quick_results["sections"][name]
         assert section["status"] in ("PASS", "FALLS SHORT", "SKIPPED"), (name, section.get("reason"))
         assert section["target"]
