@@ -18,14 +18,28 @@ FK_CHAIN = "upper_arm_fk.L:forearm_fk.L"
 DEFORM_TIP = "DEF-forearm.L.001"  # the forearm's second deform segment: its tail is the wrist
 
 
+def remove_face(obj) -> None:
+    """The metarig without its face: the bone "face" and every bone under it (92 of the human
+    metarig's 159). Nearly all of the generation is the face rig: 4.7 to 6.1 s with it, 0.25 s
+    without it in bpy 4.2, 4.5 and 5.0 (410 bones generated instead of 706). These tests read only
+    the left arm, its FK/IK switch and its deform bones, which the face does not touch; the
+    generated rig keeps its spine, arms, hands and legs."""
+    bpy.context.view_layer.objects.active = obj
+    bpy.ops.object.mode_set(mode='EDIT')
+    bones = obj.data.edit_bones
+    for bone in [b for b in bones if b.name == "face" or any(p.name == "face" for p in b.parent_recursive)]:
+        bones.remove(bone)
+    bpy.ops.object.mode_set(mode='OBJECT')
+
+
 @pytest.fixture(scope="module")
 def _generated_file(addon, tmp_path_factory):
-    """Rigify's human metarig generated once for the module (generation is the slow part, 10 to 25 s
-    under load), saved to a .blend: (the generated rig's name, the file)."""
+    """Rigify's human metarig, without its face (`remove_face`), generated once for the module,
+    saved to a .blend: (the generated rig's name, the file)."""
     addon_utils.enable("rigify", default_set=True)
     try:
         bpy.ops.wm.read_homefile(use_empty=True)
-        metarig()
+        remove_face(metarig())
         bpy.ops.pose.rigify_generate()
         obj = next(o for o in bpy.data.objects if o.type == 'ARMATURE' and o.data.get("rig_id") is not None)
         name, rig_id = obj.name, obj.data["rig_id"]
