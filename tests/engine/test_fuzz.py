@@ -10,7 +10,6 @@ in the assertion message.
 from __future__ import annotations
 
 import contextlib
-import copy
 import io
 import json
 import random
@@ -66,22 +65,45 @@ def deep(rng: random.Random):
     return value
 
 
-def paths_of(value, prefix=()):
-    """Every (container, key) pair of a JSON value."""
+def _children(value):
+    """(value, key, item) of each item of a dict or a list, in order."""
+    return ((value, key, item) for key, item in (value.items() if isinstance(value, dict) else enumerate(value)))
+
+
+def paths_of(value) -> list:
+    """Every (container, key) pair of a JSON value, depth first, each before what it holds.
+
+    With a stack, not nested generators: those passed each pair up through every level above it,
+    and a mutated document nests 20 to 400 levels deep (`deep`), so listing its places took most
+    of this file's time. The same pairs in the same order, so the same seeds give the same cases."""
+    places = []
+    stack = [_children(value)] if isinstance(value, (dict, list)) else []
+    while stack:
+        for container, key, item in stack[-1]:
+            places.append((container, key))
+            if isinstance(item, (dict, list)):
+                stack.append(_children(item))  # its places next, then the rest of this container's
+                break
+        else:
+            stack.pop()
+    return places
+
+
+def copy_json(value):
+    """A copy of a JSON value (dicts, lists and immutable leaves, nothing shared, as json.loads
+    gives): what copy.deepcopy gives for one, without its memo of every object (several times
+    faster on the fuzzed documents)."""
     if isinstance(value, dict):
-        for key, item in value.items():
-            yield value, key
-            yield from paths_of(item, prefix + (key,))
-    elif isinstance(value, list):
-        for i, item in enumerate(value):
-            yield value, i
-            yield from paths_of(item, prefix + (i,))
+        return {key: copy_json(item) for key, item in value.items()}
+    if isinstance(value, list):
+        return [copy_json(item) for item in value]
+    return value
 
 
 def mutate(rng: random.Random, document):
-    document = copy.deepcopy(document)
+    document = copy_json(document)
     for _ in range(rng.choice([1, 1, 1, 2, 3])):
-        places = list(paths_of(document))
+        places = paths_of(document)
         if not places:
             return random_json(rng)
         container, key = rng.choice(places)
