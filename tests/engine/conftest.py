@@ -1,8 +1,10 @@
 import pytest
 
 from armature_rl.job import LearningJob
+from armature_rl.params import load_params
 from armature_rl.rig import load_rig
 from armature_rl.world import GridWorld
+from armature_rl.writing import TextOptions, plan_text, write_text
 
 
 @pytest.fixture(scope="session")
@@ -18,6 +20,40 @@ def arm2():
 @pytest.fixture(scope="session")
 def world4(arm4):
     return GridWorld(arm4)
+
+
+# "HI" written with `fine` (seed 0, the default options) is what test_writing and test_text_record
+# both check: written once for the session (about 1.5 s), on the 1 degree arm4 and the layout those
+# modules use. Its result and cache are shared: a test that changes them works on a copy.
+HI_TEXT, HI_SEED = "HI", 0
+
+
+@pytest.fixture(scope="session")
+def fine_params():
+    return load_params("fine")
+
+
+@pytest.fixture(scope="session")
+def fine_rig(fine_params):
+    return load_rig("arm4").with_step(fine_params.grid_step)
+
+
+@pytest.fixture(scope="session")
+def fine_world(fine_rig):
+    return GridWorld(fine_rig)
+
+
+@pytest.fixture(scope="session")
+def hi_layout(fine_rig):
+    return plan_text(fine_rig, HI_TEXT)
+
+
+@pytest.fixture(scope="session")
+def hi_written(fine_world, hi_layout, fine_params):
+    """"HI" written on `fine_world` with the default options: (the result, the cache it filled)."""
+    cache = {}
+    result = write_text(fine_world, hi_layout, fine_params, HI_SEED, TextOptions(), cache)
+    return result, cache
 
 
 def _refuse(*args, **kwargs):

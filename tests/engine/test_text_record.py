@@ -2,7 +2,8 @@
 strokes and one pen flag per pose; it survives its JSON, replays as the engine plays it, is
 checked by `validate_record`, and carries the drawing's metrics per letter.
 
-"HI" is learned once for the module (the `fine` preset, about a second)."""
+"HI" is learned once for the session (the `fine` preset, about a second: conftest's `hi_written`,
+which test_writing checks too)."""
 
 import copy
 import json
@@ -14,12 +15,10 @@ from armature_rl.actions import replay
 from armature_rl.drawing import interpolated_poses, pen_at_frames, pen_of_samples
 from armature_rl.errors import AlphabetFormatError
 from armature_rl.figures import MAX_NAME_BYTES
-from armature_rl.params import load_params
 from armature_rl.records import load_alphabet, record_rig, record_text, validate_record
 from armature_rl.rig import load_rig
 from armature_rl.text_record import STRAY_DISTANCE, pose_owners, text_metrics, text_name, writing_record
-from armature_rl.world import GridWorld
-from armature_rl.writing import TextOptions, plan_text, write_text
+from armature_rl.writing import TextOptions, plan_text
 
 TEXT = "HI"
 SEED = 0
@@ -27,18 +26,20 @@ NEAR = 1.5
 
 
 @pytest.fixture(scope="module")
-def params():
-    return load_params("fine")
+def params(fine_params):
+    return fine_params
 
 
 @pytest.fixture(scope="module")
-def rig(params):
-    return load_rig("arm4").with_step(params.grid_step)
+def rig(fine_rig):
+    return fine_rig
 
 
 @pytest.fixture(scope="module")
-def result(rig, params):
-    return write_text(GridWorld(rig), plan_text(rig, TEXT), params, SEED)
+def result(hi_written):
+    """"HI" written with the default options (the session's; only read here)."""
+    assert (hi_written[0].layout.text, hi_written[0].seed) == (TEXT, SEED)
+    return hi_written[0]
 
 
 @pytest.fixture(scope="module")

@@ -1,8 +1,9 @@
 """Writing words (`writing`): a text laid out on the board, refused where it is out of reach,
 learned stroke by stroke with pen-up moves in front of the board between the strokes.
 
-One short word ("HI": three strokes of H, one of I) is learned once for the module with the
-`fine` preset on its 1 degree grid; the other runs reuse or compare with it."""
+One short word ("HI": three strokes of H, one of I) is learned once for the session with the
+`fine` preset on its 1 degree grid (conftest's `hi_written`, which test_text_record checks too);
+the other runs reuse or compare with it."""
 
 from dataclasses import replace
 
@@ -13,10 +14,8 @@ from armature_rl.actions import replay
 from armature_rl.drawing import interpolated_poses
 from armature_rl.errors import ArmatureRLError
 from armature_rl.kinematics import reach_distances
-from armature_rl.params import load_params
 from armature_rl.rig import load_rig
 from armature_rl.text_layout import TextDoesNotFit
-from armature_rl.world import GridWorld
 from armature_rl.writing import REACH_TOLERANCE, TextOptions, WritingJob, plan_text, write_text
 
 TEXT = "HI"
@@ -28,31 +27,31 @@ HOVER = 2.0  # thesis units: how near the point ``lift`` in front of the board a
 
 
 @pytest.fixture(scope="module")
-def params():
-    return load_params("fine")
+def params(fine_params):
+    return fine_params
 
 
 @pytest.fixture(scope="module")
-def rig(params):
-    return load_rig("arm4").with_step(params.grid_step)
+def rig(fine_rig):
+    return fine_rig
 
 
 @pytest.fixture(scope="module")
-def world(rig):
-    return GridWorld(rig)
+def world(fine_world):
+    return fine_world
 
 
 @pytest.fixture(scope="module")
-def layout(rig):
-    return plan_text(rig, TEXT)
+def layout(hi_layout):
+    assert hi_layout.text == TEXT
+    return hi_layout
 
 
 @pytest.fixture(scope="module")
-def written(world, layout, params):
-    """"HI" written with the default options: (the result, the cache it filled)."""
-    cache = {}
-    result = write_text(world, layout, params, SEED, TextOptions(), cache)
-    return result, cache
+def written(hi_written):
+    """"HI" written with the default options: (the result, the cache it filled), the session's."""
+    assert (hi_written[0].layout.text, hi_written[0].seed) == (TEXT, SEED)
+    return hi_written
 
 
 @pytest.fixture(scope="module")
