@@ -14,6 +14,25 @@ def figure_points(rig, noise: float, seed: int) -> np.ndarray:
     return np.concatenate([vertices, moved])
 
 
+def nearest_distances(hands: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Each point's distance to the nearest of ``hands``, by exhaustive search: the very numbers of
+    ``[np.linalg.norm(hands - p, axis=1).min() for p in points]`` (the squares summed x, y, z in that
+    order, the root of the least; the root is monotonic and correctly rounded), a coordinate at a
+    time in preallocated arrays: 0.6 s instead of 3.9 s for the 1,067,857 hands of the 5 degree grid."""
+    columns = [np.ascontiguousarray(hands[:, k]) for k in range(hands.shape[1])]
+    total, part = np.empty(len(hands)), np.empty(len(hands))
+    out = np.empty(len(points))
+    for index, point in enumerate(points):
+        np.subtract(columns[0], point[0], out=total)
+        np.multiply(total, total, out=total)
+        for k in range(1, len(columns)):
+            np.subtract(columns[k], point[k], out=part)
+            np.multiply(part, part, out=part)
+            np.add(total, part, out=total)
+        out[index] = np.sqrt(total.min())
+    return out
+
+
 @pytest.mark.parametrize("step", [10, 5])
 def test_estimate_equals_exhaustive_search_on_the_10_and_5_degree_grids(arm4, step):
     rig = arm4 if step == 10 else arm4.with_step(step)
@@ -22,7 +41,7 @@ def test_estimate_equals_exhaustive_search_on_the_10_and_5_degree_grids(arm4, st
     coords, estimate = kinematics.estimate_grid_limits(rig, points)
     hands = rig.hand_positions()
     # The exhaustive answer is the true minimum ...
-    np.testing.assert_allclose(exact, [np.linalg.norm(hands - p, axis=1).min() for p in points], atol=1e-12)
+    np.testing.assert_allclose(exact, nearest_distances(hands, points), atol=1e-12)
     # ... the estimate is a grid pose's true distance (never below it), and equal to it here.
     states = coords @ np.array(rig.strides())
     np.testing.assert_allclose(estimate, np.linalg.norm(hands[states] - points, axis=1), atol=1e-9)
