@@ -79,13 +79,14 @@ character: $(VENV)/.installed
 
 # The five tiers two at a time (the machines have 2 cores; each tier runs in one process); each
 # tier's output is shown whole when it ends (--output-sync), so the logs do not mix. The engine tier
-# alone (220 s) took as long as the three bpy tiers (about 95 s each) one after another, so it runs
-# as two targets: test-engine-2, the test files of ENGINE_2, and test-engine-1, every other file of
+# is the longest (about 220 s in make test, the bpy tiers about 105 s each), so it runs as two
+# targets: test-engine-2, the test files of ENGINE_2, and test-engine-1, every other file of
 # tests/engine (a new file lands there), so each engine test runs once. make starts the targets in
-# the order of TIERS as slots free up: longest first, the short ones last fill the gaps, so both
-# slots end about together. `make test-engine` still runs the whole engine tier in one process, and
-# `make test-serial` the tiers one after another.
-ENGINE_2 := tests/engine/test_bench.py tests/engine/test_kinematics.py
+# the order of TIERS as slots free up: test-engine-1 (about 165 s) beside bpy 4.2 then 4.5, bpy 5.0
+# after it, test-engine-2 (about 55 s) and the validator in the other slot's gap, so both slots end
+# about together. `make test-engine` still runs the whole engine tier in one process, and `make
+# test-serial` the tiers one after another.
+ENGINE_2 := tests/engine/test_bench.py tests/engine/test_kinematics.py tests/engine/test_fuzz.py tests/engine/test_world.py
 TIERS := test-engine-1 test-blender-42 test-blender test-blender-50 test-engine-2 validate
 
 test:
