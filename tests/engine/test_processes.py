@@ -57,16 +57,12 @@ def test_workers_learn_the_records_of_one_process(preset, names):
     progress = [p for p, _ in seen]
     assert progress == sorted(progress) and progress[-1] == 1.0
     assert sorted(seen[-1][1]) == sorted(names)  # every figure reported once, as it finished
-
-
-def test_the_tuned_alphabets_reuse_differs_only_in_its_count():
     # In one process a segment two figures share is learned once (the cache); in workers each figure
     # learns its own, and reuses only its own (a backtrack's segments learned before).
-    world, job = alphabet_job("tuned")
-    alone = [figure_record(r, world.rig)["metrics"]["reused_segments"] for r in job.run()]
-    world, job = alphabet_job("tuned")
-    shared = [figure_record(r, world.rig)["metrics"]["reused_segments"] for r in processes.run_in_processes(job, 2)]
-    assert all(s <= a for s, a in zip(shared, alone)) and sum(shared) < sum(alone)
+    alone_reused, shared_reused = ([r["metrics"]["reused_segments"] for r in records] for records in (alone, shared))
+    assert all(w <= a for w, a in zip(shared_reused, alone_reused))
+    if preset == "tuned":
+        assert sum(shared_reused) < sum(alone_reused)
 
 
 def test_one_worker_a_single_figure_and_a_text_run_in_this_process(monkeypatch):
