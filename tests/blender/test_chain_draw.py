@@ -131,9 +131,11 @@ def test_euler_bones_and_a_chalk_draw_on_the_users_board(ext, tmp_path):
     bpy.ops.wm.save_as_mainfile(filepath=str(scene_path))
     chain = "mixamorig:LeftArm:mixamorig:LeftHand"
     rig = chain_module(ext).read_chain(obj, chain, "Chalk", step=10.0, board=bpy.data.objects["Board"])
+    # The exact planner: this checks the Euler keys and the chalk, not the learner (the metarig test above
+    # learns a chain with Q-learning through the same command); Q-learning here took 7 of its 8 s.
     assert ext.batch.main(["draw", "--open", str(scene_path), "--armature", "Character", "--chain", chain,
                            "--end-effector", "Chalk", "--board", "Board", "--figures", "quartercircle", "--preset", "tuned",
-                           "--blend", str(out), "--save-alphabet", str(alphabet)]) == 0
+                           "--solver", "planner", "--blend", str(out), "--save-alphabet", str(alphabet)]) == 0
     record, = json.loads(alphabet.read_text())["figures"]
     bpy.ops.wm.open_mainfile(filepath=str(out))
     obj = bpy.data.objects["Character"]
@@ -185,8 +187,10 @@ def test_draw_on_a_chain_exports_fbx_glb_svg_and_a_report(ext, tmp_path):
     bpy.ops.wm.save_as_mainfile(filepath=str(scene_path))
     out = {key: tmp_path / name for key, name in (("blend", "out.blend"), ("fbx", "out.fbx"), ("glb", "out.glb"),
                                                   ("svg", "out.svg"), ("report", "report.json"))}
+    # The exact planner, as in the test above: the exports are checked here, not the learner.
     assert ext.batch.main(["draw", "--open", str(scene_path), "--armature", "Character",
                            "--chain", "mixamorig:LeftArm:mixamorig:LeftHand", "--figures", "quartercircle", "--preset", "tuned",
+                           "--solver", "planner",
                            *[a for key, path in out.items() for a in (f"--{key}", str(path))]]) == 0
     report = json.loads(out["report"].read_text())
     assert [r["figure"]["name"] for r in report["figures"]] == ["quartercircle"]
