@@ -220,7 +220,7 @@ class LearningJob:
                                          grid_step=self.params.coarse_step).validate()
             if coarse_tolerance is not None:  # a caller whose coarse pass only anchors the configuration
                 self.coarse_params = replace(self.coarse_params, tolerance=float(coarse_tolerance)).validate()
-            self.coarse_world = GridWorld(world.rig.with_step(self.params.coarse_step))
+            self.coarse_world = world.on_grid(self.params.coarse_step)
         # Where the vertices are checked for reach: the coarse grid's own vertices for the corridor method.
         checked = self.coarse_world if self.corridor else world
         tolerance = self.coarse_params.tolerance if self.corridor else self.params.tolerance

@@ -94,19 +94,27 @@ def cell_corners(rig: Rig, poses: np.ndarray) -> np.ndarray:
 def local_grid_search(rig: Rig, targets: np.ndarray, coords: np.ndarray,
                       rounds: int = 20) -> tuple[np.ndarray, np.ndarray]:
     """Move each grid pose (N, J coordinates) to the best of the 3^J box around it
-    until none is closer to its target; returns coordinates and distances."""
+    until none is closer to its target; returns coordinates and distances.
+
+    A pose that did not move in a round stays where it is in every later one (its box, its target
+    and the choice are the same), so each round searches only the boxes of the poses that moved:
+    the same coordinates as searching them all, for a fraction of the forward kinematics (3^7 hands
+    a box on a chain of seven joints)."""
     lo, steps, counts = _grid(rig)
     jn = coords.shape[1]
     offsets = np.stack(np.meshgrid(*[np.arange(-1, 2)] * jn, indexing="ij"), -1).reshape(-1, jn)
     coords = coords.copy()
+    moving = np.arange(len(coords))
     for _ in range(rounds):
-        candidates = np.clip(coords[:, None, :] + offsets[None], 0, counts - 1)
-        hands = rig.forward_kinematics((lo + steps * candidates).reshape(-1, jn)).reshape(len(coords), -1, 3)
-        best = np.argmin(np.linalg.norm(hands - targets[:, None, :], axis=2), axis=1)
-        moved = candidates[np.arange(len(coords)), best]
-        if np.array_equal(moved, coords):
+        if not len(moving):
             break
-        coords = moved
+        candidates = np.clip(coords[moving, None, :] + offsets[None], 0, counts - 1)
+        hands = rig.forward_kinematics((lo + steps * candidates).reshape(-1, jn)).reshape(len(moving), -1, 3)
+        best = np.argmin(np.linalg.norm(hands - targets[moving, None, :], axis=2), axis=1)
+        moved = candidates[np.arange(len(moving)), best]
+        changed = (moved != coords[moving]).any(axis=1)
+        coords[moving] = moved
+        moving = moving[changed]
     return coords, np.linalg.norm(rig.forward_kinematics(lo + steps * coords) - targets, axis=1)
 
 

@@ -102,6 +102,7 @@ class GridWorld:
         # moves between them as one table (`corridor_moves`), made when first asked for.
         self.corridor: tuple | None = None
         self._corridor_moves: tuple | None = None
+        self._other_grids: dict[float, GridWorld] = {}
 
     @property
     def index(self) -> "StateIndex":
@@ -109,6 +110,17 @@ class GridWorld:
         if self._index is None:
             self._index = StateIndex(self)
         return self._index
+
+    def on_grid(self, step: float) -> "GridWorld":
+        """The world of the same rig on a grid of ``step`` degrees, made once per step: the corridor
+        method's coarse grid, on which a user's chain's figures are placed and the job then checks the
+        same vertices, so its grid limits (an IK search per point on a chain of six joints, about
+        2 s for the thesis's alphabet) are worked out once and its blocks of hands shared.  Always
+        a world of its own, even at the world's own step: the learners' ids (`index`) are per world."""
+        found = self._other_grids.get(float(step))
+        if found is None:
+            found = self._other_grids[float(step)] = GridWorld(self.rig.with_step(step))
+        return found
 
     def restricted(self, allowed: Sequence[int], hands: np.ndarray) -> "GridWorld":
         """The same grid with every state outside ``allowed`` a wall; ``hands`` (N, 3) are

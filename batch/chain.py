@@ -232,7 +232,7 @@ def command_draw_chain(args) -> int:
     check_video_figure(args, [figure.name for figure in figures])
     chain = open_chain(args, params)
     obj, rig = chain.obj, chain.rig
-    figures = place_on_chain(obj, rig, figures, params, preset_folders(), chain.centre, args.size,
+    figures = place_on_chain(obj, chain.world, figures, params, preset_folders(), chain.centre, args.size,
                              COMMAND_LINE_HINTS)
     for figure in figures:
         say(f"{figure.name}: {figure_size(figure) * chain.metres:.3g} m on the board")

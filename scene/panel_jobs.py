@@ -70,7 +70,7 @@ def _figures_job(task: PanelTask, names: Sequence[str]) -> BuiltJob:
     """The figures ``names``; on a user's chain each centred on its board at the largest reachable size."""
     figures = [load_figure(name, task.extra) for name in names]
     if task.rig.chain is not None:
-        figures = place_on_chain(task.obj, task.rig, figures, task.params, task.extra)
+        figures = place_on_chain(task.obj, task.world, figures, task.params, task.extra)
     job = LearningJob(task.world, [Task(figure) for figure in figures], task.params,
                       seed=int(task.context.scene.armrl.seed))
     return BuiltJob(job, task.rig, [])

@@ -126,13 +126,15 @@ def remember_chain(obj, rig: Rig, centre, board=None) -> None:
         obj["armrl_board"] = board.name  # the board a render frames (`chain_view.chain_board`)
 
 
-def place_on_chain(obj, rig: Rig, figures: list, params: LearningParams, extra=(), centre=None,
+def place_on_chain(obj, world: GridWorld, figures: list, params: LearningParams, extra=(), centre=None,
                    size: float | None = None, hints: tuple[str, str] = PANEL_HINTS) -> list:
-    """The figures placed on a chain rig's board: centred on ``centre`` (default: where Use Bone Chain
-    put the board), at ``size`` metres or the largest reachable size, checked on the grid the
-    learning checks its vertices on (the coarse one, with the corridor method)."""
+    """The figures placed on the board of the chain rig of ``world`` (the world that learns them):
+    centred on ``centre`` (default: where Use Bone Chain put the board), at ``size`` metres or the
+    largest reachable size, checked on the grid the learning checks its vertices on (the coarse one,
+    with the corridor method: `GridWorld.on_grid`, the job's own, so the limits are found once)."""
+    rig = world.rig
     corridor = params.method == "corridor"
-    checked = GridWorld(rig.with_step(params.coarse_step)) if corridor else GridWorld(rig)
+    checked = world.on_grid(params.coarse_step) if corridor else world
     tolerance = load_params(params.coarse_preset, extra).tolerance if corridor else params.tolerance
     centre = tuple(obj.get("armrl_chain_centre", (0.0, 0.0))) if centre is None else centre
     metres = rig.chain.unit * obj.matrix_world.to_scale()[0]

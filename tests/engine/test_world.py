@@ -207,3 +207,21 @@ def test_on_a_narrow_corridor_the_ids_are_its_positions_and_learning_is_unchange
         results.append((result.actions, result.states, result.reached, result.error, result.train_steps))
     assert results[0] == results[1]
     assert results[0][2] and len(results[0][0]) >= 5  # it reached the goal, several moves away
+
+
+def test_a_coarse_grid_is_made_once_per_step_and_the_job_checks_its_vertices_there(arm4):
+    """`GridWorld.on_grid`: the corridor method's coarse world is one per step, so what a caller found
+    on it (a chain's placement of its figures) is the job's: the grid limits are not searched again."""
+    from armature_rl.figures import load_figure
+    from armature_rl.job import LearningJob, Task
+
+    fine = GridWorld(arm4.with_step(1.0))
+    coarse = fine.on_grid(10.0)
+    assert fine.on_grid(10.0) is coarse and fine.on_grid(5.0) is not coarse
+    assert coarse.rig == arm4.with_step(10.0) and coarse is not fine and coarse.allowed is None
+    coarse.grid_limits(load_figure("hline").vertices(arm4.board_z))  # as a chain's placement does
+    found = dict(coarse._limits)
+    job = LearningJob(fine, [Task(load_figure("hline"))], load_params("fine"), seed=0)
+    assert job.coarse_world is coarse and coarse._limits == found  # nothing new to search
+    # At the world's own step it is still a world of its own: the learners' ids are per world.
+    assert fine.on_grid(1.0) is not fine and fine.on_grid(1.0).rig == fine.rig
