@@ -119,16 +119,15 @@ class Chain:
         product once per combination of the bones up to it (every product the one `forward_kinematics`
         makes for that pose, on the same numbers, in arrays as contiguous as its own)."""
         base, bones, end = self._fast
-        owned = [[joint for _axis, joint, _angle in factors if joint is not None] for _rest, factors in bones]
-        if [j for joints in owned for j in sorted(joints)] != list(range(len(axes))):
+        owned = self._owned
+        if owned is None or len(axes) != len(self.dofs):
             return None
         axes = [np.asarray(a, dtype=float) for a in axes]
         turned_of = self._turned_blocks
         if len(turned_of) > TURNED_BLOCKS:  # a long run on a fine whole grid: start the cache again
             turned_of.clear()
         rotation = origin = None
-        for number, ((rest, factors), joints) in enumerate(zip(bones, owned)):
-            mine = sorted(joints)
+        for number, ((rest, factors), mine) in enumerate(zip(bones, owned)):
             # A bone's rotations depend only on its own joints' values: neighbouring blocks share them
             # (the learner walks from block to block), so they are kept by those values.
             key = (number, *(tuple(axes[j].tolist()) for j in mine))
@@ -137,12 +136,13 @@ class Chain:
                 turned = turned_of[key] = self._turned(rest, factors, [axes[j] for j in mine], mine)
             count = len(turned)
             if rotation is None:
-                origin = np.broadcast_to(rest[:3, 3], (count, 3)).copy()
+                origin = np.repeat(rest[None, :3, 3], count, axis=0)
                 rotation = turned
             else:
-                before = len(rotation)
                 origin = np.repeat(origin + rotation @ rest[:3, 3], count, axis=0)
-                rotation = np.repeat(rotation, count, axis=0) @ np.tile(turned, (before, 1, 1))
+                # Every pair by broadcasting: the products of the repeated and tiled stacks, bit for
+                # bit (each pair's 3x3 product is the same call), without making those stacks.
+                rotation = (rotation[:, None] @ turned[None]).reshape(-1, 3, 3)
         hand = origin + rotation @ end
         return hand @ base[:3, :3].T + base[:3, 3]
 
@@ -160,6 +160,14 @@ class Chain:
             r = axis_rotations(axis, values)
             local = r if local is None else r @ local
         return rest[:3, :3] @ local if local is not None else np.broadcast_to(rest[:3, :3], (count, 3, 3))
+
+    @cached_property
+    def _owned(self) -> list | None:
+        """Per bone, its joints in ascending order, or None where the joints are not listed bone by
+        bone (`grid_kinematics` then declines)."""
+        owned = [sorted(joint for _axis, joint, _angle in factors if joint is not None)
+                 for _rest, factors in self._fast[1]]
+        return owned if [j for joints in owned for j in joints] == list(range(len(self.dofs))) else None
 
     @cached_property
     def _turned_blocks(self) -> dict:

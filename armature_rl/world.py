@@ -87,6 +87,7 @@ class GridWorld:
         self.tile_steps = tile_steps(len(self.shape))
         tiles = [math.ceil(count / self.tile_steps) for count in self.shape]
         self._tile_strides = tuple(math.prod(tiles[k + 1:]) for k in range(len(tiles)))
+        self._locating = tuple(zip(self.strides, self.shape, self._tile_strides))
         # A block's grid coordinates are its first corner plus these, in state order.
         self._tile_size = self.tile_steps ** len(self.shape)
         self._tile_offsets = np.stack([g.ravel() for g in np.meshgrid(
@@ -103,6 +104,7 @@ class GridWorld:
         self.corridor: tuple | None = None
         self._corridor_moves: tuple | None = None
         self._other_grids: dict[float, GridWorld] = {}
+        self._axes: dict[tuple[int, int], np.ndarray] = {}  # (joint, grid index) -> a block's angles
 
     @property
     def index(self) -> "StateIndex":
@@ -218,11 +220,16 @@ class GridWorld:
         of its cube, in ascending order, which is the order of its offsets) by arithmetic, else by
         search (`block_index`; KeyError for a wall).  A learner on a chain of seven joints meets a new
         state every step or two, and the search cost a tenth of its time."""
-        coordinates = self.coordinates(state)
         size = self.tile_steps
-        key = sum((c // size) * s for c, s in zip(coordinates, self._tile_strides))
+        key = index = 0
+        state = int(state)
+        for stride, count, tile_stride in self._locating:  # the block's key and the place in it at once
+            block, within = divmod(state // stride % count, size)
+            key += block * tile_stride
+            index = index * size + within
         found = self._tiles.get(key)
         if found is None:
+            coordinates = self.coordinates(state)
             corner = [(c // size) * size for c in coordinates]
             grid = np.array(corner, dtype=np.int64) + self._tile_offsets
             if any(c + size > count for c, count in zip(corner, self.shape)):  # a block cut by the grid's end
@@ -230,11 +237,7 @@ class GridWorld:
             states = grid @ self._strides_array
             found = self._tiles[key] = (states, self._block_hands(corner, grid))
         states = found[0]
-        if len(states) == self._tile_size:
-            index = 0
-            for c in coordinates:
-                index = index * size + c % size
-        else:
+        if len(states) != self._tile_size:
             index = block_index(states, state)
         return key, states, found[1], index
 
@@ -244,12 +247,20 @@ class GridWorld:
         joints enters a block every few steps and its forward kinematics was a third of its time)."""
         chain = self.rig.chain
         if chain is not None:
-            axes = [self._lo[j] + self._steps[j] * np.arange(c, min(c + self.tile_steps, count), dtype=np.int64)
-                    for j, (c, count) in enumerate(zip(corner, self.shape))]
+            axes = [self._axis_values(j, c) for j, c in enumerate(corner)]
             hands = chain.grid_kinematics(axes)
             if hands is not None:
                 return hands
         return self.rig.forward_kinematics(self._lo + self._steps * grid)
+
+    def _axis_values(self, joint: int, corner: int) -> np.ndarray:
+        """A block's angles of ``joint`` from grid index ``corner`` on (kept: the learner enters many
+        blocks that share them)."""
+        found = self._axes.get((joint, corner))
+        if found is None:
+            values = np.arange(corner, min(corner + self.tile_steps, self.shape[joint]), dtype=np.int64)
+            found = self._axes[(joint, corner)] = self._lo[joint] + self._steps[joint] * values
+        return found
 
     def hand(self, state: int) -> tuple[float, float, float]:
         """The hand at ``state`` in the thesis frame."""
