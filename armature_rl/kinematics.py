@@ -133,10 +133,17 @@ def atlas_step(rig: Rig) -> float:
 
 def atlas(rig: Rig, step: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Poses on a coarse grid of ``step`` degrees (the limits included; by default `atlas_step`)
-    and their hands: a map of the workspace whose size does not depend on the rig's own grid."""
-    axes = _atlas_axes(rig, atlas_step(rig) if step is None else step)
-    poses = np.stack([g.ravel() for g in np.meshgrid(*axes, indexing="ij")], axis=1)
-    return poses, rig.forward_kinematics(poses)
+    and their hands: a map of the workspace whose size does not depend on the rig's own grid.
+    Made once per rig and step (`Rig.derived`); the arrays are read-only."""
+    step = float(atlas_step(rig) if step is None else step)
+    found = rig.derived.get(("atlas", step))
+    if found is None:
+        axes = _atlas_axes(rig, step)
+        poses = np.stack([g.ravel() for g in np.meshgrid(*axes, indexing="ij")], axis=1)
+        hands = rig.forward_kinematics(poses)
+        poses.flags.writeable = hands.flags.writeable = False
+        found = rig.derived[("atlas", step)] = (poses, hands)
+    return found
 
 
 def _distances_to(hands: tuple, block: np.ndarray) -> np.ndarray:
@@ -225,17 +232,39 @@ def estimate_grid_limits(rig: Rig, targets: Sequence[Sequence[float]], starts: i
     return coords.reshape(n, keep, jn)[np.arange(n), pick], distances[np.arange(n), pick]
 
 
+KEPT_GRID_STATES = 250_000  # a grid up to this many states keeps its hands (6 MB) for the next search
+
+
+def _grid_hand_chunks(rig: Rig):
+    """Each chunk of the grid's states (at most `_CHUNK`) as (its first state, its hands' x, y, z
+    columns); on a grid of up to `KEPT_GRID_STATES` states made once (`Rig.derived`): the same
+    forward kinematics on the same chunks, so the same numbers."""
+    kept = rig.derived.get("grid")
+    if kept is not None:
+        yield from kept
+        return
+    lo, steps, counts = _grid(rig)
+    chunks = []
+    for begin in range(0, rig.state_count, _CHUNK):
+        chunk = np.arange(begin, min(begin + _CHUNK, rig.state_count), dtype=np.int64)
+        poses = lo + steps * np.stack(np.unravel_index(chunk, tuple(counts)), axis=1)
+        columns = tuple(np.ascontiguousarray(c) for c in rig.forward_kinematics(poses).T)
+        if rig.state_count <= KEPT_GRID_STATES:
+            for column in columns:
+                column.flags.writeable = False
+            chunks.append((begin, columns))
+        yield begin, columns
+    if rig.state_count <= KEPT_GRID_STATES:
+        rig.derived["grid"] = tuple(chunks)
+
+
 def exact_grid_limits(rig: Rig, targets: Sequence[Sequence[float]]) -> tuple[np.ndarray, np.ndarray]:
     """The nearest grid state of each target (the first in state order on ties) and its
     distance, by forward kinematics over the whole grid in chunks: (states (N,), distances (N,))."""
     targets = np.atleast_2d(np.asarray(targets, dtype=float))
-    lo, steps, counts = _grid(rig)
     best = np.full(len(targets), np.inf)
     states = np.zeros(len(targets), dtype=np.int64)
-    for begin in range(0, rig.state_count, _CHUNK):
-        chunk = np.arange(begin, min(begin + _CHUNK, rig.state_count), dtype=np.int64)
-        poses = lo + steps * np.stack(np.unravel_index(chunk, tuple(counts)), axis=1)
-        x, y, z = (np.ascontiguousarray(c) for c in rig.forward_kinematics(poses).T)
+    for begin, (x, y, z) in _grid_hand_chunks(rig):
         for k, (gx, gy, gz) in enumerate(targets.tolist()):
             # The learner's order of operations, so the distances agree bit for bit.
             d = np.square(x - gx)

@@ -99,6 +99,15 @@ class Rig:
         return tuple(DHLink(**{key: float(self.links[value]) if isinstance(value, str) else float(value)
                                for key, value in row.items()}) for row in self.dh_rows)
 
+    @cached_property
+    def derived(self) -> dict:
+        """Arrays `kinematics` derives from this rig alone, each made once (read-only): its atlas by step
+        (``("atlas", step)``), and on a small grid every pose's hand (``"grid"``).  A figure's
+        placement on a user's chain asks for the atlas a dozen times (the hands of up to 50,000 poses
+        each), and every reach check, corridor start and grid-limit estimate starts from it; each new
+        world of the thesis's arm searched its whole grid again for its vertices' grid limits."""
+        return {}
+
     # -- grid -----------------------------------------------------------
     @property
     def shape(self) -> tuple[int, ...]:

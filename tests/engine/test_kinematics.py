@@ -69,3 +69,37 @@ def test_ik_puts_the_hand_on_reachable_points(arm4):
     targets = arm4.forward_kinematics([[20, 60, 100, 40], [50, 120, 30, 90]])
     poses, errors = kinematics.solve_ik(arm4, targets, np.full((2, 4), 45.0))
     assert errors.max() < 1e-6 and np.allclose(arm4.forward_kinematics(poses), targets, atol=1e-6)
+
+
+def test_the_atlas_is_made_once_per_rig_and_step_and_cannot_be_changed(arm4):
+    from armature_rl.rig import load_rig
+
+    poses, hands = kinematics.atlas(arm4)
+    assert kinematics.atlas(arm4)[0] is poses and kinematics.atlas(arm4, kinematics.atlas_step(arm4))[1] is hands
+    np.testing.assert_array_equal(hands, arm4.forward_kinematics(poses))
+    assert kinematics.atlas(arm4, 30.0)[0] is not poses and len(kinematics.atlas(arm4, 30.0)[0]) < len(poses)
+    fresh = load_rig("arm4")
+    assert kinematics.atlas(fresh)[0] is not poses  # per rig: nothing kept across rigs
+    np.testing.assert_array_equal(kinematics.atlas(fresh)[1], hands)
+    with pytest.raises(ValueError):
+        hands[0, 0] = 1.0
+
+
+def test_a_small_grid_keeps_its_hands_and_the_second_search_finds_the_same_limits():
+    from armature_rl.rig import load_rig
+
+    rig = load_rig("arm4")
+    points = [load_figure(name).vertices(rig.board_z)[0] for name in THESIS_FIGURES]
+    assert "grid" not in rig.derived
+    first = kinematics.exact_grid_limits(rig, points)
+    kept = rig.derived["grid"]
+    assert sum(len(x) for _begin, (x, _y, _z) in kept) == rig.state_count
+    again = kinematics.exact_grid_limits(rig, points)
+    assert rig.derived["grid"] is kept
+    np.testing.assert_array_equal(first[0], again[0])
+    np.testing.assert_array_equal(first[1], again[1])
+    np.testing.assert_array_equal(np.concatenate([np.column_stack(c) for _b, c in kept]), rig.hand_positions())
+    big = rig.with_step(5.0)  # over KEPT_GRID_STATES: searched chunk by chunk each time, nothing kept
+    assert big.state_count > kinematics.KEPT_GRID_STATES
+    kinematics.exact_grid_limits(big, points[:1])
+    assert "grid" not in big.derived
