@@ -490,9 +490,23 @@ FAILURES: tuple[tuple[type, Callable[[BaseException], str], int], ...] = (
 )
 
 
+_default_parser: OneLineParser | None = None
+
+
+def default_parser() -> OneLineParser:
+    """`make_parser()`, built once: its options come from static metadata (PARAM_SPECS, SEED_SPEC,
+    TEXT_SPECS), its defaults are immutable (``--figure-file`` appends to a fresh list each parse) and
+    argparse keeps no state between parses, so every call of `main` without a parser reuses it (building
+    one took about 8 ms, most of a short command's time)."""
+    global _default_parser
+    if _default_parser is None:
+        _default_parser = make_parser()
+    return _default_parser
+
+
 def main(argv: Sequence[str] | None = None, parser: argparse.ArgumentParser | None = None) -> int:
     """Parse and run; user mistakes become one line on stderr and exit code 2."""
-    parser = parser or make_parser()
+    parser = parser or default_parser()
     try:
         args = parser.parse_args(argv)
     except UsageError as error:

@@ -362,3 +362,21 @@ def test_running_out_of_memory_is_one_line_and_exit_1(capsys, monkeypatch):
     # After the memory estimate (printed before learning), one line says what happened and what to do.
     assert err.strip().splitlines()[-1] == ("armature_rl: out of memory: use a coarser --step, fewer --episodes "
                                             "or the corridor method")
+
+
+def test_the_reused_parser_keeps_no_value_from_one_parse_to_the_next():
+    """`main` without a parser reuses one (`cli.default_parser`): what a parse gave (an appended list, an
+    option's value) is not in the next parse's namespace, and the parser is `make_parser`'s."""
+    from armature_rl.cli import default_parser, make_parser
+
+    parser = default_parser()
+    assert default_parser() is parser
+    first = parser.parse_args(["learn", "--figure-file", "a.json", "--figure-file", "b.json", "--seed", "5",
+                               "--alpha", "0.25", "--force"])
+    assert first.figure_file == ["a.json", "b.json"] and first.seed == 5 and first.alpha == 0.25
+    again = parser.parse_args(["learn", "--figure-file", "c.json"])
+    assert again.figure_file == ["c.json"] and first.figure_file == ["a.json", "b.json"]
+    plain = parser.parse_args(["learn"])
+    fresh = make_parser().parse_args(["learn"])
+    assert vars(plain) == vars(fresh) and plain.figure_file is None and plain.seed == 0 and not plain.force
+    assert parser.format_help() == make_parser().format_help()
