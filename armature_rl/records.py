@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass
+from math import isfinite
 from pathlib import Path
 from types import MappingProxyType
 from typing import Mapping, Sequence
@@ -332,6 +333,8 @@ def _numbers(value, where: str, length: int | None = None) -> list:
     _expect(value, (list,), where, "a list of numbers")
     if length is not None and len(value) != length:
         raise AlphabetFormatError(f"{where}: expected {length} numbers, got {len(value)}")
+    if all(type(v) is float and isfinite(v) for v in value):  # the usual case, no place named
+        return value
     for i, v in enumerate(value):
         _expect(v, NUMBER, f"{where}[{i}]", "a number")
     return value
@@ -340,27 +343,73 @@ def _numbers(value, where: str, length: int | None = None) -> list:
 MAX_DEPTH = 32
 
 
-def _plain_json(value, where: str, depth: int = 0) -> None:
+class _Place:
+    """Where a value is: its container's place and its key (an object's) or index (a list's), spelled
+    ``where.key`` or ``where[i]`` only when a message names it (most values are never named)."""
+
+    __slots__ = ("parent", "key", "index")
+
+    def __init__(self, parent, key, index: bool):
+        self.parent, self.key, self.index = parent, key, index
+
+    def __str__(self) -> str:
+        steps, place = [], self
+        while isinstance(place, _Place):
+            steps.append(f"[{place.key}]" if place.index else f".{place.key}")
+            place = place.parent
+        return str(place) + "".join(reversed(steps))
+
+
+def _plain_json(value, where, depth: int = 0) -> None:
     """Only what `dumps` writes back: finite numbers, text, true/false, null,
-    lists and objects with text keys, not nested absurdly deep."""
+    lists and objects with text keys, not nested absurdly deep.
+
+    The first flaw in document order is named, with its place (``where`` a text or a `_Place`); a
+    plain leaf (a finite float, text, true/false, null) is passed over where it stands."""
     if depth > MAX_DEPTH:
         raise AlphabetFormatError(f"{where}: nested more than {MAX_DEPTH} levels deep")
     if isinstance(value, dict):
+        leaves = depth < MAX_DEPTH  # a leaf one level down is within the depth
         for key, item in value.items():
             if not isinstance(key, str):
                 raise AlphabetFormatError(f"{where}: object keys must be text, got {_kind(key)}")
-            _encodable(key, f"{where}: a key")
-            _plain_json(item, f"{where}.{key}", depth + 1)
+            if not _utf8(key):
+                _encodable(key, f"{where}: a key")
+            if not (leaves and _plain_leaf(item)):
+                _plain_json(item, _Place(where, key, False), depth + 1)
     elif isinstance(value, list):
+        leaves = depth < MAX_DEPTH
         for i, item in enumerate(value):
-            _plain_json(item, f"{where}[{i}]", depth + 1)
+            if not (leaves and _plain_leaf(item)):
+                _plain_json(item, _Place(where, i, True), depth + 1)
     elif isinstance(value, (int, float)) and not isinstance(value, bool):
         if not is_real(value):
             raise AlphabetFormatError(f"{where}: expected a finite number, got {value!r:.40}")
     elif isinstance(value, str):
-        _encodable(value, where)
+        if not _utf8(value):
+            _encodable(value, str(where))
     elif not (value is None or isinstance(value, bool)):
         raise AlphabetFormatError(f"{where}: {type(value).__name__} is not a JSON value")
+
+
+def _plain_leaf(value) -> bool:
+    """True for a leaf `_plain_json` passes (a finite float, an int a float holds, text UTF-8 can
+    hold, true/false, null), by its exact type; False for anything else, which it looks at itself."""
+    kind = type(value)
+    if kind is float:
+        return isfinite(value)
+    if kind is str:
+        return _utf8(value)
+    return value is None or kind is bool or (kind is int and is_real(value))
+
+
+def _utf8(text: str) -> bool:
+    """Whether `check_text` passes ``text`` (what it tries, without building its message)."""
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        return False
+    return True
 
 
 def _encodable(text: str, where: str) -> None:
