@@ -112,11 +112,15 @@ class _Episodes:
             # `best` is max(row), carried over from the previous update.
             if chance < epsilon:
                 action = int(picks[t] * action_count)
-            elif row.count(best) == 1:
-                action = row.index(best)
             else:
-                ties = [a for a in range(action_count) if row[a] == best]
-                action = ties[int(picks[t] * len(ties))]
+                tied = row.count(best)
+                if tied == 1:
+                    action = row.index(best)
+                elif tied == action_count:  # a row never updated: the ties are every action, in order
+                    action = int(picks[t] * action_count)
+                else:
+                    ties = [a for a in range(action_count) if row[a] == best]
+                    action = ties[int(picks[t] * tied)]
             there = next_ids[here * action_count + action]
             if there < 0:
                 there = index.resolve(here, action)
