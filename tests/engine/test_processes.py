@@ -8,6 +8,7 @@ import signal
 import subprocess
 import time
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -74,7 +75,9 @@ def test_one_worker_a_single_figure_and_a_text_run_in_this_process(monkeypatch):
     assert [r.figure.name for r in processes.run_in_processes(job, 1)] == ["vline", "hline"]
     world, job = alphabet_job("tuned", ("vline",))
     assert len(processes.run_in_processes(job, 4)) == 1
-    params = load_params("tuned")
+    # The exact planner writes the text: which process runs a text is checked, not what it learns
+    # (tuned's Q-learning took 6 s of this test for "I" alone).
+    params = replace(load_params("tuned"), solver="planner")
     rig = load_rig("arm4", step=params.grid_step)
     text = WritingJob(GridWorld(rig), plan_text(rig, "I", TextOptions()), params, 0)
     assert processes.run_in_processes(text, 2)[0].layout.text == "I"  # strokes follow one another: one process
