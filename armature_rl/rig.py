@@ -32,6 +32,9 @@ MAX_JOINTS = 18
 # Grid values per joint above which a step is refused before any arithmetic
 # on the count (a step of 1e-320 degrees would overflow).
 MAX_JOINT_VALUES = 1_000_000
+# Up to this many poses forward kinematics runs on Python floats (`Rig._few_hands`): numpy's
+# per-call cost is most of the time for the few poses of a Jacobian or an IK step.
+FEW_POSES = 16
 
 
 @dataclass(frozen=True)
@@ -194,6 +197,8 @@ class Rig:
         poses = np.atleast_2d(np.asarray(poses, dtype=float))
         if self.chain is not None:
             return self.chain.forward_kinematics(poses)
+        if 0 < poses.shape[0] <= FEW_POSES:
+            return self._few_hands(poses)
         # Only the translation column is needed, so chain (rotation, origin)
         # instead of full 4x4 products: about three times faster for the
         # whole grid, and this runs once per rig and learning task.
@@ -213,6 +218,36 @@ class Rig:
             origin = origin + link.a * x_axis + link.d * z_axis
             first, second, third = x_axis, y_axis * ca + z_axis * sa, -y_axis * sa + z_axis * ca
         return origin
+
+    @cached_property
+    def _dh_numbers(self) -> tuple:
+        """What `_few_hands` reads of the DH rows: the theta offsets (J,), per link (a, d, cos alpha,
+        sin alpha) as `forward_kinematics` computes them, and the base's columns, as Python floats."""
+        offsets = np.array([link.theta_offset for link in self.dh], dtype=float)
+        links = tuple((link.a, link.d, math.cos(math.radians(link.alpha)), math.sin(math.radians(link.alpha)))
+                      for link in self.dh)
+        base = np.asarray(self.base, dtype=float)
+        return offsets, links, tuple(tuple(base[:, k].tolist()) for k in range(3))
+
+    def _few_hands(self, poses: np.ndarray) -> np.ndarray:
+        """`forward_kinematics` of a few poses (a Jacobian's, one IK step's): the same products and
+        sums in the same order, on Python floats after numpy's own cosines and sines (one call each
+        for every link, not one per link), so the same numbers bit for bit in a tenth of the time."""
+        offsets, links, (first, second, third) = self._dh_numbers
+        theta = np.radians(poses[:, :len(links)] + offsets)
+        hands = []
+        for cosines, sines in zip(np.cos(theta).tolist(), np.sin(theta).tolist()):
+            (f0, f1, f2), (g0, g1, g2), (h0, h1, h2) = first, second, third
+            o0 = o1 = o2 = 0.0
+            for (a, d, ca, sa), c, s in zip(links, cosines, sines):
+                x0, x1, x2 = f0 * c + g0 * s, f1 * c + g1 * s, f2 * c + g2 * s
+                y0, y1, y2 = -f0 * s + g0 * c, -f1 * s + g1 * c, -f2 * s + g2 * c
+                o0, o1, o2 = o0 + a * x0 + d * h0, o1 + a * x1 + d * h1, o2 + a * x2 + d * h2
+                f0, f1, f2 = x0, x1, x2
+                g0, g1, g2, h0, h1, h2 = (y0 * ca + h0 * sa, y1 * ca + h1 * sa, y2 * ca + h2 * sa,
+                                          -y0 * sa + h0 * ca, -y1 * sa + h1 * ca, -y2 * sa + h2 * ca)
+            hands.append((o0, o1, o2))
+        return np.array(hands, dtype=float)
 
     def hand_positions(self) -> np.ndarray:
         """The hand at every grid pose, in state order (S, 3)."""

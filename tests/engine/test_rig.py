@@ -105,3 +105,30 @@ def test_grids_that_64_bit_numbers_cannot_index_are_refused(arm4):
     joints = [{"name": f"j{k}", "min": 0, "max": 10, "step": 10} for k in range(19)]
     with pytest.raises(ArmatureRLError, match="at most 18"):
         rig_from_dict({"id": "many", "joints": joints, "dh": [{"a": 1}] * 19})
+
+
+def test_a_few_poses_have_the_hands_of_the_batch_bit_for_bit(arm2, arm4, monkeypatch):
+    """Up to `FEW_POSES` poses forward kinematics runs on Python floats (`Rig._few_hands`): the same
+    numbers, bit for bit (signed zeros too), as numpy's batch path, on arm2, arm4 and DH rows with
+    offsets, twists and d of their own under a turned base."""
+    from dataclasses import replace
+
+    from armature_rl import rig as rig_module
+
+    rng = np.random.default_rng(3)
+    rows = tuple({"a": a, "alpha": alpha, "d": d, "theta_offset": offset} for a, alpha, d, offset in
+                 [(12.5, 90.0, 0.0, 30.0), (0.0, -37.0, 8.25, 0.0), (40.0, 0.0, -3.0, -90.0), (7.0, 121.0, 1.5, 15.0)])
+    turned, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    other = replace(arm4, dh_rows=rows, base=tuple(map(tuple, turned.tolist())))
+    cases = []
+    for rig in (arm2, arm4, other):
+        width = len(rig.joints)
+        for count in range(1, rig_module.FEW_POSES + 1):
+            cases.append((rig, rng.uniform(-400.0, 400.0, (count, width))))
+            cases.append((rig, rng.choice([0.0, -0.0, 90.0, -90.0, 180.0, 45.0], (count, width))))
+    few = [rig.forward_kinematics(poses) for rig, poses in cases]
+    monkeypatch.setattr(rig_module, "FEW_POSES", 0)  # every call the batch path
+    for (rig, poses), hands in zip(cases, few):
+        batch = rig.forward_kinematics(poses)
+        assert hands.shape == batch.shape == (len(poses), 3)
+        assert hands.tobytes() == batch.tobytes(), (rig.id, poses)
