@@ -2,7 +2,8 @@
 
 The grid limit of a point is the nearest any grid pose's hand comes to it.
 On grids of at most `EXACT_LIMIT_STATES` states it is found exactly, by
-forward kinematics over the whole grid in bounded chunks (nothing is kept).
+forward kinematics over the whole grid in bounded chunks (kept only for the
+last two grids of at most `KEPT_GRID_STATES` states, a few MB).
 On finer grids it is estimated without enumerating the grid: damped least
 squares IK from the poses of a coarse atlas nearest the point (so every
 branch near it, joint limits included, is tried), then the corners of the
@@ -29,6 +30,12 @@ ATLAS_STEP = 15.0  # degrees between the atlas's poses
 ATLAS_MAX_POSES = 50_000
 IK_STARTS = 64  # atlas poses IK starts from, per point (32 missed 1 of 88 points on the 5 degree grid by 0.08)
 _CHUNK = 1 << 15
+# The whole grid's hands `exact_grid_limits` searches, kept for the last few grids this small (24 bytes
+# a state: the 10 degree arm4 grid's 76,000 states are 1.8 MB): each new world on the grid, and each
+# goal of a point not yet seen, searched them again with the whole grid's FK (about 40 ms a time).
+KEPT_GRID_STATES = 250_000
+KEPT_GRIDS = 2
+_KEPT_GRIDS: dict = {}  # `_grid_key` -> [(first state, x, y, z), ...], the most recently used last
 
 
 def joint_limits(rig: Rig) -> tuple[np.ndarray, np.ndarray]:
@@ -217,17 +224,53 @@ def estimate_grid_limits(rig: Rig, targets: Sequence[Sequence[float]], starts: i
     return coords.reshape(n, keep, jn)[np.arange(n), pick], distances[np.arange(n), pick]
 
 
+def _grid_key(rig: Rig) -> tuple | None:
+    """What a DH rig's grid hands depend on, exactly (each number by its bits, so 0.0 and -0.0
+    differ): its resolved DH rows, base and joint grids; None for a chain rig (not kept)."""
+    if rig.chain is not None:
+        return None
+    numbers = [value for link in rig.dh for value in (link.a, link.alpha, link.d, link.theta_offset)]
+    numbers += [value for row in rig.base for value in row]
+    numbers += [value for joint in rig.joints for value in (joint.minimum, joint.maximum, joint.step)]
+    return (len(rig.joints), tuple(float(value).hex() for value in numbers))
+
+
+def _grid_hand_chunks(rig: Rig):
+    """The hands of every grid state in chunks of `_CHUNK` states, in state order: (first state,
+    x, y, z) each chunk. Kept for the last `KEPT_GRIDS` DH grids of at most `KEPT_GRID_STATES`
+    states (the same arrays, read-only: a world made again on the same grid finds its vertices'
+    limits without the whole grid's FK again), computed chunk by chunk and not kept otherwise."""
+    key = _grid_key(rig) if rig.state_count <= KEPT_GRID_STATES else None
+    if key is not None and key in _KEPT_GRIDS:
+        _KEPT_GRIDS[key] = _KEPT_GRIDS.pop(key)  # the most recent last
+        return _KEPT_GRIDS[key]
+    lo, steps, counts = _grid(rig)
+
+    def chunks():
+        for begin in range(0, rig.state_count, _CHUNK):
+            chunk = np.arange(begin, min(begin + _CHUNK, rig.state_count), dtype=np.int64)
+            poses = lo + steps * np.stack(np.unravel_index(chunk, tuple(counts)), axis=1)
+            yield (begin, *(np.ascontiguousarray(c) for c in rig.forward_kinematics(poses).T))
+    if key is None:
+        return chunks()
+    kept = []
+    for begin, *columns in chunks():
+        for column in columns:
+            column.flags.writeable = False
+        kept.append((begin, *columns))
+    while len(_KEPT_GRIDS) >= KEPT_GRIDS:
+        _KEPT_GRIDS.pop(next(iter(_KEPT_GRIDS)))
+    _KEPT_GRIDS[key] = kept
+    return kept
+
+
 def exact_grid_limits(rig: Rig, targets: Sequence[Sequence[float]]) -> tuple[np.ndarray, np.ndarray]:
     """The nearest grid state of each target (the first in state order on ties) and its
     distance, by forward kinematics over the whole grid in chunks: (states (N,), distances (N,))."""
     targets = np.atleast_2d(np.asarray(targets, dtype=float))
-    lo, steps, counts = _grid(rig)
     best = np.full(len(targets), np.inf)
     states = np.zeros(len(targets), dtype=np.int64)
-    for begin in range(0, rig.state_count, _CHUNK):
-        chunk = np.arange(begin, min(begin + _CHUNK, rig.state_count), dtype=np.int64)
-        poses = lo + steps * np.stack(np.unravel_index(chunk, tuple(counts)), axis=1)
-        x, y, z = (np.ascontiguousarray(c) for c in rig.forward_kinematics(poses).T)
+    for begin, x, y, z in _grid_hand_chunks(rig):
         for k, (gx, gy, gz) in enumerate(targets.tolist()):
             # The learner's order of operations, so the distances agree bit for bit.
             d = np.square(x - gx)

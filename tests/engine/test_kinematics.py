@@ -69,3 +69,27 @@ def test_ik_puts_the_hand_on_reachable_points(arm4):
     targets = arm4.forward_kinematics([[20, 60, 100, 40], [50, 120, 30, 90]])
     poses, errors = kinematics.solve_ik(arm4, targets, np.full((2, 4), 45.0))
     assert errors.max() < 1e-6 and np.allclose(arm4.forward_kinematics(poses), targets, atol=1e-6)
+
+
+def test_a_grid_kept_for_its_limits_gives_the_limits_of_its_whole_grid_fk(arm2, arm4, monkeypatch):
+    """`exact_grid_limits` keeps the hands of the last small DH grids (`KEPT_GRID_STATES`): the
+    states and distances are those of the grid's FK done again, bit for bit; the kept arrays are
+    read-only; a grid over the size, a third grid or another rig's numbers are not answered from them."""
+    points = figure_points(arm4, 3.0, 1)
+    monkeypatch.setattr(kinematics, "_KEPT_GRIDS", {})
+    kept = kinematics.exact_grid_limits(arm4, points)
+    assert len(kinematics._KEPT_GRIDS) == 1
+    again = kinematics.exact_grid_limits(arm4.with_step(10.0), points)  # another Rig, the same grid
+    assert len(kinematics._KEPT_GRIDS) == 1 and all(not c.flags.writeable for chunk in
+                                                    next(iter(kinematics._KEPT_GRIDS.values())) for c in chunk[1:])
+    monkeypatch.setattr(kinematics, "KEPT_GRID_STATES", 0)  # nothing kept nor read: the whole FK each call
+    fresh = kinematics.exact_grid_limits(arm4, points)
+    for got in (kept, again):
+        assert got[0].tolist() == fresh[0].tolist() and got[1].tobytes() == fresh[1].tobytes()
+    monkeypatch.setattr(kinematics, "KEPT_GRID_STATES", 250_000)
+    longer = arm4.with_links([86.0, 55.0])  # other numbers: its own grid, the oldest dropped past two
+    for rig, targets in ((longer, points), (arm2, np.array([[30.0, 40.0, 0.0], [-60.0, 10.0, 0.0]]))):
+        _, distances = kinematics.exact_grid_limits(rig, targets)
+        assert np.array_equal(distances, nearest_distances(rig.hand_positions(), targets))
+    assert len(kinematics._KEPT_GRIDS) == kinematics.KEPT_GRIDS == 2
+    assert kinematics._grid_key(arm4) not in kinematics._KEPT_GRIDS
