@@ -85,21 +85,25 @@ def test_the_atlas_is_made_once_per_rig_and_step_and_cannot_be_changed(arm4):
         hands[0, 0] = 1.0
 
 
-def test_a_small_grid_keeps_its_hands_and_the_second_search_finds_the_same_limits():
-    from armature_rl.rig import load_rig
-
-    rig = load_rig("arm4")
-    points = [load_figure(name).vertices(rig.board_z)[0] for name in THESIS_FIGURES]
-    assert "grid" not in rig.derived
-    first = kinematics.exact_grid_limits(rig, points)
-    kept = rig.derived["grid"]
-    assert sum(len(x) for _begin, (x, _y, _z) in kept) == rig.state_count
-    again = kinematics.exact_grid_limits(rig, points)
-    assert rig.derived["grid"] is kept
-    np.testing.assert_array_equal(first[0], again[0])
-    np.testing.assert_array_equal(first[1], again[1])
-    np.testing.assert_array_equal(np.concatenate([np.column_stack(c) for _b, c in kept]), rig.hand_positions())
-    big = rig.with_step(5.0)  # over KEPT_GRID_STATES: searched chunk by chunk each time, nothing kept
-    assert big.state_count > kinematics.KEPT_GRID_STATES
-    kinematics.exact_grid_limits(big, points[:1])
-    assert "grid" not in big.derived
+def test_a_grid_kept_for_its_limits_gives_the_limits_of_its_whole_grid_fk(arm2, arm4, monkeypatch):
+    """`exact_grid_limits` keeps the hands of the last small DH grids (`KEPT_GRID_STATES`): the
+    states and distances are those of the grid's FK done again, bit for bit; the kept arrays are
+    read-only; a grid over the size, a third grid or another rig's numbers are not answered from them."""
+    points = figure_points(arm4, 3.0, 1)
+    monkeypatch.setattr(kinematics, "_KEPT_GRIDS", {})
+    kept = kinematics.exact_grid_limits(arm4, points)
+    assert len(kinematics._KEPT_GRIDS) == 1
+    again = kinematics.exact_grid_limits(arm4.with_step(10.0), points)  # another Rig, the same grid
+    assert len(kinematics._KEPT_GRIDS) == 1 and all(not c.flags.writeable for chunk in
+                                                    next(iter(kinematics._KEPT_GRIDS.values())) for c in chunk[1:])
+    monkeypatch.setattr(kinematics, "KEPT_GRID_STATES", 0)  # nothing kept nor read: the whole FK each call
+    fresh = kinematics.exact_grid_limits(arm4, points)
+    for got in (kept, again):
+        assert got[0].tolist() == fresh[0].tolist() and got[1].tobytes() == fresh[1].tobytes()
+    monkeypatch.setattr(kinematics, "KEPT_GRID_STATES", 250_000)
+    longer = arm4.with_links([86.0, 55.0])  # other numbers: its own grid, the oldest dropped past two
+    for rig, targets in ((longer, points), (arm2, np.array([[30.0, 40.0, 0.0], [-60.0, 10.0, 0.0]]))):
+        _, distances = kinematics.exact_grid_limits(rig, targets)
+        assert np.array_equal(distances, nearest_distances(rig.hand_positions(), targets))
+    assert len(kinematics._KEPT_GRIDS) == kinematics.KEPT_GRIDS == 2
+    assert kinematics._grid_key(arm4) not in kinematics._KEPT_GRIDS
