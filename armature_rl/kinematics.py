@@ -279,6 +279,15 @@ def _grid_hand_chunks(rig: Rig):
     return kept
 
 
+def kept_grid_hands(rig: Rig) -> list | None:
+    """The hands of every state of a grid whose hands are kept (a DH grid of at most
+    `KEPT_GRID_STATES` states), in chunks of (first state, x, y, z) in state order, made and kept if
+    not yet; None for any other grid (its hands are never all in memory at once)."""
+    if rig.state_count > KEPT_GRID_STATES or _grid_key(rig) is None:
+        return None
+    return _grid_hand_chunks(rig)
+
+
 def exact_grid_limits(rig: Rig, targets: Sequence[Sequence[float]]) -> tuple[np.ndarray, np.ndarray]:
     """The nearest grid state of each target (the first in state order on ties) and its
     distance, by forward kinematics over the whole grid in chunks: (states (N,), distances (N,))."""

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import kinematics
 from .actions import encode_actions
 from .world import GridWorld, Goal
 
@@ -62,11 +63,60 @@ def shortest_path(world: GridWorld, start_state: int, goal: Goal, budget: int = 
         if found is None:
             found = world.optima[key] = _corridor_length(world, start_state, goal)
         return found
+    if length_only and _kept_whole_grid(world):
+        key = (start_state, goal.point, goal.radius, goal.grid_limit is None, "length")
+        found = world.optima.get(key)
+        if found is None:
+            found = world.optima[key] = _grid_length(world, start_state, goal)
+        return found
     key = (start_state, goal.point, goal.radius, goal.grid_limit is None, budget)
     found = world.optima.get(key)
     if found is None:
         found = world.optima[key] = _search(world, start_state, goal, budget)
     return found
+
+
+def _kept_whole_grid(world: GridWorld) -> bool:
+    """Whether the world is a whole grid (no walls) whose every hand `kinematics` keeps (a small DH
+    grid: the thesis's arms at 10 degrees): its optimum's length is then counted breadth first over
+    the whole grid in arrays (`_grid_length`)."""
+    return (world.allowed is None and world.corridor is None
+            and kinematics.kept_grid_hands(world.rig) is not None)
+
+
+def _grid_length(world: GridWorld, start_state: int, goal: Goal) -> Search:
+    """The fewest actions from ``start_state`` into the goal's region on a whole grid (the length A*
+    finds: breadth first is exact on unit steps), a frontier at a time: each action's move is the
+    state's index plus its stride where the joint stays within its range.  The goal's distances are
+    `world._Tables`' column arithmetic on the grid's kept hands (bit for bit), so the region is the
+    learner's.  A* in Python spent about 6 s of each Blender test tier measuring learned segments."""
+    if _no_grid_pose_in_region(world, goal):
+        return Search(None, None, 0, "unreachable")
+    gx, gy, gz = goal.point
+    inside = np.empty(world.state_count, dtype=bool)
+    for begin, x, y, z in kinematics.kept_grid_hands(world.rig):
+        total = np.square(x - gx)
+        total += np.square(y - gy)
+        total += np.square(z - gz)
+        inside[begin:begin + len(x)] = np.sqrt(total, out=total) <= goal.radius
+    moves = [(stride, count, direction, direction * stride) for joint, (stride, count) in
+             enumerate(zip(world.strides, world.shape)) for direction in (1, -1)]
+    seen = np.zeros(world.state_count, dtype=bool)
+    seen[start_state] = True
+    frontier, depth, expanded = np.array([start_state], dtype=np.int64), 0, 0
+    while len(frontier):
+        if inside[frontier].any():
+            return Search(None, None, expanded, length=depth)
+        expanded += len(frontier)
+        reached = []
+        for stride, count, direction, delta in moves:
+            moved = frontier // stride % count + direction
+            reached.append(frontier[(moved >= 0) & (moved < count)] + delta)
+        reached = np.unique(np.concatenate(reached))
+        frontier = reached[~seen[reached]]
+        seen[frontier] = True
+        depth += 1
+    return Search(None, None, expanded, "unreachable")
 
 
 def _no_grid_pose_in_region(world: GridWorld, goal: Goal) -> bool:

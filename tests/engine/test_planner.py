@@ -50,6 +50,27 @@ def test_a_star_equals_breadth_first_search_on_every_thesis_segment(arm4, world4
     assert compared == 37
 
 
+def test_the_length_alone_on_a_small_whole_grid_is_a_stars_by_breadth_first_arrays(arm2, arm4):
+    """`length_only` on a whole grid whose hands are kept (`planner._grid_length`): the length A* finds,
+    a start in the region 0, an unreachable point unreachable; with walls it is A* itself."""
+    params = load_params("tuned")
+    world, fresh = GridWorld(arm4), GridWorld(arm4)
+    rng = np.random.default_rng(3)
+    for start, end in rng.integers(0, arm4.state_count, size=(12, 2)).tolist():
+        goal = Goal(world, world.hand(end), params)
+        alone = shortest_path(world, start, goal, length_only=True)
+        assert alone.actions is None and alone.reason is None
+        assert alone.steps == shortest_path(fresh, start, Goal(fresh, fresh.hand(end), params)).steps, (start, end)
+    here = shortest_path(world, 5, Goal(world, world.hand(5), params), length_only=True)
+    assert here.steps == 0
+    small = GridWorld(arm2)
+    far = shortest_path(small, 0, Goal(small, (500.0, 0.0, 0.0), LearningParams(tolerance=1.0)), length_only=True)
+    assert far.steps is None and far.reason == "unreachable"
+    walled = world.restricted([7, 8], world.hands_of([7, 8]))
+    assert shortest_path(walled, 7, Goal(walled, walled.hand(8), LearningParams(tolerance=0.0)),
+                         length_only=True).steps == (0 if walled.hand(7) == walled.hand(8) else 1)
+
+
 def test_no_path_when_no_grid_pose_is_in_the_region_and_a_budget_says_so(arm2, world4, arm4):
     world = GridWorld(arm2)
     far = shortest_path(world, 0, Goal(world, (500.0, 0.0, 0.0), LearningParams(tolerance=1.0)))
