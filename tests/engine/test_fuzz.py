@@ -65,9 +65,9 @@ def deep(rng: random.Random):
     return value
 
 
-def _children(value):
-    """(value, key, item) of each item of a dict or a list, in order."""
-    return ((value, key, item) for key, item in (value.items() if isinstance(value, dict) else enumerate(value)))
+def _items(value):
+    """The (key, item) pairs of a dict or a list, in order."""
+    return iter(value.items()) if isinstance(value, dict) else enumerate(value)
 
 
 def paths_of(value) -> list:
@@ -75,14 +75,17 @@ def paths_of(value) -> list:
 
     With a stack, not nested generators: those passed each pair up through every level above it,
     and a mutated document nests 20 to 400 levels deep (`deep`), so listing its places took most
-    of this file's time. The same pairs in the same order, so the same seeds give the same cases."""
+    of this file's time. Each container rides on the stack beside its own (key, item) iterator (no
+    generator per container re-yielding it with every item). The same pairs in the same order, so
+    the same seeds give the same cases."""
     places = []
-    stack = [_children(value)] if isinstance(value, (dict, list)) else []
+    stack = [(value, _items(value))] if isinstance(value, (dict, list)) else []
     while stack:
-        for container, key, item in stack[-1]:
+        container, items = stack[-1]
+        for key, item in items:
             places.append((container, key))
             if isinstance(item, (dict, list)):
-                stack.append(_children(item))  # its places next, then the rest of this container's
+                stack.append((item, _items(item)))  # its places next, then the rest of this container's
                 break
         else:
             stack.pop()
