@@ -19,7 +19,7 @@ OUT        := out
 BUILD      := build
 BLENDER_EXT = $(shell $(1) -c "import pathlib, bpy; print(pathlib.Path(bpy.__file__).parents[2] / 'addons_core/bl_pkg/cli/blender_ext.py')")
 
-.PHONY: demo demo-alphabet demo-word character test test-serial test-engine test-engine-1 test-engine-2 test-blender test-blender-42 test-blender-50 validate build bench clean fuzz mutants
+.PHONY: demo demo-alphabet demo-word character test test-serial test-engine test-engine-1 test-engine-2 test-engine-3 test-blender test-blender-42 test-blender-50 validate build bench clean fuzz mutants
 
 $(VENV)/.installed:
 	$(PYTHON) -m venv $(VENV)
@@ -79,18 +79,22 @@ character: $(VENV)/.installed
 
 # The five tiers two at a time (the machines have 2 cores; each tier runs in one process); each
 # tier's output is shown whole when it ends (--output-sync), so the logs do not mix. The engine tier
-# is the longest (about 220 s in make test, the bpy tiers about 105 s each), so it runs as two
-# targets: test-engine-2, the test files of ENGINE_2, and test-engine-1, every other file of
-# tests/engine (a new file lands there), so each engine test runs once. make starts the targets in
-# the order of TIERS as slots free up: test-engine-1 (about 165 s) beside bpy 4.2 then 4.5, bpy 5.0
-# after it, test-engine-2 (about 55 s) and the validator in the other slot's gap, so both slots end
-# about together. `make test-engine` still runs the whole engine tier in one process, and `make
-# test-serial` the tiers one after another.
-ENGINE_2 := tests/engine/test_bench.py tests/engine/test_kinematics.py tests/engine/test_fuzz.py tests/engine/test_world.py
-TIERS := test-engine-1 test-blender-42 test-blender test-blender-50 test-engine-2 validate
+# holds about as much work as two bpy tiers (about 155 s alone, the bpy tiers about 57 s each), so it
+# runs as three targets of about 50 s: test-engine-2 (the files of ENGINE_2), test-engine-3 (those of
+# ENGINE_3) and test-engine-1 (every other file of tests/engine: a new file lands there), so each
+# engine test runs once (test_writing and test_text_record share a learned text: both in ENGINE_3).
+# make starts the targets in the order of TIERS as slots free up, and seven
+# pieces of about 50 s fill both slots about equally (bpy 4.2, the engine's first third, bpy 4.5,
+# its second, bpy 5.0 beside its last, then the validator). `make test-engine` still runs the whole
+# engine tier in one process, and `make test-serial` the targets one after another.
+ENGINE_2 := tests/engine/test_bench.py tests/engine/test_kinematics.py tests/engine/test_fuzz.py tests/engine/test_world.py \
+  tests/engine/test_fine.py
+ENGINE_3 := tests/engine/test_writing.py tests/engine/test_text_record.py tests/engine/test_sweep.py tests/engine/test_processes.py \
+  tests/engine/test_cli_write.py
+TIERS := test-blender-42 test-engine-1 test-blender test-engine-3 test-blender-50 test-engine-2 validate
 
 test:
-	@echo "make test: $(words $(TIERS)) targets (the engine tier in two), two at a time; each one's log is shown when it ends"
+	@echo "make test: $(words $(TIERS)) targets (the engine tier in three), two at a time; each one's log is shown when it ends"
 	@$(MAKE) --no-print-directory -j2 --output-sync=target $(TIERS)
 
 test-serial: $(TIERS)
@@ -99,10 +103,13 @@ test-engine: $(VENV)/.installed $(VENV)/.research
 	$(PY) -m pytest tests/engine -q -p no:cacheprovider
 
 test-engine-1: $(VENV)/.installed $(VENV)/.research
-	$(PY) -m pytest tests/engine $(addprefix --ignore=,$(ENGINE_2)) -q -p no:cacheprovider
+	$(PY) -m pytest tests/engine $(addprefix --ignore=,$(ENGINE_2) $(ENGINE_3)) -q -p no:cacheprovider
 
 test-engine-2: $(VENV)/.installed $(VENV)/.research
 	$(PY) -m pytest $(ENGINE_2) -q -p no:cacheprovider
+
+test-engine-3: $(VENV)/.installed $(VENV)/.research
+	$(PY) -m pytest $(ENGINE_3) -q -p no:cacheprovider
 
 # The manifest through each Blender's validator, then the build; the engine must be in the zip (its
 # listing read by Python: `zipfile -l | grep -q` closed the pipe early and printed a BrokenPipeError).
