@@ -15,6 +15,7 @@ threads, its GPU context) is not safe, so the panel and ``blender --command`` le
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import signal
 from typing import Callable
@@ -73,11 +74,12 @@ class ForkedWorkers:
         self._running: dict = {}  # the result pipe -> (process, handle)
 
     def submit(self, argument: object, handle: object) -> None:
-        receive, send = self._context.Pipe(duplex=False)
-        process = self._context.Process(target=_child, args=(self._run, argument, send), daemon=True)
-        self._running[receive] = (process, handle)  # before it starts: an interrupt then still stops it
-        process.start()
-        send.close()
+        with interrupts_held():
+            receive, send = self._context.Pipe(duplex=False)
+            process = self._context.Process(target=_child, args=(self._run, argument, send), daemon=True)
+            self._running[receive] = (process, handle)
+            process.start()
+            send.close()
 
     @property
     def running(self) -> int:
@@ -87,33 +89,55 @@ class ForkedWorkers:
         """The pieces that ended (none after ``timeout`` seconds): (handle, result, ""), or (handle, None,
         why) for a worker that died."""
         ended = []
-        for receive in self._wait(list(self._running), timeout):
-            process, handle = self._running.pop(receive)
-            try:
-                result = receive.recv()
-            except (EOFError, OSError):
-                result = None
-            receive.close()
-            process.join()
-            code = process.exitcode
-            ended.append((handle, result, "" if result is not None else
-                          f"worker exited with {'signal ' + str(-code) if code and code < 0 else 'code ' + str(code)}"))
+        ready = self._wait(list(self._running), timeout)  # an interrupt is taken here, while nothing is half done
+        with interrupts_held():
+            for receive in ready:
+                process, handle = self._running.pop(receive)
+                try:
+                    result = receive.recv()
+                except (EOFError, OSError):
+                    result = None
+                receive.close()
+                process.join()
+                code = process.exitcode
+                died = f"worker exited with {'signal ' + str(-code) if code and code < 0 else 'code ' + str(code)}"
+                ended.append((handle, result, "" if result is not None else died))
         return ended
 
     def close(self) -> None:
         """Stop the workers still running (an interrupted run does not wait for them)."""
-        started = [process for process, _ in self._running.values() if process.pid is not None]
-        for process in started:
-            process.kill()
-        for process in started:
-            process.join()
-        self._running.clear()
+        with interrupts_held():
+            started = [process for process, _ in self._running.values() if process.pid is not None]
+            for process in started:
+                process.kill()
+            for process in started:
+                process.join()
+            self._running.clear()
+
+
+@contextlib.contextmanager
+def interrupts_held():
+    """Ctrl-C held back (blocked, delivered when the block ends) while a worker is forked and recorded,
+    or its end is taken: an interrupt in the middle left a worker the parent did not know of, running
+    on, or a forked child that had not yet ignored it printing a traceback (about 1 run in 200)."""
+    if not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
 def _child(run: Callable, argument: object, send) -> None:
     # Ctrl-C reaches the terminal's whole process group: the parent stops the workers (`close`), so a
-    # worker does not die of it half way through sending, nor print a traceback of its own.
+    # worker does not die of it half way through sending, nor print a traceback of its own.  It is
+    # forked with the signal blocked (`interrupts_held`): ignored first, then unblocked, one that came
+    # in between is dropped.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
     send.send(run(argument))
     send.close()
 
