@@ -115,9 +115,12 @@ def test_a_worker_that_dies_is_a_clear_error_and_the_others_are_stopped(monkeypa
 
 def test_an_interrupt_stops_the_workers_at_once(tmp_path):
     # Ctrl-C reaches the whole process group: the parent says so in one line, and no worker is left.
+    # As from a terminal: a shell without job control starts its background jobs with Ctrl-C ignored,
+    # which a child would inherit (and then never see it), so the learner starts with the default.
     process = subprocess.Popen([sys.executable, "-m", "armature_rl", "learn", "--alphabet", "--workers", "2",
                                 "--out", "a.json"], cwd=str(tmp_path), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                               text=True, start_new_session=True, env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"})
+                               text=True, start_new_session=True, env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"},
+                               preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 60
     while "learning" not in (line := process.stderr.readline()) and time.monotonic() < deadline:
         pass
