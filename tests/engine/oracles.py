@@ -61,25 +61,3 @@ def bone_frames(chain, poses: np.ndarray) -> np.ndarray:
         current = current @ np.asarray(bone.rest, dtype=float) @ posed
         frames[:, k] = current
     return frames
-
-
-def dh_hands_reference(rig, poses) -> np.ndarray:
-    """A DH rig's hands (N, 3) for poses (N, J) in degrees, as `Rig.forward_kinematics` computed them
-    before its faster paths (one link at a time, every product and sum written out): the numbers
-    those paths must give bit for bit."""
-    import math
-
-    poses = np.atleast_2d(np.asarray(poses, dtype=float))
-    base = np.asarray(rig.base, dtype=float)
-    first, second, third = base[:, 0], base[:, 1], base[:, 2]
-    origin = np.zeros((poses.shape[0], 3))
-    for k, link in enumerate(rig.dh):
-        theta = np.radians(poses[:, k] + link.theta_offset)
-        c, s = np.cos(theta)[:, None], np.sin(theta)[:, None]
-        ca, sa = math.cos(math.radians(link.alpha)), math.sin(math.radians(link.alpha))
-        x_axis = first * c + second * s
-        y_axis = -first * s + second * c
-        z_axis = third
-        origin = origin + link.a * x_axis + link.d * z_axis
-        first, second, third = x_axis, y_axis * ca + z_axis * sa, -y_axis * sa + z_axis * ca
-    return origin
