@@ -63,11 +63,12 @@ def shortest_path(world: GridWorld, start_state: int, goal: Goal, budget: int = 
         if found is None:
             found = world.optima[key] = _corridor_length(world, start_state, goal)
         return found
-    if length_only and _kept_whole_grid(world):
+    kept = kinematics.kept_grid_hands(world.rig) if length_only and world.allowed is None else None
+    if kept is not None:  # a whole grid whose every hand `kinematics` keeps (the thesis's arms at 10 degrees)
         key = (start_state, goal.point, goal.radius, goal.grid_limit is None, "length")
         found = world.optima.get(key)
         if found is None:
-            found = world.optima[key] = _grid_length(world, start_state, goal)
+            found = world.optima[key] = _grid_length(world, start_state, goal, kept)
         return found
     key = (start_state, goal.point, goal.radius, goal.grid_limit is None, budget)
     found = world.optima.get(key)
@@ -76,15 +77,7 @@ def shortest_path(world: GridWorld, start_state: int, goal: Goal, budget: int = 
     return found
 
 
-def _kept_whole_grid(world: GridWorld) -> bool:
-    """Whether the world is a whole grid (no walls) whose every hand `kinematics` keeps (a small DH
-    grid: the thesis's arms at 10 degrees): its optimum's length is then counted breadth first over
-    the whole grid in arrays (`_grid_length`)."""
-    return (world.allowed is None and world.corridor is None
-            and kinematics.kept_grid_hands(world.rig) is not None)
-
-
-def _grid_length(world: GridWorld, start_state: int, goal: Goal) -> Search:
+def _grid_length(world: GridWorld, start_state: int, goal: Goal, kept: list) -> Search:
     """The fewest actions from ``start_state`` into the goal's region on a whole grid (the length A*
     finds: breadth first is exact on unit steps), a frontier at a time: each action's move is the
     state's index plus its stride where the joint stays within its range.  The goal's distances are
@@ -94,13 +87,13 @@ def _grid_length(world: GridWorld, start_state: int, goal: Goal) -> Search:
         return Search(None, None, 0, "unreachable")
     gx, gy, gz = goal.point
     inside = np.empty(world.state_count, dtype=bool)
-    for begin, x, y, z in kinematics.kept_grid_hands(world.rig):
+    for begin, x, y, z in kept:
         total = np.square(x - gx)
         total += np.square(y - gy)
         total += np.square(z - gz)
         inside[begin:begin + len(x)] = np.sqrt(total, out=total) <= goal.radius
-    moves = [(stride, count, direction, direction * stride) for joint, (stride, count) in
-             enumerate(zip(world.strides, world.shape)) for direction in (1, -1)]
+    moves = [(stride, count, direction, direction * stride) for stride, count in zip(world.strides, world.shape)
+             for direction in (1, -1)]
     seen = np.zeros(world.state_count, dtype=bool)
     seen[start_state] = True
     frontier, depth, expanded = np.array([start_state], dtype=np.int64), 0, 0
