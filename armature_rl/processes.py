@@ -3,9 +3,11 @@
 A figure's strings depend only on its own inputs: every segment draws from a generator of the seed,
 its start, its goal and its attempt (`segments.attempt_rng`), and what one figure learns never steers
 another.  So a worker that learns one figure of a `LearningJob` (`LearningJob.only`) gets the strings
-the whole job gets in one process, and the figures of an alphabet share the machine's cores.  What
-differs: a worker cannot take a segment another figure learned from the job's cache (a record's
-``reused_segments`` then counts only its own), and each worker holds its own copy of what it learns.
+the whole job gets in one process, and the figures of an alphabet share the machine's cores.  A worker
+learns one figure after another (the next longest when it is free), keeping its world's blocks of
+states entered.  What differs: a figure does not take a segment another figure learned from the job's
+cache (a record's ``reused_segments`` then counts only its own), and each worker holds its own copy of
+what it learns.
 
 Fork only (Linux, macOS): the workers inherit the job, already checked and with its grid limits
 found, instead of receiving it pickled.  Blender never runs this: forking Blender's process (its
@@ -58,28 +60,39 @@ def fork_available() -> bool:
 
 
 class ForkedWorkers:
-    """A forked process per piece of work (so a dead one loses only its piece), at most ``workers`` at
-    once, each calling ``run(argument)`` and sending back what it returns: the sweep's local backend
-    and `run_in_processes`' pool."""
+    """Forked processes, at most ``workers`` at once, each calling ``run(argument)`` and sending back what
+    it returns: the sweep's local backend and `run_in_processes`' pool.
 
-    def __init__(self, workers: int, run: Callable):
+    By default a process per piece of work, so a dead one loses only its piece (the sweep's trials).
+    With ``reuse`` a process that finished takes the next piece, keeping what its earlier pieces left
+    in memory (a job's world: the blocks of states entered, their hands and rewards), so the figures
+    after a worker's first do not enter them again."""
+
+    def __init__(self, workers: int, run: Callable, reuse: bool = False):
         # Imported here: multiprocessing brings in socket, which the engine's modules never import
         # (tests/engine/test_package.py); only work in processes needs it.
         import multiprocessing.connection
 
         self.capacity = workers
         self._run = run
+        self._reuse = reuse
         self._wait = multiprocessing.connection.wait
         self._context = multiprocessing.get_context("fork")
-        self._running: dict = {}  # the result pipe -> (process, handle)
+        self._running: dict = {}  # a worker's end of its pipe -> (process, handle)
+        self._idle: list = []  # with reuse: (pipe, process) of the workers waiting for a piece
 
     def submit(self, argument: object, handle: object) -> None:
         with interrupts_held():
-            receive, send = self._context.Pipe(duplex=False)
-            process = self._context.Process(target=_child, args=(self._run, argument, send), daemon=True)
-            self._running[receive] = (process, handle)
-            process.start()
-            send.close()
+            if self._idle:
+                pipe, process = self._idle.pop()
+                pipe.send(argument)
+            else:
+                pipe, child_end = self._context.Pipe(duplex=self._reuse)
+                process = self._context.Process(target=_child, args=(self._run, argument, child_end, self._reuse),
+                                                daemon=True)
+                process.start()
+                child_end.close()
+            self._running[pipe] = (process, handle)
 
     @property
     def running(self) -> int:
@@ -91,13 +104,17 @@ class ForkedWorkers:
         ended = []
         ready = self._wait(list(self._running), timeout)  # an interrupt is taken here, while nothing is half done
         with interrupts_held():
-            for receive in ready:
-                process, handle = self._running.pop(receive)
+            for pipe in ready:
+                process, handle = self._running.pop(pipe)
                 try:
-                    result = receive.recv()
+                    result = pipe.recv()
                 except (EOFError, OSError):
                     result = None
-                receive.close()
+                if result is not None and self._reuse:
+                    self._idle.append((pipe, process))
+                    ended.append((handle, result, ""))
+                    continue
+                pipe.close()
                 process.join()
                 code = process.exitcode
                 died = f"worker exited with {'signal ' + str(-code) if code and code < 0 else 'code ' + str(code)}"
@@ -105,14 +122,18 @@ class ForkedWorkers:
         return ended
 
     def close(self) -> None:
-        """Stop the workers still running (an interrupted run does not wait for them)."""
+        """Stop the workers still running or waiting (an interrupted run does not wait for them)."""
         with interrupts_held():
-            started = [process for process, _ in self._running.values() if process.pid is not None]
+            started = [process for process, _ in self._running.values()] + [process for _, process in self._idle]
+            started = [process for process in started if process.pid is not None]
             for process in started:
                 process.kill()
             for process in started:
                 process.join()
+            for pipe in list(self._running) + [pipe for pipe, _ in self._idle]:
+                pipe.close()
             self._running.clear()
+            self._idle.clear()
 
 
 @contextlib.contextmanager
@@ -130,7 +151,7 @@ def interrupts_held():
         signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
-def _child(run: Callable, argument: object, send) -> None:
+def _child(run: Callable, argument: object, pipe, reuse: bool) -> None:
     # Ctrl-C reaches the terminal's whole process group: the parent stops the workers (`close`), so a
     # worker does not die of it half way through sending, nor print a traceback of its own.  It is
     # forked with the signal blocked (`interrupts_held`): ignored first, then unblocked, one that came
@@ -138,8 +159,15 @@ def _child(run: Callable, argument: object, send) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     if hasattr(signal, "pthread_sigmask"):
         signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
-    send.send(run(argument))
-    send.close()
+    while True:
+        pipe.send(run(argument))
+        if not reuse:
+            break
+        try:
+            argument = pipe.recv()
+        except EOFError:  # the parent closed the pipe: no more work
+            break
+    pipe.close()
 
 
 def run_in_processes(job: LearningJob, workers: int, progress: Callable[[LearningJob], None] | None = None,
@@ -157,7 +185,7 @@ def run_in_processes(job: LearningJob, workers: int, progress: Callable[[Learnin
     job.begin()
     pending = sorted(range(figures), key=lambda i: -job.figure_segments[i])
     results: dict[int, FigureResult] = {}
-    pool = ForkedWorkers(workers, _learn_one)
+    pool = ForkedWorkers(workers, _learn_one, reuse=True)
     try:
         while pending or pool.running:
             while pending and pool.running < workers:
@@ -180,4 +208,9 @@ def run_in_processes(job: LearningJob, workers: int, progress: Callable[[Learnin
 
 
 def _learn_one(index: int) -> FigureResult:
-    return _JOB.only(index).run()[0]
+    job = _JOB.only(index)
+    # The cache as it was at the fork, for every figure of a worker: a figure takes none of the segments
+    # its worker learned for another, so its record is the same whichever worker learns it, and after
+    # whichever figures (the world's blocks, hands and rewards are kept: they change no result).
+    job.cache = dict(_JOB.cache)
+    return job.run()[0]

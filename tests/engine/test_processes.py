@@ -66,6 +66,36 @@ def test_workers_learn_the_records_of_one_process(preset, names):
         assert sum(shared_reused) < sum(alone_reused)
 
 
+def test_a_free_worker_takes_the_next_piece_only_with_reuse():
+    for reuse, most in ((True, 2), (False, 5)):
+        pool = processes.ForkedWorkers(2, lambda piece: (piece, os.getpid()), reuse=reuse)
+        pending, done = list(range(5)), {}
+        try:
+            while pending or pool.running:
+                while pending and pool.running < 2:
+                    piece = pending.pop(0)
+                    pool.submit(piece, piece)
+                done.update((handle, result) for handle, result, _ in pool.wait(5))
+        finally:
+            pool.close()
+        assert sorted(done) == list(range(5)) and all(done[k][0] == k for k in done)
+        pids = {pid for _, pid in done.values()}
+        assert len(pids) == most and os.getpid() not in pids
+
+
+def test_a_figure_learned_after_another_in_the_same_worker_has_its_record_of_a_worker_of_its_own():
+    # Three figures of one arc: in one process the smaller ones take the circle's segments from the
+    # cache; a worker that learned the circle first must not (the record would depend on the schedule).
+    names = ("circle", "semicircle", "quartercircle")
+    records = []
+    for workers in (2, 3):  # the third figure learned by a worker that learned one before / by its own
+        world, job = alphabet_job("tuned", names)
+        records.append([figure_record(r, world.rig) for r in processes.run_in_processes(job, workers)])
+    assert [without_per_run(r) for r in records[0]] == [without_per_run(r) for r in records[1]]
+    assert ([r["metrics"]["reused_segments"] for r in records[0]]
+            == [r["metrics"]["reused_segments"] for r in records[1]])
+
+
 def test_one_worker_a_single_figure_and_a_text_run_in_this_process(monkeypatch):
     def no_fork(*args, **kwargs):
         raise AssertionError("forked")
@@ -110,6 +140,16 @@ def test_a_worker_that_dies_is_a_clear_error_and_the_others_are_stopped(monkeypa
     world, job = alphabet_job("tuned", ("vline", "hline", "circle"))
     monkeypatch.setattr(LearningJob, "only", lambda self, index: os._exit(3))  # in the forked worker
     with pytest.raises(ArmatureRLError, match=r"ended without its result \(worker exited with code 3\).*--workers 1"):
+        processes.run_in_processes(job, 2)
+
+
+def test_a_worker_that_dies_on_its_second_figure_is_the_same_clear_error(monkeypatch):
+    world, job = alphabet_job("tuned", ("vline", "hline", "circle"))
+    last = min(range(3), key=lambda i: job.figure_segments[i])  # the fewest segments: started last, by a free worker
+    only = LearningJob.only
+    monkeypatch.setattr(LearningJob, "only", lambda self, index: os._exit(4) if index == last else only(self, index))
+    with pytest.raises(ArmatureRLError, match=rf"{job.figure_names[last]!r} ended without its result "
+                                              r"\(worker exited with code 4\)"):
         processes.run_in_processes(job, 2)
 
 
