@@ -51,10 +51,7 @@ def _grid(rig: Rig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def jacobian(rig: Rig, poses: np.ndarray, h: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
     """Hands (N, 3) and d hand / d angle in units per degree (N, 3, J), in one FK call."""
     poses = np.atleast_2d(np.asarray(poses, dtype=float))
-    n, j = poses.shape
-    batch = np.repeat(poses[:, None, :], j + 1, axis=1)
-    batch[:, 1:, :] += h * np.eye(j)[None]
-    hands = rig.forward_kinematics(batch.reshape(-1, j)).reshape(n, j + 1, 3)
+    hands = rig.nudged_hands(poses, h)
     return hands[:, 0, :], np.transpose((hands[:, 1:, :] - hands[:, :1, :]) / h, (0, 2, 1))
 
 

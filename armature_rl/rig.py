@@ -35,6 +35,7 @@ MAX_JOINT_VALUES = 1_000_000
 # Up to this many poses forward kinematics runs on Python floats (`Rig._few_hands`): numpy's
 # per-call cost is most of the time for the few poses of a Jacobian or an IK step.
 FEW_POSES = 16
+NUDGE_SHARED_MIN = 256  # poses from which `Rig.nudged_hands` shares the links before a moved joint
 
 
 @dataclass(frozen=True)
@@ -210,22 +211,44 @@ class Rig:
         # Only the translation column is needed, so chain (rotation, origin)
         # instead of full 4x4 products: about three times faster for the
         # whole grid, and this runs once per rig and learning task.
-        # The rotation is kept as its three columns (N, 3) each: the same products in the same
-        # order as the stacked (N, 3, 3) form, without a stack and strided reads per link.  The
-        # base's columns (3,) broadcast against the first link's (N, 1) angles by themselves.
-        base = np.asarray(self.base, dtype=float)
-        first, second, third = base[:, 0], base[:, 1], base[:, 2]
-        origin = np.zeros((poses.shape[0], 3))
+        state = self._base_state(poses.shape[0])
         for k, link in enumerate(self.dh):
             theta = np.radians(poses[:, k] + link.theta_offset)
-            c, s = np.cos(theta)[:, None], np.sin(theta)[:, None]
-            ca, sa = math.cos(math.radians(link.alpha)), math.sin(math.radians(link.alpha))
-            x_axis = first * c + second * s
-            y_axis = -first * s + second * c
-            z_axis = third
-            origin = origin + link.a * x_axis + link.d * z_axis
-            first, second, third = x_axis, y_axis * ca + z_axis * sa, -y_axis * sa + z_axis * ca
-        return origin
+            state = _through_link(state, np.cos(theta)[:, None], np.sin(theta)[:, None], link)
+        return state[3]
+
+    def nudged_hands(self, poses: np.ndarray, h: float) -> np.ndarray:
+        """The hand at each pose (N, J) and at it with each joint in turn ``h`` degrees further, (N, J+1, 3):
+        bit for bit `forward_kinematics` of those N (J+1) poses (a numerical Jacobian's), but a pose moved
+        at joint k goes on from its pose's frame before k, and shares its sines and cosines after it:
+        J (J+3)/2 links' products and 2J sines of N poses instead of J (J+1) of each."""
+        poses = np.atleast_2d(np.asarray(poses, dtype=float))
+        n, j = poses.shape
+        # -0.0 + 0.0 is 0.0: a batch's unmoved angles are pose + h * 0, which may change a zero's sign.
+        # Below `NUDGE_SHARED_MIN` poses the 2J calls cost more than the products they save.
+        if self.chain is not None or n < NUDGE_SHARED_MIN or (np.signbit(poses) & (poses == 0)).any():
+            batch = np.repeat(poses[:, None, :], j + 1, axis=1)
+            batch[:, 1:, :] += h * np.eye(j)[None]
+            return self.forward_kinematics(batch.reshape(-1, j)).reshape(n, j + 1, 3)
+        # Through link k go the poses and those moved at a joint before k (each as far as its pose's
+        # frame before the move), and the poses moved at k, which go on from the poses' frame there:
+        # J calls on (2..J+1) N rows, in the order [poses, moved at 0, ..., moved at J-1].
+        state = self._base_state(2 * n)
+        for k, link in enumerate(self.dh):
+            theta = np.radians(poses[:, k] + link.theta_offset)
+            moved = np.radians((poses[:, k] + h) + link.theta_offset)
+            if k:
+                state = tuple(np.concatenate([part, part[:n]]) for part in state)
+            c = np.concatenate([np.tile(np.cos(theta), k + 1), np.cos(moved)])[:, None]
+            s = np.concatenate([np.tile(np.sin(theta), k + 1), np.sin(moved)])[:, None]
+            state = _through_link(state, c, s, link)
+        return state[3].reshape(j + 1, n, 3).transpose(1, 0, 2)
+
+    def _base_state(self, count: int) -> tuple:
+        """`_through_link`'s state before the first link: the base's columns (3,), which broadcast against
+        the first link's (N, 1) angles by themselves, and the origin (N, 3)."""
+        base = np.asarray(self.base, dtype=float)
+        return base[:, 0], base[:, 1], base[:, 2], np.zeros((count, 3))
 
     @cached_property
     def _dh_numbers(self) -> tuple:
@@ -335,6 +358,19 @@ class Rig:
             "step_deg": self.step,
             "joints": [{"name": j.name, "min": j.minimum, "max": j.maximum} for j in self.joints],
         }
+
+
+def _through_link(state: tuple, c: np.ndarray, s: np.ndarray, link: DHLink) -> tuple:
+    """The frame after ``link`` at angles of cosines ``c`` and sines ``s`` (N, 1) from the frame before it, each frame as
+    its rotation's three columns (N, 3) and its origin (N, 3): the same products in the same order as the
+    stacked (N, 3, 3) form, without a stack and strided reads per link."""
+    first, second, third, origin = state
+    ca, sa = math.cos(math.radians(link.alpha)), math.sin(math.radians(link.alpha))
+    x_axis = first * c + second * s
+    y_axis = -first * s + second * c
+    z_axis = third
+    origin = origin + link.a * x_axis + link.d * z_axis
+    return x_axis, y_axis * ca + z_axis * sa, -y_axis * sa + z_axis * ca, origin
 
 
 def dh_matrices(theta_deg: np.ndarray, link: DHLink) -> np.ndarray:

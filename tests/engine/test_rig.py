@@ -133,3 +133,31 @@ def test_a_few_poses_on_python_floats_give_the_array_paths_hands_bit_for_bit(arm
         arrays = rig.forward_kinematics(poses)
         assert hands.shape == arrays.shape == (len(poses), 3)
         assert hands.tobytes() == arrays.tobytes(), (rig.id, poses[:3])
+
+
+def test_a_jacobians_nudged_poses_share_the_links_before_their_joint_bit_for_bit(arm2, arm4):
+    """`Rig.nudged_hands` (the numerical Jacobian's N (J + 1) hands) goes on from a pose's frame before the
+    moved joint: the hands of forward kinematics of every nudged pose, bit for bit, on arm2, arm4 and DH
+    rows of their own under a turned base, at sizes on both sides of `NUDGE_SHARED_MIN` and with the
+    signed zeros that make it take the plain path."""
+    from dataclasses import replace
+
+    from armature_rl import rig as rig_module
+
+    rng = np.random.default_rng(5)
+    rows = tuple({"a": a, "alpha": alpha, "d": d, "theta_offset": offset} for a, alpha, d, offset in
+                 [(12.5, 90.0, 0.0, 30.0), (0.0, -37.0, 8.25, 0.0), (40.0, 0.0, -3.0, -90.0), (7.0, 121.0, 1.5, 15.0)])
+    turned, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    other = replace(arm4, dh_rows=rows, base=tuple(map(tuple, turned.tolist())))
+    for rig in (arm2, arm4, other):
+        width = len(rig.joints)
+        for count in (1, rig_module.NUDGE_SHARED_MIN - 1, rig_module.NUDGE_SHARED_MIN, 3 * rig_module.NUDGE_SHARED_MIN):
+            for poses in (rng.uniform(-400.0, 400.0, (count, width)),
+                          rng.choice([0.0, 90.0, -90.0, 180.0, 45.0], (count, width)),
+                          rng.choice([0.0, -0.0, 30.0], (count, width))):
+                for h in (1e-3, 0.5):
+                    batch = np.repeat(poses[:, None, :], width + 1, axis=1)
+                    batch[:, 1:, :] += h * np.eye(width)[None]
+                    plain = rig.forward_kinematics(batch.reshape(-1, width)).reshape(count, width + 1, 3)
+                    nudged = rig.nudged_hands(poses, h)
+                    assert nudged.shape == plain.shape and nudged.tobytes() == plain.tobytes(), (rig.id, count, h)
