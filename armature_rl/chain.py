@@ -95,20 +95,48 @@ class Chain:
         base, bones, end = self._fast
         rotation = origin = None
         for rest, factors in bones:
-            local = None
-            for axis, joint, angle in factors:  # the order's first axis first: R_C @ R_B @ R_A
-                values = np.radians(poses[:, joint]) if joint is not None else np.full(count, angle)
-                r = axis_rotations(axis, values)
-                local = r if local is None else r @ local
-            turned = rest[:3, :3] @ local if local is not None else np.broadcast_to(rest[:3, :3], (count, 3, 3))
-            if rotation is None:
-                origin = np.broadcast_to(rest[:3, 3], (count, 3)).copy()
-                rotation = turned
-            else:
-                origin = origin + rotation @ rest[:3, 3]
-                rotation = rotation @ turned
+            mine = [axis_rotations(axis, np.radians(poses[:, joint]) if joint is not None else np.full(count, angle))
+                    for axis, joint, angle in factors]  # the order's first axis first: R_C @ R_B @ R_A
+            rotation, origin = _through_bone(rotation, origin, rest, _turned(rest, mine, count), count)
         hand = origin + rotation @ end
         return hand @ base[:3, :3].T + base[:3, 3]
+
+    def nudged_hands(self, poses: np.ndarray, h: float) -> np.ndarray | None:
+        """`forward_kinematics` of each pose (N, J) and of it with each joint in turn ``h`` degrees further,
+        (N, J+1, 3), bit for bit, or None where a zero's sign would differ (-0.0 + 0.0 is 0.0: the batch's
+        unmoved angles are pose + h * 0).  A pose moved at a joint of bone b shares the bones before b
+        and, after b, their rotations (a numerical Jacobian's poses: a 7-joint chain's 8 N poses make
+        about half the products)."""
+        poses = np.atleast_2d(np.asarray(poses, dtype=float))
+        if (np.signbit(poses) & (poses == 0)).any():
+            return None
+        count, joints = poses.shape
+        base, bones, end = self._fast
+        rotations = []  # per bone, its factors' rotations (application order), and its turned rest
+        for rest, factors in bones:
+            mine = [axis_rotations(axis, np.radians(poses[:, joint]) if joint is not None else np.full(count, angle))
+                    for axis, joint, angle in factors]
+            rotations.append((mine, _turned(rest, mine, count)))
+        after = []  # per bone, the chain's (rotation, origin) after it, at the poses themselves
+        rotation = origin = None
+        for (rest, _), (_, turned) in zip(bones, rotations):
+            rotation, origin = _through_bone(rotation, origin, rest, turned, count)
+            after.append((rotation, origin))
+        hands = np.empty((count, joints + 1, 3))
+        hands[:, 0] = origin + rotation @ end
+        for number, (rest, factors) in enumerate(bones):
+            for place, (axis, joint, _angle) in enumerate(factors):
+                if joint is None:
+                    continue
+                mine = list(rotations[number][0])
+                mine[place] = axis_rotations(axis, np.radians(poses[:, joint] + h))
+                before = after[number - 1] if number else (None, None)
+                rotation, origin = _through_bone(*before, rest, _turned(rest, mine, count), count)
+                for later in range(number + 1, len(bones)):
+                    rotation, origin = _through_bone(rotation, origin, bones[later][0], rotations[later][1], count)
+                hands[:, joint + 1] = origin + rotation @ end
+        # The base's transform on the whole batch at once, as `forward_kinematics` makes it.
+        return (hands.reshape(-1, 3) @ base[:3, :3].T + base[:3, 3]).reshape(count, joints + 1, 3)
 
     def grid_kinematics(self, axes: Sequence[np.ndarray]) -> np.ndarray | None:
         """`forward_kinematics` of every pose of the grid ``axes[0] x axes[1] x ...`` (degrees per joint;
@@ -238,6 +266,21 @@ def euler_matrices(order: str, angles: np.ndarray) -> np.ndarray:
         r = axis_rotations(AXES.index(axis_name), angles[:, AXES.index(axis_name)])
         matrix = r if matrix is None else r @ matrix
     return matrix
+
+
+def _turned(rest: np.ndarray, rotations: list, count: int) -> np.ndarray:
+    """A bone's rest rotation times its local rotation (its factors' product, the first applied first)."""
+    local = None
+    for r in rotations:
+        local = r if local is None else r @ local
+    return rest[:3, :3] @ local if local is not None else np.broadcast_to(rest[:3, :3], (count, 3, 3))
+
+
+def _through_bone(rotation, origin, rest: np.ndarray, turned: np.ndarray, count: int) -> tuple:
+    """The chain's (rotation, origin) after a bone from those before it (None before the first)."""
+    if rotation is None:
+        return turned, np.broadcast_to(rest[:3, 3], (count, 3)).copy()
+    return rotation @ turned, origin + rotation @ rest[:3, 3]
 
 
 def axis_rotations(axis: int, angles: np.ndarray) -> np.ndarray:

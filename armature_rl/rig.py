@@ -36,6 +36,7 @@ MAX_JOINT_VALUES = 1_000_000
 # per-call cost is most of the time for the few poses of a Jacobian or an IK step.
 FEW_POSES = 16
 NUDGE_SHARED_MIN = 256  # poses from which `Rig.nudged_hands` shares the links before a moved joint
+NUDGE_SHARED_MIN_CHAIN = 100  # and a chain's bones (`Chain.nudged_hands`; 6 joints gain from 60, 4 from 150)
 
 
 @dataclass(frozen=True)
@@ -224,6 +225,10 @@ class Rig:
         J (J+3)/2 links' products and 2J sines of N poses instead of J (J+1) of each."""
         poses = np.atleast_2d(np.asarray(poses, dtype=float))
         n, j = poses.shape
+        if self.chain is not None and n >= NUDGE_SHARED_MIN_CHAIN:
+            shared = self.chain.nudged_hands(poses, h)
+            if shared is not None:
+                return shared
         # -0.0 + 0.0 is 0.0: a batch's unmoved angles are pose + h * 0, which may change a zero's sign.
         # Below `NUDGE_SHARED_MIN` poses the 2J calls cost more than the products they save.
         if self.chain is not None or n < NUDGE_SHARED_MIN or (np.signbit(poses) & (poses == 0)).any():

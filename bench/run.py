@@ -30,8 +30,8 @@ several runs with ``time.perf_counter``.  Sections:
    against <= 30 s and 1 GB for `ARM7_TARGET_FIGURE`; the other figures
    (`ARM7_FIGURES`) and ``fine`` are reported.
 
-``--only fine``, ``--only writing`` and ``--only arm7`` run sections 6, 7
-and 8 alone.
+``--only throughput``, ``--only fine``, ``--only writing`` and ``--only arm7`` run sections 1,
+6, 7 and 8 alone (and ``--only`` the others listed by ``--help``).
 
 ``--quick`` runs a tiny setting (few episodes, one seed, one figure on the
 5 degree grid, a small bake) to check that the harness works; its numbers
@@ -660,6 +660,31 @@ def section_motion(cfg: dict) -> dict:
     return {**base, "cases": measured, "status": status(bool(ok))}
 
 
+def markdown_throughput(t: dict) -> list:
+    out = ["## 1. Learner throughput", "",
+            f"The first {t['segments_count']} segments of the circle on `arm4` (10 degree grid, "
+            f"{t['states']:,} states), chained from the grid pose nearest v1, `tuned` preset with "
+            f"restarts = 0 so both run exactly {t['episodes']} episodes of at most {t['step_cap']} steps "
+            f"per segment, seed {t['seed']}; median of {t['repeats']} interleaved runs.",
+            "The shipped time is the wall time of `segments.learn_segment` (which also does the "
+            "breadth-first optimum and the greedy walk); the reference (`bench/reference_qlearning.py`: "
+            "dense numpy Q, numpy next-state table, both indexed per step) includes its distances, "
+            f"Q initialisation and greedy walk; its next-state table is built once outside the timing "
+            f"({t['reference']['next_state_table_seconds'] * 1000:.0f} ms).", "",
+            "| | Transitions | Seconds (median) | Transitions/s | Segments reached |", "|---|---|---|---|---|"]
+    for name in ("shipped", "reference"):
+        r = t[name]
+        out.append(f"| {name} | {r['transitions']:,} | {r['seconds_median']:.4f} | "
+                   f"{r['transitions_per_second']:,.0f} | {r['segments_reached']} / {t['segments_count']} |")
+    out += ["", f"Ratio **{t['ratio']:.2f}** (target >= 3): **{t['status']}**.", "",
+            f"Diagnostic (not the measure above): of the shipped time, "
+            f"{t['shipped']['setup_seconds_median'] * 1000:.0f} ms is per-segment setup "
+            "(distances, and the breadth-first optimum the reference does not compute; timed as the same calls with "
+            "solver = planner); without it the shipped loop runs about "
+            f"{t['shipped']['learning_only_transitions_per_second']:,.0f} transitions/s."]
+    return out
+
+
 def markdown_motion(m: dict) -> list:
     lines = [f"## {m['title']}", "", f"Target: {m['target']}. Status: **{m['status']}**", ""]
     if "cases" not in m:
@@ -743,28 +768,8 @@ def markdown(doc: dict) -> str:
         out.append(f"| 8. 7-DOF arm, {row['figure']} (tuned, 10 degree), cold | {row['seconds_median']:.2f} s, "
                    f"{mib(row['peak_rss_bytes'])}, {'complete' if row['metrics']['complete'] else 'not complete'} | "
                    f"<= 30 s, <= 1 GB, complete | {s['arm7']['status']} |")
-    out += ["", "## 1. Learner throughput", "",
-            f"The first {t['segments_count']} segments of the circle on `arm4` (10 degree grid, "
-            f"{t['states']:,} states), chained from the grid pose nearest v1, `tuned` preset with "
-            f"restarts = 0 so both run exactly {t['episodes']} episodes of at most {t['step_cap']} steps "
-            f"per segment, seed {t['seed']}; median of {t['repeats']} interleaved runs.",
-            "The shipped time is the wall time of `segments.learn_segment` (which also does the "
-            "breadth-first optimum and the greedy walk); the reference (`bench/reference_qlearning.py`: "
-            "dense numpy Q, numpy next-state table, both indexed per step) includes its distances, "
-            f"Q initialisation and greedy walk; its next-state table is built once outside the timing "
-            f"({t['reference']['next_state_table_seconds'] * 1000:.0f} ms).", "",
-            "| | Transitions | Seconds (median) | Transitions/s | Segments reached |", "|---|---|---|---|---|"]
-    for name in ("shipped", "reference"):
-        r = t[name]
-        out.append(f"| {name} | {r['transitions']:,} | {r['seconds_median']:.4f} | "
-                   f"{r['transitions_per_second']:,.0f} | {r['segments_reached']} / {t['segments_count']} |")
-    out += ["", f"Ratio **{t['ratio']:.2f}** (target >= 3): **{t['status']}**.", "",
-            f"Diagnostic (not the measure above): of the shipped time, "
-            f"{t['shipped']['setup_seconds_median'] * 1000:.0f} ms is per-segment setup "
-            "(distances, and the breadth-first optimum the reference does not compute; timed as the same calls with "
-            "solver = planner); without it the shipped loop runs about "
-            f"{t['shipped']['learning_only_transitions_per_second']:,.0f} transitions/s.", "",
-            "## 2. Time to the whole alphabet", "",
+    out += [""] + markdown_throughput(t) + [""]
+    out += ["## 2. Time to the whole alphabet", "",
             f"`arm4`, 10 degree grid, `tuned` (episodes {a['episodes']}), the seven figures, cold start: "
             f"{a['includes']}. Seeds {a['seeds']}, one run each.", "",
             "| Seed | Seconds | Figures complete |", "|---|---|---|"]
@@ -1033,6 +1038,7 @@ def check_finite(value, where="results"):
 
 # The sections ``--only`` runs alone: (section, its markdown, the results' title).
 ONLY = {
+    "throughput": (section_throughput, markdown_throughput, "learner throughput"),
     "fine": (section_fine, markdown_fine, "fine drawing"),
     "writing": (section_writing, markdown_writing, "writing"),
     "arm7": (section_arm7, markdown_arm7, "a 7-DOF arm"),

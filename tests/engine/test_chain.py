@@ -1,6 +1,7 @@
 """The chain kinematics kind (armature_rl/chain.py) against independent products and the DH kind."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,6 +14,8 @@ from armature_rl.rig import load_rig, rig_from_dict
 from armature_rl.world import GridWorld
 
 from .oracles import bone_frames
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def rotation(axis: str, degrees: float) -> np.ndarray:
@@ -151,3 +154,28 @@ def test_bad_chain_rigs_are_refused(change, message):
 def test_dh_rigs_are_unchanged_by_the_chain_kind():
     rig = load_rig("arm4")
     assert rig.chain is None and "kinematics" not in rig.to_dict()
+
+
+@pytest.mark.parametrize("source", ["hand built", "metarig arm"])
+def test_a_jacobians_nudged_poses_on_a_chain_share_the_bones_before_their_joint_bit_for_bit(source):
+    """`Chain.nudged_hands`: the hands of `forward_kinematics` of each pose and of it nudged at each joint,
+    bit for bit, on a hand-built chain (held angles, a quaternion bone) and the metarig's 6-DOF arm;
+    None (the caller's plain batch) where a signed zero would differ."""
+    rig = (rig_from_dict(HAND_BUILT) if source == "hand built"
+           else load_rig(str(ROOT / "bench" / "rigs" / "metarig_arm_l.json")))
+    lo, hi = rig.lows, np.array([j.maximum for j in rig.joints])
+    width = len(lo)
+    rng = np.random.default_rng(7)
+    for count in (1, 2, 17, 150):
+        for poses in (lo + (hi - lo) * rng.random((count, width)),
+                      rng.choice([0.0, 30.0, -45.0, 90.0], (count, width))):
+            for h in (1e-3, 0.5):
+                batch = np.repeat(poses[:, None, :], width + 1, axis=1)
+                batch[:, 1:, :] += h * np.eye(width)[None]
+                plain = rig.forward_kinematics(batch.reshape(-1, width)).reshape(count, width + 1, 3)
+                nudged = rig.chain.nudged_hands(poses, h)
+                assert nudged.shape == plain.shape and nudged.tobytes() == plain.tobytes(), (count, h)
+                assert rig.nudged_hands(poses, h).tobytes() == plain.tobytes()
+    signed = np.zeros((3, width))
+    signed[1, 0] = -0.0
+    assert rig.chain.nudged_hands(signed, 1e-3) is None
