@@ -123,6 +123,7 @@ def fit_keys(times: np.ndarray, poses: np.ndarray, forward_kinematics: Callable[
         return np.ones((count, joints), dtype=bool)
     timing = TIMING_TOLERANCE if timing_tolerance is None else max(timing_tolerance, 1e-6)
     at = test_times(times)
+    linear = play is None
     play = play or linear_play(times, poses, at)
     learned_at = linear_play(times, poses, at)(np.ones((count, joints), dtype=bool))
     target = forward_kinematics(learned_at)
@@ -130,34 +131,75 @@ def fit_keys(times: np.ndarray, poses: np.ndarray, forward_kinematics: Callable[
     near = np.arange(len(at)) // 2  # the learned move each test time falls in
     tangent = np.repeat(_tangents(hands), 2, axis=0)[:len(at)]
     touching = pen_mask(target, *board) if board is not None else None
-    masks = np.column_stack([_rdp(times, poses[:, j], tolerance / _lever(forward_kinematics, poses, j), base.copy())
-                             for j in range(joints)])
-    for _round in range(ROUNDS + 1):
-        tips = forward_kinematics(play(masks))
-        along = np.abs(np.sum((tips - target) * tangent, axis=1)) * (tolerance / timing)
-        error = np.maximum(_near_path(tips, hands, near), along)
+    masks = np.column_stack([_rdp(times, poses[:, j], tolerance / lever, base.copy())
+                             for j, lever in enumerate(_levers(forward_kinematics, poses))])
+
+    def judged(masks: np.ndarray, samples: np.ndarray | None = None) -> np.ndarray:
+        """The played tip's error at the test times (at ``samples`` of them only, on LINEAR curves)."""
+        if samples is None:
+            tips, where = forward_kinematics(play(masks)), slice(None)
+        else:
+            tips, where = forward_kinematics(linear_play(times, poses, at[samples])(masks)), samples
+        along = np.abs(np.sum((tips - target[where]) * tangent[where], axis=1)) * (tolerance / timing)
+        error = np.maximum(_near_path(tips, hands, near[where]), along)
         if touching is not None:
-            error[pen_mask(tips, *board) != touching] = np.inf
+            error[pen_mask(tips, *board) != touching[where]] = np.inf
+        return error
+
+    # A LINEAR curve's new key changes what it plays only between the keys on either side of it: each
+    # round judges again only those test times (each one's numbers the same as judging them all).
+    incremental = linear
+    error = judged(masks)
+    for _round in range(ROUNDS + 1):
         off = error > tolerance
         if not off.any():
             break
+        before = masks.copy()
         for first, last in _stretches(off):
             sample = first + int(np.argmax(error[first:last + 1]))
             if _round == ROUNDS:
                 masks[near[first]:min(near[last] + 2, count)] = True
             else:
                 masks[min(near[sample] + (sample % 2), count - 1)] = True  # a middle's nearer key: the next one
+        if _round == ROUNDS:
+            break
+        if incremental:
+            changed = _changed_samples(before, masks, len(at))
+            error[changed] = judged(masks, changed)
+        else:
+            error = judged(masks)
     return masks
 
 
-def _lever(forward_kinematics: Callable[[np.ndarray], np.ndarray], poses: np.ndarray, joint: int) -> float:
-    """Units the tip moves per degree of ``joint``, the median over the poses (at least 1e-3): a joint's
-    first pass keeps its curve within the tolerance's share of it."""
-    step = np.zeros(poses.shape[1])
-    step[joint] = 1.0
+def _changed_samples(before: np.ndarray, after: np.ndarray, samples: int) -> np.ndarray:
+    """The test times (`test_times`: key k at 2k, the middle after it at 2k + 1) whose LINEAR play changes
+    from the masks ``before`` to ``after`` (n, J): for each key a joint gained, from the key it kept before
+    the new one to the key it kept after it, both ends included."""
+    changed = np.zeros(samples, dtype=bool)
+    for joint in range(before.shape[1]):
+        kept = np.flatnonzero(before[:, joint])
+        added = np.flatnonzero(after[:, joint] & ~before[:, joint])
+        if not len(added):
+            continue
+        place = np.searchsorted(kept, added)
+        lows = 2 * kept[np.maximum(place - 1, 0)]
+        highs = np.minimum(2 * kept[np.minimum(place, len(kept) - 1)], samples - 1)
+        marks = np.zeros(samples + 1, dtype=np.int64)
+        np.add.at(marks, lows, 1)
+        np.add.at(marks, highs + 1, -1)
+        changed |= np.cumsum(marks[:-1]) > 0
+    return np.flatnonzero(changed)
+
+
+def _levers(forward_kinematics: Callable[[np.ndarray], np.ndarray], poses: np.ndarray) -> list[float]:
+    """Units the tip moves per degree of each joint, the median over the poses (at least 1e-3): a joint's
+    first pass keeps its curve within the tolerance's share of it.  One forward kinematics call for the
+    sample and its moves at every joint (each hand's numbers are those of a call of its own)."""
     sample = poses[:: max(len(poses) // 64, 1)]
-    moved = np.linalg.norm(forward_kinematics(sample + step) - forward_kinematics(sample), axis=1)
-    return max(float(np.median(moved)), 1e-3)
+    joints = poses.shape[1]
+    hands = forward_kinematics(np.concatenate([sample] + [sample + np.eye(joints)[j] for j in range(joints)]))
+    hands = hands.reshape(joints + 1, len(sample), 3)
+    return [max(float(np.median(np.linalg.norm(hands[j + 1] - hands[0], axis=1))), 1e-3) for j in range(joints)]
 
 
 def _stretches(mask: np.ndarray) -> list[tuple[int, int]]:

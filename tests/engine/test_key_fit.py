@@ -87,6 +87,40 @@ def test_a_player_other_than_linear_is_what_is_judged():
     assert masks.sum() > 2 * key_fit.fit_keys(times, poses, identity, tolerance=0.6, timing_tolerance=0.6).sum()
 
 
+def wandering_walk(rng, steps: int = 600) -> np.ndarray:
+    """A 1 degree grid walk of the arm's four joints, one joint a step (`fine`'s staircase), turning every 60."""
+    pose, walk = np.array([0.0, 20.0, 0.0, 60.0]), []
+    for k in range(steps + 1):
+        walk.append(pose.copy())
+        if k % 60 == 0:
+            directions, weights = rng.choice([-1.0, 1.0], 4), rng.random(4)
+        joint = rng.choice(4, p=weights / weights.sum())
+        pose[joint] += directions[joint]
+    return np.array(walk)
+
+
+@pytest.mark.parametrize("tolerance", [0.5, 1.0, 2.5])
+def test_judging_again_only_where_a_new_key_changes_the_play_keeps_the_keys_of_judging_everywhere(arm4, tolerance,
+                                                                                                   monkeypatch):
+    """On LINEAR curves each round judges again only the test times between a new key's neighbours: the
+    masks of judging every test time every round (the same LINEAR play passed as the caller's own), on
+    the arm's 1 degree staircases, with and without the board."""
+    judged_again = []
+    changed_samples = key_fit._changed_samples
+    monkeypatch.setattr(key_fit, "_changed_samples", lambda *a: judged_again.append(changed_samples(*a)) or judged_again[-1])
+    rng = np.random.default_rng(4)
+    for _ in range(3):
+        poses = wandering_walk(rng)
+        times = np.arange(len(poses)) * 0.05
+        for board in (None, (arm4.board_z, 3.0)):
+            full = key_fit.linear_play(times, poses, key_fit.test_times(times))  # taken as a caller's: all judged
+            masks = key_fit.fit_keys(times, poses, arm4.forward_kinematics, tolerance=tolerance, board=board)
+            again = key_fit.fit_keys(times, poses, arm4.forward_kinematics, tolerance=tolerance, board=board, play=full)
+            np.testing.assert_array_equal(masks, again)
+    # Rounds judged again, most late ones on a small part of the 1,201 test times: what is compared above.
+    assert len(judged_again) >= 10 and sum(len(c) < 300 for c in judged_again) >= 5
+
+
 @pytest.mark.parametrize("count", [1, 2])
 def test_short_paths_keep_their_keys(count):
     times, poses = np.arange(count, dtype=float), np.zeros((count, 3))
