@@ -112,10 +112,14 @@ def test_a_chain_that_still_misses_is_learned_once_more_with_longer_searches(mon
 
     monkeypatch.setattr(job_module, "learn_near_optimum_steps", no_near)
     monkeypatch.setattr(job_module, "LONGER_SEARCH", 1)  # the same search again: no second chance
-    without = LearningJob(world, [Task(figure)], params, 3).run()[0]
+    # One cache for both runs: the second takes the segments both learn (the same strings: a segment's
+    # numbers depend on its own inputs) and learns only the longer searches.
+    cache = {}
+    without = LearningJob(world, [Task(figure)], params, 3, cache).run()[0]
     assert not without.complete and sum(not s.reached for s in without.segments) == 1
     monkeypatch.setattr(job_module, "LONGER_SEARCH", 4)
-    result = LearningJob(world, [Task(figure)], params, 3).run()[0]
+    result = LearningJob(world, [Task(figure)], params, 3, cache).run()[0]
+    assert 0 < result.reused
     assert result.complete
     drawing = figure_record(result, world.rig)["metrics"]["drawing"]
     assert drawing["path_to_figure_max"] <= 1.7 and drawing["contact_share"] >= 0.95
