@@ -5,7 +5,7 @@ its start, its goal and its attempt (`segments.attempt_rng`), and what one figur
 another.  So a worker that learns one figure of a `LearningJob` (`LearningJob.only`) gets the strings
 the whole job gets in one process, and the figures of an alphabet share the machine's cores.  A worker
 learns one figure after another (the next longest when it is free), keeping its world's blocks of
-states entered.  What differs: a figure does not take a segment another figure learned from the job's
+states entered, until it holds `WORKER_KEEP_BYTES` (then its next figure gets a fresh fork).  What differs: a figure does not take a segment another figure learned from the job's
 cache (a record's ``reused_segments`` then counts only its own), and each worker holds its own copy of
 what it learns.
 
@@ -24,6 +24,9 @@ from typing import Callable
 
 from .errors import ArmatureRLError
 from .job import FigureResult, LearningJob
+
+# A worker holding more than this (resident) ends after its figure instead of learning the next one.
+WORKER_KEEP_BYTES = 512 * 2**20
 
 # The job the workers learn from: set in the parent just before they fork, read by `_learn_one`.
 _JOB: LearningJob | None = None
@@ -64,22 +67,22 @@ class ForkedWorkers:
     it returns: the sweep's local backend and `run_in_processes`' pool.
 
     By default a process per piece of work, so a dead one loses only its piece (the sweep's trials).
-    With ``reuse`` a process that finished takes the next piece, keeping what its earlier pieces left
-    in memory (a job's world: the blocks of states entered, their hands and rewards), so the figures
-    after a worker's first do not enter them again."""
+    With ``keep`` a process that finished takes the next piece while ``keep()`` (asked in it after each
+    piece) says so, keeping what its earlier pieces left in memory (a job's world: the blocks of states
+    entered, their hands and rewards), so the figures after a worker's first do not enter them again."""
 
-    def __init__(self, workers: int, run: Callable, reuse: bool = False):
+    def __init__(self, workers: int, run: Callable, keep: Callable[[], bool] | None = None):
         # Imported here: multiprocessing brings in socket, which the engine's modules never import
         # (tests/engine/test_package.py); only work in processes needs it.
         import multiprocessing.connection
 
         self.capacity = workers
         self._run = run
-        self._reuse = reuse
+        self._keep = keep
         self._wait = multiprocessing.connection.wait
         self._context = multiprocessing.get_context("fork")
         self._running: dict = {}  # a worker's end of its pipe -> (process, handle)
-        self._idle: list = []  # with reuse: (pipe, process) of the workers waiting for a piece
+        self._idle: list = []  # with keep: (pipe, process) of the workers waiting for a piece
 
     def submit(self, argument: object, handle: object) -> None:
         with interrupts_held():
@@ -87,8 +90,8 @@ class ForkedWorkers:
                 pipe, process = self._idle.pop()
                 pipe.send(argument)
             else:
-                pipe, child_end = self._context.Pipe(duplex=self._reuse)
-                process = self._context.Process(target=_child, args=(self._run, argument, child_end, self._reuse),
+                pipe, child_end = self._context.Pipe(duplex=self._keep is not None)
+                process = self._context.Process(target=_child, args=(self._run, argument, child_end, self._keep),
                                                 daemon=True)
                 process.start()
                 child_end.close()
@@ -107,10 +110,10 @@ class ForkedWorkers:
             for pipe in ready:
                 process, handle = self._running.pop(pipe)
                 try:
-                    result = pipe.recv()
+                    result, going = pipe.recv()
                 except (EOFError, OSError):
-                    result = None
-                if result is not None and self._reuse:
+                    result = going = None
+                if result is not None and going:
                     self._idle.append((pipe, process))
                     ended.append((handle, result, ""))
                     continue
@@ -151,7 +154,7 @@ def interrupts_held():
         signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
-def _child(run: Callable, argument: object, pipe, reuse: bool) -> None:
+def _child(run: Callable, argument: object, pipe, keep: Callable[[], bool] | None) -> None:
     # Ctrl-C reaches the terminal's whole process group: the parent stops the workers (`close`), so a
     # worker does not die of it half way through sending, nor print a traceback of its own.  It is
     # forked with the signal blocked (`interrupts_held`): ignored first, then unblocked, one that came
@@ -160,8 +163,10 @@ def _child(run: Callable, argument: object, pipe, reuse: bool) -> None:
     if hasattr(signal, "pthread_sigmask"):
         signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
     while True:
-        pipe.send(run(argument))
-        if not reuse:
+        result = run(argument)
+        going = keep is not None and keep()
+        pipe.send((result, going))
+        if not going:
             break
         try:
             argument = pipe.recv()
@@ -185,7 +190,7 @@ def run_in_processes(job: LearningJob, workers: int, progress: Callable[[Learnin
     job.begin()
     pending = sorted(range(figures), key=lambda i: -job.figure_segments[i])
     results: dict[int, FigureResult] = {}
-    pool = ForkedWorkers(workers, _learn_one, reuse=True)
+    pool = ForkedWorkers(workers, _learn_one, keep=_small_enough)
     try:
         while pending or pool.running:
             while pending and pool.running < workers:
@@ -205,6 +210,18 @@ def run_in_processes(job: LearningJob, workers: int, progress: Callable[[Learnin
         pool.close()
         _JOB = None
     return job.finished_with([results[index] for index in range(figures)], progress)
+
+
+def _small_enough() -> bool:
+    """Whether a worker takes another figure: while it holds at most `WORKER_KEEP_BYTES` (Linux's
+    /proc/self/statm; elsewhere never).  A world's blocks of a 7-joint arm grow by hundreds of MiB a
+    figure: a worker past that ends, and its next figure starts in a fresh fork of the parent."""
+    try:
+        with open("/proc/self/statm") as statm:
+            resident = int(statm.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError, IndexError):
+        return False
+    return resident <= WORKER_KEEP_BYTES
 
 
 def _learn_one(index: int) -> FigureResult:

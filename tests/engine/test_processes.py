@@ -66,21 +66,43 @@ def test_workers_learn_the_records_of_one_process(preset, names):
         assert sum(shared_reused) < sum(alone_reused)
 
 
-def test_a_free_worker_takes_the_next_piece_only_with_reuse():
-    for reuse, most in ((True, 2), (False, 5)):
-        pool = processes.ForkedWorkers(2, lambda piece: (piece, os.getpid()), reuse=reuse)
-        pending, done = list(range(5)), {}
-        try:
-            while pending or pool.running:
-                while pending and pool.running < 2:
-                    piece = pending.pop(0)
-                    pool.submit(piece, piece)
-                done.update((handle, result) for handle, result, _ in pool.wait(5))
-        finally:
-            pool.close()
-        assert sorted(done) == list(range(5)) and all(done[k][0] == k for k in done)
-        pids = {pid for _, pid in done.values()}
-        assert len(pids) == most and os.getpid() not in pids
+def keep_for(pieces: int):
+    """A worker's ``keep``: take another piece until this process has run ``pieces`` (a count per fork)."""
+    ran = [0]
+
+    def keep() -> bool:
+        ran[0] += 1
+        return ran[0] < pieces
+    return keep
+
+
+@pytest.mark.parametrize("keep,processes_used", [(None, 5), (lambda: True, 2), (keep_for(2), 3)])
+def test_a_free_worker_takes_the_next_piece_while_it_keeps_going(keep, processes_used):
+    pool = processes.ForkedWorkers(2, lambda piece: (piece, os.getpid()), keep=keep)
+    pending, done = list(range(5)), {}
+    try:
+        while pending or pool.running:
+            while pending and pool.running < 2:
+                piece = pending.pop(0)
+                pool.submit(piece, piece)
+            done.update((handle, result) for handle, result, _ in pool.wait(5))
+    finally:
+        pool.close()
+    assert sorted(done) == list(range(5)) and all(done[k][0] == k for k in done)
+    pids = {pid for _, pid in done.values()}
+    assert len(pids) == processes_used and os.getpid() not in pids
+
+
+def test_a_worker_past_its_memory_learns_no_more_figures_and_the_records_are_the_same(monkeypatch):
+    monkeypatch.setattr(processes, "WORKER_KEEP_BYTES", 0)  # every worker ends after its first figure
+    assert not processes._small_enough()
+    world, job = alphabet_job("tuned", ("circle", "semicircle", "quartercircle"))
+    few = [figure_record(r, world.rig) for r in processes.run_in_processes(job, 2)]
+    monkeypatch.undo()
+    assert processes._small_enough() or not os.path.exists("/proc/self/statm")
+    world, job = alphabet_job("tuned", ("circle", "semicircle", "quartercircle"))
+    kept = [figure_record(r, world.rig) for r in processes.run_in_processes(job, 2)]
+    assert [without_per_run(r) for r in few] == [without_per_run(r) for r in kept]
 
 
 def test_a_figure_learned_after_another_in_the_same_worker_has_its_record_of_a_worker_of_its_own():
