@@ -148,13 +148,12 @@ def fit_keys(times: np.ndarray, poses: np.ndarray, forward_kinematics: Callable[
 
     # A LINEAR curve's new key changes what it plays only between the keys on either side of it: each
     # round judges again only those test times (each one's numbers the same as judging them all).
-    incremental = linear
     error = judged(masks)
     for _round in range(ROUNDS + 1):
         off = error > tolerance
         if not off.any():
             break
-        before = masks.copy()
+        before = masks.copy() if linear else None
         for first, last in _stretches(off):
             sample = first + int(np.argmax(error[first:last + 1]))
             if _round == ROUNDS:
@@ -163,7 +162,7 @@ def fit_keys(times: np.ndarray, poses: np.ndarray, forward_kinematics: Callable[
                 masks[min(near[sample] + (sample % 2), count - 1)] = True  # a middle's nearer key: the next one
         if _round == ROUNDS:
             break
-        if incremental:
+        if linear:
             changed = _changed_samples(before, masks, len(at))
             error[changed] = judged(masks, changed)
         else:

@@ -5,9 +5,9 @@ its start, its goal and its attempt (`segments.attempt_rng`), and what one figur
 another.  So a worker that learns one figure of a `LearningJob` (`LearningJob.only`) gets the strings
 the whole job gets in one process, and the figures of an alphabet share the machine's cores.  A worker
 learns one figure after another (the next longest when it is free), keeping its world's blocks of
-states entered, until it holds `WORKER_KEEP_BYTES` (then its next figure gets a fresh fork).  What differs: a figure does not take a segment another figure learned from the job's
-cache (a record's ``reused_segments`` then counts only its own), and each worker holds its own copy of
-what it learns.
+states entered, until it holds `WORKER_KEEP_BYTES` (then its next figure gets a fresh fork).  What
+differs: a figure does not take a segment another figure learned from the job's cache (a record's
+``reused_segments`` then counts only its own), and each worker holds its own copy of what it learns.
 
 Fork only (Linux, macOS): the workers inherit the job, already checked and with its grid limits
 found, instead of receiving it pickled.  Blender never runs this: forking Blender's process (its
