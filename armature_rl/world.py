@@ -459,6 +459,12 @@ class StateIndex:
             if world.allowed is None or target in world.allowed:
                 found = self.id_of(target)
         self.next_ids[ident * world.action_count + action] = found
+        if found != ident:
+            # The move back (action ^ 1: the same joint the other way) leads here: kept too, so a
+            # learner on narrow blocks stepping back does not stop to work it out.
+            back = found * world.action_count + (action ^ 1)
+            if self.next_ids[back] < 0:
+                self.next_ids[back] = ident
         return found
 
     def block_of(self, ident: int) -> tuple[int, int, np.ndarray, np.ndarray]:
