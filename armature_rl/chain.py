@@ -95,9 +95,8 @@ class Chain:
         base, bones, end = self._fast
         rotation = origin = None
         for rest, factors in bones:
-            mine = [axis_rotations(axis, np.radians(poses[:, joint]) if joint is not None else np.full(count, angle))
-                    for axis, joint, angle in factors]  # the order's first axis first: R_C @ R_B @ R_A
-            rotation, origin = _through_bone(rotation, origin, rest, _turned(rest, mine, count), count)
+            rotation, origin = _through_bone(rotation, origin, rest,
+                                             _turned(rest, _factor_rotations(factors, poses), count), count)
         hand = origin + rotation @ end
         return hand @ base[:3, :3].T + base[:3, 3]
 
@@ -114,8 +113,7 @@ class Chain:
         base, bones, end = self._fast
         rotations = []  # per bone, its factors' rotations (application order), and its turned rest
         for rest, factors in bones:
-            mine = [axis_rotations(axis, np.radians(poses[:, joint]) if joint is not None else np.full(count, angle))
-                    for axis, joint, angle in factors]
+            mine = _factor_rotations(factors, poses)
             rotations.append((mine, _turned(rest, mine, count)))
         after = []  # per bone, the chain's (rotation, origin) after it, at the poses themselves
         rotation = origin = None
@@ -266,6 +264,14 @@ def euler_matrices(order: str, angles: np.ndarray) -> np.ndarray:
         r = axis_rotations(AXES.index(axis_name), angles[:, AXES.index(axis_name)])
         matrix = r if matrix is None else r @ matrix
     return matrix
+
+
+def _factor_rotations(factors: tuple, poses: np.ndarray) -> list:
+    """A bone's rotation factors (N, 3, 3) at poses (N, J) in degrees, in application order (the Euler
+    order's first axis first: the bone's rotation is R_C @ R_B @ R_A); a held angle where no joint."""
+    count = poses.shape[0]
+    return [axis_rotations(axis, np.radians(poses[:, joint]) if joint is not None else np.full(count, angle))
+            for axis, joint, angle in factors]
 
 
 def _turned(rest: np.ndarray, rotations: list, count: int) -> np.ndarray:

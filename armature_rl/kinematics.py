@@ -241,10 +241,13 @@ def _grid_key(rig: Rig) -> tuple | None:
     differ): its resolved DH rows, base and joint grids; None for a chain rig (not kept)."""
     if rig.chain is not None:
         return None
-    numbers = [value for link in rig.dh for value in (link.a, link.alpha, link.d, link.theta_offset)]
-    numbers += [value for row in rig.base for value in row]
-    numbers += [value for joint in rig.joints for value in (joint.minimum, joint.maximum, joint.step)]
-    return (len(rig.joints), tuple(float(value).hex() for value in numbers))
+    found = rig.derived.get("grid key")  # asked for every segment's optimum: made once per rig
+    if found is None:
+        numbers = [value for link in rig.dh for value in (link.a, link.alpha, link.d, link.theta_offset)]
+        numbers += [value for row in rig.base for value in row]
+        numbers += [value for joint in rig.joints for value in (joint.minimum, joint.maximum, joint.step)]
+        found = rig.derived["grid key"] = (len(rig.joints), tuple(float(value).hex() for value in numbers))
+    return found
 
 
 def _grid_hand_chunks(rig: Rig):

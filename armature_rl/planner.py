@@ -22,7 +22,7 @@ import numpy as np
 
 from . import kinematics
 from .actions import encode_actions
-from .world import GridWorld, Goal
+from .world import GridWorld, Goal, point_distances
 
 # States expanded before the search gives up (about 2 s in Python; a 10
 # degree arm4 grid has 76,000 states, so there it always finishes).
@@ -79,33 +79,39 @@ def shortest_path(world: GridWorld, start_state: int, goal: Goal, budget: int = 
 
 def _grid_length(world: GridWorld, start_state: int, goal: Goal, kept: list) -> Search:
     """The fewest actions from ``start_state`` into the goal's region on a whole grid (the length A*
-    finds: breadth first is exact on unit steps), a frontier at a time: each action's move is the
-    state's index plus its stride where the joint stays within its range.  The goal's distances are
-    `world._Tables`' column arithmetic on the grid's kept hands (bit for bit), so the region is the
-    learner's.  A* in Python spent about 6 s of each Blender test tier measuring learned segments."""
+    finds), each action's move the state's index plus its stride where the joint stays within its
+    range.  The goal's distances come from the grid's kept hands, the learner's numbers bit for bit,
+    so the region is the learner's.  A* in Python spent about 6 s of each Blender test tier measuring
+    learned segments."""
     if _no_grid_pose_in_region(world, goal):
         return Search(None, None, 0, "unreachable")
-    gx, gy, gz = goal.point
     inside = np.empty(world.state_count, dtype=bool)
     for begin, x, y, z in kept:
-        total = np.square(x - gx)
-        total += np.square(y - gy)
-        total += np.square(z - gz)
-        inside[begin:begin + len(x)] = np.sqrt(total, out=total) <= goal.radius
+        inside[begin:begin + len(x)] = point_distances(x, y, z, goal.point) <= goal.radius
     moves = [(stride, count, direction, direction * stride) for stride, count in zip(world.strides, world.shape)
              for direction in (1, -1)]
-    seen = np.zeros(world.state_count, dtype=bool)
-    seen[start_state] = True
-    frontier, depth, expanded = np.array([start_state], dtype=np.int64), 0, 0
-    while len(frontier):
-        if inside[frontier].any():
-            return Search(None, None, expanded, length=depth)
-        expanded += len(frontier)
+
+    def neighbours(frontier: np.ndarray) -> np.ndarray:
         reached = []
         for stride, count, direction, delta in moves:
             moved = frontier // stride % count + direction
             reached.append(frontier[(moved >= 0) & (moved < count)] + delta)
-        reached = np.unique(np.concatenate(reached))
+        return np.concatenate(reached)
+    return _breadth_first_length(start_state, world.state_count, inside, neighbours)
+
+
+def _breadth_first_length(start: int, count: int, inside: np.ndarray, neighbours) -> Search:
+    """The fewest moves from ``start`` to any of ``count`` places where ``inside`` holds (breadth first
+    is exact on unit steps, the length A* finds), a whole frontier at a time: ``neighbours(frontier)``
+    gives the places one move from a frontier's (repeats allowed)."""
+    seen = np.zeros(count, dtype=bool)
+    seen[start] = True
+    frontier, depth, expanded = np.array([start], dtype=np.int64), 0, 0
+    while len(frontier):
+        if inside[frontier].any():
+            return Search(None, None, expanded, length=depth)
+        expanded += len(frontier)
+        reached = np.unique(neighbours(frontier))
         frontier = reached[~seen[reached]]
         seen[frontier] = True
         depth += 1
@@ -120,11 +126,7 @@ def _no_grid_pose_in_region(world: GridWorld, goal: Goal) -> bool:
 def _corridor_distances(world: GridWorld, goal: Goal) -> np.ndarray:
     """The goal's distances of a corridor's states, in `world._Tables`'s column arithmetic (bit for bit)."""
     hands = world.corridor[1]
-    gx, gy, gz = goal.point
-    total = np.square(hands[:, 0] - gx)
-    total += np.square(hands[:, 1] - gy)
-    total += np.square(hands[:, 2] - gz)
-    return np.sqrt(total, out=total)
+    return point_distances(hands[:, 0], hands[:, 1], hands[:, 2], goal.point)
 
 
 def _corridor_length(world: GridWorld, start_state: int, goal: Goal) -> Search:
@@ -138,18 +140,7 @@ def _corridor_length(world: GridWorld, start_state: int, goal: Goal) -> Search:
     if start == len(states) or states[start] != start_state:
         raise KeyError(start_state)  # as the goal's tables do for a state the corridor does not hold
     inside = _corridor_distances(world, goal) <= goal.radius
-    seen = np.zeros(len(states), dtype=bool)
-    seen[start] = True
-    frontier, depth, expanded = np.array([start]), 0, 0
-    while len(frontier):
-        if inside[frontier].any():
-            return Search(None, None, expanded, length=depth)
-        expanded += len(frontier)
-        reached = np.unique(moves[frontier])
-        frontier = reached[~seen[reached]]
-        seen[frontier] = True
-        depth += 1
-    return Search(None, None, expanded, "unreachable")
+    return _breadth_first_length(start, len(states), inside, lambda frontier: moves[frontier].ravel())
 
 
 def _search(world: GridWorld, start_state: int, goal: Goal, budget: int) -> Search:

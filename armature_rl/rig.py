@@ -106,8 +106,8 @@ class Rig:
 
     @cached_property
     def derived(self) -> dict:
-        """Arrays `kinematics` derives from this rig alone, each made once (read-only): its atlas by step
-        (``("atlas", step)``).  A figure's placement on a user's chain asks for it a dozen times (the
+        """What `kinematics` derives from this rig alone, each made once (arrays read-only): its atlas by
+        step (``("atlas", step)``) and the key of its grid's kept hands (``"grid key"``).  A figure's placement on a user's chain asks for it a dozen times (the
         hands of up to 50,000 poses each), and every reach check, corridor start and grid-limit
         estimate starts from it."""
         return {}

@@ -67,6 +67,16 @@ def block_index(states: np.ndarray, state: int) -> int:
     return index
 
 
+def point_distances(x: np.ndarray, y: np.ndarray, z: np.ndarray, point) -> np.ndarray:
+    """The distances of hands (their columns) to ``point``, in the column arithmetic the whole-grid
+    tables used: every goal's numbers (the learner's, the planner's) agree bit for bit."""
+    gx, gy, gz = point
+    total = np.square(x - gx)
+    total += np.square(y - gy)
+    total += np.square(z - gz)
+    return np.sqrt(total, out=total)
+
+
 class GridWorld:
     """A rig's grid MDP with its lazily built caches; ``allowed`` None means no inner walls."""
 
@@ -633,12 +643,7 @@ class _Tables(dict):
     def _numbers(self, states: np.ndarray, hands: np.ndarray) -> tuple:
         """Distances, rewards and terminal flags of a block's states."""
         world = self.world
-        gx, gy, gz = self.point
-        # Column arithmetic in the order the whole-grid tables used, so the numbers agree bit for bit.
-        total = np.square(hands[:, 0] - gx)
-        total += np.square(hands[:, 1] - gy)
-        total += np.square(hands[:, 2] - gz)
-        d = np.sqrt(total, out=total)
+        d = point_distances(hands[:, 0], hands[:, 1], hands[:, 2], self.point)
         extra = 0.0
         if self.posture is not None:
             reference, weight = self.posture
