@@ -93,16 +93,27 @@ def test_a_free_worker_takes_the_next_piece_while_it_keeps_going(keep, processes
     assert len(pids) == processes_used and os.getpid() not in pids
 
 
+@pytest.mark.skipif(not os.path.exists("/proc/self/statm"), reason="a worker's size is read from /proc")
 def test_a_worker_past_its_memory_learns_no_more_figures_and_the_records_are_the_same(monkeypatch):
-    monkeypatch.setattr(processes, "WORKER_KEEP_BYTES", 0)  # every worker ends after its first figure
-    assert not processes._small_enough()
-    world, job = alphabet_job("tuned", ("circle", "semicircle", "quartercircle"))
-    few = [figure_record(r, world.rig) for r in processes.run_in_processes(job, 2)]
-    monkeypatch.undo()
-    assert processes._small_enough() or not os.path.exists("/proc/self/statm")
-    world, job = alphabet_job("tuned", ("circle", "semicircle", "quartercircle"))
-    kept = [figure_record(r, world.rig) for r in processes.run_in_processes(job, 2)]
-    assert [without_per_run(r) for r in few] == [without_per_run(r) for r in kept]
+    """Under `WORKER_KEEP_BYTES` a free worker takes the next figure; past it (a bound of 0 here) every
+    figure gets a fresh fork (no worker is ever waiting for work); the records are the same."""
+    waiting = []
+    submit = processes.ForkedWorkers.submit
+
+    def counted(pool, argument, handle):
+        waiting.append(len(pool._idle))  # workers free to take this figure
+        return submit(pool, argument, handle)
+
+    monkeypatch.setattr(processes.ForkedWorkers, "submit", counted)
+    names = ("circle", "semicircle", "quartercircle")
+    records, kept = {}, processes.WORKER_KEEP_BYTES
+    for bound in (kept, 0):
+        monkeypatch.setattr(processes, "WORKER_KEEP_BYTES", bound)
+        waiting.clear()
+        world, job = alphabet_job("tuned", names)
+        records[bound] = [without_per_run(figure_record(r, world.rig)) for r in processes.run_in_processes(job, 2)]
+        assert (max(waiting) > 0) == (bound > 0), (bound, waiting)  # the third figure: to a free worker or a fork
+    assert records[0] == records[kept]
 
 
 def test_a_figure_learned_after_another_in_the_same_worker_has_its_record_of_a_worker_of_its_own():
