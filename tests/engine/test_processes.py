@@ -116,14 +116,19 @@ def test_a_worker_past_its_memory_learns_no_more_figures_and_the_records_are_the
     assert records[0] == records[kept]
 
 
-def test_a_figure_learned_after_another_in_the_same_worker_has_its_record_of_a_worker_of_its_own():
+def test_a_figure_learned_after_another_in_the_same_worker_has_its_record_of_a_worker_of_its_own(monkeypatch):
     # Three figures of one arc: in one process the smaller ones take the circle's segments from the
     # cache; a worker that learned the circle first must not (the record would depend on the schedule).
     names = ("circle", "semicircle", "quartercircle")
-    records = []
+    records, waiting = [], []
+    submit = processes.ForkedWorkers.submit
+    monkeypatch.setattr(processes.ForkedWorkers, "submit",
+                        lambda pool, *args: waiting.append(len(pool._idle)) or submit(pool, *args))
     for workers in (2, 3):  # the third figure learned by a worker that learned one before / by its own
         world, job = alphabet_job("tuned", names)
         records.append([figure_record(r, world.rig) for r in processes.run_in_processes(job, workers)])
+    if os.path.exists("/proc/self/statm"):
+        assert waiting == [0, 0, 1, 0, 0, 0]  # with two workers the third figure went to a free one
     assert [without_per_run(r) for r in records[0]] == [without_per_run(r) for r in records[1]]
     assert ([r["metrics"]["reused_segments"] for r in records[0]]
             == [r["metrics"]["reused_segments"] for r in records[1]])
