@@ -159,7 +159,7 @@ class Chain:
             key = (number, *(tuple(axes[j].tolist()) for j in mine))
             turned = turned_of.get(key)
             if turned is None:
-                turned = turned_of[key] = self._turned(rest, factors, [axes[j] for j in mine], mine)
+                turned = turned_of[key] = self._turned_combinations(rest, factors, [axes[j] for j in mine], mine)
             count = len(turned)
             if rotation is None:
                 origin = np.repeat(rest[None, :3, 3], count, axis=0)
@@ -173,19 +173,16 @@ class Chain:
         return hand @ base[:3, :3].T + base[:3, 3]
 
     @staticmethod
-    def _turned(rest: np.ndarray, factors: tuple, axes: list, mine: list) -> np.ndarray:
+    def _turned_combinations(rest: np.ndarray, factors: tuple, axes: list, mine: list) -> np.ndarray:
         """A bone's rest rotation times its local rotation for every combination of its joints' values
         (row-major: each value repeated for the joints after it, the run tiled for those before it)."""
         counts = [len(a) for a in axes]
         count = math.prod(counts)
         values_of = {j: np.tile(np.repeat(a, math.prod(counts[k + 1:])), math.prod(counts[:k]))
                      for k, (j, a) in enumerate(zip(mine, axes))}
-        local = None
-        for axis, joint, angle in factors:
-            values = np.radians(values_of[joint]) if joint is not None else np.full(count, angle)
-            r = axis_rotations(axis, values)
-            local = r if local is None else r @ local
-        return rest[:3, :3] @ local if local is not None else np.broadcast_to(rest[:3, :3], (count, 3, 3))
+        rotations = [axis_rotations(axis, np.radians(values_of[joint]) if joint is not None else np.full(count, angle))
+                     for axis, joint, angle in factors]
+        return _turned(rest, rotations, count)
 
     @cached_property
     def _owned(self) -> list | None:
