@@ -15,6 +15,7 @@ from __future__ import annotations
 import atexit
 import importlib.util
 import os
+import shutil
 import sys
 import tempfile
 from pathlib import Path
@@ -31,6 +32,7 @@ if "bpy" not in sys.modules and "BLENDER_USER_RESOURCES" not in os.environ:
     _resources = tempfile.mkdtemp(prefix="armrl_user_")
     os.environ["BLENDER_USER_RESOURCES"] = _resources
     _state["resources"] = _resources
+    atexit.register(shutil.rmtree, _resources, True)  # before bpy is imported: runs after its handlers
 
 
 def load_launcher():

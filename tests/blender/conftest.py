@@ -6,12 +6,17 @@ Learning is the slow part, so the records the scene tests bake are learned
 once per session; every test gets its own deep copy.
 """
 
+import atexit
 import os
+import shutil
 import sys
 import tempfile
 
 if "bpy" not in sys.modules:
     os.environ["BLENDER_USER_RESOURCES"] = tempfile.mkdtemp(prefix="armrl_user_")
+    # Registered before bpy is imported, so it runs after bpy's own exit handlers (atexit runs last
+    # in, first out); without it every session left a folder in the temporary directory.
+    atexit.register(shutil.rmtree, os.environ["BLENDER_USER_RESOURCES"], True)
 
 import copy  # noqa: E402
 import importlib  # noqa: E402

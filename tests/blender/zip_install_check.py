@@ -6,11 +6,14 @@ what the README's newcomer does: create the arm and the board, train the
 quarter circle, bake it, and check the hand passes the vertices.
 """
 
+import atexit
 import os
+import shutil
 import sys
 import tempfile
 
 os.environ["BLENDER_USER_RESOURCES"] = tempfile.mkdtemp(prefix="armrl_zip_user_")
+atexit.register(shutil.rmtree, os.environ["BLENDER_USER_RESOURCES"], True)  # after bpy's handlers
 
 import bpy  # noqa: E402  (only now: it reads BLENDER_USER_RESOURCES when imported)
 import addon_utils  # noqa: E402  (on the path once bpy is imported)
