@@ -28,6 +28,7 @@ ATLAS_STEP = 15.0  # degrees between the atlas's poses
 # At most this many atlas poses: a chain of many joints gets a coarser atlas (15 degrees on
 # 7 joints would be 22 million poses, 1.5 GB per FK temporary); arm4's 15 degree atlas has 17,017.
 ATLAS_MAX_POSES = 50_000
+KEPT_ESTIMATES = 20_000  # grid-limit estimates kept per rig (a few hundred bytes each)
 IK_STARTS = 64  # atlas poses IK starts from, per point (32 missed 1 of 88 points on the 5 degree grid by 0.08)
 _CHUNK = 1 << 15
 # The whole grid's hands `exact_grid_limits` searches, kept for the last few grids this small (24 bytes
@@ -219,8 +220,29 @@ def nearest_atlas_poses(rig: Rig, targets: np.ndarray, count: int) -> np.ndarray
 def estimate_grid_limits(rig: Rig, targets: Sequence[Sequence[float]], starts: int = IK_STARTS,
                          keep: int = 4) -> tuple[np.ndarray, np.ndarray]:
     """Estimated nearest grid pose of each target without enumerating the grid:
-    (grid coordinates (N, J), distances (N,)); an upper bound of the grid limit."""
+    (grid coordinates (N, J), distances (N,)); an upper bound of the grid limit.
+
+    Kept by point (up to `KEPT_ESTIMATES` a rig) in `Rig.derived`, which every Rig of the same numbers
+    shares: each target's estimate is its own rows' arithmetic (the atlas search, the IK and the local
+    search work row by row), so a kept one is the one the batch would give."""
     targets = np.atleast_2d(np.asarray(targets, dtype=float))
+    kept = rig.derived.setdefault(("grid limit estimates", starts, keep), {})
+    points = [tuple(point) for point in targets.tolist()]
+    missing = list(dict.fromkeys(point for point in points if point not in kept))
+    fresh: dict = {}
+    if missing:
+        coords, distances = _estimated_grid_limits(rig, np.array(missing, dtype=float), starts, keep)
+        fresh = dict(zip(missing, zip(coords.tolist(), distances.tolist())))
+    rows = [fresh[point] if point in fresh else kept[point] for point in points]
+    if len(kept) + len(fresh) > KEPT_ESTIMATES:
+        kept.clear()
+    kept.update(fresh)
+    return (np.array([coords for coords, _ in rows], dtype=np.int64).reshape(len(points), len(rig.joints)),
+            np.array([distance for _, distance in rows], dtype=float))
+
+
+def _estimated_grid_limits(rig: Rig, targets: np.ndarray, starts: int, keep: int) -> tuple[np.ndarray, np.ndarray]:
+    """`estimate_grid_limits` of targets (N, 3), worked out."""
     lo, steps, _ = _grid(rig)
     n, jn = len(targets), len(lo)
     seeds = nearest_atlas_poses(rig, targets, starts)

@@ -10,6 +10,7 @@ offset of 90 degrees on theta2, so the joint angles are the thesis's angles.
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass, field, replace
 from functools import cached_property
@@ -37,6 +38,8 @@ MAX_JOINT_VALUES = 1_000_000
 FEW_POSES = 16
 NUDGE_SHARED_MIN = 256  # poses from which `Rig.nudged_hands` shares the links before a moved joint
 NUDGE_SHARED_MIN_CHAIN = 100  # and a chain's bones (`Chain.nudged_hands`; 6 joints gain from 60, 4 from 150)
+SHARED_DERIVED_RIGS = 4  # rigs whose `Rig.derived` is kept for another Rig of the same numbers
+_SHARED_DERIVED: dict = {}  # a rig's `to_dict` as JSON -> its derived dict, the most recently used last
 
 
 @dataclass(frozen=True)
@@ -107,10 +110,20 @@ class Rig:
     @cached_property
     def derived(self) -> dict:
         """What `kinematics` derives from this rig alone, each made once (arrays read-only): its atlas by
-        step (``("atlas", step)``) and the key of its grid's kept hands (``"grid key"``).  A figure's placement on a user's chain asks for it a dozen times (the
+        step (``("atlas", step)``), the key of its grid's kept hands (``"grid key"``) and its grid-limit
+        estimates by point.  A figure's placement on a user's chain asks for the atlas a dozen times (the
         hands of up to 50,000 poses each), and every reach check, corridor start and grid-limit
-        estimate starts from it."""
-        return {}
+        estimate starts from it.  Shared by every Rig of the same numbers (`to_dict`) among the last
+        `SHARED_DERIVED_RIGS`: Blender reads the rig from its object again for each operator, so the
+        panel's second Train on a user's chain placed its figures with the same IK again."""
+        key = json.dumps(self.to_dict(), sort_keys=True)  # repr of each float: exact, -0.0 kept apart
+        found = _SHARED_DERIVED.pop(key, None)
+        if found is None:
+            found = {}
+            while len(_SHARED_DERIVED) >= SHARED_DERIVED_RIGS:
+                _SHARED_DERIVED.pop(next(iter(_SHARED_DERIVED)))
+        _SHARED_DERIVED[key] = found  # the most recently used last
+        return found
 
     # -- grid -----------------------------------------------------------
     @property

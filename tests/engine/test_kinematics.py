@@ -1,10 +1,15 @@
 """The grid limit of a point without enumerating the grid, against exhaustive search."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from armature_rl import kinematics
 from armature_rl.figures import THESIS_FIGURES, load_figure
+from armature_rl.rig import load_rig
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def figure_points(rig, noise: float, seed: int) -> np.ndarray:
@@ -79,10 +84,56 @@ def test_the_atlas_is_made_once_per_rig_and_step_and_cannot_be_changed(arm4):
     np.testing.assert_array_equal(hands, arm4.forward_kinematics(poses))
     assert kinematics.atlas(arm4, 30.0)[0] is not poses and len(kinematics.atlas(arm4, 30.0)[0]) < len(poses)
     fresh = load_rig("arm4")
-    assert kinematics.atlas(fresh)[0] is not poses  # per rig: nothing kept across rigs
-    np.testing.assert_array_equal(kinematics.atlas(fresh)[1], hands)
+    assert kinematics.atlas(fresh)[0] is poses  # another Rig of the same numbers shares it (`Rig.derived`)
+    longer = load_rig("arm4", links=[v + 1.0 for v in arm4.links.values()])
+    assert kinematics.atlas(longer)[0] is not poses and not np.array_equal(kinematics.atlas(longer)[1], hands)
     with pytest.raises(ValueError):
         hands[0, 0] = 1.0
+
+
+@pytest.mark.parametrize("source", ["arm4 at 1 degree", "metarig arm"])
+def test_a_kept_grid_limit_estimate_is_the_one_worked_out_alone_and_in_any_batch(source, monkeypatch):
+    """`estimate_grid_limits` keeps its estimates by point in `Rig.derived`: another Rig of the same
+    numbers gets them without working them out again, and each is, bit for bit, the one worked out for
+    its point alone; a rig of other numbers works its own out; past `KEPT_ESTIMATES` the kept ones
+    are dropped and the answer is the same."""
+    from armature_rl import rig as rig_module
+
+    def fresh():
+        return (load_rig("arm4", step=1.0) if source.startswith("arm4")
+                else load_rig(str(ROOT / "bench" / "rigs" / "metarig_arm_l.json")))
+
+    monkeypatch.setattr(rig_module, "_SHARED_DERIVED", {})
+    worked = []
+    work = kinematics._estimated_grid_limits
+    monkeypatch.setattr(kinematics, "_estimated_grid_limits",
+                        lambda rig, targets, *rest: worked.append(len(targets)) or work(rig, targets, *rest))
+    rig = fresh()
+    points = figure_points(rig, 3.0, 11)[::7][:10] if source.startswith("arm4") else \
+        rig.forward_kinematics(np.linspace(rig.lows, [j.maximum for j in rig.joints], 8)[1:-1]) + 0.5
+    points = np.array(list(dict.fromkeys(map(tuple, points.tolist()))))  # the figures share vertices
+    coords, distances = kinematics.estimate_grid_limits(rig, np.concatenate([points, points[:3]]))
+    assert worked == [len(points)]  # a point asked twice is worked out once
+    for k, point in enumerate(points):
+        alone = work(rig, point[None], kinematics.IK_STARTS, 4)
+        np.testing.assert_array_equal(alone[0][0], coords[k])
+        assert alone[1][0] == distances[k]
+    again = kinematics.estimate_grid_limits(fresh(), points[::-1])  # another Rig of the same numbers
+    assert worked == [len(points)]
+    np.testing.assert_array_equal(again[0], coords[:len(points)][::-1])
+    np.testing.assert_array_equal(again[1], distances[:len(points)][::-1])
+    other = rig_module.rig_from_dict({**rig.to_dict(), "board_z": (rig.board_z or 0.0) + 1.0})
+    kinematics.estimate_grid_limits(other, points[:2])
+    assert worked == [len(points), 2]  # other numbers: its own estimates
+    monkeypatch.setattr(kinematics, "KEPT_ESTIMATES", 4)
+    small = fresh()
+    kept = small.derived[("grid limit estimates", kinematics.IK_STARTS, 4)]
+    kept.clear()
+    first = kinematics.estimate_grid_limits(small, points[:3])
+    mixed = kinematics.estimate_grid_limits(small, points[2:5])  # one kept, two new: past the bound
+    assert len(kept) == 2 and worked[-2:] == [3, 2]
+    np.testing.assert_array_equal(mixed[0], coords[2:5])
+    np.testing.assert_array_equal(first[1], distances[:3])
 
 
 def test_a_grid_kept_for_its_limits_gives_the_limits_of_its_whole_grid_fk(arm2, arm4, monkeypatch):

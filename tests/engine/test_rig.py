@@ -161,3 +161,21 @@ def test_a_jacobians_nudged_poses_share_the_links_before_their_joint_bit_for_bit
                     plain = rig.forward_kinematics(batch.reshape(-1, width)).reshape(count, width + 1, 3)
                     nudged = rig.nudged_hands(poses, h)
                     assert nudged.shape == plain.shape and nudged.tobytes() == plain.tobytes(), (rig.id, count, h)
+
+
+def test_rigs_of_the_same_numbers_share_what_is_derived_from_them_among_the_last_few(monkeypatch):
+    """`Rig.derived` is one dict for every Rig of the same `to_dict` (Blender reads the rig from its
+    object again for each operator), kept for the last `SHARED_DERIVED_RIGS` rigs; a rig of other
+    numbers, a -0.0 for a 0.0 included, has its own."""
+    from armature_rl import rig as rig_module
+
+    monkeypatch.setattr(rig_module, "_SHARED_DERIVED", {})
+    first = load_rig("arm4")
+    first.derived["mark"] = True
+    assert load_rig("arm4").derived is first.derived and load_rig("arm4", step=5.0).derived == {}
+    data = first.to_dict()
+    signed = rig_from_dict({**data, "base": [[-0.0 if v == 0.0 else v for v in row] for row in data["base"]]})
+    assert signed.derived == {}
+    for k in range(rig_module.SHARED_DERIVED_RIGS):  # other rigs, the last used first
+        load_rig("arm4", links=[v + k + 1.0 for v in first.links.values()]).derived
+    assert load_rig("arm4").derived == {} and first.derived == {"mark": True}  # the first was let go
