@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+from functools import lru_cache
 from typing import Sequence
 
 import bmesh
@@ -226,6 +227,20 @@ def _build_torso(scene, arm_obj, unit: float, skin) -> None:
                  cloth, arm_obj, None, placed(hang), scene.collection)
 
 
+@lru_cache(maxsize=16)
+def _rig_of_text(text: str) -> Rig:
+    """The engine rig of an armrl_rig text, kept for the last few texts: `evaluated_hand` reads it for
+    every frame a caller samples (half a millisecond a time to parse and check again)."""
+    try:
+        data = json.loads(text)
+    except (ValueError, RecursionError) as error:
+        raise ArmatureRLError(f"its armrl_rig property is not valid JSON ({error})") from None
+    try:
+        return rig_from_dict(data)
+    except ArmatureRLError as error:
+        raise ArmatureRLError(f"its armrl_rig property is not a rig: {error}") from None
+
+
 def rig_of_object(obj) -> Rig:
     """The engine rig stored on an armature built by `build_rig`, checked against the armature.
 
@@ -240,13 +255,9 @@ def rig_of_object(obj) -> Rig:
             f"{name!r} is not an Armature RL rig (it has no armrl_rig property); build one first"
             if obj is not None else "no object given: select an Armature RL rig")
     try:
-        data = json.loads(text)
-    except (ValueError, RecursionError) as error:
-        raise ArmatureRLError(f"{name!r}: its armrl_rig property is not valid JSON ({error})") from None
-    try:
-        rig = rig_from_dict(data)
+        rig = _rig_of_text(text)
     except ArmatureRLError as error:
-        raise ArmatureRLError(f"{name!r}: its armrl_rig property is not a rig: {error}") from None
+        raise ArmatureRLError(f"{name!r}: {error}") from None
     if obj.type != 'ARMATURE':
         raise ArmatureRLError(f"{name!r} is a {obj.type.lower()}, not an armature")
     # A chain's bones, each once (a bone with two joints is one bone to rename back).
