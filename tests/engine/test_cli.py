@@ -180,8 +180,9 @@ def test_values_that_are_not_numbers_name_the_option(capsys, no_tables, option, 
 def test_a_panel_float_learns_the_same_strings_as_the_typed_value(capsys):
     strings = []
     for gamma in ("0.9", "0.8999999761581421"):
-        code, out, _ = run(capsys, "learn", "--figures", "hline,sline", "--gamma", gamma, "--seed", "1",
-                           "--json", "-")
+        # tuned: the strings of a gamma read as another float would differ there too, in a fifth of fine's time
+        code, out, _ = run(capsys, "learn", "--preset", "tuned", "--figures", "hline,sline", "--gamma", gamma,
+                           "--seed", "1", "--json", "-")
         document = json.loads(out)
         assert code == 0 and all(f["params"]["gamma"] == 0.9 for f in document["figures"])
         strings.append([f["actions"] for f in document["figures"]])
