@@ -21,6 +21,7 @@ from .params import LearningParams
 from .world import GridWorld, Goal
 
 DRAWS_CHUNK = 32  # an episode's random draws made Python floats this many at a time
+GROW_AHEAD = 256  # ids of room a learner's rows and its goal's numbers are grown by past the entered ones
 
 
 @dataclass
@@ -80,12 +81,14 @@ class _Episodes:
         self.tables.grow(self.index.count)
 
     def grow(self) -> None:
-        """Rows (and the goal's numbers) for the ids entered since: lists grown in place."""
+        """Rows (and the goal's numbers) for the ids entered since and `GROW_AHEAD` more: lists grown in
+        place, a few hundred ids at a time (a learner on six joints enters a new state every step or two)."""
         if self.index.count > len(self.rows):
-            grown = self.index.count - len(self.rows)
+            size = self.index.count + GROW_AHEAD
+            grown = size - len(self.rows)
             self.rows.extend([None] * grown)
             self.maxes.extend([None] * grown)
-            self.tables.grow(self.index.count)
+            self.tables.grow(size)
 
     def episode(self, epsilon: float, draws: np.ndarray) -> tuple[float, int]:
         """One episode from the start: (its return, its steps)."""
@@ -124,7 +127,8 @@ class _Episodes:
             there = next_ids[here * action_count + action]
             if there < 0:
                 there = index.resolve(here, action)
-                self.grow()
+                if index.count > len(rows):  # a new block's ids (wide blocks: all of them) past the rows' room
+                    self.grow()
             reward = rewards[there]
             if reward is None:
                 tables.fill_id(index, there)
