@@ -87,7 +87,9 @@ PASS, SHORT, SKIPPED, ERROR = "PASS", "FALLS SHORT", "SKIPPED", "ERROR"
 FULL = {
     "episodes": None,              # None: the presets' own episode counts
     "throughput_segments": 6,
-    "throughput_repeats": 5,
+    # Each side's run takes about 0.1 s (shipped) and 0.4 s (reference) here: 5 pairs gave ratios of 2.6
+    # to 4.0 minutes apart; the median of 21 interleaved pairs moves much less (README, round 8).
+    "throughput_repeats": 21,
     "alphabet_seeds": [0, 1, 2, 3, 4],
     "completion_seeds": list(range(20)),
     "scale5_runs": 3,
@@ -340,6 +342,10 @@ def section_throughput(cfg: dict) -> dict:
     shipped_rate = shipped_transitions / statistics.median(shipped_seconds)
     reference_rate = reference_transitions / statistics.median(reference_seconds)
     ratio = shipped_rate / reference_rate
+    # Each interleaved pair's own ratio: how much the ratio moves from pair to pair (the machine's phases).
+    paired = sorted((shipped_transitions / a) / (reference_transitions / b)
+                    for a, b in zip(shipped_seconds, reference_seconds))
+    quartiles = statistics.quantiles(paired, n=4) if len(paired) > 1 else [paired[0]] * 3
     return {
         "title": "Learner throughput",
         "status": status(ratio >= TARGETS["throughput_ratio_min"]),
@@ -368,6 +374,8 @@ def section_throughput(cfg: dict) -> dict:
             "next_state_table_seconds": table_seconds,
         },
         "ratio": ratio,
+        "paired_ratio_quartiles": quartiles,
+        "paired_ratio_range": [paired[0], paired[-1]],
         "segments": [
             {"start_state": int(s), "goal": [round(c, 6) for c in g],
              "shipped_train_steps": a.train_steps, "shipped_reached": bool(a.reached),
@@ -676,7 +684,10 @@ def markdown_throughput(t: dict) -> list:
         r = t[name]
         out.append(f"| {name} | {r['transitions']:,} | {r['seconds_median']:.4f} | "
                    f"{r['transitions_per_second']:,.0f} | {r['segments_reached']} / {t['segments_count']} |")
-    out += ["", f"Ratio **{t['ratio']:.2f}** (target >= 3): **{t['status']}**.", "",
+    q, span = t["paired_ratio_quartiles"], t["paired_ratio_range"]
+    out += ["", f"Ratio **{t['ratio']:.2f}** (target >= 3): **{t['status']}**. Each interleaved pair's own "
+            f"ratio: median {q[1]:.2f}, quartiles {q[0]:.2f} to {q[2]:.2f}, all between {span[0]:.2f} and "
+            f"{span[1]:.2f}.", "",
             f"Diagnostic (not the measure above): of the shipped time, "
             f"{t['shipped']['setup_seconds_median'] * 1000:.0f} ms is per-segment setup "
             "(distances, and the breadth-first optimum the reference does not compute; timed as the same calls with "
