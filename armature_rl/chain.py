@@ -136,6 +136,29 @@ class Chain:
         # The base's transform on the whole batch at once, as `forward_kinematics` makes it.
         return (hands.reshape(-1, 3) @ base[:3, :3].T + base[:3, 3]).reshape(count, joints + 1, 3)
 
+    def prefix_kinematics(self, poses: np.ndarray, prefixes: Sequence[np.ndarray]) -> np.ndarray | None:
+        """`forward_kinematics` of poses (N, J) in degrees, the same numbers bit for bit, with each bone's
+        rotation and the chain's product up to it made once per distinct value of ``prefixes[bone]`` (N,):
+        a number that two poses share exactly when their joints up to that bone's last are the same (a
+        grid state's leading digits).  A corridor's states or a pen-up move's candidates share most of
+        their shoulder angles: only the last bone's products are per pose.  None where the joints are
+        not listed bone by bone."""
+        base, bones, end = self._fast
+        if self._owned is None or len(prefixes) != len(bones):
+            return None
+        poses = np.atleast_2d(np.asarray(poses, dtype=float))
+        rotation = origin = rows = None  # per distinct prefix so far; ``rows``: each pose's
+        for (rest, factors), prefix in zip(bones, prefixes):
+            _, first, inverse = np.unique(prefix, return_index=True, return_inverse=True)
+            count = len(first)
+            turned = _turned(rest, _factor_rotations(factors, poses[first]), count)
+            if rotation is not None:  # the chain before this bone, at each distinct prefix's first pose
+                rotation, origin = rotation[rows[first]], origin[rows[first]]
+            rotation, origin = _through_bone(rotation, origin, rest, turned, count)
+            rows = inverse.reshape(-1)
+        hand = origin[rows] + rotation[rows] @ end
+        return hand @ base[:3, :3].T + base[:3, 3]
+
     def grid_kinematics(self, axes: Sequence[np.ndarray]) -> np.ndarray | None:
         """`forward_kinematics` of every pose of the grid ``axes[0] x axes[1] x ...`` (degrees per joint;
         row-major, the last joint fastest), the same numbers bit for bit, or None where the joints are
@@ -191,6 +214,18 @@ class Chain:
         owned = [sorted(joint for _axis, joint, _angle in factors if joint is not None)
                  for _rest, factors in self._fast[1]]
         return owned if [j for joints in owned for j in joints] == list(range(len(self.dofs))) else None
+
+    @cached_property
+    def prefix_joints(self) -> list | None:
+        """Per bone, the last joint of the bones up to it (-1 before any), for `prefix_kinematics`'
+        prefixes; None where the joints are not listed bone by bone."""
+        if self._owned is None:
+            return None
+        last, found = -1, []
+        for joints in self._owned:
+            last = joints[-1] if joints else last
+            found.append(last)
+        return found
 
     @cached_property
     def _turned_blocks(self) -> dict:

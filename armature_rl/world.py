@@ -43,6 +43,7 @@ TILE_STATES = 256  # at most this many poses in one block: fewer steps per joint
 # each state's when it is asked for, which on arm7 holds a fifth of the memory.
 EAGER_TILE_STEPS = 3
 HANDS_CHUNK = 1 << 16  # poses per FK call of `GridWorld.hands_of` (a fine corridor on arm7: 770,000)
+PREFIX_KINEMATICS_MIN = 256  # states from which a chain's `hands_of` shares the bones' products (`Chain.prefix_kinematics`)
 MOVES_CHUNK = 1 << 16  # states per pass of `GridWorld.corridor_moves`
 # Corridor positions whose goal numbers are filled at once on a corridor of narrow blocks (about a
 # block's worth, 2^6 on six joints, which cost as much for one state before).
@@ -284,7 +285,14 @@ class GridWorld:
         if states.size > HANDS_CHUNK:
             return np.concatenate([self.hands_of(states[begin:begin + HANDS_CHUNK])
                                    for begin in range(0, states.size, HANDS_CHUNK)])
-        return self.rig.forward_kinematics(self.poses_of(states))
+        poses = self.poses_of(states)
+        chain = self.rig.chain
+        if chain is not None and states.size >= PREFIX_KINEMATICS_MIN and chain.prefix_joints is not None:
+            # A state's leading digits are its joints up to a bone: the bones' shared products are made once.
+            prefixes = [states // self.strides[joint] if joint >= 0 else np.zeros_like(states)
+                        for joint in chain.prefix_joints]
+            return chain.prefix_kinematics(poses, prefixes)
+        return self.rig.forward_kinematics(poses)
 
     @property
     def cached_states(self) -> int:

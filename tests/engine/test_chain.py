@@ -1,11 +1,13 @@
 """The chain kinematics kind (armature_rl/chain.py) against independent products and the DH kind."""
 
+import json
 import math
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from armature_rl.chain import Chain
 from armature_rl.errors import ArmatureRLError
 from armature_rl.job import LearningJob, Task
 from armature_rl.figures import figure_from_dict
@@ -179,3 +181,38 @@ def test_a_jacobians_nudged_poses_on_a_chain_share_the_bones_before_their_joint_
     signed = np.zeros((3, width))
     signed[1, 0] = -0.0
     assert rig.chain.nudged_hands(signed, 1e-3) is None
+
+
+@pytest.mark.parametrize("source", ["hand built", "metarig arm", "a bone held still"])
+def test_a_chains_hands_of_many_states_share_the_bones_products_bit_for_bit(source, monkeypatch):
+    """`GridWorld.hands_of` on a chain (`Chain.prefix_kinematics`, from `world.PREFIX_KINEMATICS_MIN`
+    states): each bone's products made once per distinct prefix of the states' joints give the hands of
+    `forward_kinematics`, bit for bit, on states that share their shoulder (a corridor's), on states
+    that share nothing, and on states asked twice; a chain whose middle bone has no joint too."""
+    from armature_rl import world as world_module
+
+    data = (HAND_BUILT if source != "metarig arm"
+            else json.loads((ROOT / "bench" / "rigs" / "metarig_arm_l.json").read_text(encoding="utf-8")))
+    if source == "a bone held still":
+        data = json.loads(json.dumps(data))
+        data["joints"] = [j for j in data["joints"] if j["bone"] != "lower"]
+    rig = rig_from_dict(data)
+    if rig.step is None or rig.step > 10:
+        rig = rig.with_step(10.0 if source == "metarig arm" else 5.0)
+    world = GridWorld(rig)
+    rng = np.random.default_rng(3)
+    walk = np.cumsum(rng.integers(-1, 2, (3000, len(rig.joints))) * (rng.random((3000, 1)) < 0.2), axis=0)
+    coords = np.clip(walk + np.array(rig.shape) // 2, 0, np.array(rig.shape) - 1)
+    tube = coords @ np.array(world.strides, dtype=np.int64)
+    scattered = rng.integers(0, rig.state_count, 2000)
+    used = []
+    shared_of = Chain.prefix_kinematics
+    monkeypatch.setattr(Chain, "prefix_kinematics", lambda chain, *args: used.append(1) or shared_of(chain, *args))
+    for states in (tube, scattered, np.concatenate([tube[:400], tube[:400]])):
+        assert len(states) >= world_module.PREFIX_KINEMATICS_MIN
+        plain = rig.forward_kinematics(world.poses_of(states))
+        assert world.hands_of(states).tobytes() == plain.tobytes()
+    assert len(used) == 3
+    prefixes = [tube // world.strides[j] if j >= 0 else np.zeros_like(tube) for j in rig.chain.prefix_joints]
+    shared = rig.chain.prefix_kinematics(world.poses_of(tube), prefixes)
+    assert shared.tobytes() == rig.forward_kinematics(world.poses_of(tube)).tobytes()
