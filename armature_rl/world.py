@@ -635,6 +635,21 @@ class _Tables(dict):
             return
         state = index.states[ident]
         key, states, hands, at = self.world.locate(state)
+        if self.posture is None and key not in self._blocks:
+            # The state's own numbers, in Python floats: `point_distances` and `reward`'s operations in
+            # their order, each correctly rounded as numpy's are, so the same numbers bit for bit. A
+            # learner on six joints uses 3 or 4 states of a block per goal: the block's 64 cost more.
+            x, y, z = hands[at].tolist()
+            gx, gy, gz = self.point
+            dx, dy, dz = x - gx, y - gy, z - gz
+            total = dx * dx
+            total += dy * dy
+            total += dz * dz
+            distance = math.sqrt(total)
+            self.id_distances[ident] = distance
+            self.id_rewards[ident] = float(self.reward(distance))
+            self.id_terminal[ident] = distance <= self.radius
+            return
         numbers = self._block_numbers(key, states, hands)
         self.id_distances[ident] = numbers[0].item(at)
         self.id_rewards[ident] = numbers[1].item(at)

@@ -225,3 +225,38 @@ def test_a_coarse_grid_is_made_once_per_step_and_the_job_checks_its_vertices_the
     assert job.coarse_world is coarse and coarse._limits == found  # nothing new to search
     # At the world's own step it is still a world of its own: the learners' ids are per world.
     assert fine.on_grid(1.0) is not fine and fine.on_grid(1.0).rig == fine.rig
+
+
+@pytest.mark.parametrize("source", ["arm7", "metarig arm"])
+def test_a_narrow_blocks_state_gets_its_blocks_goal_numbers_bit_for_bit(source):
+    """On narrow blocks a learner's state gets its own distance, reward and terminal flag (Python
+    floats, `_Tables.fill_id`) instead of its whole block's: the same numbers bit for bit as the
+    block's (`_Tables._numbers`, which the planner and the greedy walk read), for goal rewards of either
+    sign and a region that holds some of the states; with a posture term, the block's numbers."""
+    from pathlib import Path
+
+    from armature_rl.rig import load_rig
+
+    rigs = Path(__file__).resolve().parents[2] / "bench" / "rigs"
+    rig = load_rig(str(rigs / ("arm7.json" if source == "arm7" else "metarig_arm_l.json")))
+    rng = np.random.default_rng(5)
+    for goal_reward, posture in ((100.0, None), (-3.5, None), (100.0, (np.zeros(len(rig.joints)), 0.25))):
+        world = GridWorld(rig)
+        assert not world.index.wide and world.corridor is None
+        states = rng.integers(0, rig.state_count, 300)
+        point = world.hand(int(states[0]))
+        params = LearningParams(tolerance=30.0, goal_reward=goal_reward)
+        goal = Goal(world, point, params, radius=30.0, posture=posture)
+        tables = goal.distance
+        ids = [world.index.id_of(int(s)) for s in states]
+        tables.grow(world.index.count)
+        for ident in ids:
+            tables.fill_id(world.index, ident)
+        assert (len(tables._blocks) > 0) == (posture is not None)  # per state, no block's numbers made
+        for state, ident in zip(states.tolist(), ids):
+            key, block, hands, at = world.locate(state)
+            distances, rewards, inside = tables._numbers(block, hands)
+            assert tables.id_distances[ident] == distances[at] and tables.id_rewards[ident] == rewards[at]
+            assert bool(tables.id_terminal[ident]) == bool(inside[at])
+            assert np.float64(tables.id_rewards[ident]).tobytes() == rewards[at].tobytes()  # -0.0 too
+        assert any(tables.id_terminal) and not all(tables.id_terminal)
