@@ -51,13 +51,12 @@ def shortest_path(world: GridWorld, start_state: int, goal: Goal, budget: int = 
     start, asks again: on a chain of seven joints one search may take seconds).
 
     ``length_only``: only their number is wanted (what a learned segment is measured against). On a
-    corridor of narrow blocks that is a breadth-first search over the whole corridor in arrays
-    (`_corridor_length`, no budget: the corridor is in memory already), not A* in Python, whose weak
-    bound there (a wrist's step barely moves the tip) has it expand tens of thousands of states per
-    segment: a third of a 6-DOF arm's "HI"."""
+    corridor that is a breadth-first search over the whole corridor in arrays (`_corridor_length`, no
+    budget: the corridor is in memory already), not A* in Python, whose weak bound on narrow blocks
+    (a wrist's step barely moves the tip) had it expand tens of thousands of states per segment (a
+    third of a 6-DOF arm's "HI"), and which was a tenth of arm4's HELLO WORLD on its wide ones."""
     start_state = int(start_state)
-    narrow_corridor = world.corridor is not None and not world.index.wide
-    if length_only and narrow_corridor:
+    if length_only and world.corridor is not None:
         key = (start_state, goal.point, goal.radius, goal.grid_limit is None, "length")
         found = world.optima.get(key)
         if found is None:

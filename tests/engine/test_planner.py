@@ -3,6 +3,7 @@
 from collections import deque
 
 import numpy as np
+import pytest
 
 from armature_rl.figures import THESIS_FIGURES, load_figure
 from armature_rl.params import LearningParams, load_params
@@ -121,25 +122,34 @@ def test_a_corridor_of_narrow_blocks_is_searched_on_its_move_table_as_on_its_nei
         assert tabled.steps == breadth_first_steps(corridor, start, goal)
 
 
-def test_the_length_alone_on_a_narrow_corridor_is_a_stars_by_breadth_first_arrays():
-    """Where only the number of actions is wanted (a learned segment's optimum), a corridor of narrow
-    blocks is searched breadth first over its move table in arrays: the same length as A*, with no
-    path, and "unreachable" where no corridor state is in the region."""
+ARM7_CORRIDOR = [[20.0, -30.0, 10.0, 20.0, 40.0, 60.0, 0.0], [30.0, -20.0, 20.0, 40.0, 40.0, 60.0, 0.0],
+                 [40.0, -10.0, 30.0, 60.0, 30.0, 50.0, 10.0], [50.0, 0.0, 40.0, 70.0, 20.0, 40.0, 20.0]]
+ARM4_CORRIDOR = np.round(np.linspace([10.0, 20.0, 30.0, 40.0], [22.0, 31.0, 41.0, 60.0], 4)).tolist()
+
+
+@pytest.mark.parametrize("rig_name", ["arm7", "arm4 at 1 degree"])
+def test_the_length_alone_on_a_corridor_is_a_stars_by_breadth_first_arrays(rig_name):
+    """Where only the number of actions is wanted (a learned segment's optimum), a corridor is
+    searched breadth first over its move table in arrays, of narrow blocks (arm7) and of wide ones
+    (arm4's `fine` corridors, where A* in Python was a tenth of HELLO WORLD): the same length as A*,
+    with no path, and "unreachable" where no corridor state is in the region."""
     from pathlib import Path
 
     from armature_rl.corridor import box_states, filled
     from armature_rl.rig import load_rig
 
-    rig = load_rig(str(Path(__file__).resolve().parents[2] / "bench" / "rigs" / "arm7.json"))
+    rig = (load_rig(str(Path(__file__).resolve().parents[2] / "bench" / "rigs" / "arm7.json")) if rig_name == "arm7"
+           else load_rig("arm4", step=1.0))
+    poses = ARM7_CORRIDOR if rig_name == "arm7" else ARM4_CORRIDOR
     world = GridWorld(rig)
-    ends = np.array([[20.0, -30.0, 10.0, 20.0, 40.0, 60.0, 0.0], [50.0, 0.0, 40.0, 70.0, 20.0, 40.0, 20.0]])
+    assert world.index.wide == (rig_name != "arm7")
+    ends = np.array([poses[0], poses[-1]])
     states = box_states(world, filled(ends, rig.steps), 1)
     corridor = world.restricted(states, world.hands_of(states))
     start = rig.state_of_pose(ends[0])
     params = LearningParams(tolerance=3.0)
     lengths = []
-    for pose in ([20.0, -30.0, 10.0, 20.0, 40.0, 60.0, 0.0], [30.0, -20.0, 20.0, 40.0, 40.0, 60.0, 0.0],
-                 [40.0, -10.0, 30.0, 60.0, 30.0, 50.0, 10.0], [50.0, 0.0, 40.0, 70.0, 20.0, 40.0, 20.0]):
+    for pose in poses:
         for radius in (0.5, 3.0):
             goal = Goal(corridor, corridor.hand(rig.state_of_pose(pose)), params, radius=radius)
             counted = shortest_path(corridor, start, goal, length_only=True)
