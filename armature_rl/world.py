@@ -350,12 +350,12 @@ class StateIndex:
     def __init__(self, world: GridWorld):
         self.world = world
         self.wide = world.tile_steps >= EAGER_TILE_STEPS
-        # On a corridor of narrow blocks (a chain of six or seven joints) every state is known before
-        # learning and its moves are a table already (`GridWorld.corridor_moves`, the planner's): the
-        # ids are the corridor's positions and the moves that table, so a step never stops to work out
-        # a move (a 6-DOF arm's "HI" worked out 2.45 million one at a time), and the goals' numbers are
-        # filled a run of positions at a time (`_Tables.fill_id`).
-        self.positional = world.corridor is not None and not self.wide
+        # On a corridor every state is known before learning and its moves are a table already
+        # (`GridWorld.corridor_moves`, the planner's): the ids are the corridor's positions and the
+        # moves that table, so a step never stops to work out a move (a 6-DOF arm's "HI" worked out
+        # 2.45 million one at a time; arm4's HELLO WORLD entered its wide blocks one at a time), and
+        # the goals' numbers are filled a run of positions at a time (`_Tables.fill_id`).
+        self.positional = world.corridor is not None
         self.count = 0
         self.states = array("q")  # id -> state
         # A C int per move, half of an int64's memory; an id past 2^31 raises on storing, never wraps.
@@ -616,7 +616,7 @@ class _Tables(dict):
     def fill_id(self, index: StateIndex, ident: int) -> None:
         """The by-id reward and terminal flag of ``ident``'s block (wide blocks) or of ``ident``,
         the same numbers `fill` enters by state."""
-        if index.wide:
+        if index.wide and not index.positional:
             key, first, states, hands = index.block_of(ident)
             distances, rewards, inside = self._block_numbers(key, states, hands)
             end = first + len(states)
