@@ -54,9 +54,13 @@ def shortest_path(world: GridWorld, start_state: int, goal: Goal, budget: int = 
     corridor that is a breadth-first search over the whole corridor in arrays (`_corridor_length`, no
     budget: the corridor is in memory already), not A* in Python, whose weak bound on narrow blocks
     (a wrist's step barely moves the tip) had it expand tens of thousands of states per segment (a
-    third of a 6-DOF arm's "HI"), and which was a tenth of arm4's HELLO WORLD on its wide ones."""
+    third of a 6-DOF arm's "HI"), and which was a tenth of arm4's HELLO WORLD on its wide ones; a wide
+    corridor larger than ``budget`` keeps A*, so its "budget" answers stay."""
     start_state = int(start_state)
-    if length_only and world.corridor is not None:
+    # On wide blocks A* expands each state at most once (its bound is consistent), so on a corridor of
+    # at most ``budget`` states it never runs out: the count is A*'s length and reason there.
+    counted = world.corridor is not None and (not world.index.wide or len(world.corridor[0]) <= budget)
+    if length_only and counted:
         key = (start_state, goal.point, goal.radius, goal.grid_limit is None, "length")
         found = world.optima.get(key)
         if found is None:

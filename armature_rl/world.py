@@ -43,6 +43,7 @@ TILE_STATES = 256  # at most this many poses in one block: fewer steps per joint
 # each state's when it is asked for, which on arm7 holds a fifth of the memory.
 EAGER_TILE_STEPS = 3
 HANDS_CHUNK = 1 << 16  # poses per FK call of `GridWorld.hands_of` (a fine corridor on arm7: 770,000)
+POSITIONAL_WIDE_MAX = 250_000  # a wide corridor's states up to which its ids are its positions (`StateIndex`)
 PREFIX_KINEMATICS_MIN = 256  # states from which a chain's `hands_of` shares the bones' products (`Chain.prefix_kinematics`)
 MOVES_CHUNK = 1 << 16  # states per pass of `GridWorld.corridor_moves`
 # Corridor positions whose goal numbers are filled at once on a corridor of narrow blocks (about a
@@ -344,7 +345,8 @@ class StateIndex:
     blocks, where each state gets its id alone, any move) is worked out the first time it is taken
     (`resolve`) and kept.  ``next_ids[id * action_count + action]`` is the next id, -1 where not
     yet worked out.  Ids cover the entered blocks only, so memory still grows with the states
-    visited, not with the grid.
+    visited, not with the grid; on a corridor (`positional`) they are its positions, and memory grows
+    with the corridor, which is bounded and already held.
     """
 
     def __init__(self, world: GridWorld):
@@ -354,8 +356,11 @@ class StateIndex:
         # (`GridWorld.corridor_moves`, the planner's): the ids are the corridor's positions and the
         # moves that table, so a step never stops to work out a move (a 6-DOF arm's "HI" worked out
         # 2.45 million one at a time; arm4's HELLO WORLD entered its wide blocks one at a time), and
-        # the goals' numbers are filled a run of positions at a time (`_Tables.fill_id`).
-        self.positional = world.corridor is not None
+        # the goals' numbers are filled a run of positions at a time (`_Tables.fill_id`). Every
+        # learner then holds rows for the whole corridor (about 33 bytes a state): a wide corridor
+        # past `POSITIONAL_WIDE_MAX` states enters its blocks as the learner reaches them instead.
+        self.positional = world.corridor is not None and (
+            not self.wide or len(world.corridor[0]) <= POSITIONAL_WIDE_MAX)
         self.count = 0
         self.states = array("q")  # id -> state
         # A C int per move, half of an int64's memory; an id past 2^31 raises on storing, never wraps.

@@ -227,9 +227,10 @@ def _build_torso(scene, arm_obj, unit: float, skin) -> None:
                  cloth, arm_obj, None, placed(hang), scene.collection)
 
 
-@lru_cache(maxsize=16)
+@lru_cache(maxsize=4)
 def _rig_of_text(text: str) -> Rig:
-    """The engine rig of an armrl_rig text, kept for the last few texts: `evaluated_hand` reads it for
+    """The engine rig of an armrl_rig text, kept for the last 4 texts (as many as `Rig.derived` shares:
+    a kept chain rig holds its learner's bone rotations, tens of MB): `evaluated_hand` reads it for
     every frame a caller samples (half a millisecond a time to parse and check again)."""
     try:
         data = json.loads(text)

@@ -160,3 +160,8 @@ def test_the_length_alone_on_a_corridor_is_a_stars_by_breadth_first_arrays(rig_n
     assert lengths[0] == 0 and max(lengths) >= 5  # the start's own region, and a walk of several moves
     far = Goal(corridor, (500.0, 500.0, 500.0), params, radius=1.0)
     assert shortest_path(corridor, start, far, length_only=True).reason == "unreachable"
+    if corridor.index.wide:  # past the budget a wide corridor keeps A*, which says so: its answer stays
+        size = len(corridor.corridor[0])
+        corridor.optima = {}
+        assert shortest_path(corridor, start, far, budget=size - 1, length_only=True).reason == "budget"
+        assert shortest_path(corridor, start, far, budget=size, length_only=True).reason == "unreachable"

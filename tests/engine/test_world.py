@@ -175,6 +175,31 @@ def test_the_learners_ids_move_as_the_world_does(arm2, arm4):
     _walk_the_index(seven, [seven.rig.state_of_pose([j.minimum for j in arm7.joints])], rng, 500)
 
 
+def test_a_wide_corridor_up_to_its_bound_has_positional_ids_and_learns_as_with_entered_blocks(monkeypatch):
+    """arm4's fine corridors (wide blocks) take their positions as ids up to `POSITIONAL_WIDE_MAX`
+    states; past it they enter their blocks as the learner reaches them: the same segment either way."""
+    from armature_rl import world as world_module
+    from armature_rl.corridor import box_states, filled
+    from armature_rl.rig import load_rig
+    from armature_rl.segments import learn_segment
+
+    rig = load_rig("arm4", step=1.0)
+    world = GridWorld(rig)
+    ends = np.array([[10.0, 20.0, 30.0, 40.0], [22.0, 31.0, 41.0, 60.0]])
+    states = box_states(world, filled(ends, rig.steps), 2)
+    params = replace(load_params("tuned"), tolerance=2.0).validate()
+    start, point = rig.state_of_pose(ends[0]), world.hand(rig.state_of_pose(ends[1]))
+    results = []
+    for bound in (world_module.POSITIONAL_WIDE_MAX, len(states) - 1):
+        monkeypatch.setattr(world_module, "POSITIONAL_WIDE_MAX", bound)
+        corridor = world.restricted(states, world.hands_of(states))
+        assert corridor.index.wide and corridor.index.positional == (bound >= len(states))
+        result = learn_segment(corridor, start, Goal(corridor, point, params, radius=2.0), params, seed=3)
+        results.append((result.actions, result.states, result.reached, result.error, result.train_steps))
+        assert (corridor.index.count == len(states)) == (bound >= len(states))
+    assert results[0] == results[1] and results[0][2] and len(results[0][0]) >= 5
+
+
 def test_on_a_narrow_corridor_the_ids_are_its_positions_and_learning_is_unchanged():
     """A corridor of narrow blocks (a seven-joint arm) gives its states positional ids and its move
     table as the learner's moves; a segment learned so is the one learned with ids made state by state
