@@ -3,7 +3,7 @@
 The grid limit of a point is the nearest any grid pose's hand comes to it.
 On grids of at most `EXACT_LIMIT_STATES` states it is found exactly, by
 forward kinematics over the whole grid in bounded chunks (kept only for the
-last two grids of at most `KEPT_GRID_STATES` states, a few MB).
+last few rigs' grids of at most `KEPT_GRID_STATES` states, a few MB each, in `Rig.derived`).
 On finer grids it is estimated without enumerating the grid: damped least
 squares IK from the poses of a coarse atlas nearest the point (so every
 branch near it, joint limits included, is tried), then the corners of the
@@ -35,8 +35,6 @@ _CHUNK = 1 << 15
 # a state: the 10 degree arm4 grid's 76,000 states are 1.8 MB): each new world on the grid, and each
 # goal of a point not yet seen, searched them again with the whole grid's FK (about 40 ms a time).
 KEPT_GRID_STATES = 250_000
-KEPT_GRIDS = 2
-_KEPT_GRIDS: dict = {}  # `_grid_key` -> [(first state, x, y, z), ...], the most recently used last
 
 
 def joint_limits(rig: Rig) -> tuple[np.ndarray, np.ndarray]:
@@ -258,29 +256,15 @@ def _estimated_grid_limits(rig: Rig, targets: np.ndarray, starts: int, keep: int
     return coords.reshape(n, keep, jn)[np.arange(n), pick], distances[np.arange(n), pick]
 
 
-def _grid_key(rig: Rig) -> tuple | None:
-    """What a DH rig's grid hands depend on, exactly (each number by its bits, so 0.0 and -0.0
-    differ): its resolved DH rows, base and joint grids; None for a chain rig (not kept)."""
-    if rig.chain is not None:
-        return None
-    found = rig.derived.get("grid key")  # asked for every segment's optimum: made once per rig
-    if found is None:
-        numbers = [value for link in rig.dh for value in (link.a, link.alpha, link.d, link.theta_offset)]
-        numbers += [value for row in rig.base for value in row]
-        numbers += [value for joint in rig.joints for value in (joint.minimum, joint.maximum, joint.step)]
-        found = rig.derived["grid key"] = (len(rig.joints), tuple(float(value).hex() for value in numbers))
-    return found
-
-
 def _grid_hand_chunks(rig: Rig):
     """The hands of every grid state in chunks of `_CHUNK` states, in state order: (first state,
-    x, y, z) each chunk. Kept for the last `KEPT_GRIDS` DH grids of at most `KEPT_GRID_STATES`
-    states (the same arrays, read-only: a world made again on the same grid finds its vertices'
-    limits without the whole grid's FK again), computed chunk by chunk and not kept otherwise."""
-    key = _grid_key(rig) if rig.state_count <= KEPT_GRID_STATES else None
-    if key is not None and key in _KEPT_GRIDS:
-        _KEPT_GRIDS[key] = _KEPT_GRIDS.pop(key)  # the most recent last
-        return _KEPT_GRIDS[key]
+    x, y, z) each chunk. Kept in `Rig.derived` (every Rig of the same numbers shares it) for DH grids of
+    at most `KEPT_GRID_STATES` states (the same arrays, read-only: a world made again on the same grid
+    finds its vertices' limits without the whole grid's FK again), computed chunk by chunk and not
+    kept otherwise."""
+    keep = rig.chain is None and rig.state_count <= KEPT_GRID_STATES
+    if keep and "grid hands" in rig.derived:
+        return rig.derived["grid hands"]
     lo, steps, counts = _grid(rig)
 
     def chunks():
@@ -288,16 +272,14 @@ def _grid_hand_chunks(rig: Rig):
             chunk = np.arange(begin, min(begin + _CHUNK, rig.state_count), dtype=np.int64)
             poses = lo + steps * np.stack(np.unravel_index(chunk, tuple(counts)), axis=1)
             yield (begin, *(np.ascontiguousarray(c) for c in rig.forward_kinematics(poses).T))
-    if key is None:
+    if not keep:
         return chunks()
     kept = []
     for begin, *columns in chunks():
         for column in columns:
             column.flags.writeable = False
         kept.append((begin, *columns))
-    while len(_KEPT_GRIDS) >= KEPT_GRIDS:
-        _KEPT_GRIDS.pop(next(iter(_KEPT_GRIDS)))
-    _KEPT_GRIDS[key] = kept
+    rig.derived["grid hands"] = kept
     return kept
 
 
@@ -305,7 +287,7 @@ def kept_grid_hands(rig: Rig) -> list | None:
     """The hands of every state of a grid whose hands are kept (a DH grid of at most
     `KEPT_GRID_STATES` states), in chunks of (first state, x, y, z) in state order, made and kept if
     not yet; None for any other grid (its hands are never all in memory at once)."""
-    if rig.state_count > KEPT_GRID_STATES or _grid_key(rig) is None:
+    if rig.state_count > KEPT_GRID_STATES or rig.chain is not None:
         return None
     return _grid_hand_chunks(rig)
 

@@ -110,7 +110,7 @@ class Rig:
     @cached_property
     def derived(self) -> dict:
         """What `kinematics` derives from this rig alone, each made once (arrays read-only): its atlas by
-        step (``("atlas", step)``), the key of its grid's kept hands (``"grid key"``) and its grid-limit
+        step (``("atlas", step)``), a small DH grid's hands (``"grid hands"``) and its grid-limit
         estimates by point.  A figure's placement on a user's chain asks for the atlas a dozen times (the
         hands of up to 50,000 poses each), and every reach check, corridor start and grid-limit
         estimate starts from it.  Shared by every Rig of the same numbers (`to_dict`) among the last

@@ -137,24 +137,31 @@ def test_a_kept_grid_limit_estimate_is_the_one_worked_out_alone_and_in_any_batch
 
 
 def test_a_grid_kept_for_its_limits_gives_the_limits_of_its_whole_grid_fk(arm2, arm4, monkeypatch):
-    """`exact_grid_limits` keeps the hands of the last small DH grids (`KEPT_GRID_STATES`): the
-    states and distances are those of the grid's FK done again, bit for bit; the kept arrays are
-    read-only; a grid over the size, a third grid or another rig's numbers are not answered from them."""
-    points = figure_points(arm4, 3.0, 1)
-    monkeypatch.setattr(kinematics, "_KEPT_GRIDS", {})
-    kept = kinematics.exact_grid_limits(arm4, points)
-    assert len(kinematics._KEPT_GRIDS) == 1
-    again = kinematics.exact_grid_limits(arm4.with_step(10.0), points)  # another Rig, the same grid
-    assert len(kinematics._KEPT_GRIDS) == 1 and all(not c.flags.writeable for chunk in
-                                                    next(iter(kinematics._KEPT_GRIDS.values())) for c in chunk[1:])
+    """`exact_grid_limits` keeps the hands of a small DH grid (`KEPT_GRID_STATES`) in `Rig.derived`:
+    another Rig of the same numbers finds them; the states and distances are those of the grid's FK
+    done again, bit for bit; the kept arrays are read-only; a grid over the size or another rig's
+    numbers are not answered from them."""
+    from armature_rl import rig as rig_module
+
+    monkeypatch.setattr(rig_module, "_SHARED_DERIVED", {})
+    first = load_rig("arm4")
+    points = figure_points(first, 3.0, 1)
+    kept = kinematics.exact_grid_limits(first, points)
+    hands = first.derived["grid hands"]
+    same = first.with_step(10.0)  # another Rig, the same numbers
+    again = kinematics.exact_grid_limits(same, points)
+    assert same.derived["grid hands"] is hands and all(not c.flags.writeable for chunk in hands for c in chunk[1:])
     monkeypatch.setattr(kinematics, "KEPT_GRID_STATES", 0)  # nothing kept nor read: the whole FK each call
-    fresh = kinematics.exact_grid_limits(arm4, points)
+    monkeypatch.setattr(rig_module, "_SHARED_DERIVED", {})
+    fresh_rig = load_rig("arm4")
+    fresh = kinematics.exact_grid_limits(fresh_rig, points)
+    assert "grid hands" not in fresh_rig.derived
     for got in (kept, again):
         assert got[0].tolist() == fresh[0].tolist() and got[1].tobytes() == fresh[1].tobytes()
     monkeypatch.setattr(kinematics, "KEPT_GRID_STATES", 250_000)
-    longer = arm4.with_links([86.0, 55.0])  # other numbers: its own grid, the oldest dropped past two
+    longer = arm4.with_links([86.0, 55.0])  # other numbers: its own grid
     for rig, targets in ((longer, points), (arm2, np.array([[30.0, 40.0, 0.0], [-60.0, 10.0, 0.0]]))):
         _, distances = kinematics.exact_grid_limits(rig, targets)
         assert np.array_equal(distances, nearest_distances(rig.hand_positions(), targets))
-    assert len(kinematics._KEPT_GRIDS) == kinematics.KEPT_GRIDS == 2
-    assert kinematics._grid_key(arm4) not in kinematics._KEPT_GRIDS
+        assert rig.derived["grid hands"] is not hands
+
