@@ -79,6 +79,17 @@ def point_distances(x: np.ndarray, y: np.ndarray, z: np.ndarray, point) -> np.nd
     return np.sqrt(total, out=total)
 
 
+def point_distance(x: float, y: float, z: float, point) -> float:
+    """`point_distances` of one hand in Python floats: the same operations in the same order, each
+    correctly rounded as numpy's are, so the same number bit for bit (`math.hypot` is not)."""
+    gx, gy, gz = point
+    dx, dy, dz = x - gx, y - gy, z - gz
+    total = dx * dx
+    total += dy * dy
+    total += dz * dz
+    return math.sqrt(total)
+
+
 class GridWorld:
     """A rig's grid MDP with its lazily built caches; ``allowed`` None means no inner walls."""
 
@@ -641,16 +652,9 @@ class _Tables(dict):
         state = index.states[ident]
         key, states, hands, at = self.world.locate(state)
         if self.posture is None and key not in self._blocks:
-            # The state's own numbers, in Python floats: `point_distances` and `reward`'s operations in
-            # their order, each correctly rounded as numpy's are, so the same numbers bit for bit. A
-            # learner on six joints uses 3 or 4 states of a block per goal: the block's 64 cost more.
-            x, y, z = hands[at].tolist()
-            gx, gy, gz = self.point
-            dx, dy, dz = x - gx, y - gy, z - gz
-            total = dx * dx
-            total += dy * dy
-            total += dz * dz
-            distance = math.sqrt(total)
+            # The state's own numbers (`point_distance`, and `reward` on a float): the block's bit for bit.
+            # A learner on six joints uses 3 or 4 states of a block per goal: the block's 64 cost more.
+            distance = point_distance(*hands[at].tolist(), self.point)
             self.id_distances[ident] = distance
             self.id_rewards[ident] = float(self.reward(distance))
             self.id_terminal[ident] = distance <= self.radius
