@@ -61,7 +61,8 @@ def test_an_elbow_whose_positive_axis_bends_backwards_gets_the_negated_range_pri
     bpy.ops.wm.save_as_mainfile(filepath=str(scene_path))
     assert ext.batch.main(["rig", "--open", str(scene_path), "--armature", obj.name, "--chain",
                            "upper_arm.L:hand.L", "--out", str(out)]) == 0
-    said = capsys.readouterr().out
+    # Only the rig's own line: the output path holds pytest's numbered folder ("pytest-0" on a fresh machine).
+    said, = [line for line in capsys.readouterr().out.splitlines() if line.startswith("rig '")]
     assert "forearm.L.x -150..0," in said and "-0" not in said.replace("-0.", "")
 
 
