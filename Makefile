@@ -120,7 +120,7 @@ validate: $(VENV)/.installed $(VENV_50)/.installed $(VENV_42)/.installed
 	rm -rf $(BUILD)/validate && mkdir -p $(BUILD)/validate
 	$(PY) "$(call BLENDER_EXT,$(PY))" build --source-dir . --output-dir $(BUILD)/validate
 	$(PY) -c "import sys, zipfile; names = zipfile.ZipFile(sys.argv[1]).namelist(); \
-	  sys.exit(0 if any('armature_rl/rig.py' in n for n in names) else 'armature_rl/rig.py is not in ' + sys.argv[1])" \
+	  sys.exit(0 if any('armature_rl/core/rig.py' in n for n in names) else 'armature_rl/core/rig.py is not in ' + sys.argv[1])" \
 	  $(BUILD)/validate/armature_rl-*.zip
 
 test-blender: $(VENV)/.installed

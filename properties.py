@@ -2,7 +2,7 @@
 alphabet) and the add-on preferences.
 
 The learning settings and the bake settings are generated from the engine's
-parameter metadata (`armature_rl.params.PARAM_SPECS`) and the bake's
+parameter metadata (`armature_rl.core.params.PARAM_SPECS`) and the bake's
 (`scene.timeline.BAKE_SPECS`): name, default, range, precision and help come
 from there, so the command line and the panel offer the same options.  The
 alphabet lives in the scene, so it is saved in the .blend file and is part
@@ -22,8 +22,8 @@ from bpy.props import (
     StringProperty,
 )
 
-from .armature_rl.params import PARAM_SPECS, SEED_SPEC, LearningParams, load_params
-from .armature_rl.writing import TEXT_SPECS, TextOptions
+from .armature_rl.core.params import PARAM_SPECS, SEED_SPEC, LearningParams, load_params
+from .armature_rl.writing.text_job import TEXT_SPECS, TextOptions
 from .scene.convention import is_rig_object
 from .scene.presets import ADDON_PACKAGE, user_preset_folder
 from .scene.property_specs import DEFAULT_FIGURE, DEFAULT_RIGS, enum_number, figure_items, rig_items, spec_annotations

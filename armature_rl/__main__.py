@@ -1,8 +1,8 @@
 import sys
 
 from .cli import main, make_parser
-from .processes import add_workers_option
-from .sweep import add_sweep_command
+from .research.processes import add_workers_option
+from .research.sweep import add_sweep_command
 
 
 def extend(commands) -> None:

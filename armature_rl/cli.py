@@ -16,22 +16,22 @@ from pathlib import Path
 from typing import Callable, Sequence, TextIO
 
 from . import __version__
-from .actions import parse_action_map, replay
-from .errors import ArmatureRLError, OutputError, one_line
-from .figures import THESIS_FIGURES, figure_from_dict, figure_names, load_figure
-from . import job as learning_jobs
-from .job import LearningJob, Task, reach_task
-from .params import PARAM_SPECS, SEED_SPEC, LearningParams, ParamSpec, load_params
-from .params import spec as param_spec
-from .presets import read_json_file
-from .processes import run_in_processes
-from .records import FigureRecord, alphabet_text, dumps, figure_record, record_text
-from .report import plain_table
-from .rig import load_rig, rig_names
-from .safe_io import check_output_path, write_text_safely
-from .world import GridWorld
-from .writing import TEXT_SPECS, TextOptions, plan_text, write_text
-from .glyphs import DEFAULT_GLYPH_SET
+from .core.actions import parse_action_map, replay
+from .common.errors import ArmatureRLError, OutputError, one_line
+from .drawing.figures import THESIS_FIGURES, figure_from_dict, figure_names, load_figure
+from .drawing import job as learning_jobs
+from .drawing.job import LearningJob, Task, reach_task
+from .core.params import PARAM_SPECS, SEED_SPEC, LearningParams, ParamSpec, load_params
+from .core.params import spec as param_spec
+from .common.presets import read_json_file
+from .research.processes import run_in_processes
+from .files.records import FigureRecord, alphabet_text, dumps, figure_record, record_text
+from .files.report import plain_table
+from .core.rig import load_rig, rig_names
+from .common.safe_io import check_output_path, write_text_safely
+from .core.world import GridWorld
+from .writing.text_job import TEXT_SPECS, TextOptions, plan_text, write_text
+from .writing.glyphs import DEFAULT_GLYPH_SET
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 
@@ -384,7 +384,7 @@ def run_writing(world: GridWorld, text: str, options: TextOptions, params: Learn
                 quiet: bool = False) -> dict:
     """Lay the text out (refused before learning where it is out of reach), learn it with terminal
     progress and return its record."""
-    from .text_record import writing_record
+    from .writing.text_record import writing_record
 
     layout = plan_text(world.rig, text, options)
     return writing_record(write_text(world, layout, params, seed, options,

@@ -36,12 +36,12 @@ from pathlib import Path
 import bpy
 
 from ..armature_rl import cli as engine_cli
-from ..armature_rl.errors import ArmatureRLError
-from ..armature_rl.placement import COMMAND_LINE_HINTS, figure_size
-from ..armature_rl.job import Task
-from ..armature_rl.report import plain_table
-from ..armature_rl.safe_io import write_text_safely
-from ..armature_rl.world import GridWorld
+from ..armature_rl.common.errors import ArmatureRLError
+from ..armature_rl.drawing.placement import COMMAND_LINE_HINTS, figure_size
+from ..armature_rl.drawing.job import Task
+from ..armature_rl.files.report import plain_table
+from ..armature_rl.common.safe_io import write_text_safely
+from ..armature_rl.core.world import GridWorld
 from ..scene.bake import bake
 from ..scene.board import add_guides, build_chain_board, guides_of_record
 from ..scene.chain import read_chain

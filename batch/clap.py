@@ -18,11 +18,11 @@ from pathlib import Path
 import numpy as np
 
 from ..armature_rl import cli as engine_cli
-from ..armature_rl.errors import ArmatureRLError
-from ..armature_rl.records import FigureRecord
-from ..armature_rl.report import plain_table
-from ..armature_rl.safe_io import write_text_safely
-from ..armature_rl.two_limbs import Limb, arrival_starts, learn_reaches, reach_params
+from ..armature_rl.common.errors import ArmatureRLError
+from ..armature_rl.files.records import FigureRecord
+from ..armature_rl.files.report import plain_table
+from ..armature_rl.common.safe_io import write_text_safely
+from ..armature_rl.limbs.two_limbs import Limb, arrival_starts, learn_reaches, reach_params
 from ..scene.chain import read_chain
 from ..scene.convention import fit_name
 from ..scene.export import save_blend_copy

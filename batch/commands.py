@@ -13,14 +13,14 @@ from pathlib import Path
 import bpy
 
 from ..armature_rl import cli as engine_cli
-from ..armature_rl.errors import ArmatureRLError, one_line
-from ..armature_rl.job import Task
-from ..armature_rl.params import LearningParams
-from ..armature_rl.records import FigureRecord, alphabet_text, check_record_fits, load_alphabet
-from ..armature_rl.report import figure_curves, learning_curves_svg, markdown_table, plain_table
-from ..armature_rl.rig import Rig, load_rig
-from ..armature_rl.safe_io import write_text_safely
-from ..armature_rl.vector import drawing_svg
+from ..armature_rl.common.errors import ArmatureRLError, one_line
+from ..armature_rl.drawing.job import Task
+from ..armature_rl.core.params import LearningParams
+from ..armature_rl.files.records import FigureRecord, alphabet_text, check_record_fits, load_alphabet
+from ..armature_rl.files.report import figure_curves, learning_curves_svg, markdown_table, plain_table
+from ..armature_rl.core.rig import Rig, load_rig
+from ..armature_rl.common.safe_io import write_text_safely
+from ..armature_rl.files.svg import drawing_svg
 from ..scene.bake import bake
 from ..scene.board import add_guides, build_board, guides_of_record
 from ..scene.convention import find_rig_object, is_ours, scene_of

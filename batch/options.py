@@ -7,7 +7,7 @@ import argparse
 from pathlib import Path
 
 from ..armature_rl import cli as engine_cli
-from ..armature_rl.errors import ArmatureRLError
+from ..armature_rl.common.errors import ArmatureRLError
 from ..scene.convention import check_output
 from ..scene.export import FBX_TAKES
 from ..scene.timeline import BAKE_SPECS, BakeOptions

@@ -17,10 +17,10 @@ import time
 import bpy
 
 from ..armature_rl import cli as engine_cli
-from ..armature_rl.records import record_text
-from ..armature_rl.report import plain_table
-from ..armature_rl.safe_io import write_text_safely
-from ..armature_rl.writing import TEXT_SPECS
+from ..armature_rl.files.records import record_text
+from ..armature_rl.files.report import plain_table
+from ..armature_rl.common.safe_io import write_text_safely
+from ..armature_rl.writing.text_job import TEXT_SPECS
 from ..scene.user_chain import text_centre
 from .chain import add_chain_options, add_constraints_option, bake_on_chain, check_chain_command, open_chain
 from .commands import _blender_failures, _write, build_and_bake, say, write_outputs

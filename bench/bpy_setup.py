@@ -22,7 +22,14 @@ class Extension:
     folder: Path
 
     def engine(self, name: str) -> ModuleType:
-        return importlib.import_module(f"{self.module}.armature_rl.{name}")
+        """The engine's module ``name`` ("rig", "core.rig"): a bare name is looked up in the rooms."""
+        package = f"{self.module}.armature_rl"
+        if "." not in name:
+            rooms = Path(importlib.import_module(package).__file__).parent
+            found = [room.name for room in rooms.iterdir() if (room / f"{name}.py").exists()]
+            if len(found) == 1:
+                name = f"{found[0]}.{name}"
+        return importlib.import_module(f"{package}.{name}")
 
     def scene(self, name: str) -> ModuleType:
         return importlib.import_module(f"{self.module}.scene.{name}")

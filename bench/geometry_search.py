@@ -21,11 +21,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout, not installed
 
-from armature_rl.figures import THESIS_FIGURES, load_figure  # noqa: E402
-from armature_rl.params import LearningParams  # noqa: E402
-from armature_rl.segments import learn_segment  # noqa: E402
-from armature_rl.rig import load_rig  # noqa: E402
-from armature_rl.world import GridWorld  # noqa: E402
+from armature_rl.drawing.figures import THESIS_FIGURES, load_figure  # noqa: E402
+from armature_rl.core.params import LearningParams  # noqa: E402
+from armature_rl.core.segments import learn_segment  # noqa: E402
+from armature_rl.core.rig import load_rig  # noqa: E402
+from armature_rl.core.world import GridWorld  # noqa: E402
 
 
 def span(text: str) -> range:

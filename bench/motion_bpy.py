@@ -6,7 +6,7 @@ bench/motion_bpy.py [all|quick|smoke] (quick, for `--quick`: the circle learned 
 smoke, for `--smoke`: the quarter circle alone and "J", the harness alone); prints one
 JSON object on its last line.  The tip is Blender's evaluated hand
 at SAMPLES_PER_FRAME sub-frames per frame (`scene.frame_set` with a subframe); speed and curvature
-are `armature_rl.timing.sampled_motion`'s: the progress along the path smoothed over 3 units, from a
+are `armature_rl.motion.timing.sampled_motion`'s: the progress along the path smoothed over 3 units, from a
 frame to the next, and that path's curvature.  Chalk is where the tip touches the board with the pen
 down, as the traces draw it.
 """
@@ -48,7 +48,7 @@ def main() -> int:
                                         params, seed=0)
         job.run()
         alphabet = [engine("records").figure_record(result, rig) for result in job.results]
-        writing = engine("writing")
+        writing = engine("text_job")
         options = writing.TextOptions()
         layout = writing.plan_text(rig, text, options)
         word = engine("text_record").writing_record(
@@ -84,7 +84,7 @@ def play(bpy, engine, scene_of, rig, records, timing: str, interpolation: str = 
         times = np.linspace(figure.first, figure.last, int((figure.last - figure.first) * SAMPLES_PER_FRAME) + 1)
         times = np.union1d(times, [t for t in _key_frames(action) if figure.first <= t <= figure.last])
         tip = _tip_at(scene, scene_of, obj, times)
-        drawing = engine("drawing")
+        drawing = engine("chalk")
         contact = float(figure.record["params"].get("contact") or drawing.DEFAULT_CONTACT)
         pen = drawing.pen_at_frames(figure.record.get("pen"), figure.frames, times)
         down = np.ones(len(times), dtype=bool) if pen is None else pen
@@ -137,8 +137,8 @@ def measure(bpy, engine, scene_of, rig, records) -> dict:
     staircase = play(bpy, engine, scene_of, rig, records, "SPEED", key_tolerance=0.0)  # the bake before the fit
     speeds, curvatures, steadies, moving, jerk = [], [], [], [], []
     for figure in human:
-        runs = engine("drawing").contact_runs(figure["down"])
-        ups = engine("drawing").contact_runs(~figure["down"])
+        runs = engine("chalk").contact_runs(figure["down"])
+        ups = engine("chalk").contact_runs(~figure["down"])
         for begin, end in runs:
             if end - begin < 8:
                 continue
@@ -192,7 +192,7 @@ def _ideal(engine, record: dict) -> list:
 
 def _chalk_metrics(engine, figure: dict, ideal: list) -> tuple:
     """(chalk to figure max, chalk to figure mean, figure to chalk max) of a played figure."""
-    distances = engine("drawing").distances_to_segments
+    distances = engine("chalk").distances_to_segments
     chalk = figure["chalk_down"] & figure["chalk_touch"]
     both = chalk[:-1] & chalk[1:]
     planar = figure["chalk_tip"][:, :2]

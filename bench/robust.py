@@ -42,8 +42,8 @@ def corpus_words(count: int = WORD_COUNT, seed: int = WORD_SEED) -> list[str]:
 
 
 def write_row(world, text: str, options: dict, params, seed: int = 0) -> dict:
-    from armature_rl.text_record import writing_record
-    from armature_rl.writing import TextOptions, plan_text, write_text
+    from armature_rl.writing.text_record import writing_record
+    from armature_rl.writing.text_job import TextOptions, plan_text, write_text
 
     began = time.perf_counter()
     try:
@@ -68,10 +68,10 @@ def write_row(world, text: str, options: dict, params, seed: int = 0) -> dict:
 
 
 def section_corpus(cfg: dict) -> dict:
-    from armature_rl.glyphs import glyph_set
-    from armature_rl.params import load_params
-    from armature_rl.rig import load_rig
-    from armature_rl.world import GridWorld
+    from armature_rl.writing.glyphs import glyph_set
+    from armature_rl.core.params import load_params
+    from armature_rl.core.rig import load_rig
+    from armature_rl.core.world import GridWorld
 
     params = load_params("fine")
     world = GridWorld(load_rig("arm4").with_step(params.grid_step))
@@ -103,13 +103,13 @@ def chain_case(spec: dict) -> dict:
     """One case of section 11, run in this (child) process."""
     import resource
 
-    from armature_rl.figures import load_figure
-    from armature_rl.job import LearningJob, Task
-    from armature_rl.params import load_params
-    from armature_rl.placement import place_figures
-    from armature_rl.records import figure_record
-    from armature_rl.rig import load_rig
-    from armature_rl.world import GridWorld
+    from armature_rl.drawing.figures import load_figure
+    from armature_rl.drawing.job import LearningJob, Task
+    from armature_rl.core.params import load_params
+    from armature_rl.drawing.placement import place_figures
+    from armature_rl.files.records import figure_record
+    from armature_rl.core.rig import load_rig
+    from armature_rl.core.world import GridWorld
 
     params = load_params(spec["preset"])
     rig = load_rig(str(RIGS / spec["rig"]))

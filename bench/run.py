@@ -71,14 +71,14 @@ import numpy as np  # noqa: E402
 
 import robust  # noqa: E402
 
-from armature_rl import figures  # noqa: E402
-from armature_rl import job as alphabet  # noqa: E402
-from armature_rl import params as learning  # noqa: E402
-from armature_rl import processes  # noqa: E402
-from armature_rl import records as knowledge  # noqa: E402
-from armature_rl.segments import learn_segment  # noqa: E402
-from armature_rl.rig import load_rig  # noqa: E402
-from armature_rl.world import GridWorld  # noqa: E402
+from armature_rl.drawing import figures  # noqa: E402
+from armature_rl.drawing import job as alphabet  # noqa: E402
+from armature_rl.core import params as learning  # noqa: E402
+from armature_rl.research import processes  # noqa: E402
+from armature_rl.files import records as knowledge  # noqa: E402
+from armature_rl.core.segments import learn_segment  # noqa: E402
+from armature_rl.core.rig import load_rig  # noqa: E402
+from armature_rl.core.world import GridWorld  # noqa: E402
 
 import reference_qlearning as reference  # noqa: E402
 

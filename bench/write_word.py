@@ -40,7 +40,7 @@ def main(argv) -> int:
         began = time.perf_counter()
         params = engine("params").load_params("fine")
         rig = engine("rig").load_rig("arm4", step=params.grid_step)
-        writing = engine("writing")
+        writing = engine("text_job")
         options = writing.TextOptions()
         layout = writing.plan_text(rig, text, options)
         planned = time.perf_counter()

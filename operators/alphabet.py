@@ -9,9 +9,9 @@ from __future__ import annotations
 import bpy
 from bpy_extras.io_utils import ImportHelper
 
-from ..armature_rl.errors import ArmatureRLError
-from ..armature_rl.params import load_params
-from ..armature_rl.records import load_alphabet, save_alphabet
+from ..armature_rl.common.errors import ArmatureRLError
+from ..armature_rl.core.params import load_params
+from ..armature_rl.files.records import load_alphabet, save_alphabet
 from ..scene.presets import preset_folders
 from ..scene.store import active_item, scene_records, store_records
 from .common import ExportBase, poll_alphabet, poll_scene, user_errors

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import bpy
 
-from ..armature_rl.errors import ArmatureRLError
-from ..armature_rl.records import check_record_fits
+from ..armature_rl.common.errors import ArmatureRLError
+from ..armature_rl.files.records import check_record_fits
 from ..scene.bake import bake
 from ..scene.rig import require_rig
 from ..scene.store import active_item, item_record, scene_records

@@ -12,7 +12,7 @@ from typing import Callable
 import bpy
 from bpy_extras.io_utils import ExportHelper
 
-from ..armature_rl.errors import ArmatureRLError
+from ..armature_rl.common.errors import ArmatureRLError
 from ..scene.training import session_of
 
 

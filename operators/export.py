@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import bpy
 
-from ..armature_rl.records import check_record_fits
-from ..armature_rl.safe_io import write_text_safely
-from ..armature_rl.vector import drawing_svg
+from ..armature_rl.files.records import check_record_fits
+from ..armature_rl.common.safe_io import write_text_safely
+from ..armature_rl.files.svg import drawing_svg
 from ..scene.convention import check_output
 from ..scene.export import export_bvh, export_fbx, export_glb, save_blend_copy
 from ..scene.rig import require_rig

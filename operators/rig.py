@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import bpy
 
-from ..armature_rl.errors import ArmatureRLError
-from ..armature_rl.figures import figure_names, load_figure
-from ..armature_rl.records import check_record_fits
-from ..armature_rl.rig import load_rig
+from ..armature_rl.common.errors import ArmatureRLError
+from ..armature_rl.drawing.figures import figure_names, load_figure
+from ..armature_rl.files.records import check_record_fits
+from ..armature_rl.core.rig import load_rig
 from ..scene.board import build_board
 from ..scene.presets import addon_preferences, preset_folders
 from ..scene.rig import build_rig, require_rig, set_pose

@@ -17,12 +17,12 @@ from typing import Sequence
 import bpy
 import numpy as np
 
-from ..armature_rl.errors import ArmatureRLError, one_line
-from ..armature_rl.drawing import pen_at_frames
-from ..armature_rl.figures import figure_from_dict
-from ..armature_rl.key_fit import chalk_times, fit_keys, keep_chalk, test_times
-from ..armature_rl.records import FigureRecord
-from ..armature_rl.rig import Rig
+from ..armature_rl.common.errors import ArmatureRLError, one_line
+from ..armature_rl.drawing.chalk import pen_at_frames
+from ..armature_rl.drawing.figures import figure_from_dict
+from ..armature_rl.motion.key_fit import chalk_times, fit_keys, keep_chalk, test_times
+from ..armature_rl.files.records import FigureRecord
+from ..armature_rl.core.rig import Rig
 from .chain_posing import bone_values
 from .convention import belongs_to, fit_name, is_ours, mark, owner_key, scene_of
 from .keys import assign, clear_keys, fill, interpolation_value, new_channels, thin_keys

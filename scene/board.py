@@ -7,10 +7,10 @@ from typing import Iterable
 import bpy
 import numpy as np
 
-from ..armature_rl.errors import ArmatureRLError
-from ..armature_rl.figures import figure_from_dict
-from ..armature_rl.records import FigureRecord
-from ..armature_rl.rig import Rig
+from ..armature_rl.common.errors import ArmatureRLError
+from ..armature_rl.drawing.figures import figure_from_dict
+from ..armature_rl.files.records import FigureRecord
+from ..armature_rl.core.rig import Rig
 from .chain_posing import task_to_local
 from .convention import link, mark, material, our_children, parent_local, poly_curve, remove_object, to_local
 

@@ -1,4 +1,4 @@
-"""A user's own bone chain read into an engine rig (`armature_rl.chain`), and its pose now.
+"""A user's own bone chain read into an engine rig (`armature_rl.core.chain`), and its pose now.
 
 Posing the chain and reading its evaluated end effector: `chain_posing`; the constraints that
 would override its keys: `user_chain`.
@@ -9,7 +9,7 @@ into a rig of the ``chain`` kind: each bone's rest matrix relative to its
 parent (the pose's location folded in), its rotation mode, the angles its
 non-DOF axes hold now, the chain's parent pose, and the task frame.
 
-The task frame (see `armature_rl.chain`): origin at the first bone's head as
+The task frame (see `armature_rl.core.chain`): origin at the first bone's head as
 posed now, thesis x = world X, y = world Z (up), z = world -Y (the front a
 Blender character faces), or with a board object z along the board's normal
 away from the shoulder and x level along it (y the board's up; on a board lying flat, x along its
@@ -34,10 +34,10 @@ import bpy
 import numpy as np
 from mathutils import Matrix, Vector
 
-from ..armature_rl.drawing import DEFAULT_CONTACT
-from ..armature_rl.chain import EULER_ORDERS, TASK_LENGTH
-from ..armature_rl.errors import ArmatureRLError
-from ..armature_rl.rig import Rig, rig_from_dict
+from ..armature_rl.drawing.chalk import DEFAULT_CONTACT
+from ..armature_rl.core.chain import EULER_ORDERS, TASK_LENGTH
+from ..armature_rl.common.errors import ArmatureRLError
+from ..armature_rl.core.rig import Rig, rig_from_dict
 from .chain_dofs import FRONT, default_dofs, elbow_forward
 from .convention import update
 

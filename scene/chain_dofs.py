@@ -16,8 +16,8 @@ from typing import NamedTuple, Sequence
 import numpy as np
 from mathutils import Vector
 
-from ..armature_rl.chain import AXES
-from ..armature_rl.rig import Rig
+from ..armature_rl.core.chain import AXES
+from ..armature_rl.core.rig import Rig
 
 # Documented default ranges (degrees) when a bone has no Limit Rotation and no IK limits, after
 # the usual ranges of motion (AAOS): the first bone is a ball joint (shoulder: about 180 of

@@ -13,8 +13,8 @@ from typing import NamedTuple, Sequence
 import numpy as np
 from mathutils import Euler, Matrix, Quaternion, Vector
 
-from ..armature_rl.chain import EULER_ORDERS, euler_matrices
-from ..armature_rl.rig import Rig
+from ..armature_rl.core.chain import EULER_ORDERS, euler_matrices
+from ..armature_rl.core.rig import Rig
 from .convention import update
 
 

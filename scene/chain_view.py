@@ -6,7 +6,7 @@ behind the chain's shoulder, past its outer side and above it (as ours looks ove
 shoulder), stepped back until the board's corners and the chain's bones and hand are in the
 picture, and further past the shoulder where the user's meshes (a character's head) would hide the
 drawing; without any light we add a sun from the camera's side.  The board is seen from the
-shoulder's side, where the writing reads correctly (`armature_rl.text_layout`: u = -x).
+shoulder's side, where the writing reads correctly (`armature_rl.writing.text_layout`: u = -x).
 """
 
 from __future__ import annotations
@@ -18,8 +18,8 @@ import numpy as np
 from bpy_extras.object_utils import world_to_camera_view
 from mathutils import Vector
 
-from ..armature_rl.errors import ArmatureRLError
-from ..armature_rl.rig import Rig
+from ..armature_rl.common.errors import ArmatureRLError
+from ..armature_rl.core.rig import Rig
 from .convention import is_ours, link, mark, our_children
 
 LENS_MM = 35.0

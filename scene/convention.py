@@ -19,8 +19,8 @@ import bpy
 import numpy as np
 from mathutils import Matrix
 
-from ..armature_rl.errors import ArmatureRLError
-from ..armature_rl.safe_io import check_output_path
+from ..armature_rl.common.errors import ArmatureRLError
+from ..armature_rl.common.safe_io import check_output_path
 
 # Thesis frame -> armature-local axes (x, -z, y).
 C = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])

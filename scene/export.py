@@ -6,7 +6,7 @@ from pathlib import Path
 
 import bpy
 
-from ..armature_rl.errors import ArmatureRLError
+from ..armature_rl.common.errors import ArmatureRLError
 from .convention import check_output, ensure_object_mode, is_ours, scene_of, view_layer_of
 
 FBX_TAKES = ("SCENE", "FIGURES")

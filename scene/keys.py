@@ -12,7 +12,7 @@ from typing import Sequence
 import bpy
 import numpy as np
 
-from ..armature_rl.errors import ArmatureRLError
+from ..armature_rl.common.errors import ArmatureRLError
 
 LAYERED_ACTIONS = bpy.app.version >= (4, 4)
 INTERPOLATIONS = ("CONSTANT", "LINEAR", "BEZIER")

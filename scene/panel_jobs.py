@@ -8,14 +8,14 @@ from typing import Callable, NamedTuple, Sequence
 import numpy as np
 from mathutils import Vector
 
-from ..armature_rl.errors import ArmatureRLError
-from ..armature_rl.figures import THESIS_FIGURES, load_figure
-from ..armature_rl.job import LearningJob, Task, reach_task
-from ..armature_rl.params import LearningParams
-from ..armature_rl.rig import Rig
-from ..armature_rl.two_limbs import CorridorReachJob, reach_params
-from ..armature_rl.world import GridWorld
-from ..armature_rl.writing import WritingJob, plan_text
+from ..armature_rl.common.errors import ArmatureRLError
+from ..armature_rl.drawing.figures import THESIS_FIGURES, load_figure
+from ..armature_rl.drawing.job import LearningJob, Task, reach_task
+from ..armature_rl.core.params import LearningParams
+from ..armature_rl.core.rig import Rig
+from ..armature_rl.limbs.two_limbs import CorridorReachJob, reach_params
+from ..armature_rl.core.world import GridWorld
+from ..armature_rl.writing.text_job import WritingJob, plan_text
 from .chain import chain_pose
 from .presets import preset_folders
 from .rig import current_pose, require_rig, thesis_point

@@ -1,6 +1,6 @@
 """Blender properties made from the engine's specs, and the preset choices' enum items.
 
-`spec_property` gives a parameter spec's (`armature_rl.params.ParamSpec`) property: its name,
+`spec_property` gives a parameter spec's (`armature_rl.core.params.ParamSpec`) property: its name,
 default, range, precision and help, so the panel offers what the command line does;
 `properties` builds `Scene.armrl` from them.  The rig and figure choices list the presets found
 (shipped and the user's), each under a number that stays the same as presets come and go.
@@ -12,10 +12,10 @@ import zlib
 
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty
 
-from ..armature_rl import figures as engine_figures
-from ..armature_rl import rig as engine_rig
-from ..armature_rl.errors import ArmatureRLError
-from ..armature_rl.params import ParamSpec
+from ..armature_rl.drawing import figures as engine_figures
+from ..armature_rl.core import rig as engine_rig
+from ..armature_rl.common.errors import ArmatureRLError
+from ..armature_rl.core.params import ParamSpec
 from .presets import preset_folders
 
 # Listed first: the thesis's drawing arm and the figure of its sec. 6.3.3.

@@ -12,8 +12,8 @@ import bpy
 from bpy_extras.object_utils import world_to_camera_view
 from mathutils import Vector
 
-from ..armature_rl.errors import ArmatureRLError
-from ..armature_rl.rig import Rig
+from ..armature_rl.common.errors import ArmatureRLError
+from ..armature_rl.core.rig import Rig
 from .board import BOARD_SIZE, board_local_y, drawing_local_y
 from .convention import check_output, find_rig_object, is_ours, link, mark, our_children, parent_local, to_local
 from .chain_view import chain_camera

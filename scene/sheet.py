@@ -19,8 +19,8 @@ import bpy
 import numpy as np
 from mathutils import Euler, Matrix, Vector
 
-from ..armature_rl.errors import ArmatureRLError
-from ..armature_rl.rig import Rig
+from ..armature_rl.common.errors import ArmatureRLError
+from ..armature_rl.core.rig import Rig
 from .board import drawing_local_y
 from .chain_posing import task_to_local
 from .chain_view import board_bounds, chain_board

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import json
 
-from ..armature_rl.errors import ArmatureRLError
-from ..armature_rl.records import FigureRecord, validate_record
+from ..armature_rl.common.errors import ArmatureRLError
+from ..armature_rl.files.records import FigureRecord, validate_record
 from .timeline import BAKE_SPECS
 
 def item_values(record: dict) -> dict:

@@ -3,7 +3,7 @@
 `lay_out` checks every record and replays every pose with the engine
 before anything in the scene changes, so a bad record is refused while the
 scene is still as it was.  By default the timing is a person's
-(``timing = 'HUMAN'``, `armature_rl.timing`): pen down the tip's speed
+(``timing = 'HUMAN'``, `armature_rl.motion.timing`): pen down the tip's speed
 follows the two-thirds power law along the path it draws, pen-up moves and
 reaches are minimum-jerk moves, and the hand rests a moment at sharp corners
 and where the chalk lands; each run of moves takes the time the hand needs
@@ -20,12 +20,12 @@ from typing import Sequence
 
 import numpy as np
 
-from ..armature_rl.actions import replay
-from ..armature_rl.errors import ArmatureRLError
-from ..armature_rl.params import ParamSpec
-from ..armature_rl.records import record_rig
-from ..armature_rl.rig import Rig
-from ..armature_rl.timing import human_frames
+from ..armature_rl.core.actions import replay
+from ..armature_rl.common.errors import ArmatureRLError
+from ..armature_rl.core.params import ParamSpec
+from ..armature_rl.files.records import record_rig
+from ..armature_rl.core.rig import Rig
+from ..armature_rl.motion.timing import human_frames
 from .convention import MAX_FRAME
 from .keys import INTERPOLATIONS
 

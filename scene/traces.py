@@ -7,8 +7,8 @@ from typing import Iterable, Sequence
 import bpy
 import numpy as np
 
-from ..armature_rl.drawing import contact_runs, pen_at_frames, pen_mask
-from ..armature_rl.records import FigureRecord
+from ..armature_rl.drawing.chalk import contact_runs, pen_at_frames, pen_mask
+from ..armature_rl.files.records import FigureRecord
 from .convention import (belongs_to, chalk_material, is_ours, link, mark, our_children, owner_key, parent_local,
                          poly_curve, remove_object, to_local)
 from .board import BOARD_GAP_BOARD

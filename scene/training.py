@@ -10,11 +10,11 @@ from __future__ import annotations
 
 import bpy
 
-from ..armature_rl.errors import ArmatureRLError
-from ..armature_rl.job import LearningJob
-from ..armature_rl.records import FigureRecord, figure_record
-from ..armature_rl.text_record import writing_record
-from ..armature_rl.writing import WritingJob
+from ..armature_rl.common.errors import ArmatureRLError
+from ..armature_rl.drawing.job import LearningJob
+from ..armature_rl.files.records import FigureRecord, figure_record
+from ..armature_rl.writing.text_record import writing_record
+from ..armature_rl.writing.text_job import WritingJob
 from .panel_jobs import build_job
 from .store import store_records, summary_text
 

@@ -15,7 +15,7 @@ from typing import NamedTuple, Sequence
 import numpy as np
 from mathutils import Vector
 
-from ..armature_rl.rig import Rig
+from ..armature_rl.core.rig import Rig
 from .bake import bake, set_frame_range
 from .chain_posing import evaluated_end
 from .convention import scene_of, update

@@ -4,7 +4,7 @@
 ``armrl_rig``, as `rig.build_rig` does on ours, so the panel's Train, Bake and Preview find it the
 same way; without a board object of the user's, our board stands at the thesis's z = 63 in the
 chain's task frame.  The figures are placed on the board at the largest size the grid reaches
-(`armature_rl.placement`); the bake keys the chain's bones only, with the user's own action
+(`armature_rl.drawing.placement`); the bake keys the chain's bones only, with the user's own action
 playing on below, and the constraints that would override the keys (`fighting_constraints`) muted
 (or refused).
 """
@@ -17,11 +17,11 @@ from typing import Sequence
 
 import numpy as np
 
-from ..armature_rl.errors import ArmatureRLError
-from ..armature_rl.params import LearningParams, load_params
-from ..armature_rl.placement import place_figures
-from ..armature_rl.rig import Rig
-from ..armature_rl.world import GridWorld
+from ..armature_rl.common.errors import ArmatureRLError
+from ..armature_rl.core.params import LearningParams, load_params
+from ..armature_rl.drawing.placement import place_figures
+from ..armature_rl.core.rig import Rig
+from ..armature_rl.core.world import GridWorld
 from .bake import keep_user_action
 from .board import build_chain_board
 from .chain import PANEL, read_chain

@@ -20,8 +20,8 @@ from PIL import Image, ImageDraw
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from armature_rl.glyphs import glyph_set, glyph_strokes  # noqa: E402
-from armature_rl.text_layout import layout_text  # noqa: E402
+from armature_rl.writing.glyphs import glyph_set, glyph_strokes  # noqa: E402
+from armature_rl.writing.text_layout import layout_text  # noqa: E402
 
 CELL = 110  # pixels per cap height in the glyph table
 STROKE_COLOURS = ("#ffffff", "#ffd54a", "#6fd3ff", "#ff8a80")

@@ -28,33 +28,33 @@ B_CHAIN = "tests/blender/test_chain.py"
 B_DRAW = "tests/blender/test_panel_draw.py"
 
 MUTANTS = [
-    # armature_rl/chain.py: the frame's similarity check
-    ("armature_rl/chain.py", "if not (scale > 0) or not np.allclose(linear @ linear.T, scale * scale * np.eye(3), "
+    # armature_rl/core/chain.py: the frame's similarity check
+    ("armature_rl/core/chain.py", "if not (scale > 0) or not np.allclose(linear @ linear.T, scale * scale * np.eye(3), "
      "atol=1e-6 * scale * scale) \\", "if not (scale > 0) \\", [E_MUT]),
-    ("armature_rl/chain.py", "if not (scale > 0) or", "if not (scale != 0) or", [E_MUT]),
-    # armature_rl/drawing.py
-    ("armature_rl/drawing.py", "cell = radius + 0.5 * float(np.sqrt(length2.max())) + 1e-9",
+    ("armature_rl/core/chain.py", "if not (scale > 0) or", "if not (scale != 0) or", [E_MUT]),
+    # armature_rl/drawing/chalk.py
+    ("armature_rl/drawing/chalk.py", "cell = radius + 0.5 * float(np.sqrt(length2.max())) + 1e-9",
      "cell = radius + 0.25 * float(np.sqrt(length2.max())) + 1e-9", [E_MUT]),
-    ("armature_rl/drawing.py", "t = np.clip(np.einsum(\"ij,ij->i\", rel, direction[which]) / safe2[which], 0.0, 1.0)",
+    ("armature_rl/drawing/chalk.py", "t = np.clip(np.einsum(\"ij,ij->i\", rel, direction[which]) / safe2[which], 0.0, 1.0)",
      "t = np.clip(np.einsum(\"ij,ij->i\", rel, direction[which]) / safe2[which], 0.0, 1.5)", [E_MUT]),
-    ("armature_rl/drawing.py", "for offset in np.stack(np.meshgrid(*[(-1, 0, 1)] * dims",
+    ("armature_rl/drawing/chalk.py", "for offset in np.stack(np.meshgrid(*[(-1, 0, 1)] * dims",
      "for offset in np.stack(np.meshgrid(*[(0, 1)] * dims", [E_MUT]),
-    ("armature_rl/drawing.py", 'side="left") - 1, 0, len(flags) - 1)', 'side="right") - 1, 0, len(flags) - 1)', [E_MUT]),
-    ("armature_rl/drawing.py", "return down[index] | (np.isclose(frames, pose_frames[0]) & flags[0])",
+    ("armature_rl/drawing/chalk.py", 'side="left") - 1, 0, len(flags) - 1)', 'side="right") - 1, 0, len(flags) - 1)', [E_MUT]),
+    ("armature_rl/drawing/chalk.py", "return down[index] | (np.isclose(frames, pose_frames[0]) & flags[0])",
      "return down[index]", [E_MUT]),
-    # armature_rl/safe_io.py
-    ("armature_rl/safe_io.py", "            os.unlink(temporary)", "            pass", [E_MUT]),
-    ("armature_rl/safe_io.py", "if not os.access(folder, os.W_OK | os.X_OK):", "if False:", [E_MUT]),
-    ("armature_rl/safe_io.py", "        os.replace(temporary, path)", "        os.replace(temporary, path); 1 / 0", [E_MUT]),
-    # armature_rl/text_layout.py and writing.py (the word too wide, the reach search, the wrap)
-    ("armature_rl/text_layout.py", "if current is None or _line_width(candidate, glyphs, letter_spacing) <= limit:",
+    # armature_rl/common/safe_io.py
+    ("armature_rl/common/safe_io.py", "            os.unlink(temporary)", "            pass", [E_MUT]),
+    ("armature_rl/common/safe_io.py", "if not os.access(folder, os.W_OK | os.X_OK):", "if False:", [E_MUT]),
+    ("armature_rl/common/safe_io.py", "        os.replace(temporary, path)", "        os.replace(temporary, path); 1 / 0", [E_MUT]),
+    # armature_rl/writing/text_layout.py and writing.py (the word too wide, the reach search, the wrap)
+    ("armature_rl/writing/text_layout.py", "if current is None or _line_width(candidate, glyphs, letter_spacing) <= limit:",
      "if current is None or _line_width(candidate, glyphs, letter_spacing) < limit:", [E_MUT]),
-    ("armature_rl/text_layout.py", "    return round(steps * HEIGHT_RESOLUTION, 6)",
+    ("armature_rl/writing/text_layout.py", "    return round(steps * HEIGHT_RESOLUTION, 6)",
      "    return round((steps + 1) * HEIGHT_RESOLUTION, 6)", [E_R3]),
-    ("armature_rl/text_layout.py", "    while high - low > 1:", "    while high - low > 2:", [E_MUT]),
-    ("armature_rl/text_layout.py", "            if (np.asarray(reach_fn(points[order[begin:begin + CHUNK]]), dtype=float) "
+    ("armature_rl/writing/text_layout.py", "    while high - low > 1:", "    while high - low > 2:", [E_MUT]),
+    ("armature_rl/writing/text_layout.py", "            if (np.asarray(reach_fn(points[order[begin:begin + CHUNK]]), dtype=float) "
      "> tolerance).any():", "            if False:", [E_MUT]),
-    ("armature_rl/writing.py", 'return params.posture_weight if params.method == "corridor" else TRAVEL_POSTURE_WEIGHT',
+    ("armature_rl/writing/job.py", 'return params.posture_weight if params.method == "corridor" else TRAVEL_POSTURE_WEIGHT',
      'return params.posture_weight or 1.0 if params.method == "corridor" else TRAVEL_POSTURE_WEIGHT', [E_R3]),
     ("armature_rl/cli.py", "if args.action_map is not None and not args.action_map.strip():",
      "if False:", [E_R3]),

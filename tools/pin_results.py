@@ -13,13 +13,13 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def pinned() -> dict:
-    from armature_rl.figures import THESIS_FIGURES, load_figure
-    from armature_rl.job import learn_figures
-    from armature_rl.params import load_params
-    from armature_rl.rig import load_rig
-    from armature_rl.two_limbs import corridor_reach, reach_params
-    from armature_rl.world import GridWorld
-    from armature_rl.writing import plan_text, write_text
+    from armature_rl.drawing.figures import THESIS_FIGURES, load_figure
+    from armature_rl.drawing.job import learn_figures
+    from armature_rl.core.params import load_params
+    from armature_rl.core.rig import load_rig
+    from armature_rl.limbs.two_limbs import corridor_reach, reach_params
+    from armature_rl.core.world import GridWorld
+    from armature_rl.writing.text_job import plan_text, write_text
 
     fine = load_params("fine")
     rig = load_rig("arm4").with_step(fine.grid_step)

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import bpy
 
-from ..armature_rl.errors import ArmatureRLError
-from ..armature_rl.params import params_names
+from ..armature_rl.common.errors import ArmatureRLError
+from ..armature_rl.core.params import params_names
 from ..scene.presets import preset_folders
 
 

@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import bpy
 
-from ..armature_rl.params import PARAM_SPECS, SEED_SPEC
-from ..armature_rl.writing import TEXT_SPECS
+from ..armature_rl.core.params import PARAM_SPECS, SEED_SPEC
+from ..armature_rl.writing.text_job import TEXT_SPECS
 from ..scene.store import active_item
 from ..scene.timeline import BAKE_SPECS
 from ..scene.training import session_of

@@ -67,7 +67,9 @@ def ext(addon):
 
 
 class Modules:
-    """``modules.name``: the package's own attribute (``CLASSES``), else its submodule ``name``."""
+    """``modules.name``: the package's own attribute (``CLASSES``), else its submodule ``name``, else
+    (the engine's rooms) the submodule ``name`` of the one subpackage that has it (``engine.rig`` is
+    ``armature_rl.core.rig``)."""
 
     def __init__(self, package: str):
         self._package = package
@@ -78,7 +80,13 @@ class Modules:
         package = importlib.import_module(self._package)
         if hasattr(package, name):
             return getattr(package, name)
-        return importlib.import_module(f"{self._package}.{name}")
+        folder = Path(package.__file__).parent
+        if (folder / f"{name}.py").exists() or (folder / name / "__init__.py").exists():
+            return importlib.import_module(f"{self._package}.{name}")
+        rooms = [room.name for room in folder.iterdir() if (room / f"{name}.py").exists()]
+        if len(rooms) != 1:
+            raise AttributeError(f"{self._package} has {len(rooms)} modules named {name!r}: {rooms}")
+        return importlib.import_module(f"{self._package}.{rooms[0]}.{name}")
 
 
 class Installed:
@@ -106,7 +114,7 @@ class Installed:
         if name in self.TOP:
             return importlib.import_module(f"{self.module}.{name}")
         if name == "errors":
-            return importlib.import_module(f"{self.module}.armature_rl.errors")
+            return importlib.import_module(f"{self.module}.armature_rl.common.errors")
         raise AttributeError(name)
 
 

@@ -237,9 +237,9 @@ def written_lt(addon):
     engine = Installed(addon).engine
     params = engine.params.load_params("fine")
     rig = engine.rig.load_rig("arm4", step=params.grid_step)
-    options = engine.writing.TextOptions()
-    layout = engine.writing.plan_text(rig, "LT", options)
-    result = engine.writing.write_text(engine.world.GridWorld(rig), layout, params, 0, options)
+    options = engine.text_job.TextOptions()
+    layout = engine.text_job.plan_text(rig, "LT", options)
+    result = engine.text_job.write_text(engine.world.GridWorld(rig), layout, params, 0, options)
     return engine.text_record.writing_record(result)
 
 
@@ -286,7 +286,7 @@ def test_by_default_the_timing_is_a_persons_on_the_learned_poses(ext, written_lt
             np.testing.assert_allclose(hand_at_subframe(ext, scene, obj, laid.frames[pose] + laid.holds[pose]),
                                        hands[pose], atol=atol)
     # Between the keys Blender stays on the learned path: the joints' linear path between the poses.
-    path = rig.forward_kinematics(ext.engine.drawing.interpolated_poses(np.asarray(written_lt["poses"]), 16))
+    path = rig.forward_kinematics(ext.engine.chalk.interpolated_poses(np.asarray(written_lt["poses"]), 16))
     for frame in np.linspace(laid.first, laid.last, 60):
         tip = hand_at_subframe(ext, scene, obj, frame)
         assert np.linalg.norm(path - tip, axis=1).min() <= 0.5 + 0.05, frame

@@ -74,7 +74,7 @@ def drawn(batch, tmp_path_factory):
 @pytest.fixture(scope="module")
 def unit(prefix):
     """Meters per thesis unit of arm4 (every length here is in thesis units)."""
-    return importlib.import_module(prefix + ".armature_rl.rig").load_rig("arm4").unit
+    return importlib.import_module(prefix + ".armature_rl.core.rig").load_rig("arm4").unit
 
 
 @pytest.fixture(scope="module")
@@ -307,7 +307,7 @@ def test_reports_and_alphabet_agree(prefix, drawn, alphabet):
         assert f"{record['metrics']['max_vertex_error']:.2f}" in row
         assert f"| {record['metrics']['steps']} |" in row
     # the engine's own reader takes the alphabet back
-    records = importlib.import_module(prefix + ".armature_rl.records")
+    records = importlib.import_module(prefix + ".armature_rl.files.records")
     assert [r["actions"] for r in records.load_alphabet(drawn["save_alphabet"])] == \
         [r["actions"] for r in alphabet["figures"]]
 
@@ -600,12 +600,12 @@ def test_the_contact_sheet_has_a_tile_per_figure(drawn):
 
 def test_baking_more_figures_onto_a_blend_keeps_every_guide(batch, drawn, tmp_path, prefix):
     """The .blend has the guides of its two figures; baking a third adds its guide and keeps the others."""
-    engine = importlib.import_module(prefix + ".armature_rl.records")
-    figures = importlib.import_module(prefix + ".armature_rl.figures")
-    rig = importlib.import_module(prefix + ".armature_rl.rig").load_rig("arm4")
-    job = importlib.import_module(prefix + ".armature_rl.job")
-    params = importlib.import_module(prefix + ".armature_rl.params").LearningParams(solver="planner")
-    world = importlib.import_module(prefix + ".armature_rl.world").GridWorld(rig)
+    engine = importlib.import_module(prefix + ".armature_rl.files.records")
+    figures = importlib.import_module(prefix + ".armature_rl.drawing.figures")
+    rig = importlib.import_module(prefix + ".armature_rl.core.rig").load_rig("arm4")
+    job = importlib.import_module(prefix + ".armature_rl.drawing.job")
+    params = importlib.import_module(prefix + ".armature_rl.core.params").LearningParams(solver="planner")
+    world = importlib.import_module(prefix + ".armature_rl.core.world").GridWorld(rig)
     record = engine.figure_record(job.learn_figure(world, figures.load_figure("hline"), params), rig)
     single = tmp_path / "hline.json"
     single.write_text(engine.dumps(record))  # one record, as learn --json writes it

@@ -19,6 +19,8 @@ import bpy
 import numpy as np
 import pytest
 
+from .conftest import Modules
+
 TEXT = "HI"
 SEED = 0
 NEAR = 1.5  # thesis units: the chalk's distance from the text's strokes
@@ -32,8 +34,8 @@ def prefix(addon):
 
 @pytest.fixture(scope="module")
 def engine(prefix):
-    """The installed copy's engine modules: ``engine("drawing")``."""
-    return lambda name: importlib.import_module(f"{prefix}.armature_rl.{name}")
+    """The installed copy's engine modules by name: ``engine("chalk")``."""
+    return lambda name: getattr(Modules(f"{prefix}.armature_rl"), name)
 
 
 @pytest.fixture(scope="module")
@@ -163,7 +165,7 @@ def test_chalk_only_where_the_pen_is_down(scene, record, pose_frames):
 
 
 def test_as_many_chalk_strokes_as_pen_down_runs_touching_the_board(scene, record, pose_frames, rig, engine):
-    drawing = engine("drawing")
+    drawing = engine("chalk")
     k = drawing.SAMPLES_PER_STEP
     poses = np.array(record["poses"], dtype=float)
     contact = record["params"]["contact"]
@@ -176,7 +178,7 @@ def test_as_many_chalk_strokes_as_pen_down_runs_touching_the_board(scene, record
 
 
 def test_the_chalk_lies_on_the_texts_strokes(scene, record, rig, engine):
-    distances = engine("drawing").distances_to_segments
+    distances = engine("chalk").distances_to_segments
     starts, ends = ideal_segments(record)
     contact = record["params"]["contact"]
     chalk = []
@@ -206,4 +208,4 @@ def test_the_svg_draws_the_pen_down_strokes_as_read_from_behind(written, scene, 
     for line in lines:
         # SVG (x, y) is the board read from behind the character: thesis (-x, -y).
         thesis = line * [-1.0, -1.0]
-        assert engine("drawing").distances_to_segments(thesis, starts, ends).max() <= NEAR
+        assert engine("chalk").distances_to_segments(thesis, starts, ends).max() <= NEAR

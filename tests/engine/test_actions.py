@@ -1,9 +1,9 @@
 import numpy as np
 import pytest
 
-from armature_rl.actions import (DIGITS, action_move, allowed_digits, default_action_map, encode_actions,
+from armature_rl.core.actions import (DIGITS, action_move, allowed_digits, default_action_map, encode_actions,
                                  parse_action_map, replay, validate_actions)
-from armature_rl.errors import ActionStringError
+from armature_rl.common.errors import ActionStringError
 
 
 def test_the_digit_rule(arm4):

@@ -10,13 +10,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from armature_rl import job as job_module
-from armature_rl import kinematics, planner
-from armature_rl.figures import load_figure
-from armature_rl.job import LearningJob, Task, reach_task
-from armature_rl.params import load_params
-from armature_rl.rig import load_rig
-from armature_rl.world import GridWorld, Goal, tile_steps
+from armature_rl.drawing import job as job_module
+from armature_rl.core import kinematics, planner
+from armature_rl.drawing.figures import load_figure
+from armature_rl.drawing.job import LearningJob, Task, reach_task
+from armature_rl.core.params import load_params
+from armature_rl.core.rig import load_rig
+from armature_rl.core.world import GridWorld, Goal, tile_steps
 
 ROOT = Path(__file__).resolve().parents[2]
 ARM7 = ROOT / "bench" / "rigs" / "arm7.json"
@@ -121,7 +121,7 @@ def test_tracking_starts_leave_the_configuration_that_cannot_draw_the_backslash_
     # The grid pose nearest bsline's first vertex has the shoulder abducted over the head: IK tracking
     # the line from it ends at the joint limits 59 units from the line's end; the tracking starts can
     # follow it, each with the hand near the first vertex.
-    from armature_rl import fine
+    from armature_rl.drawing import fine
 
     world = GridWorld(arm7)
     figure = load_figure("bsline")
@@ -138,7 +138,7 @@ def test_tracking_starts_leave_the_configuration_that_cannot_draw_the_backslash_
 
 
 def test_a_dead_end_is_where_ik_from_the_start_cannot_reach_the_goal(arm7):
-    from armature_rl.segments import SegmentResult
+    from armature_rl.core.segments import SegmentResult
 
     world = GridWorld(arm7)
     stuck = arm7.state_of_pose([-50, -160, 20, 140, 10, -50, -20])  # bsline's 2nd segment's end, tuned, seed 0
@@ -152,8 +152,8 @@ def test_a_dead_end_is_where_ik_from_the_start_cannot_reach_the_goal(arm7):
 
 
 def test_a_segment_learned_near_its_optimum_stays_within_a_step_of_it(arm7):
-    from armature_rl.corridor import reach_corridor
-    from armature_rl.segments import drain, learn_near_optimum_steps
+    from armature_rl.core.corridor import reach_corridor
+    from armature_rl.core.segments import drain, learn_near_optimum_steps
 
     world = GridWorld(arm7)
     start = arm7.state_of_pose([60, -20, 0, 60, 0, 0, 0])

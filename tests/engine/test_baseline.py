@@ -6,9 +6,9 @@ from pathlib import Path
 
 import pytest
 
-from armature_rl.figures import THESIS_FIGURES, load_figure
-from armature_rl.job import learn_figures
-from armature_rl.params import load_params
+from armature_rl.drawing.figures import THESIS_FIGURES, load_figure
+from armature_rl.drawing.job import learn_figures
+from armature_rl.core.params import load_params
 
 PINNED = json.loads((Path(__file__).parent / "baseline_strings.json").read_text(encoding="utf-8"))["strings"]
 

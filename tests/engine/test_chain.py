@@ -1,4 +1,4 @@
-"""The chain kinematics kind (armature_rl/chain.py) against independent products and the DH kind."""
+"""The chain kinematics kind (armature_rl/core/chain.py) against independent products and the DH kind."""
 
 import json
 import math
@@ -7,13 +7,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from armature_rl.chain import Chain
-from armature_rl.errors import ArmatureRLError
-from armature_rl.job import LearningJob, Task
-from armature_rl.figures import figure_from_dict
-from armature_rl.params import LearningParams
-from armature_rl.rig import load_rig, rig_from_dict
-from armature_rl.world import GridWorld
+from armature_rl.core.chain import Chain
+from armature_rl.common.errors import ArmatureRLError
+from armature_rl.drawing.job import LearningJob, Task
+from armature_rl.drawing.figures import figure_from_dict
+from armature_rl.core.params import LearningParams
+from armature_rl.core.rig import load_rig, rig_from_dict
+from armature_rl.core.world import GridWorld
 
 from .oracles import bone_frames
 
@@ -189,7 +189,7 @@ def test_a_chains_hands_of_many_states_share_the_bones_products_bit_for_bit(sour
     states): each bone's products made once per distinct prefix of the states' joints give the hands of
     `forward_kinematics`, bit for bit, on states that share their shoulder (a corridor's), on states
     that share nothing, and on states asked twice; a chain whose middle bone has no joint too."""
-    from armature_rl import world as world_module
+    from armature_rl.core import world as world_module
 
     data = (HAND_BUILT if source != "metarig arm"
             else json.loads((ROOT / "bench" / "rigs" / "metarig_arm_l.json").read_text(encoding="utf-8")))

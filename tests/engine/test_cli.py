@@ -12,11 +12,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from armature_rl import job as job_module
-from armature_rl import world as world_module
+from armature_rl.drawing import job as job_module
+from armature_rl.core import world as world_module
 from armature_rl.cli import main
-from armature_rl.params import PARAM_SPECS, load_params
-from armature_rl.records import load_alphabet
+from armature_rl.core.params import PARAM_SPECS, load_params
+from armature_rl.files.records import load_alphabet
 
 from .oracles import arm4_closed_form
 

@@ -10,10 +10,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from armature_rl.actions import replay
-from armature_rl.records import validate_record
-from armature_rl.rig import load_rig
-from armature_rl.writing import TEXT_SPECS, TextOptions
+from armature_rl.core.actions import replay
+from armature_rl.files.records import validate_record
+from armature_rl.core.rig import load_rig
+from armature_rl.writing.text_job import TEXT_SPECS, TextOptions
 
 from .test_cli import run, usage_line
 

@@ -5,9 +5,9 @@ after how many attempts."""
 import numpy as np
 import pytest
 
-from armature_rl.corridor import Attempt, Region, attempts_of, box_states, component, connected_corridor, filled
-from armature_rl.rig import load_rig
-from armature_rl.world import GridWorld
+from armature_rl.core.corridor import Attempt, Region, attempts_of, box_states, component, connected_corridor, filled
+from armature_rl.core.rig import load_rig
+from armature_rl.core.world import GridWorld
 
 
 @pytest.fixture(scope="module")

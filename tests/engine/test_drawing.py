@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from armature_rl.drawing import contact_runs, distances_to_segments, drawing_metrics, interpolated_poses, pen_mask
+from armature_rl.drawing.chalk import contact_runs, distances_to_segments, drawing_metrics, interpolated_poses, pen_mask
 
 BOARD = 63.0
 
@@ -72,7 +72,7 @@ def test_helpers():
 def test_distances_near_a_dense_path_are_brute_forces_in_any_runs(monkeypatch):
     # A path filled at a fraction of a unit (a reference path's hands): hundreds of segments per
     # cell, measured in runs of pairs; the runs are made tiny here so a point's pairs straddle them.
-    from armature_rl import drawing
+    from armature_rl.drawing import chalk as drawing
     rng = np.random.default_rng(4)
     path = np.cumsum(rng.normal(scale=0.05, size=(2000, 3)), axis=0)
     points = path[rng.integers(0, len(path), 500)] + rng.normal(scale=1.0, size=(500, 3))

@@ -3,8 +3,8 @@ import math
 import numpy as np
 import pytest
 
-from armature_rl.errors import ArmatureRLError
-from armature_rl.figures import THESIS_FIGURES, figure_from_dict, load_figure
+from armature_rl.common.errors import ArmatureRLError
+from armature_rl.drawing.figures import THESIS_FIGURES, figure_from_dict, load_figure
 
 
 def test_thesis_figures_have_the_thesis_vertex_counts():
@@ -68,7 +68,7 @@ def test_outline_follows_the_true_arc_not_its_chords():
 
 
 def test_vertex_spacing_resamples_along_the_figure():
-    from armature_rl.figures import polyline_figure
+    from armature_rl.drawing.figures import polyline_figure
 
     hline = load_figure("hline").with_spacing(2.0)
     gaps = np.linalg.norm(np.diff(np.asarray(hline.points), axis=0), axis=1)

@@ -4,13 +4,13 @@ from dataclasses import replace
 
 import numpy as np
 
-from armature_rl.figures import load_figure
-from armature_rl.fine import build_corridor
-from armature_rl.job import LearningJob, Task
-from armature_rl.params import load_params
-from armature_rl.records import figure_record, validate_record
-from armature_rl.rig import load_rig
-from armature_rl.world import GridWorld
+from armature_rl.drawing.figures import load_figure
+from armature_rl.drawing.fine import build_corridor
+from armature_rl.drawing.job import LearningJob, Task
+from armature_rl.core.params import load_params
+from armature_rl.files.records import figure_record, validate_record
+from armature_rl.core.rig import load_rig
+from armature_rl.core.world import GridWorld
 
 
 def test_fine_preset_draws_a_quarter_circle_on_the_board_in_slices():
@@ -80,7 +80,7 @@ def test_a_figure_over_the_corridor_budget_fails_alone_and_the_others_are_kept(c
     under a budget of 30,000 the circle fails at run time, the line is kept and written, exit 1."""
     import json
 
-    from armature_rl import fine
+    from armature_rl.drawing import fine
     from armature_rl.cli import EXIT_FAILED, main
 
     monkeypatch.setattr(fine, "MAX_CORRIDOR_STATES", 30_000)
@@ -100,7 +100,7 @@ def test_a_chain_that_still_misses_is_learned_once_more_with_longer_searches(mon
     """arm4's horizontal line, seed 3: after the sections and the re-solved reference, its 77th segment
     still ended 1.16 from a region of 1 (its optimum 14 one-degree moves round a bend near full
     extension); learned again with four times the episodes, the line completes."""
-    import armature_rl.job as job_module
+    import armature_rl.drawing.job as job_module
 
     params = load_params("fine")
     world = GridWorld(load_rig("arm4", step=params.grid_step))

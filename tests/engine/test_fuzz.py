@@ -18,12 +18,12 @@ import numpy as np
 import pytest
 
 from armature_rl import cli
-from armature_rl.actions import default_action_map, parse_action_map, parse_actions, replay
-from armature_rl.errors import ActionStringError, AlphabetFormatError, ArmatureRLError
-from armature_rl.figures import Figure, figure_from_dict, load_figure
-from armature_rl.job import LearningJob, Task
-from armature_rl.params import LearningParams
-from armature_rl.records import alphabet_document, dumps, figure_record, load_alphabet, parse_alphabet
+from armature_rl.core.actions import default_action_map, parse_action_map, parse_actions, replay
+from armature_rl.common.errors import ActionStringError, AlphabetFormatError, ArmatureRLError
+from armature_rl.drawing.figures import Figure, figure_from_dict, load_figure
+from armature_rl.drawing.job import LearningJob, Task
+from armature_rl.core.params import LearningParams
+from armature_rl.files.records import alphabet_document, dumps, figure_record, load_alphabet, parse_alphabet
 
 UNICODE = "0123456789abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ+-=,._ \t\n\r\x00\x1f\x7f" \
           "\u00e9\u2028\u2029\ufeff\U0001F600\ud800"

@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from armature_rl.errors import ArmatureRLError
-from armature_rl.glyphs import (REQUIRED_CHARS, Arc, Line, glyph_set, glyph_set_from_dict, glyph_set_names,
+from armature_rl.common.errors import ArmatureRLError
+from armature_rl.writing.glyphs import (REQUIRED_CHARS, Arc, Line, glyph_set, glyph_set_from_dict, glyph_set_names,
                                 glyph_strokes)
-from armature_rl.presets import SHIPPED_PRESETS, read_json_file
+from armature_rl.common.presets import SHIPPED_PRESETS, read_json_file
 
 SHIPPED = SHIPPED_PRESETS / "glyphs" / "single_stroke.json"
 

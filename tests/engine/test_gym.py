@@ -9,17 +9,17 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from armature_rl import gym as armgym
-from armature_rl.actions import replay
-from armature_rl.errors import ArmatureRLError
-from armature_rl.figures import load_figure
-from armature_rl.gym_render import ARM, GOAL
-from armature_rl.job import learn_figure
-from armature_rl.params import load_params
-from armature_rl.report import THESIS_STRINGS
-from armature_rl.rig import load_rig
-from armature_rl.segments import attempt_rng
-from armature_rl.world import GridWorld, Goal
+from armature_rl.research import gym as armgym
+from armature_rl.core.actions import replay
+from armature_rl.common.errors import ArmatureRLError
+from armature_rl.drawing.figures import load_figure
+from armature_rl.research.gym_render import ARM, GOAL
+from armature_rl.drawing.job import learn_figure
+from armature_rl.core.params import load_params
+from armature_rl.files.report import THESIS_STRINGS
+from armature_rl.core.rig import load_rig
+from armature_rl.core.segments import attempt_rng
+from armature_rl.core.world import GridWorld, Goal
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -237,7 +237,7 @@ def test_mistakes_are_told():
 
 def test_without_gymnasium_the_message_says_how_to_get_it_and_nothing_else_imports_it():
     code = ("import sys; sys.modules['gymnasium'] = None\n"
-            "import armature_rl, armature_rl.cli, armature_rl.job, armature_rl.sweep\n"
+            "import armature_rl, armature_rl.cli, armature_rl.drawing.job, armature_rl.research.sweep\n"
             "assert 'ray' not in sys.modules\n"
             "try:\n    import armature_rl.gym\nexcept ImportError as error:\n    print(error)\n")
     done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=60)

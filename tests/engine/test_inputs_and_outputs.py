@@ -9,16 +9,16 @@ import threading
 
 import pytest
 
-from armature_rl import presets
+from armature_rl.common import presets
 from armature_rl.cli import main
-from armature_rl.errors import AlphabetFormatError, ArmatureRLError
-from armature_rl.figures import figure_from_dict, load_figure
-from armature_rl.job import LearningJob, Task
-from armature_rl.params import LearningParams
-from armature_rl.presets import read_json_file
-from armature_rl.records import (alphabet_text, figure_record, load_alphabet, parse_alphabet, record_text,
+from armature_rl.common.errors import AlphabetFormatError, ArmatureRLError
+from armature_rl.drawing.figures import figure_from_dict, load_figure
+from armature_rl.drawing.job import LearningJob, Task
+from armature_rl.core.params import LearningParams
+from armature_rl.common.presets import read_json_file
+from armature_rl.files.records import (alphabet_text, figure_record, load_alphabet, parse_alphabet, record_text,
                                  save_alphabet, validate_record)
-from armature_rl.world import GridWorld
+from armature_rl.core.world import GridWorld
 
 PLANNED = ("--figures", "quartercircle", "--preset", "tuned", "--solver", "planner")
 

@@ -3,12 +3,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from armature_rl import job as job_module
-from armature_rl.errors import ArmatureRLError
-from armature_rl.figures import figure_from_dict, load_figure
-from armature_rl.job import MAX_SEED, LearningJob, Task, learn_figure, learn_figures, reach_task
-from armature_rl.params import LearningParams, load_params
-from armature_rl.world import GridWorld
+from armature_rl.drawing import job as job_module
+from armature_rl.common.errors import ArmatureRLError
+from armature_rl.drawing.figures import figure_from_dict, load_figure
+from armature_rl.drawing.job import MAX_SEED, LearningJob, Task, learn_figure, learn_figures, reach_task
+from armature_rl.core.params import LearningParams, load_params
+from armature_rl.core.world import GridWorld
 
 FAR = {"name": "far", "kind": "polyline", "points": [[0, 0], [400, 0]]}
 

@@ -1,10 +1,10 @@
-"""armature_rl/key_fit.py: fewer keys on a grid staircase, judged by the tip."""
+"""armature_rl/motion/key_fit.py: fewer keys on a grid staircase, judged by the tip."""
 
 import numpy as np
 import pytest
 
-from armature_rl import key_fit
-from armature_rl.drawing import interpolated_poses
+from armature_rl.motion import key_fit
+from armature_rl.drawing.chalk import interpolated_poses
 
 
 def staircase(count: int = 400) -> tuple[np.ndarray, np.ndarray]:

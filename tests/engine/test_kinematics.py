@@ -5,9 +5,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from armature_rl import kinematics
-from armature_rl.figures import THESIS_FIGURES, load_figure
-from armature_rl.rig import load_rig
+from armature_rl.core import kinematics
+from armature_rl.drawing.figures import THESIS_FIGURES, load_figure
+from armature_rl.core.rig import load_rig
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -57,7 +57,7 @@ def test_estimate_equals_exhaustive_search_on_the_10_and_5_degree_grids(arm4, st
 def test_each_row_of_an_ik_call_is_its_own_solve(rig_name):
     # pen_up.travel solves its two walks side by side, a point of each per call: the same numbers as alone.
     from pathlib import Path
-    from armature_rl.rig import load_rig
+    from armature_rl.core.rig import load_rig
 
     rig = load_rig(rig_name if rig_name == "arm4" else str(Path(__file__).resolve().parents[2] / rig_name))
     rng = np.random.default_rng(7)
@@ -77,7 +77,7 @@ def test_ik_puts_the_hand_on_reachable_points(arm4):
 
 
 def test_the_atlas_is_made_once_per_rig_and_step_and_cannot_be_changed(arm4):
-    from armature_rl.rig import load_rig
+    from armature_rl.core.rig import load_rig
 
     poses, hands = kinematics.atlas(arm4)
     assert kinematics.atlas(arm4)[0] is poses and kinematics.atlas(arm4, kinematics.atlas_step(arm4))[1] is hands
@@ -97,7 +97,7 @@ def test_a_kept_grid_limit_estimate_is_the_one_worked_out_alone_and_in_any_batch
     numbers gets them without working them out again, and each is, bit for bit, the one worked out for
     its point alone; a rig of other numbers works its own out; past `KEPT_ESTIMATES` the kept ones
     are dropped and the answer is the same."""
-    from armature_rl import rig as rig_module
+    from armature_rl.core import rig as rig_module
 
     def fresh():
         return (load_rig("arm4", step=1.0) if source.startswith("arm4")
@@ -141,7 +141,7 @@ def test_a_grid_kept_for_its_limits_gives_the_limits_of_its_whole_grid_fk(arm2, 
     another Rig of the same numbers finds them; the states and distances are those of the grid's FK
     done again, bit for bit; the kept arrays are read-only; a grid over the size or another rig's
     numbers are not answered from them."""
-    from armature_rl import rig as rig_module
+    from armature_rl.core import rig as rig_module
 
     monkeypatch.setattr(rig_module, "_SHARED_DERIVED", {})
     first = load_rig("arm4")

@@ -16,9 +16,9 @@ def extension_modules() -> dict[str, Path]:
     for name in TOP_LEVEL:
         modules[name[:-3] if name != "__init__.py" else ""] = ROOT / name
     for layer in LAYERS:
-        for path in sorted((ROOT / layer).glob("*.py")):
-            stem = path.stem
-            modules[layer if stem == "__init__" else f"{layer}.{stem}"] = path
+        for path in sorted((ROOT / layer).rglob("*.py")):
+            parts = path.relative_to(ROOT).with_suffix("").parts
+            modules[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = path
     return modules
 
 
@@ -58,6 +58,79 @@ def test_no_import_cycle():
     for module in sorted(graph):
         if module not in state:
             visit(module, [])
+
+
+# The engine's rooms, lowest first: each may import only the rooms before it.
+ROOMS = ("common", "core", "drawing", "files", "writing", "limbs", "motion", "research")
+MAX_ROOM_DEPTH = 6
+
+
+def engine_graph() -> dict[str, set]:
+    """The engine's imports among its own modules; the package itself (its ``__version__``) is left out."""
+    modules = {m: p for m, p in extension_modules().items() if m.split(".")[0] == "armature_rl"}
+    return {m: imports_of(m, p, set(modules)) - {"armature_rl"} for m, p in modules.items()}
+
+
+def room_of(module: str) -> str | None:
+    parts = module.split(".")
+    return parts[1] if len(parts) > 2 or (len(parts) == 2 and parts[1] in ROOMS) else None
+
+
+def test_every_engine_module_is_in_a_room_but_the_command_line():
+    loose = {m for m in engine_graph() if m != "armature_rl" and room_of(m) is None}
+    assert loose == {"armature_rl.cli", "armature_rl.__main__", "armature_rl.gym"}
+    assert {room_of(m) for m in engine_graph()} - {None} == set(ROOMS)
+
+
+def test_rooms_import_only_the_rooms_below_them():
+    for module, targets in engine_graph().items():
+        mine = room_of(module)
+        if mine is None:
+            continue
+        for target in targets:
+            theirs = room_of(target)
+            assert theirs is not None, f"{module} imports {target}, above every room"
+            assert ROOMS.index(theirs) <= ROOMS.index(mine), f"{module} ({mine}) imports {target} ({theirs})"
+
+
+def test_each_room_says_what_it_may_import_and_keeps_to_it():
+    graph = engine_graph()
+    for room in ROOMS:
+        doc = ast.get_docstring(ast.parse((ROOT / "armature_rl" / room / "__init__.py").read_text(encoding="utf-8")))
+        assert doc and "May import:" in doc, f"armature_rl/{room}/__init__.py says nothing of its imports"
+        said = doc.split("May import:", 1)[1]
+        may = {other for other in ROOMS if f"`{other}`" in said}
+        used = {room_of(t) for m, ts in graph.items() if room_of(m) == room for t in ts} - {room}
+        assert used <= may, f"{room} imports {sorted(used - may)}, which its docstring does not allow"
+        assert may <= set(ROOMS[:ROOMS.index(room)]), f"{room}'s docstring allows rooms above it: {sorted(may)}"
+
+
+def depth_within_rooms(graph: dict[str, set]) -> dict[str, int]:
+    """Each module's import depth counting only imports inside its own room (1: none)."""
+    depth: dict[str, int] = {}
+
+    def of(module: str) -> int:
+        if module not in depth:
+            inside = [t for t in graph[module] if room_of(t) == room_of(module) and t != f"armature_rl.{room_of(module)}"]
+            depth[module] = 1 + max((of(t) for t in inside), default=0)
+        return depth[module]
+
+    for module in graph:
+        if room_of(module) is not None:
+            of(module)
+    return depth
+
+
+def test_imports_stack_at_most_six_deep_inside_each_room():
+    depth = depth_within_rooms(engine_graph())
+    deepest = max(depth, key=depth.get)
+    assert depth[deepest] <= MAX_ROOM_DEPTH, f"{deepest} is {depth[deepest]} levels deep in its room"
+
+
+def test_the_depth_check_counts_a_chain():
+    graph = {"armature_rl.core.a": {"armature_rl.core.b"}, "armature_rl.core.b": {"armature_rl.core.c"},
+             "armature_rl.core.c": {"armature_rl.common.errors"}, "armature_rl.common.errors": set()}
+    assert depth_within_rooms(graph)["armature_rl.core.a"] == 3
 
 
 def test_layers_import_only_downwards():

@@ -9,12 +9,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from armature_rl.chain import _similarity
-from armature_rl.drawing import _brute_distances, distances_to_segments, pen_at_frames
-from armature_rl.errors import ArmatureRLError
-from armature_rl.glyphs import glyph_set
-from armature_rl.safe_io import check_output_path, write_text_safely
-from armature_rl.text_layout import TextDoesNotFit, _line_width, check_reachable, layout_text
+from armature_rl.core.chain import _similarity
+from armature_rl.drawing.chalk import _brute_distances, distances_to_segments, pen_at_frames
+from armature_rl.common.errors import ArmatureRLError
+from armature_rl.writing.glyphs import glyph_set
+from armature_rl.common.safe_io import check_output_path, write_text_safely
+from armature_rl.writing.text_layout import TextDoesNotFit, _line_width, check_reachable, layout_text
 
 from .oracles import disc_reach
 

@@ -39,8 +39,9 @@ RESEARCH_ONLY = ("gym",)
 
 def test_engine_never_imports_bpy():
     # (numpy itself imports pickle, so the data-loader check is the source scan above.)
-    names = sorted(p.stem for p in (ROOT / "armature_rl").glob("*.py")
-                   if p.stem not in ("__init__", "__main__", *RESEARCH_ONLY))
+    names = sorted(".".join(p.relative_to(ROOT / "armature_rl").with_suffix("").parts)
+                   for p in (ROOT / "armature_rl").rglob("*.py")
+                   if p.stem not in ("__init__", "__main__") and p.stem not in RESEARCH_ONLY)
     script = (
         "import importlib, sys\n"
         f"for name in {names!r}:\n"

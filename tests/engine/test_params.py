@@ -3,10 +3,10 @@ from dataclasses import fields, replace
 
 import pytest
 
-from armature_rl.errors import ArmatureRLError
-from armature_rl.figures import load_figure
-from armature_rl.params import PARAM_SPECS, SEED_SPEC, LearningParams, load_params, params_names, spec
-from armature_rl.segments import drain, learn_segment, learn_segment_steps
+from armature_rl.common.errors import ArmatureRLError
+from armature_rl.drawing.figures import load_figure
+from armature_rl.core.params import PARAM_SPECS, SEED_SPEC, LearningParams, load_params, params_names, spec
+from armature_rl.core.segments import drain, learn_segment, learn_segment_steps
 
 
 def test_every_field_has_one_spec_with_its_default_and_a_finite_range():

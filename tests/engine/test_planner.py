@@ -5,11 +5,11 @@ from collections import deque
 import numpy as np
 import pytest
 
-from armature_rl.figures import THESIS_FIGURES, load_figure
-from armature_rl.params import LearningParams, load_params
-from armature_rl.planner import shortest_path
-from armature_rl.segments import learn_segment
-from armature_rl.world import GridWorld, Goal
+from armature_rl.drawing.figures import THESIS_FIGURES, load_figure
+from armature_rl.core.params import LearningParams, load_params
+from armature_rl.core.planner import shortest_path
+from armature_rl.core.segments import learn_segment
+from armature_rl.core.world import GridWorld, Goal
 
 
 def breadth_first_steps(world: GridWorld, start: int, goal: Goal) -> int | None:
@@ -100,8 +100,8 @@ def test_a_corridor_of_narrow_blocks_is_searched_on_its_move_table_as_on_its_nei
     arrays set aside) give the same actions, states and expansions, and both agree with BFS."""
     from pathlib import Path
 
-    from armature_rl.corridor import box_states, filled
-    from armature_rl.rig import load_rig
+    from armature_rl.core.corridor import box_states, filled
+    from armature_rl.core.rig import load_rig
 
     rig = load_rig(str(Path(__file__).resolve().parents[2] / "bench" / "rigs" / "arm7.json"))
     world = GridWorld(rig)
@@ -135,8 +135,8 @@ def test_the_length_alone_on_a_corridor_is_a_stars_by_breadth_first_arrays(rig_n
     with no path, and "unreachable" where no corridor state is in the region."""
     from pathlib import Path
 
-    from armature_rl.corridor import box_states, filled
-    from armature_rl.rig import load_rig
+    from armature_rl.core.corridor import box_states, filled
+    from armature_rl.core.rig import load_rig
 
     rig = (load_rig(str(Path(__file__).resolve().parents[2] / "bench" / "rigs" / "arm7.json")) if rig_name == "arm7"
            else load_rig("arm4", step=1.0))

@@ -1,4 +1,4 @@
-"""A job's figures in forked worker processes learn what one process learns (armature_rl/processes.py)."""
+"""A job's figures in forked worker processes learn what one process learns (armature_rl/research/processes.py)."""
 
 from __future__ import annotations
 
@@ -13,14 +13,15 @@ from pathlib import Path
 
 import pytest
 
-from armature_rl import figures, processes
-from armature_rl.errors import ArmatureRLError
-from armature_rl.job import LearningJob, Task
-from armature_rl.params import load_params
-from armature_rl.records import figure_record
-from armature_rl.rig import load_rig
-from armature_rl.world import GridWorld
-from armature_rl.writing import TextOptions, WritingJob, plan_text
+from armature_rl.drawing import figures
+from armature_rl.research import processes
+from armature_rl.common.errors import ArmatureRLError
+from armature_rl.drawing.job import LearningJob, Task
+from armature_rl.core.params import load_params
+from armature_rl.files.records import figure_record
+from armature_rl.core.rig import load_rig
+from armature_rl.core.world import GridWorld
+from armature_rl.writing.text_job import TextOptions, WritingJob, plan_text
 
 ROOT = Path(__file__).resolve().parents[2]
 # What may differ between the two: the time taken, and the segments a figure took from another's in

@@ -3,11 +3,11 @@ import math
 import numpy as np
 import pytest
 
-from armature_rl.params import LearningParams
-from armature_rl.qlearning import greedy_path, q_learning_episodes
-from armature_rl.rig import rig_from_dict
-from armature_rl.segments import drain
-from armature_rl.world import GridWorld, Goal
+from armature_rl.core.params import LearningParams
+from armature_rl.core.qlearning import greedy_path, q_learning_episodes
+from armature_rl.core.rig import rig_from_dict
+from armature_rl.core.segments import drain
+from armature_rl.core.world import GridWorld, Goal
 
 
 def one_joint_world(stops: int) -> GridWorld:
@@ -81,7 +81,7 @@ def test_a_walk_into_a_corridor_wall_records_no_action():
     """A greedy move into a wall of a corridor leaves the arm where it is; the string is replayed without
     the walls, so the bump must not be in it (recorded, it moved the arm in the replay, and every pose
     after it: "Horse" once drew its e 2 degrees off)."""
-    from armature_rl.actions import replay
+    from armature_rl.core.actions import replay
 
     world = one_joint_world(5)
     params = LearningParams(step_cap=6, tolerance=0.1)
@@ -98,7 +98,7 @@ def test_a_walk_into_a_corridor_wall_records_no_action():
 def test_two_learners_paused_in_turn_on_one_world_learn_what_each_learns_alone(arm4):
     # Each pauses after every episode (a panel's timer slices them so); while one waits the other
     # enters blocks of the world they share, whose moves into the first one's blocks it fills in.
-    from armature_rl.world import GridWorld as World
+    from armature_rl.core.world import GridWorld as World
     params = LearningParams(episodes=60, step_cap=60, tolerance=4.0, goal_reward=100.0, q_init="distance")
     # From one start toward two goals: each explores blocks around the start the other has not.
     start = arm4.state_of_pose([40, 90, 120, 70])

@@ -1,8 +1,8 @@
-from armature_rl.figures import load_figure
-from armature_rl.job import learn_figures
-from armature_rl.params import LearningParams
-from armature_rl.records import figure_record
-from armature_rl.report import figure_curves, learning_curves_svg, markdown_table, plain_table
+from armature_rl.drawing.figures import load_figure
+from armature_rl.drawing.job import learn_figures
+from armature_rl.core.params import LearningParams
+from armature_rl.files.records import figure_record
+from armature_rl.files.report import figure_curves, learning_curves_svg, markdown_table, plain_table
 
 
 def test_tables_and_curves_of_learned_figures(world4, arm4):
@@ -26,7 +26,7 @@ def test_tables_and_curves_of_learned_figures(world4, arm4):
 
 
 def test_a_figure_made_of_reused_segments_says_so(world4, arm4):
-    from armature_rl.job import LearningJob, Task
+    from armature_rl.drawing.job import LearningJob, Task
 
     job = LearningJob(world4, [Task(load_figure("semicircle")), Task(load_figure("quartercircle"))],
                       LearningParams(episodes=20), 0)

@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from armature_rl.errors import ArmatureRLError
-from armature_rl.rig import load_rig, rig_from_dict
+from armature_rl.common.errors import ArmatureRLError
+from armature_rl.core.rig import load_rig, rig_from_dict
 
 from .oracles import arm2_closed_form, arm4_closed_form
 
@@ -114,7 +114,7 @@ def test_a_few_poses_on_python_floats_give_the_array_paths_hands_bit_for_bit(arm
     above)."""
     from dataclasses import replace
 
-    from armature_rl import rig as rig_module
+    from armature_rl.core import rig as rig_module
 
     rng = np.random.default_rng(3)
     rows = tuple({"a": a, "alpha": alpha, "d": d, "theta_offset": offset} for a, alpha, d, offset in
@@ -142,7 +142,7 @@ def test_a_jacobians_nudged_poses_share_the_links_before_their_joint_bit_for_bit
     signed zeros that make it take the plain path."""
     from dataclasses import replace
 
-    from armature_rl import rig as rig_module
+    from armature_rl.core import rig as rig_module
 
     rng = np.random.default_rng(5)
     rows = tuple({"a": a, "alpha": alpha, "d": d, "theta_offset": offset} for a, alpha, d, offset in
@@ -167,7 +167,7 @@ def test_rigs_of_the_same_numbers_share_what_is_derived_from_them_among_the_last
     """`Rig.derived` is one dict for every Rig of the same `to_dict` (Blender reads the rig from its
     object again for each operator), kept for the last `SHARED_DERIVED_RIGS` rigs; a rig of other
     numbers, a -0.0 for a 0.0 included, has its own."""
-    from armature_rl import rig as rig_module
+    from armature_rl.core import rig as rig_module
 
     monkeypatch.setattr(rig_module, "_SHARED_DERIVED", {})
     first = load_rig("arm4")

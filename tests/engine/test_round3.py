@@ -7,12 +7,12 @@ from dataclasses import replace
 import pytest
 
 from armature_rl.cli import main
-from armature_rl.glyphs import glyph_set
-from armature_rl.params import load_params
-from armature_rl.rig import load_rig
-from armature_rl.text_layout import HEIGHT_RESOLUTION, TextDoesNotFit, _line_width, layout_text
-from armature_rl.world import GridWorld
-from armature_rl.writing import TextOptions, WritingJob, plan_text
+from armature_rl.writing.glyphs import glyph_set
+from armature_rl.core.params import load_params
+from armature_rl.core.rig import load_rig
+from armature_rl.writing.text_layout import HEIGHT_RESOLUTION, TextDoesNotFit, _line_width, layout_text
+from armature_rl.core.world import GridWorld
+from armature_rl.writing.text_job import TextOptions, WritingJob, plan_text
 
 
 def test_an_empty_action_map_is_refused_not_taken_as_the_default(capsys):
@@ -37,7 +37,7 @@ def test_an_explicit_posture_weight_of_zero_stays_zero_for_pen_up_moves():
     assert landing_goal(fine).posture[1] == fine.posture_weight  # the preset's own 1.5
     assert landing_goal(replace(fine, posture_weight=0.0)).posture is None  # the thesis's reward: no term
     # The direct method has no posture term of its own: its pen-up moves keep the documented 1.0.
-    from armature_rl.pen_up import TRAVEL_POSTURE_WEIGHT, travel_posture_weight
+    from armature_rl.writing.pen_up import TRAVEL_POSTURE_WEIGHT, travel_posture_weight
 
     tuned = load_params("tuned")
     assert tuned.method == "direct" and travel_posture_weight(tuned) == TRAVEL_POSTURE_WEIGHT == 1.0
@@ -62,7 +62,7 @@ def test_a_word_wider_than_the_line_is_told_the_largest_letter_height_that_fits(
 def test_the_reach_refusal_of_a_long_text_checks_few_points(monkeypatch):
     """A long sentence out of reach was checked at every point at each of a dozen heights: the search
     for the largest height now refuses a height at its first points out of reach (or the arm's length)."""
-    import armature_rl.writing as writing
+    import armature_rl.writing.text_job as writing
 
     counted = []
     real = writing.reach_distances

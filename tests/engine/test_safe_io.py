@@ -3,8 +3,8 @@ import stat
 
 import pytest
 
-from armature_rl.errors import ArmatureRLError
-from armature_rl.safe_io import check_output_path, write_text_safely
+from armature_rl.common.errors import ArmatureRLError
+from armature_rl.common.safe_io import check_output_path, write_text_safely
 
 
 def test_writes_whole_and_keeps_an_existing_file_unless_forced(tmp_path):

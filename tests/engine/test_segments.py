@@ -1,6 +1,6 @@
 import numpy as np
-from armature_rl.params import LearningParams, load_params
-from armature_rl.segments import attempt_rng, drain, learn_segment, learn_segment_steps
+from armature_rl.core.params import LearningParams, load_params
+from armature_rl.core.segments import attempt_rng, drain, learn_segment, learn_segment_steps
 
 
 def test_same_seed_same_string_other_seed_other_draws(world4, arm4):
@@ -56,7 +56,7 @@ def test_a_variant_learns_afresh_and_reproducibly(world4, arm4):
 def _circle_segment(world4):
     """The thesis circle's fifth segment from where the thesis preset (seed 0) ends the fourth: a
     segment the thesis's learner does not reach (measured)."""
-    from armature_rl.figures import load_figure
+    from armature_rl.drawing.figures import load_figure
 
     vertices = load_figure("circle").vertices(world4.rig.board_z)
     thesis = load_params("thesis")
@@ -78,7 +78,7 @@ def test_second_way_learns_an_unreached_segment_again_in_a_reach_corridor(world4
     assert again.optimal_steps == given_up.optimal_steps  # the whole grid's optimum, not the corridor's
     assert again.attempts > given_up.attempts and again.train_steps > given_up.train_steps
     # The string replays on the whole grid (no wall in it) through the learned states.
-    from armature_rl.actions import replay
+    from armature_rl.core.actions import replay
 
     poses, _hands = replay(world4.rig, world4.pose(state), again.actions)
     assert np.array_equal(poses, world4.poses_of(again.states))

@@ -1,4 +1,4 @@
-"""The experiment sweep (armature_rl/sweep.py, sweep_report.py): real worker processes and a real
+"""The experiment sweep (armature_rl/research/sweep.py, sweep_report.py): real worker processes and a real
 local Ray cluster on tiny sweeps, killed workers, a killed sweep, and resuming."""
 
 import json
@@ -13,13 +13,13 @@ from pathlib import Path
 import pytest
 
 from armature_rl.cli import main, make_parser
-from armature_rl.figures import load_figure
-from armature_rl.job import learn_figure
-from armature_rl.params import load_params
-from armature_rl.rig import load_rig
-from armature_rl.sweep import RunSpec, add_sweep_command, parse_seeds, run_sweep, sweep_specs
-from armature_rl.sweep_report import wilson_interval
-from armature_rl.world import GridWorld
+from armature_rl.drawing.figures import load_figure
+from armature_rl.drawing.job import learn_figure
+from armature_rl.core.params import load_params
+from armature_rl.core.rig import load_rig
+from armature_rl.research.sweep import RunSpec, add_sweep_command, parse_seeds, run_sweep, sweep_specs
+from armature_rl.research.sweep_report import wilson_interval
+from armature_rl.core.world import GridWorld
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -173,7 +173,7 @@ def test_a_sweep_on_a_local_ray_cluster_gives_the_processes_results(tmp_path):
 
 def test_without_ray_the_message_says_how_to_get_it(tmp_path):
     code = ("import sys; sys.modules['ray'] = None\n"
-            "from armature_rl.cli import main, make_parser\nfrom armature_rl.sweep import add_sweep_command\n"
+            "from armature_rl.cli import main, make_parser\nfrom armature_rl.research.sweep import add_sweep_command\n"
             f"sys.exit(main(['sweep', '--figures', 'vline', '--seeds', '0', '--ray', 'auto', '--out', "
             f"{str(tmp_path / 'out')!r}], parser=make_parser(extend=add_sweep_command)))\n")
     done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=60)

@@ -3,9 +3,9 @@ import math
 import numpy as np
 import pytest
 
-from armature_rl.errors import ArmatureRLError
-from armature_rl.glyphs import glyph_set
-from armature_rl.text_layout import TextDoesNotFit, check_reachable, layout_text, to_thesis
+from armature_rl.common.errors import ArmatureRLError
+from armature_rl.writing.glyphs import glyph_set
+from armature_rl.writing.text_layout import TextDoesNotFit, check_reachable, layout_text, to_thesis
 
 from .oracles import disc_reach, to_board
 

@@ -11,14 +11,14 @@ import json
 import numpy as np
 import pytest
 
-from armature_rl.actions import replay
-from armature_rl.drawing import interpolated_poses, pen_at_frames, pen_of_samples
-from armature_rl.errors import AlphabetFormatError
-from armature_rl.figures import MAX_NAME_BYTES
-from armature_rl.records import load_alphabet, record_rig, record_text, validate_record
-from armature_rl.rig import load_rig
-from armature_rl.text_record import STRAY_DISTANCE, pose_owners, text_metrics, text_name, writing_record
-from armature_rl.writing import TextOptions, plan_text
+from armature_rl.core.actions import replay
+from armature_rl.drawing.chalk import interpolated_poses, pen_at_frames, pen_of_samples
+from armature_rl.common.errors import AlphabetFormatError
+from armature_rl.drawing.figures import MAX_NAME_BYTES
+from armature_rl.files.records import load_alphabet, record_rig, record_text, validate_record
+from armature_rl.core.rig import load_rig
+from armature_rl.writing.text_record import STRAY_DISTANCE, pose_owners, text_metrics, text_name, writing_record
+from armature_rl.writing.text_job import TextOptions, plan_text
 
 TEXT = "HI"
 SEED = 0

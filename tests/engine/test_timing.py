@@ -1,4 +1,4 @@
-"""armature_rl/timing.py: the human timing of a path (power law pen down, minimum jerk pen up,
+"""armature_rl/motion/timing.py: the human timing of a path (power law pen down, minimum jerk pen up,
 dwells at corners and landings) and the measures the benchmark applies to what Blender plays."""
 
 from __future__ import annotations
@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from armature_rl import timing as T
-from armature_rl.errors import ArmatureRLError
+from armature_rl.motion import timing as T
+from armature_rl.common.errors import ArmatureRLError
 
 FPS = 24.0
 

@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from armature_rl.actions import replay
-from armature_rl.errors import ArmatureRLError
-from armature_rl.params import load_params
-from armature_rl.rig import load_rig
-from armature_rl.two_limbs import CorridorReachJob, arrival_starts, corridor_reach, learn_reaches, reach_params
-from armature_rl.world import GridWorld
+from armature_rl.core.actions import replay
+from armature_rl.common.errors import ArmatureRLError
+from armature_rl.core.params import load_params
+from armature_rl.core.rig import load_rig
+from armature_rl.limbs.two_limbs import CorridorReachJob, arrival_starts, corridor_reach, learn_reaches, reach_params
+from armature_rl.core.world import GridWorld
 
 
 def test_arrival_starts_make_every_limb_end_on_one_frame():

@@ -3,8 +3,8 @@ import pytest
 
 from dataclasses import replace
 
-from armature_rl.params import LearningParams, load_params
-from armature_rl.world import GridWorld, Goal
+from armature_rl.core.params import LearningParams, load_params
+from armature_rl.core.world import GridWorld, Goal
 
 
 def test_action_digits_move_their_joint(arm4, world4):
@@ -167,7 +167,7 @@ def test_the_learners_ids_move_as_the_world_does(arm2, arm4):
     _walk_the_index(walled, line, rng, 3000)
     assert set(walled.index.states.tolist()) <= set(allowed.tolist())
     # Narrow blocks (a chain of seven joints): an id per state, every move worked out when taken.
-    from armature_rl.rig import load_rig
+    from armature_rl.core.rig import load_rig
     from pathlib import Path
     arm7 = load_rig(str(Path(__file__).resolve().parents[2] / "bench" / "rigs" / "arm7.json"))
     seven = GridWorld(arm7)
@@ -178,10 +178,10 @@ def test_the_learners_ids_move_as_the_world_does(arm2, arm4):
 def test_a_wide_corridor_up_to_its_bound_has_positional_ids_and_learns_as_with_entered_blocks(monkeypatch):
     """arm4's fine corridors (wide blocks) take their positions as ids up to `POSITIONAL_WIDE_MAX`
     states; past it they enter their blocks as the learner reaches them: the same segment either way."""
-    from armature_rl import world as world_module
-    from armature_rl.corridor import box_states, filled
-    from armature_rl.rig import load_rig
-    from armature_rl.segments import learn_segment
+    from armature_rl.core import world as world_module
+    from armature_rl.core.corridor import box_states, filled
+    from armature_rl.core.rig import load_rig
+    from armature_rl.core.segments import learn_segment
 
     rig = load_rig("arm4", step=1.0)
     world = GridWorld(rig)
@@ -206,9 +206,9 @@ def test_on_a_narrow_corridor_the_ids_are_its_positions_and_learning_is_unchange
     (the corridor's arrays set aside), move for move, with the same goal numbers."""
     from pathlib import Path
 
-    from armature_rl.corridor import box_states, filled
-    from armature_rl.rig import load_rig
-    from armature_rl.segments import learn_segment
+    from armature_rl.core.corridor import box_states, filled
+    from armature_rl.core.rig import load_rig
+    from armature_rl.core.segments import learn_segment
 
     rig = load_rig(str(Path(__file__).resolve().parents[2] / "bench" / "rigs" / "arm7.json"))
     world = GridWorld(rig)
@@ -237,8 +237,8 @@ def test_on_a_narrow_corridor_the_ids_are_its_positions_and_learning_is_unchange
 def test_a_coarse_grid_is_made_once_per_step_and_the_job_checks_its_vertices_there(arm4):
     """`GridWorld.on_grid`: the corridor method's coarse world is one per step, so what a caller found
     on it (a chain's placement of its figures) is the job's: the grid limits are not searched again."""
-    from armature_rl.figures import load_figure
-    from armature_rl.job import LearningJob, Task
+    from armature_rl.drawing.figures import load_figure
+    from armature_rl.drawing.job import LearningJob, Task
 
     fine = GridWorld(arm4.with_step(1.0))
     coarse = fine.on_grid(10.0)
@@ -260,7 +260,7 @@ def test_a_narrow_blocks_state_gets_its_blocks_goal_numbers_bit_for_bit(source):
     sign and a region that holds some of the states; with a posture term, the block's numbers."""
     from pathlib import Path
 
-    from armature_rl.rig import load_rig
+    from armature_rl.core.rig import load_rig
 
     rigs = Path(__file__).resolve().parents[2] / "bench" / "rigs"
     rig = load_rig(str(rigs / ("arm7.json" if source == "arm7" else "metarig_arm_l.json")))

@@ -10,13 +10,13 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from armature_rl.actions import replay
-from armature_rl.drawing import interpolated_poses
-from armature_rl.errors import ArmatureRLError
-from armature_rl.kinematics import reach_distances
-from armature_rl.rig import load_rig
-from armature_rl.text_layout import TextDoesNotFit
-from armature_rl.writing import REACH_TOLERANCE, TextOptions, WritingJob, plan_text, write_text
+from armature_rl.core.actions import replay
+from armature_rl.drawing.chalk import interpolated_poses
+from armature_rl.common.errors import ArmatureRLError
+from armature_rl.core.kinematics import reach_distances
+from armature_rl.core.rig import load_rig
+from armature_rl.writing.text_layout import TextDoesNotFit
+from armature_rl.writing.text_job import REACH_TOLERANCE, TextOptions, WritingJob, plan_text, write_text
 
 TEXT = "HI"
 SEED = 0
@@ -334,7 +334,7 @@ def test_off_the_showcase_a_digit_and_lower_case_are_written_complete(world, par
     again from the pose where its hand is (`LearningJob._resolved_corridor`), on a line of 150 units
     (as the benchmark's words are written); "NEW"'s W drew 1.54 from its strokes where a move between
     two poses of the corridor cut across the inside of a corner (`fine.cut_chords`)."""
-    from armature_rl.text_record import writing_record
+    from armature_rl.writing.text_record import writing_record
 
     options = TextOptions() if width is None else TextOptions(max_width=width)
     record = writing_record(write_text(world, plan_text(world.rig, text, options), params, SEED, options))

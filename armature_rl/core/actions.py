@@ -15,7 +15,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .errors import ActionStringError, ArmatureRLError
+from ..common.errors import ActionStringError, ArmatureRLError
 from .rig import Rig
 
 DIGITS = "0123456789abcdefghijklmnopqrstuvwxyz"

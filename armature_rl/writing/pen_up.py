@@ -15,11 +15,11 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .corridor import Attempt, CorridorSearch, Region, attempts_of, box_states, connected_corridor, filled
-from .drawing import distances_to_segments
-from .kinematics import solve_ik
-from .params import LearningParams
-from .world import Goal, GridWorld
+from ..core.corridor import Attempt, CorridorSearch, Region, attempts_of, box_states, connected_corridor, filled
+from ..drawing.chalk import distances_to_segments
+from ..core.kinematics import solve_ik
+from ..core.params import LearningParams
+from ..core.world import Goal, GridWorld
 
 HOVER_RADIUS = 2.0  # how near a pen-up point the hand must come: it only has to be off the board
 LANDING_RADIUS = 0.05  # the landing ends on the pose the next stroke starts from

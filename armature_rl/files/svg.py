@@ -16,10 +16,10 @@ from typing import Sequence
 
 import numpy as np
 
-from .actions import replay
-from .drawing import SAMPLES_PER_STEP, contact_runs, interpolated_poses, pen_mask, pen_of_samples
+from ..core.actions import replay
+from ..drawing.chalk import SAMPLES_PER_STEP, contact_runs, interpolated_poses, pen_mask, pen_of_samples
 from .records import FigureRecord, record_rig
-from .rig import Rig
+from ..core.rig import Rig
 
 MARGIN = 10.0  # board units around the drawing
 STROKE_WIDTH = 1.2  # the chalk's width in board units

@@ -18,17 +18,17 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from . import __version__
-from .actions import allowed_digits, replay
-from .drawing import DEFAULT_CONTACT, path_metrics
-from .errors import AlphabetFormatError, ArmatureRLError
-from .figures import MAX_NAME_BYTES
-from .job import FigureResult
-from .params import PARAM_SPECS, SEED_SPEC
-from .presets import check_text, read_json_file
-from .rig import Rig
-from .safe_io import write_text_safely
-from .values import is_real
+from .. import __version__
+from ..core.actions import allowed_digits, replay
+from ..drawing.chalk import DEFAULT_CONTACT, path_metrics
+from ..common.errors import AlphabetFormatError, ArmatureRLError
+from ..drawing.figures import MAX_NAME_BYTES
+from ..drawing.job import FigureResult
+from ..core.params import PARAM_SPECS, SEED_SPEC
+from ..common.presets import check_text, read_json_file
+from ..core.rig import Rig
+from ..common.safe_io import write_text_safely
+from ..common.values import is_real
 
 FORMAT_NAME = "armature_rl.alphabet"
 FORMAT_VERSION = 1

@@ -11,7 +11,7 @@ import statistics
 from pathlib import Path
 from typing import Sequence
 
-from .report import THESIS_STRINGS
+from ..files.report import THESIS_STRINGS
 
 Z95 = 1.959963984540054  # the standard normal's 97.5th percentile
 PRESET_COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")

@@ -22,8 +22,8 @@ import os
 import signal
 from typing import Callable
 
-from .errors import ArmatureRLError
-from .job import FigureResult, LearningJob
+from ..common.errors import ArmatureRLError
+from ..drawing.job import FigureResult, LearningJob
 
 # A worker holding more than this (resident) ends after its figure instead of learning the next one.
 WORKER_KEEP_BYTES = 512 * 2**20

@@ -18,10 +18,10 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from .errors import ArmatureRLError
-from .figures import OUTLINE_SPACING
+from ..common.errors import ArmatureRLError
+from ..drawing.figures import OUTLINE_SPACING
 from .glyphs import GlyphSet, glyph_strokes
-from .values import is_real
+from ..common.values import is_real
 
 ALIGNMENTS = ("left", "centre", "right")
 # Stroke points above which a layout is refused (a tiny spacing on a long text would fill memory).

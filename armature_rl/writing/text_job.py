@@ -21,17 +21,17 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .errors import ArmatureRLError
-from .figures import stroke_figure
-from .fine import Corridor, build_corridor
+from ..common.errors import ArmatureRLError
+from ..drawing.figures import stroke_figure
+from ..drawing.fine import Corridor, build_corridor
 from .glyphs import DEFAULT_GLYPH_SET, glyph_set
-from .job import LearningJob, Prepared, Task
-from .kinematics import reach_distances, solve_ik
-from .params import LearningParams, ParamSpec
+from ..drawing.job import LearningJob, Prepared, Task
+from ..core.kinematics import reach_distances, solve_ik
+from ..core.params import LearningParams, ParamSpec
 from .pen_up import TRAVEL_SPACING, PenUp
-from .rig import Rig
+from ..core.rig import Rig
 from .text_layout import TextLayout, check_reachable, layout_text
-from .world import Goal, GridWorld
+from ..core.world import Goal, GridWorld
 
 # The text's options, one source for the command line, the panel's properties and `TextOptions`.
 TEXT_SPECS: tuple[ParamSpec, ...] = (

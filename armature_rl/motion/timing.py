@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ArmatureRLError
+from ..common.errors import ArmatureRLError
 
 # numpy 2 names it trapezoid (trapz is gone from 2.4); numpy 1.26, Blender's, has only trapz.
 _trapezoid = getattr(np, "trapezoid", None) or np.trapz

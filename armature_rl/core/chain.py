@@ -35,7 +35,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .errors import ArmatureRLError
+from ..common.errors import ArmatureRLError
 
 TASK_LENGTH = 140.0  # the thesis arm's a1 + a2
 AXES = "XYZ"

@@ -17,14 +17,14 @@ from typing import Callable, Iterable, NamedTuple, Sequence
 
 import numpy as np
 
-from .errors import ArmatureRLError
+from ..common.errors import ArmatureRLError
 from .figures import Figure
 from .fine import (MAX_CORRIDOR_STATES, MAX_RESEEDS, RESEED_EXCESS, CorridorBudgetError, build_corridor,
                    figure_reference, start_candidates, tracking_starts)
-from .kinematics import solve_ik
-from .params import SEED_SPEC, LearningParams, load_params
-from .segments import NEAR_OPTIMUM_SEARCH, SegmentResult, learn_near_optimum_steps, learn_segment_steps
-from .world import EAGER_TILE_STEPS, GridWorld, Goal
+from ..core.kinematics import solve_ik
+from ..core.params import SEED_SPEC, LearningParams, load_params
+from ..core.segments import NEAR_OPTIMUM_SEARCH, SegmentResult, learn_near_optimum_steps, learn_segment_steps
+from ..core.world import EAGER_TILE_STEPS, GridWorld, Goal
 
 # What a direct run may hold: the states it can visit (each segment enters at
 # most its transitions; the hands are kept per block of `world.tile_steps` steps)

@@ -23,14 +23,14 @@ import time
 
 import numpy as np
 
-from .errors import ArmatureRLError
-from .corridor import REACH_POSTURE_WEIGHT, reach_corridor
-from .job import FigureResult, LearningJob, reach_task
-from .params import LearningParams, load_params
-from .records import FigureRecord, figure_record
-from .rig import Rig
-from .segments import drain, learn_segment_steps
-from .world import Goal, GridWorld
+from ..common.errors import ArmatureRLError
+from ..core.corridor import REACH_POSTURE_WEIGHT, reach_corridor
+from ..drawing.job import FigureResult, LearningJob, reach_task
+from ..core.params import LearningParams, load_params
+from ..files.records import FigureRecord, figure_record
+from ..core.rig import Rig
+from ..core.segments import drain, learn_segment_steps
+from ..core.world import Goal, GridWorld
 
 
 

@@ -15,7 +15,7 @@ from typing import Iterable
 
 from .errors import ArmatureRLError
 
-SHIPPED_PRESETS = Path(__file__).resolve().parent.parent / "presets"
+SHIPPED_PRESETS = Path(__file__).resolve().parents[2] / "presets"  # armature_rl/common/ -> the root
 KINDS = ("rigs", "figures", "learning")
 # The most a JSON file may hold: an alphabet of the fine preset is about 0.6 MB per figure,
 # and a stream with no end (/dev/zero, a FIFO) must not fill memory.

@@ -22,10 +22,10 @@ from typing import Iterable
 
 import numpy as np
 
-from .errors import ArmatureRLError
-from .figures import densify
-from .presets import SHIPPED_PRESETS, read_json_file
-from .values import is_real
+from ..common.errors import ArmatureRLError
+from ..drawing.figures import densify
+from ..common.presets import SHIPPED_PRESETS, read_json_file
+from ..common.values import is_real
 
 GLYPH_FORMAT = "armature_rl.glyphs"
 GLYPH_VERSION = 1

@@ -20,7 +20,7 @@ from typing import Sequence
 import numpy as np
 
 from .rig import Rig
-from .threads import one_blas_thread
+from ..common.threads import one_blas_thread
 
 # The 5 degree arm4 grid (1,067,857 states) is searched exhaustively in about 0.3 s.
 EXACT_LIMIT_STATES = 2_000_000

@@ -22,7 +22,7 @@ from typing import Sequence
 import numpy as np
 
 from .figures import densify
-from .rig import Rig
+from ..core.rig import Rig
 
 DEFAULT_CONTACT = 1.0  # thesis units (5 mm at the presets' unit)
 SAMPLES_PER_STEP = 8

@@ -13,10 +13,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import ArmatureRLError
+from ..common.errors import ArmatureRLError
 from .figures import Figure, figure_from_dict
-from .kinematics import reach_distances
-from .world import GridWorld
+from ..core.kinematics import reach_distances
+from ..core.world import GridWorld
 
 # A figure placed at a size of our choosing is in reach along its outline: within this many units
 # of where IK puts the hand, checked every REACH_SPACING units (as a text's strokes are).

@@ -17,9 +17,9 @@ import numbers
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Iterable
 
-from .errors import ArmatureRLError
-from .presets import load_preset, preset_names
-from .values import is_real
+from ..common.errors import ArmatureRLError
+from ..common.presets import load_preset, preset_names
+from ..common.values import is_real
 
 KINDS = ("float", "int", "choice", "optional_float")
 

@@ -32,15 +32,15 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Callable, Iterable, Sequence
 
-from .errors import ArmatureRLError, one_line
-from .figures import THESIS_FIGURES, load_figure
-from .job import LearningJob, Task
-from .params import SEED_SPEC, LearningParams, load_params
-from .presets import SHIPPED_PRESETS, read_json_file
+from ..common.errors import ArmatureRLError, one_line
+from ..drawing.figures import THESIS_FIGURES, load_figure
+from ..drawing.job import LearningJob, Task
+from ..core.params import SEED_SPEC, LearningParams, load_params
+from ..common.presets import SHIPPED_PRESETS, read_json_file
 from .processes import ForkedWorkers
-from .records import figure_record
-from .rig import load_rig
-from .world import GridWorld
+from ..files.records import figure_record
+from ..core.rig import load_rig
+from ..core.world import GridWorld
 
 RUNS_FILE = "runs.jsonl"
 ATTEMPTS = 2  # a run whose worker dies is started once more, then reported as failed

@@ -32,8 +32,8 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from .drawing import distances_to_segments, pen_mask
-from .figures import densify
+from ..drawing.chalk import distances_to_segments, pen_mask
+from ..drawing.figures import densify
 from .timing import arc_length, smoothed_path
 
 TOLERANCE = 0.5  # thesis units at the tip: half the chalk's radius, about half a 1 degree step of the arm

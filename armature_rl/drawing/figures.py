@@ -15,9 +15,9 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-from .errors import ArmatureRLError
-from .presets import check_texts, load_preset, preset_names
-from .values import is_real
+from ..common.errors import ArmatureRLError
+from ..common.presets import check_texts, load_preset, preset_names
+from ..common.values import is_real
 
 THESIS_FIGURES = ("circle", "semicircle", "quartercircle", "hline", "vline", "sline", "bsline")
 # Each vertex is a learning task: more is a mistake (and would fill memory).

@@ -19,9 +19,9 @@ from typing import Iterable, Sequence
 import numpy as np
 
 from .chain import Chain, chain_from_dict, check_unit
-from .errors import ArmatureRLError
-from .presets import load_preset, preset_names, read_json_file
-from .values import is_real
+from ..common.errors import ArmatureRLError
+from ..common.presets import load_preset, preset_names, read_json_file
+from ..common.values import is_real
 
 # States are numbered in 64-bit integers (numpy's index arithmetic): a grid
 # with more poses cannot be numbered.  Nothing is allocated per grid state;

@@ -43,13 +43,13 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .drawing import distances_within
-from .errors import ArmatureRLError
+from .chalk import distances_within
+from ..common.errors import ArmatureRLError
 from .figures import Figure
-from .corridor import Attempt, CorridorSearch, Region, box_states, component, connected_corridor, filled, tip_moves
-from .kinematics import atlas, cell_corners, jacobian, reach_distances, solve_ik
-from .params import LearningParams
-from .world import GridWorld, Goal
+from ..core.corridor import Attempt, CorridorSearch, Region, box_states, component, connected_corridor, filled, tip_moves
+from ..core.kinematics import atlas, cell_corners, jacobian, reach_distances, solve_ik
+from ..core.params import LearningParams
+from ..core.world import GridWorld, Goal
 
 REFERENCE_SPACING = 0.5  # thesis units between the reference path's IK points
 # A reference path whose hand is farther than this from the figure is solved again by continuation,

@@ -7,12 +7,12 @@ from typing import Sequence
 
 import numpy as np
 
-from .actions import replay
-from .drawing import SAMPLES_PER_STEP, distances_to_segments, interpolated_poses, pen_mask, pen_of_samples
-from .figures import MAX_NAME_BYTES
-from .records import _points, _round, record_head, segment_entries
+from ..core.actions import replay
+from ..drawing.chalk import SAMPLES_PER_STEP, distances_to_segments, interpolated_poses, pen_mask, pen_of_samples
+from ..drawing.figures import MAX_NAME_BYTES
+from ..files.records import _points, _round, record_head, segment_entries
 from .text_layout import TextLayout
-from .writing import WritingResult
+from .text_job import WritingResult
 
 # Chalk is "stray" where the tip touches the board with the pen up farther than this from every
 # stroke of the text (lifting off a stroke's end and landing on the next one's start touch there).
