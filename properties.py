@@ -3,7 +3,7 @@ alphabet) and the add-on preferences.
 
 The learning settings and the bake settings are generated from the engine's
 parameter metadata (`armature_rl.core.params.PARAM_SPECS`) and the bake's
-(`scene.timeline.BAKE_SPECS`): name, default, range, precision and help come
+(`armature_rl.motion.timeline.BAKE_SPECS`): name, default, range, precision and help come
 from there, so the command line and the panel offer the same options.  The
 alphabet lives in the scene, so it is saved in the .blend file and is part
 of undo.
@@ -27,7 +27,7 @@ from .armature_rl.writing.text_job import TEXT_SPECS, TextOptions
 from .scene.convention import is_rig_object
 from .scene.presets import ADDON_PACKAGE, user_preset_folder
 from .scene.property_specs import DEFAULT_FIGURE, DEFAULT_RIGS, enum_number, figure_items, rig_items, spec_annotations
-from .scene.timeline import BAKE_SPECS
+from .armature_rl.motion.timeline import BAKE_SPECS
 
 # The panel starts at this learning preset.
 DEFAULT_PRESET = "fine"

@@ -43,14 +43,14 @@ from ..armature_rl.files.report import plain_table
 from ..armature_rl.common.safe_io import write_text_safely
 from ..armature_rl.core.world import GridWorld
 from ..scene.bake import bake
-from ..scene.board import add_guides, build_chain_board, guides_of_record
+from ..scene.board import add_guides, build_chain_board
 from ..scene.chain import read_chain
 from ..scene.chain_view import chain_camera
 from ..scene.convention import scene_of
 from ..scene.presets import preset_folders
 from ..scene.user_chain import (BOARD_Z, STEP, board_centre, fighting_constraints, place_on_chain, prepare_chain_bake,
                                  remember_chain)
-from .commands import _blender_failures, command_draw, open_blend, say, say_baked, write_outputs
+from .commands import _blender_failures, command_draw, laid_figures, open_blend, say, say_baked, write_outputs
 from .options import COMMAND, OUTPUT_SUFFIXES, bake_options, check_numbers, check_outputs, check_video_figure
 
 # draw's and write's files that --chain writes (and the text outputs); the renders go through the
@@ -202,7 +202,8 @@ def bake_on_chain(args, chain: OpenedChain, records: list) -> ChainBake:
     the constraints muted and the user's action kept."""
     obj, rig = chain.obj, chain.rig
     scene = scene_of(obj)
-    guides = [g for r in records for g in guides_of_record(r)]
+    laid = laid_figures(scene, rig, records, args)
+    guides = [g for figure in laid for g in figure.guides]
     remember_chain(obj, rig, chain.centre, chain.board)
     if chain.board is None:
         build_chain_board(scene, rig, obj, chain.centre, guides)
@@ -210,8 +211,8 @@ def bake_on_chain(args, chain: OpenedChain, records: list) -> ChainBake:
         add_guides(scene, rig, obj, guides)
     for line in prepare_chain_bake(obj, [rig], mute=True).lines():
         say(line)
-    baked = bake(scene, obj, rig, records, bake_options(args))
-    say_baked(records, baked.frames)
+    baked = bake(scene, obj, laid, bake_options(args))
+    say_baked([figure.record for figure in laid], baked.frames)
     say(f"drew {len(baked.traces)} chalk stroke(s)")
     camera = None
     if any(getattr(args, kind, None) for kind in ("render", "sheet", "video")):

@@ -22,12 +22,13 @@ from ..armature_rl.common.errors import ArmatureRLError
 from ..armature_rl.files.records import FigureRecord
 from ..armature_rl.files.report import plain_table
 from ..armature_rl.common.safe_io import write_text_safely
+from ..armature_rl.motion.timeline import lay_out
 from ..armature_rl.limbs.two_limbs import Limb, arrival_starts, learn_reaches, reach_params
 from ..scene.chain import read_chain
-from ..scene.convention import fit_name
+from ..scene.convention import fit_name, scene_fps, scene_of
 from ..scene.export import save_blend_copy
 from ..scene.presets import preset_folders
-from ..scene.two_arms import Arm, bake_arms, clap_point, hands_at, inside_body, metres_per_unit, point_problem, start_pose, to_task
+from ..scene.two_arms import bake_arms, clap_point, hands_at, inside_body, metres_per_unit, point_problem, start_pose, to_task
 from ..scene.user_chain import STEP, prepare_chain_bake
 from .chain import add_constraints_option, armature_of, refuse_fighting
 from .commands import _blender_failures, open_blend, say
@@ -110,7 +111,9 @@ def command_clap(args) -> int:
     # Both hands on the point on one frame: the arm with fewer actions starts later by the difference.
     starts, meet = arrival_starts([len(FigureRecord(r).actions) for r in records], options.frames_per_action,
                                   options.start_frame)
-    bake_arms(obj, [Arm(rig, record, start) for rig, record, start in zip(rigs, records, starts)], options)
+    fps = scene_fps(scene_of(obj))
+    bake_arms(obj, [lay_out(rig, [FigureRecord(record)], replace(options, start_frame=int(start)), fps)[0]
+                    for rig, record, start in zip(rigs, records, starts)], options)
     hands = hands_at(obj, rigs, meet)
     apart = float(np.linalg.norm(hands[0] - hands[1]))
     tolerance = sum(r["segments"][0]["goal_radius"] * metres_per_unit(obj, rig) for r, rig in zip(records, rigs))

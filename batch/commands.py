@@ -21,9 +21,10 @@ from ..armature_rl.files.report import figure_curves, learning_curves_svg, markd
 from ..armature_rl.core.rig import Rig, load_rig
 from ..armature_rl.common.safe_io import write_text_safely
 from ..armature_rl.files.svg import drawing_svg
+from ..armature_rl.motion.timeline import LaidFigure, lay_out
 from ..scene.bake import bake
-from ..scene.board import add_guides, build_board, guides_of_record
-from ..scene.convention import find_rig_object, is_ours, scene_of
+from ..scene.board import add_guides, build_board
+from ..scene.convention import find_rig_object, is_ours, scene_fps, scene_of
 from ..scene.export import export_bvh, export_fbx, export_glb, save_blend_copy
 from ..scene.render import can_denoise, frame_camera, render_still
 from ..scene.rig import build_rig, rig_of_object
@@ -103,30 +104,37 @@ def shared_settings(records: list[dict]) -> tuple:
     except (ArmatureRLError, TypeError, ValueError):
         return None, None
 
-def say_baked(records: list[dict], frames: list) -> None:
+def say_baked(records: list[FigureRecord], frames: list) -> None:
     """Each figure baked: its actions and frames."""
-    for record, (first, last) in zip(map(FigureRecord, records), frames):
+    for record, (first, last) in zip(records, frames):
         say(f"  {record.name}: {len(record.actions)} actions, frames {first}-{last}")
+
+def laid_figures(scene: bpy.types.Scene, rig: Rig, records: list[dict], args: argparse.Namespace) -> list[LaidFigure]:
+    """The records laid out on the timeline by the engine, once, at the scene's frame rate: what the
+    board's guides, the keys and the traces are made from (refused before the scene changes)."""
+    return lay_out(rig, [FigureRecord(r) for r in records], bake_options(args), fps=scene_fps(scene))
 
 def build_and_bake(scene: bpy.types.Scene, rig: Rig, records: list[dict], args: argparse.Namespace,
                    params=None, seed: int | None = None) -> tuple:
     """A new rig (and its board with the figures' guides) in ``scene``, the records baked onto it:
     (the armature object, what `bake` made)."""
+    laid = laid_figures(scene, rig, records, args)
     arm_obj = build_rig(scene, rig)
-    build_board(scene, rig, arm_obj, guides=[g for r in records for g in guides_of_record(r)])
-    baked = bake_onto(scene, arm_obj, rig, records, args, params, seed, replace_all=True)
+    build_board(scene, rig, arm_obj, guides=[g for figure in laid for g in figure.guides])
+    baked = bake_onto(scene, arm_obj, laid, args, params, seed, replace_all=True)
     return arm_obj, baked
 
-def bake_onto(scene: bpy.types.Scene, arm_obj: bpy.types.Object, rig: Rig, records: list[dict],
+def bake_onto(scene: bpy.types.Scene, arm_obj: bpy.types.Object, laid: list[LaidFigure],
               args: argparse.Namespace, params=None, seed: int | None = None, replace_all: bool = False):
-    """The records baked one after another, with their chalk traces (the panel's bake), and the
+    """The laid figures baked one after another, with their chalk traces (the panel's bake), and the
     scene left as the panel leaves it: the rig chosen, the alphabet filled, the settings used."""
     options = bake_options(args)
     timing = {"HUMAN": f"a person's timing at {options.speed:g} units/s on average",
               "SPEED": f"the hand at {options.speed:g} units/s"}.get(
                   options.timing, f"{options.frames_per_action} frames per action")
-    say(f"baking {len(records)} figure(s) onto {arm_obj.name!r}, {timing}")
-    baked = bake(scene, arm_obj, rig, records, options)
+    say(f"baking {len(laid)} figure(s) onto {arm_obj.name!r}, {timing}")
+    baked = bake(scene, arm_obj, laid, options)
+    records = [figure.record for figure in laid]
     adopt_bake(scene, arm_obj, records, baked.frames, params, seed, options, replace_all)
     say_baked(records, baked.frames)
     if baked.removed_traces:
@@ -276,10 +284,11 @@ def command_bake(args) -> int:
     rig = rig_of_object(arm_obj)
     check_records_fit(records, rig)
     scene = scene_of(arm_obj)
+    laid = laid_figures(scene, rig, records, args)
     if any(is_ours(child, "board") for child in arm_obj.children):
-        add_guides(scene, rig, arm_obj, [g for r in records for g in guides_of_record(r)])
+        add_guides(scene, rig, arm_obj, [g for figure in laid for g in figure.guides])
     params, seed = shared_settings(records)
-    bake_onto(scene, arm_obj, rig, records, args, params, seed)
+    bake_onto(scene, arm_obj, laid, args, params, seed)
     path = save_blend_copy(args.out, force=args.force)
     say(f"wrote blend: {path}")
     if args.bvh:

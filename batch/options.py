@@ -10,7 +10,7 @@ from ..armature_rl import cli as engine_cli
 from ..armature_rl.common.errors import ArmatureRLError
 from ..scene.convention import check_output
 from ..scene.export import FBX_TAKES
-from ..scene.timeline import BAKE_SPECS, BakeOptions
+from ..armature_rl.motion.timeline import BAKE_SPECS, BakeOptions
 
 COMMAND = "armature_rl"
 

@@ -49,7 +49,7 @@ def main(argv) -> int:
     import bpy
     try:
         bake = ext.scene("bake")
-        timeline = ext.scene("timeline")
+        timeline = ext.engine("timeline")
         scene_rig = ext.scene("rig")
         engine_rig = ext.engine("rig")
         rig = engine_rig.load_rig("arm4")
@@ -67,7 +67,8 @@ def main(argv) -> int:
                 scene = bpy.context.scene
                 obj = scene_rig.build_rig(scene, rig)
                 began = time.perf_counter()
-                baked = bake.bake(scene, obj, rig, [record], options)
+                laid = timeline.lay_out(rig, [ext.engine("records").FigureRecord(record)], options)
+                baked = bake.bake(scene, obj, laid, options)
                 seconds.append(time.perf_counter() - began)
             results.append({"frames": baked.frames[0][1] - baked.frames[0][0], "actions": len(actions),
                             "strokes": len(baked.traces), "seconds_median": statistics.median(seconds)})

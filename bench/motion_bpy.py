@@ -72,27 +72,27 @@ def play(bpy, engine, scene_of, rig, records, timing: str, interpolation: str = 
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
     obj = scene_of("rig").build_rig(scene, rig)
-    timeline = scene_of("timeline")
+    timeline = engine("timeline")
     options = timeline.BakeOptions(timing=timing, interpolation=interpolation, traces=False)
     if key_tolerance is not None:
         options = dataclasses.replace(options, key_tolerance=key_tolerance)
     fps = scene.render.fps / scene.render.fps_base
-    laid = timeline.lay_out(rig, records, options, fps=fps)
-    baked = scene_of("bake").bake(scene, obj, rig, records, options)
+    laid = timeline.lay_out(rig, [engine("records").FigureRecord(r) for r in records], options, fps=fps)
+    baked = scene_of("bake").bake(scene, obj, laid, options)
     played = []
     for figure, action in zip(laid, baked.actions):
         times = np.linspace(figure.first, figure.last, int((figure.last - figure.first) * SAMPLES_PER_FRAME) + 1)
         times = np.union1d(times, [t for t in _key_frames(action) if figure.first <= t <= figure.last])
         tip = _tip_at(scene, scene_of, obj, times)
         drawing = engine("chalk")
-        contact = float(figure.record["params"].get("contact") or drawing.DEFAULT_CONTACT)
-        pen = drawing.pen_at_frames(figure.record.get("pen"), figure.frames, times)
+        contact = figure.contact
+        pen = figure.pen_down_at(times)
         down = np.ones(len(times), dtype=bool) if pen is None else pen
         # The chalk at the same places along the path whatever the timing: every learned pose's frame
         # and 3 more inside each move (`key_fit.chalk_times`), where the bake's fit judges it too.
         chalk_times = engine("key_fit").chalk_times(figure.keys()[0])
         chalk_tip = _tip_at(scene, scene_of, obj, chalk_times)
-        chalk_pen = drawing.pen_at_frames(figure.record.get("pen"), figure.frames, chalk_times)
+        chalk_pen = figure.pen_down_at(chalk_times)
         chalk_down = np.ones(len(chalk_times), dtype=bool) if chalk_pen is None else chalk_pen
         curves = _curves(action)
         keys = sum(len(curve.keyframe_points) for curve in curves)

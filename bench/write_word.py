@@ -50,8 +50,10 @@ def main(argv) -> int:
         bpy.ops.wm.read_homefile(use_empty=True)
         scene = bpy.context.scene
         obj = scene_of("rig").build_rig(scene, rig)
-        scene_of("board").build_board(scene, rig, obj, guides=scene_of("board").guides_of_record(record))
-        baked = scene_of("bake").bake(scene, obj, rig, [record], scene_of("timeline").BakeOptions())
+        timeline = engine("timeline")
+        laid = timeline.lay_out(rig, [engine("records").FigureRecord(record)], timeline.BakeOptions())
+        scene_of("board").build_board(scene, rig, obj, guides=laid[0].guides)
+        baked = scene_of("bake").bake(scene, obj, laid, timeline.BakeOptions())
         done = time.perf_counter()
         drawing = record["metrics"]["drawing"]
         print(json.dumps({

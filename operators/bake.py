@@ -5,11 +5,12 @@ from __future__ import annotations
 import bpy
 
 from ..armature_rl.common.errors import ArmatureRLError
-from ..armature_rl.files.records import check_record_fits
+from ..armature_rl.files.records import FigureRecord, check_record_fits
 from ..scene.bake import bake
 from ..scene.rig import require_rig
 from ..scene.store import active_item, item_record, scene_records
-from ..scene.timeline import BAKE_SPECS, BakeOptions
+from ..armature_rl.motion.timeline import BAKE_SPECS, BakeOptions, lay_out
+from ..scene.convention import scene_fps
 from ..scene.user_chain import prepare_chain_bake
 from .common import poll_alphabet, user_errors
 
@@ -50,7 +51,8 @@ class ARMRL_OT_bake(bpy.types.Operator):
         options = BakeOptions(**{spec.name: getattr(props, spec.name) for spec in BAKE_SPECS},
                               traces=props.build_traces and rig.board_z is not None, wipe=props.wipe,
                               active_action=not self.all_figures)
-        baked = bake(scene, obj, rig, records, options)
+        laid = lay_out(rig, [FigureRecord(record) for record in records], options, fps=scene_fps(scene))
+        baked = bake(scene, obj, laid, options)
         # On the items baked, not by name: a user's renaming may give two items one name (a bake of
         # the active one then marked the other's frames, and Preview showed the wrong ones).
         for item, (first, last) in zip(items, baked.frames):

@@ -6,13 +6,13 @@ import bpy
 
 from ..armature_rl.common.errors import ArmatureRLError
 from ..armature_rl.drawing.figures import figure_names, load_figure
-from ..armature_rl.files.records import check_record_fits
+from ..armature_rl.files.records import FigureRecord, check_record_fits
 from ..armature_rl.core.rig import load_rig
 from ..scene.board import build_board
 from ..scene.presets import addon_preferences, preset_folders
 from ..scene.rig import build_rig, require_rig, set_pose
 from ..scene.store import active_item, item_record
-from ..scene.timeline import replay_record
+from ..armature_rl.motion.timeline import replay_record
 from ..scene.user_chain import STEP, text_centre, use_chain
 from .common import poll_object_mode, poll_rig_chosen, user_errors
 
@@ -136,7 +136,7 @@ class ARMRL_OT_preview(bpy.types.Operator):
         if item.frame_end > 0 and animated:
             scene.frame_set(item.frame_end if self.at == 'END' else item.frame_start)
         else:
-            poses = replay_record(rig, record)
+            poses = replay_record(rig, FigureRecord(record))
             set_pose(obj, rig, poses[-1] if self.at == 'END' else poses[0])
             context.view_layer.update()
         return {'FINISHED'}

@@ -3,8 +3,8 @@
 The figures go one after another as strips of ONE NLA track "Armature RL"
 (strips default to HOLD, and an upper track's strip would cover every other
 frame), or, with ``active_action``, the only figure becomes the rig's
-active action.  Everything is laid out (`timeline.lay_out`) before the
-scene changes.
+active action.  The engine lays the figures out (`armature_rl.motion.timeline.lay_out`)
+before the scene changes, and the bake keys them from what it was handed.
 """
 
 from __future__ import annotations
@@ -18,15 +18,12 @@ import bpy
 import numpy as np
 
 from ..armature_rl.common.errors import ArmatureRLError, one_line
-from ..armature_rl.drawing.chalk import pen_at_frames
-from ..armature_rl.drawing.figures import figure_from_dict
-from ..armature_rl.motion.key_fit import chalk_times, fit_keys, keep_chalk, test_times
-from ..armature_rl.files.records import FigureRecord
 from ..armature_rl.core.rig import Rig
+from ..armature_rl.motion.key_fit import chalk_times, fit_keys, keep_chalk, test_times
+from ..armature_rl.motion.timeline import BakeOptions, LaidFigure
 from .chain_posing import bone_values
 from .convention import belongs_to, fit_name, is_ours, mark, owner_key, scene_of
 from .keys import assign, clear_keys, fill, interpolation_value, new_channels, thin_keys
-from .timeline import BakeOptions, LaidFigure, action_string, lay_out
 from .traces import build_trace, remove_traces, traces_collection
 
 TRACK_NAME = "Armature RL"
@@ -46,20 +43,20 @@ def _action_name(figure: str) -> str:
     return f"ArmRL {figure}"
 
 
-def _make_action(arm_obj, rig: Rig, figure: LaidFigure, options: BakeOptions):
+def _make_action(arm_obj, figure: LaidFigure, options: BakeOptions):
     """A new action keying each joint's Z rotation at the figure's pose frames: (action, slot, curves).
 
     Keys are thinned by ``options.thinning`` (every vertex's pose keeps its
     key).  Nothing else changes: the figure's earlier action stays until
     `_retire_old_actions` (so a failure later leaves the scene as it was).
     """
-    record = figure.record
+    record, rig = figure.record, figure.rig
     action = bpy.data.actions.new(_action_name(figure.name))  # named properly by _retire_old_actions
     mark(action, "action", armrl_figure=figure.name, armrl_owner=owner_key(arm_obj),
-         armrl_actions=action_string(record), armrl_start_frame=int(figure.first),
+         armrl_actions=record.actions, armrl_start_frame=int(figure.first),
          armrl_timing=options.timing, armrl_speed=options.speed,
-         armrl_frames_per_action=options.frames_per_action, armrl_seed=int(record.get("seed", 0) or 0),
-         armrl_params=json.dumps(record.get("params", {})), armrl_interpolation=options.interpolation,
+         armrl_frames_per_action=options.frames_per_action, armrl_seed=int(record.data.get("seed", 0) or 0),
+         armrl_params=json.dumps(dict(record.params)), armrl_interpolation=options.interpolation,
          armrl_key_tolerance=options.key_tolerance)
     action.use_fake_user = True
     if rig.chain is not None:
@@ -88,7 +85,7 @@ def _fit_curves(curves: Sequence, figure: LaidFigure, frames: np.ndarray, index:
     learned path and its timing (`key_fit.fit_keys`); Bezier curves are judged by Blender's own evaluation."""
     rig, poses = figure.rig, figure.poses[index]
     interpolation = interpolation_value(options.interpolation)
-    board = (rig.board_z, FigureRecord(figure.record).contact) if rig.board_z is not None else None
+    board = (rig.board_z, figure.contact) if rig.board_z is not None else None
 
     def write(masks: np.ndarray) -> None:
         for k, curve in enumerate(curves):
@@ -103,10 +100,10 @@ def _fit_curves(curves: Sequence, figure: LaidFigure, frames: np.ndarray, index:
 
     masks = fit_keys(frames, poses, rig.forward_kinematics, keep, options.key_tolerance, board,
                      player(test_times(frames)))
-    ideal = _ideal(figure.record)
+    ideal = figure.ideal
     if ideal and board is not None:  # the chalk's metrics as the learned path's (within 0.02)
         at = chalk_times(frames)
-        down = pen_at_frames(FigureRecord(figure.record).pen, figure.frames, at)
+        down = figure.pen_down_at(at)
         masks = keep_chalk(frames, poses, masks, rig.forward_kinematics, ideal, board, down, player(at))
     # Bezier between a staircase's keys eases off the path, and the fit may then need more keys than
     # the thinning in degrees keeps: the fewer of the two is written.
@@ -118,20 +115,6 @@ def _fit_curves(curves: Sequence, figure: LaidFigure, frames: np.ndarray, index:
 def _vertex_keys(figure: LaidFigure, index: np.ndarray) -> list:
     """The keys at a vertex's pose (both of a pose that rests), which thinning keeps."""
     return np.flatnonzero(np.isin(index, figure.vertex_poses)).tolist()
-
-
-def _ideal(record: dict) -> list | None:
-    """The figure the chalk is judged against, polylines in the board's plane: a text's strokes, a
-    figure's outline; None for a reach (no chalk) or a record whose figure cannot be read."""
-    view = FigureRecord(record)
-    try:
-        if view.letters:
-            return [np.asarray(stroke, dtype=float)[:, :2] for letter in view.letters for stroke in letter["strokes"]]
-        if view.kind == "reach" or not view.definition:
-            return None
-        return [figure_from_dict(dict(view.definition)).outline()[:, :2]]
-    except (ArmatureRLError, KeyError, TypeError, ValueError):
-        return None
 
 
 def _rest_keys(index: np.ndarray) -> list:
@@ -304,8 +287,9 @@ def _bake_track(arm_obj, laid: Sequence[LaidFigure], made: Sequence, name: str =
     animation.action = None  # an active action would play over the strips
 
 
-def bake(scene, arm_obj, rig: Rig, records: Sequence[dict], options: BakeOptions = BakeOptions()) -> Baked:
-    """The bake, for the panel, the command line and the tests: keys, then chalk traces.
+def bake(scene, arm_obj, laid: Sequence[LaidFigure], options: BakeOptions = BakeOptions()) -> Baked:
+    """The bake, for the panel, the command line and the tests: keys, then chalk traces, of the
+    figures the engine laid out (`armature_rl.motion.timeline.lay_out`, at the scene's `scene_fps`).
 
     Traces of figures not baked now would grow while the arm draws
     something else, so they are removed; with ``options.traces`` False every
@@ -313,13 +297,15 @@ def bake(scene, arm_obj, rig: Rig, records: Sequence[dict], options: BakeOptions
     otherwise each baked figure gets its trace anew, sampled from the keys
     just made.
     """
-    laid = lay_out(rig, records, options, fps=scene.render.fps / scene.render.fps_base)
+    laid = list(laid)
+    if not laid:
+        raise ArmatureRLError("no figures to bake")
     if options.active_action and len(laid) != 1:
         raise ArmatureRLError(f"an active action holds one figure, got {len(laid)}")
     made = []
     try:
         for figure in laid:
-            made.append(_make_action(arm_obj, rig, figure, options))
+            made.append(_make_action(arm_obj, figure, options))
     except BaseException:
         for action, _slot, _curves in made:
             bpy.data.actions.remove(action)
@@ -327,7 +313,7 @@ def bake(scene, arm_obj, rig: Rig, records: Sequence[dict], options: BakeOptions
     if options.active_action:
         _bake_active(arm_obj, made)
     else:
-        _bake_track(arm_obj, laid, made, track_name(rig))
+        _bake_track(arm_obj, laid, made, track_name(laid[0].rig))
     _set_frame_range(arm_obj, laid)
     removed = remove_traces(arm_obj, keep=[figure.name for figure in laid] if options.traces else ())
     traces = []

@@ -8,8 +8,6 @@ import bpy
 import numpy as np
 
 from ..armature_rl.common.errors import ArmatureRLError
-from ..armature_rl.drawing.figures import figure_from_dict
-from ..armature_rl.files.records import FigureRecord
 from ..armature_rl.core.rig import Rig
 from .chain_posing import task_to_local
 from .convention import link, mark, material, our_children, parent_local, poly_curve, remove_object, to_local
@@ -36,25 +34,6 @@ def drawing_local_y(rig: Rig) -> float:
     """Armature-local y of the drawing plane z = c (local y = -unit * z)."""
     board_z = rig.board_z if rig.board_z is not None else 0.0
     return -rig.unit * board_z
-
-
-def guide_of_record(record: dict) -> tuple[str, np.ndarray]:
-    """(name, outline (m, 2) on the board) of a record's figure, from its definition."""
-    view = FigureRecord(record)
-    try:
-        outline = figure_from_dict(dict(view.definition, name=view.name)).outline()
-    except ArmatureRLError:  # a definition this version cannot read: the vertices still show the figure
-        outline = view.vertices[:, :2]
-    return view.name, outline
-
-
-def guides_of_record(record: dict) -> list[tuple[str, np.ndarray]]:
-    """The guides of a record: its figure's outline, or each stroke of a written text's letters."""
-    view = FigureRecord(record)
-    if view.letters is not None:
-        strokes = [np.asarray(stroke, dtype=float)[:, :2] for letter in view.letters for stroke in letter["strokes"]]
-        return [(f"{view.name} {number}", stroke) for number, stroke in enumerate(strokes, start=1)]
-    return [guide_of_record(record)]
 
 
 def build_board(scene, rig: Rig, arm_obj, guides: Iterable = ()) -> bpy.types.Object:

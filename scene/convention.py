@@ -21,10 +21,10 @@ from mathutils import Matrix
 
 from ..armature_rl.common.errors import ArmatureRLError
 from ..armature_rl.common.safe_io import check_output_path
+from ..armature_rl.motion.timeline import MAX_FRAME  # noqa: F401 - the scene's own limit, one source
 
 # Thesis frame -> armature-local axes (x, -z, y).
 C = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
-MAX_FRAME = 1048574  # Scene.frame_end's hard maximum
 
 
 NAME_BYTES = 63  # Blender's limit on a data-block's, a bone's or a track's name, in UTF-8 bytes
@@ -87,6 +87,11 @@ def scene_of(obj) -> bpy.types.Scene:
     if bpy.context.scene in scenes or not scenes:
         return bpy.context.scene
     return scenes[0]
+
+
+def scene_fps(scene) -> float:
+    """The frames a second the scene plays at (what the engine times a bake by)."""
+    return scene.render.fps / scene.render.fps_base
 
 
 def update(obj) -> None:

@@ -13,9 +13,9 @@ import bpy
 import numpy as np
 
 from ..armature_rl.common.errors import ArmatureRLError
+from ..armature_rl.motion.timeline import INTERPOLATIONS
 
 LAYERED_ACTIONS = bpy.app.version >= (4, 4)
-INTERPOLATIONS = ("CONSTANT", "LINEAR", "BEZIER")
 AUTO_CLAMPED = bpy.types.Keyframe.bl_rna.properties["handle_left_type"].enum_items["AUTO_CLAMPED"].value
 
 

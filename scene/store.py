@@ -8,10 +8,11 @@ the item's current name is the figure's name wherever its record is used.
 from __future__ import annotations
 
 import json
+from typing import Sequence
 
 from ..armature_rl.common.errors import ArmatureRLError
 from ..armature_rl.files.records import FigureRecord, validate_record
-from .timeline import BAKE_SPECS
+from ..armature_rl.motion.timeline import BAKE_SPECS
 
 def item_values(record: dict) -> dict:
     """The alphabet item's fields of a record; raises ArmatureRLError for a bad one (the engine's
@@ -116,14 +117,14 @@ def set_baked_frames(props, names: list, frames: list) -> None:
             item.frame_start, item.frame_end = int(first), int(last)
 
 
-def adopt_bake(scene, arm_obj, records: list, frames: list, params=None, seed: int | None = None,
+def adopt_bake(scene, arm_obj, records: Sequence[FigureRecord], frames: list, params=None, seed: int | None = None,
                options=None, replace_all: bool = False) -> list:
     """Leave the scene as the panel leaves it after training ``records`` and baking them:
     the rig chosen, the alphabet filled with the records and their frames, and the
     settings used (learning ``params`` and ``seed``, bake ``options``) in the panel."""
     props = scene.armrl
     props.armature = arm_obj
-    names = store_records(props, records, replace_all=replace_all)
+    names = store_records(props, [dict(record.data) for record in records], replace_all=replace_all)
     set_baked_frames(props, names, frames)
     if params is not None:
         props.apply_params(params)

@@ -7,14 +7,13 @@ from typing import Iterable, Sequence
 import bpy
 import numpy as np
 
-from ..armature_rl.drawing.chalk import contact_runs, pen_at_frames, pen_mask
-from ..armature_rl.files.records import FigureRecord
+from ..armature_rl.drawing.chalk import contact_runs, pen_mask
+from ..armature_rl.motion.timeline import LaidFigure
 from .convention import (belongs_to, chalk_material, is_ours, link, mark, our_children, owner_key, parent_local,
                          poly_curve, remove_object, to_local)
 from .board import BOARD_GAP_BOARD
 from .chain_posing import channels_of_curves, rotations_of_channels, task_to_local
 from .keys import assign, fill, interpolation_value, new_channels
-from .timeline import LaidFigure
 
 TRACES_COLLECTION = "Armature RL traces"
 CHALK_WIDTH = 2.0  # thesis units (1 cm at the presets' scale)
@@ -102,10 +101,9 @@ def build_trace(scene, arm_obj, figure: LaidFigure, curves: Sequence, collection
             remove_object(old)
     _remove_trace_actions(figure.name, arm_obj)
     frames, hand = sample_tip(figure, curves)
-    record = FigureRecord(figure.record)
     strokes = []
-    touching = pen_mask(hand, rig.board_z, record.contact)
-    down = pen_at_frames(record.pen, figure.frames, frames)  # a written text: pen up between strokes
+    touching = pen_mask(hand, rig.board_z, figure.contact)
+    down = figure.pen_down_at(frames)  # a written text: pen up between strokes
     if down is not None:
         touching &= down
     for number, (begin, end) in enumerate(contact_runs(touching)):

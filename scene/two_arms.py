@@ -10,7 +10,7 @@ character's front, its y up: `chain._task_frame`).
 from __future__ import annotations
 
 from dataclasses import replace
-from typing import NamedTuple, Sequence
+from typing import Sequence
 
 import numpy as np
 from mathutils import Vector
@@ -19,7 +19,7 @@ from ..armature_rl.core.rig import Rig
 from .bake import bake, set_frame_range
 from .chain_posing import evaluated_end
 from .convention import scene_of, update
-from .timeline import BakeOptions
+from ..armature_rl.motion.timeline import BakeOptions, LaidFigure
 
 FORWARD = 0.35  # of the arms' mean length, in front of the shoulders
 DOWN = 0.25  # of the arms' mean length, below them
@@ -93,20 +93,12 @@ def start_pose(rig: Rig) -> list[float]:
             for j in rig.joints]
 
 
-class Arm(NamedTuple):
-    """One arm of a two-arm bake: its chain's rig, the record it plays and the frame it starts at."""
-
-    rig: Rig
-    record: dict
-    start_frame: int
-
-
-def bake_arms(obj, arms: Sequence[Arm], options: BakeOptions) -> list:
-    """Bake each arm onto ``obj`` (its own track), keys only (a reach leaves no chalk); the scene's
-    range then spans them all.  What each `bake` made, in order."""
+def bake_arms(obj, arms: Sequence[LaidFigure], options: BakeOptions) -> list:
+    """Bake each arm's laid figure (its chain's rig, its reach, the frame it starts at) onto ``obj``
+    (its own track), keys only (a reach leaves no chalk); the scene's range then spans them all.
+    What each `bake` made, in order."""
     scene = scene_of(obj)
-    made = [bake(scene, obj, arm.rig, [arm.record], replace(options, start_frame=int(arm.start_frame), traces=False))
-            for arm in arms]
+    made = [bake(scene, obj, [arm], replace(options, traces=False)) for arm in arms]
     frames = [span for baked in made for span in baked.frames]
     set_frame_range(scene, min(f for f, _ in frames), max(last for _, last in frames))
     return made

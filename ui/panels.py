@@ -11,7 +11,7 @@ import bpy
 from ..armature_rl.core.params import PARAM_SPECS, SEED_SPEC
 from ..armature_rl.writing.text_job import TEXT_SPECS
 from ..scene.store import active_item
-from ..scene.timeline import BAKE_SPECS
+from ..armature_rl.motion.timeline import BAKE_SPECS
 from ..scene.training import session_of
 
 # Shown under the Q-learning settings, greyed out for the planner: they do not apply to it.

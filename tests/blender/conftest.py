@@ -98,7 +98,7 @@ class Installed:
     the packages' modules; ``ext.errors`` the engine's errors.
     """
 
-    SCENE = ("convention", "rig", "board", "keys", "timeline", "bake", "traces", "export", "render", "store",
+    SCENE = ("convention", "rig", "board", "keys", "bake", "traces", "export", "render", "store",
              "training", "presets")
     TOP = ("properties", "batch")
 
@@ -107,6 +107,19 @@ class Installed:
         self.engine = Modules(f"{module}.armature_rl")
         self.operators = Modules(f"{module}.operators")
         self.ui = Modules(f"{module}.ui")
+
+    def lay_out(self, rig, records, options=None, fps: float = 24.0) -> list:
+        """The engine's `motion.timeline.lay_out` of record dicts (as a file holds them)."""
+        timeline = self.engine.timeline
+        return timeline.lay_out(rig, [self.engine.records.FigureRecord(r) for r in records],
+                                options if options is not None else timeline.BakeOptions(), fps=fps)
+
+    def bake_records(self, scene, obj, rig, records, options=None):
+        """The records laid out by the engine at the scene's frame rate, then baked: what the batch
+        command and the panel's Bake do."""
+        options = options if options is not None else self.engine.timeline.BakeOptions()
+        laid = self.lay_out(rig, records, options, fps=scene.render.fps / scene.render.fps_base)
+        return self.bake.bake(scene, obj, laid, options)
 
     def __getattr__(self, name: str):
         if name in self.SCENE:

@@ -19,7 +19,7 @@ from _helpers import TOL, fcurves_of, hand_at
 
 def per_action(ext, **options):
     """Options giving every action the same frames and keeping every key (what these tests count)."""
-    return ext.timeline.BakeOptions(timing="FRAMES", thinning=0.0, **options)
+    return ext.engine.timeline.BakeOptions(timing="FRAMES", thinning=0.0, **options)
 
 
 def arm4(ext):
@@ -41,7 +41,7 @@ def test_an_active_action_keys_every_pose(ext, records):
     scene, rig, obj = arm4(ext)
     record = records[0]
     options = per_action(ext, start_frame=5, frames_per_action=4, active_action=True, traces=False)
-    baked = ext.bake.bake(scene, obj, rig, [record], options)
+    baked = ext.bake_records(scene, obj, rig, [record], options)
     (action,) = baked.actions
     assert action.name == "ArmRL quartercircle" and action.use_fake_user and action["armrl_made"]
     assert action["armrl_actions"] == record["actions"] and action["armrl_frames_per_action"] == 4
@@ -70,26 +70,26 @@ def test_rebake_replaces_ours_only(ext, records):
     Options = functools.partial(per_action, ext)
     user = bpy.data.actions.new("ArmRL quartercircle")
     user.use_fake_user = True
-    ext.bake.bake(scene, obj, rig, records[:1], Options(interpolation='CONSTANT', active_action=True))
-    (second,) = ext.bake.bake(scene, obj, rig, records[:1], Options(interpolation='BEZIER', active_action=True)).actions
+    ext.bake_records(scene, obj, rig, records[:1], Options(interpolation='CONSTANT', active_action=True))
+    (second,) = ext.bake_records(scene, obj, rig, records[:1], Options(interpolation='BEZIER', active_action=True)).actions
     ours = [a for a in bpy.data.actions if a.get("armrl_figure") == "quartercircle" and a.get("armrl_role") == "action"]
     assert ours == [second] and second.name != "ArmRL quartercircle"
     assert bpy.data.actions["ArmRL quartercircle"] == user and not user.get("armrl_made")
     assert {p.interpolation for c in fcurves_of(second) for p in c.keyframe_points} == {'BEZIER'}
     with pytest.raises(ext.errors.ArmatureRLError, match="interpolation = 'SMOOTH' is out of range"):
-        ext.bake.bake(scene, obj, rig, records[:1], Options(interpolation='SMOOTH', active_action=True))
+        ext.bake_records(scene, obj, rig, records[:1], Options(interpolation='SMOOTH', active_action=True))
     with pytest.raises(ext.errors.ArmatureRLError, match="one figure, got 2"):
-        ext.bake.bake(scene, obj, rig, records, Options(active_action=True))
+        ext.bake_records(scene, obj, rig, records, Options(active_action=True))
     assert obj.animation_data.action == second
 
 
 def test_figures_play_one_after_another_on_one_track(ext, records):
     scene, rig, obj = arm4(ext)
     Options = functools.partial(per_action, ext)
-    ext.bake.bake(scene, obj, rig, records[:1], Options(active_action=True))  # an active action the track clears
+    ext.bake_records(scene, obj, rig, records[:1], Options(active_action=True))  # an active action the track clears
     options = Options(start_frame=1, frames_per_action=3, gap_frames=10, traces=False)
     for _ in range(2):  # re-baking replaces our track and actions
-        baked = ext.bake.bake(scene, obj, rig, records, options)
+        baked = ext.bake_records(scene, obj, rig, records, options)
     ad = obj.animation_data
     assert ad.action is None
     (track,) = ad.nla_tracks
@@ -111,21 +111,21 @@ def test_the_bake_replays_the_strings_and_ignores_the_records_poses(ext, records
     del missing["poses"]
     wrong["poses"] = [wrong["poses"][0]] * len(wrong["poses"])  # contradicts its actions
     options = per_action(ext, frames_per_action=3, gap_frames=4)
-    baked = ext.bake.bake(scene, obj, rig, [missing, wrong], options)
+    baked = ext.bake_records(scene, obj, rig, [missing, wrong], options)
     for record, (first, _last) in zip(records, baked.frames):
         for k, hand in enumerate(record["hand"]):
             np.testing.assert_allclose(hand_at(ext, scene, obj, first + 3 * k), hand, atol=TOL)
     chalk = [[p.co[:] for p in t.data.splines[0].points] for t in baked.traces]
-    again = ext.bake.bake(scene, obj, rig, records, options)  # the records as learned: the same chalk
+    again = ext.bake_records(scene, obj, rig, records, options)  # the records as learned: the same chalk
     assert [[p.co[:] for p in t.data.splines[0].points] for t in again.traces] == chalk
-    np.testing.assert_allclose(ext.timeline.replay_record(rig, wrong), records[1]["poses"], atol=1e-9)
+    np.testing.assert_allclose(ext.engine.timeline.replay_record(rig, ext.engine.records.FigureRecord(wrong)), records[1]["poses"], atol=1e-9)
 
 
 @pytest.mark.parametrize("flaw", ["start off the grid", "no actions", "bad digit", "same name"])
 def test_a_bad_record_changes_nothing(ext, records, flaw):
     scene, rig, obj = arm4(ext)
-    Options = ext.timeline.BakeOptions
-    ext.bake.bake(scene, obj, rig, records, Options(gap_frames=4))
+    Options = ext.engine.timeline.BakeOptions
+    ext.bake_records(scene, obj, rig, records, Options(gap_frames=4))
     before = track_state(obj), (scene.frame_start, scene.frame_end)
     bad = json.loads(json.dumps(records[1]))
     if flaw == "start off the grid":
@@ -140,7 +140,7 @@ def test_a_bad_record_changes_nothing(ext, records, flaw):
                 ([bad, records[0]], Options()) if flaw == "same name" else ([bad], Options(active_action=True))]
     for figures, options in attempts:
         with pytest.raises(ext.errors.ArmatureRLError):
-            ext.bake.bake(scene, obj, rig, figures, options)
+            ext.bake_records(scene, obj, rig, figures, options)
         assert (track_state(obj), (scene.frame_start, scene.frame_end)) == before, flaw
 
 
@@ -151,7 +151,7 @@ def test_a_figure_of_no_action_lasts_one_frame(ext, records):
     still["figure"]["name"], still["actions"] = "still", ""
     again = json.loads(json.dumps(still))
     again["figure"]["name"] = "again"
-    baked = ext.bake.bake(scene, obj, rig, [still, records[1], again],
+    baked = ext.bake_records(scene, obj, rig, [still, records[1], again],
                           per_action(ext, frames_per_action=3, gap_frames=0))
     assert baked.frames[0] == (1, 2) and baked.frames[1][0] == 2 and baked.frames[2][0] == baked.frames[1][1]
     (track,) = obj.animation_data.nla_tracks
@@ -165,63 +165,35 @@ def test_a_figure_of_no_action_lasts_one_frame(ext, records):
 
 def test_a_strip_blender_refuses_is_a_message_and_leaves_the_scene(ext, records):
     scene, rig, obj = arm4(ext)
-    T = ext.timeline
+    T = ext.engine.timeline
     options = T.BakeOptions(gap_frames=4)
-    ext.bake.bake(scene, obj, rig, records, options)
+    ext.bake_records(scene, obj, rig, records, options)
     before = track_state(obj)
-    laid = T.lay_out(rig, records, T.BakeOptions(gap_frames=0))
+    laid = ext.lay_out(rig, records, T.BakeOptions(gap_frames=0))
     start = laid[0].last - 2  # the second strip would begin inside the first
     overlapping = [laid[0], dataclasses.replace(laid[1], first=start, last=start + laid[1].last - laid[1].first,
                                                 frames=laid[1].frames - laid[1].first + start)]
-    made = [ext.bake._make_action(obj, rig, figure, options) for figure in overlapping]
+    made = [ext.bake._make_action(obj, figure, options) for figure in overlapping]
     with pytest.raises(ext.errors.ArmatureRLError, match="nothing was changed"):
         ext.bake._bake_track(obj, overlapping, made)
     assert track_state(obj) == before
-
-
-def test_the_options_are_checked_before_anything(ext, records):
-    T = ext.timeline
-    rig = ext.engine.rig.load_rig("arm4")
-    error = ext.errors.ArmatureRLError
-    with pytest.raises(error, match="last frame"):
-        T.lay_out(rig, records, T.BakeOptions(timing="FRAMES", start_frame=1_048_000, frames_per_action=100))
-    with pytest.raises(error, match="last frame"):
-        T.lay_out(rig, records, T.BakeOptions(start_frame=1_048_000, speed=1.0))
-    with pytest.raises(error, match="start_frame = -5 is out of range"):
-        T.lay_out(rig, records, T.BakeOptions(start_frame=-5))
-    with pytest.raises(error, match="frames_per_action = 0 is out of range"):
-        T.lay_out(rig, records, T.BakeOptions(frames_per_action=0))
-    with pytest.raises(error, match="frames_per_action must be a number"):
-        T.BakeOptions(frames_per_action=True).validate()  # a bool is not a frame count
-    with pytest.raises(error, match="timing"):
-        T.BakeOptions(timing="SLOW").validate()
-    with pytest.raises(error, match="no figures"):
-        T.lay_out(rig, [], T.BakeOptions())
-    # The options' defaults are the specs' (the panel's and the command line's).
-    defaults = T.BakeOptions()
-    assert {s.name: s.default for s in T.BAKE_SPECS} == {s.name: getattr(defaults, s.name) for s in T.BAKE_SPECS}
-    laid = T.lay_out(rig, records, per_action(ext, start_frame=7, frames_per_action=2, gap_frames=5))
-    assert [f.name for f in laid] == ["quartercircle", "vline"]
-    assert laid[0].first == 7 and laid[0].last == 7 + 2 * len(records[0]["actions"])
-    assert laid[1].first == laid[0].last + 5
-    np.testing.assert_allclose(laid[0].frames, 7 + 2 * np.arange(len(records[0]["actions"]) + 1))
 
 
 def test_the_speed_timing_follows_the_hand(ext, records):
     """Each action lasts the time the hand needs at the speed (at least a quarter frame);
     thinned keys keep every vertex's pose, and the figure ends at its last pose."""
     scene, rig, obj = arm4(ext)
-    T = ext.timeline
+    T = ext.engine.timeline
     fps = scene.render.fps / scene.render.fps_base
     options = T.BakeOptions(timing="SPEED", speed=40.0, active_action=True, traces=False, key_tolerance=0.0)
-    (laid,) = T.lay_out(rig, records[:1], options, fps=fps)
+    (laid,) = ext.lay_out(rig, records[:1], options, fps=fps)
     hand = np.asarray(records[0]["hand"])
     moves = np.linalg.norm(np.diff(hand, axis=0), axis=1) / 40.0 * fps
     np.testing.assert_allclose(np.diff(laid.frames), np.maximum(moves, T.LEAST_FRAMES_PER_ACTION), rtol=1e-6)
     assert laid.first == 1 and laid.last == int(np.ceil(laid.frames[-1] - 1e-9))
-    faster = T.lay_out(rig, records[:1], dataclasses.replace(options, speed=80.0), fps=fps)[0]
+    faster = ext.lay_out(rig, records[:1], dataclasses.replace(options, speed=80.0), fps=fps)[0]
     assert faster.last < laid.last
-    (action,) = ext.bake.bake(scene, obj, rig, records[:1], options).actions
+    (action,) = ext.bake_records(scene, obj, rig, records[:1], options).actions
     assert action["armrl_timing"] == "SPEED" and action["armrl_speed"] == 40.0
     for curve in fcurves_of(action):
         keyed = {round(p.co[0], 3) for p in curve.keyframe_points}
@@ -256,18 +228,18 @@ def test_by_default_the_timing_is_a_persons_on_the_learned_poses(ext, written_lt
     (the keys are the poses, only their frames moved), rests at the landings and the corner, lasts
     about as long as the constant speed, and between keys stays on the path the poses make."""
     scene, _rig, obj = arm4(ext)
-    T = ext.timeline
+    T = ext.engine.timeline
     assert T.BakeOptions().timing == "HUMAN" and T.BAKE_SPECS[0].default == "HUMAN"
     rig = ext.engine.rig.load_rig("arm4", step=1.0)
     fps = scene.render.fps / scene.render.fps_base
     options = T.BakeOptions(interpolation=interpolation, active_action=True, traces=False)
-    (laid,) = T.lay_out(rig, [written_lt], options, fps=fps)
-    (speed,) = T.lay_out(rig, [written_lt], dataclasses.replace(options, timing="SPEED"), fps=fps)
+    (laid,) = ext.lay_out(rig, [written_lt], options, fps=fps)
+    (speed,) = ext.lay_out(rig, [written_lt], dataclasses.replace(options, timing="SPEED"), fps=fps)
     assert abs((laid.last - laid.first) / (speed.last - speed.first) - 1) <= 0.2
     landings = np.flatnonzero(np.asarray(written_lt["pen"][1:]) & ~np.asarray(written_lt["pen"][:-1])) + 1
     assert len(landings) == 2 and np.all(laid.holds[landings] > 0)  # the T's two strokes land
     assert np.count_nonzero(laid.holds) >= 3  # and the L's corner rests
-    (action,) = ext.bake.bake(scene, obj, rig, [written_lt], options).actions
+    (action,) = ext.bake_records(scene, obj, rig, [written_lt], options).actions
     assert action["armrl_timing"] == "HUMAN"
     for curve in fcurves_of(action):
         points = curve.keyframe_points
@@ -293,6 +265,6 @@ def test_by_default_the_timing_is_a_persons_on_the_learned_poses(ext, written_lt
     # Fewer keys than the grid's staircase thinned within 0.05 degrees (Key Tolerance 0); Bezier never more
     # (two short letters with their rests: 435 against 525 linear here, HELLO WORLD's 31 against 37 a second).
     fitted = sum(len(c.keyframe_points) for c in fcurves_of(action))
-    (staircase,) = ext.bake.bake(scene, obj, rig, [written_lt], dataclasses.replace(options, key_tolerance=0.0)).actions
+    (staircase,) = ext.bake_records(scene, obj, rig, [written_lt], dataclasses.replace(options, key_tolerance=0.0)).actions
     stair = sum(len(c.keyframe_points) for c in fcurves_of(staircase))
     assert fitted <= (0.9 if interpolation == "LINEAR" else 1.0) * stair, (fitted, stair)

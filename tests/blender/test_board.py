@@ -26,7 +26,7 @@ def test_board_and_guides(ext, records):
     assert board.data.polygons[0].normal.y > 0  # it faces the arm
     # Sized to the figures: their outlines and a margin.
     x0, x1, y0, y1 = board["armrl_bounds"]
-    outlines = np.concatenate([ext.board.guide_of_record(r)[1] for r in records])
+    outlines = np.concatenate([ext.engine.timeline.figure_outline(ext.engine.records.FigureRecord(r))[1] for r in records])
     margin = ext.board.BOARD_MARGIN
     assert (x0, y0) == pytest.approx(tuple(outlines.min(axis=0) - margin))
     assert (x1, y1) == pytest.approx(tuple(outlines.max(axis=0) + margin))

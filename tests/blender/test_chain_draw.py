@@ -109,7 +109,7 @@ def vertex_misses(ext, obj, rig, record) -> list:
     """Per vertex, how much farther than the record's vertex error the end effector is from it as Blender
     plays the bake (frame_set at the vertex poses' frames)."""
     scene = bpy.context.scene
-    laid, = ext.timeline.lay_out(rig, [record], ext.timeline.BakeOptions(),
+    laid, = ext.lay_out(rig, [record], ext.engine.timeline.BakeOptions(),
                                  fps=scene.render.fps / scene.render.fps_base)
     errors = record["metrics"]["vertex_errors"]
     assert len(laid.vertex_poses) == len(record["figure"]["vertices"]) == len(errors)

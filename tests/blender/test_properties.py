@@ -18,7 +18,7 @@ def rna():
 
 def all_specs(ext):
     params = ext.engine.params
-    return (*params.PARAM_SPECS, params.SEED_SPEC, *ext.timeline.BAKE_SPECS)
+    return (*params.PARAM_SPECS, params.SEED_SPEC, *ext.engine.timeline.BAKE_SPECS)
 
 
 def assert_property_of_spec(prop, spec):
@@ -53,7 +53,7 @@ def test_every_spec_has_its_property_with_the_specs_range(ext):
     assert properties["solver"].enum_items["planner"].name == "Planner (exact, not learned)"
     # The add-on preferences' default frame count is the bake spec's too.
     preferences = bpy.context.preferences.addons[ext.module].preferences
-    (spec,) = [s for s in ext.timeline.BAKE_SPECS if s.name == "frames_per_action"]
+    (spec,) = [s for s in ext.engine.timeline.BAKE_SPECS if s.name == "frames_per_action"]
     assert_property_of_spec(preferences.bl_rna.properties["frames_per_action"], spec)
     assert preferences.frames_per_action == spec.default == 6
 
@@ -74,7 +74,7 @@ def test_a_new_scene_starts_at_the_fine_preset(ext):
     assert props().learning_params() == params.load_params(ext.properties.DEFAULT_PRESET)
     assert ext.properties.DEFAULT_PRESET == "fine"
     assert props().seed == params.SEED_SPEC.default
-    for spec in ext.timeline.BAKE_SPECS:
+    for spec in ext.engine.timeline.BAKE_SPECS:
         assert getattr(props(), spec.name) == pytest.approx(spec.default), spec.name
 
 

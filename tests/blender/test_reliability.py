@@ -320,9 +320,9 @@ def test_a_string_of_100000_actions_replays_and_bakes(ext):
     assert poses.shape == (100_001, 4)
     record = {"figure": {"name": "long"}, "rig": rig.summary(), "actions": actions, "start_pose": start,
               "poses": poses.tolist(), "hand": hand.tolist(), "seed": 0, "params": {}}
-    options = ext.timeline.BakeOptions(timing="FRAMES", start_frame=1, frames_per_action=1, thinning=0.0,
+    options = ext.engine.timeline.BakeOptions(timing="FRAMES", start_frame=1, frames_per_action=1, thinning=0.0,
                                        active_action=True, traces=False)
-    (action,) = ext.bake.bake(bpy.context.scene, obj, rig, [record], options).actions
+    (action,) = ext.bake_records(bpy.context.scene, obj, rig, [record], options).actions
     assert bpy.context.scene.frame_end == 100_001
     bpy.context.scene.frame_set(50_001)
     np.testing.assert_allclose(ext.rig.evaluated_hand(obj), hand[50_000], atol=1e-3)

@@ -17,7 +17,7 @@ def test_render_still_reads_unmirrored(ext, records, tmp_path):
     obj = ext.rig.build_rig(scene, rig)
     vline = records[1]  # its tip touches the board: there is chalk to see
     ext.board.build_board(scene, rig, obj, [(vline["figure"]["name"], vline["figure"]["vertices"])])
-    assert ext.bake.bake(scene, obj, rig, [vline]).traces
+    assert ext.bake_records(scene, obj, rig, [vline]).traces
     engine, size = scene.render.engine, (scene.render.resolution_x, scene.render.resolution_y)
     path = ext.render.render_still(scene, tmp_path / "still.png", width=160, height=120, samples=4)
     assert (scene.render.engine, (scene.render.resolution_x, scene.render.resolution_y)) == (engine, size)
@@ -103,7 +103,7 @@ def test_a_denoised_still_and_the_workbench_aa_put_back(ext, records, tmp_path):
     obj = ext.rig.build_rig(scene, rig)
     vline = records[1]
     ext.board.build_board(scene, rig, obj, [(vline["figure"]["name"], vline["figure"]["vertices"])])
-    ext.bake.bake(scene, obj, rig, [vline])
+    ext.bake_records(scene, obj, rig, [vline])
     assert ext.render.can_denoise()
     path = ext.render.render_still(scene, tmp_path / "denoised.png", width=160, height=120, samples=2, denoise=True)
     assert scene.cycles.use_denoising and scene.cycles.denoiser == 'OPENIMAGEDENOISE'

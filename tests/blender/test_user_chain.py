@@ -124,7 +124,7 @@ def test_a_bake_never_cuts_a_users_animation_out_of_the_frame_range(ext, records
         cube.keyframe_insert("location", index=0, frame=frame)
     obj = create_rig()
     scene = bpy.context.scene
-    baked = ext.bake.bake(scene, obj, ext.rig.rig_of_object(obj), records[:1], ext.timeline.BakeOptions())
+    baked = ext.bake_records(scene, obj, ext.rig.rig_of_object(obj), records[:1], ext.engine.timeline.BakeOptions())
     first, last = baked.frames[0]
     assert last < 300
     assert (scene.frame_start, scene.frame_end) == (min(first, 20), 300)
@@ -133,10 +133,10 @@ def test_a_bake_never_cuts_a_users_animation_out_of_the_frame_range(ext, records
     track.strips.new("moves", 20, cube.animation_data.action)
     cube.animation_data.action = None
     track.mute = True
-    ext.bake.bake(scene, obj, ext.rig.rig_of_object(obj), records[:1], ext.timeline.BakeOptions())
+    ext.bake_records(scene, obj, ext.rig.rig_of_object(obj), records[:1], ext.engine.timeline.BakeOptions())
     assert (scene.frame_start, scene.frame_end) == (first, last)
     track.mute = False
-    ext.bake.bake(scene, obj, ext.rig.rig_of_object(obj), records[:1], ext.timeline.BakeOptions())
+    ext.bake_records(scene, obj, ext.rig.rig_of_object(obj), records[:1], ext.engine.timeline.BakeOptions())
     assert (scene.frame_start, scene.frame_end) == (min(first, 20), 300)
 
 

@@ -40,8 +40,8 @@ def scene_state(obj):
 def test_a_users_active_action_is_kept_on_its_own_track_and_survives_reload(ext, records, tmp_path, active):
     scene, rig, obj = make_rig(ext)
     user_action(obj)
-    options = ext.timeline.BakeOptions(active_action=active)
-    ext.bake.bake(scene, obj, rig, records[:1] if active else records, options)
+    options = ext.engine.timeline.BakeOptions(active_action=active)
+    ext.bake_records(scene, obj, rig, records[:1] if active else records, options)
     kept = [t for t in obj.animation_data.nla_tracks if any(s.action and s.action.name == "My wave" for s in t.strips)]
     assert len(kept) == 1 and kept[0].mute
     path = tmp_path / "kept.blend"
@@ -58,7 +58,7 @@ def test_a_users_track_named_like_ours_is_kept(ext, records):
     track = animation.nla_tracks.new()
     track.name = "Armature RL"
     track.strips.new("mine", 1, action)
-    ext.bake.bake(scene, obj, rig, records)
+    ext.bake_records(scene, obj, rig, records)
     names = [(t.name, [s.action.name for s in t.strips]) for t in animation.nla_tracks]
     assert ("Armature RL", ["My wave"]) in names
     ours = [t for t in animation.nla_tracks if ext.bake.is_our_track(t)]
@@ -67,18 +67,18 @@ def test_a_users_track_named_like_ours_is_kept(ext, records):
 
 def test_renaming_the_rig_and_baking_again_leaks_no_action(ext, records):
     scene, rig, obj = make_rig(ext)
-    ext.bake.bake(scene, obj, rig, records)
+    ext.bake_records(scene, obj, rig, records)
     before = len(bpy.data.actions)
     for name in ("Renamed", "Renamed again"):
         obj.name = name
-        ext.bake.bake(scene, obj, rig, records)
+        ext.bake_records(scene, obj, rig, records)
         assert len(bpy.data.actions) == before
 
 
 @pytest.mark.parametrize("damage", ["rename bone", "delete bone", "no bones", "rig property", "rig not json"])
 def test_a_damaged_rig_is_refused_before_anything_changes(ext, records, damage):
     scene, rig, obj = make_rig(ext)
-    ext.bake.bake(scene, obj, rig, records)
+    ext.bake_records(scene, obj, rig, records)
     if damage in ("rename bone", "delete bone", "no bones"):
         bpy.context.view_layer.objects.active = obj
         bpy.ops.object.mode_set(mode='EDIT')
@@ -97,7 +97,7 @@ def test_a_damaged_rig_is_refused_before_anything_changes(ext, records, damage):
         obj["armrl_rig"] = "{not json"
     before = scene_state(obj)
     with pytest.raises(ext.errors.ArmatureRLError) as refused:
-        ext.bake.bake(scene, obj, ext.rig.rig_of_object(obj), records)
+        ext.bake_records(scene, obj, ext.rig.rig_of_object(obj), records)
     assert str(refused.value).count("\n") == 0
     assert scene_state(obj) == before
     # The operators report the same and change nothing either.

@@ -92,12 +92,13 @@ def scene(written, prefix, rig):
 @pytest.fixture(scope="module")
 def pose_frames(prefix, scene, record, rig):
     """The frame of each pose, as the bake timed it (from the action's armrl_* properties)."""
-    timeline = importlib.import_module(prefix + ".scene.timeline")
+    timeline = importlib.import_module(prefix + ".armature_rl.motion.timeline")
+    records = importlib.import_module(prefix + ".armature_rl.files.records")
     (action,) = scene["actions"]
     options = timeline.BakeOptions(timing=action["armrl_timing"], speed=action["armrl_speed"],
                                    frames_per_action=action["armrl_frames_per_action"])
     poses = np.array(record["poses"], dtype=float)
-    return action["armrl_start_frame"] + timeline.pose_frames(rig, poses, options, scene["fps"], record)
+    return action["armrl_start_frame"] + timeline.pose_frames(rig, poses, options, scene["fps"], records.FigureRecord(record))
 
 
 def pen_down_spans(pen, frames) -> list:

@@ -1,8 +1,11 @@
-"""The timeline of a bake: its options and when each figure's poses are keyed.
+"""The timeline of a bake: its options, and everything the scene needs to key each figure.
 
-`lay_out` checks every record and replays every pose with the engine
-before anything in the scene changes, so a bad record is refused while the
-scene is still as it was.  By default the timing is a person's
+`lay_out` checks every record, replays every pose and times it, once, and
+hands the scene layer one `LaidFigure` per record: poses, their frames and
+rests, the pen state, the vertices' poses, the contact distance, the guides
+for the board and the strokes the chalk is judged against.  The scene writes
+keys, traces and guides from it and never asks the engine again for what the
+record holds; a bad record is refused before anything in the scene changes.  By default the timing is a person's
 (``timing = 'HUMAN'``, `armature_rl.motion.timing`): pen down the tip's speed
 follows the two-thirds power law along the path it draws, pen-up moves and
 reaches are minimum-jerk moves, and the hand rests a moment at sharp corners
@@ -16,18 +19,21 @@ ones whatever the timing: only their frames change.
 from __future__ import annotations
 
 from dataclasses import dataclass, fields, replace
-from typing import Sequence
+from typing import Mapping, Sequence
 
 import numpy as np
 
-from ..armature_rl.core.actions import replay
-from ..armature_rl.common.errors import ArmatureRLError
-from ..armature_rl.core.params import ParamSpec
-from ..armature_rl.files.records import record_rig
-from ..armature_rl.core.rig import Rig
-from ..armature_rl.motion.timing import human_frames
-from .convention import MAX_FRAME
-from .keys import INTERPOLATIONS
+from ..common.errors import ArmatureRLError
+from ..core.actions import replay
+from ..core.params import ParamSpec
+from ..core.rig import Rig
+from ..drawing.chalk import pen_at_frames
+from ..drawing.figures import figure_from_dict
+from ..files.records import FigureRecord, record_rig
+from .timing import human_frames
+
+MAX_FRAME = 1048574  # Blender's Scene.frame_end hard maximum
+INTERPOLATIONS = ("CONSTANT", "LINEAR", "BEZIER")  # Blender's keyframe interpolations a bake offers
 
 # A move at a joint limit leaves the hand where it is; it still gets this share of a frame.
 LEAST_FRAMES_PER_ACTION = 0.25
@@ -90,24 +96,34 @@ class BakeOptions:
                        active_action=bool(self.active_action))
 
 
+Guide = tuple[str, np.ndarray]  # (name, points (m, 2) on the board)
+
+
 @dataclass(frozen=True)
 class LaidFigure:
-    """One figure placed on the timeline: its record, the rig its string replays on, its
-    poses (N+1, J) and the frame of each, which of them are vertices, and its first and last frame."""
+    """One figure placed on the timeline, with everything its bake needs: its record, the rig its
+    string replays on, its poses (N+1, J) and the frame each is reached, how long each rests
+    (HUMAN timing; zeros otherwise), which poses are vertices, its first and last frame, the pen
+    state per pose (a written text's; None for a figure, drawn pen down), the contact distance, the
+    board's guides and the strokes the chalk is judged against (None for a reach)."""
 
     name: str
-    record: dict
+    record: FigureRecord
     rig: Rig
     poses: np.ndarray
     frames: np.ndarray
     vertex_poses: tuple
     first: int
     last: int
-    holds: np.ndarray | None = None  # frames each pose rests after it is reached (HUMAN timing), else none
+    holds: np.ndarray
+    pen: np.ndarray | None
+    contact: float
+    guides: tuple[Guide, ...]
+    ideal: tuple[np.ndarray, ...] | None
 
     def keys(self) -> tuple[np.ndarray, np.ndarray]:
         """(frames, pose index) of every key: one per pose, and a second at the end of a pose's rest."""
-        if self.holds is None or not np.any(self.holds > 0):
+        if not np.any(self.holds > 0):
             return self.frames, np.arange(len(self.frames))
         held = self.holds > 0
         index = np.repeat(np.arange(len(self.frames)), np.where(held, 2, 1))
@@ -115,46 +131,49 @@ class LaidFigure:
         frames = self.frames[index] + np.where(second, self.holds[index], 0.0)
         return frames, index
 
+    def pen_down_at(self, frames: np.ndarray) -> np.ndarray | None:
+        """The pen state at any frames (`chalk.pen_at_frames`), None for a figure (pen down throughout)."""
+        return pen_at_frames(self.pen, self.frames, frames)
 
-def figure_name(record: dict) -> str:
+
+def figure_name(record: FigureRecord) -> str:
     try:
-        name = record["figure"]["name"]
+        return record.name
     except (KeyError, TypeError):
         raise ArmatureRLError("a record needs figure.name") from None
-    return str(name)
 
 
-def action_string(record: dict) -> str:
-    actions = record.get("actions") if isinstance(record, dict) else None
+def action_string(record: FigureRecord) -> str:
+    actions = record.data.get("actions") if isinstance(record.data, Mapping) else None
     if not isinstance(actions, str):
         raise ArmatureRLError(f"figure {figure_name(record)!r}: a record needs its action string 'actions'")
     return actions
 
 
-def replay_record(rig: Rig, record: dict) -> np.ndarray:
+def replay_record(rig: Rig, record: FigureRecord) -> np.ndarray:
     """The poses (N+1, J) in degrees of a record, replayed by the engine from its
     ``start_pose`` and ``actions`` on the grid it was learned on.  A record's own
     ``poses`` are never read: a file may lack them or hold ones that contradict its string."""
     name = figure_name(record)
     actions = action_string(record)
     try:
-        start_pose = [float(angle) for angle in record["start_pose"]]
+        start_pose = [float(angle) for angle in record.data["start_pose"]]
     except (KeyError, TypeError, ValueError):
         raise ArmatureRLError(f"figure {name!r}: a record needs 'start_pose', a list of angles") from None
     try:
-        poses, _hand = replay(record_rig(record, rig), start_pose, actions)
+        poses, _hand = replay(record_rig(record.data, rig), start_pose, actions)
     except ArmatureRLError as error:
         raise ArmatureRLError(f"figure {name!r}: {error}") from None
     return poses
 
 
-def vertex_poses(record: dict) -> tuple:
+def vertex_poses(record: FigureRecord) -> tuple:
     """Indices of the poses where the hand is at a vertex: the start and each segment's end.
 
     The string is the truth: segments of an edited record that add up to more
     actions than it has name no pose past its last."""
     ends, count = [0], 0
-    for segment in record.get("segments") or []:
+    for segment in record.data.get("segments") or []:
         actions = segment.get("actions") if isinstance(segment, dict) else None
         count += len(actions) if isinstance(actions, str) else 0
         ends.append(count)
@@ -162,13 +181,52 @@ def vertex_poses(record: dict) -> tuple:
     return tuple(sorted({end for end in ends if end <= last} | {last}))
 
 
-def pose_frames(rig: Rig, poses: np.ndarray, options: BakeOptions, fps: float, record: dict | None = None) -> np.ndarray:
+def figure_outline(record: FigureRecord) -> Guide:
+    """(name, outline (m, 2) on the board) of a record's figure, from its definition."""
+    try:
+        outline = figure_from_dict(dict(record.definition, name=record.name)).outline()
+    except ArmatureRLError:  # a definition this version cannot read: the vertices still show the figure
+        try:
+            outline = np.asarray(record.vertices, dtype=float).reshape(-1, 3)[:, :2]
+        except (KeyError, TypeError, ValueError):  # nor vertices: a record made by hand bakes without a guide
+            outline = np.zeros((0, 2))
+    return record.name, outline
+
+
+def letter_strokes(record: FigureRecord) -> list[np.ndarray]:
+    """A written text's letters' ideal strokes (m, 2) on the board, in writing order."""
+    return [np.asarray(stroke, dtype=float)[:, :2] for letter in record.letters for stroke in letter["strokes"]]
+
+
+def record_guides(record: FigureRecord) -> tuple[Guide, ...]:
+    """The guides of a record: its figure's outline, or each stroke of a written text's letters."""
+    if record.letters is not None:
+        return tuple((f"{record.name} {number}", stroke)
+                     for number, stroke in enumerate(letter_strokes(record), start=1))
+    return (figure_outline(record),)
+
+
+def ideal_strokes(record: FigureRecord) -> tuple[np.ndarray, ...] | None:
+    """The figure the chalk is judged against, polylines in the board's plane: a text's strokes, a
+    figure's outline; None for a reach (no chalk) or a record whose figure cannot be read."""
+    try:
+        if record.letters:
+            return tuple(letter_strokes(record))
+        if record.kind == "reach" or not record.definition:
+            return None
+        return (figure_from_dict(dict(record.definition)).outline()[:, :2],)
+    except (ArmatureRLError, KeyError, TypeError, ValueError):
+        return None
+
+
+def pose_frames(rig: Rig, poses: np.ndarray, options: BakeOptions, fps: float,
+                record: FigureRecord | None = None) -> np.ndarray:
     """Frames from the figure's first pose (0) to each pose, by the options' timing (when each is reached)."""
     return pose_timing(rig, poses, options, fps, record)[0]
 
 
 def pose_timing(rig: Rig, poses: np.ndarray, options: BakeOptions, fps: float,
-                record: dict | None = None) -> tuple[np.ndarray, np.ndarray]:
+                record: FigureRecord | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(frames, holds): when each pose is reached from the first (0), and how long it rests there.
 
     HUMAN reads the record's pen (a written text) and whether it is a reach
@@ -179,15 +237,14 @@ def pose_timing(rig: Rig, poses: np.ndarray, options: BakeOptions, fps: float,
         return options.frames_per_action * np.arange(len(poses), dtype=float), holds
     hands = rig.forward_kinematics(poses)
     if options.timing == "HUMAN":
-        record = record or {}
-        reach = ((record.get("figure") or {}).get("definition") or {}).get("kind") == "reach"
-        timed = human_frames(hands, record.get("pen"), options.speed, fps, reach=reach)
+        reach = record is not None and record.kind == "reach"
+        timed = human_frames(hands, record.pen if record is not None else None, options.speed, fps, reach=reach)
         return timed.frames, timed.holds
     moves = np.linalg.norm(np.diff(hands, axis=0), axis=1) / options.speed * fps
     return np.concatenate([[0.0], np.cumsum(np.maximum(moves, LEAST_FRAMES_PER_ACTION))]), holds
 
 
-def lay_out(rig: Rig, records: Sequence[dict], options: BakeOptions, fps: float = 24.0) -> list[LaidFigure]:
+def lay_out(rig: Rig, records: Sequence[FigureRecord], options: BakeOptions, fps: float = 24.0) -> list[LaidFigure]:
     """Check every record and place it on the timeline, touching nothing in the scene.
 
     A figure lasts at least one frame, even with no action: Blender gives
@@ -200,22 +257,31 @@ def lay_out(rig: Rig, records: Sequence[dict], options: BakeOptions, fps: float 
     laid, seen = [], {}
     frame = options.start_frame
     for index, record in enumerate(records):
+        if not isinstance(record, FigureRecord):
+            raise TypeError(f"lay_out takes FigureRecord, got {type(record).__name__}")
         name = figure_name(record)
         if name in seen:
             raise ArmatureRLError(f"figures {seen[name] + 1} and {index + 1} are both named {name!r}: "
                                   f"rename one (a figure's action and trace are found by its name)")
         seen[name] = index
-        replay_on = record_rig(record, rig)
-        poses = replay_record(rig, record)
-        try:
-            offsets, holds = pose_timing(replay_on, poses, options, fps, record)
-        except ArmatureRLError as error:
-            raise ArmatureRLError(f"figure {name!r}: {error}") from None
-        frames = frame + offsets
-        last = max(int(np.ceil(frames[-1] + holds[-1] - 1e-9)), frame + 1)
-        if last > MAX_FRAME:
-            raise ArmatureRLError(f"figure {name!r} would end at frame {last}, past Blender's last frame "
-                                  f"{MAX_FRAME}: use a faster hand, fewer frames per action or fewer figures")
-        laid.append(LaidFigure(name, record, replay_on, poses, frames, vertex_poses(record), frame, last, holds))
-        frame = last + options.gap_frames
+        laid.append(_laid_figure(rig, record, options, fps, frame))
+        frame = laid[-1].last + options.gap_frames
     return laid
+
+
+def _laid_figure(rig: Rig, record: FigureRecord, options: BakeOptions, fps: float, frame: int) -> LaidFigure:
+    name = record.name
+    replay_on = record_rig(record.data, rig)
+    poses = replay_record(rig, record)
+    try:
+        offsets, holds = pose_timing(replay_on, poses, options, fps, record)
+    except ArmatureRLError as error:
+        raise ArmatureRLError(f"figure {name!r}: {error}") from None
+    frames = frame + offsets
+    last = max(int(np.ceil(frames[-1] + holds[-1] - 1e-9)), frame + 1)
+    if last > MAX_FRAME:
+        raise ArmatureRLError(f"figure {name!r} would end at frame {last}, past Blender's last frame "
+                              f"{MAX_FRAME}: use a faster hand, fewer frames per action or fewer figures")
+    pen = None if record.pen is None else np.asarray(record.pen, dtype=bool)
+    return LaidFigure(name, record, replay_on, poses, frames, vertex_poses(record), frame, last, holds, pen,
+                      record.contact, record_guides(record), ideal_strokes(record))
