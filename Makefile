@@ -148,7 +148,7 @@ build: $(VENV)/.installed
 	mkdir -p $(BUILD)
 	$(PY) "$(call BLENDER_EXT,$(PY))" build --source-dir . --output-dir $(BUILD)
 
-# The benchmark's results go to bench/_results/ (not tracked); the README keeps the table.
+# The benchmark's results go to bench/_results/ (not tracked); docs/benchmark.md keeps the table.
 bench: $(VENV)/.installed
 	$(PY) bench/run.py
 
