@@ -1,7 +1,7 @@
 """The benchmark harness runs end to end in its smoke setting (no timing assertions).
 
 `--smoke` is `--quick` with smaller cases where a section runs the same code whatever the size
-(bench/run.py's SMOKE): this test checks that every section runs and reports, not its numbers, and
+(bench/settings.py's SMOKE): this test checks that every section runs and reports, not its numbers, and
 takes about 20 s instead of 50."""
 
 import importlib.util
