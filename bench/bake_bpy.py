@@ -22,6 +22,75 @@ import sys
 import time
 
 
+DATA_PATH = 'pose.bones["bone"].rotation_euler'
+
+
+def armature_object():
+    """A fresh file's one-bone armature object, its bone's rotation in XYZ Euler angles."""
+    import bpy
+
+    bpy.ops.wm.read_homefile(use_empty=True)
+    data = bpy.data.armatures.new("BenchArmature")
+    obj = bpy.data.objects.new("BenchArmature", data)
+    bpy.context.scene.collection.objects.link(obj)
+    bpy.context.view_layer.objects.active = obj
+    bpy.ops.object.mode_set(mode='EDIT')
+    bone = data.edit_bones.new("bone")
+    bone.head = (0.0, 0.0, 0.0)
+    bone.tail = (0.0, 1.0, 0.0)
+    bpy.ops.object.mode_set(mode='OBJECT')
+    obj.pose.bones["bone"].rotation_mode = 'XYZ'
+    return obj
+
+
+def bake(obj, name: str, co: list, interpolation, layered: bool):
+    """A new action of 3 F-curves, ``co``'s keys each, assigned to ``obj`` (the part that is timed)."""
+    import bpy
+
+    action = bpy.data.actions.new(name)
+    if layered:
+        slot = action.slots.new(id_type='OBJECT', name=obj.name)
+        strip = action.layers.new("Layer").strips.new(type='KEYFRAME')
+        bag = strip.channelbag(slot, ensure=True)
+        curves = [bag.fcurves.new(DATA_PATH, index=i) for i in range(3)]
+    else:
+        slot = None
+        curves = [action.fcurves.new(DATA_PATH, index=i) for i in range(3)]
+    for curve, points in zip(curves, co):
+        curve.keyframe_points.add(len(interpolation))
+        curve.keyframe_points.foreach_set("co", points)
+        curve.keyframe_points.foreach_set("interpolation", interpolation)
+        curve.update()
+    animation = obj.animation_data or obj.animation_data_create()
+    animation.action = action
+    if slot is not None:
+        animation.action_slot = slot
+    return action, curves
+
+
+def playback_error(obj, curves: list, keys: int) -> float:
+    """The last bake checked: its key counts, and the largest difference of the curves' values and of
+    the evaluated pose from the sines the keys were made of."""
+    import bpy
+
+    worst = 0.0
+    probe = sorted({1, keys // 3 + 1, keys // 2 + 1, keys})
+    for i, curve in enumerate(curves):
+        if len(curve.keyframe_points) != keys:
+            raise SystemExit(f"curve {i} has {len(curve.keyframe_points)} keys, expected {keys}")
+        for frame in probe:
+            expected = math.sin(frame * 0.01 * (i + 1))
+            worst = max(worst, abs(curve.evaluate(frame) - expected))
+    for frame in probe:
+        bpy.context.scene.frame_set(frame)
+        angles = obj.pose.bones["bone"].rotation_euler
+        for i in range(3):
+            worst = max(worst, abs(angles[i] - math.sin(frame * 0.01 * (i + 1))))
+    if worst > 1e-5:
+        raise SystemExit(f"baked keys do not play back: worst difference {worst}")
+    return worst
+
+
 def main(argv) -> int:
     keys = int(argv[1]) if len(argv) > 1 else 10_000
     repeats = int(argv[2]) if len(argv) > 2 else 5
@@ -36,73 +105,22 @@ def main(argv) -> int:
 
     version = tuple(bpy.app.version)
     layered = version >= (4, 4)
-
-    bpy.ops.wm.read_homefile(use_empty=True)
-    scene = bpy.context.scene
-    data = bpy.data.armatures.new("BenchArmature")
-    obj = bpy.data.objects.new("BenchArmature", data)
-    scene.collection.objects.link(obj)
-    bpy.context.view_layer.objects.active = obj
-    bpy.ops.object.mode_set(mode='EDIT')
-    bone = data.edit_bones.new("bone")
-    bone.head = (0.0, 0.0, 0.0)
-    bone.tail = (0.0, 1.0, 0.0)
-    bpy.ops.object.mode_set(mode='OBJECT')
-    obj.pose.bones["bone"].rotation_mode = 'XYZ'
-    data_path = 'pose.bones["bone"].rotation_euler'
-
+    obj = armature_object()
     linear = bpy.types.Keyframe.bl_rna.properties["interpolation"].enum_items["LINEAR"].value
     frames = np.arange(1, keys + 1, dtype=np.float64)
     values = [np.sin(frames * 0.01 * (i + 1)) for i in range(3)]
     co = [np.column_stack([frames, v]).astype(np.float32).ravel() for v in values]
     interpolation = np.full(keys, linear, dtype=np.int32)
 
-    def bake(name):
-        action = bpy.data.actions.new(name)
-        if layered:
-            slot = action.slots.new(id_type='OBJECT', name=obj.name)
-            strip = action.layers.new("Layer").strips.new(type='KEYFRAME')
-            bag = strip.channelbag(slot, ensure=True)
-            curves = [bag.fcurves.new(data_path, index=i) for i in range(3)]
-        else:
-            slot = None
-            curves = [action.fcurves.new(data_path, index=i) for i in range(3)]
-        for curve, points in zip(curves, co):
-            curve.keyframe_points.add(keys)
-            curve.keyframe_points.foreach_set("co", points)
-            curve.keyframe_points.foreach_set("interpolation", interpolation)
-            curve.update()
-        animation = obj.animation_data or obj.animation_data_create()
-        animation.action = action
-        if slot is not None:
-            animation.action_slot = slot
-        return action, curves
-
     seconds = []
     for k in range(repeats):
         previous = obj.animation_data.action if obj.animation_data else None
         began = time.perf_counter()
-        action, curves = bake(f"bench_{k}")
+        action, curves = bake(obj, f"bench_{k}", co, interpolation, layered)
         seconds.append(time.perf_counter() - began)
         if previous is not None:
             bpy.data.actions.remove(previous)
-
-    # Check the last bake: key counts, curve values, and the evaluated pose.
-    worst = 0.0
-    probe = sorted({1, keys // 3 + 1, keys // 2 + 1, keys})
-    for i, curve in enumerate(curves):
-        if len(curve.keyframe_points) != keys:
-            raise SystemExit(f"curve {i} has {len(curve.keyframe_points)} keys, expected {keys}")
-        for frame in probe:
-            expected = math.sin(frame * 0.01 * (i + 1))
-            worst = max(worst, abs(curve.evaluate(frame) - expected))
-    for frame in probe:
-        scene.frame_set(frame)
-        angles = obj.pose.bones["bone"].rotation_euler
-        for i in range(3):
-            worst = max(worst, abs(angles[i] - math.sin(frame * 0.01 * (i + 1))))
-    if worst > 1e-5:
-        raise SystemExit(f"baked keys do not play back: worst difference {worst}")
+    worst = playback_error(obj, curves, keys)
 
     print(json.dumps({
         "bpy_version": ".".join(map(str, version)),
