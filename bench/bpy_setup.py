@@ -9,6 +9,7 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
+from typing import Callable
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -53,3 +54,17 @@ def enable_extension(repository: str = "armrl_bench") -> Extension | None:
     launcher = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(launcher)
     return Extension(launcher, *launcher.enable_checkout(ROOT, repository))
+
+
+def run_measured(measure: Callable[[Extension], dict]) -> int:
+    """A bpy script's frame: the checkout enabled, ``measure(ext)``'s result printed as the JSON of the
+    last line, the extension disabled and Blender left; 0 where bpy does not import (the skip printed)."""
+    ext = enable_extension()
+    if ext is None:
+        return 0
+    try:
+        print(json.dumps(measure(ext)))
+    finally:
+        ext.disable()
+    ext.leave(0)
+    return 0

@@ -14,13 +14,12 @@ down, as the traces draw it.
 from __future__ import annotations
 
 import dataclasses
-import json
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from bpy_setup import enable_extension
+from bpy_setup import run_measured
 
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLES_PER_FRAME = 8  # and at every key's frame, where the played path's corners are
@@ -29,39 +28,35 @@ SAMPLES_PER_FRAME = 8  # and at every key's frame, where the played path's corne
 CASES = {"all": (None, "HELLO WORLD"), "quick": (["circle"], "HI"), "smoke": (["quartercircle"], "J")}
 
 
-def main() -> int:
-    ext = enable_extension()
-    if ext is None:
-        return 0
+def measured(ext, mode: str) -> dict:
+    """Each case of ``mode`` learned, then measured as Blender plays it (`measure`)."""
     import bpy
-    try:
-        engine, scene_of = ext.engine, ext.scene
-        mode = sys.argv[1] if len(sys.argv) > 1 else "all"
-        if mode not in CASES:
-            raise SystemExit(f"motion_bpy.py: unknown setting {mode!r} (one of {', '.join(CASES)})")
-        figure_names, text = CASES[mode]
-        params = engine("params").load_params("fine")
-        rig = engine("rig").load_rig("arm4", step=params.grid_step)
-        names = figure_names or engine("figures").THESIS_FIGURES
-        job = engine("job").LearningJob(engine("world").GridWorld(rig),
-                                        [engine("job").Task(engine("figures").load_figure(n)) for n in names],
-                                        params, seed=0)
-        job.run()
-        alphabet = [engine("records").figure_record(result, rig) for result in job.results]
-        writing = engine("text_job")
-        options = writing.TextOptions()
-        layout = writing.plan_text(rig, text, options)
-        word = engine("text_record").writing_record(
-            writing.write_text(engine("world").GridWorld(rig), layout, params, 0, options))
-        first = names[0]  # the circle, or the smoke's quarter circle: one figure alone
-        cases = {first: [r for r in alphabet if r["figure"]["name"] == first],
-                 **({} if figure_names else {"alphabet": alphabet}), text: [word]}
-        out = {name: measure(bpy, engine, scene_of, rig, records) for name, records in cases.items()}
-        print(json.dumps(out))
-    finally:
-        ext.disable()
-    ext.leave(0)
-    return 0
+
+    engine, scene_of = ext.engine, ext.scene
+    if mode not in CASES:
+        raise SystemExit(f"motion_bpy.py: unknown setting {mode!r} (one of {', '.join(CASES)})")
+    figure_names, text = CASES[mode]
+    params = engine("params").load_params("fine")
+    rig = engine("rig").load_rig("arm4", step=params.grid_step)
+    names = figure_names or engine("figures").THESIS_FIGURES
+    job = engine("job").LearningJob(engine("world").GridWorld(rig),
+                                    [engine("job").Task(engine("figures").load_figure(n)) for n in names],
+                                    params, seed=0)
+    job.run()
+    alphabet = [engine("records").figure_record(result, rig) for result in job.results]
+    writing = engine("text_job")
+    options = writing.TextOptions()
+    layout = writing.plan_text(rig, text, options)
+    word = engine("text_record").writing_record(
+        writing.write_text(engine("world").GridWorld(rig), layout, params, 0, options))
+    first = names[0]  # the circle, or the smoke's quarter circle: one figure alone
+    cases = {first: [r for r in alphabet if r["figure"]["name"] == first],
+             **({} if figure_names else {"alphabet": alphabet}), text: [word]}
+    return {name: measure(bpy, engine, scene_of, rig, records) for name, records in cases.items()}
+
+
+def main() -> int:
+    return run_measured(lambda ext: measured(ext, sys.argv[1] if len(sys.argv) > 1 else "all"))
 
 
 def play(bpy, engine, scene_of, rig, records, timing: str, interpolation: str = "LINEAR",
