@@ -5,6 +5,8 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[2]
 LAYERS = ("armature_rl", "scene", "operators", "ui", "batch")
 TOP_LEVEL = ("__init__.py", "properties.py")
@@ -144,14 +146,41 @@ def test_layers_import_only_downwards():
 
 
 MAX_BPY_FILE_LINES = 350
+MAX_FILE_LINES = 400
 MAX_FUNCTION_LINES = 80
+DEV_FOLDERS = ("bench", "tools")  # the developers' scripts, outside the extension's zip
+
+
+def dev_files() -> list[Path]:
+    """Every Python file of the benchmark and the tools."""
+    return [path for folder in DEV_FOLDERS for path in sorted((ROOT / folder).rglob("*.py"))]
+
+
+def line_count(path: Path) -> int:
+    return len(path.read_text(encoding="utf-8").splitlines())
+
+
+def assert_at_most(paths, limit: int) -> None:
+    long = [f"{path.relative_to(ROOT)} has {n} lines" for path in paths if (n := line_count(path)) > limit]
+    assert not long, "; ".join(long)
 
 
 def test_bpy_layer_files_are_small():
-    for module, path in extension_modules().items():
-        if not module.startswith("armature_rl"):
-            lines = len(path.read_text(encoding="utf-8").splitlines())
-            assert lines <= MAX_BPY_FILE_LINES, f"{path.relative_to(ROOT)} has {lines} lines"
+    bpy_layer = [path for module, path in extension_modules().items() if not module.startswith("armature_rl")]
+    assert_at_most(bpy_layer, MAX_BPY_FILE_LINES)
+
+
+def test_bench_and_tools_files_are_at_most_400_lines():
+    assert len(dev_files()) > 10 and ROOT / "bench" / "run.py" in dev_files()
+    assert_at_most(dev_files(), MAX_FILE_LINES)
+
+
+# Not yet: the engine's files over 400 lines (armature_rl/cli.py, core/rig.py, core/world.py, ...) are
+# being split on another branch; this check of the whole tree outside the tests passes once that
+# merges, and then fails here as an unexpected pass, so that the mark is taken away.
+@pytest.mark.xfail(strict=True, reason="the engine's files over 400 lines are split on another branch")
+def test_no_file_outside_tests_is_longer_than_400_lines():
+    assert_at_most(list(extension_modules().values()) + dev_files(), MAX_FILE_LINES)
 
 
 def long_functions(source: str, limit: int = MAX_FUNCTION_LINES) -> list[tuple[str, int]]:
@@ -166,10 +195,18 @@ def long_functions(source: str, limit: int = MAX_FUNCTION_LINES) -> list[tuple[s
     return found
 
 
-def test_no_function_is_longer_than_80_lines():
-    for module, path in extension_modules().items():
+def assert_no_long_function(paths) -> None:
+    for path in paths:
         found = long_functions(path.read_text(encoding="utf-8"))
         assert not found, f"{path.relative_to(ROOT)}: " + ", ".join(f"{name} has {n} lines" for name, n in found)
+
+
+def test_no_function_is_longer_than_80_lines():
+    assert_no_long_function(extension_modules().values())
+
+
+def test_no_function_of_bench_or_tools_is_longer_than_80_lines():
+    assert_no_long_function(dev_files())
 
 
 def test_the_length_check_sees_a_long_method():
