@@ -22,11 +22,8 @@ class ARMRL_OT_bake(bpy.types.Operator):
     bl_label = "Bake"
     bl_options = {'REGISTER', 'UNDO'}
 
-    all_figures: bpy.props.BoolProperty(
-        name="All Figures",
-        description="Bake every figure of the alphabet one after the other, not only the active one",
-        default=False,
-    )
+    all_figures: bpy.props.BoolProperty(name="All Figures", default=False, description=(
+        "Bake every figure of the alphabet one after the other, not only the active one"))
 
     @classmethod
     def poll(cls, context):

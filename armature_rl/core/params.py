@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numbers
 from dataclasses import asdict, dataclass, fields, replace
-from typing import Iterable
+from typing import Callable, Iterable
 
 from ..common.errors import ArmatureRLError
 from ..common.presets import load_preset, preset_names
@@ -179,6 +179,24 @@ SEED_SPEC = ParamSpec("seed", "Seed",
                       0, 2**31 - 1, cli="--seed")
 
 _BY_NAME = {s.name: s for s in PARAM_SPECS}
+# A spec's kind -> its field's type (as the annotations of this module write it).
+_FIELD_TYPES = {"float": "float", "int": "int", "choice": "str", "optional_float": "float | None"}
+
+
+def spec_fields(specs: Iterable[ParamSpec]) -> Callable[[type], type]:
+    """A class decorator: the class made a frozen dataclass with a field per spec first, in the specs'
+    order, typed by its kind and defaulting to the spec's default, then the class's own fields (which
+    need defaults too); the specs then say a setting's name, type and default once."""
+    specs = tuple(specs)
+
+    def make(cls: type) -> type:
+        own = dict(cls.__dict__.get("__annotations__", {}))
+        cls.__annotations__ = {s.name: _FIELD_TYPES[s.kind] for s in specs} | own
+        for s in specs:
+            setattr(cls, s.name, s.default)
+        return dataclass(frozen=True)(cls)
+
+    return make
 
 
 def spec(name: str) -> ParamSpec:

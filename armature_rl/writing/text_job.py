@@ -27,7 +27,7 @@ from ..drawing.fine import Corridor, build_corridor
 from .glyphs import DEFAULT_GLYPH_SET, glyph_set
 from ..drawing.job import LearningJob, Prepared, Task
 from ..core.kinematics import reach_distances, solve_ik
-from ..core.params import LearningParams, ParamSpec
+from ..core.params import LearningParams, ParamSpec, spec_fields
 from .pen_up import TRAVEL_SPACING, PenUp
 from ..core.rig import Rig
 from .text_layout import TextLayout, check_reachable, layout_text
@@ -62,18 +62,12 @@ TEXT_SPECS: tuple[ParamSpec, ...] = (
 _TEXT_BY_NAME = {s.name: s for s in TEXT_SPECS}
 
 
-@dataclass(frozen=True)
+@spec_fields(TEXT_SPECS)
 class TextOptions:
-    """How a text is laid out and written; the defaults from TEXT_SPECS."""
+    """How a text is laid out and written: a field per entry of TEXT_SPECS, in its order and with its
+    default (letter_height, centre_u, centre_v, max_width, align, line_spacing, letter_spacing, lift),
+    then the glyph set."""
 
-    letter_height: float = _TEXT_BY_NAME["letter_height"].default
-    centre_u: float = _TEXT_BY_NAME["centre_u"].default
-    centre_v: float = _TEXT_BY_NAME["centre_v"].default
-    max_width: float = _TEXT_BY_NAME["max_width"].default
-    align: str = _TEXT_BY_NAME["align"].default
-    line_spacing: float = _TEXT_BY_NAME["line_spacing"].default
-    letter_spacing: float = _TEXT_BY_NAME["letter_spacing"].default
-    lift: float = _TEXT_BY_NAME["lift"].default
     glyphs: str = DEFAULT_GLYPH_SET
 
     def validate(self) -> "TextOptions":

@@ -5,7 +5,8 @@ import pytest
 
 from armature_rl.common.errors import ArmatureRLError
 from armature_rl.drawing.figures import load_figure
-from armature_rl.core.params import PARAM_SPECS, SEED_SPEC, LearningParams, load_params, params_names, spec
+from armature_rl.core.params import (PARAM_SPECS, SEED_SPEC, LearningParams, ParamSpec, load_params, params_names, spec,
+                                     spec_fields)
 from armature_rl.core.segments import drain, learn_segment, learn_segment_steps
 
 
@@ -86,3 +87,19 @@ def test_from_dict_refuses_unknown_fields_and_non_objects():
     params = load_params("tuned")
     assert LearningParams.from_dict(params.to_dict()) == params
     assert params.budget_transitions() == 300 * 100 * 5
+
+
+def test_spec_fields_makes_a_frozen_dataclass_of_the_specs_then_the_own_fields():
+    specs = (ParamSpec("b", "B", "", "int", 3, 0, 9), ParamSpec("a", "A", "", "optional_float", None),
+             ParamSpec("c", "C", "", "choice", "x", choices=(("x", "X", ""), ("y", "Y", ""))))
+
+    @spec_fields(specs)
+    class Settings:
+        own: str = "mine"
+
+    assert [(f.name, f.default) for f in fields(Settings)] == [("b", 3), ("a", None), ("c", "x"), ("own", "mine")]
+    assert [f.type for f in fields(Settings)][:3] == ["int", "float | None", "str"]
+    made = Settings(c="y")
+    assert (made.b, made.a, made.c, made.own) == (3, None, "y", "mine")
+    with pytest.raises(AttributeError):
+        made.b = 4

@@ -357,3 +357,12 @@ def test_a_text_is_complete_when_its_strokes_and_landings_are_reached(written):
         missed = list(written[0].segments)
         missed[index] = replace(missed[index], reached=False)
         assert replace(result, segments=missed).complete is stays, index
+
+
+def test_text_options_has_a_field_per_text_spec_then_the_glyph_set():
+    from dataclasses import fields
+
+    from armature_rl.writing.text_job import TEXT_SPECS
+
+    assert [f.name for f in fields(TextOptions)] == [s.name for s in TEXT_SPECS] + ["glyphs"]
+    assert [getattr(TextOptions(), s.name) for s in TEXT_SPECS] == [s.default for s in TEXT_SPECS]
