@@ -75,6 +75,8 @@ def _gaussian_smooth(values: np.ndarray, sigma_samples: float) -> np.ndarray:
     weight = np.zeros(count)
     for offset, w in zip(offsets, kernel):
         lo, hi = max(0, -offset), min(count, count - offset)
+        if hi <= lo:  # a kernel wider than the path: this neighbour is past its end
+            continue
         out[lo:hi] += w * values[lo + offset:hi + offset]
         weight[lo:hi] += w
     return out / weight[:, None] if values.ndim == 2 else out / weight

@@ -107,3 +107,17 @@ def test_bad_input_is_refused_with_a_message():
         T.human_frames(np.zeros((3, 3)), [True], speed=80.0, fps=FPS)
     still = T.human_frames(np.zeros((4, 3)), None, speed=80.0, fps=FPS)  # a path that never moves
     assert np.all(np.diff(still.frames) > 0)
+
+
+@pytest.mark.parametrize("length", [0.3, 2.0, 8.5, 12.0])
+def test_a_path_shorter_than_the_smoothing_kernel_is_timed(length):
+    """A stroke or pen-up move under 9 units (the kernel's 3 sigma each side) is smoothed and timed:
+    "i", "hi", a figure at 2 cm (issue 36, 1); the neighbours past its ends were sliced with a negative bound."""
+    hands = np.column_stack([np.linspace(0, length, 5), np.zeros(5), np.full(5, 63.0)])
+    path = T.smoothed_path(hands)
+    assert path.raw[-1] == pytest.approx(length) and np.all(np.isfinite(path.points))
+    assert path.points[:, 0].min() >= 0 and path.points[:, 0].max() <= length
+    pen = [True, True, False, True, True]  # a short stroke, a short pen-up move, another stroke
+    timed = T.human_frames(hands, pen, speed=80.0, fps=FPS)
+    assert np.all(np.diff(timed.frames) > 0) and timed.landings == (3,)
+    assert T.human_frames(hands, None, speed=80.0, fps=FPS).frames[-1] == pytest.approx(length / 80.0 * FPS)
