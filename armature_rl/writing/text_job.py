@@ -30,7 +30,7 @@ from ..core.kinematics import reach_distances, solve_ik
 from ..core.params import LearningParams, ParamSpec, spec_fields
 from .pen_up import TRAVEL_SPACING, PenUp
 from ..core.rig import Rig
-from .text_layout import TextLayout, check_reachable, layout_text
+from .text_layout import TextDoesNotFit, TextLayout, check_reachable, layout_text
 from ..core.world import Goal, GridWorld
 
 # The text's options, one source for the command line, the panel's properties and `TextOptions`.
@@ -96,15 +96,39 @@ def plan_text(rig: Rig, text: str, options: TextOptions = TextOptions()) -> Text
                     letter_spacing=options.letter_spacing, align=options.align, max_width=options.max_width,
                     board_z=rig.board_z)
     glyphs = glyph_set(options.glyphs)
-    # Checked every REACH_SPACING units, or a tenth of the letter height on large letters (the reach's
-    # edge is smooth; the learning job checks every vertex again on its own grid).
-    coarse = layout_text(text, glyphs, options.letter_height,
-                         spacing=max(REACH_SPACING, options.letter_height / 10), **settings)
-    # No hand is farther from the shoulder (the origin) than the rig's reach: a cheap refusal first.
-    check_reachable(coarse, lambda points: reach_distances(rig, points, enough=REACH_TOLERANCE), tolerance=REACH_TOLERANCE,
-                    reach=f"the reach of rig {rig.id!r}",
-                    bound=lambda points: np.linalg.norm(points, axis=1) - rig.reach)
+
+    def coarse(height: float) -> TextLayout:
+        # Checked every REACH_SPACING units, or a tenth of the letter height on large letters (the reach's
+        # edge is smooth; the learning job checks every vertex again on its own grid).
+        return layout_text(text, glyphs, height, spacing=max(REACH_SPACING, height / 10), **settings)
+
+    def check(height: float) -> None:
+        # No hand is farther from the shoulder (the origin) than the rig's reach: a cheap refusal first.
+        check_reachable(coarse(height), lambda points: reach_distances(rig, points, enough=REACH_TOLERANCE),
+                        tolerance=REACH_TOLERANCE, reach=f"the reach of rig {rig.id!r}",
+                        bound=lambda points: np.linalg.norm(points, axis=1) - rig.reach, layout_at=coarse)
+
+    try:
+        check(options.letter_height)
+    except TextDoesNotFit as error:
+        raise _fitting(error, check) from None
     return layout_text(text, glyphs, options.letter_height, spacing=STROKE_SPACING, **settings)
+
+
+def _fitting(error: TextDoesNotFit, check) -> TextDoesNotFit:
+    """``error`` (a word wider than the line, or a text out of reach) with a letter height that passes
+    ``check`` (both): the height that fits the line may be out of reach, and is then checked for that
+    too, so the height suggested fits the first time."""
+    if error.largest_height <= 0:
+        return error
+    try:
+        check(error.largest_height)
+    except TextDoesNotFit as smaller:
+        largest = smaller.largest_height
+        fix = (f"the largest letter height that fits the line and the reach is {largest:g}, or give a wider line"
+               if largest > 0 else "no height that fits the line is within the reach: move the text or give a wider line")
+        return TextDoesNotFit(f"{error.problem}: {fix}", largest, error.problem)
+    return error
 
 
 LIFT = _TEXT_BY_NAME["lift"].default

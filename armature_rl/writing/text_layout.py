@@ -111,8 +111,14 @@ def largest_height_within(unit_width: float, max_width: float) -> float:
     """The largest letter height, a multiple of `HEIGHT_RESOLUTION` rounded down, at which a word
     ``unit_width`` letter heights wide fits in ``max_width`` (0 if none does)."""
     steps = math.floor(max_width / unit_width / HEIGHT_RESOLUTION + 1e-9)
-    while steps > 0 and steps * HEIGHT_RESOLUTION * unit_width > max_width:
+    while steps > 0 and _height(steps) * unit_width > max_width:
         steps -= 1  # the 1e-9 above must never round a height that overflows up
+    return _height(steps)
+
+
+def _height(steps: int) -> float:
+    """The letter height of ``steps`` multiples of `HEIGHT_RESOLUTION`, as it is reported and then
+    tried (the one tested must be that one: 12 * 0.1 is 1.2000000000000002)."""
     return round(steps * HEIGHT_RESOLUTION, 6)
 
 
@@ -202,8 +208,9 @@ def _wrapped_lines(text: str, glyphs: GlyphSet, height: float, settings: dict) -
                 largest = largest_height_within(_line_width(word, glyphs, letter_spacing), max_width)
                 fix = (f"the largest letter height that fits the line is {largest:g}, or give a wider line" if largest > 0
                        else "give a wider line")
-                raise TextDoesNotFit(f"the word {_shown(word)} is {width:.1f} units wide at height {height:g}, "
-                                     f"wider than the maximum line width {max_width:g}: {fix}", largest)
+                problem = (f"the word {_shown(word)} is {width:.1f} units wide at height {height:g}, "
+                           f"wider than the maximum line width {max_width:g}")
+                raise TextDoesNotFit(f"{problem}: {fix}", largest, problem)
             lines.append(wrapped)
     return lines
 
@@ -241,9 +248,10 @@ def _placed_letters(lines: list[str], glyphs: GlyphSet, height: float, settings:
 class TextDoesNotFit(ArmatureRLError):
     """Text out of the arm's reach; ``largest_height`` is the largest height that fits (0 if none)."""
 
-    def __init__(self, message: str, largest_height: float):
+    def __init__(self, message: str, largest_height: float, problem: str = ""):
         super().__init__(message)
         self.largest_height = largest_height
+        self.problem = problem or message  # the message without its fix
 
 
 def out_of_reach(layout: TextLayout, reach_fn: ReachFn, tolerance: float = 1.0) -> np.ndarray:
@@ -257,13 +265,16 @@ def out_of_reach(layout: TextLayout, reach_fn: ReachFn, tolerance: float = 1.0) 
 
 
 def check_reachable(layout: TextLayout, reach_fn: ReachFn, *, tolerance: float = 1.0,
-                    reach: str = "the arm's reach", bound: ReachFn | None = None) -> None:
+                    reach: str = "the arm's reach", bound: ReachFn | None = None,
+                    layout_at: Callable[[float], TextLayout] | None = None) -> None:
     """Refuse a layout with a stroke point more than ``tolerance`` from every reachable hand
     position. ``reach_fn(points (n, 3))`` gives each thesis point's distance to the nearest
     reachable one; ``reach`` names that region in the message. The message says how much room
     the text needs and the largest letter height, laid out the same way, that fits.  ``bound``, a
     cheap lower bound of ``reach_fn`` (the distance beyond the arm's length), refuses a height in the
-    search for the largest before any point's IK."""
+    search for the largest before any point's IK.  ``layout_at(height)`` lays the text out as the
+    caller will check it at that height (default `TextLayout.at_height`: the same stroke spacing),
+    so the height suggested passes the caller's own check."""
     tolerance = float(tolerance)
     beyond = out_of_reach(layout, reach_fn, tolerance)
     if not beyond.any():
@@ -272,7 +283,7 @@ def check_reachable(layout: TextLayout, reach_fn: ReachFn, *, tolerance: float =
     def fits(height: float) -> bool:
         # The points farthest from the block's middle first, in chunks, stopping at the first out of
         # reach: a height that does not fit costs a chunk, not every point's IK.
-        points = layout.at_height(height).points()
+        points = (layout_at or layout.at_height)(height).points()
         if bound is not None and (np.asarray(bound(points), dtype=float) > tolerance).any():
             return False
         order = np.argsort(-np.linalg.norm(points - points.mean(axis=0), axis=1), kind="stable")
@@ -289,11 +300,11 @@ def check_reachable(layout: TextLayout, reach_fn: ReachFn, *, tolerance: float =
     low, high = 0, math.ceil(layout.height / HEIGHT_RESOLUTION - 1e-9)
     while high - low > 1:
         middle = (low + high) // 2
-        if fits(middle * HEIGHT_RESOLUTION):
+        if fits(_height(middle)):
             low = middle
         else:
             high = middle
-    largest = round(low * HEIGHT_RESOLUTION, 6)
+    largest = _height(low)
     if largest <= 0:
-        raise TextDoesNotFit(f"{needs}: no letter height fits there; move the text within {reach}", 0.0)
-    raise TextDoesNotFit(f"{needs}: the largest height that fits is {largest:g}", largest)
+        raise TextDoesNotFit(f"{needs}: no letter height fits there; move the text within {reach}", 0.0, needs)
+    raise TextDoesNotFit(f"{needs}: the largest height that fits is {largest:g}", largest, needs)

@@ -152,3 +152,13 @@ def test_text_placed_out_of_reach_fits_at_no_height(glyphs):
     assert error.value.largest_height == 0
 
 
+
+
+@pytest.mark.parametrize("unit_width, max_width, height", [(0.25, 0.3, 1.2), (1.0, 0.3, 0.3), (3.0, 0.7, 0.2)])
+def test_the_largest_height_within_a_line_is_the_rounded_one_that_fits(unit_width, max_width, height):
+    """The height tested is the one returned: 12 * 0.1 * 0.25 overflows 0.3, round(1.2, 6) * 0.25 does not
+    (issue 36, 15: it said 1.1)."""
+    from armature_rl.writing.text_layout import largest_height_within
+
+    assert largest_height_within(unit_width, max_width) == height
+    assert height * unit_width <= max_width < round(height + 0.1, 6) * unit_width

@@ -366,3 +366,19 @@ def test_text_options_has_a_field_per_text_spec_then_the_glyph_set():
 
     assert [f.name for f in fields(TextOptions)] == [s.name for s in TEXT_SPECS] + ["glyphs"]
     assert [getattr(TextOptions(), s.name) for s in TEXT_SPECS] == [s.default for s in TEXT_SPECS]
+
+
+@pytest.mark.parametrize("text, height, centre", [
+    ("THE QUICK BROWN FOX JUMPS OVER THE LAZY DOG AND KEEPS RUNNING ACROSS THE WIDE GREEN FIELD", 20, (0, -30)),
+    ("HELLO", 33, (90, -30)),  # wider than the line at 33, and the height that fits the line is out of reach
+    ("AXIS", 25, (90, -30)),  # large letters are checked every tenth of their height: the suggestion too
+])
+def test_the_suggested_letter_height_fits_the_first_time(rig, text, height, centre):
+    """A refusal's letter height passes every check before learning (issue 36, 15: a paragraph was told
+    18.9 for its line, then 12.2 for the reach; 'AXIS' at 25 was told 21.9, which its own check refused)."""
+    options = TextOptions(letter_height=height, centre_u=centre[0], centre_v=centre[1])
+    with pytest.raises(TextDoesNotFit) as error:
+        plan_text(rig, text, options)
+    largest = error.value.largest_height
+    assert largest > 0 and f"{largest:g}" in str(error.value)
+    assert plan_text(rig, text, replace(options, letter_height=largest)).height == largest
