@@ -30,7 +30,7 @@ from ..core.kinematics import reach_distances, solve_ik
 from ..core.params import LearningParams, ParamSpec, spec_fields
 from .pen_up import TRAVEL_SPACING, PenUp
 from ..core.rig import Rig
-from .text_layout import TextDoesNotFit, TextLayout, check_reachable, layout_text
+from .text_layout import TextDoesNotFit, TextLayout, check_reachable, fitting_suggestion, layout_text
 from ..core.world import Goal, GridWorld
 
 # The text's options, one source for the command line, the panel's properties and `TextOptions`.
@@ -111,24 +111,8 @@ def plan_text(rig: Rig, text: str, options: TextOptions = TextOptions()) -> Text
     try:
         check(options.letter_height)
     except TextDoesNotFit as error:
-        raise _fitting(error, check) from None
+        raise fitting_suggestion(error, check) from None
     return layout_text(text, glyphs, options.letter_height, spacing=STROKE_SPACING, **settings)
-
-
-def _fitting(error: TextDoesNotFit, check) -> TextDoesNotFit:
-    """``error`` (a word wider than the line, or a text out of reach) with a letter height that passes
-    ``check`` (both): the height that fits the line may be out of reach, and is then checked for that
-    too, so the height suggested fits the first time."""
-    if error.largest_height <= 0:
-        return error
-    try:
-        check(error.largest_height)
-    except TextDoesNotFit as smaller:
-        largest = smaller.largest_height
-        fix = (f"the largest letter height that fits the line and the reach is {largest:g}, or give a wider line"
-               if largest > 0 else "no height that fits the line is within the reach: move the text or give a wider line")
-        return TextDoesNotFit(f"{error.problem}: {fix}", largest, error.problem)
-    return error
 
 
 LIFT = _TEXT_BY_NAME["lift"].default

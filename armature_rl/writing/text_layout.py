@@ -308,3 +308,21 @@ def check_reachable(layout: TextLayout, reach_fn: ReachFn, *, tolerance: float =
     if largest <= 0:
         raise TextDoesNotFit(f"{needs}: no letter height fits there; move the text within {reach}", 0.0, needs)
     raise TextDoesNotFit(f"{needs}: the largest height that fits is {largest:g}", largest, needs)
+
+
+def fitting_suggestion(error: TextDoesNotFit, check: Callable[[float], None]) -> TextDoesNotFit:
+    """``error`` (a word wider than the line, or a text out of reach) with a letter height that passes
+    ``check`` (both): the height that fits the line may be out of reach, and is then checked for that
+    too, so the height suggested fits the first time."""
+    if error.largest_height <= 0:
+        return error
+    try:
+        check(error.largest_height)
+    except TextDoesNotFit as smaller:
+        largest = smaller.largest_height
+        fix = (f"the largest letter height that fits the line and the reach is {largest:g}, or give a wider line"
+               if largest > 0 else
+               "no height that fits the line is within the reach: move the text or give a wider line")
+        return TextDoesNotFit(f"{error.problem}: {fix}", largest, error.problem)
+    return error
+
