@@ -28,6 +28,12 @@ def _ratio(steps, optimal) -> str:
     return f"{steps / optimal:.2f}"
 
 
+def _given(value, missing: str, shown: str = "{:.2f}") -> str:
+    """A metric a record may not have (a text has no grid limit and no A* optimum): ``missing`` then,
+    never a made-up 0.00 or None."""
+    return missing if value is None else shown.format(value)
+
+
 def _metric(drawing: dict | None, key: str, percent: bool = False) -> str:
     value = (drawing or {}).get(key)
     if value is None:
@@ -61,8 +67,8 @@ def markdown_table(records: Sequence[dict]) -> str:
             f"{_metric(drawing, 'path_to_figure_max')} / {_metric(drawing, 'path_to_figure_mean')} | "
             f"{_metric(drawing, 'figure_to_path_max')} | {_metric(drawing, 'contact_share', True)} | "
             f"{_metric(drawing, 'deepest')} | "
-            f"{m['max_vertex_error']:.2f} | {m.get('max_grid_limit', 0):.2f} | "
-            f"{m['steps']} | {m.get('optimal_steps') if m.get('optimal_steps') is not None else 'n/a'} | "
+            f"{m['max_vertex_error']:.2f} | {_given(m.get('max_grid_limit'), 'n/a')} | "
+            f"{m['steps']} | {_given(m.get('optimal_steps'), 'n/a', '{}')} | "
             f"{_ratio(m['steps'], m.get('optimal_steps'))} | {train} | "
             f"{m.get('seconds', 0):.3f} | {_shown(record.actions)} | `{THESIS_STRINGS.get(name, '-')}` |"
         )
@@ -82,9 +88,9 @@ def plain_table(records: Sequence[dict], actions_shown: int = 40) -> str:
         if len(actions) > actions_shown:
             actions = f"{actions[:actions_shown]}... ({len(actions)})"
         rows.append((record.name, "yes" if m.get("complete") else "NO",
-                     f"{m['max_vertex_error']:.2f}", f"{m.get('max_grid_limit', 0):.2f}", chalk,
+                     f"{m['max_vertex_error']:.2f}", _given(m.get("max_grid_limit"), "-"), chalk,
                      _metric(drawing, "contact_share", True) if drawing else "-",
-                     str(m["steps"]), str(m.get("optimal_steps")), actions))
+                     str(m["steps"]), _given(m.get("optimal_steps"), "-", "{}"), actions))
     widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]) - 1)]
     return "\n".join("  ".join(c.ljust(w) for c, w in zip(r, widths)) + "  " + r[-1] for r in rows) + "\n"
 

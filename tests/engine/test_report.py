@@ -35,3 +35,19 @@ def test_a_figure_made_of_reused_segments_says_so(world4, arm4):
     assert records[1]["metrics"]["reused_segments"] == 3
     assert "3 of 3 reused" in markdown_table(records).splitlines()[3]
     assert "3 of 3 segments reused" in learning_curves_svg(figure_curves(job.results))
+
+
+def test_a_text_has_no_grid_limit_or_optimum_and_its_tables_say_so(hi_written):
+    """A text's record has neither (its pen-up reaches have no A* optimum summed): the tables said
+    `optimum None` and `limit 0.00` (issue 36, 17)."""
+    from armature_rl.writing.text_record import writing_record
+
+    record = writing_record(hi_written[0])
+    assert "max_grid_limit" not in record["metrics"] and record["metrics"]["optimal_steps"] is None
+    header, row = plain_table([record]).splitlines()
+    def cell(name: str) -> str:
+        return row[header.index(name):].split()[0]
+
+    assert cell("limit") == "-" and cell("optimum") == "-" and cell("max err") == f"{record['metrics']['max_vertex_error']:.2f}", row
+    line = markdown_table([record]).splitlines()[2].split(" | ")
+    assert line[7] == "n/a" and line[9] == "n/a" and "None" not in markdown_table([record])
