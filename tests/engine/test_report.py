@@ -48,6 +48,7 @@ def test_a_text_has_no_grid_limit_or_optimum_and_its_tables_say_so(hi_written):
     def cell(name: str) -> str:
         return row[header.index(name):].split()[0]
 
-    assert cell("limit") == "-" and cell("optimum") == "-" and cell("max err") == f"{record['metrics']['max_vertex_error']:.2f}", row
+    assert cell("limit") == "-" and cell("optimum") == "-", row
+    assert cell("max err") == f"{record['metrics']['max_vertex_error']:.2f}", row
     line = markdown_table([record]).splitlines()[2].split(" | ")
     assert line[7] == "n/a" and line[9] == "n/a" and "None" not in markdown_table([record])
