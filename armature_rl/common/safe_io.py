@@ -53,8 +53,41 @@ def check_output_path(path: Path | str, force: bool = False, suffixes: Sequence[
         raise ArmatureRLError(f"{path}: {folder} is a file, not a folder")
     if not folder.is_dir():
         raise ArmatureRLError(f"{path}: folder {folder} does not exist")
+    _check_writable(folder, f"{path}: folder {folder}")
+    return path
+
+
+def _check_writable(folder: Path, named: str) -> None:
+    """Refuse a folder no file can be made in.  Permissions are not enough: root passes
+    `os.access` on any folder, and a read-only mount or a network share's rights say no only when a
+    file is made, so one is made and removed (a name no output uses)."""
     if not os.access(folder, os.W_OK | os.X_OK):
-        raise ArmatureRLError(f"{path}: folder {folder} is not writable")
+        raise ArmatureRLError(f"{named} is not writable")
+    try:
+        handle, probe = tempfile.mkstemp(prefix=".armrl-probe-", dir=folder)
+    except OSError as error:
+        raise ArmatureRLError(f"{named} is not writable ({error.strerror})") from None
+    os.close(handle)
+    os.unlink(probe)
+
+
+def check_output_folder(path: Path | str, what: str = "the output folder") -> Path:
+    """A folder outputs go into (made, with its parents, when it does not exist), checked before any
+    work: named, not a file, and writable (or, not there yet, in a writable folder)."""
+    if not str(path).strip():
+        raise ArmatureRLError(f"{what} is an empty name: name a folder")
+    if "\x00" in str(path):
+        raise ArmatureRLError(f"{str(path)!r}: a folder name cannot hold a NUL character")
+    path = Path(os.fspath(path)).expanduser()
+    existing = path
+    while not existing.exists() and existing != existing.parent:
+        if existing.is_symlink():
+            raise ArmatureRLError(f"{path}: {existing} is a broken symbolic link; name a folder")
+        existing = existing.parent
+    if not existing.is_dir():
+        raise ArmatureRLError(f"{path}: {what} names a file, not a folder" if existing == path else
+                              f"{path}: {what} cannot be made: {existing} is a file, not a folder")
+    _check_writable(existing, f"{path}: the folder" if existing == path else f"{path}: folder {existing}")
     return path
 
 

@@ -37,6 +37,7 @@ from ..drawing.figures import THESIS_FIGURES, load_figure
 from ..drawing.job import LearningJob, Task
 from ..core.params import SEED_SPEC, LearningParams, load_params
 from ..common.presets import SHIPPED_PRESETS, read_json_file
+from ..common.safe_io import check_output_folder
 from .processes import ForkedWorkers
 from ..files.records import figure_record
 from ..core.rig import load_rig
@@ -331,6 +332,7 @@ def command_sweep(args: argparse.Namespace) -> int:
     if not 1 <= args.workers <= 256:
         raise ArmatureRLError(f"--workers {args.workers}: allowed 1 to 256")
     address = args.ray if args.ray is not None else os.environ.get("RAY_ADDRESS") or None
+    check_output_folder(args.out, "--out")
     specs = sweep_specs(names(args.rigs, "rigs"), names(args.figures, "figures"),
                         names(args.presets, "presets"), parse_seeds(args.seeds))
     summary = run_sweep(specs, args.out, args.workers, address, use_ray=address is not None)

@@ -64,3 +64,23 @@ def _refuse(*args, **kwargs):
 def no_learning(monkeypatch):
     """Fail the test if the command line starts any learning."""
     monkeypatch.setattr(LearningJob, "advance", _refuse)
+
+
+@pytest.fixture
+def unwritable_folder(tmp_path):
+    """A folder no file can be made in: read-only by its mode, or, for root (whom a mode does not
+    stop), sysfs, where nobody creates files."""
+    import os
+    import tempfile
+    from pathlib import Path
+
+    folder = tmp_path / "read-only"
+    folder.mkdir()
+    folder.chmod(0o555)
+    try:
+        os.close(tempfile.mkstemp(dir=folder)[0])
+    except OSError:
+        yield folder
+    else:
+        yield Path("/sys/kernel")
+    folder.chmod(0o755)

@@ -4,7 +4,7 @@ import stat
 import pytest
 
 from armature_rl.common.errors import ArmatureRLError
-from armature_rl.common.safe_io import check_output_path, write_text_safely
+from armature_rl.common.safe_io import check_output_folder, check_output_path, write_text_safely
 
 
 def test_writes_whole_and_keeps_an_existing_file_unless_forced(tmp_path):
@@ -73,3 +73,33 @@ def test_a_symbolic_link_is_never_replaced_even_with_force(tmp_path):
                 write_text_safely(target, "x", force=force)
         assert target.is_symlink()
     assert real.read_text() == "mine" and not (tmp_path / "nowhere.json").exists()
+
+
+def test_a_folder_that_refuses_files_is_refused_whatever_its_mode_says(unwritable_folder):
+    """Root passes every mode check, and a read-only mount says no only when a file is made: the check
+    makes one (issue 36, 14: --bvh into such a folder failed after the learning)."""
+    with pytest.raises(ArmatureRLError, match="is not writable"):
+        check_output_path(unwritable_folder / "x.bvh", suffixes=(".bvh",))
+    assert not (unwritable_folder / "x.bvh").exists()
+
+
+@pytest.mark.parametrize("target,message", [
+    (lambda t: "", "--out is an empty name: name a folder"),
+    (lambda t: " ", "--out is an empty name: name a folder"),
+    (lambda t: t / "a_file", "--out names a file, not a folder"),
+    (lambda t: t / "a_file" / "runs", "--out cannot be made: .*a_file is a file, not a folder"),
+])
+def test_an_output_folder_is_a_named_writable_folder(tmp_path, target, message):
+    (tmp_path / "a_file").write_text("")
+    with pytest.raises(ArmatureRLError, match=message):
+        check_output_folder(target(tmp_path), "--out")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]
+
+
+def test_an_output_folder_to_be_made_is_checked_where_it_would_be(tmp_path, unwritable_folder):
+    assert check_output_folder(tmp_path / "new" / "runs") == tmp_path / "new" / "runs"
+    assert check_output_folder(tmp_path) == tmp_path
+    assert not (tmp_path / "new").exists() and not list(tmp_path.glob(".armrl-probe-*"))
+    for folder in (unwritable_folder, unwritable_folder / "new"):
+        with pytest.raises(ArmatureRLError, match="is not writable"):
+            check_output_folder(folder)

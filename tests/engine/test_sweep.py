@@ -66,6 +66,25 @@ def test_mistakes_are_one_line_and_exit_2(tmp_path, capsys, argv, said):
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.parametrize("out,said", [
+    ("", "--out is an empty name: name a folder"),
+    ("{tmp}/a_file", "--out names a file, not a folder"),
+    ("{tmp}/a_file/runs", "a_file is a file, not a folder"),
+    ("{unwritable}/runs", "is not writable"),
+])
+def test_an_output_folder_that_cannot_be_written_is_refused_first(tmp_path, capsys, monkeypatch, unwritable_folder,
+                                                                  out, said):
+    """Before any run, one line (issue 36, 14: raw errno text, and '' wrote into the current folder)."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "a_file").write_text("")
+    out = out.format(tmp=tmp_path, unwritable=unwritable_folder)
+    code = main(["sweep", "--out", out, "--figures", "vline", "--seeds", "0"],
+                parser=make_parser(extend=add_sweep_command))
+    err = capsys.readouterr().err
+    assert code == 2 and said in err and len(err.strip().splitlines()) == 1, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file", "read-only"]
+
+
 def test_a_sweep_in_processes_writes_the_engines_results_and_resuming_reruns_nothing(tmp_path):
     out = tmp_path / "results"
     args = ["--figures", "vline,quartercircle", "--presets", "thesis,tuned", "--seeds", "0-1", "--workers", "2",
