@@ -46,12 +46,14 @@ from ..scene.bake import bake
 from ..scene.board import add_guides, build_chain_board
 from ..scene.chain import read_chain
 from ..scene.chain_view import chain_camera
-from ..scene.convention import scene_of
+from ..scene.convention import scene_fps, scene_of
 from ..scene.presets import preset_folders
 from ..scene.user_chain import (BOARD_Z, STEP, board_centre, fighting_constraints, place_on_chain, prepare_chain_bake,
                                  remember_chain)
-from .commands import _blender_failures, command_draw, laid_figures, open_blend, say, say_baked, write_outputs
-from .options import COMMAND, OUTPUT_SUFFIXES, bake_options, check_numbers, check_outputs, check_video_figure
+from .commands import (_blender_failures, command_draw, keep_learned, laid_figures, open_blend, say, say_baked,
+                       write_outputs)
+from .options import (COMMAND, OUTPUT_SUFFIXES, bake_options, check_numbers, check_outputs, check_room,
+                      check_video_figure, figure_path)
 
 # draw's and write's files that --chain writes (and the text outputs); the renders go through the
 # user's camera or ours (`scene.chain_view`).
@@ -237,13 +239,15 @@ def command_draw_chain(args) -> int:
                              COMMAND_LINE_HINTS)
     for figure in figures:
         say(f"{figure.name}: {figure_size(figure) * chain.metres:.3g} m on the board")
+    check_room(args, [figure_path(figure, rig.board_z) for figure in figures], scene_fps(scene_of(obj)))
     say(f"learning on {rig.id!r}: {len(rig.joints)} joints, {rig.state_count:,} states at {rig.step:g} degrees")
     records, results = engine_cli.run_learning(chain.world, [Task(figure) for figure in figures], params, args.seed)
     learned_seconds = time.perf_counter() - began
     print(plain_table(records), end="", flush=True)
+    kept = keep_learned(args, records, "save_alphabet")
     scene, baked, camera = bake_on_chain(args, chain, records)
     return write_outputs(args, scene, obj, rig, records, baked.frames, results, began, learned_seconds, "draw",
-                         camera=camera)
+                         camera=camera, kept=kept)
 
 
 def command_draw_either(args) -> int:

@@ -16,7 +16,7 @@ from ..armature_rl import cli as engine_cli
 from ..armature_rl.common.errors import ArmatureRLError, one_line
 from ..armature_rl.drawing.job import Task
 from ..armature_rl.core.params import LearningParams
-from ..armature_rl.files.records import FigureRecord, alphabet_text, check_record_fits, load_alphabet
+from ..armature_rl.files.records import FigureRecord, alphabet_text, check_record_fits, load_alphabet, record_text
 from ..armature_rl.files.report import figure_curves, learning_curves_svg, markdown_table, plain_table
 from ..armature_rl.core.rig import Rig, load_rig
 from ..armature_rl.common.safe_io import write_text_safely
@@ -31,7 +31,7 @@ from ..scene.rig import build_rig, rig_of_object
 from ..scene.sheet import render_sheet, render_video
 from ..scene.store import adopt_bake
 from .options import (COMMAND, OUTPUT_SUFFIXES, absolute_paths, bake_options, check_numbers, check_outputs,
-                      check_video_figure)
+                      check_room, check_video_figure, figure_path, still_size, video_size)
 
 def say(text: str) -> None:
     print(text, flush=True)
@@ -164,6 +164,40 @@ def _write(kind: str, written: dict, failed: list, write) -> None:
         print(f"{COMMAND}: could not write the {kind}: {message}", file=sys.stderr)
         failed.append(kind)
 
+LEARNED_SUFFIX = ".learned.json"  # the learned records beside --blend when no option names their file
+
+
+def learned_beside(blend: str, force: bool) -> Path:
+    """Where the learned records go when no option names a file: beside --blend (``OUT.learned.json``),
+    under a name not taken (``OUT.learned-2.json``, ...) unless --force allows replacing it."""
+    stem = Path(blend).with_suffix("")
+    for number in range(1, 1000):
+        path = stem.parent / f"{stem.name}{'' if number == 1 else f'-{number}'}{LEARNED_SUFFIX}"
+        if force or not (path.exists() or path.is_symlink()):
+            return path
+    raise ArmatureRLError(f"{stem}{LEARNED_SUFFIX}: a thousand files of that name are there already")
+
+
+def keep_learned(args, records: list, option: str, learned: bool = True) -> dict:
+    """The records on disk before the bake and anything else that may fail (issue 36), so no failure
+    loses the learning: to ``option``'s file when given (``json``: one record, ``save_alphabet``: an
+    alphabet), else, when they were ``learned`` in this run, beside --blend; the path is told with how
+    to redo what follows.  {kind: path}, the path None when it could not be written (told on one line)."""
+    target = getattr(args, option, None)
+    if target is None and not learned:
+        return {}
+    kind = "json" if option == "json" else "alphabet"
+    text = record_text(records[0]) if option == "json" else alphabet_text(records)
+    written, failed = {}, []
+    _write(kind, written, failed, lambda: write_text_safely(
+        target if target is not None else learned_beside(args.blend, args.force), text, args.force))
+    if failed:
+        return {kind: None}
+    say(f"wrote {kind}: {written[kind]}" + (f" (what was learned: `draw --from {written[kind]}` redoes the "
+                                            f"rest without learning)" if learned else ""))
+    return written
+
+
 def command_draw(args) -> int:
     check_numbers(args)
     if args.source and (args.alphabet or args.figure_file):
@@ -190,9 +224,11 @@ def command_draw(args) -> int:
             raise engine_cli.UsageError(f"rig {rig.id!r} has no board: draw needs a rig with board_z (arm4)")
         tasks = [Task(figure) for figure in engine_cli.figures_from_args(args)]
         check_video_figure(args, [task.figure.name for task in tasks])
+        check_room(args, [figure_path(task.figure, rig.board_z) for task in tasks])
         records, results = engine_cli.run_learning(world, tasks, params, args.seed)
     learned_seconds = time.perf_counter() - began
     print(plain_table(records), end="", flush=True)
+    kept = keep_learned(args, records, "save_alphabet", learned=not args.source)
 
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
@@ -202,19 +238,22 @@ def command_draw(args) -> int:
     else:
         seed = args.seed
     arm_obj, baked = build_and_bake(scene, rig, records, args, params, seed)
-    return write_outputs(args, scene, arm_obj, rig, records, baked.frames, results, began, learned_seconds, "draw")
+    return write_outputs(args, scene, arm_obj, rig, records, baked.frames, results, began, learned_seconds, "draw",
+                         kept=kept)
 
 def write_outputs(args, scene, arm_obj, rig: Rig, records: list[dict], frames: list, results: list,
-                  began: float, learned_seconds: float, command: str, camera=None) -> int:
+                  began: float, learned_seconds: float, command: str, camera=None, kept: dict | None = None) -> int:
     """Frame the camera and write every output the options name (`draw`, `write`, and both with
     --chain): a failed one is told and the others still go; the exit status as `finish` gives it,
     or failed.  ``camera``: on a user's chain, the camera its renders go through
-    (`chain_view.chain_camera`); on our rig, ours, framed for each render's size."""
+    (`chain_view.chain_camera`); on our rig, ours, framed for each render's size.  ``kept``: what
+    `keep_learned` wrote before the bake ({kind: path}, None where it failed)."""
+    kept = kept or {}
     if rig.chain is None:
         frame_camera(scene, arm_obj, rig)
     scene.frame_set(scene.frame_end)
 
-    written, failed = {}, []
+    written, failed = {}, [kind for kind, path in kept.items() if path is None]
     names = [FigureRecord(r).name for r in records]
     _seconds.clear()
     _write("blend", written, failed, lambda: save_blend_copy(args.blend, force=args.force))
@@ -224,29 +263,28 @@ def write_outputs(args, scene, arm_obj, rig: Rig, records: list[dict], frames: l
         _write("bvh", written, failed, lambda: export_bvh(args.bvh, arm_obj, force=args.force))
     if args.glb:
         _write("glb", written, failed, lambda: export_glb(args.glb, arm_obj, force=args.force))
+    width, height = still_size(args)
     if args.render:
-        say(f"rendering {args.render} ({render_kind(args)}, {args.width}x{args.height})")
+        say(f"rendering {args.render} ({render_kind(args)}, {width}x{height})")
         _write("render", written, failed, lambda: render_still(
-            scene, args.render, args.width, args.height, frame=scene.frame_end, engine=args.engine,
+            scene, args.render, width, height, frame=scene.frame_end, engine=args.engine,
             samples=args.samples, arm_obj=arm_obj, force=args.force, camera=camera, denoise=args.denoise))
     if args.sheet:
         say(f"rendering the contact sheet {args.sheet} ({render_kind(args)}, tiles of "
-            f"{args.width // 3}x{args.height // 3})")
+            f"{width // 3}x{height // 3})")
         tiles = [(name, last) for name, (_first, last) in zip(names, frames)]
         _write("sheet", written, failed, lambda: render_sheet(
-            scene, args.sheet, arm_obj, rig, tiles, (args.width // 3, args.height // 3), engine=args.engine,
+            scene, args.sheet, arm_obj, rig, tiles, (width // 3, height // 3), engine=args.engine,
             samples=args.samples, force=args.force, camera=camera, denoise=args.denoise))
     if args.video:
-        say(f"rendering the video {args.video} (Workbench)")
+        say(f"rendering the video {args.video} (Workbench, {'x'.join(map(str, video_size(args)))})")
         span = dict(zip(names, frames)).get(getattr(args, 'video_figure', None)) \
             if getattr(args, 'video_figure', None) else None
         _write("video", written, failed, lambda: render_video(
-            scene, args.video, arm_obj, frame_step=args.video_step, frames=span, force=args.force, camera=camera))
+            scene, args.video, arm_obj, *video_size(args), frame_step=args.video_step, frames=span, force=args.force,
+            camera=camera))
     if args.svg:
         _write("svg", written, failed, lambda: write_text_safely(args.svg, drawing_svg(records, rig), args.force))
-    if getattr(args, 'save_alphabet', None):
-        _write("alphabet", written, failed, lambda: write_text_safely(
-            args.save_alphabet, alphabet_text(records), args.force))
     if getattr(args, 'report_md', None):
         table = "# Armature RL: the learned alphabet\n\n" + markdown_table(records)
         _write("report_md", written, failed, lambda: write_text_safely(args.report_md, table, args.force))
@@ -261,7 +299,7 @@ def write_outputs(args, scene, arm_obj, rig: Rig, records: list[dict], frames: l
             "frame_end": scene.frame_end,
             "learning_seconds": round(learned_seconds, 4),
             "total_seconds": round(time.perf_counter() - began, 4),
-            "outputs": dict(written),
+            "outputs": {**{kind: path for kind, path in kept.items() if path is not None}, **written},
             "failed_outputs": list(failed),
             "figures": records,
         }

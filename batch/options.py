@@ -6,9 +6,12 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+import numpy as np
+
 from ..armature_rl import cli as engine_cli
 from ..armature_rl.common.errors import ArmatureRLError
-from ..scene.convention import check_output
+from ..armature_rl.motion.timing import arc_length, human_frames
+from ..scene.convention import MAX_FRAME, check_output
 from ..scene.export import FBX_TAKES
 from ..armature_rl.motion.timeline import BAKE_SPECS, BakeOptions
 
@@ -18,6 +21,19 @@ COMMAND = "armature_rl"
 IMAGE_SIZE = (4, 16384)
 
 SAMPLES = (1, 65536)
+
+STILL_SIZE = (960, 720)  # --render's and --sheet's size unless --width/--height say otherwise
+VIDEO_SIZE = (360, 270)  # --video's when neither is given (a video renders every frame: small by default)
+
+
+def still_size(args) -> tuple[int, int]:
+    """The size of the stills (--render, --sheet's whole): --width and --height, else `STILL_SIZE`."""
+    return (args.width or STILL_SIZE[0], args.height or STILL_SIZE[1])
+
+
+def video_size(args) -> tuple[int, int]:
+    """The video's size: the stills' when --width or --height is given, else `VIDEO_SIZE`."""
+    return still_size(args) if (args.width or args.height) else VIDEO_SIZE
 
 def whole(low: int, high: int):
     """An argparse type: a whole number from ``low`` to ``high``, refused while parsing."""
@@ -88,8 +104,10 @@ def add_output_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--video-step", type=whole(1, 1000), default=2,
                         help="render every Nth frame of the video, played in real time (default 2)")
     parser.add_argument("--video-figure", help="the video shows only this figure (default: all of them)")
-    parser.add_argument("--width", type=whole(*IMAGE_SIZE), default=960, help="image width in pixels (default 960)")
-    parser.add_argument("--height", type=whole(*IMAGE_SIZE), default=720, help="image height in pixels (default 720)")
+    parser.add_argument("--width", type=whole(*IMAGE_SIZE), help=f"image width in pixels, of the stills and the "
+                        f"video (default {STILL_SIZE[0]}, the video {VIDEO_SIZE[0]})")
+    parser.add_argument("--height", type=whole(*IMAGE_SIZE), help=f"image height in pixels, of the stills and the "
+                        f"video (default {STILL_SIZE[1]}, the video {VIDEO_SIZE[1]})")
     parser.add_argument("--engine", choices=("CYCLES", "WORKBENCH"), default="CYCLES")
     parser.add_argument("--samples", type=whole(*SAMPLES), default=16, help="Cycles samples (default 16)")
     add_denoise_option(parser)
@@ -128,3 +146,50 @@ def check_video_figure(args, names: list) -> None:
     if args.video_figure and args.video_figure not in names:
         raise engine_cli.UsageError(f"--video-figure {args.video_figure!r} is not among the figures drawn: "
                                     f"{', '.join(names)}")
+
+# The learned path is longer than the ideal one (the grid zigzags around it, 1.76 times on `fine`'s
+# circle) but may cut a corner within the tolerance: 0.8 of the ideal path's time is a floor of the bake's.
+IDEAL_SHARE = 0.8
+FACTORY_FPS = 24.0  # the frame rate of the scene our rig is built in (Blender's factory settings)
+
+
+def check_room(args, paths: list, fps: float = FACTORY_FPS) -> None:
+    """Refuse, before any learning, a --start-frame too near Blender's last frame for the bake of the
+    ideal ``paths`` (per figure: its points (n, 3) in thesis units and the pen per point, or None): the
+    bake's own check (`timeline.lay_out`) comes after the learning."""
+    options = bake_options(args)
+    frames = []
+    for hands, pen in paths:
+        if options.timing == "FRAMES":
+            frames.append(float(options.frames_per_action))
+        elif options.timing == "SPEED":
+            frames.append(arc_length(hands)[-1] / options.speed * fps)
+        else:
+            timed = human_frames(hands, pen, options.speed, fps)
+            frames.append(timed.frames[-1] + timed.holds[-1])
+    need = int(sum(max(IDEAL_SHARE * f, 1.0) for f in frames)) + options.gap_frames * (len(paths) - 1)
+    if options.start_frame + need > MAX_FRAME:
+        raise engine_cli.UsageError(
+            f"--start-frame {options.start_frame} leaves {MAX_FRAME - options.start_frame} frames before Blender's "
+            f"last frame {MAX_FRAME}, and the bake needs at least {need}: start at frame "
+            f"{max(MAX_FRAME - need, 0)} or earlier, or give a faster --speed")
+
+
+def figure_path(figure, board_z: float) -> tuple:
+    """A figure's ideal path for `check_room`: its outline on the board, pen down throughout."""
+    outline = figure.outline()
+    return np.column_stack([outline, np.full(len(outline), float(board_z))]), None
+
+
+def text_path(layout, lift: float) -> tuple:
+    """A laid-out text's ideal path for `check_room`: its strokes, pen up ``lift`` in front of the board
+    between two."""
+    points, pen = [], []
+    for stroke in layout.strokes():
+        if points:
+            lifted = np.array([points[-1][-1], stroke[0]]) - [0.0, 0.0, lift]
+            points.append(lifted)
+            pen += [False, False]
+        points.append(stroke)
+        pen += [True] * len(stroke)
+    return np.concatenate(points), pen

@@ -17,14 +17,14 @@ import time
 import bpy
 
 from ..armature_rl import cli as engine_cli
-from ..armature_rl.files.records import record_text
 from ..armature_rl.files.report import plain_table
-from ..armature_rl.common.safe_io import write_text_safely
-from ..armature_rl.writing.text_job import TEXT_SPECS
+from ..armature_rl.writing.text_job import TEXT_SPECS, plan_text
+from ..scene.convention import scene_fps, scene_of
 from ..scene.user_chain import text_centre
 from .chain import add_chain_options, add_constraints_option, bake_on_chain, check_chain_command, open_chain
-from .commands import _blender_failures, _write, build_and_bake, say, write_outputs
-from .options import OUTPUT_SUFFIXES, add_output_options, add_scene_options, check_numbers, check_outputs
+from .commands import _blender_failures, build_and_bake, keep_learned, say, write_outputs
+from .options import (OUTPUT_SUFFIXES, add_output_options, add_scene_options, check_numbers, check_outputs,
+                      check_room, text_path)
 
 CENTRE = ("centre_u", "centre_v")  # the text options whose default depends on the board (a chain's centre)
 TEXT_OUTPUTS = ("json", "report")
@@ -75,17 +75,18 @@ def command_write(args) -> int:
     if world.rig.board_z is None:
         raise engine_cli.UsageError(f"rig {world.rig.id!r} has no board: write needs a rig with board_z (arm4)")
     text, options = engine_cli.text_setup(args)
+    check_room(args, [text_path(plan_text(world.rig, text, options), options.lift)])
     record = engine_cli.run_writing(world, text, options, params, args.seed)
     learned_seconds = time.perf_counter() - began
     print(plain_table([record]) + engine_cli.letters_table(record), end="", flush=True)
+    kept = keep_learned(args, [record], "json")
 
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
     say("building the rig and the board")
     arm_obj, baked = build_and_bake(scene, world.rig, [record], args, params, args.seed)
-    status = write_outputs(args, scene, arm_obj, world.rig, [record], baked.frames, [], began, learned_seconds,
-                           "write")
-    return _write_json(args, record, status)
+    return write_outputs(args, scene, arm_obj, world.rig, [record], baked.frames, [], began, learned_seconds,
+                         "write", kept=kept)
 
 
 def command_write_chain(args) -> int:
@@ -101,20 +102,11 @@ def command_write_chain(args) -> int:
     rig = chain.rig
     say(f"writing on {rig.id!r}: {len(rig.joints)} joints, {rig.state_count:,} states at {rig.step:g} degrees; "
         f"letters {options.letter_height * chain.metres:.3g} m high")
+    check_room(args, [text_path(plan_text(rig, text, options), options.lift)], scene_fps(scene_of(chain.obj)))
     record = engine_cli.run_writing(chain.world, text, options, params, args.seed)
     learned_seconds = time.perf_counter() - began
     print(plain_table([record]) + engine_cli.letters_table(record), end="", flush=True)
+    kept = keep_learned(args, [record], "json")
     scene, baked, camera = bake_on_chain(args, chain, [record])
-    status = write_outputs(args, scene, chain.obj, rig, [record], baked.frames, [], began, learned_seconds,
-                           "write", camera=camera)
-    return _write_json(args, record, status)
-
-
-def _write_json(args, record: dict, status: int) -> int:
-    if args.json:
-        written, failed = {}, []
-        _write("json", written, failed, lambda: write_text_safely(args.json, record_text(record), args.force))
-        if failed:
-            return engine_cli.EXIT_FAILED
-        say(f"wrote json: {written['json']}")
-    return status
+    return write_outputs(args, scene, chain.obj, rig, [record], baked.frames, [], began, learned_seconds,
+                         "write", camera=camera, kept=kept)

@@ -47,7 +47,7 @@ CORNER_DWELL = 0.06  # seconds the hand rests at a corner
 LANDING_DWELL = 0.10  # seconds the chalk rests where it lands
 PEN_UP_PEAK = 2.5  # a pen-up move's peak speed at most this times the writing's mean (it slows down if need be)
 MINIMUM_JERK_PEAK = 1.875  # a minimum-jerk move's peak speed over its mean
-LEAST_MOVE = 0.01  # frames: the shortest a move takes, so two keys never share a frame
+LEAST_MOVE = 0.02  # frames: the shortest a move takes; Blender merges keys 0.01 frames apart (FCurve.update)
 
 
 @dataclass(frozen=True)

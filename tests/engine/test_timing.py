@@ -121,3 +121,11 @@ def test_a_path_shorter_than_the_smoothing_kernel_is_timed(length):
     timed = T.human_frames(hands, pen, speed=80.0, fps=FPS)
     assert np.all(np.diff(timed.frames) > 0) and timed.landings == (3,)
     assert T.human_frames(hands, None, speed=80.0, fps=FPS).frames[-1] == pytest.approx(length / 80.0 * FPS)
+
+
+def test_a_fast_hand_keeps_its_keys_apart_for_blender():
+    """Blender merges keys under 0.01 frames apart (FCurve.update): at --speed 100000 every move took
+    the least, 0.01 frames, keys merged and a stroke's played tip left the board (issue 36, 7)."""
+    hands = zigzag(ellipse(count=300))
+    timed = T.human_frames(hands, None, speed=100_000.0, fps=FPS)
+    assert np.diff(timed.frames).min() > 0.01 * 1.5
