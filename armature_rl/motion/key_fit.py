@@ -16,8 +16,8 @@ Blender does, at every key's time and halfway between two:
 - lies within ``tolerance`` units of the learned path (the tip's polyline
   through the learned poses: the chalk stays in the band the grid's zigzag
   already sweeps);
-- is within ``tolerance`` units along that path of where the learned timing
-  has it (so the speed profile of the re-timing survives);
+- is within `TIMING_SHARE` of ``tolerance`` along that path of where the
+  learned timing has it (so the speed profile of the re-timing survives);
 - touches the board exactly where the learned path does (the contact band:
   no chalk gained or lost, none laid with the pen up).
 
@@ -37,7 +37,11 @@ from ..drawing.figures import densify
 from .timing import arc_length, smoothed_path
 
 TOLERANCE = 0.5  # thesis units at the tip: half the chalk's radius, about half a 1 degree step of the arm
-TIMING_TOLERANCE = 0.25  # thesis units along the path: under a tenth of a frame at 80 units/s
+# The share of the tolerance the played tip may be off along the path, early or late: at the default
+# 0.5 units, 0.25 (under a tenth of a frame at 80 units/s).  A share, not a fixed distance: a fixed 0.25
+# bound every tolerance above 0.5, so --key-tolerance 10 kept as many keys as 0.5 (issue 36, 6).
+TIMING_SHARE = 0.5
+TIMING_TOLERANCE = TIMING_SHARE * TOLERANCE
 ROUNDS = 40  # refinement rounds at most; each adds a key at the worst sample of every stretch still off
 WINDOW = 8  # learned moves on each side of a sample searched for the nearest point of the learned path
 
@@ -121,7 +125,7 @@ def fit_keys(times: np.ndarray, poses: np.ndarray, forward_kinematics: Callable[
     base[list(keep)] = True
     if tolerance <= 0 or count < 3:
         return np.ones((count, joints), dtype=bool)
-    timing = TIMING_TOLERANCE if timing_tolerance is None else max(timing_tolerance, 1e-6)
+    timing = max(TIMING_SHARE * tolerance if timing_tolerance is None else timing_tolerance, 1e-6)
     at = test_times(times)
     linear = play is None
     play = play or linear_play(times, poses, at)

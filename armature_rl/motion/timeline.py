@@ -64,8 +64,9 @@ BAKE_SPECS = (
               "anyway (as Clean Keyframes does); every vertex's pose keeps its key; 0 keeps every key",
               "float", 0.05, 0.0, 10.0, soft_maximum=1.0, precision=4, cli="--thinning"),
     ParamSpec("key_tolerance", "Key Tolerance", "keep the fewest keys per joint (linear and Bezier) that keep the "
-              "tip as played within this many thesis units of the learned path and of where the timing has it, "
-              "touching the board where it does (0.5 is half the chalk radius); 0 keeps the grid staircase, "
+              "tip as played within this many thesis units of the learned path, and half as many along it of "
+              "where the timing has it, touching the board where it does (0.5 is half the chalk radius), on our "
+              "arm and on a chain; 0 keeps the grid staircase, "
               "thinned by Key Thinning (Key Thinning 0 keeps every key)", "float", 0.5, 0.0, 10.0, soft_maximum=2.0, precision=3,
               cli="--key-tolerance"),
 )

@@ -157,3 +157,20 @@ def test_the_chalk_keeps_its_metrics_when_the_fit_cuts_a_corner():
     assert kept[[59, 60, 61]].all() and kept.sum() < 0.5 * kept.size
     again = key_fit.chalk_metrics(played(times, poses, kept, at), np.ones(len(at), bool), ideal, board)
     assert abs(again[0] - learned[0]) <= key_fit.CHALK_SLACK and abs(again[2] - learned[2]) <= key_fit.CHALK_SLACK
+
+
+def test_a_larger_tolerance_keeps_fewer_keys_and_the_timing_within_half_of_it():
+    """The along-path bound is half the tolerance, not a fixed 0.25 that bound every tolerance above 0.5
+    (--key-tolerance 2 and 10 kept as many keys as 0.5 on our arm, or more: issue 36, 6)."""
+    times, poses = staircase(300)
+    times = times ** 1.5 / times[-1] ** 0.5  # the hand speeds up along the path: the timing binds
+    counts = [key_fit.fit_keys(times, poses, identity, tolerance=t).sum() for t in (0.5, 1.0, 2.0, 4.0)]
+    assert counts == sorted(counts, reverse=True) and counts[-1] < 0.5 * counts[0], counts
+    at = key_fit.test_times(times)
+    learned = played(times, poses, np.ones_like(poses, dtype=bool), at)
+    direction = np.array([2.0, 1.0, 0.0]) / np.sqrt(5.0)
+    for tolerance in (0.5, 2.0):
+        masks = key_fit.fit_keys(times, poses, identity, tolerance=tolerance)
+        along = np.abs((played(times, poses, masks, at) - learned) @ direction).max()
+        assert along <= key_fit.TIMING_SHARE * tolerance + 1e-6
+    assert key_fit.TIMING_SHARE * key_fit.TOLERANCE == key_fit.TIMING_TOLERANCE == 0.25  # the default's, as before
