@@ -21,6 +21,7 @@ from ..armature_rl.common.errors import ArmatureRLError, one_line
 from ..armature_rl.core.rig import Rig
 from ..armature_rl.motion.key_fit import chalk_times, fit_keys, keep_chalk, test_times
 from ..armature_rl.motion.timeline import BakeOptions, LaidFigure
+from .chain_keys import bone_columns, curve_writer, fit_chain_keys
 from .chain_posing import bone_values
 from .convention import belongs_to, fit_name, is_ours, mark, owner_key, scene_of
 from .keys import assign, clear_keys, fill, interpolation_value, new_channels, thin_keys
@@ -125,26 +126,31 @@ def _rest_keys(index: np.ndarray) -> list:
 
 def _chain_action(action, arm_obj, rig: Rig, figure: LaidFigure, options: BakeOptions):
     """`_make_action` on a user's bone chain: each bone's channels in its own rotation mode (`bone_values`),
-    a bone's keys thinned together (a key goes where every one of its DOFs' curves passes within the
-    thinning anyway); the action names the chain's bones and end effector."""
+    a bone keyed where any of its DOFs is: by the key tolerance as the tip plays (`chain_keys`), or thinned
+    (a key goes where every one of its DOFs' curves passes within the thinning anyway), the fewer of the
+    two; the action names the chain's bones and end effector."""
     chain = rig.chain
     mark(action, "action", armrl_chain=[bone.name for bone in chain.bones], armrl_end_effector=chain.end_name)
-    channels, columns = [], []
     frames, index = figure.keys()
     keep = _vertex_keys(figure, index)
     poses = figure.poses[index]
-    for name, (path, indices, values) in bone_values(rig, poses).items():
-        kept = np.zeros(len(frames), dtype=bool)
-        for joint, (bone, _axis) in enumerate(chain.dofs):
-            if chain.bones[bone].name == name:
-                kept |= thin_keys(frames, poses[:, joint], options.thinning, keep, options.interpolation)
+    values = bone_values(rig, poses)
+    channels, owners = [], []
+    for name, (path, indices, _values) in values.items():
         for k, channel in enumerate(indices):
             channels.append((f'pose.bones["{bpy.utils.escape_identifier(name)}"].{path}', channel, name))
-            columns.append((kept, values[:, k]))
+            owners.append((name, k))
     slot, curves = new_channels(action, arm_obj, 'OBJECT', channels)
-    interpolation = interpolation_value(options.interpolation)
-    for curve, (kept, values) in zip(curves, columns):
-        fill(curve, frames[kept], values[kept], interpolation)
+    write, bezier = curve_writer(curves, owners, frames, values, interpolation_value(options.interpolation))
+    kept = {name: np.logical_or.reduce([thin_keys(frames, poses[:, j], options.thinning, keep, options.interpolation)
+                                        for j in columns]) for name, columns in bone_columns(rig, values).items()}
+    if options.interpolation != "CONSTANT" and options.key_tolerance > 0 and options.thinning > 0:
+        board = (rig.board_z, figure.contact) if rig.board_z is not None else None
+        fitted = fit_chain_keys(rig, frames, poses, values, _rest_keys(index), options.key_tolerance, board,
+                                bezier if options.interpolation == "BEZIER" else None)
+        if sum(m.sum() for m in fitted.values()) <= sum(m.sum() for m in kept.values()):
+            kept = fitted
+    write(kept)
     return action, slot, curves
 
 

@@ -108,13 +108,16 @@ def _tangents(hands: np.ndarray) -> np.ndarray:
 
 def fit_keys(times: np.ndarray, poses: np.ndarray, forward_kinematics: Callable[[np.ndarray], np.ndarray],
              keep: Sequence[int] = (), tolerance: float = TOLERANCE, board: tuple[float, float] | None = None,
-             play: Played | None = None, timing_tolerance: float | None = None) -> np.ndarray:
+             play: Played | None = None, timing_tolerance: float | None = None,
+             tips: Played | None = None) -> np.ndarray:
     """Which keys each joint keeps (a bool mask (n, J)) of keys at ``times`` (n,) holding ``poses`` (n, J).
 
     ``board`` is (board_z, contact): the played tip must touch it exactly where
     the learned path does.  ``play`` plays the masks at `test_times` (default:
     LINEAR, `linear_play`); a caller whose curves Blender plays otherwise
-    (Bezier) passes Blender's own evaluation.  The first and last keys and
+    (Bezier) passes Blender's own evaluation; ``tips``, given, plays the TIP
+    from the masks at `test_times` instead (a user's chain, whose bones'
+    channels are not its joints' angles).  The first and last keys and
     those in ``keep`` stay on every joint.  Where a stretch is still off after
     `ROUNDS`, every key of it stays.
     """
@@ -127,7 +130,7 @@ def fit_keys(times: np.ndarray, poses: np.ndarray, forward_kinematics: Callable[
         return np.ones((count, joints), dtype=bool)
     timing = max(TIMING_SHARE * tolerance if timing_tolerance is None else timing_tolerance, 1e-6)
     at = test_times(times)
-    linear = play is None
+    linear = play is None and tips is None
     play = play or linear_play(times, poses, at)
     learned_at = linear_play(times, poses, at)(np.ones((count, joints), dtype=bool))
     target = forward_kinematics(learned_at)
@@ -141,13 +144,13 @@ def fit_keys(times: np.ndarray, poses: np.ndarray, forward_kinematics: Callable[
     def judged(masks: np.ndarray, samples: np.ndarray | None = None) -> np.ndarray:
         """The played tip's error at the test times (at ``samples`` of them only, on LINEAR curves)."""
         if samples is None:
-            tips, where = forward_kinematics(play(masks)), slice(None)
+            tip, where = tips(masks) if tips is not None else forward_kinematics(play(masks)), slice(None)
         else:
-            tips, where = forward_kinematics(linear_play(times, poses, at[samples])(masks)), samples
-        along = np.abs(np.sum((tips - target[where]) * tangent[where], axis=1)) * (tolerance / timing)
-        error = np.maximum(_near_path(tips, hands, near[where]), along)
+            tip, where = forward_kinematics(linear_play(times, poses, at[samples])(masks)), samples
+        along = np.abs(np.sum((tip - target[where]) * tangent[where], axis=1)) * (tolerance / timing)
+        error = np.maximum(_near_path(tip, hands, near[where]), along)
         if touching is not None:
-            error[pen_mask(tips, *board) != touching[where]] = np.inf
+            error[pen_mask(tip, *board) != touching[where]] = np.inf
         return error
 
     # A LINEAR curve's new key changes what it plays only between the keys on either side of it: each

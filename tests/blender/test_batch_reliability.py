@@ -19,6 +19,8 @@ import bpy
 import pytest
 from _helpers import create_rig, op_error, props
 
+from .test_chain import metarig, rigify  # noqa: F401 - a fixture
+
 MAX_FRAME = 1048574
 
 
@@ -204,3 +206,42 @@ def test_a_fast_hand_draws_each_stroke_once(batch, written_hi, tmp_path):
     fast = tmp_path / "fast.blend"
     assert run(batch, "bake", "--from", out / "hi.json", "--blend", blend, "--out", fast, "--speed", 100000) == 0
     assert len(traces(fast)) == len(traces(blend))
+
+
+# -- 6: the key tolerance on a chain ------------------------------------------------------------------------------
+def chain_keys(path: Path, bones) -> int:
+    """The keys of our actions on the chain's bones, in a written .blend."""
+    bpy.ops.wm.open_mainfile(filepath=str(path), load_ui=False)
+    try:
+        count = 0
+        for action in bpy.data.actions:
+            if action.get("armrl_role") != "action":
+                continue
+            curves = ([c for layer in action.layers for strip in layer.strips for bag in strip.channelbags
+                       for c in bag.fcurves] if hasattr(action, "layers") else list(action.fcurves))
+            count += sum(len(c.keyframe_points) for c in curves if c.group is not None and c.group.name in bones)
+        return count
+    finally:
+        bpy.ops.wm.read_homefile(use_empty=True)
+
+
+def test_the_key_tolerance_thins_a_chains_keys_by_its_tip(batch, rigify, ext, tmp_path, capfd):
+    """A metarig's quaternion arm drawing with `fine`: 0, 0.5 and 2 units gave the same keys, about 3 a
+    frame on the upper arm (the chain's action was made before the fit ran); now a larger tolerance keeps
+    fewer, and the chalk is drawn in as many strokes."""
+    name = metarig().name  # the command opens files: the object's reference goes
+    scene, alphabet = tmp_path / "metarig.blend", tmp_path / "arm.json"
+    bpy.ops.wm.save_as_mainfile(filepath=str(scene))
+    bones = ("upper_arm.L", "forearm.L", "hand.L")
+    drawn = tmp_path / "t0.blend"
+    code = run(batch, "draw", "--open", scene, "--armature", name, "--chain", "upper_arm.L:hand.L",
+               "--figures", "quartercircle", "--blend", drawn, "--key-tolerance", 0, "--save-alphabet", alphabet)
+    assert code == 0, no_traceback(capfd)
+    keys, strokes = {0: chain_keys(drawn, bones)}, {0: len(traces(drawn))}
+    for tolerance in (0.5, 2):
+        out = tmp_path / f"t{tolerance}.blend"
+        code = run(batch, "bake", "--from", alphabet, "--blend", drawn, "--out", out, "--key-tolerance", tolerance)
+        assert code == 0, no_traceback(capfd)
+        keys[tolerance], strokes[tolerance] = chain_keys(out, bones), len(traces(out))
+    assert keys[0] > keys[0.5] > 2 * keys[2], keys
+    assert strokes[0.5] == strokes[0] and strokes[2] == strokes[0], strokes
