@@ -244,7 +244,7 @@ def command_draw_chain(args) -> int:
     records, results = engine_cli.run_learning(chain.world, [Task(figure) for figure in figures], params, args.seed)
     learned_seconds = time.perf_counter() - began
     print(plain_table(records), end="", flush=True)
-    kept = keep_learned(args, records, "save_alphabet")
+    kept = keep_learned(args, records, "save_alphabet", redo=False)
     scene, baked, camera = bake_on_chain(args, chain, records)
     return write_outputs(args, scene, obj, rig, records, baked.frames, results, began, learned_seconds, "draw",
                          camera=camera, kept=kept)

@@ -178,11 +178,12 @@ def learned_beside(blend: str, force: bool) -> Path:
     raise ArmatureRLError(f"{stem}{LEARNED_SUFFIX}: a thousand files of that name are there already")
 
 
-def keep_learned(args, records: list, option: str, learned: bool = True) -> dict:
+def keep_learned(args, records: list, option: str, learned: bool = True, redo: bool = True) -> dict:
     """The records on disk before the bake and anything else that may fail (issue 36), so no failure
     loses the learning: to ``option``'s file when given (``json``: one record, ``save_alphabet``: an
-    alphabet), else, when they were ``learned`` in this run, beside --blend; the path is told with how
-    to redo what follows.  {kind: path}, the path None when it could not be written (told on one line)."""
+    alphabet), else, when they were ``learned`` in this run, beside --blend; the path is told, with how
+    to redo what follows on our rig (``redo``: `draw --from`, which a chain has not).  {kind: path}, the
+    path None when it could not be written (told on one line)."""
     target = getattr(args, option, None)
     if target is None and not learned:
         return {}
@@ -193,8 +194,8 @@ def keep_learned(args, records: list, option: str, learned: bool = True) -> dict
         target if target is not None else learned_beside(args.blend, args.force), text, args.force))
     if failed:
         return {kind: None}
-    say(f"wrote {kind}: {written[kind]}" + (f" (what was learned: `draw --from {written[kind]}` redoes the "
-                                            f"rest without learning)" if learned else ""))
+    hint = f": `draw --from {written[kind]}` redoes the rest without learning" if redo else ""
+    say(f"wrote {kind}: {written[kind]}" + (f" (what was learned{hint})" if learned else ""))
     return written
 
 

@@ -106,7 +106,7 @@ def command_write_chain(args) -> int:
     record = engine_cli.run_writing(chain.world, text, options, params, args.seed)
     learned_seconds = time.perf_counter() - began
     print(plain_table([record]) + engine_cli.letters_table(record), end="", flush=True)
-    kept = keep_learned(args, [record], "json")
+    kept = keep_learned(args, [record], "json", redo=False)
     scene, baked, camera = bake_on_chain(args, chain, [record])
     return write_outputs(args, scene, chain.obj, rig, [record], baked.frames, [], began, learned_seconds,
                          "write", camera=camera, kept=kept)

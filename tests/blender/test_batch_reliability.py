@@ -90,6 +90,18 @@ def test_short_strokes_bake_with_the_human_timing(batch, tmp_path, capfd, argv):
     assert (tmp_path / "t.blend").exists() and len(traces(tmp_path / "t.blend")) >= 2, out
 
 
+def test_a_figure_at_two_centimetres_bakes_on_a_chain(batch, rigify, ext, tmp_path, capfd):
+    name = metarig().name
+    scene = tmp_path / "metarig.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(scene))
+    code = run(batch, "draw", "--open", scene, "--armature", name, "--chain", "upper_arm.L:hand.L",
+               "--figures", "vline", "--size", 0.02, "--blend", tmp_path / "small.blend")
+    out, err = no_traceback(capfd)
+    assert code == 0, err
+    kept = tmp_path / "small.learned.json"
+    assert f"wrote alphabet: {kept} (what was learned)" in out and len(traces(tmp_path / "small.blend")) == 1
+
+
 def test_hi_bakes_and_the_panels_bake_of_it_too(written_hi, ext):
     _out, blend, record = written_hi
     assert len(traces(blend)) >= 3  # h's two strokes and i's

@@ -194,7 +194,9 @@ def test_draw_on_a_chain_exports_fbx_glb_svg_and_a_report(ext, tmp_path):
                            *[a for key, path in out.items() for a in (f"--{key}", str(path))]]) == 0
     report = json.loads(out["report"].read_text())
     assert [r["figure"]["name"] for r in report["figures"]] == ["quartercircle"]
-    assert set(report["outputs"]) == {"blend", "fbx", "glb", "svg"}  # the report lists the files before it
+    # The report lists the files before it, the learned records kept beside the .blend first (issue 36, 2).
+    assert set(report["outputs"]) == {"alphabet", "blend", "fbx", "glb", "svg"}
+    assert report["outputs"]["alphabet"] == str(tmp_path / "out.learned.json")
     assert "<polyline" in out["svg"].read_text()
     bpy.ops.wm.read_homefile(use_empty=True)
     bpy.ops.import_scene.gltf(filepath=str(out["glb"]))
