@@ -31,7 +31,7 @@ from ..scene.rig import build_rig, rig_of_object
 from ..scene.sheet import render_sheet, render_video
 from ..scene.store import adopt_bake
 from .options import (COMMAND, OUTPUT_SUFFIXES, absolute_paths, bake_options, check_numbers, check_outputs,
-                      check_room, check_video_figure, figure_path, still_size, video_size)
+                      check_room, check_video_figure, figure_path, learned_beside, still_size, video_size)
 
 def say(text: str) -> None:
     print(text, flush=True)
@@ -163,20 +163,6 @@ def _write(kind: str, written: dict, failed: list, write) -> None:
         message = one_line(str(error)) if isinstance(error, RuntimeError) else str(error)
         print(f"{COMMAND}: could not write the {kind}: {message}", file=sys.stderr)
         failed.append(kind)
-
-LEARNED_SUFFIX = ".learned.json"  # the learned records beside --blend when no option names their file
-
-
-def learned_beside(blend: str, force: bool) -> Path:
-    """Where the learned records go when no option names a file: beside --blend (``OUT.learned.json``),
-    under a name not taken (``OUT.learned-2.json``, ...) unless --force allows replacing it."""
-    stem = Path(blend).with_suffix("")
-    for number in range(1, 1000):
-        path = stem.parent / f"{stem.name}{'' if number == 1 else f'-{number}'}{LEARNED_SUFFIX}"
-        if force or not (path.exists() or path.is_symlink()):
-            return path
-    raise ArmatureRLError(f"{stem}{LEARNED_SUFFIX}: a thousand files of that name are there already")
-
 
 def keep_learned(args, records: list, option: str, learned: bool = True, redo: bool = True) -> dict:
     """The records on disk before the bake and anything else that may fail (issue 36), so no failure

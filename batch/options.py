@@ -193,3 +193,17 @@ def text_path(layout, lift: float) -> tuple:
         points.append(stroke)
         pen += [True] * len(stroke)
     return np.concatenate(points), pen
+
+
+LEARNED_SUFFIX = ".learned.json"  # the learned records beside --blend when no option names their file
+
+
+def learned_beside(blend: str, force: bool) -> Path:
+    """Where the learned records go when no option names a file: beside --blend (``OUT.learned.json``),
+    under a name not taken (``OUT.learned-2.json``, ...) unless --force allows replacing it."""
+    stem = Path(blend).with_suffix("")
+    for number in range(1, 1000):
+        path = stem.parent / f"{stem.name}{'' if number == 1 else f'-{number}'}{LEARNED_SUFFIX}"
+        if force or not (path.exists() or path.is_symlink()):
+            return path
+    raise ArmatureRLError(f"{stem}{LEARNED_SUFFIX}: a thousand files of that name are there already")
