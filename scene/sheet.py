@@ -149,10 +149,13 @@ def render_video(scene, path, arm_obj, width: int = 360, height: int = 270, fram
     step = max(int(frame_step), 1)
     render = scene.render
     fps = (render.fps, render.fps_base)
+    media = getattr(render.image_settings, "media_type", None)  # Blender 5.0: FFMPEG is a VIDEO media type's
     # H.264 wants an even size.
     with RenderSettings(scene, arm_obj, width - width % 2, height - height % 2, engine, samples,
                         camera=camera, workbench_aa=workbench_aa) as settings:
         try:
+            if media is not None:
+                render.image_settings.media_type = 'VIDEO'
             render.image_settings.file_format = 'FFMPEG'
             render.ffmpeg.format = 'MPEG4'
             render.ffmpeg.codec = 'H264'
@@ -167,4 +170,6 @@ def render_video(scene, path, arm_obj, width: int = 360, height: int = 270, fram
                 os.replace(temporary, path)
         finally:
             render.fps, render.fps_base = fps
+            if media is not None:  # back before the settings put the still format back
+                render.image_settings.media_type = media
     return path
