@@ -46,8 +46,10 @@ $(VENV_42)/.installed:
 # The two commands run at once (each learns on one core; their renders share both), each line
 # of their log headed by its command and the seconds since it began (tools/launcher.py).
 # The stills: Cycles at 4 samples, denoised (OpenImageDenoise ships in the bpy wheel), the contact
-# sheet's tiles at a third of the size; the videos: Workbench with FXAA (scene/sheet.py).
-DEMO_RENDER := --width 960 --height 720 --samples 4 --denoise --force
+# sheet's tiles at a third of the size; the videos: Workbench with FXAA (scene/sheet.py). No --width or
+# --height: they would size the videos too (960 x 720 costs 6.4 times 360 x 270), and the stills'
+# default is 960 x 720, the videos' 360 x 270.
+DEMO_RENDER := --samples 4 --denoise --force
 
 demo: $(VENV)/.installed
 	@mkdir -p $(OUT)
@@ -75,7 +77,7 @@ character: $(VENV)/.installed
 	@$(PY) tools/character.py $(OUT)/character_scene.blend
 	@ARMRL_LOG_PREFIX=character $(PY) tools/launcher.py write "HI" --open $(OUT)/character_scene.blend --armature metarig \
 	  --chain upper_arm.R:hand.R --board Board --seed 0 --blend $(OUT)/character.blend \
-	  --render $(OUT)/character.png --video $(OUT)/character.mp4 --engine WORKBENCH --width 640 --height 480 --force
+	  --render $(OUT)/character.png --video $(OUT)/character.mp4 --engine WORKBENCH --force
 
 # The five tiers two at a time (the machines have 2 cores; each tier runs in one process); each
 # tier's output is shown whole when it ends (--output-sync), so the logs do not mix. The engine tier
