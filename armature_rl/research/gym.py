@@ -32,12 +32,14 @@ tables, so the env's transitions are the learner's bit for bit.
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from typing import Any, Sequence
 
 import numpy as np
 
 from ..common.errors import ArmatureRLError
 from ..drawing.figures import Figure, load_figure
+from ..drawing.job import check_reachable
 from ..core.params import LearningParams, load_params
 from ..core.rig import Rig, load_rig
 from ..core.world import GridWorld, Goal
@@ -52,6 +54,9 @@ except ImportError:  # the optional extra: say how to get it, not where the impo
 REACH_ID = "ArmatureRL/Reach-v0"
 FIGURE_ID = "ArmatureRL/Figure-v0"
 RENDER_SIZE = 240  # each of the two views is this many pixels square
+# Goals whose tables a reach env keeps, the least recently used dropped beyond: a random goal per
+# episode kept them all (922 MiB after 300,000 steps of arm4); a figure keeps all its vertices'.
+KEPT_GOALS = 64
 
 
 def make_world(rig: str | Rig, params: LearningParams) -> GridWorld:
@@ -93,7 +98,11 @@ class ArmatureEnv(gymnasium.Env):
         if self._start_pose is not None:
             self.rig.state_of_pose(self._start_pose)  # refuses a pose off the grid now, not at reset
         self.vertices = self._figure_vertices()
-        self._goals: dict = {}  # goal point -> its engine Goal, kept: their tables fill as states are met
+        # goal point -> its engine Goal, most recently used last: their tables fill as states are met
+        self._goals: OrderedDict = OrderedDict()
+        self.kept_goals = max(KEPT_GOALS, 0 if self.vertices is None else len(self.vertices))
+        if self._fixed_goal is not None:
+            self.goal_of(self._fixed_goal)  # refuses a goal out of reach now, not at reset
         self.action_space = spaces.Discrete(self.world.action_count)
         joints = spaces.MultiDiscrete(np.array(self.world.shape, dtype=np.int64))
         bound = 2.0 * self.rig.reach + (abs(self.rig.board_z) if self.rig.board_z is not None else 0.0)
@@ -119,11 +128,19 @@ class ArmatureEnv(gymnasium.Env):
         return figure.vertices(self.rig.board_z)
 
     def goal_of(self, point: Sequence[float]) -> Goal:
-        """The engine's `Goal` of a point under the env's params (made once per point)."""
+        """The engine's `Goal` of a point under the env's params, kept for the `kept_goals` points
+        used last; a point no grid pose reaches within the tolerance is refused, as by ``reach``."""
         key = tuple(float(c) for c in point)
-        if key not in self._goals:
-            self._goals[key] = Goal(self.world, key, self.params)
-        return self._goals[key]
+        goal = self._goals.get(key)
+        if goal is None:
+            goal = Goal(self.world, key, self.params)
+            check_reachable(self.world, "reach", [key], [goal.grid_limit], self.params.tolerance, 2)
+            self._goals[key] = goal
+            while len(self._goals) > self.kept_goals:
+                self._goals.popitem(last=False)
+        else:
+            self._goals.move_to_end(key)
+        return goal
 
     # -- the API ---------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[Any, dict]:
@@ -203,13 +220,30 @@ class ArmatureEnv(gymnasium.Env):
                 "goal_radius": goal.radius, "distance": float(goal.distance[self._state]),
                 "segment": self._segment, "segments": len(self._points) - 1, "reached": bool(reached)}
 
+    def joint_points(self) -> np.ndarray:
+        """The arm's joints now, shoulder first, hand last (n + 1, 3), in the thesis frame: a DH rig's
+        frames' origins, a chain's bone heads and its end effector."""
+        pose = np.array([self.world.pose(self._state)])
+        if self.rig.chain is None:
+            return self.rig.dh_frames(pose)[0][:, :3, 3]
+        chain = self.rig.chain
+        # `Chain.end_of_rotations`' walk, keeping each bone's head on the way (root space, then the base).
+        rotation, origin, heads = np.eye(3), np.zeros(3), []
+        for bone, local in zip(chain.bones, chain.bone_rotations(pose)):
+            rest = np.asarray(bone.rest, dtype=float)
+            origin = origin + rotation @ rest[:3, 3]
+            rotation = rotation @ (rest[:3, :3] @ local[0])
+            heads.append(origin)
+        heads.append(origin + rotation @ np.asarray(chain.end, dtype=float))
+        base = chain.base_matrix()
+        return np.array(heads) @ base[:3, :3].T + base[:3, 3]
+
     def render(self) -> np.ndarray | None:
         if self.render_mode != "rgb_array":
             return None
         from .gym_render import draw_views
 
-        frames = self.rig.dh_frames(np.array([self.world.pose(self._state)]))[0] if self.rig.chain is None else None
-        joints = frames[:, :3, 3] if frames is not None else np.array([[0.0, 0.0, 0.0], self.world.hand(self._state)])
+        joints = self.joint_points()
         goals = [p for p in self._points if p is not None] or [(0.0, 0.0, 0.0)]  # none before the first reset
         current = self._points[self._segment + 1] if self._points else goals[0]
         return draw_views(RENDER_SIZE, self.rig.reach, self.rig.board_z, joints,

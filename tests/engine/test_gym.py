@@ -1,7 +1,9 @@
 """The Gymnasium environments (armature_rl/gym.py): the engine's MDP through the env API."""
 
+import gc
 import subprocess
 import sys
+import weakref
 from pathlib import Path
 
 import gymnasium
@@ -27,7 +29,7 @@ ROOT = Path(__file__).resolve().parents[2]
 @pytest.mark.parametrize("env_id,kwargs", [
     (armgym.REACH_ID, {}),
     (armgym.REACH_ID, {"rig": "arm2", "goal_in_obs": True}),
-    (armgym.REACH_ID, {"goal": (40.0, -60.0, 50.0), "preset": "tuned"}),
+    (armgym.REACH_ID, {"goal": (35.0, -60.0, 50.0), "preset": "tuned"}),
     (armgym.FIGURE_ID, {}),
     (armgym.FIGURE_ID, {"figure": "hline", "preset": "tuned", "goal_in_obs": True, "grid_step": 15.0}),
     (armgym.FIGURE_ID, {"rig": str(ROOT / "bench" / "rigs" / "arm7.json"), "figure": "vline"}),
@@ -243,3 +245,71 @@ def test_without_gymnasium_the_message_says_how_to_get_it_and_nothing_else_impor
     done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=60)
     assert done.returncode == 0, done.stderr
     assert "pip install gymnasium" in done.stdout and "Traceback" not in done.stderr
+
+
+def test_random_goals_keep_a_bounded_number_of_goal_tables():
+    """A goal per episode: the env keeps the tables of the `KEPT_GOALS` goals used last, so its memory
+    stops growing (counted in goals alive, each holding its tables; it kept every one)."""
+    env = armgym.reach_env(rig="arm4", preset="thesis", step_cap=5)
+    made = []
+    env.reset(seed=1)
+    for episode in range(3 * armgym.KEPT_GOALS):
+        made.append(weakref.ref(env._goal()))
+        for action in (0, 2, 4, 6, 1):
+            env.step(action)
+        env.reset()
+    gc.collect()
+    alive = sum(ref() is not None for ref in made)
+    assert len(set(ref() for ref in made[-10:])) == 10  # distinct random goals, the newest kept
+    assert alive <= armgym.KEPT_GOALS < len(made)
+    # A dropped goal asked for again is made again with the same numbers.
+    point = tuple(env.world.hand(123))
+    first = env.goal_of(point)
+    numbers = (first.distance[123], first.rewards[123])
+    for k in range(armgym.KEPT_GOALS + 1):
+        env.goal_of(env.world.hand(200 + k))
+    again = env.goal_of(point)
+    assert again is not first and (again.distance[123], again.rewards[123]) == numbers
+    # A figure keeps every vertex's goal however many there are.
+    figure = armgym.figure_env("circle")
+    assert figure.kept_goals >= len(figure.vertices)
+
+
+def test_an_unreachable_goal_is_refused_as_the_reach_command_refuses_it(capsys):
+    from armature_rl.cli import main
+
+    assert main(["reach", "--rig", "arm2", "--goal", "60,40,0", "--preset", "thesis"]) != 0
+    said = capsys.readouterr().err.strip().split(": ", 1)[1]
+    assert "out of reach" in said
+    with pytest.raises(ArmatureRLError) as refused:
+        armgym.reach_env(rig="arm2", goal=(60, 40, 0))
+    assert str(refused.value) == said
+    env = armgym.reach_env(rig="arm2")
+    env.reset(seed=0)
+    with pytest.raises(ArmatureRLError, match="out of reach"):
+        env.reset(options={"goal": (60, 40, 0)})
+    reachable = tuple(env.world.hand(7))
+    assert env.reset(options={"goal": reachable})[1]["goal"] == reachable
+
+
+def test_a_chains_frame_draws_each_bone_not_a_line_from_shoulder_to_hand():
+    from armature_rl.core.rig import rig_from_dict
+    from armature_rl.research.gym_render import _pixels
+
+    from .oracles import bone_frames
+    from .test_chain import HAND_BUILT
+
+    rig = rig_from_dict(HAND_BUILT)
+    env = armgym.reach_env(rig=rig, render_mode="rgb_array")
+    pose = (30.0, 30.0, -30.0, 90.0, 30.0)
+    env.reset(seed=0, options={"start_pose": pose})
+    frames = bone_frames(rig.chain, np.array([pose]))[0]
+    truth = np.vstack([frames[:, :3, 3], (frames[-1] @ np.append(HAND_BUILT["end_effector"]["point"], 1.0))[:3]])
+    np.testing.assert_allclose(env.joint_points(), truth, atol=1e-9)
+    image = env.render()[:, :armgym.RENDER_SIZE]  # the board view
+    shoulder, elbow, hand = _pixels(truth[[0, 1, 3]], (0, 1), armgym.RENDER_SIZE, 2.2 * rig.reach, (0.0, 0.0))
+    line = hand - shoulder
+    off = abs(line[0] * (elbow - shoulder)[1] - line[1] * (elbow - shoulder)[0]) / np.linalg.norm(line)
+    assert off > 3  # the elbow is well off the shoulder-to-hand line, and drawn
+    column, row = np.rint(elbow).astype(int)
+    assert (image[row - 1:row + 2, column - 1:column + 2] == ARM).all(axis=2).any()
