@@ -20,6 +20,8 @@ import argparse
 import contextlib
 import os
 import signal
+import threading
+import time
 from typing import Callable
 
 from ..common.errors import ArmatureRLError
@@ -27,6 +29,7 @@ from ..drawing.job import FigureResult, LearningJob
 
 # A worker holding more than this (resident) ends after its figure instead of learning the next one.
 WORKER_KEEP_BYTES = 512 * 2**20
+PARENT_CHECK_SECONDS = 0.5  # how often a worker looks whether its parent is still there (`_end_with`)
 
 # The job the workers learn from: set in the parent just before they fork, read by `_learn_one`.
 _JOB: LearningJob | None = None
@@ -91,8 +94,8 @@ class ForkedWorkers:
                 pipe.send(argument)
             else:
                 pipe, child_end = self._context.Pipe(duplex=self._keep is not None)
-                process = self._context.Process(target=_child, args=(self._run, argument, child_end, self._keep),
-                                                daemon=True)
+                process = self._context.Process(target=_child, daemon=True,
+                                                args=(self._run, argument, child_end, self._keep, os.getpid()))
                 process.start()
                 child_end.close()
             self._running[pipe] = (process, handle)
@@ -154,7 +157,20 @@ def interrupts_held():
         signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
-def _child(run: Callable, argument: object, pipe, keep: Callable[[], bool] | None) -> None:
+def _end_with(parent: int) -> None:
+    """End this worker as soon as ``parent`` (the process that forked it) is gone: a sweep or a learn
+    killed (SIGKILL gives it no chance to stop its workers) left them learning on to their runs' end.
+    A daemon thread looks every `PARENT_CHECK_SECONDS`: an orphan's parent becomes another process."""
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(PARENT_CHECK_SECONDS)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="end-with-parent", daemon=True).start()
+
+
+def _child(run: Callable, argument: object, pipe, keep: Callable[[], bool] | None, parent: int) -> None:
+    _end_with(parent)
     # Ctrl-C reaches the terminal's whole process group: the parent stops the workers (`close`), so a
     # worker does not die of it half way through sending, nor print a traceback of its own.  It is
     # forked with the signal blocked (`interrupts_held`): ignored first, then unblocked, one that came

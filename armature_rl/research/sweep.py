@@ -21,6 +21,7 @@ loads this module.
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import os
 import re
@@ -36,9 +37,10 @@ from ..common.errors import ArmatureRLError, one_line
 from ..drawing.figures import THESIS_FIGURES, load_figure
 from ..drawing.job import LearningJob, Task
 from ..core.params import SEED_SPEC, LearningParams, load_params
-from ..common.presets import SHIPPED_PRESETS, read_json_file
+from ..common.presets import read_json_file
 from ..common.safe_io import check_output_folder
 from .processes import ForkedWorkers
+from .ray_backend import RayBackend
 from ..files.records import figure_record
 from ..core.rig import load_rig
 from ..core.world import GridWorld
@@ -50,8 +52,6 @@ ATTEMPTS = 2  # a run whose worker dies is started once more, then reported as f
 # sweep's process before the workers fork (they inherit it), and kept by a Ray worker between tasks.
 _LIMITS: dict = {}
 FINISHED = ("ok",)  # a run that raised or whose worker died twice is run again by the next start
-# What a Ray job's upload of the checkout leaves out: environments, outputs, history.
-RAY_EXCLUDES = [".venv*", ".git", "out", "results", "build", "bench/_results", "bench/_tmp", "**/__pycache__"]
 
 
 @dataclass(frozen=True)
@@ -89,7 +89,11 @@ def names(text: str, what: str) -> list[str]:
     listed = [p.strip() for p in str(text).split(",") if p.strip()]
     if not listed:
         raise ArmatureRLError(f"--{what}: name at least one")
-    return list(dict.fromkeys(listed))
+    twice = sorted({name for name in listed if listed.count(name) > 1})
+    if twice:  # one run each, not two: a name given twice is a slip for another name
+        raise ArmatureRLError(f"--{what}: {', '.join(twice)} is named more than once: name each once "
+                              f"(more runs of one kind: more --seeds)")
+    return listed
 
 
 def preset_params(preset: str) -> LearningParams:
@@ -97,6 +101,34 @@ def preset_params(preset: str) -> LearningParams:
     if preset.lower().endswith(".json"):
         return LearningParams.from_dict(read_json_file(preset)).validate()
     return load_params(preset).validate()
+
+
+def _contents(kind: str, name: str) -> str:
+    """A rig's, a figure's or a learning preset's contents as canonical JSON (what a run learns from)."""
+    if kind == "rig":
+        document = load_rig(name).to_dict()
+    elif kind == "figure":
+        figure = load_figure(name)
+        document = {"points": [list(p) for p in figure.points], "definition": figure.definition}
+    else:
+        document = preset_params(name).to_dict()
+    return json.dumps(document, sort_keys=True, default=str)
+
+
+def inputs_digests(specs: Sequence[RunSpec]) -> dict:
+    """Per run's key, a digest of the contents of its rig, figure and preset as they are now, not of
+    their names: a runs line is taken as the run's only when it was learned from the same numbers (a
+    preset file edited since does not match)."""
+    contents: dict = {}
+    digests = {}
+    for spec in specs:
+        named = (("rig", spec.rig), ("figure", spec.figure), ("preset", spec.preset))
+        for which in named:
+            if which not in contents:
+                contents[which] = _contents(*which)
+        parts = [contents[which] for which in named]
+        digests[spec.key] = hashlib.sha256("\n".join(parts).encode("utf-8")).hexdigest()[:16]
+    return digests
 
 
 def sweep_specs(rigs: Sequence[str], figures: Sequence[str], presets: Sequence[str],
@@ -162,8 +194,17 @@ def prepare_limits(specs: Sequence[RunSpec]) -> None:
 
 
 def execute_run(spec: RunSpec) -> dict:
-    """Learn one run with the engine and score it as `learn` does: its JSON line."""
+    """Learn one run with the engine and score it as `learn` does: its JSON line.
+
+    ``peak_memory_mib`` is the worker process's peak resident memory during the run and
+    ``start_memory_mib`` its resident memory when the run began.  A local worker is a fork of the
+    sweep's process: its resident pages include those it shares with the sweep (Python, numpy, the
+    engine, the grid limits found before the fork) once it touches them.  A Ray worker is a process Ray
+    started, which also holds Ray's own modules and connections, tens of MiB more before any run
+    (`ray_backend.RayBackend`).  So the peaks of the two backends are not comparable; what a run added,
+    ``peak_memory_mib - start_memory_mib``, is."""
     reset_peak_memory()
+    start_memory = peak_memory_mib()  # the peak was just reset to what is resident now
     began = time.perf_counter()
     params = preset_params(spec.preset)
     world = run_world(spec.rig, params)
@@ -178,7 +219,7 @@ def execute_run(spec: RunSpec) -> dict:
         "train_steps": metrics["train_steps"], "backtracks": metrics["backtracks"],
         "chalk": metrics["drawing"], "actions": result.actions,
         "seconds": metrics["seconds"], "run_seconds": round(time.perf_counter() - began, 6),
-        "peak_memory_mib": round(peak_memory_mib(), 1), "worker": f"{os.uname().nodename}:{os.getpid()}",
+        "peak_memory_mib": round(peak_memory_mib(), 1), "start_memory_mib": round(start_memory, 1), "worker": f"{os.uname().nodename}:{os.getpid()}",
     }
 
 
@@ -194,45 +235,7 @@ def failed_row(spec: RunSpec, reason: str, attempts: int) -> dict:
     return asdict(spec) | {"status": "failed", "error": reason, "attempts": attempts}
 
 
-# -- the backends (the local one is `processes.ForkedWorkers`) and the scheduler they share ---------
-class RayBackend:
-    """A Ray task per run on the cluster at ``address`` (Ray's own retries off: `drive` retries)."""
-
-    def __init__(self, address: str | None):
-        try:
-            import ray
-        except ImportError:
-            raise ArmatureRLError("--ray needs ray, an optional extra: pip install 'ray>=2.50'") from None
-        self.ray = ray
-        if not ray.is_initialized():
-            # The checkout (the engine and its presets, beside it) goes to the cluster with the job, so
-            # workers elsewhere run this same code; a caller that started Ray itself gives its own
-            # runtime_env, or runs where the checkout is.
-            ray.init(address=address, log_to_driver=False, include_dashboard=False,
-                     runtime_env={"working_dir": str(SHIPPED_PRESETS.parent), "excludes": RAY_EXCLUDES})
-        self._remote = ray.remote(guarded_run).options(num_cpus=1, max_retries=0)
-        self.capacity = max(int(ray.cluster_resources().get("CPU", 1)) * 2, 1)
-        self._running: dict = {}
-
-    def submit(self, spec: RunSpec, handle: object) -> None:
-        self._running[self._remote.remote(spec)] = handle
-
-    def wait(self) -> list[tuple[object, dict | None, str]]:
-        done, _ = self.ray.wait(list(self._running), num_returns=1)
-        ended = []
-        for ref in done:
-            handle = self._running.pop(ref)
-            try:
-                ended.append((handle, self.ray.get(ref), ""))
-            except self.ray.exceptions.RayError as error:  # the worker or its node died
-                ended.append((handle, None, one_line(f"{type(error).__name__}: {error}")[:300]))
-        return ended
-
-    def close(self) -> None:
-        for ref in self._running:
-            self.ray.cancel(ref, force=True)
-
-
+# -- the scheduler the backends share (local: `processes.ForkedWorkers`, Ray: `ray_backend.RayBackend`) --
 def drive(specs: Sequence[RunSpec], backend, sink: Callable[[dict], None]) -> None:
     """Run every spec on the backend, ``sink`` told each run's line as it ends; a run whose worker
     died is started again once (first in the queue), then told as failed."""
@@ -284,6 +287,15 @@ def read_runs(path: Path) -> list[dict]:
     return rows
 
 
+def current_rows(rows: list[dict], digests: dict) -> tuple[list[dict], int]:
+    """The lines still true of the sweep's specs (keyed by `inputs_digests`) or of no spec of it, and how
+    many finished ones of its specs were learned from other contents (kept in the file, left out)."""
+    kept = [row for row in rows if row_key(row) not in digests or row.get("inputs") == digests[row_key(row)]]
+    stale = sum(row["status"] in FINISHED for row in rows if row_key(row) in digests) - \
+        sum(row["status"] in FINISHED for row in kept if row_key(row) in digests)
+    return kept, stale
+
+
 def append_run(handle, row: dict) -> None:
     """One run's line, on disk before the next run is told (a sweep killed now keeps it)."""
     handle.write(json.dumps(row, sort_keys=True) + "\n")
@@ -300,18 +312,23 @@ def run_sweep(specs: Sequence[RunSpec], out: Path | str, workers: int | None = N
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     path = out / RUNS_FILE
-    rows = read_runs(path)
+    digests = inputs_digests(specs)
+    rows, stale = current_rows(read_runs(path), digests)
     finished = {row_key(row) for row in rows if row["status"] in FINISHED}
     todo = [spec for spec in specs if spec.key not in finished]
+    if stale:
+        print(f"sweep: {stale} runs in {path} were learned from other contents of their rig, figure or preset "
+              f"(a file edited since): learning them again", file=log)
     print(f"sweep: {len(specs)} runs, {len(specs) - len(todo)} already in {path}, {len(todo)} to run", file=log)
     began = time.perf_counter()
     backend = None
     if todo:
         prepare_limits(todo)
-        backend = RayBackend(ray_address) if use_ray else ForkedWorkers(workers or os.cpu_count() or 1, guarded_run)
+        backend = RayBackend(ray_address, guarded_run) if use_ray else ForkedWorkers(workers or os.cpu_count() or 1, guarded_run)
     fresh: list[dict] = []
     with open(path, "a", encoding="utf-8") as handle:
         def sink(row: dict) -> None:
+            row = row | {"inputs": digests[row_key(row)]}
             append_run(handle, row)
             rows.append(row)
             fresh.append(row)

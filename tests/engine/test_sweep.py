@@ -1,9 +1,11 @@
 """The experiment sweep (armature_rl/research/sweep.py, sweep_report.py): real worker processes and a real
 local Ray cluster on tiny sweeps, killed workers, a killed sweep, and resuming."""
 
+import importlib.util
 import json
 import os
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -58,6 +60,8 @@ def test_seeds_and_specs():
     (["--rigs", "arm2"], "no board"),
     (["--presets", "nosuch"], "unknown learning preset"),
     (["--workers", "0"], "--workers 0"),
+    (["--figures", "circle,vline,circle"], "--figures: circle is named more than once"),
+    (["--presets", "thesis,thesis"], "--presets: thesis is named more than once"),
 ])
 def test_mistakes_are_one_line_and_exit_2(tmp_path, capsys, argv, said):
     code = main(["sweep", "--out", str(tmp_path / "out"), *argv], parser=make_parser(extend=add_sweep_command))
@@ -154,24 +158,87 @@ def test_killed_workers_are_retried_once_then_reported_and_a_killed_sweep_resume
     assert latest["actions"] == engine_actions("circle", "thesis", 0)
 
 
-def test_a_sweep_killed_midway_keeps_what_finished_and_resumes_without_repeating(tmp_path):
+def gone(pid: int) -> bool:
+    """Whether a process has ended (an orphan's zombie, not yet reaped by pid 1, has ended too)."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] == "Z"
+    except OSError:
+        return True
+
+
+@pytest.mark.skipif(not Path(f"/proc/{os.getpid()}/task/{os.getpid()}/children").exists(),
+                    reason="needs Linux's /proc children list to find the workers")
+def test_a_sweep_killed_midway_keeps_what_finished_ends_its_workers_and_resumes_without_repeating(tmp_path):
+    """Killed at a known point, not after a guessed time: one worker is on a run that takes minutes (a
+    million episodes a segment; the longest first), the other has finished the short run."""
+    endless = tmp_path / "endless.json"
+    endless.write_text(json.dumps(load_params("thesis").to_dict() | {"name": "endless", "episodes": 1_000_000}))
     out = tmp_path / "results"
-    args = ["--figures", "vline,quartercircle,sline", "--presets", "thesis", "--seeds", "0-2", "--workers", "2",
-            "--out", out]
-    process = sweep_process(*args)
+    process = sweep_process("--figures", "vline", "--presets", f"{endless},thesis", "--seeds", "0", "--workers", "2",
+                            "--out", out)
     runs = out / "runs.jsonl"
-    deadline = time.monotonic() + 120
-    while (not runs.exists() or runs.read_text().count("\n") < 2) and time.monotonic() < deadline:
-        time.sleep(0.01)
+    deadline = time.monotonic() + 240  # a hang guard, not a measure: the short run takes a second
+    while (not runs.exists() or not runs.read_text()) and time.monotonic() < deadline and process.poll() is None:
+        time.sleep(0.05)
+    workers = children(process.pid)
     process.kill()  # SIGKILL: no chance to tidy up
-    process.communicate(timeout=60)
+    try:
+        process.communicate(timeout=60)  # a worker left running would hold the pipes open
+        assert workers  # the endless run's worker was running: it ends with the sweep
+        deadline = time.monotonic() + 60
+        while not all(gone(pid) for pid in workers) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert all(gone(pid) for pid in workers)
+    finally:  # never leave a million episodes learning on after a failure
+        for pid in workers:
+            if not gone(pid):
+                os.kill(pid, signal.SIGKILL)
     kept = lines(out)
-    assert 2 <= len(kept) < 9
-    process = sweep_process(*args)
+    assert [(r["figure"], r["preset"], r["seed"], r["status"]) for r in kept] == [("vline", "thesis", 0, "ok")]
+    process = sweep_process("--figures", "vline,quartercircle", "--presets", "thesis", "--seeds", "0-1",
+                            "--workers", "2", "--out", out)
     _, stderr = process.communicate(timeout=300)
-    assert process.returncode == 0 and f"{len(kept)} already in" in stderr
+    assert process.returncode == 0 and "4 runs, 1 already in" in stderr and "3 to run" in stderr
     rows = lines(out)
-    assert rows[:len(kept)] == kept and len(rows) == 9 == len({(r["figure"], r["seed"]) for r in rows})
+    assert rows[:1] == kept and len(rows) == 4 == len({(r["figure"], r["seed"]) for r in rows})
+
+
+def test_resuming_after_a_preset_file_is_edited_learns_its_runs_again(tmp_path, capsys):
+    preset = tmp_path / "mine.json"
+    preset.write_text(json.dumps(load_params("thesis").to_dict() | {"name": "mine"}))
+    specs = sweep_specs(["arm4"], ["vline"], [str(preset)], [0, 1])
+    run_sweep(specs, tmp_path / "out", workers=1)
+    first = lines(tmp_path / "out")
+    assert [r["actions"] for r in first] == [engine_actions("vline", "thesis", s) for s in (0, 1)]
+    run_sweep(specs, tmp_path / "out", workers=1)  # the same contents: nothing to run
+    assert "2 already in" in capsys.readouterr().err and len(lines(tmp_path / "out")) == 2
+    preset.write_text(json.dumps(load_params("thesis").to_dict() | {"name": "mine", "gamma": 0.9}))
+    summary = run_sweep(specs, tmp_path / "out", workers=1)
+    said = capsys.readouterr().err
+    assert "2 runs in" in said and "other contents" in said and "0 already in" in said and "2 to run" in said
+    rows = lines(tmp_path / "out")
+    assert rows[:2] == first and len(rows) == 4  # the old lines stay in the file
+    assert rows[2]["inputs"] != first[0]["inputs"] and rows[2]["inputs"] == rows[3]["inputs"]
+    params = load_params("thesis").to_dict() | {"gamma": 0.9}
+    from armature_rl.core.params import LearningParams
+    edited = LearningParams.from_dict(params)
+    expected = [learn_figure(GridWorld(load_rig("arm4")), load_figure("vline"), edited, s).actions for s in (0, 1)]
+    assert sorted(r["actions"] for r in rows[2:]) == sorted(expected)
+    assert sum(g["runs"] for g in summary["groups"]) == 2  # the summary counts the new lines only
+
+
+@pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="needs ray (the Makefile installs it)")
+def test_a_ray_address_where_nothing_listens_is_refused_naming_it(tmp_path):
+    with socket.socket() as probe:  # a port of this machine where nothing listens once it is closed
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    process = sweep_process("--figures", "vline", "--presets", "thesis", "--seeds", "0", "--out", tmp_path / "out",
+                            "--ray", f"127.0.0.1:{port}")
+    _, stderr = process.communicate(timeout=120)  # a hang guard: the sweep gives up after CONNECT_SECONDS
+    ours = [line for line in stderr.splitlines() if line.startswith("armature_rl:")]  # among Ray's own warnings
+    assert process.returncode == 2 and len(ours) == 1, stderr
+    assert f"--ray 127.0.0.1:{port}: no Ray cluster answered" in ours[0] and "ray start --head" in ours[0]
+    assert "Traceback" not in stderr and not (tmp_path / "out" / "runs.jsonl").exists()
 
 
 def test_a_sweep_on_a_local_ray_cluster_gives_the_processes_results(tmp_path):
