@@ -186,6 +186,10 @@ def chain_camera(scene, obj, rig: Rig, board=None, name: str | None = None, fiel
             return bpy.data.objects.new("ArmRL camera", data)
 
         camera = _ours(scene, obj, "camera", make)
+        # The board and guides just made are parented to the armature: until the scene is evaluated their
+        # world matrices are their local ones, in the armature's units (100 times too far on an object
+        # scaled 0.01, FBX's and Mixamo's: the camera stood 476 m away).
+        bpy.context.view_layer.update()
         place_camera(scene, obj, rig, camera, board_corners(board) + chain_points(obj, rig), drawing_points(obj))
     scene.camera = camera
     if not any(o.type == 'LIGHT' and not o.hide_render for o in scene.objects):

@@ -189,7 +189,9 @@ def export_glb(path, arm_obj, objects=None, force: bool = False, frame: int | No
 def export_bvh(path, arm_obj, force: bool = False) -> Path:
     """BVH (motion capture) of the armature's baked animation over the scene's frame range, by Blender's
     own exporter (``io_anim_bvh``, a core add-on: enabled here if it is not), each bone in its own
-    rotation order; the hierarchy is the armature's whole (BVH holds bones only, no meshes or chalk)."""
+    rotation order; the hierarchy is the armature's whole (BVH holds bones only, no meshes or chalk).
+    Offsets are in metres: the exporter writes the armature's own units, so an object scaled 0.01 (FBX
+    and Mixamo imports, bones in centimetres) is exported at its scale."""
     import addon_utils
 
     path = check_output(path, force, (".bvh",))
@@ -197,7 +199,8 @@ def export_bvh(path, arm_obj, force: bool = False) -> Path:
         addon_utils.enable("io_anim_bvh", default_set=False)
     scene = scene_of(arm_obj)
     with _Exporting(arm_obj, [], None):
-        result = bpy.ops.export_anim.bvh(filepath=str(path), check_existing=False, global_scale=1.0,
+        metres = abs(arm_obj.matrix_world.to_3x3().determinant()) ** (1.0 / 3.0)  # per armature unit
+        result = bpy.ops.export_anim.bvh(filepath=str(path), check_existing=False, global_scale=metres,
                                          frame_start=scene.frame_start, frame_end=scene.frame_end,
                                          rotate_mode='NATIVE', root_transform_only=False)
     if 'FINISHED' not in result or not path.exists():
