@@ -89,6 +89,18 @@ def rig_of_records(records: list[dict], args: argparse.Namespace) -> Rig:
     step = args.grid_step if args.grid_step is not None else learned.get("step_deg")
     return load_rig(learned["id"], links=links, step=step)
 
+def refuse_chain_rig(rig: Rig, command: str) -> None:
+    """Refuse, before any learning, a rig the ``rig`` command wrote from a bone chain: its frame is the
+    user's armature's, so on a rig of ours its chalk floated 1.2 to 1.9 m above our board."""
+    if rig.chain is None:
+        return
+    first, last = rig.chain.bones[0].name, rig.chain.bones[-1].name
+    armature = rig.id.split(":", 1)[0] if rig.id.count(":") >= 2 else "ARMATURE"
+    raise engine_cli.UsageError(
+        f"rig {rig.id!r} is a bone chain of your armature (the rig command's): {command} it on that chain, "
+        f"with --open SCENE.blend --armature {armature} --chain {first}:{last} instead of --rig")
+
+
 def check_records_fit(records: list[dict], rig: Rig) -> None:
     for record in records:
         check_record_fits(record, rig)
@@ -201,12 +213,14 @@ def command_draw(args) -> int:
     if args.source:
         records = load_records(args.source, args.figures)
         rig = rig_of_records(records, args)
+        refuse_chain_rig(rig, "draw")
         check_records_fit(records, rig)
         check_video_figure(args, [FigureRecord(r).name for r in records])
         say(f"loaded {len(records)} figure(s) from {args.source}")
     else:
         world, params = engine_cli.learning_setup(args)
         rig = world.rig
+        refuse_chain_rig(rig, "draw")
         if rig.board_z is None:
             raise engine_cli.UsageError(f"rig {rig.id!r} has no board: draw needs a rig with board_z (arm4)")
         tasks = [Task(figure) for figure in engine_cli.figures_from_args(args)]

@@ -22,7 +22,7 @@ from ..armature_rl.writing.text_job import TEXT_SPECS, plan_text
 from ..scene.convention import scene_fps, scene_of
 from ..scene.user_chain import text_centre
 from .chain import add_chain_options, add_constraints_option, bake_on_chain, check_chain_command, open_chain
-from .commands import _blender_failures, build_and_bake, keep_learned, say, write_outputs
+from .commands import _blender_failures, build_and_bake, keep_learned, refuse_chain_rig, say, write_outputs
 from .options import (OUTPUT_SUFFIXES, add_output_options, add_scene_options, check_numbers, check_outputs,
                       check_room, text_path)
 
@@ -72,6 +72,7 @@ def command_write(args) -> int:
                   TEXT_OUTPUTS)
     began = time.perf_counter()
     world, params = engine_cli.learning_setup(args)
+    refuse_chain_rig(world.rig, "write")
     if world.rig.board_z is None:
         raise engine_cli.UsageError(f"rig {world.rig.id!r} has no board: write needs a rig with board_z (arm4)")
     text, options = engine_cli.text_setup(args)

@@ -27,6 +27,7 @@ human ranges of `HUMAN_RANGES` by the bone's place in the chain; axes with
 
 from __future__ import annotations
 
+import difflib
 import math
 from dataclasses import dataclass
 
@@ -43,6 +44,7 @@ from .convention import update
 
 # A board whose normal is within this cosine of the vertical lies flat: its own X gives the task's x.
 BOARD_LEVEL = 0.95
+OUR_BOARD = 63.0  # task units from the shoulder to the board we make (`user_chain.BOARD_Z`, above this module)
 
 
 @dataclass(frozen=True)
@@ -64,17 +66,37 @@ PANEL = Fields("First Bone and Last Bone", "First Bone", "Last Bone", "End Effec
                "choose First Bone and Last Bone again and press Use Bone Chain")
 
 
+def nearest_bone(obj, name: str) -> str | None:
+    """The bone of ``obj`` whose name is closest to ``name`` (a typo's fix), or None if none is close."""
+    found = difflib.get_close_matches(name, [b.name for b in obj.data.bones], n=1, cutoff=0.6)
+    return found[0] if found else None
+
+
+def no_bone(obj, name: str) -> str:
+    """That ``obj`` has no bone ``name``, with the nearest name it has."""
+    nearest = nearest_bone(obj, name)
+    hint = f"did you mean {nearest!r}?" if nearest else f"it has {len(obj.data.bones)} bones, none of a near name"
+    return f"armature {obj.name!r} has no bone {name!r} ({hint})"
+
+
 def split_chain(obj, text: str, fields: Fields = FLAGS) -> tuple[str, str]:
     """FIRST:LAST of ``text``, where bone names may hold colons themselves (``mixamorig:LeftArm``):
-    the one split whose both sides are bones of ``obj``."""
+    the one split whose both sides are bones of ``obj``; a mistyped name is named, with the nearest."""
     bones = obj.data.bones
-    splits = [(text[:i], text[i + 1:]) for i, c in enumerate(text) if c == ":"
-              and bones.get(text[:i]) is not None and bones.get(text[i + 1:]) is not None]
+    cuts = [(text[:i], text[i + 1:]) for i, c in enumerate(text) if c == ":"]
+    splits = [(a, b) for a, b in cuts if bones.get(a) is not None and bones.get(b) is not None]
     if len(splits) == 1:
         return splits[0]
+    if not cuts:
+        raise ArmatureRLError(f"{fields.chain} {text!r}: expected FIRST:LAST, two bones of {obj.name!r}")
     if not splits:
-        raise ArmatureRLError(f"{fields.chain} {text!r}: expected FIRST:LAST, two bones of {obj.name!r} "
-                              f"(it has {', '.join(b.name for b in list(bones)[:8])}...)")
+        # The cut with the most names right (or nearly right): its wrong sides are the typos.
+        def score(cut):
+            return sum(2 if bones.get(n) is not None else nearest_bone(obj, n) is not None for n in cut)
+
+        best = max(cuts, key=score)
+        raise ArmatureRLError(f"{fields.chain} {text!r}: "
+                              + "; ".join(no_bone(obj, n) for n in best if bones.get(n) is None))
     raise ArmatureRLError(f"{fields.chain} {text!r} splits into bones more than one way: "
                           f"{'; '.join(f'{a} to {b}' for a, b in splits)}")
 
@@ -83,7 +105,7 @@ def chain_bones(obj, first: str, last: str, fields: Fields = FLAGS) -> list[str]
     """The bones from ``first`` down to ``last`` (parent to child), or a user error."""
     for field, name in ((fields.first, first), (fields.last, last)):
         if obj.data.bones.get(name) is None:
-            raise ArmatureRLError(f"{field} {name!r}: armature {obj.name!r} has no such bone")
+            raise ArmatureRLError(f"{field} {name!r}: {no_bone(obj, name)}")
     names, bone = [], obj.data.bones[last]
     while bone is not None:
         names.append(bone.name)
@@ -164,6 +186,29 @@ def _end_point(obj, last: str, end_effector: str | None, fields: Fields = FLAGS)
     return pbone.matrix.inverted_safe() @ Vector(point), name
 
 
+def _check_board(board, world_from_task: Matrix, shoulder: Vector, length_world: float, field: str,
+                 first: str) -> None:
+    """Refuse a board the chain cannot draw on, saying why (both were told "move the text within the
+    reach"): a mesh that is not flat (a body given as the board), a plane beyond the chain's length."""
+    normal = world_from_task.col[2].to_3d().normalized()
+    origin = board.matrix_world.translation
+    if board.type == 'MESH' and len(board.data.vertices):
+        local = np.empty(3 * len(board.data.vertices))
+        board.data.vertices.foreach_get("co", local)
+        world = local.reshape(-1, 3) @ np.array(board.matrix_world.to_3x3()).T
+        depth = float(np.abs(world @ np.array(normal)).max())  # each vertex off the plane through the origin
+        if depth > DEFAULT_CONTACT * length_world / TASK_LENGTH:  # more than the chalk's contact band
+            raise ArmatureRLError(f"{field} {board.name!r} is not a plane: its mesh reaches {depth:.3f} m off the "
+                                  f"plane of its origin and Z axis, where the chain would draw; give a flat "
+                                  f"object (Add > Mesh > Plane) placed on the surface")
+    distance = float((origin - shoulder).dot(normal))
+    if distance > length_world:
+        raise ArmatureRLError(f"{field} {board.name!r} is {distance:.2f} m from the shoulder {first!r}, "
+                              f"{distance - length_world:.2f} m beyond the chain's reach ({length_world:.2f} m "
+                              f"stretched): move it nearer, about {OUR_BOARD * length_world / TASK_LENGTH:.2f} m in front "
+                              f"of the shoulder (where our own board stands)")
+
+
 def read_chain(obj, chain: str | tuple[str, str], end_effector: str | None = None, step: float = 10.0,
                board=None, rig_id: str | None = None, board_z: float | None = None,
                fields: Fields = FLAGS) -> Rig:
@@ -220,6 +265,7 @@ def read_chain(obj, chain: str | tuple[str, str], end_effector: str | None = Non
             raise ArmatureRLError(f"{fields.board} {board.name!r} is behind the character ({behind:.2f} m behind "
                                   f"the shoulder {first!r}, facing its back): an arm cannot draw on it facing it "
                                   f"with a human elbow; put the board in front of the character")
+        _check_board(board, world_from_task, heads[0], length_world, fields.board, first)
         local = world_from_task.inverted_safe() @ board.matrix_world.translation
         # The drawing plane z = board_z lies the contact distance in front of the user's surface, as
         # our own board stands that far beyond it (`board.BOARD_GAP_BOARD`): the tip, within the

@@ -153,8 +153,10 @@ def test_chain_errors_and_fighting_constraints(ext):
     errors = ext.errors.ArmatureRLError
     with pytest.raises(errors, match="is not .* one of its parents"):
         chain_module(ext).read_chain(obj, "mixamorig:LeftHand:mixamorig:LeftArm")
-    with pytest.raises(errors, match="expected FIRST:LAST"):
+    with pytest.raises(errors, match="has no bone 'nothing' .it has 4 bones, none of a near name"):
         chain_module(ext).read_chain(obj, "mixamorig:LeftArm:nothing")
+    with pytest.raises(errors, match="expected FIRST:LAST"):
+        chain_module(ext).read_chain(obj, "mixamorig:LeftArm")
     with pytest.raises(errors, match="neither a bone"):
         chain_module(ext).read_chain(obj, "mixamorig:LeftArm:mixamorig:LeftHand", end_effector="Nope")
     hand = obj.pose.bones["mixamorig:LeftHand"]

@@ -132,8 +132,19 @@ def test_use_bone_chain_centres_the_panels_text_on_the_users_board(rigify, ext):
     assert bpy.ops.armrl.use_chain() == {'FINISHED'}
     assert obj["armrl_board"] == "Board"
     rig = ext.rig.rig_of_object(obj)
-    centre = obj["armrl_chain_centre"]
-    assert (p.centre_u, p.centre_v) == pytest.approx((-centre[0], centre[1]), abs=1e-3)  # 32-bit floats
+    # The truth from the scene itself, by the task frame's documented convention (scene/chain.py): the
+    # board's origin from the shoulder, along x level on the board (up x the normal away from the
+    # shoulder) and y its up, in task units (the chain measures 140); Centre Across is -x, Up is y.
+    shoulder = obj.matrix_world @ obj.pose.bones["upper_arm.L"].head
+    offset = board.matrix_world.translation - shoulder
+    normal = (board.matrix_world.to_3x3() @ Vector((0, 0, 1))).normalized()
+    normal = normal if normal.dot(offset) > 0 else -normal
+    across = Vector((0, 0, 1)).cross(normal).normalized()
+    up = normal.cross(across)
+    metres = sum(obj.data.bones[b].length for b in CHAIN) / 140.0
+    x, y = offset.dot(across) / metres, offset.dot(up) / metres
+    assert abs(x) > 1 and abs(y) > 1 and abs(abs(x) - abs(y)) > 1  # apart: a swap or a sign would show
+    assert (p.centre_u, p.centre_v) == pytest.approx((-x, y), abs=2e-3)  # rounded to 3 decimals
     p.task, p.text = 'TEXT', "HI"
     training = importlib.import_module(f"{ext.module}.scene.training")
     job, _rig, _names = training.build_job(bpy.context)
