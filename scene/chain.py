@@ -76,7 +76,7 @@ def no_bone(obj, name: str) -> str:
     """That ``obj`` has no bone ``name``, with the nearest name it has."""
     nearest = nearest_bone(obj, name)
     hint = f"did you mean {nearest!r}?" if nearest else f"it has {len(obj.data.bones)} bones, none of a near name"
-    return f"armature {obj.name!r} has no bone {name!r} ({hint})"
+    return f"no bone {name!r} ({hint})"
 
 
 def split_chain(obj, text: str, fields: Fields = FLAGS) -> tuple[str, str]:
@@ -87,16 +87,15 @@ def split_chain(obj, text: str, fields: Fields = FLAGS) -> tuple[str, str]:
     splits = [(a, b) for a, b in cuts if bones.get(a) is not None and bones.get(b) is not None]
     if len(splits) == 1:
         return splits[0]
-    if not cuts:
+    if not cuts or bones.get(text) is not None:
         raise ArmatureRLError(f"{fields.chain} {text!r}: expected FIRST:LAST, two bones of {obj.name!r}")
     if not splits:
         # The cut with the most names right (or nearly right): its wrong sides are the typos.
         def score(cut):
             return sum(2 if bones.get(n) is not None else nearest_bone(obj, n) is not None for n in cut)
 
-        best = max(cuts, key=score)
-        raise ArmatureRLError(f"{fields.chain} {text!r}: "
-                              + "; ".join(no_bone(obj, n) for n in best if bones.get(n) is None))
+        wrong = [no_bone(obj, n) for n in max(cuts, key=score) if bones.get(n) is None]
+        raise ArmatureRLError(f"{fields.chain} {text!r}: armature {obj.name!r} has {'; '.join(wrong)}")
     raise ArmatureRLError(f"{fields.chain} {text!r} splits into bones more than one way: "
                           f"{'; '.join(f'{a} to {b}' for a, b in splits)}")
 
@@ -105,7 +104,7 @@ def chain_bones(obj, first: str, last: str, fields: Fields = FLAGS) -> list[str]
     """The bones from ``first`` down to ``last`` (parent to child), or a user error."""
     for field, name in ((fields.first, first), (fields.last, last)):
         if obj.data.bones.get(name) is None:
-            raise ArmatureRLError(f"{field} {name!r}: {no_bone(obj, name)}")
+            raise ArmatureRLError(f"{field} {name!r}: armature {obj.name!r} has {no_bone(obj, name)}")
     names, bone = [], obj.data.bones[last]
     while bone is not None:
         names.append(bone.name)

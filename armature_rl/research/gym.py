@@ -59,13 +59,14 @@ RENDER_SIZE = 240  # each of the two views is this many pixels square
 KEPT_GOALS = 64
 
 
-def make_world(rig: str | Rig, params: LearningParams) -> GridWorld:
-    """The grid world of a rig preset, a rig JSON file or a `Rig`, on the params' grid step (if any)."""
+def make_world(rig: str | Rig, params: LearningParams, limits: dict | None = None) -> GridWorld:
+    """The grid world of a rig preset, a rig JSON file or a `Rig`, on the params' grid step (if any);
+    ``limits`` the dict it keeps its grid limits in (point -> (nearest state, distance)), as the sweep's."""
     if isinstance(rig, Rig):
         chosen = rig.with_step(params.grid_step) if params.grid_step else rig
     else:
         chosen = load_rig(str(rig), step=params.grid_step)
-    return GridWorld(chosen)
+    return GridWorld(chosen, None, ({}, {} if limits is None else limits))
 
 
 def env_params(preset: str | LearningParams, **overrides: Any) -> LearningParams:
@@ -89,7 +90,10 @@ class ArmatureEnv(gymnasium.Env):
             raise ArmatureRLError(f"render_mode {render_mode!r} is not supported: use 'rgb_array' or None")
         self.params = env_params(preset, grid_step=grid_step, step_cap=step_cap, tolerance=tolerance,
                                  goal_reward=goal_reward)
-        self.world = make_world(rig, self.params)
+        # The grid limits are the env's to fill: a random goal's is known (its own grid pose, at 0), where
+        # a search would cost 0.4 s on arm7 (IK from many starts); dropped with their goals (`goal_of`).
+        self._limits: dict = {}
+        self.world = make_world(rig, self.params, self._limits)
         self.rig = self.world.rig
         self.figure = load_figure(figure) if isinstance(figure, str) else figure
         self.chain, self.goal_in_obs, self.render_mode = bool(chain), bool(goal_in_obs), render_mode
@@ -137,7 +141,7 @@ class ArmatureEnv(gymnasium.Env):
             check_reachable(self.world, "reach", [key], [goal.grid_limit], self.params.tolerance, 2)
             self._goals[key] = goal
             while len(self._goals) > self.kept_goals:
-                self._goals.popitem(last=False)
+                self._limits.pop(self._goals.popitem(last=False)[0], None)
         else:
             self._goals.move_to_end(key)
         return goal
@@ -167,7 +171,9 @@ class ArmatureEnv(gymnasium.Env):
         goal = options.get("goal", self._fixed_goal)
         if goal is None:  # a reachable goal from the env's generator: the hand of a random grid pose
             coords = [int(self.np_random.integers(count)) for count in self.world.shape]
-            goal = self.world.hand(int(np.dot(coords, self.world.strides)))
+            state = int(np.dot(coords, self.world.strides))
+            goal = tuple(float(c) for c in self.world.hand(state))
+            self._limits.setdefault(goal, (state, 0.0))  # its own pose reaches it: no search
         return [None, self._point(goal, "goal")]
 
     def _reset_state(self, options: dict) -> int:

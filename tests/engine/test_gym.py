@@ -313,3 +313,16 @@ def test_a_chains_frame_draws_each_bone_not_a_line_from_shoulder_to_hand():
     assert off > 3  # the elbow is well off the shoulder-to-hand line, and drawn
     column, row = np.rint(elbow).astype(int)
     assert (image[row - 1:row + 2, column - 1:column + 2] == ARM).all(axis=2).any()
+
+
+def test_a_random_goal_is_its_own_grid_poses_hand_at_no_search():
+    """A drawn goal is a grid pose's hand: its grid limit is 0, not a search's estimate (arm7's IK
+    estimate gave 0.1 to 0.54, widening the tuned goal region to 2.5, at 0.4 s a goal)."""
+    params = load_params("tuned")
+    env = armgym.reach_env(rig=str(ROOT / "bench" / "rigs" / "arm7.json"), preset="tuned")
+    for seed in range(3):
+        _, info = env.reset(seed=seed)
+        goal = env._goal()
+        assert goal.grid_limit == 0.0 and info["goal_radius"] == params.slack
+        state = env.world.grid_limits([info["goal"]])[0][0]
+        assert env.world.hand(state) == info["goal"]
