@@ -50,9 +50,10 @@ class RayBackend:
     scheduler retries).
 
     A run's ``peak_memory_mib`` here is a Ray worker's: a process Ray started, holding Ray's own
-    modules and connections besides the engine (about 60 MiB more than a local worker before any
-    run), so it is not comparable with the local workers' (forks of the sweep's process);
-    ``peak_memory_mib - start_memory_mib`` (what the run added) is."""
+    modules and connections besides the engine (measured: 92 MiB resident when a run began, against
+    51 MiB in a local worker, a fork of the sweep's process), so it is not comparable with the local
+    workers'; ``peak_memory_mib - start_memory_mib``, what the run added, is (12 MiB for a thesis
+    vline or a tuned quarter circle on both)."""
 
     def __init__(self, address: str | None, run: Callable):
         try:

@@ -200,7 +200,7 @@ def execute_run(spec: RunSpec) -> dict:
     ``start_memory_mib`` its resident memory when the run began.  A local worker is a fork of the
     sweep's process: its resident pages include those it shares with the sweep (Python, numpy, the
     engine, the grid limits found before the fork) once it touches them.  A Ray worker is a process Ray
-    started, which also holds Ray's own modules and connections, tens of MiB more before any run
+    started, which also holds Ray's own modules and connections, about 40 MiB more before any run
     (`ray_backend.RayBackend`).  So the peaks of the two backends are not comparable; what a run added,
     ``peak_memory_mib - start_memory_mib``, is."""
     reset_peak_memory()
