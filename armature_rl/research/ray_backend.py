@@ -13,14 +13,18 @@ from typing import Callable
 from ..common.errors import ArmatureRLError, one_line
 from ..common.presets import SHIPPED_PRESETS
 
-CONNECT_SECONDS = 10.0  # how long `ray.init` may take to join the cluster before the sweep gives up
+# How long `ray.init` may take to join a cluster before the sweep gives up (the whole command then fails
+# within 15 s); ``local``, a cluster started here, is waited for (`connect`).
+CONNECT_SECONDS = 12.0
 # What a Ray job's upload of the checkout leaves out: environments, outputs, history.
 RAY_EXCLUDES = [".venv*", ".git", "out", "results", "build", "bench/_results", "bench/_tmp", "**/__pycache__"]
 
 
 def connect(ray, address: str | None, seconds: float = CONNECT_SECONDS) -> None:
     """`ray.init` on ``address``, refused with the address named when it fails or has not joined the
-    cluster within ``seconds`` (it runs in a daemon thread, left behind then: the sweep ends)."""
+    cluster within ``seconds`` (it runs in a daemon thread, left behind then: the sweep ends).  The
+    job's upload of the checkout is part of joining: a cluster that takes longer to take it is joined
+    by calling ``ray.init`` first (`RayBackend` then uses that connection)."""
     failure: list = []
 
     def init() -> None:
@@ -33,12 +37,18 @@ def connect(ray, address: str | None, seconds: float = CONNECT_SECONDS) -> None:
         except Exception as error:  # noqa: BLE001 - whatever Ray raises, the user's fix is the address
             failure.append(error)
 
-    joining = threading.Thread(target=init, name="ray-init", daemon=True)
-    joining.start()
-    joining.join(seconds)
-    shown = address or "auto ($RAY_ADDRESS or the cluster `ray start` left on this machine)"
+    if address in (None, "local"):
+        # A cluster started here, waited for (5 s, more under load), and from this thread: Ray ties the
+        # processes it starts to the thread that started them (a thread's local cluster died with it).
+        init()
+        joining = None
+    else:
+        joining = threading.Thread(target=init, name="ray-init", daemon=True)
+        joining.start()
+        joining.join(seconds)
+    shown = address or "(none: a cluster started on this machine)"
     fix = "start one with `ray start --head` and give the address it prints, or leave --ray out to run locally"
-    if joining.is_alive():
+    if joining is not None and joining.is_alive():
         raise ArmatureRLError(f"--ray {shown}: no Ray cluster answered within {seconds:g} s: {fix}")
     if failure:
         raise ArmatureRLError(f"--ray {shown}: cannot join a Ray cluster there "

@@ -264,3 +264,16 @@ def test_without_ray_the_message_says_how_to_get_it(tmp_path):
             f"{str(tmp_path / 'out')!r}], parser=make_parser(extend=add_sweep_command)))\n")
     done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=60)
     assert done.returncode == 2 and "pip install" in done.stderr and "Traceback" not in done.stderr
+
+
+@pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="needs ray (the Makefile installs it)")
+def test_ray_local_from_the_command_line_starts_a_cluster_and_runs(tmp_path):
+    """``--ray local`` starts its cluster from the main thread (a cluster started from the thread that
+    bounds a connection's wait died with it: Ray's processes go with the thread that started them)."""
+    process = sweep_process("--figures", "vline", "--presets", "thesis", "--seeds", "0", "--out", tmp_path / "out",
+                            "--ray", "local")
+    _, stderr = process.communicate(timeout=300)
+    assert process.returncode == 0, stderr
+    (row,) = lines(tmp_path / "out")
+    assert row["status"] == "ok" and row["actions"] == engine_actions("vline", "thesis", 0)
+    assert row["start_memory_mib"] < row["peak_memory_mib"]
