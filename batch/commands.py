@@ -31,7 +31,8 @@ from ..scene.rig import build_rig, rig_of_object
 from ..scene.sheet import render_sheet, render_video
 from ..scene.store import adopt_bake
 from .options import (COMMAND, OUTPUT_SUFFIXES, absolute_paths, bake_options, check_numbers, check_outputs,
-                      check_room, check_video_figure, figure_path, learned_beside, still_size, video_size)
+                      check_room, check_video_figure, figure_path, learned_beside, refuse_chain_rig, still_size,
+                      video_size)
 
 def say(text: str) -> None:
     print(text, flush=True)
@@ -88,18 +89,6 @@ def rig_of_records(records: list[dict], args: argparse.Namespace) -> Rig:
     links = args.links if args.links is not None else learned.get("links")
     step = args.grid_step if args.grid_step is not None else learned.get("step_deg")
     return load_rig(learned["id"], links=links, step=step)
-
-def refuse_chain_rig(rig: Rig, command: str) -> None:
-    """Refuse, before any learning, a rig the ``rig`` command wrote from a bone chain: its frame is the
-    user's armature's, so on a rig of ours its chalk floated 1.2 to 1.9 m above our board."""
-    if rig.chain is None:
-        return
-    first, last = rig.chain.bones[0].name, rig.chain.bones[-1].name
-    armature = rig.id.split(":", 1)[0] if rig.id.count(":") >= 2 else "ARMATURE"
-    raise engine_cli.UsageError(
-        f"rig {rig.id!r} is a bone chain of your armature (the rig command's): {command} it on that chain, "
-        f"with --open SCENE.blend --armature {armature} --chain {first}:{last} instead of --rig")
-
 
 def check_records_fit(records: list[dict], rig: Rig) -> None:
     for record in records:

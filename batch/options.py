@@ -10,6 +10,7 @@ import numpy as np
 
 from ..armature_rl import cli as engine_cli
 from ..armature_rl.common.errors import ArmatureRLError
+from ..armature_rl.core.rig import Rig
 from ..armature_rl.motion.timing import arc_length, human_frames
 from ..scene.convention import MAX_FRAME, check_output
 from ..scene.export import FBX_TAKES
@@ -207,3 +208,15 @@ def learned_beside(blend: str, force: bool) -> Path:
         if force or not (path.exists() or path.is_symlink()):
             return path
     raise ArmatureRLError(f"{stem}{LEARNED_SUFFIX}: a thousand files of that name are there already")
+
+
+def refuse_chain_rig(rig: Rig, command: str) -> None:
+    """Refuse, before any learning, a rig the ``rig`` command wrote from a bone chain: its frame is the
+    user's armature's, so on a rig of ours its chalk floated 1.2 to 1.9 m above our board."""
+    if rig.chain is None:
+        return
+    first, last = rig.chain.bones[0].name, rig.chain.bones[-1].name
+    armature = rig.id.split(":", 1)[0] if rig.id.count(":") >= 2 else "ARMATURE"
+    raise engine_cli.UsageError(
+        f"rig {rig.id!r} is a bone chain of your armature (the rig command's): {command} it on that chain, "
+        f"with --open SCENE.blend --armature {armature} --chain {first}:{last} instead of --rig")

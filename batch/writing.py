@@ -22,9 +22,9 @@ from ..armature_rl.writing.text_job import TEXT_SPECS, plan_text
 from ..scene.convention import scene_fps, scene_of
 from ..scene.user_chain import text_centre
 from .chain import add_chain_options, add_constraints_option, bake_on_chain, check_chain_command, open_chain
-from .commands import _blender_failures, build_and_bake, keep_learned, refuse_chain_rig, say, write_outputs
+from .commands import _blender_failures, build_and_bake, keep_learned, say, write_outputs
 from .options import (OUTPUT_SUFFIXES, add_output_options, add_scene_options, check_numbers, check_outputs,
-                      check_room, text_path)
+                      check_room, refuse_chain_rig, text_path)
 
 CENTRE = ("centre_u", "centre_v")  # the text options whose default depends on the board (a chain's centre)
 TEXT_OUTPUTS = ("json", "report")
