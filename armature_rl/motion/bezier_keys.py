@@ -95,16 +95,20 @@ def _hermite(angles: np.ndarray, slopes: np.ndarray, a: int, b: int) -> np.ndarr
 
 
 def fit_keys(angles: np.ndarray, slopes: np.ndarray, error: Callable[[int, np.ndarray], np.ndarray],
-             tolerance: np.ndarray, max_gap: int = MAX_GAP) -> tuple[np.ndarray, list[BezierKeys]]:
+             tolerance: np.ndarray, max_gap: int = MAX_GAP,
+             keep: np.ndarray = np.zeros(0, dtype=np.int64)) -> tuple[np.ndarray, list[BezierKeys]]:
     """(the key frames, each channel's keys) of a trajectory ``angles`` (F, J) with ``slopes`` (F, J)
     per frame: from each key the next is the farthest frame (up to ``max_gap``) such that ``error(a,
     played)``, the error (one per frame) of the channels ``played`` at frames a..b, is within
-    ``tolerance`` (F,) at every frame of the segment (cost: ``max_gap`` tries a key)."""
+    ``tolerance`` (F,) at every frame of the segment (cost: ``max_gap`` tries a key).  The frames in
+    ``keep`` (where the motion's acceleration changes: a cubic cannot bend there) are always keys."""
     count = len(angles)
+    keep = np.unique(np.concatenate([np.asarray(keep, dtype=np.int64), [count - 1]]))
     keyed, a = [0], 0
     while a < count - 1:
         best = a + 1
-        for b in range(a + 2, min(a + max_gap, count - 1) + 1):
+        limit = int(keep[np.searchsorted(keep, a, side="right")])
+        for b in range(a + 2, min(a + max_gap, limit) + 1):
             if not np.any(error(a, _hermite(angles, slopes, a, b)) > tolerance[a:b + 1]):
                 best = b  # the farthest that passes (a longer segment may pass where a shorter one fails)
         keyed.append(best)

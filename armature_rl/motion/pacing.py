@@ -120,7 +120,8 @@ def _ramped(total: float, ramp: int) -> np.ndarray:
 
 def stroke_frames(points: np.ndarray, speed: float, fps: float, gain: float | None = None,
                   pacing: Pacing = Pacing()) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(which point (k,), its frame from the stroke's start (k,), the indices of its rests) of a stroke
+    """(which point (k,), its frame from the stroke's start (k,), the frames where its acceleration
+    changes: each rest and each ramp's end, whole frames) of a stroke
     through ``points`` (m, 2) evenly spaced: the law's speed min(``gain`` curvature ** (-1/3), `speed_cap`
     ``speed``) (`law_gain`; None: this stroke's alone), smoothed over two frames' travel at least (a
     straight between two curves would otherwise be a jolt within a frame), between rests at its corners
@@ -131,17 +132,18 @@ def stroke_frames(points: np.ndarray, speed: float, fps: float, gain: float | No
     along = arc_length(points)
     if len(points) < 2 or along[-1] <= 1e-9:
         rest = max(int(round(TAP * fps)), 1)
-        return np.zeros(2, dtype=np.int64), np.array([0.0, float(rest)]), np.zeros(1, dtype=np.int64)
+        return np.zeros(2, dtype=np.int64), np.array([0.0, float(rest)]), np.array([0.0, float(rest)])
     rests, bend = law_curvature(points, pacing.corner_degrees)
     gain = law_gain([bend], speed, pacing.speed_cap) if gain is None else gain
     spacing = along[-1] / (len(points) - 1)
     ramp = max(int(round(pacing.ramp * fps)), 1)
-    which, frames, clock = [np.zeros(1, dtype=np.int64)], [np.zeros(1)], 0.0
+    which, frames, clock, breaks = [np.zeros(1, dtype=np.int64)], [np.zeros(1)], 0.0, [0.0]
     for number, (first, last) in enumerate(zip(rests[:-1], rests[1:])):
         hold = pacing.landing_frames if number == 0 else pacing.corner_frames
         if hold:
             which.append(np.array([first])), frames.append(np.array([clock + hold]))
             clock += hold
+            breaks.append(clock)
         law = np.log(np.minimum(gain * np.maximum(bend[first:last + 1], 1e-9) ** EXPONENT, pacing.speed_cap * speed))
         law = np.exp(smooth_rows(law, max(LAW_SMOOTHING, 2 * speed / fps) / spacing))
         cells = np.diff(along[first:last + 1]) / (0.5 * (law[1:] + law[:-1])) * fps
@@ -149,10 +151,14 @@ def stroke_frames(points: np.ndarray, speed: float, fps: float, gain: float | No
         progress = _ramped(float(law_frames[-1]), ramp)
         at = np.interp(law_frames, progress, np.arange(len(progress), dtype=float))
         which.append(np.arange(first + 1, last + 1)), frames.append(clock + at[1:])
+        steps = np.diff(progress, 2)
+        breaks.extend(clock + 1 + np.flatnonzero(np.abs(steps - np.roll(steps, 1)) > 1e-9 * progress[-1]))
         clock += len(progress) - 1
+        breaks.append(clock)
     if pacing.lift_frames:
         which.append(np.array([len(points) - 1])), frames.append(np.array([clock + pacing.lift_frames]))
-    return np.concatenate(which), np.concatenate(frames), rests
+        breaks.append(clock + pacing.lift_frames)
+    return np.concatenate(which), np.concatenate(frames), np.unique(breaks)
 
 
 def _minimum_jerk_time(distance: float, speed: float) -> float:

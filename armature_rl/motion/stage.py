@@ -72,7 +72,7 @@ def play_motion(rig: Rig, poses: np.ndarray, pen: Sequence[bool] | None, strokes
         return np.maximum(np.linalg.norm(gap[:, :2], axis=1) / plane[first:first + len(played)],
                           np.abs(gap[:, 2]) / normal[first:first + len(played)])
 
-    key_frames, keys = fit_keys(path.angles, path.velocity, error, np.ones(len(tips)), settings.max_gap)
+    key_frames, keys = fit_keys(path.angles, path.velocity, error, np.ones(len(tips)), settings.max_gap, path.breaks)
     angles = np.column_stack([evaluate(channel, path.frames) for channel in keys])
     metrics = played_metrics(rig.forward_kinematics(angles), path.pen, strokes, float(rig.board_z), rig.unit,
                              settings.contact, fps, [channel.frames for channel in keys])

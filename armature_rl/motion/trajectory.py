@@ -13,7 +13,7 @@ Cost grows linearly with the path's length.  Pure numpy.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Sequence
 
 import numpy as np
@@ -55,7 +55,8 @@ class ContactReport:
 class Trajectory:
     """The played path once a frame: ``frames`` (F,) from 0, ``angles`` (F, J) degrees and
     ``velocity`` (F, J) degrees per frame, ``pen`` (F,) down or not, and the contact report; ``runs``
-    gives each pen-down run's (first frame, last frame, stroke index)."""
+    gives each pen-down run's (first frame, last frame, stroke index), ``breaks`` the whole frames
+    where the acceleration changes (rests, ramps' ends, runs' ends: where keys belong)."""
 
     frames: np.ndarray
     angles: np.ndarray
@@ -63,6 +64,7 @@ class Trajectory:
     pen: np.ndarray
     contact: ContactReport
     runs: tuple[tuple[float, float, int], ...]
+    breaks: np.ndarray
 
 
 def pen_runs(pen: Sequence[bool] | None, count: int) -> list[tuple[int, int, bool]]:
@@ -107,14 +109,15 @@ class _Leg:
     seconds: np.ndarray
     posture: np.ndarray
     stroke: int
+    breaks: np.ndarray = field(default_factory=lambda: np.zeros(0))  # seconds where the acceleration changes (a key belongs there)
 
 
 def _stroke_leg(rig: Rig, poses: np.ndarray, covered: Covered, speed: float, fps: float, gain: float,
                 pacing: Pacing) -> _Leg:
     targets = np.column_stack([covered.targets, np.full(len(covered.targets), float(rig.board_z))])
     posture = smooth_rows(_rows_at(poses, covered.learned), POSTURE_SMOOTHING / SPACING)
-    which, frames, _rests = stroke_frames(covered.targets, speed, fps, gain, pacing)
-    return _Leg(targets[which], frames / fps, posture[which], covered.stroke)
+    which, frames, breaks = stroke_frames(covered.targets, speed, fps, gain, pacing)
+    return _Leg(targets[which], frames / fps, posture[which], covered.stroke, breaks / fps)
 
 
 def _pen_up_leg(rig: Rig, poses: np.ndarray, hands: np.ndarray, start: np.ndarray, end: np.ndarray,
@@ -152,7 +155,7 @@ def smooth_trajectory(rig: Rig, poses: np.ndarray, pen: Sequence[bool] | None, s
                     or [np.ones(1)], speed, pacing.speed_cap)
     legs = [_stroke_leg(rig, poses[a:b + 1], c, speed, fps, gain, pacing) if down else None
             for (a, b, down), c in zip(runs, covers)]
-    current, times, angles, spans, lost, worst, clock = poses[0], [], [], [], [], 0.0, 0.0
+    current, times, angles, spans, lost, worst, clock, breaks = poses[0], [], [], [], [], 0.0, 0.0, [0.0]
     kept = CONTACT_KEPT / rig.unit
     for index, (a, b, down) in enumerate(runs):
         if not down:
@@ -165,7 +168,9 @@ def smooth_trajectory(rig: Rig, poses: np.ndarray, pen: Sequence[bool] | None, s
         frames = (clock + leg.seconds) * fps
         skip = 1 if times else 0  # a run starts where the last one ended
         times.append(frames[skip:]), angles.append(solved.poses[skip:])
+        breaks.extend((clock + leg.breaks) * fps)
         clock += float(leg.seconds[-1])
+        breaks.append(clock * fps)
         if down:
             spans.append((float(frames[0]), float(frames[-1]), leg.stroke))
             worst = max(worst, float(solved.residuals.max()))
@@ -173,7 +178,7 @@ def smooth_trajectory(rig: Rig, poses: np.ndarray, pen: Sequence[bool] | None, s
                                     float(solved.residuals[first:last + 1].max()))
                         for first, last in _stretches(solved.residuals > kept))
     return _per_frame(np.concatenate(times), np.concatenate(angles), spans,
-                      ContactReport(not lost, worst, tuple(lost)))
+                      ContactReport(not lost, worst, tuple(lost)), np.unique(np.round(breaks)))
 
 
 def _stretches(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -181,7 +186,8 @@ def _stretches(mask: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(np.flatnonzero(edges == 1).tolist(), (np.flatnonzero(edges == -1) - 1).tolist()))
 
 
-def _per_frame(times: np.ndarray, angles: np.ndarray, spans: list, contact: ContactReport) -> Trajectory:
+def _per_frame(times: np.ndarray, angles: np.ndarray, spans: list, contact: ContactReport,
+               breaks: np.ndarray) -> Trajectory:
     """The dense solutions at their times (frames) sampled at every whole frame from 0 to the end."""
     frames = np.arange(int(np.ceil(times[-1] - 1e-9)) + 1, dtype=float)
     velocity = np.gradient(angles, times, axis=0) if len(times) > 1 else np.zeros_like(angles)
@@ -189,7 +195,7 @@ def _per_frame(times: np.ndarray, angles: np.ndarray, spans: list, contact: Cont
     for first, last, _stroke in spans:
         pen |= (frames >= first - 1e-9) & (frames <= last + 1e-9)
     return Trajectory(frames, _rows_at_times(angles, times, frames), _rows_at_times(velocity, times, frames),
-                      pen, contact, tuple(spans))
+                      pen, contact, tuple(spans), breaks[breaks <= frames[-1]].astype(np.int64))
 
 
 def _rows_at_times(values: np.ndarray, times: np.ndarray, at: np.ndarray) -> np.ndarray:
