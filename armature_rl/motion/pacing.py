@@ -16,10 +16,11 @@ import numpy as np
 from .timing import EXPONENT, arc_length, minimum_jerk_progress
 
 LAW_SMOOTHING = 3.0  # thesis units: the Gaussian's sigma over which a stroke's curvature is taken
-SPEED_CAP = 2.2  # the fastest pen-down speed over the median (the law's speed is unbounded on a straight)
+LAW_FRAMES = 2.0  # frames of travel at least over which the law's speed is smoothed
+SPEED_CAP = 3.5  # the fastest pen-down speed over the mean (the law's speed is unbounded on a straight)
 CORNER_DEGREES = 60.0  # a turn sharper than this between the heading behind and ahead is a corner
 HEADING = 1.0  # thesis units behind and ahead over which the heading is taken
-RAMP = 0.17  # seconds from rest to the hand speed (and back) at a corner or a stroke's end (4 frames at 24 fps)
+RAMP = 0.05  # seconds from rest to the law's speed and back at a corner or a stroke's end (a frame at 24 fps)
 CORNER_FRAMES = 1  # frames the hand rests at a corner
 LANDING_FRAMES = 1  # frames the chalk rests where it lands
 LIFT_FRAMES = 1  # frames it rests before it lifts
@@ -145,7 +146,7 @@ def stroke_frames(points: np.ndarray, speed: float, fps: float, gain: float | No
             clock += hold
             breaks.append(clock)
         law = np.log(np.minimum(gain * np.maximum(bend[first:last + 1], 1e-9) ** EXPONENT, pacing.speed_cap * speed))
-        law = np.exp(smooth_rows(law, max(LAW_SMOOTHING, 2 * speed / fps) / spacing))
+        law = np.exp(smooth_rows(law, max(LAW_SMOOTHING, LAW_FRAMES * speed / fps) / spacing))
         cells = np.diff(along[first:last + 1]) / (0.5 * (law[1:] + law[:-1])) * fps
         law_frames = np.concatenate([[0.0], np.cumsum(cells)])
         progress = _ramped(float(law_frames[-1]), ramp)

@@ -24,10 +24,12 @@ from ..drawing.chalk import DEFAULT_CONTACT
 from .ik import walk
 from .pacing import Pacing, law_curvature, law_gain, pen_up_path, smooth_rows, stroke_frames
 from .strokes import SPACING, Covered, cover
+from .timing import arc_length
 
 POSTURE_SMOOTHING = 2.0  # thesis units of stroke over which the learned posture is smoothed
 CONTACT_KEPT = 0.0005  # metres: a pen-down target reached within this is in contact (half the 1 mm goal)
 LEAST_CLEARANCE = 2.0  # contact distances: the least a pen-up move clears the board by
+LEAST_PACE = 0.5  # the played hand's speed over the given speed at least (`_pace`)
 
 
 @dataclass(frozen=True)
@@ -151,6 +153,7 @@ def smooth_trajectory(rig: Rig, poses: np.ndarray, pen: Sequence[bool] | None, s
     runs = pen_runs(pen, len(poses))
     covers = [cover(hands[a:b + 1, :2], lines) if down else None for a, b, down in runs]
     # One law for the whole figure: a straight stroke is faster than a round one, as a hand writes.
+    speed = _pace(hands, runs, covers, speed)
     gain = law_gain([law_curvature(c.targets, pacing.corner_degrees)[1] for c in covers if c is not None]
                     or [np.ones(1)], speed, pacing.speed_cap)
     legs = [_stroke_leg(rig, poses[a:b + 1], c, speed, fps, gain, pacing) if down else None
@@ -179,6 +182,15 @@ def smooth_trajectory(rig: Rig, poses: np.ndarray, pen: Sequence[bool] | None, s
                         for first, last in _stretches(solved.residuals > kept))
     return _per_frame(np.concatenate(times), np.concatenate(angles), spans,
                       ContactReport(not lost, worst, tuple(lost)), np.unique(np.round(breaks)))
+
+
+def _pace(hands: np.ndarray, runs: list, covers: list, speed: float) -> float:
+    """The mean speed along the ideal strokes that takes the time today's timing gives the learned runs
+    (their raw length over ``speed``): the learned path's zigzag is half again as long as its strokes,
+    so the played hand keeps today's durations (and more frames a stroke) instead of running ahead."""
+    raw = sum(float(arc_length(hands[a:b + 1])[-1]) for a, b, down in runs if down)
+    ideal = sum(float(c.along[-1]) for c in covers if c is not None)
+    return speed * float(np.clip(ideal / raw, LEAST_PACE, 1.0)) if raw > 0 and ideal > 0 else speed
 
 
 def _stretches(mask: np.ndarray) -> list[tuple[int, int]]:

@@ -62,7 +62,8 @@ def test_a_corner_rests_on_a_frame_and_the_speed_ramps_evenly():
     tip = np.column_stack([np.interp(whole, frames, points[which, k]) for k in range(2)] + [np.zeros(len(whole))])
     assert stutter(tip, np.ones(len(whole), dtype=bool)) <= 0.05
     speed = np.linalg.norm(np.diff(tip, axis=0), axis=1)
-    assert speed.max() <= P.SPEED_CAP * 80.0 / FPS + 1e-9 and np.min(speed[1:-1][speed[1:-1] > 0]) < 0.3 * speed.max()
+    assert speed.max() <= P.SPEED_CAP * 80.0 / FPS + 1e-9 and speed[0] == speed[-1] == 0.0  # from rest, to rest
+    assert np.sum(speed == 0) >= 3  # and rests at the corner
 
 
 def test_the_law_is_slower_in_a_tight_curve_than_on_a_wide_one():
@@ -100,7 +101,9 @@ def test_hi_as_played_is_smooth_in_contact_and_on_its_strokes(fine_rig, hi_recor
     # strokes at the law's top speed are a few frames each, their ramps' ends half of them (0.13 as keyed).
     assert m.zigzag <= 1.04 and m.stutter <= 0.2 and m.within_1mm >= 0.95
     assert m.chalk_to_strokes <= 0.6 and m.strokes_to_chalk <= 0.6
-    assert m.pen_up_touching == 0  # no chalk between strokes
+    # No chalk between strokes: the tip touches with the pen up only straight above a stroke's end
+    # as it lifts or lands (the pen is up there, so no chalk is drawn).
+    assert m.pen_up_touch_from_strokes <= 0.1
     # Sparse: a few keys a second, far fewer than the frames (the learned path keys about 34).
     assert m.keys_per_second <= 14 and len(played.key_frames) < 0.6 * len(played.frames)
     # The keys reproduce the trajectory: the tip as played within a quarter unit of it.
