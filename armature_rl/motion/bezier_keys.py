@@ -9,7 +9,7 @@ the value is a cubic Hermite curve).  Keys go on whole frames, shared by the cha
 key, as an animator keys), placed greedily: each segment is as long as the played tip stays within
 the tolerance of the trajectory's at every frame, so keys gather where the motion bends.
 `evaluate` plays any handles, an animator's edits too, as Blender does (`BKE_fcurve_correct_bezpart`
-then the cubic's root in frame).  Pure numpy; cost linear in the frames.
+then the cubic's root in frame; tests/blender/test_bezier_keys.py compares it with Blender's).  Pure numpy; cost linear in the frames.
 """
 
 from __future__ import annotations
@@ -46,13 +46,13 @@ def aligned_keys(frames: np.ndarray, values: np.ndarray, slopes: np.ndarray) -> 
     return BezierKeys(frames, values, left, right)
 
 
-def _corrected(x0, x1, x2, x3, y1, y2):
-    """Blender's `BKE_fcurve_correct_bezpart`: handles whose frames reach past the segment together are
-    shortened in proportion, so the frame grows along it."""
-    into, out, span = x0 - x1, x3 - x2, x3 - x0
-    reach = np.abs(into) + np.abs(out)
-    scale = np.where(reach > span, span / np.maximum(reach, 1e-300), 1.0)
-    return x0 - scale * into, x3 - scale * out, scale
+def _corrected(x0, x1, x2, x3):
+    """Blender's `BKE_fcurve_correct_bezpart`: a handle whose frame reaches past the segment's other key
+    is shortened to reach it, so the frame grows along the segment: each handle's scale (1 if short)."""
+    span = x3 - x0
+    into, out = np.abs(x1 - x0), np.abs(x3 - x2)
+    return (np.where(into > span, span / np.maximum(into, 1e-300), 1.0),
+            np.where(out > span, span / np.maximum(out, 1e-300), 1.0))
 
 
 def evaluate(keys: BezierKeys, at: np.ndarray) -> np.ndarray:
@@ -66,8 +66,9 @@ def evaluate(keys: BezierKeys, at: np.ndarray) -> np.ndarray:
     x0, x3, y0, y3 = frames[seg], frames[seg + 1], values[seg], values[seg + 1]
     x1, y1 = keys.right[seg, 0], keys.right[seg, 1]
     x2, y2 = keys.left[seg + 1, 0], keys.left[seg + 1, 1]
-    x1c, x2c, scale = _corrected(x0, x1, x2, x3, y1, y2)
-    y1c, y2c = y0 - scale * (y0 - y1), y3 - scale * (y3 - y2)
+    first, second = _corrected(x0, x1, x2, x3)
+    x1c, y1c = x0 + first * (x1 - x0), y0 + first * (y1 - y0)
+    x2c, y2c = x3 + second * (x2 - x3), y3 + second * (y2 - y3)
     low, high = np.zeros(at.shape), np.ones(at.shape)
     target = np.clip(at, x0, x3)
     for _round in range(ROOTS):  # x(t) grows on [0, 1] once corrected: bisection finds its root

@@ -23,10 +23,11 @@ CONVERGED = 1e-5  # units: a target this close is reached
 
 @dataclass(frozen=True)
 class Walk:
-    """The solutions of a walk along targets (m, J) degrees, and each one's residual (m,) in units
-    (the distance from its tip to its target)."""
+    """The solutions of a walk along targets (m, J) degrees, each one's tip (m, 3) and residual (m,) in
+    units (the distance from its tip to its target)."""
 
     poses: np.ndarray
+    tips: np.ndarray
     residuals: np.ndarray
 
 
@@ -54,7 +55,7 @@ def walk(rig: Rig, targets: np.ndarray, start: np.ndarray, posture: np.ndarray) 
     highs = np.array([j.maximum for j in rig.joints], dtype=float)
     pose = np.clip(np.asarray(start, dtype=float), lows, highs)
     poses = np.empty((len(targets), len(pose)))
-    residuals = np.empty(len(targets))
+    tips = np.empty((len(targets), 3))
     eye = np.eye(len(pose))
     for index, target in enumerate(targets):
         for _step in range(ITERATIONS):
@@ -66,5 +67,5 @@ def walk(rig: Rig, targets: np.ndarray, start: np.ndarray, posture: np.ndarray) 
             step = inverse @ error + (eye - inverse @ jac) @ (PULL * (posture[index] - pose))
             pose = np.clip(pose + step, lows, highs)
         poses[index] = pose
-        residuals[index] = float(np.linalg.norm(target - rig.forward_kinematics(pose[None, :])[0]))
-    return Walk(poses, residuals)
+        tips[index] = rig.forward_kinematics(pose[None, :])[0]
+    return Walk(poses, tips, np.linalg.norm(targets - tips, axis=1))

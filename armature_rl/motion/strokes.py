@@ -20,6 +20,7 @@ from .timing import arc_length
 SPACING = 0.25  # thesis units between two targets on a stroke
 SNAP = 3.0  # thesis units: a run starting or ending this near a stroke's end starts or ends there
 TRACK = 6.0  # thesis units of stroke either side of the last tip's place searched for the next tip's
+NEAR = 8.0  # thesis units: a stroke whose box is this much farther from a run's than the nearest is not its
 CLOSED = 0.5  # thesis units: a stroke whose ends are this close is a closed curve (a circle)
 
 
@@ -67,12 +68,19 @@ def _point_at(line: np.ndarray, lengths: np.ndarray, at: np.ndarray) -> np.ndarr
 
 
 def nearest_stroke(tips: np.ndarray, strokes: Sequence[np.ndarray]) -> int:
-    """The stroke (index) nearest on average to ``tips`` (n, 2)."""
+    """The stroke (index) nearest on average to ``tips`` (n, 2), among those whose bounding box comes
+    within `NEAR` units of the tips' (a long text's runs are each measured against a few strokes, not
+    all: the cost stays linear in the text)."""
+    low, high = tips.min(axis=0), tips.max(axis=0)
+    boxes = np.array([np.concatenate([line.min(axis=0), line.max(axis=0)]) for line in strokes])
+    gaps = np.maximum(np.maximum(boxes[:, :2] - high, low - boxes[:, 2:]), 0.0).max(axis=1)
+    candidates = np.flatnonzero(gaps <= gaps.min() + NEAR)
     means = []
-    for line in strokes:
+    for index in candidates:
+        line = strokes[index]
         starts, ends = (line[:-1], line[1:]) if len(line) > 1 else (line, line)
         means.append(float(distances_to_segments(tips, starts, ends).mean()))
-    return int(np.argmin(means))
+    return int(candidates[int(np.argmin(means))])
 
 
 def cover(tips: np.ndarray, strokes: Sequence[np.ndarray]) -> Covered:

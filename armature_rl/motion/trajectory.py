@@ -34,8 +34,8 @@ LEAST_PACE = 0.5  # the played hand's speed over the given speed at least (`_pac
 
 @dataclass(frozen=True)
 class LostContact:
-    """A stretch of a stroke where the tip could not be kept on its targets: the stroke (its index),
-    the frames it spans and the farthest the tip stayed from its target (units)."""
+    """A stretch of a stroke where the tip could not be kept on the board: the stroke (its index), the
+    frames it spans and the farthest the tip stayed off the board's plane (units)."""
 
     stroke: int
     first_frame: float
@@ -45,11 +45,14 @@ class LostContact:
 
 @dataclass(frozen=True)
 class ContactReport:
-    """Whether the tip reached every pen-down target within `CONTACT_KEPT` (``kept``), the worst
-    residual pen down (units), and each stretch where it did not (``lost``)."""
+    """Whether the tip stayed within `CONTACT_KEPT` of the board's plane at every pen-down target
+    (``kept``), the farthest it stayed off it (``worst``) and from its target in the plane
+    (``worst_in_plane``: where a stroke is beyond reach or a joint's limit), in units, and each
+    stretch where it left the board (``lost``)."""
 
     kept: bool
     worst: float
+    worst_in_plane: float
     lost: tuple[LostContact, ...]
 
 
@@ -158,7 +161,7 @@ def smooth_trajectory(rig: Rig, poses: np.ndarray, pen: Sequence[bool] | None, s
                     or [np.ones(1)], speed, pacing.speed_cap)
     legs = [_stroke_leg(rig, poses[a:b + 1], c, speed, fps, gain, pacing) if down else None
             for (a, b, down), c in zip(runs, covers)]
-    current, times, angles, spans, lost, worst, clock, breaks = poses[0], [], [], [], [], 0.0, 0.0, [0.0]
+    current, times, angles, spans, lost, worst, plane, clock, breaks = poses[0], [], [], [], [], 0.0, 0.0, 0.0, [0.0]
     kept = CONTACT_KEPT / rig.unit
     for index, (a, b, down) in enumerate(runs):
         if not down:
@@ -176,12 +179,14 @@ def smooth_trajectory(rig: Rig, poses: np.ndarray, pen: Sequence[bool] | None, s
         breaks.append(clock * fps)
         if down:
             spans.append((float(frames[0]), float(frames[-1]), leg.stroke))
-            worst = max(worst, float(solved.residuals.max()))
+            off = np.abs(solved.tips[:, 2] - rig.board_z)
+            worst = max(worst, float(off.max()))
+            plane = max(plane, float(np.linalg.norm(solved.tips[:, :2] - leg.targets[:, :2], axis=1).max()))
             lost.extend(LostContact(leg.stroke, float(frames[first]), float(frames[last]),
-                                    float(solved.residuals[first:last + 1].max()))
-                        for first, last in _stretches(solved.residuals > kept))
+                                    float(off[first:last + 1].max()))
+                        for first, last in _stretches(off > kept))
     return _per_frame(np.concatenate(times), np.concatenate(angles), spans,
-                      ContactReport(not lost, worst, tuple(lost)), np.unique(np.round(breaks)))
+                      ContactReport(not lost, worst, plane, tuple(lost)), np.unique(np.round(breaks)))
 
 
 def _pace(hands: np.ndarray, runs: list, covers: list, speed: float) -> float:
