@@ -9,7 +9,8 @@ the value is a cubic Hermite curve).  Keys go on whole frames, shared by the cha
 key, as an animator keys), placed greedily: each segment is as long as the played tip stays within
 the tolerance of the trajectory's at every frame, so keys gather where the motion bends.
 `evaluate` plays any handles, an animator's edits too, as Blender does (`BKE_fcurve_correct_bezpart`
-then the cubic's root in frame; tests/blender/test_bezier_keys.py compares it with Blender's).  Pure numpy; cost linear in the frames.
+then the cubic's root in frame; tests/blender/test_bezier_keys.py compares it with Blender's).
+Pure numpy; cost linear in the frames.
 """
 
 from __future__ import annotations

@@ -54,8 +54,8 @@ def _tolerances(rig: Rig, tips: np.ndarray, pen: np.ndarray, settings: MotionSet
     height = np.abs(tips[:, 2] - rig.board_z)
     near = pen | (height <= 2 * settings.contact)
     plane = np.where(near, settings.plane_tolerance, PEN_UP_TOLERANCE)
-    normal = np.where(near, settings.normal_tolerance / rig.unit,
-                      np.clip(0.5 * (height - settings.contact), settings.normal_tolerance / rig.unit, PEN_UP_TOLERANCE))
+    tight = settings.normal_tolerance / rig.unit
+    normal = np.where(near, tight, np.clip(0.5 * (height - settings.contact), tight, PEN_UP_TOLERANCE))
     return plane, normal
 
 def play_motion(rig: Rig, poses: np.ndarray, pen: Sequence[bool] | None, strokes: Sequence[np.ndarray],

@@ -114,7 +114,8 @@ class _Leg:
     seconds: np.ndarray
     posture: np.ndarray
     stroke: int
-    breaks: np.ndarray = field(default_factory=lambda: np.zeros(0))  # seconds where the acceleration changes (a key belongs there)
+    # Seconds where the acceleration changes (a key belongs there).
+    breaks: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
 def _stroke_leg(rig: Rig, poses: np.ndarray, covered: Covered, speed: float, fps: float, gain: float,

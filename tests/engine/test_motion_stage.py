@@ -68,7 +68,8 @@ def test_a_corner_rests_on_a_frame_and_the_speed_ramps_evenly():
 
 def test_the_law_is_slower_in_a_tight_curve_than_on_a_wide_one():
     angle = np.linspace(0, np.pi, 200)
-    tight, wide = 5 * np.column_stack([np.cos(angle), np.sin(angle)]), 40 * np.column_stack([np.cos(angle), np.sin(angle)])
+    circle = np.column_stack([np.cos(angle), np.sin(angle)])
+    tight, wide = 5 * circle, 40 * circle
     gain = P.law_gain([P.law_curvature(tight)[1], P.law_curvature(wide)[1]], 80.0)
     seconds = [P.stroke_frames(curve, 80.0, FPS, gain)[1][-1] / FPS for curve in (tight, wide)]
     speeds = [np.pi * r / s for r, s in zip((5, 40), seconds)]
@@ -80,7 +81,7 @@ def test_a_pen_up_move_leaves_and_meets_the_board_along_its_normal():
     points, seconds = P.pen_up_path(start, end, 63.0, 8.0, 80.0, 0.5)
     assert np.allclose(points[0], start) and np.allclose(points[-1], end) and np.all(np.diff(seconds) > 0)
     near = 63.0 - points[:, 2] <= 1.0  # within the contact distance: straight above an end
-    planar = np.minimum(np.linalg.norm(points[:, :2] - start[:2], axis=1), np.linalg.norm(points[:, :2] - end[:2], axis=1))
+    planar = np.minimum(*(np.linalg.norm(points[:, :2] - point[:2], axis=1) for point in (start, end)))
     assert near.any() and planar[near].max() < 1e-9 and (63.0 - points[:, 2]).max() == pytest.approx(8.0)
 
 
