@@ -119,9 +119,10 @@ def played_metrics(tips: np.ndarray, pen: np.ndarray, strokes: Sequence[np.ndarr
     chalk = chalk_metrics(tips, pen, lines, (board_z, contact)) if (pen & touching).any() else None
     slope, r2 = power_law(tips, touching)
     lifted = ~pen & touching
-    starts = np.concatenate([line[:-1] for line in lines])
-    ends = np.concatenate([line[1:] for line in lines])
-    stray = float(distances_to_segments(tips[lifted, :2], starts, ends).max()) if lifted.any() else 0.0
+    stray = 0.0
+    if lifted.any() and lines:
+        starts, ends = np.concatenate([line[:-1] for line in lines]), np.concatenate([line[1:] for line in lines])
+        stray = float(distances_to_segments(tips[lifted, :2], starts, ends).max())
     return PlayedMetrics(zigzag(tips, touching), stutter(tips, touching), within(tips, pen, board_z, MILLIMETRE / unit),
                          keys_per_second(key_frames, fps), None if chalk is None else chalk[0],
                          None if chalk is None else chalk[2], slope, r2, int(lifted.sum()), stray,

@@ -143,18 +143,19 @@ def smooth_trajectory(rig: Rig, poses: np.ndarray, pen: Sequence[bool] | None, s
                       speed: float, fps: float, pacing: Pacing = Pacing(),
                       contact: float = DEFAULT_CONTACT) -> Trajectory:
     """The played trajectory of learned ``poses`` (N+1, J) degrees with the ``pen`` per pose (None: a
-    figure, pen down throughout) drawing the ideal ``strokes`` (polylines on the board, (k, 2) or
-    (k, 3)), at ``speed`` units a second (the median pen down) and ``fps`` frames a second."""
+    figure, pen down throughout; all up: a reach, one move, no strokes needed) drawing the ideal
+    ``strokes`` (polylines on the board, (k, 2) or (k, 3)), at ``speed`` units a second (the mean pen
+    down, slowed as `_pace` says) and ``fps`` frames a second."""
     if rig.board_z is None:
         raise ArmatureRLError(f"rig {rig.id!r} has no board (board_z): nothing to write on")
     if not (speed > 0 and fps > 0):
         raise ArmatureRLError(f"speed and fps must be positive, got {speed} and {fps}")
     poses = np.atleast_2d(np.asarray(poses, dtype=float))
     lines = [np.atleast_2d(np.asarray(line, dtype=float))[:, :2] for line in strokes]
-    if not lines or any(len(line) == 0 for line in lines):
+    runs = pen_runs(pen, len(poses))
+    if (not lines and any(down for _a, _b, down in runs)) or any(line.size == 0 for line in lines):
         raise ArmatureRLError("the motion needs the ideal strokes, each with at least one point")
     hands = rig.forward_kinematics(poses)
-    runs = pen_runs(pen, len(poses))
     covers = [cover(hands[a:b + 1, :2], lines) if down else None for a, b, down in runs]
     # One law for the whole figure: a straight stroke is faster than a round one, as a hand writes.
     speed = _pace(hands, runs, covers, speed)

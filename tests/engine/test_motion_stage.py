@@ -140,3 +140,27 @@ def test_played_metrics_of_a_zigzag_are_worse():
     assert smooth.zigzag == pytest.approx(1.0, abs=1e-3) and rough.zigzag > 1.04
     assert smooth.stutter == pytest.approx(0.0, abs=1e-9) and smooth.within_1mm == 1.0
     assert rough.chalk_to_strokes == pytest.approx(0.6, abs=1e-6)
+
+
+def test_a_reach_is_one_move_clear_of_the_board(fine_rig, hi_record):
+    poses = np.asarray(hi_record["poses"])[:40]
+    played = play_motion(fine_rig, poses, [False] * len(poses), [], 80.0, FPS)
+    tip = fine_rig.forward_kinematics(played.angles)
+    ends = fine_rig.forward_kinematics(poses[[0, -1]])
+    assert not played.pen.any() and np.allclose(tip[[0, -1]], ends, atol=0.3)
+    assert played.metrics.within_1mm is None and played.metrics.chalk_to_strokes is None
+    with pytest.raises(ArmatureRLError, match="needs the ideal strokes"):
+        play_motion(fine_rig, poses, None, [], 80.0, FPS)
+
+
+def test_a_chain_rig_plays_the_same_motion_through_its_own_kinematics(fine_rig, hi_record, hi_played):
+    from armature_rl.core.rig import rig_from_dict
+
+    from .test_chain import dh_as_chain
+    chain = rig_from_dict(dh_as_chain(fine_rig))
+    played = play_motion(chain, np.asarray(hi_record["poses"]), hi_record["pen"], _strokes(hi_record), 80.0, FPS)
+    assert played.contact.kept and played.metrics.zigzag <= 1.04
+    assert np.allclose(played.smooth, hi_played.smooth, atol=1e-3)  # the same arm, bones instead of DH rows
+    # This chain's unit is a metre (arm4's is 5 mm): its keys hold the tip within a millimetre's share of it.
+    tip = chain.forward_kinematics(played.angles)
+    assert chain.unit == 1.0 and np.mean(np.abs(tip[played.pen, 2] - 63.0) <= 0.2) >= 0.95
