@@ -17,7 +17,7 @@ from ..core.rig import Rig
 NUDGE = 1e-3  # degrees: the numerical Jacobian's step (forward differences; its error is about 1e-5 units)
 DAMPING = 0.05  # units: the least-squares damping (steps stay small where the arm is stretched out)
 PULL = 0.3  # the share of the gap to the wanted posture closed per step, in the null space
-ITERATIONS = 4  # solves per target at most (a target a quarter unit from the last converges in one or two)
+ITERATIONS = 8  # solves per target at most (a target a quarter unit from the last converges in one or two)
 CONVERGED = 1e-5  # units: a target this close is reached
 
 
@@ -47,6 +47,12 @@ def _inverse3(matrix: np.ndarray) -> np.ndarray:
     return np.array(adjugate) / (a * adjugate[0][0] + b * adjugate[0][1] + c * adjugate[0][2])
 
 
+def _solve(jac: np.ndarray, error: np.ndarray, pull: np.ndarray, eye: np.ndarray) -> np.ndarray:
+    """The damped least-squares step toward ``error`` plus ``pull`` in the Jacobian's null space."""
+    inverse = jac.T @ _inverse3(jac @ jac.T + DAMPING ** 2 * np.eye(3))
+    return inverse @ error + (eye - inverse @ jac) @ pull
+
+
 def walk(rig: Rig, targets: np.ndarray, start: np.ndarray, posture: np.ndarray) -> Walk:
     """The poses that put the tip on each of ``targets`` (m, 3) in turn, from ``start`` (J,), each pulled
     toward its row of ``posture`` (m, J) where the tip leaves the freedom, inside the joint limits."""
@@ -63,8 +69,12 @@ def walk(rig: Rig, targets: np.ndarray, start: np.ndarray, posture: np.ndarray) 
             error = target - tip
             if float(error @ error) < CONVERGED ** 2:
                 break
-            inverse = jac.T @ _inverse3(jac @ jac.T + DAMPING ** 2 * np.eye(3))
-            step = inverse @ error + (eye - inverse @ jac) @ (PULL * (posture[index] - pose))
+            step = _solve(jac, error, PULL * (posture[index] - pose), eye)
+            # A joint at its limit that the step pushes past it is held there, and the step solved
+            # again without it (clipping alone would leave the tip short of its target).
+            held = ((pose <= lows) & (step < 0)) | ((pose >= highs) & (step > 0))
+            if held.any():
+                step = _solve(jac * ~held, error, PULL * (posture[index] - pose) * ~held, eye)
             pose = np.clip(pose + step, lows, highs)
         poses[index] = pose
         tips[index] = rig.forward_kinematics(pose[None, :])[0]
