@@ -98,15 +98,13 @@ def test_hi_as_played_is_smooth_in_contact_and_on_its_strokes(fine_rig, hi_recor
     played = hi_played
     m = played.metrics
     assert played.contact.kept and not played.contact.lost
-    # Stutter: the target is 0.05 (met on SOS's trajectory and HELLO WORLD as keyed); HI's short straight
-    # strokes at the law's top speed are a few frames each, their ramps' ends half of them (0.13 as keyed).
-    assert m.zigzag <= 1.04 and m.stutter <= 0.2 and m.within_1mm >= 0.95
+    assert m.zigzag <= 1.04 and m.stutter <= 0.05 and m.within_1mm >= 0.95  # issue 34's targets
     assert m.chalk_to_strokes <= 0.6 and m.strokes_to_chalk <= 0.6
     # No chalk between strokes: the tip touches with the pen up only straight above a stroke's end
     # as it lifts or lands (the pen is up there, so no chalk is drawn).
     assert m.pen_up_touch_from_strokes <= 0.1
     # Sparse: a few keys a second, far fewer than the frames (the learned path keys about 34).
-    assert m.keys_per_second <= 14 and len(played.key_frames) < 0.6 * len(played.frames)
+    assert m.keys_per_second <= 8 and len(played.key_frames) < 0.4 * len(played.frames)
     # The keys reproduce the trajectory: the tip as played within a quarter unit of it.
     gap = fine_rig.forward_kinematics(played.angles) - fine_rig.forward_kinematics(played.smooth)
     assert np.abs(gap[played.pen]).max() <= 0.26
