@@ -1,4 +1,5 @@
-"""Rigs as data, and Denavit-Hartenberg forward kinematics (thesis step 1).
+"""Rigs as data (thesis step 1), their grids, and rigs from JSON or presets; the Denavit-Hartenberg
+products are `dh.py`'s, the strict reading of a rig's parts `rig_parts.py`'s.
 
 A rig is a chain of revolute joints, each on a grid of angles, with one DH
 row per joint.  Joint angles are degrees.  The hand is the origin of the last
@@ -19,9 +20,10 @@ from typing import Iterable, Sequence
 import numpy as np
 
 from .chain import Chain, chain_from_dict, check_unit
+from .rig_parts import Joint, base_of, check_count, dh_rows_of, joints_of, number_of
+from .dh import DHLink, dh_matrices, dh_numbers, forward_kinematics, nudged_hands
 from ..common.errors import ArmatureRLError
 from ..common.presets import load_preset, preset_names, read_json_file
-from ..common.values import is_real
 
 # States are numbered in 64-bit integers (numpy's index arithmetic): a grid
 # with more poses cannot be numbered.  Nothing is allocated per grid state;
@@ -30,42 +32,8 @@ from ..common.values import is_real
 MAX_STATES = 2**62
 # One action digit per move, two per joint: 0-9 then a-z.
 MAX_JOINTS = 18
-# Grid values per joint above which a step is refused before any arithmetic
-# on the count (a step of 1e-320 degrees would overflow).
-MAX_JOINT_VALUES = 1_000_000
-# Up to this many poses forward kinematics runs on Python floats (`Rig._few_hands`): numpy's
-# per-call cost is most of the time for the few poses of a Jacobian or an IK step.
-FEW_POSES = 16
-NUDGE_SHARED_MIN = 256  # poses from which `Rig.nudged_hands` shares the links before a moved joint
-NUDGE_SHARED_MIN_CHAIN = 100  # and a chain's bones (`Chain.nudged_hands`; 6 joints gain from 60, 4 from 150)
 SHARED_DERIVED_RIGS = 4  # rigs whose `Rig.derived` is kept for another Rig of the same numbers
 _SHARED_DERIVED: dict = {}  # a rig's `to_dict` as JSON -> its derived dict, the most recently used last
-
-
-@dataclass(frozen=True)
-class Joint:
-    name: str
-    minimum: float
-    maximum: float
-    step: float = 10.0
-    bone: str = ""
-    plus: str = ""
-    minus: str = ""
-
-    @property
-    def count(self) -> int:
-        return int(round((self.maximum - self.minimum) / self.step)) + 1
-
-    def values(self) -> np.ndarray:
-        return self.minimum + self.step * np.arange(self.count, dtype=float)
-
-
-@dataclass(frozen=True)
-class DHLink:
-    a: float
-    alpha: float
-    d: float
-    theta_offset: float
 
 
 @dataclass(frozen=True)
@@ -216,87 +184,18 @@ class Rig:
         return matrix
 
     def forward_kinematics(self, poses: np.ndarray) -> np.ndarray:
-        """Hand positions (N, 3) in the thesis frame for poses (N, J) in degrees."""
-        poses = np.atleast_2d(np.asarray(poses, dtype=float))
-        if self.chain is not None:
-            return self.chain.forward_kinematics(poses)
-        if 0 < poses.shape[0] <= FEW_POSES:
-            return self._few_hands(poses)
-        # Only the translation column is needed, so chain (rotation, origin)
-        # instead of full 4x4 products: about three times faster for the
-        # whole grid, and this runs once per rig and learning task.
-        state = self._base_state(poses.shape[0])
-        for k, link in enumerate(self.dh):
-            theta = np.radians(poses[:, k] + link.theta_offset)
-            state = _through_link(state, np.cos(theta)[:, None], np.sin(theta)[:, None], link)
-        return state[3]
+        """Hand positions (N, 3) in the thesis frame for poses (N, J) in degrees (`dh.forward_kinematics`)."""
+        return forward_kinematics(self, poses)
 
     def nudged_hands(self, poses: np.ndarray, h: float) -> np.ndarray:
-        """The hand at each pose (N, J) and at it with each joint in turn ``h`` degrees further, (N, J+1, 3):
-        bit for bit `forward_kinematics` of those N (J+1) poses (a numerical Jacobian's), but a pose moved
-        at joint k goes on from its pose's frame before k, and shares its sines and cosines after it:
-        J (J+3)/2 links' products and 2J sines of N poses instead of J (J+1) of each."""
-        poses = np.atleast_2d(np.asarray(poses, dtype=float))
-        n, j = poses.shape
-        if self.chain is not None and n >= NUDGE_SHARED_MIN_CHAIN:
-            shared = self.chain.nudged_hands(poses, h)
-            if shared is not None:
-                return shared
-        # -0.0 + 0.0 is 0.0: a batch's unmoved angles are pose + h * 0, which may change a zero's sign.
-        # Below `NUDGE_SHARED_MIN` poses the 2J calls cost more than the products they save.
-        if self.chain is not None or n < NUDGE_SHARED_MIN or (np.signbit(poses) & (poses == 0)).any():
-            batch = np.repeat(poses[:, None, :], j + 1, axis=1)
-            batch[:, 1:, :] += h * np.eye(j)[None]
-            return self.forward_kinematics(batch.reshape(-1, j)).reshape(n, j + 1, 3)
-        # Through link k go the poses and those moved at a joint before k (each as far as its pose's
-        # frame before the move), and the poses moved at k, which go on from the poses' frame there:
-        # J calls on (2..J+1) N rows, in the order [poses, moved at 0, ..., moved at J-1].
-        state = self._base_state(2 * n)
-        for k, link in enumerate(self.dh):
-            theta = np.radians(poses[:, k] + link.theta_offset)
-            moved = np.radians((poses[:, k] + h) + link.theta_offset)
-            if k:
-                state = tuple(np.concatenate([part, part[:n]]) for part in state)
-            c = np.concatenate([np.tile(np.cos(theta), k + 1), np.cos(moved)])[:, None]
-            s = np.concatenate([np.tile(np.sin(theta), k + 1), np.sin(moved)])[:, None]
-            state = _through_link(state, c, s, link)
-        return state[3].reshape(j + 1, n, 3).transpose(1, 0, 2)
-
-    def _base_state(self, count: int) -> tuple:
-        """`_through_link`'s state before the first link: the base's columns (3,), which broadcast against
-        the first link's (N, 1) angles by themselves, and the origin (N, 3)."""
-        base = np.asarray(self.base, dtype=float)
-        return base[:, 0], base[:, 1], base[:, 2], np.zeros((count, 3))
+        """The hand at each pose (N, J) and at it with each joint in turn ``h`` degrees further, (N, J+1, 3)
+        (`dh.nudged_hands`)."""
+        return nudged_hands(self, poses, h)
 
     @cached_property
     def _dh_numbers(self) -> tuple:
-        """What `_few_hands` reads of the DH rows: the theta offsets (J,), per link (a, d, cos alpha,
-        sin alpha) as `forward_kinematics` computes them, and the base's columns, as Python floats."""
-        offsets = np.array([link.theta_offset for link in self.dh], dtype=float)
-        links = tuple((link.a, link.d, math.cos(math.radians(link.alpha)), math.sin(math.radians(link.alpha)))
-                      for link in self.dh)
-        base = np.asarray(self.base, dtype=float)
-        return offsets, links, tuple(tuple(base[:, k].tolist()) for k in range(3))
-
-    def _few_hands(self, poses: np.ndarray) -> np.ndarray:
-        """`forward_kinematics` of a few poses (a Jacobian's, one IK step's): the same products and
-        sums in the same order, on Python floats after numpy's own cosines and sines (one call each
-        for every link, not one per link), so the same numbers bit for bit in a tenth of the time."""
-        offsets, links, (first, second, third) = self._dh_numbers
-        theta = np.radians(poses[:, :len(links)] + offsets)
-        hands = []
-        for cosines, sines in zip(np.cos(theta).tolist(), np.sin(theta).tolist()):
-            (f0, f1, f2), (g0, g1, g2), (h0, h1, h2) = first, second, third
-            o0 = o1 = o2 = 0.0
-            for (a, d, ca, sa), c, s in zip(links, cosines, sines):
-                x0, x1, x2 = f0 * c + g0 * s, f1 * c + g1 * s, f2 * c + g2 * s
-                y0, y1, y2 = -f0 * s + g0 * c, -f1 * s + g1 * c, -f2 * s + g2 * c
-                o0, o1, o2 = o0 + a * x0 + d * h0, o1 + a * x1 + d * h1, o2 + a * x2 + d * h2
-                f0, f1, f2 = x0, x1, x2
-                g0, g1, g2, h0, h1, h2 = (y0 * ca + h0 * sa, y1 * ca + h1 * sa, y2 * ca + h2 * sa,
-                                          -y0 * sa + h0 * ca, -y1 * sa + h1 * ca, -y2 * sa + h2 * ca)
-            hands.append((o0, o1, o2))
-        return np.array(hands, dtype=float)
+        """What `dh.few_hands` reads of the DH rows, made once (`dh.dh_numbers`)."""
+        return dh_numbers(self)
 
     def hand_positions(self) -> np.ndarray:
         """The hand at every grid pose, in state order (S, 3)."""
@@ -324,7 +223,7 @@ class Rig:
         joints = []
         for joint in self.joints:
             span = joint.maximum - joint.minimum
-            _check_count(span / step, f"step {step:g}", joint.name)
+            check_count(span / step, f"step {step:g}", joint.name)
             if abs(span / step - round(span / step)) > 1e-9:
                 raise ArmatureRLError(
                     f"step {step:g} does not divide the range of {joint.name} "
@@ -378,39 +277,6 @@ class Rig:
         }
 
 
-def _through_link(state: tuple, c: np.ndarray, s: np.ndarray, link: DHLink) -> tuple:
-    """The frame after ``link`` at angles of cosines ``c`` and sines ``s`` (N, 1) from the frame before it, each frame as
-    its rotation's three columns (N, 3) and its origin (N, 3): the same products in the same order as the
-    stacked (N, 3, 3) form, without a stack and strided reads per link."""
-    first, second, third, origin = state
-    ca, sa = math.cos(math.radians(link.alpha)), math.sin(math.radians(link.alpha))
-    x_axis = first * c + second * s
-    y_axis = -first * s + second * c
-    z_axis = third
-    origin = origin + link.a * x_axis + link.d * z_axis
-    return x_axis, y_axis * ca + z_axis * sa, -y_axis * sa + z_axis * ca, origin
-
-
-def dh_matrices(theta_deg: np.ndarray, link: DHLink) -> np.ndarray:
-    """The standard DH A-matrices Rz(theta) Tz(d) Tx(a) Rx(alpha), shape (N, 4, 4)."""
-    theta = np.radians(np.asarray(theta_deg, dtype=float))
-    alpha = math.radians(link.alpha)
-    c, s = np.cos(theta), np.sin(theta)
-    ca, sa = math.cos(alpha), math.sin(alpha)
-    matrices = np.zeros(theta.shape + (4, 4))
-    matrices[..., 0, 0] = c
-    matrices[..., 0, 1] = -s * ca
-    matrices[..., 0, 2] = s * sa
-    matrices[..., 0, 3] = link.a * c
-    matrices[..., 1, 0] = s
-    matrices[..., 1, 1] = c * ca
-    matrices[..., 1, 2] = -c * sa
-    matrices[..., 1, 3] = link.a * s
-    matrices[..., 2, 1] = sa
-    matrices[..., 2, 2] = ca
-    matrices[..., 2, 3] = link.d
-    matrices[..., 3, 3] = 1.0
-    return matrices
 
 
 def check_state_space(rig: Rig) -> None:
@@ -421,19 +287,6 @@ def check_state_space(rig: Rig) -> None:
             f"64-bit numbers can index: use a coarser step or fewer joints"
         )
 
-
-def _check_count(intervals: float, what: str, joint: str) -> None:
-    if not (math.isfinite(intervals) and intervals <= MAX_JOINT_VALUES):
-        raise ArmatureRLError(
-            f"{what} gives joint {joint} more than {MAX_JOINT_VALUES:,} grid values: use a coarser step"
-        )
-
-
-def _number(data: dict, key: str, where: str, default=None) -> float:
-    value = data.get(key, default)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not is_real(value):
-        raise ArmatureRLError(f"{where}: {key!r} must be a number, got {value!r:.40}")
-    return float(value)
 
 
 def rig_from_dict(data: dict) -> Rig:
@@ -448,7 +301,7 @@ def rig_from_dict(data: dict) -> Rig:
     if not isinstance(links, dict):
         raise ArmatureRLError(f"{where}: 'links' must map names to lengths")
     for name in links:
-        _number(links, name, f"{where} links")
+        number_of(links, name, f"{where} links")
     joints_data = data.get("joints")
     if not isinstance(joints_data, list) or not joints_data:
         raise ArmatureRLError(f"{where}: 'joints' must be a non-empty list")
@@ -456,7 +309,7 @@ def rig_from_dict(data: dict) -> Rig:
         raise ArmatureRLError(
             f"{where}: {len(joints_data)} joints; at most {MAX_JOINTS} (two action digits 0-9, a-z per joint)"
         )
-    joints = _joints_of(joints_data, where)
+    joints = joints_of(joints_data, where)
     kind = data.get("kinematics", "dh")
     if kind == "chain":
         return _chain_rig(data, joints, joints_data, where)
@@ -465,11 +318,11 @@ def rig_from_dict(data: dict) -> Rig:
     dh_data = data.get("dh")
     if not isinstance(dh_data, list) or len(dh_data) != len(joints):
         raise ArmatureRLError(f"{where}: 'dh' needs one row per joint ({len(joints)})")
-    dh_rows = _dh_rows_of(dh_data, links, where)
-    base_array = _base_of(data, where)
+    dh_rows = dh_rows_of(dh_data, links, where)
+    base_array = base_of(data, where)
     board = data.get("board_z")
-    board_z = None if board is None else _number(data, "board_z", where)
-    unit = _number(data, "unit", where, 0.005)
+    board_z = None if board is None else number_of(data, "board_z", where)
+    unit = number_of(data, "unit", where, 0.005)
     if unit <= 0:
         raise ArmatureRLError(f"{where}: 'unit' must be positive")
     rig = Rig(
@@ -488,70 +341,15 @@ def rig_from_dict(data: dict) -> Rig:
     return rig
 
 
-def _joints_of(joints_data: list, where: str) -> tuple[Joint, ...]:
-    """A rig's joints from its JSON list: each with a name, a range its step divides, and distinct names."""
-    joints = []
-    for k, item in enumerate(joints_data):
-        if not isinstance(item, dict) or not isinstance(item.get("name"), str):
-            raise ArmatureRLError(f"{where}: joint {k} needs a 'name'")
-        joint_where = f"{where} joint {item['name']!r}"
-        lo, hi = _number(item, "min", joint_where), _number(item, "max", joint_where)
-        step = _number(item, "step", joint_where, 10.0)
-        if step <= 0 or hi < lo:
-            raise ArmatureRLError(f"{joint_where}: needs min <= max and a positive step")
-        _check_count((hi - lo) / step, f"{joint_where}: step {step:g}", item["name"])
-        if abs((hi - lo) / step - round((hi - lo) / step)) > 1e-9:
-            raise ArmatureRLError(f"{joint_where}: step {step:g} does not divide {lo:g}..{hi:g}")
-        joints.append(Joint(item["name"], lo, hi, step, str(item.get("bone") or item["name"]),
-                            str(item.get("plus") or item["name"] + "+"),
-                            str(item.get("minus") or item["name"] + "-")))
-    names = [j.name for j in joints]
-    if len(set(names)) != len(names):
-        raise ArmatureRLError(f"{where}: joint names must be distinct")
-    return tuple(joints)
-
-
-def _dh_rows_of(dh_data: list, links: dict, where: str) -> tuple[dict, ...]:
-    """A DH rig's rows: each value a number, or the name of one of its ``links``."""
-    dh_rows = []
-    for k, row in enumerate(dh_data):
-        if not isinstance(row, dict):
-            raise ArmatureRLError(f"{where}: dh row {k + 1} must be an object")
-        checked = {}
-        for key in ("a", "alpha", "d", "theta_offset"):
-            value = row.get(key, 0)
-            if isinstance(value, str):
-                if value not in links:
-                    raise ArmatureRLError(f"{where}: dh row {k + 1} names unknown link {value!r}")
-                checked[key] = value
-            else:
-                checked[key] = _number({key: value}, key, f"{where} dh row {k + 1}")
-        dh_rows.append(checked)
-    return tuple(dh_rows)
-
-
-def _base_of(data: dict, where: str) -> np.ndarray:
-    """A DH rig's base rotation (the identity when it gives none), a proper 3x3 rotation."""
-    base = data.get("base", [[1, 0, 0], [0, 1, 0], [0, 0, 1]])
-    try:
-        base_array = np.asarray(base, dtype=float) if isinstance(base, list) else None
-    except (ValueError, TypeError, OverflowError):  # ragged rows, text, huge numbers
-        base_array = None
-    if base_array is None or base_array.shape != (3, 3) or not np.allclose(
-        base_array @ base_array.T, np.eye(3), atol=1e-9
-    ) or np.linalg.det(base_array) < 0:
-        raise ArmatureRLError(f"{where}: 'base' must be a 3x3 rotation matrix")
-    return base_array
-
 
 def _chain_rig(data: dict, joints: tuple, joints_data: list, where: str) -> Rig:
     chain = chain_from_dict(data, joints_data, where)
     board = data.get("board_z")
     unit = chain.unit
     if "unit" in data:
-        check_unit(chain, _number(data, "unit", where), where)
+        check_unit(chain, number_of(data, "unit", where), where)
     rig = Rig(id=data["id"], joints=joints, dh_rows=(), board_z=None if board is None else
-              _number(data, "board_z", where), unit=unit, name=str(data.get("name", data["id"])),
+              number_of(data, "board_z", where), unit=unit, name=str(data.get("name", data["id"])),
               description=str(data.get("description", "")), chain=chain)
     check_state_space(rig)
     return rig

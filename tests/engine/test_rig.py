@@ -108,13 +108,13 @@ def test_grids_that_64_bit_numbers_cannot_index_are_refused(arm4):
 
 
 def test_a_few_poses_on_python_floats_give_the_array_paths_hands_bit_for_bit(arm2, arm4, monkeypatch):
-    """Forward kinematics runs on Python floats up to `FEW_POSES` poses (`Rig._few_hands`) and on numpy
+    """Forward kinematics runs on Python floats up to `FEW_POSES` poses (`dh.few_hands`) and on numpy
     arrays above: the same hands bit for bit, signed zeros too, on arm2, arm4 and DH rows with offsets,
     twists and d of their own under a turned base (the array path is checked against the closed forms
     above)."""
     from dataclasses import replace
 
-    from armature_rl.core import rig as rig_module
+    from armature_rl.core import dh
 
     rng = np.random.default_rng(3)
     rows = tuple({"a": a, "alpha": alpha, "d": d, "theta_offset": offset} for a, alpha, d, offset in
@@ -124,11 +124,11 @@ def test_a_few_poses_on_python_floats_give_the_array_paths_hands_bit_for_bit(arm
     cases = []
     for rig in (arm2, arm4, other):
         width = len(rig.joints)
-        for count in range(1, rig_module.FEW_POSES + 1):
+        for count in range(1, dh.FEW_POSES + 1):
             cases.append((rig, rng.uniform(-400.0, 400.0, (count, width))))
             cases.append((rig, rng.choice([0.0, -0.0, 90.0, -90.0, 180.0, 45.0], (count, width))))
     few = [rig.forward_kinematics(poses) for rig, poses in cases]
-    monkeypatch.setattr(rig_module, "FEW_POSES", 0)  # every call on arrays
+    monkeypatch.setattr(dh, "FEW_POSES", 0)  # every call on arrays
     for (rig, poses), hands in zip(cases, few):
         arrays = rig.forward_kinematics(poses)
         assert hands.shape == arrays.shape == (len(poses), 3)
@@ -142,7 +142,7 @@ def test_a_jacobians_nudged_poses_share_the_links_before_their_joint_bit_for_bit
     signed zeros that make it take the plain path."""
     from dataclasses import replace
 
-    from armature_rl.core import rig as rig_module
+    from armature_rl.core import dh
 
     rng = np.random.default_rng(5)
     rows = tuple({"a": a, "alpha": alpha, "d": d, "theta_offset": offset} for a, alpha, d, offset in
@@ -151,7 +151,7 @@ def test_a_jacobians_nudged_poses_share_the_links_before_their_joint_bit_for_bit
     other = replace(arm4, dh_rows=rows, base=tuple(map(tuple, turned.tolist())))
     for rig in (arm2, arm4, other):
         width = len(rig.joints)
-        for count in (1, rig_module.NUDGE_SHARED_MIN - 1, rig_module.NUDGE_SHARED_MIN, 3 * rig_module.NUDGE_SHARED_MIN):
+        for count in (1, dh.NUDGE_SHARED_MIN - 1, dh.NUDGE_SHARED_MIN, 3 * dh.NUDGE_SHARED_MIN):
             for poses in (rng.uniform(-400.0, 400.0, (count, width)),
                           rng.choice([0.0, 90.0, -90.0, 180.0, 45.0], (count, width)),
                           rng.choice([0.0, -0.0, 30.0], (count, width))):
