@@ -27,7 +27,7 @@ from .common.presets import read_json_file
 from .research.processes import run_in_processes
 from .files.records import FigureRecord, alphabet_text, dumps, figure_record, record_text
 from .files.report import plain_table
-from .core.rig import load_rig, rig_names
+from .core.rig_file import load_rig, rig_names
 from .common.safe_io import check_output_path, write_text_safely
 from .core.world import GridWorld
 from .writing.text_job import TEXT_SPECS, TextOptions, plan_text, write_text

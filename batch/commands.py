@@ -18,7 +18,8 @@ from ..armature_rl.drawing.job import Task
 from ..armature_rl.core.params import LearningParams
 from ..armature_rl.files.records import FigureRecord, alphabet_text, check_record_fits, load_alphabet, record_text
 from ..armature_rl.files.report import figure_curves, learning_curves_svg, markdown_table, plain_table
-from ..armature_rl.core.rig import Rig, load_rig
+from ..armature_rl.core.rig import Rig
+from ..armature_rl.core.rig_file import load_rig
 from ..armature_rl.common.safe_io import write_text_safely
 from ..armature_rl.files.svg import drawing_svg
 from ..armature_rl.motion.timeline import LaidFigure, lay_out

@@ -7,7 +7,7 @@ import bpy
 from ..armature_rl.common.errors import ArmatureRLError
 from ..armature_rl.drawing.figures import figure_names, load_figure
 from ..armature_rl.files.records import FigureRecord, check_record_fits
-from ..armature_rl.core.rig import load_rig
+from ..armature_rl.core.rig_file import load_rig
 from ..scene.board import build_board
 from ..scene.presets import addon_preferences, preset_folders
 from ..scene.rig import build_rig, require_rig, set_pose

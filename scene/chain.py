@@ -38,7 +38,8 @@ from mathutils import Matrix, Vector
 from ..armature_rl.drawing.chalk import DEFAULT_CONTACT
 from ..armature_rl.core.chain import EULER_ORDERS, TASK_LENGTH
 from ..armature_rl.common.errors import ArmatureRLError
-from ..armature_rl.core.rig import Rig, rig_from_dict
+from ..armature_rl.core.rig import Rig
+from ..armature_rl.core.rig_file import rig_from_dict
 from .chain_dofs import FRONT, default_dofs, elbow_forward
 from .convention import update
 

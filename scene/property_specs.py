@@ -13,7 +13,7 @@ import zlib
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty
 
 from ..armature_rl.drawing import figures as engine_figures
-from ..armature_rl.core import rig as engine_rig
+from ..armature_rl.core import rig_file as engine_rig
 from ..armature_rl.common.errors import ArmatureRLError
 from ..armature_rl.core.params import ParamSpec
 from .presets import preset_folders

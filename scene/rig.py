@@ -19,7 +19,8 @@ import numpy as np
 from mathutils import Matrix
 
 from ..armature_rl.common.errors import ArmatureRLError
-from ..armature_rl.core.rig import Rig, rig_from_dict
+from ..armature_rl.core.rig import Rig
+from ..armature_rl.core.rig_file import rig_from_dict
 from .chain_posing import set_chain_pose
 from .convention import (C, chalk_material, ensure_object_mode, is_ours, is_rig_object, link, mark, material,
                          object_in_scene, our_children, remove_object, to_local, to_thesis, update, view_layer_of)

@@ -28,10 +28,10 @@ B_CHAIN = "tests/blender/test_chain.py"
 B_DRAW = "tests/blender/test_panel_draw.py"
 
 MUTANTS = [
-    # armature_rl/core/chain.py: the frame's similarity check
-    ("armature_rl/core/chain.py", "if not (scale > 0) or not np.allclose(linear @ linear.T, scale * scale * np.eye(3), "
+    # armature_rl/core/rig_file.py: the frame's similarity check
+    ("armature_rl/core/rig_file.py", "if not (scale > 0) or not np.allclose(linear @ linear.T, scale * scale * np.eye(3), "
      "atol=1e-6 * scale * scale) \\", "if not (scale > 0) \\", [E_MUT]),
-    ("armature_rl/core/chain.py", "if not (scale > 0) or", "if not (scale != 0) or", [E_MUT]),
+    ("armature_rl/core/rig_file.py", "if not (scale > 0) or", "if not (scale != 0) or", [E_MUT]),
     # armature_rl/drawing/chalk.py
     ("armature_rl/drawing/chalk.py", "cell = radius + 0.5 * float(np.sqrt(length2.max())) + 1e-9",
      "cell = radius + 0.25 * float(np.sqrt(length2.max())) + 1e-9", [E_MUT]),

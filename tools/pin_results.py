@@ -16,7 +16,7 @@ def pinned() -> dict:
     from armature_rl.drawing.figures import THESIS_FIGURES, load_figure
     from armature_rl.drawing.job import learn_figures
     from armature_rl.core.params import load_params
-    from armature_rl.core.rig import load_rig
+    from armature_rl.core.rig_file import load_rig
     from armature_rl.limbs.two_limbs import corridor_reach, reach_params
     from armature_rl.core.world import GridWorld
     from armature_rl.writing.text_job import plan_text, write_text

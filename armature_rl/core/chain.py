@@ -35,7 +35,6 @@ from typing import Sequence
 
 import numpy as np
 
-from ..common.errors import ArmatureRLError
 
 TASK_LENGTH = 140.0  # the thesis arm's a1 + a2
 AXES = "XYZ"
@@ -336,75 +335,3 @@ def axis_rotations(axis: int, angles: np.ndarray) -> np.ndarray:
 
 def _rows(matrix) -> list:
     return [[float(v) for v in row] for row in matrix]
-
-
-def _matrix(value, where: str, shape=(4, 4)) -> np.ndarray:
-    try:
-        array = np.asarray(value, dtype=float) if isinstance(value, list) else None
-    except (ValueError, TypeError, OverflowError):
-        array = None
-    if array is None or array.shape != shape or not np.isfinite(array).all():
-        raise ArmatureRLError(f"{where} must be a {shape[0]}x{shape[1]} matrix of numbers")
-    return array
-
-
-def _similarity(array: np.ndarray, where: str) -> None:
-    """A rotation times a positive uniform scale, plus a translation (what bone chains keep rigid)."""
-    linear = array[:3, :3]
-    scale = np.cbrt(np.linalg.det(linear))
-    if not (scale > 0) or not np.allclose(linear @ linear.T, scale * scale * np.eye(3), atol=1e-6 * scale * scale) \
-            or not np.allclose(array[3], [0, 0, 0, 1]):
-        raise ArmatureRLError(f"{where} must be a rotation with a uniform scale and a translation")
-
-
-def chain_from_dict(data: dict, joints_data: list, where: str) -> Chain:
-    """The chain of a rig JSON (``"kinematics": "chain"``), its joints given by ``bone`` and ``axis``."""
-    bones_data = data.get("bones")
-    if not isinstance(bones_data, list) or not bones_data:
-        raise ArmatureRLError(f"{where}: a chain rig needs a non-empty list 'bones'")
-    bones, index = [], {}
-    for k, item in enumerate(bones_data):
-        if not isinstance(item, dict) or not isinstance(item.get("name"), str) or not item["name"]:
-            raise ArmatureRLError(f"{where}: bone {k} needs a 'name'")
-        name = item["name"]
-        if name in index:
-            raise ArmatureRLError(f"{where}: bone {name!r} is listed twice")
-        rest = _matrix(item.get("rest"), f"{where} bone {name!r} 'rest'")
-        _similarity(rest, f"{where} bone {name!r} 'rest'")
-        mode = item.get("rotation_mode", "XYZ")
-        if mode not in ROTATION_MODES:
-            raise ArmatureRLError(f"{where} bone {name!r}: rotation_mode must be one of "
-                                  f"{', '.join(ROTATION_MODES)}, got {mode!r:.40}")
-        fixed = _matrix(item.get("fixed", [0.0, 0.0, 0.0]), f"{where} bone {name!r} 'fixed'", (3,))
-        index[name] = k
-        bones.append(ChainBone(name, tuple(map(tuple, rest)), mode, tuple(map(float, fixed))))
-    dofs = []
-    for item in joints_data:
-        bone, axis = item.get("bone"), item.get("axis")
-        joint_where = f"{where} joint {item['name']!r}"
-        if bone not in index:
-            raise ArmatureRLError(f"{joint_where}: 'bone' must name one of the chain's bones "
-                                  f"({', '.join(index)}), got {bone!r:.40}")
-        if axis not in tuple(AXES):
-            raise ArmatureRLError(f"{joint_where}: 'axis' must be X, Y or Z, got {axis!r:.40}")
-        dof = (index[bone], AXES.index(axis))
-        if dof in dofs:
-            raise ArmatureRLError(f"{joint_where}: bone {bone!r} axis {axis} is already a joint")
-        if dofs and dof[0] < dofs[-1][0]:
-            raise ArmatureRLError(f"{joint_where}: joints must follow the bones' order")
-        dofs.append(dof)
-    end = data.get("end_effector", {})
-    if not isinstance(end, dict):
-        raise ArmatureRLError(f"{where}: 'end_effector' must be an object")
-    point = _matrix(end.get("point"), f"{where} end_effector 'point'", (3,))
-    parent = _matrix(data.get("parent", np.eye(4).tolist()), f"{where} 'parent'")
-    _similarity(parent, f"{where} 'parent'")
-    frame = _matrix(data.get("frame", np.eye(4).tolist()), f"{where} 'frame'")
-    _similarity(frame, f"{where} 'frame'")
-    return Chain(tuple(bones), tuple(dofs), tuple(map(float, point)), str(end.get("name") or ""),
-                 tuple(map(tuple, parent)), tuple(map(tuple, frame)))
-
-
-def check_unit(chain: Chain, unit: float, where: str) -> None:
-    if not math.isclose(unit, chain.unit, rel_tol=1e-6):
-        raise ArmatureRLError(f"{where}: 'unit' {unit:g} is not the frame's scale {chain.unit:g}")

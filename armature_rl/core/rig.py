@@ -1,5 +1,5 @@
-"""Rigs as data (thesis step 1), their grids, and rigs from JSON or presets; the Denavit-Hartenberg
-products are `dh.py`'s, the strict reading of a rig's parts `rig_parts.py`'s.
+"""Rigs as data (thesis step 1) and their grids; the Denavit-Hartenberg products are `dh.py`'s, rigs
+read from JSON or presets `rig_file.py`'s.
 
 A rig is a chain of revolute joints, each on a grid of angles, with one DH
 row per joint.  Joint angles are degrees.  The hand is the origin of the last
@@ -15,15 +15,14 @@ import json
 import math
 from dataclasses import dataclass, field, replace
 from functools import cached_property
-from typing import Iterable, Sequence
+from typing import Sequence
 
 import numpy as np
 
-from .chain import Chain, chain_from_dict, check_unit
-from .rig_parts import Joint, base_of, check_count, dh_rows_of, joints_of, number_of
+from .chain import Chain
+from .rig_parts import Joint, check_count
 from .dh import DHLink, dh_matrices, dh_numbers, forward_kinematics, nudged_hands
 from ..common.errors import ArmatureRLError
-from ..common.presets import load_preset, preset_names, read_json_file
 
 # States are numbered in 64-bit integers (numpy's index arithmetic): a grid
 # with more poses cannot be numbered.  Nothing is allocated per grid state;
@@ -212,9 +211,7 @@ class Rig:
         for name, value in zip(self.link_names, lengths):
             if not (math.isfinite(value) and value > 0):
                 raise ArmatureRLError(f"link {name} must be a positive length, got {value}")
-        data = self.to_dict()
-        data["links"] = dict(zip(self.link_names, map(float, lengths)))
-        return rig_from_dict(data)
+        return replace(self, links=dict(zip(self.link_names, map(float, lengths))))
 
     def with_step(self, step: float) -> "Rig":
         """The same rig with every joint on a grid of ``step`` degrees."""
@@ -286,92 +283,3 @@ def check_state_space(rig: Rig) -> None:
             f"rig {rig.id!r} has {count:.3g} grid states ({' x '.join(map(str, rig.shape))}), more than "
             f"64-bit numbers can index: use a coarser step or fewer joints"
         )
-
-
-
-def rig_from_dict(data: dict) -> Rig:
-    """Build and validate a rig from its JSON object."""
-    if not isinstance(data, dict):
-        raise ArmatureRLError("a rig must be a JSON object")
-    rig_id = data.get("id")
-    if not isinstance(rig_id, str) or not rig_id:
-        raise ArmatureRLError("a rig needs a non-empty string 'id'")
-    where = f"rig {rig_id!r}"
-    links = data.get("links", {})
-    if not isinstance(links, dict):
-        raise ArmatureRLError(f"{where}: 'links' must map names to lengths")
-    for name in links:
-        number_of(links, name, f"{where} links")
-    joints_data = data.get("joints")
-    if not isinstance(joints_data, list) or not joints_data:
-        raise ArmatureRLError(f"{where}: 'joints' must be a non-empty list")
-    if len(joints_data) > MAX_JOINTS:
-        raise ArmatureRLError(
-            f"{where}: {len(joints_data)} joints; at most {MAX_JOINTS} (two action digits 0-9, a-z per joint)"
-        )
-    joints = joints_of(joints_data, where)
-    kind = data.get("kinematics", "dh")
-    if kind == "chain":
-        return _chain_rig(data, joints, joints_data, where)
-    if kind != "dh":
-        raise ArmatureRLError(f"{where}: 'kinematics' must be 'dh' or 'chain', got {kind!r:.40}")
-    dh_data = data.get("dh")
-    if not isinstance(dh_data, list) or len(dh_data) != len(joints):
-        raise ArmatureRLError(f"{where}: 'dh' needs one row per joint ({len(joints)})")
-    dh_rows = dh_rows_of(dh_data, links, where)
-    base_array = base_of(data, where)
-    board = data.get("board_z")
-    board_z = None if board is None else number_of(data, "board_z", where)
-    unit = number_of(data, "unit", where, 0.005)
-    if unit <= 0:
-        raise ArmatureRLError(f"{where}: 'unit' must be positive")
-    rig = Rig(
-        id=rig_id,
-        joints=joints,
-        dh_rows=dh_rows,
-        links={k: float(v) for k, v in links.items()},
-        base=tuple(tuple(map(float, r)) for r in base_array),
-        board_z=board_z,
-        unit=unit,
-        name=str(data.get("name", rig_id)),
-        description=str(data.get("description", "")),
-        link_names=tuple(links.keys()),
-    )
-    check_state_space(rig)
-    return rig
-
-
-
-def _chain_rig(data: dict, joints: tuple, joints_data: list, where: str) -> Rig:
-    chain = chain_from_dict(data, joints_data, where)
-    board = data.get("board_z")
-    unit = chain.unit
-    if "unit" in data:
-        check_unit(chain, number_of(data, "unit", where), where)
-    rig = Rig(id=data["id"], joints=joints, dh_rows=(), board_z=None if board is None else
-              number_of(data, "board_z", where), unit=unit, name=str(data.get("name", data["id"])),
-              description=str(data.get("description", "")), chain=chain)
-    check_state_space(rig)
-    return rig
-
-
-def load_rig(name: str, extra: Iterable = (), links: Sequence[float] | None = None,
-             step: float | None = None) -> Rig:
-    """A rig preset by name, or a rig JSON file by its path (one ending in .json, such as the batch
-    command's ``rig --out``), optionally with other link lengths or grid step."""
-    if str(name).lower().endswith(".json"):
-        data = read_json_file(name)
-        if not isinstance(data, dict):
-            raise ArmatureRLError(f"{name}: a rig file is a JSON object")
-        rig = rig_from_dict(data)
-    else:
-        rig = rig_from_dict(load_preset("rigs", name, extra))
-    if links is not None:
-        rig = rig.with_links(links)
-    if step is not None:
-        rig = rig.with_step(step)
-    return rig
-
-
-def rig_names(extra: Iterable = ()) -> list[str]:
-    return preset_names("rigs", extra)

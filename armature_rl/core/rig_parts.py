@@ -1,7 +1,7 @@
 """A rig's parts read strictly from its JSON: its joints on their grids (`Joint`), its DH rows and its
 base rotation, each number checked, with a one-line message naming what is wrong.
 
-`rig.rig_from_dict` builds the `Rig` from them.
+`rig_file.rig_from_dict` builds the `Rig` from them.
 """
 
 from __future__ import annotations

@@ -41,7 +41,8 @@ from ..common.errors import ArmatureRLError
 from ..drawing.figures import Figure, load_figure
 from ..drawing.job import check_reachable
 from ..core.params import LearningParams, load_params
-from ..core.rig import Rig, load_rig
+from ..core.rig import Rig
+from ..core.rig_file import load_rig
 from ..core.world import GridWorld, Goal
 
 try:

@@ -42,7 +42,7 @@ from ..common.safe_io import check_output_folder
 from .processes import ForkedWorkers
 from .ray_backend import RayBackend
 from ..files.records import figure_record
-from ..core.rig import load_rig
+from ..core.rig_file import load_rig
 from ..core.world import GridWorld
 
 RUNS_FILE = "runs.jsonl"

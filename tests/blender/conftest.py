@@ -133,7 +133,7 @@ class Installed:
 
 def _learn(ext: Installed, names, params, seed: int) -> list:
     engine = ext.engine
-    rig = engine.rig.load_rig("arm4")
+    rig = engine.rig_file.load_rig("arm4")
     job = engine.job.LearningJob(engine.world.GridWorld(rig),
                                  [engine.job.Task(engine.figures.load_figure(n)) for n in names], params, seed=seed)
     job.run()

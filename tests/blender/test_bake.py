@@ -24,7 +24,7 @@ def per_action(ext, **options):
 
 def arm4(ext):
     scene = bpy.context.scene
-    rig = ext.engine.rig.load_rig("arm4")
+    rig = ext.engine.rig_file.load_rig("arm4")
     return scene, rig, ext.rig.build_rig(scene, rig)
 
 
@@ -208,7 +208,7 @@ def written_lt(addon):
 
     engine = Installed(addon).engine
     params = engine.params.load_params("fine")
-    rig = engine.rig.load_rig("arm4", step=params.grid_step)
+    rig = engine.rig_file.load_rig("arm4", step=params.grid_step)
     options = engine.text_job.TextOptions()
     layout = engine.text_job.plan_text(rig, "LT", options)
     result = engine.text_job.write_text(engine.world.GridWorld(rig), layout, params, 0, options)
@@ -230,7 +230,7 @@ def test_by_default_the_timing_is_a_persons_on_the_learned_poses(ext, written_lt
     scene, _rig, obj = arm4(ext)
     T = ext.engine.timeline
     assert T.BakeOptions().timing == "HUMAN" and T.BAKE_SPECS[0].default == "HUMAN"
-    rig = ext.engine.rig.load_rig("arm4", step=1.0)
+    rig = ext.engine.rig_file.load_rig("arm4", step=1.0)
     fps = scene.render.fps / scene.render.fps_base
     options = T.BakeOptions(interpolation=interpolation, active_action=True, traces=False)
     (laid,) = ext.lay_out(rig, [written_lt], options, fps=fps)

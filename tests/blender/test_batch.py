@@ -74,7 +74,7 @@ def drawn(batch, tmp_path_factory):
 @pytest.fixture(scope="module")
 def unit(prefix):
     """Meters per thesis unit of arm4 (every length here is in thesis units)."""
-    return importlib.import_module(prefix + ".armature_rl.core.rig").load_rig("arm4").unit
+    return importlib.import_module(prefix + ".armature_rl.core.rig_file").load_rig("arm4").unit
 
 
 @pytest.fixture(scope="module")
@@ -602,7 +602,7 @@ def test_baking_more_figures_onto_a_blend_keeps_every_guide(batch, drawn, tmp_pa
     """The .blend has the guides of its two figures; baking a third adds its guide and keeps the others."""
     engine = importlib.import_module(prefix + ".armature_rl.files.records")
     figures = importlib.import_module(prefix + ".armature_rl.drawing.figures")
-    rig = importlib.import_module(prefix + ".armature_rl.core.rig").load_rig("arm4")
+    rig = importlib.import_module(prefix + ".armature_rl.core.rig_file").load_rig("arm4")
     job = importlib.import_module(prefix + ".armature_rl.drawing.job")
     params = importlib.import_module(prefix + ".armature_rl.core.params").LearningParams(solver="planner")
     world = importlib.import_module(prefix + ".armature_rl.core.world").GridWorld(rig)

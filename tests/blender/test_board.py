@@ -9,7 +9,7 @@ import pytest
 
 def test_board_and_guides(ext, records):
     scene = bpy.context.scene
-    rig = ext.engine.rig.load_rig("arm4")
+    rig = ext.engine.rig_file.load_rig("arm4")
     obj = ext.rig.build_rig(scene, rig)
     guides = [(r["figure"]["name"], np.array(r["figure"]["vertices"])) for r in records]
     board = ext.board.build_board(scene, rig, obj, guides)
@@ -35,7 +35,7 @@ def test_board_and_guides(ext, records):
         y = {round(p.co[1], 6) for p in guide.data.splines[0].points}
         assert len(y) == 1 and ext.board.board_local_y(rig) < y.pop() < ext.board.drawing_local_y(rig)
     # arm2 draws in its own plane (no board_z): its board goes behind the body, the default size.
-    arm2 = ext.engine.rig.load_rig("arm2")
+    arm2 = ext.engine.rig_file.load_rig("arm2")
     flat = ext.board.build_board(scene, arm2, ext.rig.build_rig(scene, arm2, name="Arm2"))
     assert all(v.co.y > 0 for v in flat.data.vertices) and flat != board
     assert list(flat["armrl_bounds"]) == [-180.0, 180.0, -150.0, 150.0]
@@ -43,7 +43,7 @@ def test_board_and_guides(ext, records):
 
 def test_the_board_is_sized_to_the_guides(ext):
     scene = bpy.context.scene
-    rig = ext.engine.rig.load_rig("arm4")
+    rig = ext.engine.rig_file.load_rig("arm4")
     obj = ext.rig.build_rig(scene, rig)
     wide = np.array([[-300.0, 0.0, rig.board_z], [300.0, 200.0, rig.board_z]])
     board = ext.board.build_board(scene, rig, obj, [("wide", wide)])

@@ -143,7 +143,7 @@ def test_hand_built_scaled_rotated_armature_matches_blender(ext, modes):
     errors = fk_errors(ext, obj, rig, random_poses(rig, 25, 5), lambda: chalk.matrix_world.translation)
     assert errors.max() < LENGTH_TOLERANCE, errors.max()
     # The rig JSON alone (plain data) gives the same hands.
-    again = ext.engine.rig.rig_from_dict(rig.to_dict())
+    again = ext.engine.rig_file.rig_from_dict(rig.to_dict())
     poses = random_poses(rig, 5, 6)
     np.testing.assert_allclose(again.forward_kinematics(poses), rig.forward_kinematics(poses), atol=1e-9)
 

@@ -15,7 +15,7 @@ from _helpers import fcurves_of
 
 def scene_with_alphabet(ext, records, guides=True):
     scene = bpy.context.scene
-    rig = ext.engine.rig.load_rig("arm4")
+    rig = ext.engine.rig_file.load_rig("arm4")
     obj = ext.rig.build_rig(scene, rig)
     ext.board.build_board(scene, rig, obj, [(r["figure"]["name"], np.array(r["figure"]["vertices"]))
                                             for r in records] if guides else ())

@@ -269,7 +269,7 @@ def test_bake_all_figures(ext):
 def test_a_figure_of_another_rig_is_refused(ext):
     create_rig()
     engine = ext.engine
-    longer = engine.rig.load_rig("arm4", links=[80.0, 50.0])
+    longer = engine.rig_file.load_rig("arm4", links=[80.0, 50.0])
     job = engine.job.LearningJob(engine.world.GridWorld(longer),
                                  [engine.job.Task(engine.figures.load_figure("quartercircle"))],
                                  engine.params.LearningParams(solver="planner"))

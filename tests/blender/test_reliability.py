@@ -49,7 +49,7 @@ def user_presets(ext):
 def test_a_vanished_user_preset_is_a_message_listing_the_known_ones(ext, user_presets):
     figure = user_presets("figures", "mine", {"name": "mine", "kind": "polyline", "points": [[0, -90], [20, -90]]})
     rig = user_presets("rigs", "myarm", json.loads(json.dumps(
-        ext.engine.rig.load_rig("arm4").to_dict() | {"id": "myarm"})))
+        ext.engine.rig_file.load_rig("arm4").to_dict() | {"id": "myarm"})))
     create_rig()
     props().figure = "mine"
     props().solver = 'planner'
@@ -268,7 +268,7 @@ def test_blend_opens_with_the_extension_disabled_and_again_enabled(ext, tmp_path
 def random_records(ext, count):
     """``count`` records: ten planned on random reachable polylines, then renamed copies."""
     engine = ext.engine
-    rig = engine.rig.load_rig("arm4")
+    rig = engine.rig_file.load_rig("arm4")
     world = engine.world.GridWorld(rig)
     hands = rig.hand_positions()  # every grid pose: 76,000 on this rig
     on_board = np.flatnonzero(np.abs(hands[:, 2] - rig.board_z) < 2.0)

@@ -13,7 +13,7 @@ from mathutils import Vector
 
 def test_render_still_reads_unmirrored(ext, records, tmp_path):
     scene = bpy.context.scene
-    rig = ext.engine.rig.load_rig("arm4")
+    rig = ext.engine.rig_file.load_rig("arm4")
     obj = ext.rig.build_rig(scene, rig)
     vline = records[1]  # its tip touches the board: there is chalk to see
     ext.board.build_board(scene, rig, obj, [(vline["figure"]["name"], vline["figure"]["vertices"])])
@@ -45,7 +45,7 @@ def test_render_still_reads_unmirrored(ext, records, tmp_path):
 
 def test_frame_camera_is_one_camera_looking_at_the_board(ext):
     scene = bpy.context.scene
-    rig = ext.engine.rig.load_rig("arm4")
+    rig = ext.engine.rig_file.load_rig("arm4")
     obj = ext.rig.build_rig(scene, rig)
     board = ext.board.build_board(scene, rig, obj)
     camera = ext.render.frame_camera(scene, obj)
@@ -59,7 +59,7 @@ def test_frame_camera_is_one_camera_looking_at_the_board(ext):
     looks = camera.rotation_quaternion @ Vector((0.0, 0.0, -1.0))
     assert looks.angle(centre - camera.location) < 1e-4
     # arm2 draws in its own plane: seen from the front, orthographic, looking along +Y.
-    arm2 = ext.engine.rig.load_rig("arm2")
+    arm2 = ext.engine.rig_file.load_rig("arm2")
     flat = ext.rig.build_rig(scene, arm2, name="Arm2")
     ext.board.build_board(scene, arm2, flat)
     front = ext.render.frame_camera(scene, flat, arm2)
@@ -71,7 +71,7 @@ def test_the_camera_sees_the_arm_and_the_board(ext):
     """Over the shoulder, the arm drawing: every bone's head and tail, the head and the board's
     corners inside the picture and in front of the camera."""
     scene = bpy.context.scene
-    rig = ext.engine.rig.load_rig("arm4")
+    rig = ext.engine.rig_file.load_rig("arm4")
     obj = ext.rig.build_rig(scene, rig)
     ext.board.build_board(scene, rig, obj, guides=[("circle", ext.engine.figures.load_figure("circle").outline())])
     scene.render.resolution_x, scene.render.resolution_y = 640, 480
@@ -99,7 +99,7 @@ def test_a_denoised_still_and_the_workbench_aa_put_back(ext, records, tmp_path):
     """A few Cycles samples denoised by OpenImageDenoise (it ships in the bpy wheels) still show
     the chalk; Workbench's anti-aliasing, set for a render, is the scene's own again after."""
     scene = bpy.context.scene
-    rig = ext.engine.rig.load_rig("arm4")
+    rig = ext.engine.rig_file.load_rig("arm4")
     obj = ext.rig.build_rig(scene, rig)
     vline = records[1]
     ext.board.build_board(scene, rig, obj, [(vline["figure"]["name"], vline["figure"]["vertices"])])

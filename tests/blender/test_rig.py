@@ -16,7 +16,7 @@ from _helpers import TOL
 @pytest.mark.parametrize("rig_id", ["arm4", "arm2"])
 def test_evaluated_hand_matches_forward_kinematics(ext, rig_id):
     R = ext.rig
-    rig = ext.engine.rig.load_rig(rig_id)
+    rig = ext.engine.rig_file.load_rig(rig_id)
     obj = R.build_rig(bpy.context.scene, rig)
     assert obj.type == 'ARMATURE' and obj.name in bpy.context.scene.objects
     assert [b.name for b in obj.data.bones] == [j.bone for j in rig.joints]
@@ -43,7 +43,7 @@ def test_evaluated_hand_matches_forward_kinematics(ext, rig_id):
 
 
 def test_limit_rotation_clamps_outside_the_range(ext):
-    rig = ext.engine.rig.load_rig("arm4")
+    rig = ext.engine.rig_file.load_rig("arm4")
     obj = ext.rig.build_rig(bpy.context.scene, rig)
     for asked, kept in ((250, 240), (-20, 0)):
         ext.rig.set_pose(obj, rig, [0, 90, asked, 0])
@@ -53,7 +53,7 @@ def test_limit_rotation_clamps_outside_the_range(ext):
 
 def test_rebuild_reuses_ours_and_spares_users(ext):
     scene = bpy.context.scene
-    rig = ext.engine.rig.load_rig("arm4")
+    rig = ext.engine.rig_file.load_rig("arm4")
     user = bpy.data.objects.new("ArmatureRL", bpy.data.meshes.new("user mesh"))
     scene.collection.objects.link(user)
     first = ext.rig.build_rig(scene, rig)
@@ -70,7 +70,7 @@ def test_rebuild_reuses_ours_and_spares_users(ext):
 
 def test_current_pose_snaps_to_the_grid_and_thesis_point_inverts_the_convention(ext):
     scene = bpy.context.scene
-    rig = ext.engine.rig.load_rig("arm4")
+    rig = ext.engine.rig_file.load_rig("arm4")
     obj = ext.rig.build_rig(scene, rig)
     obj.location = (0.3, -0.2, 1.0)  # thesis points are armature-local, not world
     pose = [j.minimum + j.step * (j.count // 3) for j in rig.joints]
@@ -91,7 +91,7 @@ def test_require_rig_names_what_is_wrong(ext):
     error = ext.errors.ArmatureRLError
     with pytest.raises(error, match="press Create Rig"):
         ext.rig.require_rig(scene)
-    rig = ext.engine.rig.load_rig("arm4")
+    rig = ext.engine.rig_file.load_rig("arm4")
     obj = ext.rig.build_rig(scene, rig)
     scene.armrl.armature = obj
     found, found_rig = ext.rig.require_rig(scene)
@@ -107,9 +107,9 @@ def test_one_rig_finder(ext):
     error = ext.errors.ArmatureRLError
     with pytest.raises(error, match="holds no Armature RL rig"):
         C.find_rig_object(scene)
-    first = ext.rig.build_rig(scene, ext.engine.rig.load_rig("arm4"), name="First")
+    first = ext.rig.build_rig(scene, ext.engine.rig_file.load_rig("arm4"), name="First")
     assert C.find_rig_object(scene) == first == C.find_rig_object(None)
-    second = ext.rig.build_rig(scene, ext.engine.rig.load_rig("arm2"), name="Second")
+    second = ext.rig.build_rig(scene, ext.engine.rig_file.load_rig("arm2"), name="Second")
     with pytest.raises(error, match="several rigs.*choose"):
         C.find_rig_object(None, hint="choose one")
     assert C.find_rig_object(scene, several="first") in (first, second)

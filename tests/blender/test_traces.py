@@ -16,7 +16,7 @@ from _helpers import fcurves_of, hand_at
 
 def baked_arm4(ext, records, **options):
     scene = bpy.context.scene
-    rig = ext.engine.rig.load_rig("arm4")
+    rig = ext.engine.rig_file.load_rig("arm4")
     obj = ext.rig.build_rig(scene, rig)
     baked = ext.bake_records(scene, obj, rig, records, ext.engine.timeline.BakeOptions(**options))
     return scene, rig, obj, baked

@@ -11,7 +11,7 @@ import pytest
 
 def make_rig(ext):
     scene = bpy.context.scene
-    rig = ext.engine.rig.load_rig("arm4")
+    rig = ext.engine.rig_file.load_rig("arm4")
     return scene, rig, ext.rig.build_rig(scene, rig)
 
 

@@ -59,7 +59,7 @@ def record(written):
 
 @pytest.fixture(scope="module")
 def rig(engine, record):
-    return engine("records").record_rig(record, engine("rig").load_rig("arm4"))
+    return engine("records").record_rig(record, engine("rig_file").load_rig("arm4"))
 
 
 @pytest.fixture(scope="module")

@@ -2,7 +2,7 @@ import pytest
 
 from armature_rl.drawing.job import LearningJob
 from armature_rl.core.params import load_params
-from armature_rl.core.rig import load_rig
+from armature_rl.core.rig_file import load_rig
 from armature_rl.core.world import GridWorld
 from armature_rl.writing.text_job import TextOptions, plan_text, write_text
 

@@ -15,7 +15,7 @@ from armature_rl.core import kinematics, planner
 from armature_rl.drawing.figures import load_figure
 from armature_rl.drawing.job import LearningJob, Task, reach_task
 from armature_rl.core.params import load_params
-from armature_rl.core.rig import load_rig
+from armature_rl.core.rig_file import load_rig
 from armature_rl.core.world import GridWorld, Goal, tile_steps
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -12,7 +12,7 @@ from armature_rl.common.errors import ArmatureRLError
 from armature_rl.drawing.job import LearningJob, Task
 from armature_rl.drawing.figures import figure_from_dict
 from armature_rl.core.params import LearningParams
-from armature_rl.core.rig import load_rig, rig_from_dict
+from armature_rl.core.rig_file import load_rig, rig_from_dict
 from armature_rl.core.world import GridWorld
 
 from .oracles import bone_frames

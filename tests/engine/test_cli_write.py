@@ -12,7 +12,7 @@ import pytest
 
 from armature_rl.core.actions import replay
 from armature_rl.files.records import validate_record
-from armature_rl.core.rig import load_rig
+from armature_rl.core.rig_file import load_rig
 from armature_rl.writing.text_job import TEXT_SPECS, TextOptions
 
 from .test_cli import run, usage_line

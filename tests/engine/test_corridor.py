@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from armature_rl.core.corridor import Attempt, Region, attempts_of, box_states, component, connected_corridor, filled
-from armature_rl.core.rig import load_rig
+from armature_rl.core.rig_file import load_rig
 from armature_rl.core.world import GridWorld
 
 

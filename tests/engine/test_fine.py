@@ -9,7 +9,7 @@ from armature_rl.drawing.fine import build_corridor
 from armature_rl.drawing.job import LearningJob, Task
 from armature_rl.core.params import load_params
 from armature_rl.files.records import figure_record, validate_record
-from armature_rl.core.rig import load_rig
+from armature_rl.core.rig_file import load_rig
 from armature_rl.core.world import GridWorld
 
 

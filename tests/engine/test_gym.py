@@ -19,7 +19,7 @@ from armature_rl.research.gym_render import ARM, GOAL
 from armature_rl.drawing.job import learn_figure
 from armature_rl.core.params import load_params
 from armature_rl.files.report import THESIS_STRINGS
-from armature_rl.core.rig import load_rig
+from armature_rl.core.rig_file import load_rig
 from armature_rl.core.segments import attempt_rng
 from armature_rl.core.world import GridWorld, Goal
 

@@ -7,7 +7,7 @@ import pytest
 
 from armature_rl.core import kinematics
 from armature_rl.drawing.figures import THESIS_FIGURES, load_figure
-from armature_rl.core.rig import load_rig
+from armature_rl.core.rig_file import load_rig, rig_from_dict
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -57,7 +57,7 @@ def test_estimate_equals_exhaustive_search_on_the_10_and_5_degree_grids(arm4, st
 def test_each_row_of_an_ik_call_is_its_own_solve(rig_name):
     # pen_up.travel solves its two walks side by side, a point of each per call: the same numbers as alone.
     from pathlib import Path
-    from armature_rl.core.rig import load_rig
+    from armature_rl.core.rig_file import load_rig
 
     rig = load_rig(rig_name if rig_name == "arm4" else str(Path(__file__).resolve().parents[2] / rig_name))
     rng = np.random.default_rng(7)
@@ -77,7 +77,7 @@ def test_ik_puts_the_hand_on_reachable_points(arm4):
 
 
 def test_the_atlas_is_made_once_per_rig_and_step_and_cannot_be_changed(arm4):
-    from armature_rl.core.rig import load_rig
+    from armature_rl.core.rig_file import load_rig
 
     poses, hands = kinematics.atlas(arm4)
     assert kinematics.atlas(arm4)[0] is poses and kinematics.atlas(arm4, kinematics.atlas_step(arm4))[1] is hands
@@ -122,7 +122,7 @@ def test_a_kept_grid_limit_estimate_is_the_one_worked_out_alone_and_in_any_batch
     assert worked == [len(points)]
     np.testing.assert_array_equal(again[0], coords[:len(points)][::-1])
     np.testing.assert_array_equal(again[1], distances[:len(points)][::-1])
-    other = rig_module.rig_from_dict({**rig.to_dict(), "board_z": (rig.board_z or 0.0) + 1.0})
+    other = rig_from_dict({**rig.to_dict(), "board_z": (rig.board_z or 0.0) + 1.0})
     kinematics.estimate_grid_limits(other, points[:2])
     assert worked == [len(points), 2]  # other numbers: its own estimates
     monkeypatch.setattr(kinematics, "KEPT_ESTIMATES", 4)

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from armature_rl.core.chain import _similarity
+from armature_rl.core.rig_file import _similarity
 from armature_rl.drawing.chalk import _brute_distances, distances_to_segments, pen_at_frames
 from armature_rl.common.errors import ArmatureRLError
 from armature_rl.writing.glyphs import glyph_set

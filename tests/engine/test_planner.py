@@ -101,7 +101,7 @@ def test_a_corridor_of_narrow_blocks_is_searched_on_its_move_table_as_on_its_nei
     from pathlib import Path
 
     from armature_rl.core.corridor import box_states, filled
-    from armature_rl.core.rig import load_rig
+    from armature_rl.core.rig_file import load_rig
 
     rig = load_rig(str(Path(__file__).resolve().parents[2] / "bench" / "rigs" / "arm7.json"))
     world = GridWorld(rig)
@@ -136,7 +136,7 @@ def test_the_length_alone_on_a_corridor_is_a_stars_by_breadth_first_arrays(rig_n
     from pathlib import Path
 
     from armature_rl.core.corridor import box_states, filled
-    from armature_rl.core.rig import load_rig
+    from armature_rl.core.rig_file import load_rig
 
     rig = (load_rig(str(Path(__file__).resolve().parents[2] / "bench" / "rigs" / "arm7.json")) if rig_name == "arm7"
            else load_rig("arm4", step=1.0))

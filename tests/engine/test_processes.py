@@ -19,7 +19,7 @@ from armature_rl.common.errors import ArmatureRLError
 from armature_rl.drawing.job import LearningJob, Task
 from armature_rl.core.params import load_params
 from armature_rl.files.records import figure_record
-from armature_rl.core.rig import load_rig
+from armature_rl.core.rig_file import load_rig
 from armature_rl.core.world import GridWorld
 from armature_rl.writing.text_job import TextOptions, WritingJob, plan_text
 

@@ -5,7 +5,7 @@ import pytest
 
 from armature_rl.core.params import LearningParams
 from armature_rl.core.qlearning import greedy_path, q_learning_episodes
-from armature_rl.core.rig import rig_from_dict
+from armature_rl.core.rig_file import rig_from_dict
 from armature_rl.core.segments import drain
 from armature_rl.core.world import GridWorld, Goal
 

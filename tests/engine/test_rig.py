@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from armature_rl.common.errors import ArmatureRLError
-from armature_rl.core.rig import load_rig, rig_from_dict
+from armature_rl.core.rig_file import load_rig, rig_from_dict
 
 from .oracles import arm2_closed_form, arm4_closed_form
 

@@ -9,7 +9,7 @@ import pytest
 from armature_rl.cli import main
 from armature_rl.writing.glyphs import glyph_set
 from armature_rl.core.params import load_params
-from armature_rl.core.rig import load_rig
+from armature_rl.core.rig_file import load_rig
 from armature_rl.writing.text_layout import HEIGHT_RESOLUTION, TextDoesNotFit, _line_width, layout_text
 from armature_rl.core.world import GridWorld
 from armature_rl.writing.text_job import TextOptions, WritingJob, plan_text

@@ -18,7 +18,7 @@ from armature_rl.cli import main, make_parser
 from armature_rl.drawing.figures import load_figure
 from armature_rl.drawing.job import learn_figure
 from armature_rl.core.params import load_params
-from armature_rl.core.rig import load_rig
+from armature_rl.core.rig_file import load_rig
 from armature_rl.research.sweep import RunSpec, add_sweep_command, parse_seeds, run_sweep, sweep_specs
 from armature_rl.research.sweep_report import wilson_interval
 from armature_rl.core.world import GridWorld

@@ -8,7 +8,7 @@ import pytest
 from armature_rl.core.actions import replay
 from armature_rl.common.errors import ArmatureRLError
 from armature_rl.core.params import load_params
-from armature_rl.core.rig import load_rig
+from armature_rl.core.rig_file import load_rig
 from armature_rl.limbs.two_limbs import CorridorReachJob, arrival_starts, corridor_reach, learn_reaches, reach_params
 from armature_rl.core.world import GridWorld
 

@@ -167,7 +167,7 @@ def test_the_learners_ids_move_as_the_world_does(arm2, arm4):
     _walk_the_index(walled, line, rng, 3000)
     assert set(walled.index.states.tolist()) <= set(allowed.tolist())
     # Narrow blocks (a chain of seven joints): an id per state, every move worked out when taken.
-    from armature_rl.core.rig import load_rig
+    from armature_rl.core.rig_file import load_rig
     from pathlib import Path
     arm7 = load_rig(str(Path(__file__).resolve().parents[2] / "bench" / "rigs" / "arm7.json"))
     seven = GridWorld(arm7)
@@ -180,7 +180,7 @@ def test_a_wide_corridor_up_to_its_bound_has_positional_ids_and_learns_as_with_e
     states; past it they enter their blocks as the learner reaches them: the same segment either way."""
     from armature_rl.core import world as world_module
     from armature_rl.core.corridor import box_states, filled
-    from armature_rl.core.rig import load_rig
+    from armature_rl.core.rig_file import load_rig
     from armature_rl.core.segments import learn_segment
 
     rig = load_rig("arm4", step=1.0)
@@ -207,7 +207,7 @@ def test_on_a_narrow_corridor_the_ids_are_its_positions_and_learning_is_unchange
     from pathlib import Path
 
     from armature_rl.core.corridor import box_states, filled
-    from armature_rl.core.rig import load_rig
+    from armature_rl.core.rig_file import load_rig
     from armature_rl.core.segments import learn_segment
 
     rig = load_rig(str(Path(__file__).resolve().parents[2] / "bench" / "rigs" / "arm7.json"))
@@ -260,7 +260,7 @@ def test_a_narrow_blocks_state_gets_its_blocks_goal_numbers_bit_for_bit(source):
     sign and a region that holds some of the states; with a posture term, the block's numbers."""
     from pathlib import Path
 
-    from armature_rl.core.rig import load_rig
+    from armature_rl.core.rig_file import load_rig
 
     rigs = Path(__file__).resolve().parents[2] / "bench" / "rigs"
     rig = load_rig(str(rigs / ("arm7.json" if source == "arm7" else "metarig_arm_l.json")))

@@ -14,7 +14,7 @@ from armature_rl.core.actions import replay
 from armature_rl.drawing.chalk import interpolated_poses
 from armature_rl.common.errors import ArmatureRLError
 from armature_rl.core.kinematics import reach_distances
-from armature_rl.core.rig import load_rig
+from armature_rl.core.rig_file import load_rig
 from armature_rl.writing.text_layout import TextDoesNotFit
 from armature_rl.writing.text_job import REACH_TOLERANCE, TextOptions, WritingJob, plan_text, write_text
 
