@@ -22,7 +22,8 @@ import numpy as np
 
 from . import kinematics
 from .actions import encode_actions
-from .world import GridWorld, Goal, point_distances
+from .world import GridWorld, Goal
+from .state_tables import point_distances
 
 # States expanded before the search gives up (about 2 s in Python; a 10
 # degree arm4 grid has 76,000 states, so there it always finishes).
@@ -127,7 +128,7 @@ def _no_grid_pose_in_region(world: GridWorld, goal: Goal) -> bool:
 
 
 def _corridor_distances(world: GridWorld, goal: Goal) -> np.ndarray:
-    """The goal's distances of a corridor's states, in `world._Tables`'s column arithmetic (bit for bit)."""
+    """The goal's distances of a corridor's states, in `state_tables.GoalTables`'s column arithmetic (bit for bit)."""
     hands = world.corridor[1]
     return point_distances(hands[:, 0], hands[:, 1], hands[:, 2], goal.point)
 
@@ -154,7 +155,7 @@ def _search(world: GridWorld, start_state: int, goal: Goal, budget: int) -> Sear
     action_count = world.action_count
     if world.corridor is not None and not world.index.wide:
         return _search_corridor(world, start_state, goal, budget, move)
-    # On wide blocks the moves go through the learner's compact ids (`world.StateIndex`, which the
+    # On wide blocks the moves go through the learner's compact ids (`state_tables.StateIndex`, which the
     # learner then reuses) and the distances are the goal's by id; on narrow ones (a chain of seven
     # joints), where an id per state would keep one for each of a search's hundreds of thousands of
     # states when the learner enters a few, through `GridWorld.neighbours` and the goal's tables.

@@ -55,7 +55,7 @@ def q_learning_episodes(world: GridWorld, start_state: int, goal: Goal, params: 
 
 class _Episodes:
     """The state the episodes of one segment share: the step is list and array indexing by the compact
-    ids of `world.StateIndex` (the states' next ids, the goal's rewards and terminal flags, the Q rows),
+    ids of `state_tables.StateIndex` (the states' next ids, the goal's rewards and terminal flags, the Q rows),
     each grown when a move first enters a new block (the slow path, `StateIndex.resolve`)."""
 
     def __init__(self, world: GridWorld, start_state: int, goal: Goal, params: LearningParams):

@@ -24,7 +24,8 @@ from .fine import (MAX_CORRIDOR_STATES, MAX_RESEEDS, RESEED_EXCESS, CorridorBudg
 from ..core.kinematics import solve_ik
 from ..core.params import SEED_SPEC, LearningParams, load_params
 from ..core.segments import NEAR_OPTIMUM_SEARCH, SegmentResult, learn_near_optimum_steps, learn_segment_steps
-from ..core.world import EAGER_TILE_STEPS, GridWorld, Goal
+from ..core.world import GridWorld, Goal
+from ..core.state_tables import EAGER_TILE_STEPS
 
 # What a direct run may hold: the states it can visit (each segment enters at
 # most its transitions; the hands are kept per block of `world.tile_steps` steps)
@@ -32,7 +33,7 @@ from ..core.world import EAGER_TILE_STEPS, GridWorld, Goal
 # the 5 degree tuned alphabet, 555,672 states kept: about 230 bytes each).
 MEMORY_BUDGET_BYTES = 4 * 2**30
 BYTES_PER_VISITED_STATE = 300
-# On narrow blocks (fewer than `world.EAGER_TILE_STEPS` steps per joint: chains of six to eight
+# On narrow blocks (fewer than `state_tables.EAGER_TILE_STEPS` steps per joint: chains of six to eight
 # joints) the learner meets a new block of hands every few steps and keeps it: measured 1.0 to
 # 1.45 KB above the imports per transition taken on bench/rigs/arm7.json's figures with tuned, so
 # `BLOCK_BYTES_PER_VISITED_STATE` more per visited state; but the blocks never hold more than the

@@ -178,7 +178,7 @@ def test_the_learners_ids_move_as_the_world_does(arm2, arm4):
 def test_a_wide_corridor_up_to_its_bound_has_positional_ids_and_learns_as_with_entered_blocks(monkeypatch):
     """arm4's fine corridors (wide blocks) take their positions as ids up to `POSITIONAL_WIDE_MAX`
     states; past it they enter their blocks as the learner reaches them: the same segment either way."""
-    from armature_rl.core import world as world_module
+    from armature_rl.core import state_tables
     from armature_rl.core.corridor import box_states, filled
     from armature_rl.core.rig_file import load_rig
     from armature_rl.core.segments import learn_segment
@@ -190,8 +190,8 @@ def test_a_wide_corridor_up_to_its_bound_has_positional_ids_and_learns_as_with_e
     params = replace(load_params("tuned"), tolerance=2.0).validate()
     start, point = rig.state_of_pose(ends[0]), world.hand(rig.state_of_pose(ends[1]))
     results = []
-    for bound in (world_module.POSITIONAL_WIDE_MAX, len(states) - 1):
-        monkeypatch.setattr(world_module, "POSITIONAL_WIDE_MAX", bound)
+    for bound in (state_tables.POSITIONAL_WIDE_MAX, len(states) - 1):
+        monkeypatch.setattr(state_tables, "POSITIONAL_WIDE_MAX", bound)
         corridor = world.restricted(states, world.hands_of(states))
         assert corridor.index.wide and corridor.index.positional == (bound >= len(states))
         result = learn_segment(corridor, start, Goal(corridor, point, params, radius=2.0), params, seed=3)
@@ -255,8 +255,8 @@ def test_a_coarse_grid_is_made_once_per_step_and_the_job_checks_its_vertices_the
 @pytest.mark.parametrize("source", ["arm7", "metarig arm"])
 def test_a_narrow_blocks_state_gets_its_blocks_goal_numbers_bit_for_bit(source):
     """On narrow blocks a learner's state gets its own distance, reward and terminal flag (Python
-    floats, `_Tables.fill_id`) instead of its whole block's: the same numbers bit for bit as the
-    block's (`_Tables._numbers`, which the planner and the greedy walk read), for goal rewards of either
+    floats, `GoalTables.fill_id`) instead of its whole block's: the same numbers bit for bit as the
+    block's (`GoalTables._numbers`, which the planner and the greedy walk read), for goal rewards of either
     sign and a region that holds some of the states; with a posture term, the block's numbers."""
     from pathlib import Path
 
