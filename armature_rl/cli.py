@@ -20,7 +20,8 @@ from .core.actions import parse_action_map, replay
 from .common.errors import ArmatureRLError, OutputError, one_line
 from .drawing.figures import THESIS_FIGURES, figure_from_dict, figure_names, load_figure
 from .drawing import job as learning_jobs
-from .drawing.job import LearningJob, Task, reach_task
+from .drawing.job import LearningJob, reach_task
+from .drawing.tasks import Task
 from .core.params import PARAM_SPECS, SEED_SPEC, LearningParams, ParamSpec, load_params
 from .core.params import spec as param_spec
 from .common.presets import read_json_file

@@ -38,7 +38,7 @@ import bpy
 from ..armature_rl import cli as engine_cli
 from ..armature_rl.common.errors import ArmatureRLError
 from ..armature_rl.drawing.placement import COMMAND_LINE_HINTS, figure_size
-from ..armature_rl.drawing.job import Task
+from ..armature_rl.drawing.tasks import Task
 from ..armature_rl.files.report import plain_table
 from ..armature_rl.common.safe_io import write_text_safely
 from ..armature_rl.core.world import GridWorld

@@ -14,7 +14,7 @@ import bpy
 
 from ..armature_rl import cli as engine_cli
 from ..armature_rl.common.errors import ArmatureRLError, one_line
-from ..armature_rl.drawing.job import Task
+from ..armature_rl.drawing.tasks import Task
 from ..armature_rl.core.params import LearningParams
 from ..armature_rl.files.records import FigureRecord, alphabet_text, check_record_fits, load_alphabet, record_text
 from ..armature_rl.files.report import figure_curves, learning_curves_svg, markdown_table, plain_table

@@ -24,7 +24,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a check
 from armature_rl.drawing.figures import THESIS_FIGURES, load_figure  # noqa: E402
 from armature_rl.core.params import LearningParams  # noqa: E402
 from armature_rl.core.segments import learn_segment  # noqa: E402
-from armature_rl.core.rig_file import load_rig
+from armature_rl.core.rig_file import load_rig  # noqa: E402
 from armature_rl.core.world import GridWorld  # noqa: E402
 
 

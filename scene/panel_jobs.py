@@ -10,7 +10,8 @@ from mathutils import Vector
 
 from ..armature_rl.common.errors import ArmatureRLError
 from ..armature_rl.drawing.figures import THESIS_FIGURES, load_figure
-from ..armature_rl.drawing.job import LearningJob, Task, reach_task
+from ..armature_rl.drawing.job import LearningJob, reach_task
+from ..armature_rl.drawing.tasks import Task
 from ..armature_rl.core.params import LearningParams
 from ..armature_rl.core.rig import Rig
 from ..armature_rl.limbs.two_limbs import CorridorReachJob, reach_params

@@ -27,7 +27,7 @@ from ..common.errors import ArmatureRLError
 # States are numbered in 64-bit integers (numpy's index arithmetic): a grid
 # with more poses cannot be numbered.  Nothing is allocated per grid state;
 # what a learning run may use is checked against the states it can visit
-# (`job.check_budget`).
+# (`budget.check_budget`).
 MAX_STATES = 2**62
 # One action digit per move, two per joint: 0-9 then a-z.
 MAX_JOINTS = 18

@@ -23,7 +23,7 @@ from ..core.actions import allowed_digits, replay
 from ..drawing.chalk import DEFAULT_CONTACT, path_metrics
 from ..common.errors import AlphabetFormatError, ArmatureRLError
 from ..drawing.figures import MAX_NAME_BYTES
-from ..drawing.job import FigureResult
+from ..drawing.tasks import FigureResult
 from ..core.params import PARAM_SPECS, SEED_SPEC
 from ..common.presets import check_text, read_json_file
 from ..core.rig import Rig

@@ -25,7 +25,8 @@ import numpy as np
 
 from ..common.errors import ArmatureRLError
 from ..core.corridor import REACH_POSTURE_WEIGHT, reach_corridor
-from ..drawing.job import FigureResult, LearningJob, reach_task
+from ..drawing.job import LearningJob, reach_task
+from ..drawing.tasks import FigureResult
 from ..core.params import LearningParams, load_params
 from ..files.records import FigureRecord, figure_record
 from ..core.rig import Rig

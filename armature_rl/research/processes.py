@@ -25,7 +25,8 @@ import time
 from typing import Callable
 
 from ..common.errors import ArmatureRLError
-from ..drawing.job import FigureResult, LearningJob
+from ..drawing.job import LearningJob
+from ..drawing.tasks import FigureResult
 
 # A worker holding more than this (resident) ends after its figure instead of learning the next one.
 WORKER_KEEP_BYTES = 512 * 2**20

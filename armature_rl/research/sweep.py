@@ -35,7 +35,8 @@ from typing import Callable, Iterable, Sequence
 
 from ..common.errors import ArmatureRLError, one_line
 from ..drawing.figures import THESIS_FIGURES, load_figure
-from ..drawing.job import LearningJob, Task
+from ..drawing.job import LearningJob
+from ..drawing.tasks import Task
 from ..core.params import SEED_SPEC, LearningParams, load_params
 from ..common.presets import read_json_file
 from ..common.safe_io import check_output_folder

@@ -25,7 +25,8 @@ from ..common.errors import ArmatureRLError
 from ..drawing.figures import stroke_figure
 from ..drawing.fine import Corridor, build_corridor
 from .glyphs import DEFAULT_GLYPH_SET, glyph_set
-from ..drawing.job import LearningJob, Prepared, Task
+from ..drawing.job import LearningJob
+from ..drawing.tasks import Prepared, Task
 from ..core.kinematics import reach_distances, solve_ik
 from ..core.params import LearningParams, ParamSpec, spec_fields
 from .pen_up import TRAVEL_SPACING, PenUp

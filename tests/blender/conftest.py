@@ -135,7 +135,7 @@ def _learn(ext: Installed, names, params, seed: int) -> list:
     engine = ext.engine
     rig = engine.rig_file.load_rig("arm4")
     job = engine.job.LearningJob(engine.world.GridWorld(rig),
-                                 [engine.job.Task(engine.figures.load_figure(n)) for n in names], params, seed=seed)
+                                 [engine.tasks.Task(engine.figures.load_figure(n)) for n in names], params, seed=seed)
     job.run()
     return [engine.records.figure_record(result, rig) for result in job.results]
 

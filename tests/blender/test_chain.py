@@ -251,7 +251,7 @@ def test_rig_command_writes_a_preset_that_learns_the_same_strings_without_blende
     obj = bpy.data.objects[name]  # the file was opened again
     rig = chain_module(ext).read_chain(obj, "upper_arm.L:forearm.L", board=bpy.data.objects["Board"])
     engine = ext.engine
-    job = engine.job.LearningJob(engine.world.GridWorld(rig), [engine.job.Task(engine.figures.figure_from_dict(FIGURE))],
+    job = engine.job.LearningJob(engine.world.GridWorld(rig), [engine.tasks.Task(engine.figures.figure_from_dict(FIGURE))],
                                  engine.params.load_params("tuned"), seed=4)
     job.run()
     in_blender = [s.actions for s in job.results[0].segments]

@@ -271,7 +271,7 @@ def test_a_figure_of_another_rig_is_refused(ext):
     engine = ext.engine
     longer = engine.rig_file.load_rig("arm4", links=[80.0, 50.0])
     job = engine.job.LearningJob(engine.world.GridWorld(longer),
-                                 [engine.job.Task(engine.figures.load_figure("quartercircle"))],
+                                 [engine.tasks.Task(engine.figures.load_figure("quartercircle"))],
                                  engine.params.LearningParams(solver="planner"))
     job.run()
     ext.store.store_records(props(), [engine.records.figure_record(job.results[0], longer)])

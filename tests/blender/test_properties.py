@@ -116,7 +116,7 @@ def test_the_panel_learns_the_command_lines_strings(ext):
     cli = ext.engine.cli
     args = cli.make_parser().parse_args(["learn", "--figure", "hline", "--preset", "tuned", "--seed", "0"])
     world, params = cli.learning_setup(args)
-    from_cli, _results = cli.run_learning(world, [ext.engine.job.Task(f) for f in cli.figures_from_args(args)],
+    from_cli, _results = cli.run_learning(world, [ext.engine.tasks.Task(f) for f in cli.figures_from_args(args)],
                                           params, args.seed, quiet=True)
     create_rig()
     p = props()

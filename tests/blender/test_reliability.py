@@ -277,7 +277,7 @@ def random_records(ext, count):
     for k in range(10):
         points = hands[rng.choice(on_board, size=3, replace=False)][:, :2]
         figures.append(engine.figures.polyline_figure(f"random{k}", points.tolist()))
-    job = engine.job.LearningJob(world, [engine.job.Task(f) for f in figures],
+    job = engine.job.LearningJob(world, [engine.tasks.Task(f) for f in figures],
                                  engine.params.LearningParams(solver="planner"), 0)
     learned = [engine.records.figure_record(r, rig) for r in job.run()]
     records = []

@@ -75,7 +75,7 @@ def test_rig_without_board_records_the_board_draw_makes(rigify, ext, tmp_path):
     data = json.loads(out.read_text())
     assert data["board_z"] == 63.0  # draw --chain's own board: `learn --rig` learns figures on it
     rig = ext.engine.rig_file.rig_from_dict(data)
-    job = ext.engine.job.LearningJob(ext.engine.world.GridWorld(rig), [ext.engine.job.Task(
+    job = ext.engine.job.LearningJob(ext.engine.world.GridWorld(rig), [ext.engine.tasks.Task(
         ext.engine.figures.figure_from_dict({"name": "dash", "kind": "polyline", "points": [[0, -40], [10, -40]]}))],
         ext.engine.params.LearningParams(solver="planner"), seed=0)
     job.run()

@@ -10,10 +10,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from armature_rl.drawing import job as job_module
+from armature_rl.drawing import budget, chaining
 from armature_rl.core import kinematics, planner
 from armature_rl.drawing.figures import load_figure
-from armature_rl.drawing.job import LearningJob, Task, reach_task
+from armature_rl.drawing.job import LearningJob, reach_task
+from armature_rl.drawing.tasks import Task
 from armature_rl.core.params import load_params
 from armature_rl.core.rig_file import load_rig
 from armature_rl.core.world import GridWorld, Goal, tile_steps
@@ -104,17 +105,17 @@ def test_the_memory_estimate_counts_narrow_blocks_dearer(arm7):
     params = load_params("tuned")
     job = LearningJob(GridWorld(arm7), [Task(load_figure("quartercircle"))], params)
     visited = (3 + 6) * 150_000 + 4
-    need = visited * (job_module.BYTES_PER_VISITED_STATE + job_module.BLOCK_BYTES_PER_VISITED_STATE)
-    assert job_module.memory_estimate(job.world, params, 3, 1) == (visited, need)
+    need = visited * (budget.BYTES_PER_VISITED_STATE + budget.BLOCK_BYTES_PER_VISITED_STATE)
+    assert budget.memory_estimate(job.world, params, 3, 1) == (visited, need)
     assert job.memory_note() == (
         f"this run may visit up to {visited:,} of the 234,381,312 grid states (3 segments of up to 150,000 "
         f"transitions, and up to 6 backtracks per figure): up to about {need / 2**30:.1f} GiB")
     # The blocks never hold more than the grid: a run that could visit every state.
-    visited, need = job_module.memory_estimate(job.world, replace(params, episodes=100_000), 40, 7)
+    visited, need = budget.memory_estimate(job.world, replace(params, episodes=100_000), 40, 7)
     assert visited == arm7.state_count
-    assert need == arm7.state_count * (job_module.BYTES_PER_VISITED_STATE + job_module.BYTES_PER_BLOCK_STATE)
-    assert math.isclose(job_module.memory_estimate(GridWorld(load_rig("arm4")), params, 3, 1)[1],
-                        min(76_000, visited) * job_module.BYTES_PER_VISITED_STATE)
+    assert need == arm7.state_count * (budget.BYTES_PER_VISITED_STATE + budget.BYTES_PER_BLOCK_STATE)
+    assert math.isclose(budget.memory_estimate(GridWorld(load_rig("arm4")), params, 3, 1)[1],
+                        min(76_000, visited) * budget.BYTES_PER_VISITED_STATE)
 
 
 def test_tracking_starts_leave_the_configuration_that_cannot_draw_the_backslash_line(arm7):
@@ -179,7 +180,7 @@ def test_a_chain_at_a_dead_end_starts_again_once_from_a_tracking_start(monkeypat
     nearest = world.nearest_state(figure.vertices(63.0)[0])[0]
     other = nearest + world.strides[0]
     calls = []
-    monkeypatch.setattr(job_module, "tracking_starts", lambda *args: calls.append(args) or [nearest, other])
+    monkeypatch.setattr(chaining, "tracking_starts", lambda *args: calls.append(args) or [nearest, other])
     monkeypatch.setattr(LearningJob, "_dead_end", staticmethod(lambda world, state, result: True))
     params = replace(load_params("tuned"), episodes=1, step_cap=2, restarts=0, backtracks=1, second_way="none")
     result = LearningJob(world, [Task(figure)], params).run()[0]

@@ -9,7 +9,8 @@ import pytest
 
 from armature_rl.core.chain import Chain
 from armature_rl.common.errors import ArmatureRLError
-from armature_rl.drawing.job import LearningJob, Task
+from armature_rl.drawing.job import LearningJob
+from armature_rl.drawing.tasks import Task
 from armature_rl.drawing.figures import figure_from_dict
 from armature_rl.core.params import LearningParams
 from armature_rl.core.rig_file import load_rig, rig_from_dict

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from armature_rl.drawing import job as job_module
+from armature_rl.drawing import budget, job as job_module
 from armature_rl.core import world as world_module
 from armature_rl.cli import main
 from armature_rl.core.params import PARAM_SPECS, load_params
@@ -341,7 +341,7 @@ def test_the_memory_estimate_is_shown_before_learning_starts(capsys, no_learning
     # From the numbers the budget check judges, on stderr, before the first slice of learning.
     with pytest.raises(AssertionError, match="learning started"):
         main(["learn", "--preset", "tuned", "--figures", "circle"])
-    visited, need = job_module.memory_estimate(world4, load_params("tuned"), 12, 1)
+    visited, need = budget.memory_estimate(world4, load_params("tuned"), 12, 1)
     assert visited == min(76_000, (12 + 6) * 150_000 + 13)
     assert capsys.readouterr().err == (
         f"this run may visit up to {visited:,} of the 76,000 grid states (12 segments of up to 150,000 "

@@ -6,7 +6,8 @@ import numpy as np
 
 from armature_rl.drawing.figures import load_figure
 from armature_rl.drawing.fine import build_corridor
-from armature_rl.drawing.job import LearningJob, Task
+from armature_rl.drawing.job import LearningJob
+from armature_rl.drawing.tasks import Task
 from armature_rl.core.params import load_params
 from armature_rl.files.records import figure_record, validate_record
 from armature_rl.core.rig_file import load_rig
@@ -100,7 +101,7 @@ def test_a_chain_that_still_misses_is_learned_once_more_with_longer_searches(mon
     """arm4's horizontal line, seed 3: after the sections and the re-solved reference, its 77th segment
     still ended 1.16 from a region of 1 (its optimum 14 one-degree moves round a bend near full
     extension); learned again with four times the episodes, the line completes."""
-    import armature_rl.drawing.job as job_module
+    import armature_rl.drawing.chaining as chaining
 
     params = load_params("fine")
     world = GridWorld(load_rig("arm4", step=params.grid_step))
@@ -110,14 +111,14 @@ def test_a_chain_that_still_misses_is_learned_once_more_with_longer_searches(mon
         return None
         yield
 
-    monkeypatch.setattr(job_module, "learn_near_optimum_steps", no_near)
-    monkeypatch.setattr(job_module, "LONGER_SEARCH", 1)  # the same search again: no second chance
+    monkeypatch.setattr(chaining, "learn_near_optimum_steps", no_near)
+    monkeypatch.setattr(chaining, "LONGER_SEARCH", 1)  # the same search again: no second chance
     # One cache for both runs: the second takes the segments both learn (the same strings: a segment's
     # numbers depend on its own inputs) and learns only the longer searches.
     cache = {}
     without = LearningJob(world, [Task(figure)], params, 3, cache).run()[0]
     assert not without.complete and sum(not s.reached for s in without.segments) == 1
-    monkeypatch.setattr(job_module, "LONGER_SEARCH", 4)
+    monkeypatch.setattr(chaining, "LONGER_SEARCH", 4)
     result = LearningJob(world, [Task(figure)], params, 3, cache).run()[0]
     assert 0 < result.reused
     assert result.complete

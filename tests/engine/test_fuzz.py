@@ -21,7 +21,8 @@ from armature_rl import cli
 from armature_rl.core.actions import default_action_map, parse_action_map, parse_actions, replay
 from armature_rl.common.errors import ActionStringError, AlphabetFormatError, ArmatureRLError
 from armature_rl.drawing.figures import Figure, figure_from_dict, load_figure
-from armature_rl.drawing.job import LearningJob, Task
+from armature_rl.drawing.job import LearningJob
+from armature_rl.drawing.tasks import Task
 from armature_rl.core.params import LearningParams
 from armature_rl.files.records import alphabet_document, dumps, figure_record, load_alphabet, parse_alphabet
 

@@ -13,7 +13,8 @@ from armature_rl.common import presets
 from armature_rl.cli import main
 from armature_rl.common.errors import AlphabetFormatError, ArmatureRLError
 from armature_rl.drawing.figures import figure_from_dict, load_figure
-from armature_rl.drawing.job import LearningJob, Task
+from armature_rl.drawing.job import LearningJob
+from armature_rl.drawing.tasks import Task
 from armature_rl.core.params import LearningParams
 from armature_rl.common.presets import read_json_file
 from armature_rl.files.records import (alphabet_text, figure_record, load_alphabet, parse_alphabet, record_text,

@@ -6,7 +6,8 @@ import pytest
 from armature_rl.drawing import job as job_module
 from armature_rl.common.errors import ArmatureRLError
 from armature_rl.drawing.figures import figure_from_dict, load_figure
-from armature_rl.drawing.job import MAX_SEED, LearningJob, Task, learn_figure, learn_figures, reach_task
+from armature_rl.drawing.job import MAX_SEED, LearningJob, learn_figure, learn_figures, reach_task
+from armature_rl.drawing.tasks import Task
 from armature_rl.core.params import LearningParams, load_params
 from armature_rl.core.world import GridWorld
 

@@ -16,7 +16,8 @@ import pytest
 from armature_rl.drawing import figures
 from armature_rl.research import processes
 from armature_rl.common.errors import ArmatureRLError
-from armature_rl.drawing.job import LearningJob, Task
+from armature_rl.drawing.job import LearningJob
+from armature_rl.drawing.tasks import Task
 from armature_rl.core.params import load_params
 from armature_rl.files.records import figure_record
 from armature_rl.core.rig_file import load_rig

@@ -5,7 +5,8 @@ import pytest
 
 from armature_rl.common.errors import AlphabetFormatError, ArmatureRLError
 from armature_rl.drawing.figures import load_figure
-from armature_rl.drawing.job import LearningJob, Task, learn_figure
+from armature_rl.drawing.job import LearningJob, learn_figure
+from armature_rl.drawing.tasks import Task
 from armature_rl.core.params import LearningParams, load_params
 from armature_rl.files.records import (FORMAT_NAME, FORMAT_VERSION, alphabet_document, check_record_fits, dumps,
                                  figure_record, load_alphabet, parse_alphabet, save_alphabet, validate_record)

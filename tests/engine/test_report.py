@@ -26,7 +26,8 @@ def test_tables_and_curves_of_learned_figures(world4, arm4):
 
 
 def test_a_figure_made_of_reused_segments_says_so(world4, arm4):
-    from armature_rl.drawing.job import LearningJob, Task
+    from armature_rl.drawing.job import LearningJob
+    from armature_rl.drawing.tasks import Task
 
     job = LearningJob(world4, [Task(load_figure("semicircle")), Task(load_figure("quartercircle"))],
                       LearningParams(episodes=20), 0)

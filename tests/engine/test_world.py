@@ -238,7 +238,8 @@ def test_a_coarse_grid_is_made_once_per_step_and_the_job_checks_its_vertices_the
     """`GridWorld.on_grid`: the corridor method's coarse world is one per step, so what a caller found
     on it (a chain's placement of its figures) is the job's: the grid limits are not searched again."""
     from armature_rl.drawing.figures import load_figure
-    from armature_rl.drawing.job import LearningJob, Task
+    from armature_rl.drawing.job import LearningJob
+    from armature_rl.drawing.tasks import Task
 
     fine = GridWorld(arm4.with_step(1.0))
     coarse = fine.on_grid(10.0)
