@@ -13,7 +13,8 @@ from typing import Sequence
 import numpy as np
 
 from .figures import Figure
-from .fine import CorridorBudgetError, build_corridor, tracking_starts
+from .fine import CorridorBudgetError, build_corridor
+from .reference import tracking_starts
 from .tasks import Chained
 from ..core.kinematics import solve_ik
 from ..core.params import LearningParams
@@ -68,7 +69,7 @@ class SegmentChaining:
         the whole grid, with the segments' second way), a segment still unreached from a dead end (IK
         from its start cannot put the hand in its goal region: a configuration that cannot go on) makes
         the chain start again, once, from a start whose configuration can follow the whole figure
-        (`fine.tracking_starts`) instead of backtracking: the segments before it are learned again with
+        (`reference.tracking_starts`) instead of backtracking: the segments before it are learned again with
         new seeds, but from the same start, and end in the same configuration (arm7's backslash line,
         6 backtracks).  The chain's start is its first segment's.  With ``near`` (a corridor's chain
         learned again, `_chain_corridor`), a segment unreached is learned once more near its A*

@@ -25,8 +25,8 @@ from .budget import (BYTES_PER_CORRIDOR_STATE, check_budget, check_reachable, me
                      vertex_grid_limits)
 from .chaining import SegmentChaining
 from .figures import Figure
-from .fine import (MAX_CORRIDOR_STATES, MAX_RESEEDS, RESEED_EXCESS, CorridorBudgetError, build_corridor,
-                   figure_reference, start_candidates)
+from .fine import MAX_CORRIDOR_STATES, CorridorBudgetError, build_corridor
+from .reference import MAX_RESEEDS, RESEED_EXCESS, figure_reference, start_candidates
 from .tasks import FigureResult, Prepared, Task
 from ..core.params import SEED_SPEC, LearningParams, load_params
 from ..core.segments import SegmentResult
@@ -198,10 +198,10 @@ class LearningJob(SegmentChaining):
 
     def _anchored_reference(self, original: Figure, vertices: np.ndarray, own: np.ndarray, start: int):
         """The coarse pass of a figure from ``start`` and the reference path around its poses
-        (`fine.figure_reference`): (anchors, reference).  Where the reference cannot follow the
-        figure in the coarse pass's configuration (`fine.RESEED_EXCESS` beyond the reach), the
+        (`reference.figure_reference`): (anchors, reference).  Where the reference cannot follow the
+        figure in the coarse pass's configuration (`reference.RESEED_EXCESS` beyond the reach), the
         coarse pass is learned again from other starts in other configurations
-        (`fine.start_candidates`), up to `fine.MAX_RESEEDS` times; the best reference is kept."""
+        (`reference.start_candidates`), up to `reference.MAX_RESEEDS` times; the best reference is kept."""
         coarse = self.coarse_world
         best = None
         starts = [start]

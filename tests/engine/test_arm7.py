@@ -122,20 +122,20 @@ def test_tracking_starts_leave_the_configuration_that_cannot_draw_the_backslash_
     # The grid pose nearest bsline's first vertex has the shoulder abducted over the head: IK tracking
     # the line from it ends at the joint limits 59 units from the line's end; the tracking starts can
     # follow it, each with the hand near the first vertex.
-    from armature_rl.drawing import fine
+    from armature_rl.drawing import reference
 
     world = GridWorld(arm7)
     figure = load_figure("bsline")
     first = figure.vertices(arm7.board_z)[0]
     nearest = world.nearest_state(first)[0]
-    starts = fine.tracking_starts(world, figure, 5.0, arm7.board_z)
+    starts = reference.tracking_starts(world, figure, 5.0, arm7.board_z)
     assert starts and nearest not in starts
     assert all(np.linalg.norm(np.array(world.hand(s)) - first) <= 5.0 for s in starts)
     outline = figure.outline()
-    points = fine.points_at(outline, np.linspace(0.0, 1.0, 40))
+    points = reference.points_at(outline, np.linspace(0.0, 1.0, 40))
     targets = np.column_stack([points, np.full(len(points), arm7.board_z)])
-    excess = fine._tracked_excess(arm7, targets, world.poses_of([nearest, starts[0]]))
-    assert excess[0] > 10 * fine.RESEED_EXCESS and excess[1] <= fine.RESEED_EXCESS
+    excess = reference._tracked_excess(arm7, targets, world.poses_of([nearest, starts[0]]))
+    assert excess[0] > 10 * reference.RESEED_EXCESS and excess[1] <= reference.RESEED_EXCESS
 
 
 def test_a_dead_end_is_where_ik_from_the_start_cannot_reach_the_goal(arm7):
