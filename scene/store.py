@@ -11,7 +11,8 @@ import json
 from typing import Sequence
 
 from ..armature_rl.common.errors import ArmatureRLError
-from ..armature_rl.files.records import FigureRecord, validate_record
+from ..armature_rl.files.records import FigureRecord
+from ..armature_rl.files.record_checks import validate_record
 from ..armature_rl.motion.timeline import BAKE_SPECS
 
 def item_values(record: dict) -> dict:

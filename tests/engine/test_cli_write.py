@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from armature_rl.core.actions import replay
-from armature_rl.files.records import validate_record
+from armature_rl.files.record_checks import validate_record
 from armature_rl.core.rig_file import load_rig
 from armature_rl.writing.text_job import TEXT_SPECS, TextOptions
 

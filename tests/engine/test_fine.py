@@ -9,7 +9,8 @@ from armature_rl.drawing.fine import build_corridor
 from armature_rl.drawing.job import LearningJob
 from armature_rl.drawing.tasks import Task
 from armature_rl.core.params import load_params
-from armature_rl.files.records import figure_record, validate_record
+from armature_rl.files.records import figure_record
+from armature_rl.files.record_checks import validate_record
 from armature_rl.core.rig_file import load_rig
 from armature_rl.core.world import GridWorld
 

@@ -17,8 +17,15 @@ from armature_rl.drawing.job import LearningJob
 from armature_rl.drawing.tasks import Task
 from armature_rl.core.params import LearningParams
 from armature_rl.common.presets import read_json_file
-from armature_rl.files.records import (alphabet_text, figure_record, load_alphabet, parse_alphabet, record_text,
-                                 save_alphabet, validate_record)
+from armature_rl.files.records import (
+    alphabet_text,
+    figure_record,
+    load_alphabet,
+    parse_alphabet,
+    record_text,
+    save_alphabet,
+)
+from armature_rl.files.record_checks import validate_record
 from armature_rl.core.world import GridWorld
 
 PLANNED = ("--figures", "quartercircle", "--preset", "tuned", "--solver", "planner")

@@ -8,8 +8,18 @@ from armature_rl.drawing.figures import load_figure
 from armature_rl.drawing.job import LearningJob, learn_figure
 from armature_rl.drawing.tasks import Task
 from armature_rl.core.params import LearningParams, load_params
-from armature_rl.files.records import (FORMAT_NAME, FORMAT_VERSION, alphabet_document, check_record_fits, dumps,
-                                 figure_record, load_alphabet, parse_alphabet, save_alphabet, validate_record)
+from armature_rl.files.records import (
+    FORMAT_NAME,
+    FORMAT_VERSION,
+    alphabet_document,
+    check_record_fits,
+    dumps,
+    figure_record,
+    load_alphabet,
+    parse_alphabet,
+    save_alphabet,
+)
+from armature_rl.files.record_checks import validate_record
 
 from .oracles import arm4_closed_form
 

@@ -15,7 +15,8 @@ from armature_rl.core.actions import replay
 from armature_rl.drawing.chalk import interpolated_poses, pen_at_frames, pen_of_samples
 from armature_rl.common.errors import AlphabetFormatError
 from armature_rl.drawing.figures import MAX_NAME_BYTES
-from armature_rl.files.records import load_alphabet, record_rig, record_text, validate_record
+from armature_rl.files.records import load_alphabet, record_rig, record_text
+from armature_rl.files.record_checks import validate_record
 from armature_rl.core.rig_file import load_rig
 from armature_rl.writing.text_record import STRAY_DISTANCE, pose_owners, text_metrics, text_name, writing_record
 from armature_rl.writing.text_job import TextOptions, plan_text
