@@ -36,6 +36,8 @@ from pathlib import Path
 import bpy
 
 from ..armature_rl import cli as engine_cli
+from ..armature_rl import cli_options as engine_cli_options
+from ..armature_rl import cli_run as engine_cli_run
 from ..armature_rl.common.errors import ArmatureRLError
 from ..armature_rl.drawing.placement import COMMAND_LINE_HINTS, figure_size
 from ..armature_rl.drawing.tasks import Task
@@ -64,7 +66,7 @@ def armature_of(name: str):
     obj = bpy.data.objects.get(name)
     if obj is None or obj.type != 'ARMATURE':
         armatures = [o.name for o in bpy.data.objects if o.type == 'ARMATURE']
-        raise engine_cli.UsageError(f"--armature {name!r} is not an armature object of the file; it has "
+        raise engine_cli_options.UsageError(f"--armature {name!r} is not an armature object of the file; it has "
                                     f"{', '.join(armatures) or 'none'}")
     return obj
 
@@ -74,7 +76,7 @@ def board_of(name: str | None):
         return None
     obj = bpy.data.objects.get(name)
     if obj is None:
-        raise engine_cli.UsageError(f"--board {name!r} is not an object of the file")
+        raise engine_cli_options.UsageError(f"--board {name!r} is not an object of the file")
     return obj
 
 
@@ -103,13 +105,13 @@ def refuse_fighting(obj, rig, args) -> None:
     """With --constraints stop, refuse before any learning a chain whose constraints would override the keys."""
     fighting = fighting_constraints(obj, [b.name for b in rig.chain.bones])
     if fighting and getattr(args, "constraints", "mute") == "stop":
-        raise engine_cli.UsageError(f"these constraints would override the bake's keys: {'; '.join(map(str, fighting))} "
+        raise engine_cli_options.UsageError(f"these constraints would override the bake's keys: {'; '.join(map(str, fighting))} "
                                     f"(mute them, or give --constraints mute)")
 
 
 def command_rig(args) -> int:
     if not 0 < args.step <= 90:
-        raise engine_cli.UsageError(f"--step {args.step:g}: expected a grid step in degrees above 0, at most 90")
+        raise engine_cli_options.UsageError(f"--step {args.step:g}: expected a grid step in degrees above 0, at most 90")
     check_outputs(args, {}, ("out",))
     open_blend(args.scene)
     obj = armature_of(args.armature)
@@ -130,21 +132,21 @@ def command_rig(args) -> int:
     say(f"rig {rig.id!r}: {len(rig.chain.bones)} bones, {len(rig.joints)} joints ({joints}); "
         f"{rig.state_count:,} states at {args.step:g} degrees; end effector {rig.chain.end_name}")
     say(f"wrote rig: {path}")
-    return engine_cli.EXIT_OK
+    return engine_cli_options.EXIT_OK
 
 
 def check_chain_command(args, text_outputs: tuple) -> None:
     """The checks ``draw --chain`` and ``write --chain`` make before any work: flags that do not go
     with a chain, numbers out of range, and every output (none may replace the scene read)."""
-    refused = [engine_cli.flag(dest) for dest in ("source",) if getattr(args, dest, None)]
+    refused = [engine_cli_options.flag(dest) for dest in ("source",) if getattr(args, dest, None)]
     if args.rig != "arm4" or args.links is not None:
         refused += ["--rig", "--links"]
     if refused:
-        raise engine_cli.UsageError(f"{', '.join(refused)}: not with --chain (it learns on the chain of --open's "
+        raise engine_cli_options.UsageError(f"{', '.join(refused)}: not with --chain (it learns on the chain of --open's "
                                     f"armature)")
     check_numbers(args)
     if Path(args.scene).is_file() and Path(args.blend).is_file() and os.path.samefile(args.scene, args.blend):
-        raise engine_cli.UsageError(f"--blend {args.blend} is the file --open reads: writing it would replace "
+        raise engine_cli_options.UsageError(f"--blend {args.blend} is the file --open reads: writing it would replace "
                                     f"your scene")
     check_outputs(args, {k: OUTPUT_SUFFIXES[k] for k in CHAIN_OUTPUTS}, text_outputs)
 
@@ -179,7 +181,7 @@ def open_chain(args, params) -> OpenedChain:
         found = bpy.data.objects.get(camera)
         if found is None or found.type != 'CAMERA':
             cameras = [o.name for o in bpy.data.objects if o.type == 'CAMERA']
-            raise engine_cli.UsageError(f"--camera {camera!r} is not a camera object of the file; it has "
+            raise engine_cli_options.UsageError(f"--camera {camera!r} is not a camera object of the file; it has "
                                         f"{', '.join(cameras) or 'none'}")
     try:
         rig = read_chain(obj, args.chain, args.end_effector, step=params.grid_step or STEP, board=board,
@@ -228,10 +230,10 @@ def command_draw_chain(args) -> int:
     """``draw --chain``: learn the figures on the chain, bake them onto the user's armature (see the module)."""
     check_chain_command(args, ("report", "report_md", "curves", "save_alphabet"))
     if args.size is not None and not 0 < args.size <= 100:
-        raise engine_cli.UsageError(f"--size {args.size:g}: expected metres above 0, at most 100")
+        raise engine_cli_options.UsageError(f"--size {args.size:g}: expected metres above 0, at most 100")
     began = time.perf_counter()
     _world, params = engine_cli.learning_setup(args)
-    figures = engine_cli.figures_from_args(args)
+    figures = engine_cli_options.figures_from_args(args)
     check_video_figure(args, [figure.name for figure in figures])
     chain = open_chain(args, params)
     obj, rig = chain.obj, chain.rig
@@ -241,7 +243,7 @@ def command_draw_chain(args) -> int:
         say(f"{figure.name}: {figure_size(figure) * chain.metres:.3g} m on the board")
     check_room(args, [figure_path(figure, rig.board_z) for figure in figures], scene_fps(scene_of(obj)))
     say(f"learning on {rig.id!r}: {len(rig.joints)} joints, {rig.state_count:,} states at {rig.step:g} degrees")
-    records, results = engine_cli.run_learning(chain.world, [Task(figure) for figure in figures], params, args.seed)
+    records, results = engine_cli_run.run_learning(chain.world, [Task(figure) for figure in figures], params, args.seed)
     learned_seconds = time.perf_counter() - began
     print(plain_table(records), end="", flush=True)
     kept = keep_learned(args, records, "save_alphabet", redo=False)
@@ -254,13 +256,13 @@ def command_draw_either(args) -> int:
     """``draw``: on a user's chain with --chain, else on our own rig (`command_draw`)."""
     if args.chain:
         if not (args.scene and args.armature):
-            raise engine_cli.UsageError("--chain needs --open SCENE.blend and --armature OBJECT")
+            raise engine_cli_options.UsageError("--chain needs --open SCENE.blend and --armature OBJECT")
         return command_draw_chain(args)
     given = [flag for flag, value in (("--open", args.scene), ("--armature", args.armature),
                                       ("--end-effector", args.end_effector), ("--board", args.board),
                                       ("--size", args.size), ("--camera", args.camera)) if value is not None]
     if given:
-        raise engine_cli.UsageError(f"{', '.join(given)}: only with --chain FIRST:LAST")
+        raise engine_cli_options.UsageError(f"{', '.join(given)}: only with --chain FIRST:LAST")
     return command_draw(args)
 
 

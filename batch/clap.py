@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from ..armature_rl import cli as engine_cli
+from ..armature_rl import cli_options as engine_cli_options
 from ..armature_rl.common.errors import ArmatureRLError
 from ..armature_rl.files.records import FigureRecord
 from ..armature_rl.files.report import plain_table
@@ -45,7 +46,7 @@ def extend(commands) -> None:
                       help="the two arms, FIRST:LAST,FIRST:LAST (e.g. upper_arm.L:hand.L,upper_arm.R:hand.R)")
     clap.add_argument("--end-effectors", help="the two hands' end effectors, A,B (bones or objects; default "
                                               "each chain's last bone's tail)")
-    clap.add_argument("--point", type=engine_cli.COORDINATES,
+    clap.add_argument("--point", type=engine_cli_options.COORDINATES,
                       help="where the hands meet, X,Y,Z in world metres (default in front of the chest)")
     clap.add_argument("--blend", required=True, help="the .blend to write")
     clap.add_argument("--json", help="write the clap (its point, frame, the hands' distance, both records)")
@@ -59,7 +60,7 @@ def _pair(text: str | None, what: str) -> list:
         return [None, None]
     parts = [part.strip() for part in text.split(",")]
     if len(parts) != 2 or not all(parts):
-        raise engine_cli.UsageError(f"{what} takes two, separated by a comma, got {text!r:.80}")
+        raise engine_cli_options.UsageError(f"{what} takes two, separated by a comma, got {text!r:.80}")
     return parts
 
 
@@ -67,10 +68,10 @@ def command_clap(args) -> int:
     chains = _pair(args.chains, "--chains")
     effectors = _pair(args.end_effectors, "--end-effectors")
     if args.point is not None and len(args.point) != 3:
-        raise engine_cli.UsageError("--point takes three numbers X,Y,Z")
+        raise engine_cli_options.UsageError("--point takes three numbers X,Y,Z")
     options = replace(bake_options(args), timing="FRAMES").validate()
     if Path(args.scene).is_file() and Path(args.blend).is_file() and os.path.samefile(args.scene, args.blend):
-        raise engine_cli.UsageError(f"--blend {args.blend} is the file --open reads: writing it would replace "
+        raise engine_cli_options.UsageError(f"--blend {args.blend} is the file --open reads: writing it would replace "
                                     f"your scene")
     check_outputs(args, {"blend": (".blend",)}, ("json",))
     began = time.perf_counter()
@@ -87,12 +88,12 @@ def command_clap(args) -> int:
         refuse_fighting(obj, rig, args)
     shared = {b.name for b in rigs[0].chain.bones} & {b.name for b in rigs[1].chain.bones}
     if shared:
-        raise engine_cli.UsageError(f"the two chains share bones ({', '.join(sorted(shared))}): give each arm its own")
+        raise engine_cli_options.UsageError(f"the two chains share bones ({', '.join(sorted(shared))}): give each arm its own")
     point = np.asarray(args.point, dtype=float) if args.point is not None else clap_point(obj, rigs)
     where = f"--point {','.join(f'{c:g}' for c in point)}" if args.point is not None else "the clap's point"
     problem = point_problem(obj, rigs, point)
     if problem is not None:
-        raise engine_cli.UsageError(f"{where} {problem}; give a --point in front of the chest")
+        raise engine_cli_options.UsageError(f"{where} {problem}; give a --point in front of the chest")
     inside = inside_body(obj, point)
     if inside is not None:
         print(f"{COMMAND}: warning: {where} {inside}: the hands may meet inside the body", file=sys.stderr)
@@ -130,5 +131,5 @@ def command_clap(args) -> int:
     if not met:
         print(f"not completed: the hands are {apart * 100:.1f} cm apart at frame {meet} "
               f"(tolerance {tolerance * 100:.1f} cm)", file=sys.stderr)
-        return engine_cli.EXIT_FAILED
-    return engine_cli.EXIT_OK
+        return engine_cli_options.EXIT_FAILED
+    return engine_cli_options.EXIT_OK

@@ -13,6 +13,8 @@ from pathlib import Path
 import bpy
 
 from ..armature_rl import cli as engine_cli
+from ..armature_rl import cli_options as engine_cli_options
+from ..armature_rl import cli_run as engine_cli_run
 from ..armature_rl.common.errors import ArmatureRLError, one_line
 from ..armature_rl.drawing.tasks import Task
 from ..armature_rl.core.params import LearningParams
@@ -49,13 +51,13 @@ def _blender_failures(handler):
             raise  # our own bugs: keep the traceback
         except RuntimeError as error:
             print(f"{COMMAND}: Blender failed: {one_line(str(error))}", file=sys.stderr)
-            return engine_cli.EXIT_FAILED
+            return engine_cli_options.EXIT_FAILED
     return run
 
 def open_blend(path: str) -> None:
     source = Path(path)
     if not source.is_file():
-        raise engine_cli.UsageError(f"{source}: no such .blend file")
+        raise engine_cli_options.UsageError(f"{source}: no such .blend file")
     try:
         bpy.ops.wm.open_mainfile(filepath=str(source), load_ui=False)
     except RuntimeError as error:
@@ -68,16 +70,16 @@ def select_records(records: list[dict], names: str | None) -> list[dict]:
     chosen = []
     for name in (n.strip() for n in names.split(",") if n.strip()):
         if name not in by_name:
-            raise engine_cli.UsageError(f"figure {name!r} is not in the alphabet; it has {', '.join(by_name)}")
+            raise engine_cli_options.UsageError(f"figure {name!r} is not in the alphabet; it has {', '.join(by_name)}")
         if any(FigureRecord(r).name == name for r in chosen):
-            raise engine_cli.UsageError(f"figure {name!r} is named twice in --figures")
+            raise engine_cli_options.UsageError(f"figure {name!r} is named twice in --figures")
         chosen.append(by_name[name])
     return chosen
 
 def load_records(source: str, names: str | None) -> list[dict]:
     records = select_records(load_alphabet(source), names)
     if not records:
-        raise engine_cli.UsageError(f"{source} holds no figures")
+        raise engine_cli_options.UsageError(f"{source} holds no figures")
     return records
 
 def rig_of_records(records: list[dict], args: argparse.Namespace) -> Rig:
@@ -190,12 +192,12 @@ def keep_learned(args, records: list, option: str, learned: bool = True, redo: b
 def command_draw(args) -> int:
     check_numbers(args)
     if args.source and (args.alphabet or args.figure_file):
-        raise engine_cli.UsageError("--from takes the figures from the alphabet file: "
+        raise engine_cli_options.UsageError("--from takes the figures from the alphabet file: "
                                     "choose among them with --figures, not --alphabet or --figure-file")
     if args.video_figure and not args.video:
-        raise engine_cli.UsageError("--video-figure chooses what --video shows: name the video too")
+        raise engine_cli_options.UsageError("--video-figure chooses what --video shows: name the video too")
     if args.source and args.curves:
-        raise engine_cli.UsageError("--curves needs learning in this run, not --from")
+        raise engine_cli_options.UsageError("--curves needs learning in this run, not --from")
     check_outputs(args, {k: OUTPUT_SUFFIXES[k] for k in ("blend", "fbx", "bvh", "glb", "render", "svg", "sheet", "video")},
                   ("report", "report_md", "curves", "save_alphabet"))
     began = time.perf_counter()
@@ -212,11 +214,11 @@ def command_draw(args) -> int:
         rig = world.rig
         refuse_chain_rig(rig, "draw")
         if rig.board_z is None:
-            raise engine_cli.UsageError(f"rig {rig.id!r} has no board: draw needs a rig with board_z (arm4)")
-        tasks = [Task(figure) for figure in engine_cli.figures_from_args(args)]
+            raise engine_cli_options.UsageError(f"rig {rig.id!r} has no board: draw needs a rig with board_z (arm4)")
+        tasks = [Task(figure) for figure in engine_cli_options.figures_from_args(args)]
         check_video_figure(args, [task.figure.name for task in tasks])
         check_room(args, [figure_path(task.figure, rig.board_z) for task in tasks])
-        records, results = engine_cli.run_learning(world, tasks, params, args.seed)
+        records, results = engine_cli_run.run_learning(world, tasks, params, args.seed)
     learned_seconds = time.perf_counter() - began
     print(plain_table(records), end="", flush=True)
     kept = keep_learned(args, records, "save_alphabet", learned=not args.source)
@@ -298,8 +300,8 @@ def write_outputs(args, scene, arm_obj, rig: Rig, records: list[dict], frames: l
             args.report, json.dumps(report, indent=1) + "\n", args.force))
     for kind, path in written.items():
         say(f"wrote {kind}: {path}" + (f" ({_seconds[kind]:.1f} s)" if _seconds.get(kind, 0) >= 0.05 else ""))
-    status = engine_cli.finish(records)
-    return engine_cli.EXIT_FAILED if failed else status
+    status = engine_cli_run.finish(records)
+    return engine_cli_options.EXIT_FAILED if failed else status
 
 def command_bake(args) -> int:
     check_numbers(args)
@@ -322,7 +324,7 @@ def command_bake(args) -> int:
     say(f"wrote blend: {path}")
     if args.bvh:
         say(f"wrote bvh: {export_bvh(args.bvh, arm_obj, force=args.force)}")
-    return engine_cli.finish(records)
+    return engine_cli_run.finish(records)
 
 def command_render(args) -> int:
     check_numbers(args)
@@ -338,4 +340,4 @@ def command_render(args) -> int:
     path = render_still(scene, args.out, args.width, args.height, frame=frame, engine=args.engine,
                                     samples=args.samples, arm_obj=arm_obj, force=args.force, denoise=args.denoise)
     say(f"wrote render: {path}")
-    return engine_cli.EXIT_OK
+    return engine_cli_options.EXIT_OK

@@ -8,7 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..armature_rl import cli as engine_cli
+from ..armature_rl import cli_options as engine_cli_options
+from ..armature_rl import cli_run as engine_cli_run
 from ..armature_rl.common.errors import ArmatureRLError
 from ..armature_rl.core.rig import Rig
 from ..armature_rl.motion.timing import arc_length, human_frames
@@ -68,9 +69,9 @@ def add_scene_options(parser: argparse.ArgumentParser) -> None:
         if spec.kind == "choice":  # `--timing human` as well as HUMAN: the values are Blender's enum names
             values = [value for value, _label, _help in spec.choices]
             parser.add_argument(spec.cli, dest=spec.name, type=_any_case(values), choices=values,
-                                default=spec.default, help=engine_cli.option_help(spec, spec.default))
+                                default=spec.default, help=engine_cli_options.option_help(spec, spec.default))
         else:
-            engine_cli.add_spec_option(parser, spec, default=spec.default)
+            engine_cli_options.add_spec_option(parser, spec, default=spec.default)
     parser.add_argument("--no-wipe", dest="wipe", action="store_false",
                         help="keep every figure's chalk on the board (default: wipe it when the next starts)")
     parser.add_argument("--force", action="store_true", help="overwrite existing output files")
@@ -88,7 +89,7 @@ def bake_options(args: argparse.Namespace) -> BakeOptions:
         try:
             spec.check(getattr(args, spec.name))
         except ArmatureRLError:
-            raise engine_cli.UsageError(f"{spec.cli} {getattr(args, spec.name)!r:.40} is out of range: "
+            raise engine_cli_options.UsageError(f"{spec.cli} {getattr(args, spec.name)!r:.40} is out of range: "
                                         f"allowed {spec.allowed}") from None
     return BakeOptions(**{spec.name: getattr(args, spec.name) for spec in BAKE_SPECS}, wipe=args.wipe).validate()
 
@@ -137,7 +138,7 @@ def check_outputs(args, scene_options: dict, text_options: tuple = ()) -> None:
     """Refuse, before any work, an output that could not be written: the engine's one check
     (`cli.check_outputs`: an existing file without --force, a folder that does not exist, one
     file named twice, an input named as an output), then the suffix each scene output needs."""
-    engine_cli.check_outputs(args, (*scene_options, *text_options), inputs=("source", "figure_file"))
+    engine_cli_run.check_outputs(args, (*scene_options, *text_options), inputs=("source", "figure_file"))
     for option, suffixes in scene_options.items():
         value = getattr(args, option, None)
         if value is not None:
@@ -145,7 +146,7 @@ def check_outputs(args, scene_options: dict, text_options: tuple = ()) -> None:
 
 def check_video_figure(args, names: list) -> None:
     if args.video_figure and args.video_figure not in names:
-        raise engine_cli.UsageError(f"--video-figure {args.video_figure!r} is not among the figures drawn: "
+        raise engine_cli_options.UsageError(f"--video-figure {args.video_figure!r} is not among the figures drawn: "
                                     f"{', '.join(names)}")
 
 # The learned path is longer than the ideal one (the grid zigzags around it, 1.76 times on `fine`'s
@@ -170,7 +171,7 @@ def check_room(args, paths: list, fps: float = FACTORY_FPS) -> None:
             frames.append(timed.frames[-1] + timed.holds[-1])
     need = int(sum(max(IDEAL_SHARE * f, 1.0) for f in frames)) + options.gap_frames * (len(paths) - 1)
     if options.start_frame + need > MAX_FRAME:
-        raise engine_cli.UsageError(
+        raise engine_cli_options.UsageError(
             f"--start-frame {options.start_frame} leaves {MAX_FRAME - options.start_frame} frames before Blender's "
             f"last frame {MAX_FRAME}, and the bake needs at least {need}: start at frame "
             f"{max(MAX_FRAME - need, 0)} or earlier, or give a faster --speed")
@@ -217,6 +218,6 @@ def refuse_chain_rig(rig: Rig, command: str) -> None:
         return
     first, last = rig.chain.bones[0].name, rig.chain.bones[-1].name
     armature = rig.id.split(":", 1)[0] if rig.id.count(":") >= 2 else "ARMATURE"
-    raise engine_cli.UsageError(
+    raise engine_cli_options.UsageError(
         f"rig {rig.id!r} is a bone chain of your armature (the rig command's): {command} it on that chain, "
         f"with --open SCENE.blend --armature {armature} --chain {first}:{last} instead of --rig")

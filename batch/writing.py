@@ -17,6 +17,8 @@ import time
 import bpy
 
 from ..armature_rl import cli as engine_cli
+from ..armature_rl import cli_options as engine_cli_options
+from ..armature_rl import cli_write as engine_cli_write
 from ..armature_rl.files.report import plain_table
 from ..armature_rl.writing.text_job import TEXT_SPECS, plan_text
 from ..scene.convention import scene_fps, scene_of
@@ -32,7 +34,7 @@ TEXT_OUTPUTS = ("json", "report")
 
 def extend(commands) -> None:
     write = commands.add_parser("write", help="learn to write a text on the board, bake it, save, export")
-    engine_cli.add_text_options(write)
+    engine_cli_write.add_text_options(write)
     engine_cli.add_learning_options(write)
     write.add_argument("--blend", required=True, help="the .blend to write")
     write.add_argument("--json", help="write the text's record (its pen state per pose) as JSON")
@@ -53,13 +55,13 @@ def command_write_either(args) -> int:
     """``write``: on a user's chain with --chain, else on our own rig."""
     if args.chain:
         if not (args.scene and args.armature):
-            raise engine_cli.UsageError("--chain needs --open SCENE.blend and --armature OBJECT")
+            raise engine_cli_options.UsageError("--chain needs --open SCENE.blend and --armature OBJECT")
         return command_write_chain(args)
     given = [flag for flag, value in (("--open", args.scene), ("--armature", args.armature),
                                       ("--end-effector", args.end_effector), ("--board", args.board),
                                       ("--camera", args.camera)) if value is not None]
     if given:
-        raise engine_cli.UsageError(f"{', '.join(given)}: only with --chain FIRST:LAST")
+        raise engine_cli_options.UsageError(f"{', '.join(given)}: only with --chain FIRST:LAST")
     for name in CENTRE:
         if getattr(args, name) is None:
             setattr(args, name, next(s for s in TEXT_SPECS if s.name == name).default)
@@ -74,12 +76,12 @@ def command_write(args) -> int:
     world, params = engine_cli.learning_setup(args)
     refuse_chain_rig(world.rig, "write")
     if world.rig.board_z is None:
-        raise engine_cli.UsageError(f"rig {world.rig.id!r} has no board: write needs a rig with board_z (arm4)")
-    text, options = engine_cli.text_setup(args)
+        raise engine_cli_options.UsageError(f"rig {world.rig.id!r} has no board: write needs a rig with board_z (arm4)")
+    text, options = engine_cli_write.text_setup(args)
     check_room(args, [text_path(plan_text(world.rig, text, options), options.lift)])
-    record = engine_cli.run_writing(world, text, options, params, args.seed)
+    record = engine_cli_write.run_writing(world, text, options, params, args.seed)
     learned_seconds = time.perf_counter() - began
-    print(plain_table([record]) + engine_cli.letters_table(record), end="", flush=True)
+    print(plain_table([record]) + engine_cli_write.letters_table(record), end="", flush=True)
     kept = keep_learned(args, [record], "json")
 
     bpy.ops.wm.read_homefile(use_empty=True)
@@ -99,14 +101,14 @@ def command_write_chain(args) -> int:
     for name, value in zip(CENTRE, text_centre(chain.centre)):  # a centre not given: the board's
         if getattr(args, name) is None:
             setattr(args, name, value)
-    text, options = engine_cli.text_setup(args)
+    text, options = engine_cli_write.text_setup(args)
     rig = chain.rig
     say(f"writing on {rig.id!r}: {len(rig.joints)} joints, {rig.state_count:,} states at {rig.step:g} degrees; "
         f"letters {options.letter_height * chain.metres:.3g} m high")
     check_room(args, [text_path(plan_text(rig, text, options), options.lift)], scene_fps(scene_of(chain.obj)))
-    record = engine_cli.run_writing(chain.world, text, options, params, args.seed)
+    record = engine_cli_write.run_writing(chain.world, text, options, params, args.seed)
     learned_seconds = time.perf_counter() - began
-    print(plain_table([record]) + engine_cli.letters_table(record), end="", flush=True)
+    print(plain_table([record]) + engine_cli_write.letters_table(record), end="", flush=True)
     kept = keep_learned(args, [record], "json", redo=False)
     scene, baked, camera = bake_on_chain(args, chain, [record])
     return write_outputs(args, scene, chain.obj, rig, [record], baked.frames, [], began, learned_seconds,

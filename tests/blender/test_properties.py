@@ -116,8 +116,9 @@ def test_the_panel_learns_the_command_lines_strings(ext):
     cli = ext.engine.cli
     args = cli.make_parser().parse_args(["learn", "--figure", "hline", "--preset", "tuned", "--seed", "0"])
     world, params = cli.learning_setup(args)
-    from_cli, _results = cli.run_learning(world, [ext.engine.tasks.Task(f) for f in cli.figures_from_args(args)],
-                                          params, args.seed, quiet=True)
+    figures = ext.engine.cli_options.figures_from_args(args)
+    from_cli, _results = ext.engine.cli_run.run_learning(world, [ext.engine.tasks.Task(f) for f in figures],
+                                                         params, args.seed, quiet=True)
     create_rig()
     p = props()
     p.gamma, p.episodes = 0.5, 7  # anything: the preset sets it all back

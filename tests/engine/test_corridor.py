@@ -73,7 +73,8 @@ def test_a_region_may_be_one_state(world):
 
 
 def test_the_terminal_says_why_a_corridor_left_a_figure_incomplete(capsys):
-    from armature_rl.cli import EXIT_FAILED, finish
+    from armature_rl.cli_run import finish
+    from armature_rl.cli_options import EXIT_FAILED
 
     records = [{"figure": {"name": "circle"}, "metrics": {"complete": False, "corridor_note": "the corridor does "
                 "not join the start to vertex 9 of 40"}},

@@ -83,7 +83,8 @@ def test_a_figure_over_the_corridor_budget_fails_alone_and_the_others_are_kept(c
     import json
 
     from armature_rl.drawing import fine
-    from armature_rl.cli import EXIT_FAILED, main
+    from armature_rl.cli import main
+    from armature_rl.cli_options import EXIT_FAILED
 
     monkeypatch.setattr(fine, "MAX_CORRIDOR_STATES", 30_000)
     out = tmp_path / "alphabet.json"
