@@ -10,7 +10,8 @@ from armature_rl.common.errors import ArmatureRLError
 from armature_rl.core.actions import replay
 from armature_rl.core.params import LearningParams
 from armature_rl.drawing.figures import load_figure
-from armature_rl.drawing.job import LearningJob, Task
+from armature_rl.drawing.job import LearningJob
+from armature_rl.drawing.tasks import Task
 from armature_rl.core.world import GridWorld
 from armature_rl.files.records import FigureRecord, figure_record
 from armature_rl.motion import timeline as T
