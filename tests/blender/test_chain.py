@@ -210,9 +210,10 @@ def test_dof_defaults_from_limit_rotation_then_ik_then_human(ext):
 LEARN_SCRIPT = """
 import json, sys
 from armature_rl.drawing.figures import figure_from_dict
-from armature_rl.drawing.job import LearningJob, Task
+from armature_rl.drawing.job import LearningJob
+from armature_rl.drawing.tasks import Task
 from armature_rl.core.params import load_params
-from armature_rl.core.rig import rig_from_dict
+from armature_rl.core.rig_file import rig_from_dict
 from armature_rl.core.world import GridWorld
 assert "bpy" not in sys.modules
 rig = rig_from_dict(json.load(open(sys.argv[1])))
