@@ -47,7 +47,7 @@ def measure(ext, lengths: list) -> dict:
     bake = ext.scene("bake")
     timeline = ext.engine("timeline")
     scene_rig = ext.scene("rig")
-    engine_rig = ext.engine("rig")
+    engine_rig = ext.engine("rig_file")
     rig = engine_rig.load_rig("arm4")
     options = timeline.BakeOptions(timing="FRAMES", frames_per_action=FRAMES_PER_ACTION)
     results = []

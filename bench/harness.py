@@ -26,7 +26,7 @@ for _path in (str(BENCH), str(ROOT)):  # the bench runs from a checkout, not ins
 import numpy as np  # noqa: E402
 
 from armature_rl.core import params as learning  # noqa: E402
-from armature_rl.core.rig import load_rig  # noqa: E402
+from armature_rl.core.rig_file import load_rig  # noqa: E402
 from armature_rl.core.world import GridWorld  # noqa: E402
 from armature_rl.drawing import figures  # noqa: E402
 from armature_rl.drawing import job as alphabet  # noqa: E402

@@ -37,10 +37,10 @@ def measured(ext, mode: str) -> dict:
         raise SystemExit(f"motion_bpy.py: unknown setting {mode!r} (one of {', '.join(CASES)})")
     figure_names, text = CASES[mode]
     params = engine("params").load_params("fine")
-    rig = engine("rig").load_rig("arm4", step=params.grid_step)
+    rig = engine("rig_file").load_rig("arm4", step=params.grid_step)
     names = figure_names or engine("figures").THESIS_FIGURES
     job = engine("job").LearningJob(engine("world").GridWorld(rig),
-                                    [engine("job").Task(engine("figures").load_figure(n)) for n in names],
+                                    [engine("tasks").Task(engine("figures").load_figure(n)) for n in names],
                                     params, seed=0)
     job.run()
     alphabet = [engine("records").figure_record(result, rig) for result in job.results]

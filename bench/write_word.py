@@ -35,7 +35,7 @@ def measure(ext, text: str) -> dict:
     baseline = peak_rss_bytes()
     began = time.perf_counter()
     params = engine("params").load_params("fine")
-    rig = engine("rig").load_rig("arm4", step=params.grid_step)
+    rig = engine("rig_file").load_rig("arm4", step=params.grid_step)
     writing = engine("text_job")
     options = writing.TextOptions()
     layout = writing.plan_text(rig, text, options)

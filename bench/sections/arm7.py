@@ -13,6 +13,8 @@ from harness import (BENCH, ROOT, GridWorld, alphabet, cell, drawing_summary, fi
                      params_for, peak_rss_bytes, run_child, status)
 from settings import TARGETS
 
+from armature_rl.drawing.budget import memory_estimate
+from armature_rl.drawing.tasks import Task
 from armature_rl.files import records as knowledge
 
 # The 7-DOF arm, the figure the target is judged on and the others reported.
@@ -28,10 +30,10 @@ def arm7_case(spec: dict) -> dict:
     params = params_for(spec["preset"], {"episodes": spec.get("episodes")})
     began = time.perf_counter()
     world = GridWorld(load_rig(str(ARM7_RIG), step=params.grid_step))  # fine: its 1 degree grid
-    job = alphabet.LearningJob(world, [alphabet.Task(figures.load_figure(spec["figure"]))], params,
+    job = alphabet.LearningJob(world, [Task(figures.load_figure(spec["figure"]))], params,
                                spec["seed"])
     note = job.memory_note()  # what the command line shows before it starts
-    estimate = None if job.corridor else alphabet.memory_estimate(world, params, job.total_segments, 1)
+    estimate = None if job.corridor else memory_estimate(world, params, job.total_segments, 1)
     result = job.run()[0]
     seconds = time.perf_counter() - began
     record = knowledge.figure_record(result, world.rig)

@@ -13,10 +13,11 @@ from harness import BENCH, child_process, log
 from sections.corpus import CONTACT, NEAR, write_row
 
 from armature_rl.core.params import load_params
-from armature_rl.core.rig import load_rig
+from armature_rl.core.rig_file import load_rig
 from armature_rl.core.world import GridWorld
 from armature_rl.drawing.figures import load_figure
-from armature_rl.drawing.job import LearningJob, Task
+from armature_rl.drawing.job import LearningJob
+from armature_rl.drawing.tasks import Task
 from armature_rl.drawing.placement import place_figures
 from armature_rl.files.records import figure_record
 

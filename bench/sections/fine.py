@@ -14,6 +14,7 @@ from harness import (GridWorld, alphabet, cell, drawing_summary, figures, learni
                      peak_rss_bytes, run_child, status)
 from settings import TARGETS
 
+from armature_rl.drawing.tasks import Task
 from armature_rl.files import records as knowledge
 from armature_rl.research import processes
 
@@ -32,7 +33,7 @@ def drawing_case(spec: dict) -> dict:
     params = replace(learning.load_params(spec["preset"]), **spec.get("changes", {})).validate()
     began = time.perf_counter()
     world = GridWorld(load_rig("arm4", step=params.grid_step))
-    job = alphabet.LearningJob(world, [alphabet.Task(figures.load_figure(n)) for n in spec["figures"]],
+    job = alphabet.LearningJob(world, [Task(figures.load_figure(n)) for n in spec["figures"]],
                                params, spec["seed"])
     workers = spec.get("workers", 1)
     results = processes.run_in_processes(job, workers)  # 1: `job.run()`, the panel's one process

@@ -5,8 +5,6 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
-import pytest
-
 ROOT = Path(__file__).resolve().parents[2]
 LAYERS = ("armature_rl", "scene", "operators", "ui", "batch")
 TOP_LEVEL = ("__init__.py", "properties.py")
@@ -176,10 +174,6 @@ def test_bench_and_tools_files_are_at_most_400_lines():
     assert_at_most(dev_files(), MAX_FILE_LINES)
 
 
-# Not yet: the engine's files over 400 lines (armature_rl/cli.py, core/rig.py, core/world.py, ...) are
-# being split on another branch; this check of the whole tree outside the tests passes once that
-# merges, and then fails here as an unexpected pass, so that the mark is taken away.
-@pytest.mark.xfail(strict=True, reason="the engine's files over 400 lines are split on another branch")
 def test_no_file_outside_tests_is_longer_than_400_lines():
     assert_at_most(list(extension_modules().values()) + dev_files(), MAX_FILE_LINES)
 
