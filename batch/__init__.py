@@ -14,7 +14,7 @@ import argparse
 import bpy
 
 from ..armature_rl import cli as engine_cli
-from ..scene.convention import MAX_FRAME
+from ..armature_rl.motion.timeline import MAX_FRAME
 from . import chain, clap, writing
 from .commands import _blender_failures, command_bake, command_render
 from .options import COMMAND, IMAGE_SIZE, SAMPLES, add_bvh_option, add_denoise_option, add_output_options, add_scene_options, whole

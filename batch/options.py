@@ -13,9 +13,9 @@ from ..armature_rl import cli_run as engine_cli_run
 from ..armature_rl.common.errors import ArmatureRLError
 from ..armature_rl.core.rig import Rig
 from ..armature_rl.motion.timing import arc_length, human_frames
-from ..scene.convention import MAX_FRAME, check_output
+from ..scene.convention import check_output
 from ..scene.export import FBX_TAKES
-from ..armature_rl.motion.timeline import BAKE_SPECS, BakeOptions
+from ..armature_rl.motion.timeline import BAKE_SPECS, MAX_FRAME, BakeOptions
 
 COMMAND = "armature_rl"
 

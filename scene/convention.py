@@ -21,7 +21,6 @@ from mathutils import Matrix
 
 from ..armature_rl.common.errors import ArmatureRLError
 from ..armature_rl.common.safe_io import check_output_path
-from ..armature_rl.motion.timeline import MAX_FRAME  # noqa: F401 - the scene's own limit, one source
 
 # Thesis frame -> armature-local axes (x, -z, y).
 C = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])

@@ -39,7 +39,7 @@ import numpy as np
 
 from ..common.errors import ArmatureRLError
 from ..drawing.figures import Figure, load_figure
-from ..drawing.job import check_reachable
+from ..drawing.budget import check_reachable
 from ..core.params import LearningParams, load_params
 from ..core.rig import Rig
 from ..core.rig_file import load_rig

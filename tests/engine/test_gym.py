@@ -293,7 +293,7 @@ def test_an_unreachable_goal_is_refused_as_the_reach_command_refuses_it(capsys):
 
 
 def test_a_chains_frame_draws_each_bone_not_a_line_from_shoulder_to_hand():
-    from armature_rl.core.rig import rig_from_dict
+    from armature_rl.core.rig_file import rig_from_dict
     from armature_rl.research.gym_render import _pixels
 
     from .oracles import bone_frames

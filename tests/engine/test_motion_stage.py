@@ -152,7 +152,7 @@ def test_a_reach_is_one_move_clear_of_the_board(fine_rig, hi_record):
 
 
 def test_a_chain_rig_plays_the_same_motion_through_its_own_kinematics(fine_rig, hi_record, hi_played):
-    from armature_rl.core.rig import rig_from_dict
+    from armature_rl.core.rig_file import rig_from_dict
 
     from .test_chain import dh_as_chain
     chain = rig_from_dict(dh_as_chain(fine_rig))
