@@ -1,12 +1,21 @@
-"""`make mutants`: one-line mutants of the modules issue 19 names, each run against its own tests.
+"""`make mutants`: one-line mutants of the extension, each run against its own tests.
 
-Each mutant is (file, the exact text it changes, what it becomes, the pytest arguments that must
-fail on it).  The checkout is copied to a temporary folder; each mutant is applied there alone, its
-tests run (engine tests with that copy as the working folder, bpy tests with ARMRL_TEST_SOURCE
-naming it, so the extension installed is the mutant), and the copy restored.  A mutant is killed
-when its tests fail.  Prints killed and survived, and exits 1 under 90 % killed.  Not in `make test`.
+Each entry (tools/mutant_list.py) names the exact text it changes, what that text becomes, and the
+pytest arguments that must fail on it; never a file: the text is searched in every source file of
+the extension (the Python files outside tests/, tools/, bench/ and docs/), so an entry follows its
+code when a module is split or moved.  An entry whose text occurs nowhere, or more than once, is
+BROKEN: named with its number and text, never applied, never counted as killed or survived.
 
-    .venv/bin/python tools/mutants.py [--only SUBSTRING]
+The checkout is copied to a temporary folder; each mutant is applied there alone, its tests run
+(engine tests with that copy as the working folder, bpy tests with ARMRL_TEST_SOURCE naming it, so
+the extension installed is the mutant), and the file restored.  A mutant is killed when its tests
+fail.  An entry whose note starts with "equivalent" is argued to change no behaviour: when it
+survives it is listed apart and left out of the share.  Not in `make test`.
+
+Exit status: 0 when every entry applies and at least 90 % are killed, 1 under 90 %, 2 when an
+entry is broken (the others still run), 3 when their tests fail on the unmutated code.
+
+    .venv/bin/python tools/mutants.py [--only SUBSTRING] [--check]
 """
 
 from __future__ import annotations
@@ -17,125 +26,146 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
+
+from mutant_list import MUTANTS, Mutant
 
 ROOT = Path(__file__).resolve().parents[1]
 PYTHON = ROOT / ".venv" / "bin" / "python"
-E_MUT = "tests/engine/test_mutants.py"
-E_R3 = "tests/engine/test_round3.py"
-B_UC = "tests/blender/test_user_chain.py"
-B_CHAIN = "tests/blender/test_chain.py"
-B_DRAW = "tests/blender/test_panel_draw.py"
+NOT_SOURCE = ("tests/", "tools/", "bench/", "docs/")
+TARGET = 0.9
+BROKEN, UNDER_TARGET, BASE_FAILS = 2, 1, 3
+NOTHING_RAN = (4, 5)  # pytest's usage error and "no tests collected": the entry's tests are wrong
 
-MUTANTS = [
-    # armature_rl/core/rig_file.py: the frame's similarity check
-    ("armature_rl/core/rig_file.py", "if not (scale > 0) or not np.allclose(linear @ linear.T, scale * scale * np.eye(3), "
-     "atol=1e-6 * scale * scale) \\", "if not (scale > 0) \\", [E_MUT]),
-    ("armature_rl/core/rig_file.py", "if not (scale > 0) or", "if not (scale != 0) or", [E_MUT]),
-    # armature_rl/drawing/chalk.py
-    ("armature_rl/drawing/chalk.py", "cell = radius + 0.5 * float(np.sqrt(length2.max())) + 1e-9",
-     "cell = radius + 0.25 * float(np.sqrt(length2.max())) + 1e-9", [E_MUT]),
-    ("armature_rl/drawing/chalk.py", "t = np.clip(np.einsum(\"ij,ij->i\", rel, direction[which]) / safe2[which], 0.0, 1.0)",
-     "t = np.clip(np.einsum(\"ij,ij->i\", rel, direction[which]) / safe2[which], 0.0, 1.5)", [E_MUT]),
-    ("armature_rl/drawing/chalk.py", "for offset in np.stack(np.meshgrid(*[(-1, 0, 1)] * dims",
-     "for offset in np.stack(np.meshgrid(*[(0, 1)] * dims", [E_MUT]),
-    ("armature_rl/drawing/chalk.py", 'side="left") - 1, 0, len(flags) - 1)', 'side="right") - 1, 0, len(flags) - 1)', [E_MUT]),
-    ("armature_rl/drawing/chalk.py", "return down[index] | (np.isclose(frames, pose_frames[0]) & flags[0])",
-     "return down[index]", [E_MUT]),
-    # armature_rl/common/safe_io.py
-    ("armature_rl/common/safe_io.py", "            os.unlink(temporary)", "            pass", [E_MUT]),
-    ("armature_rl/common/safe_io.py", "if not os.access(folder, os.W_OK | os.X_OK):", "if False:", [E_MUT]),
-    ("armature_rl/common/safe_io.py", "        os.replace(temporary, path)", "        os.replace(temporary, path); 1 / 0", [E_MUT]),
-    # armature_rl/writing/text_layout.py and writing.py (the word too wide, the reach search, the wrap)
-    ("armature_rl/writing/text_layout.py", "if current is None or _line_width(candidate, glyphs, letter_spacing) <= limit:",
-     "if current is None or _line_width(candidate, glyphs, letter_spacing) < limit:", [E_MUT]),
-    ("armature_rl/writing/text_layout.py", "    return round(steps * HEIGHT_RESOLUTION, 6)",
-     "    return round((steps + 1) * HEIGHT_RESOLUTION, 6)", [E_R3]),
-    ("armature_rl/writing/text_layout.py", "    while high - low > 1:", "    while high - low > 2:", [E_MUT]),
-    ("armature_rl/writing/text_layout.py", "            if (np.asarray(reach_fn(points[order[begin:begin + CHUNK]]), dtype=float) "
-     "> tolerance).any():", "            if False:", [E_MUT]),
-    ("armature_rl/writing/job.py", 'return params.posture_weight if params.method == "corridor" else TRAVEL_POSTURE_WEIGHT',
-     'return params.posture_weight or 1.0 if params.method == "corridor" else TRAVEL_POSTURE_WEIGHT', [E_R3]),
-    ("armature_rl/cli.py", "if args.action_map is not None and not args.action_map.strip():",
-     "if False:", [E_R3]),
-    # scene/chain.py
-    ("scene/chain.py", "        if facing.dot(FRONT) < 0:", "        if facing.dot(FRONT) < -2:", [B_UC]),
-    ("scene/chain_dofs.py", "    return bool(ahead[0] >= ahead[1])", "    return bool(ahead[0] <= ahead[1])", [B_UC]),
-    ("scene/chain.py", 'joints[hinge]["min"], joints[hinge]["max"] = -joints[hinge]["max"] + 0.0, -joints[hinge]["min"] + 0.0',
-     'joints[hinge]["min"], joints[hinge]["max"] = -joints[hinge]["max"], -joints[hinge]["min"]', [B_UC]),
-    ("scene/chain.py", "        if pbone.location.length > 0:", "        if False:", [B_UC]),
-    ("scene/chain.py", "if any(abs(s - 1.0) > 1e-6 for s in pbone.scale):", "if False:", [B_UC]),
-    ("scene/chain.py", "    if len(splits) == 1:", "    if len(splits) >= 1:", [B_UC]),
-    ("scene/chain.py", "            if np.dot(quaternions[k], quaternions[k - 1]) < 0:",
-     "            if np.dot(quaternions[k], quaternions[k - 1]) > 0:", [B_UC]),
-    ("scene/chain.py", '            elif constraint.type in {"IK", "SPLINE_IK"}:',
-     '            elif constraint.type in {"SPLINE_IK"}:', [B_CHAIN, "-k", "fighting"]),
-    ("scene/chain_dofs.py", "        lo, hi = _snap(lo, hi, step)\n", "\n", [B_CHAIN, "-k", "dof_defaults"]),
-    # scene/user_chain.py, scene/rig.py, batch/chain.py, batch/clap.py, scene/two_arms.py, scene/bake.py
-    ("scene/user_chain.py", "board_z=None if board is not None else BOARD_Z, fields=PANEL)",
-     "board_z=None if board is not None else BOARD_Z)", [B_UC]),
-    ("scene/rig.py", 'Use Bone Chain" if rig.chain is not None', 'Use Bone Chain" if rig.chain is None', [B_UC]),
-    ("batch/chain.py", "rig_id=args.id,\n                         board_z=None if board is not None else BOARD_Z)",
-     "rig_id=args.id,\n                         board_z=None)", [B_UC]),
-    ("scene/two_arms.py", "    if ahead < 0:", "    if ahead < -1:", [B_UC]),
-    ("scene/convention.py", 'return text.encode("utf-8")[:limit].decode("utf-8", "ignore")', "return text[:limit]", [B_UC]),
-    ("scene/bake.py", "        first, last = min(first, mine[0]), max(last, mine[1])", "        pass", [B_UC]),
-    ("scene/bake.py", "            if not track.mute:", "            if track.mute:", [B_UC]),
-    # ui/panels.py: a misspelt property, an operator's property
-    ("ui/panels.py", 'box.prop(props, "chain_board")', 'box.prop(props, "chain_bord")', [B_DRAW]),
-    ("ui/panels.py", "row.operator(\"armrl.preview\", text=\"Start\", icon='REW').at = 'START'",
-     "row.operator(\"armrl.preview\", text=\"Start\", icon='REW').att = 'START'", [B_DRAW]),
-]
+
+def listed_files(root: Path) -> list[str]:
+    """The checkout's files, tracked or new (not ignored)."""
+    return subprocess.run(["git", "ls-files", "-co", "--exclude-standard"], cwd=root, capture_output=True,
+                          text=True, check=True).stdout.splitlines()
+
+
+def source_files(root: Path) -> dict[str, str]:
+    """The extension's Python sources by path: where an entry's text is searched."""
+    return {name: (root / name).read_text(encoding="utf-8") for name in listed_files(root)
+            if name.endswith(".py") and not name.startswith(NOT_SOURCE) and (root / name).is_file()}
+
+
+def locate(mutant: Mutant, sources: dict[str, str]) -> tuple[str | None, str]:
+    """(the file that holds the entry's text once, None) or (None, why the entry is broken)."""
+    hits = {name: text.count(mutant.old) for name, text in sources.items() if mutant.old in text}
+    total = sum(hits.values())
+    if total == 1:
+        return next(iter(hits)), ""
+    if not total:
+        return None, "its text occurs in no source file (the code changed: refresh the entry)"
+    where = ", ".join(f"{name} ({count}x)" for name, count in sorted(hits.items()))
+    return None, f"its text occurs {total} times ({where}): give it more of the line to make it unique"
 
 
 def copy_checkout(target: Path) -> None:
-    listed = subprocess.run(["git", "ls-files", "-co", "--exclude-standard"], cwd=ROOT, capture_output=True,
-                            text=True, check=True).stdout.splitlines()
-    for name in listed:
+    for name in listed_files(ROOT):
         source = ROOT / name
         if source.is_file():
             (target / name).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(source, target / name)
 
 
-def run(copy: Path, tests: list) -> int:
-    env = dict(os.environ, ARMRL_TEST_SOURCE=str(copy))
-    return subprocess.run([str(PYTHON), "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *tests], cwd=copy,
-                          env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=900).returncode
+def run(copy: Path, tests: list, first_failure: bool = True) -> int:
+    # No bytecode: a mutant written in the same second as the file it replaces, at the same size,
+    # would otherwise run the cached original (or the next run the cached mutant).
+    env = dict(os.environ, ARMRL_TEST_SOURCE=str(copy), PYTHONDONTWRITEBYTECODE="1")
+    return subprocess.run([str(PYTHON), "-m", "pytest", *(["-x"] if first_failure else []), "-q",
+                           "-p", "no:cacheprovider", *tests], cwd=copy, env=env,
+                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=900).returncode
+
+
+def short(text: str, width: int = 70) -> str:
+    flat = " ".join(text.split())
+    return flat if len(flat) <= width else flat[:width - 3] + "..."
+
+
+def check_entries(chosen: list, sources: dict[str, str]) -> tuple[list, list]:
+    """(the entries that apply: (number, mutant, file)), (the broken ones: (number, mutant, why))."""
+    applied, broken = [], []
+    for number, mutant in chosen:
+        name, why = locate(mutant, sources)
+        if name is None:
+            broken.append((number, mutant, why))
+        else:
+            applied.append((number, mutant, name))
+    for number, mutant, why in broken:
+        print(f"BROKEN entry {number} {short(mutant.old)!r}: {why}", file=sys.stderr)
+    return applied, broken
+
+
+def test_files(tests: tuple) -> list[str]:
+    return [t for t in tests if t.startswith("tests/")]
+
+
+def run_mutants(applied: list, copy: Path, broken: list) -> tuple[list, list]:
+    """(killed, survived) of the entries that apply; one whose tests select nothing joins ``broken``."""
+    killed, survived = [], []
+    for number, mutant, name in applied:
+        path = copy / name
+        original = path.read_text(encoding="utf-8")
+        path.write_text(original.replace(mutant.old, mutant.new), encoding="utf-8")
+        began = time.perf_counter()
+        try:
+            status = run(copy, list(mutant.tests))
+        finally:
+            path.write_text(original, encoding="utf-8")
+        if status in NOTHING_RAN:
+            broken.append((number, mutant, f"its tests ran nothing (pytest exit {status}): {' '.join(mutant.tests)}"))
+            print(f"BROKEN entry {number} {short(mutant.old)!r}: {broken[-1][2]}", file=sys.stderr, flush=True)
+            continue
+        (killed if status != 0 else survived).append((number, mutant, name))
+        word = "killed  " if status != 0 else ("survived" if mutant.equivalent else "SURVIVED")
+        print(f"{word} {number:3d} {name}: {short(mutant.old, 60)!r} "
+              f"({time.perf_counter() - began:.1f} s)", flush=True)
+    return killed, survived
+
+
+def report(killed: list, survived: list, broken: list, seconds: float) -> int:
+    equivalent = [s for s in survived if s[1].equivalent]
+    counted = len(killed) + len(survived) - len(equivalent)
+    share = len(killed) / max(counted, 1)
+    print(f"\n{len(killed) + len(survived) + len(broken)} entries: {len(killed)} killed, {len(survived)} survived "
+          f"({len(equivalent)} of them argued equivalent), {len(broken)} broken; "
+          f"{share:.1%} of the {counted} not equivalent killed ({seconds:.0f} s)")
+    for number, mutant, name in survived:
+        print(f"  survived {number}: {name}: {short(mutant.old)!r} -> {short(mutant.new)!r}"
+              + (f"\n      {mutant.note}" if mutant.note else ""))
+    if broken:
+        print(f"{len(broken)} broken entr{'y' if len(broken) == 1 else 'ies'} (not applied, not counted): "
+              + ", ".join(str(number) for number, _m, _w in broken), file=sys.stderr)
+        return BROKEN
+    return 0 if share >= TARGET else UNDER_TARGET
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--only", help="run only the mutants whose file or text holds this")
+    parser.add_argument("--only", help="run only the entries whose text or tests hold this")
+    parser.add_argument("--check", action="store_true", help="only check that each entry's text occurs once")
     args = parser.parse_args()
-    chosen = [m for m in MUTANTS if args.only is None or args.only in m[0] or args.only in m[1]]
-    killed, survived = [], []
+    began = time.perf_counter()
+    chosen = [(number, m) for number, m in enumerate(MUTANTS, start=1)
+              if args.only is None or args.only in m.old or any(args.only in t for t in m.tests)]
+    applied, broken = check_entries(chosen, source_files(ROOT))
+    if args.check:
+        print(f"{len(chosen)} entries: {len(applied)} apply, {len(broken)} broken")
+        return BROKEN if broken else 0
     with tempfile.TemporaryDirectory(prefix="armrl_mutants_") as folder:
         copy = Path(folder) / "armature_rl"
         copy.mkdir()
         copy_checkout(copy)
-        if run(copy, sorted({t for m in chosen for t in m[3] if t.startswith("tests/")})) != 0:
-            print("the tests fail on the unmutated code: no mutant is meaningful", file=sys.stderr)
-            return 1
-        for number, (name, old, new, tests) in enumerate(chosen, start=1):
-            path = copy / name
-            original = path.read_text()
-            if original.count(old) != 1:
-                print(f"mutant {number}: {name}: the text to change occurs {original.count(old)} times: {old!r}",
-                      file=sys.stderr)
-                return 1
-            path.write_text(original.replace(old, new))
-            try:
-                status = run(copy, tests)
-            finally:
-                path.write_text(original)
-            (killed if status != 0 else survived).append((number, name, old.strip(), new.strip()))
-            print(f"{'killed  ' if status != 0 else 'SURVIVED'} {number:2d} {name}: {old.strip()[:70]!r}", flush=True)
-    share = len(killed) / max(len(chosen), 1)
-    print(f"\n{len(chosen)} mutants, {len(killed)} killed, {len(survived)} survived ({share:.0%} killed)")
-    for number, name, old, new in survived:
-        print(f"  survived {number}: {name}: {old!r} -> {new!r}")
-    return 0 if share >= 0.9 else 1
+        files = sorted({t for _n, m, _f in applied for t in test_files(m.tests)})
+        if files and run(copy, files, first_failure=False) != 0:
+            print(f"the tests fail on the unmutated code ({' '.join(files)}): no mutant is meaningful",
+                  file=sys.stderr)
+            return BASE_FAILS
+        killed, survived = run_mutants(applied, copy, broken)
+    return report(killed, survived, broken, time.perf_counter() - began)
 
 
 if __name__ == "__main__":
