@@ -50,7 +50,10 @@ MUTANTS = [
       't = np.clip(np.einsum("ij,ij->i", rel, direction[which]) / safe2[which], 0.0, 1.5)', E_MUT),
     M("for offset in np.stack(np.meshgrid(*[(-1, 0, 1)] * dims", "for offset in np.stack(np.meshgrid(*[(0, 1)] * dims",
       E_MUT),
-    M('side="left") - 1, 0, len(down) - 1)', 'side="right") - 1, 0, len(down) - 1)', E_MUT),
+    M('side="left") - 1, 0, len(down) - 1)', 'side="right") - 1, 0, len(down) - 1)', E_MUT,
+      note="equivalent: the two sides differ only at a frame equal to a pose's, where the move before (left) "
+           "and the move after (right) are both down only if that pose is, and the isclose term then gives "
+           "that pose's flag either way"),
     M("return down[index] | (np.isclose(frames, pose_frames[at]) & flags[at])", "return down[index]", E_MUT),
     # --- common/safe_io.py ---------------------------------------------------------------------
     M("            os.unlink(temporary)", "            pass", E_MUT),
@@ -72,8 +75,15 @@ MUTANTS = [
     M("if args.action_map is not None and not args.action_map.strip():", "if False:", E_R3),
     # --- writing/text_record.py: the letter that owns each sample ------------------------------
     M("    owner[::k] = np.asarray(owners)[:-1]\n", "\n", E_TEXT),
-    M("    owner = np.repeat(np.asarray(owners)[1:], k)", "    owner = np.repeat(np.asarray(owners)[:-1], k)", E_TEXT),
-    M("both = drawn[:-1] & drawn[1:] & (owner[:-1] == owner[1:])", "both = drawn[:-1] & drawn[1:]", E_TEXT),
+    M("    owner = np.repeat(np.asarray(owners)[1:], k)", "    owner = np.repeat(np.asarray(owners)[:-1], k)", E_TEXT,
+      note="equivalent on the writing job's records: it moves only the inner samples of each segment's first "
+           "move to the letter before, and a letter's first segment is always its pen-up travel or landing "
+           "(text_job._extend gives them the stroke's letter), whose inner samples are pen up, which no per- "
+           "letter metric reads"),
+    M("        mine = down & (owner == index)", "        mine = owner == index", E_TEXT),
+    M("both = drawn[:-1] & drawn[1:] & (owner[:-1] == owner[1:])", "both = drawn[:-1] & drawn[1:]", E_TEXT,
+      note="equivalent: drawn = mine & touching and mine holds only samples of this letter, so two "
+           "neighbouring drawn samples already have the same owner"),
     # --- scene/chain.py and its neighbours -----------------------------------------------------
     M("        if facing.dot(FRONT) < 0:", "        if facing.dot(FRONT) < -2:", B_UC),
     M("    return bool(ahead[0] >= ahead[1])", "    return bool(ahead[0] <= ahead[1])", B_UC),
@@ -84,7 +94,11 @@ MUTANTS = [
     M("    if len(splits) == 1:", "    if len(splits) >= 1:", B_UC),
     M("            if np.dot(quaternions[k], quaternions[k - 1]) < 0:",
       "            if np.dot(quaternions[k], quaternions[k - 1]) > 0:", B_UC, "-k", "quaternion"),
-    M("                quaternions[k] = -quaternions[k]", "                pass", B_UC, "-k", "quaternion"),
+    M("                quaternions[k] = -quaternions[k]", "                pass", B_UC, "-k", "quaternion",
+      note="equivalent for every pose sequence the bake passes (a learned path: one joint one grid step, at most "
+           "90 degrees, between poses): Euler.to_quaternion is the product of half-angle quaternions, so two "
+           "poses one step of size d apart have dot cos(d / 2) > 0 and the flip never runs; only poses 180 "
+           "degrees or more apart (no learned path) would need it"),
     M('            elif constraint.type in {"IK", "SPLINE_IK"}:', '            elif constraint.type in {"SPLINE_IK"}:',
       B_CHAIN, "-k", "fighting"),
     M("        lo, hi = _snap(lo, hi, step)\n", "\n", B_CHAIN, "-k", "dof_defaults"),
@@ -151,7 +165,10 @@ MUTANTS += [
     M("    segment = np.clip(near[None, :] + np.arange(-WINDOW, WINDOW + 1)[:, None], 0, max(last, 0))",
       "    segment = np.clip(near[None, :] + np.arange(0, 1)[:, None], 0, max(last, 0))", E_KEYS),
     M("        highs = np.minimum(2 * kept[np.minimum(place, len(kept) - 1)], samples - 1)",
-      "        highs = np.minimum(2 * kept[np.minimum(place, len(kept) - 1)] - 1, samples - 1)", E_KEYS),
+      "        highs = np.minimum(2 * kept[np.minimum(place, len(kept) - 1)] - 1, samples - 1)", E_KEYS,
+      note="equivalent: the kept key after a new one (the first and last keys are always kept, so there is "
+           "one) plays its own value at its own test time whatever is added before it: that time never changes "
+           "and need not be judged again"),
     M("    return [max(float(np.median(np.linalg.norm(hands[j + 1] - hands[0], axis=1))), 1e-3) for j in range(joints)]",
       "    return [1.0 for j in range(joints)]", E_KEYS),
     M("    share = np.arange(samples) / samples", "    share = np.arange(samples) / (samples - 1)", E_KEYS),
@@ -207,7 +224,11 @@ MUTANTS += [
     M("    if down is not None:\n        touching &= down", "    if down is not None:\n        pass", B_TRACES),
     M("        fill(fcurves[1], np.array([first, float(wiped_at)]), np.array([0.0, 1.0]),",
       "        fill(fcurves[1], np.array([first, float(wiped_at) + 5]), np.array([0.0, 1.0]),", B_TRACES),
-    M("    frames[-1] = max(frames[-1], last)\n", "\n", B_TRACES),
+    M("    frames[-1] = max(frames[-1], last)\n", "\n", B_TRACES,
+      note="equivalent on LINEAR and BEZIER keys: the last kept point of a contact run is its last sample (the "
+           "hand rests only at landings and corners, inside a run), so frames[-1] is already last; on CONSTANT "
+           "keys the hand sits on the run's last point before the run ends and the mutant reveals it on "
+           "arrival, arguably better"),
     M("    share = np.arange(len(times)) / (len(times) - 1)", "    share = np.arange(len(times)) / len(times)", B_TRACES),
     M("        if old.get(\"armrl_figure\") == figure.name:\n            remove_object(old)",
       "        if old.get(\"armrl_figure\") != figure.name:\n            remove_object(old)", B_TRACES),

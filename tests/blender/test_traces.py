@@ -135,3 +135,101 @@ def test_the_sampled_tip_is_blenders_playback(ext, hline, interpolation):
         scene.frame_set(int(np.floor(frame)), subframe=float(frame - np.floor(frame)))
         worst = max(worst, float(np.linalg.norm(ext.rig.evaluated_hand(obj) - hand[index])))
     assert worst < 1e-3, f"{interpolation}: the sampled tip is {worst:.2e} from Blender's"
+
+
+def off_board_by_frame(ext, scene, obj, rig, first, last) -> dict:
+    return {frame: abs(hand_at(ext, scene, obj, frame)[2] - rig.board_z) for frame in range(first, last + 1)}
+
+
+@pytest.mark.parametrize("contact", [0.5, 2.5])
+def test_the_chalk_marks_within_the_records_own_contact_distance(ext, hline, contact):
+    """A record learned with another contact distance than 1 draws where its hand is within that
+    distance of the board (``params.contact``), not within the default's."""
+    hline["params"]["contact"] = contact
+    scene, rig, obj, baked = baked_arm4(ext, [hline])
+    spans = [(s["armrl_first_frame"], s["armrl_last_frame"]) for s in strokes_of("hline")]
+    (first, last), = baked.frames
+    off = off_board_by_frame(ext, scene, obj, rig, first, last)
+    assert any(min(contact, 1.0) + 1e-3 < o < max(contact, 1.0) - 1e-3 for o in off.values())  # it decides
+    for frame, distance in off.items():
+        drawing = any(a <= frame <= b for a, b in spans)
+        assert (distance <= contact + 1e-3) if drawing else (distance > contact - 1e-3), (frame, distance)
+
+
+def test_a_pen_up_stretch_lays_no_chalk_even_touching(ext, hline):
+    """A record's pen (a written text's) lifted over some poses: no stroke covers the frames between
+    them, though the hand touches the board there; without the pen one does."""
+    poses = len(hline["actions"]) + 1
+    scene, rig, obj, baked = baked_arm4(ext, [hline])
+    laid = ext.timeline.lay_out(rig, [hline], ext.timeline.BakeOptions(), fps=scene.render.fps / scene.render.fps_base)[0]
+    lifted_from, lifted_to = poses // 3, 2 * poses // 3
+    between = (laid.frames[lifted_from], laid.frames[lifted_to])
+
+    def covering(strokes):
+        return [s for s in strokes if s["armrl_first_frame"] < between[1] and s["armrl_last_frame"] > between[0]]
+
+    assert covering(strokes_of("hline"))
+    hline["pen"] = [not lifted_from <= k <= lifted_to for k in range(poses)]
+    scene, rig, obj, baked = baked_arm4(ext, [hline])
+    laid = ext.timeline.lay_out(rig, [hline], ext.timeline.BakeOptions(), fps=scene.render.fps / scene.render.fps_base)[0]
+    between = (laid.frames[lifted_from], laid.frames[lifted_to])
+    assert strokes_of("hline") and not covering(strokes_of("hline"))
+
+
+def test_each_figures_chalk_is_wiped_when_the_next_figure_starts(ext, hline, records):
+    """bevel_factor_start is 0 (all shown) up to the frame before the next figure's first and 1 (gone) at
+    it; without wipe the chalk stays."""
+    scene, rig, obj, baked = baked_arm4(ext, [hline, records[1]])
+    following = baked.frames[1][0]
+    strokes = strokes_of("hline")
+    assert strokes
+
+    def start_factor(stroke, frame):
+        scene.frame_set(frame)
+        return stroke.evaluated_get(bpy.context.evaluated_depsgraph_get()).data.bevel_factor_start
+
+    for stroke in strokes:
+        assert start_factor(stroke, int(stroke["armrl_last_frame"])) == 0.0
+        assert start_factor(stroke, following - 1) == 0.0 and start_factor(stroke, following) == 1.0
+    scene, rig, obj, baked = baked_arm4(ext, [hline, records[1]], wipe=False)
+    assert all(start_factor(stroke, baked.frames[1][1]) == 0.0 for stroke in strokes_of("hline"))
+
+
+def test_on_a_users_chain_the_chalk_lies_on_the_boards_surface(ext, tmp_path):
+    """On a user's plane seen at an angle, the chalk is laid on the surface (the tube's radius in front of
+    it), not floating in front or sunk behind it, wherever the tip touched within the contact distance."""
+    from .test_user_chain import chain_drawn
+
+    obj, _record = chain_drawn(ext, tmp_path)
+    board = bpy.data.objects["Board"]
+    normal = (board.matrix_world.to_3x3() @ board.data.polygons[0].normal).normalized()
+    origin = board.matrix_world @ board.data.vertices[0].co
+    strokes = [o for o in bpy.data.objects if o.get("armrl_role") == "trace"]
+    assert strokes
+    for stroke in strokes:
+        radius = stroke.data.bevel_depth * obj.matrix_world.to_scale()[0]
+        for spline in stroke.data.splines:
+            for point in spline.points:
+                height = abs((stroke.matrix_world @ point.co.to_3d() - origin).dot(normal))
+                assert height == pytest.approx(radius, rel=0.05), (height, radius)
+
+
+def test_a_stroke_is_shown_whole_once_drawn_and_passes_the_hand_at_every_key(ext, hline):
+    """After its last frame a stroke is revealed whole (bevel_factor_end 1), and its points hold the hand
+    at every key inside it (the human timing's keys fall between the samples of whole frames)."""
+    scene, rig, obj, baked = baked_arm4(ext, [hline])
+    (first, last), = baked.frames
+    curves = [c for action in baked.actions for c in fcurves_of(action)]
+    keys = np.unique(np.concatenate([ext.traces.key_frames(c) for c in curves]))
+    checked = 0
+    for stroke in baked.traces:
+        begin, end = stroke["armrl_first_frame"], stroke["armrl_last_frame"]
+        scene.frame_set(int(np.ceil(end)) + 1)
+        assert stroke.evaluated_get(bpy.context.evaluated_depsgraph_get()).data.bevel_factor_end == pytest.approx(1.0)
+        points = ext.convention.to_thesis([p.co[:3] for p in stroke.data.splines[0].points], rig.unit)
+        for key in keys[(keys > begin) & (keys < end) & (keys != np.round(keys))]:
+            scene.frame_set(int(np.floor(key)), subframe=float(key - np.floor(key)))
+            hand = ext.rig.evaluated_hand(obj)
+            assert np.linalg.norm(points - hand, axis=1).min() < 1e-3, key
+            checked += 1
+    assert checked >= 3

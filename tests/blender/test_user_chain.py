@@ -211,3 +211,29 @@ def test_quaternion_keys_keep_their_sign_across_180_degrees(ext):
         angles = np.radians(np.asarray(bone.fixed, dtype=float))
         angles[rig.chain.dofs[joint][1]] = math.radians(pose[joint])
         assert Quaternion(value).rotation_difference(Euler(angles, 'XYZ').to_quaternion()).angle < 1e-6
+
+
+def chain_drawn(ext, tmp_path, *extra) -> tuple:
+    """The hand-built armature (scaled 0.01, turned) draws a quarter circle on a plane in front of it with
+    the exact planner (quick); the output file opened, and the record."""
+    obj, _chalk = hand_built(bpy.context.scene, ("ZXY", "XYZ", "YZX"))
+    board_in_front(obj, "mixamorig:LeftArm", 0.25, 0.1)
+    scene_path, out, alphabet = tmp_path / "hand.blend", tmp_path / "out.blend", tmp_path / "a.json"
+    bpy.ops.wm.save_as_mainfile(filepath=str(scene_path))
+    assert ext.batch.main(["draw", "--open", str(scene_path), "--armature", "Character", "--chain",
+                           "mixamorig:LeftArm:mixamorig:LeftHand", "--end-effector", "Chalk", "--board", "Board",
+                           "--figures", "quartercircle", "--preset", "tuned", "--solver", "planner",
+                           "--blend", str(out), "--save-alphabet", str(alphabet), *extra]) == 0
+    bpy.ops.wm.open_mainfile(filepath=str(out))
+    record, = json.loads(alphabet.read_text())["figures"]
+    return bpy.data.objects["Character"], record
+
+
+def test_a_size_on_a_scaled_armature_is_in_world_metres(ext, tmp_path):
+    """--size 0.12 on an armature at scale 0.01: the quarter circle's diameter is 0.12 m in the world (its
+    guide spans its radius, 0.06 m, each way), not 0.12 m of the armature's own units."""
+    _obj, _record = chain_drawn(ext, tmp_path, "--size", "0.12")
+    guide, = [o for o in bpy.data.objects if o.get("armrl_role") == "guide"]
+    points = np.array([(guide.matrix_world @ p.co.to_3d())[:] for s in guide.data.splines for p in s.points]
+                      + [(guide.matrix_world @ p.co)[:] for s in guide.data.splines for p in s.bezier_points])
+    assert np.ptp(points, axis=0).max() == pytest.approx(0.06, rel=0.02)

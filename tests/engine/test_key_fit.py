@@ -174,3 +174,72 @@ def test_a_larger_tolerance_keeps_fewer_keys_and_the_timing_within_half_of_it():
         along = np.abs((played(times, poses, masks, at) - learned) @ direction).max()
         assert along <= key_fit.TIMING_SHARE * tolerance + 1e-6
     assert key_fit.TIMING_SHARE * key_fit.TOLERANCE == key_fit.TIMING_TOLERANCE == 0.25  # the default's, as before
+
+
+def test_a_joint_that_does_not_move_keeps_only_its_ends():
+    """Joint 0 spikes at two neighbouring moves, the others hold still: every spike is kept on joint 0
+    (its first pass, before any tip check), and nothing needs a key on the joints at rest."""
+    times = np.arange(5, dtype=float)
+    poses = np.zeros((5, 3))
+    poses[:, 0] = [0.0, 4.0, 0.0, 6.0, 0.0]
+    masks = key_fit.fit_keys(times, poses, identity, tolerance=0.5, timing_tolerance=0.5)
+    assert masks[:, 0].all() and masks[:, 1:].sum() == 4
+
+
+def test_each_joints_first_pass_allows_the_tolerance_over_its_lever():
+    """A joint whose degree moves the tip 10 units (a long lever) walks in 0.1 degree steps: its curve keeps
+    the keys the tip needs (the tolerance over 10 degrees, not over 1), so the joints at rest never
+    need a key put back by the tip's check."""
+    rng = np.random.default_rng(3)
+    poses = np.zeros((200, 3))
+    poses[:, 0] = np.cumsum(rng.choice([0.0, 0.1], 200)) * np.where(np.arange(200) < 100, 1, -1)
+
+    def long_lever(values):
+        return identity(values) * [10.0, 1.0, 1.0]
+
+    times = np.arange(200, dtype=float)
+    masks = key_fit.fit_keys(times, poses, long_lever, tolerance=0.5, timing_tolerance=0.5)
+    assert masks[:, 1:].sum() == 4 and 2 < masks[:, 0].sum() < 200
+    tips = long_lever(played(times, poses, masks, key_fit.test_times(times)))
+    learned = long_lever(played(times, poses, np.ones_like(masks), key_fit.test_times(times)))
+    assert np.abs(tips - learned).max() <= 0.5 + 1e-9
+
+
+def test_the_tip_is_judged_halfway_between_keys_too():
+    """A player that bulges halfway between two kept keys more than one move apart (as a Bezier curve may)
+    though it passes every key: the fit keeps keys until no span bulges past the tolerance."""
+    times, poses = staircase(90)
+
+    def bulging(masks):
+        at = key_fit.test_times(times)
+        values = played(times, poses, masks, at)
+        kept = np.flatnonzero(masks[:, 0])
+        span = np.diff(kept)[np.clip(np.searchsorted(kept, at, side="right") - 1, 0, len(kept) - 2)]
+        halfway = ~np.isin(at, times)
+        values[:, 2] += np.where(halfway & (span > 1), 1.0, 0.0)
+        return values
+
+    masks = key_fit.fit_keys(times, poses, identity, tolerance=0.75, timing_tolerance=0.75, play=bulging)
+    assert masks[:, 0].all()
+    plain = key_fit.fit_keys(times, poses, identity, tolerance=0.75, timing_tolerance=0.75)
+    assert not plain[:, 0].all()
+
+
+def test_a_tip_on_the_path_a_few_moves_from_its_own_is_on_the_path():
+    """Where the path crosses itself (a text) or the hand is early, the played tip lies on another move of
+    the learned path than the one it is played at: up to WINDOW moves away it counts as on the path."""
+    path = np.column_stack([np.arange(20, dtype=float), np.zeros(20), np.zeros(20)])
+    tips = np.array([[8.5, 0.0, 0.0], [8.5, 0.3, 0.0]])
+    near = np.array([3, 12])
+    np.testing.assert_allclose(key_fit._near_path(tips, path, near), [0.0, 0.3], atol=1e-12)
+
+
+def test_the_chalk_lifted_over_a_stretch_leaves_that_stretch_of_the_figure_far_from_the_chalk():
+    """Chalk is only where two neighbouring samples both touch: the figure's point in the middle of a lift is
+    half the lift's length from the chalk, not nearer by the moves into and out of it."""
+    x = np.linspace(0.0, 20.0, 81)
+    tips = np.column_stack([x, np.zeros(81), np.where((x > 8.0) & (x < 12.0), 3.0, 0.0)])
+    touching = np.flatnonzero(tips[:, 2] == 0.0)
+    before, after = x[touching[touching < 40].max()], x[touching[touching > 40].min()]
+    metrics = key_fit.chalk_metrics(tips, np.ones(81, bool), [np.array([[0.0, 0.0], [20.0, 0.0]])], (0.0, 1.0))
+    assert metrics[2] == pytest.approx((after - before) / 2, abs=0.01)

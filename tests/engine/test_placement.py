@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from armature_rl.common.errors import ArmatureRLError
-from armature_rl.core.rig import load_rig
+from armature_rl.core.rig_file import load_rig
 from armature_rl.core.world import GridWorld
 from armature_rl.drawing.figures import figure_from_dict, load_figure
 from armature_rl.drawing.placement import figure_size, outline_in_reach, place_figures, placed

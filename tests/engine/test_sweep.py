@@ -15,11 +15,13 @@ from pathlib import Path
 import pytest
 
 from armature_rl.cli import main, make_parser
+from armature_rl.common.errors import ArmatureRLError
 from armature_rl.drawing.figures import load_figure
 from armature_rl.drawing.job import learn_figure
 from armature_rl.core.params import load_params
 from armature_rl.core.rig_file import load_rig
-from armature_rl.research.sweep import RunSpec, add_sweep_command, parse_seeds, run_sweep, sweep_specs
+from armature_rl.research.sweep import (RunSpec, add_sweep_command, append_run, parse_seeds, read_runs, run_sweep,
+                                       sweep_specs)
 from armature_rl.research.sweep_report import wilson_interval
 from armature_rl.core.world import GridWorld
 
@@ -49,8 +51,36 @@ def test_wilson_interval_matches_the_formula_at_the_edges_and_the_middle():
 
 def test_seeds_and_specs():
     assert parse_seeds("0-3,2,7") == [0, 1, 2, 3, 7]
+    assert parse_seeds("4-4") == [4]
+    with pytest.raises(ArmatureRLError, match="runs backwards"):
+        parse_seeds("5-4")
     specs = sweep_specs(["arm4"], ["all"], ["thesis", "tuned"], [0, 1])
     assert len(specs) == 7 * 2 * 2 and len({s.key for s in specs}) == len(specs)
+
+
+def test_a_line_cut_short_is_dropped_and_the_next_run_starts_a_line_of_its_own(tmp_path):
+    """A sweep killed while writing its line: that line goes, the finished ones stay whole, and the next
+    run appended is a line of its own (read back with them)."""
+    path = tmp_path / "runs.jsonl"
+    whole = ['{"figure": "vline", "seed": 0, "status": "ok"}\n', '{"figure": "vline", "seed": 1, "status": "error"}\n']
+    path.write_text("".join(whole) + '{"figure": "vline", "se')
+    assert [r["seed"] for r in read_runs(path)] == [0, 1]
+    assert path.read_text() == "".join(whole)
+    with open(path, "a", encoding="utf-8") as handle:
+        append_run(handle, {"figure": "vline", "seed": 2, "status": "ok"})
+    assert [r["seed"] for r in read_runs(path)] == [0, 1, 2]
+    path.write_text(whole[0] + '{"figure": "vline"}\n')
+    with pytest.raises(ArmatureRLError, match="line 2 is not a run"):
+        read_runs(path)
+
+
+def test_the_longest_runs_are_started_first():
+    """The fine grid's runs before the coarse ones, and within a preset the figures of more vertices
+    first, so the last runs to start are short and the workers end together."""
+    specs = sweep_specs(["arm4"], ["vline", "circle"], ["thesis", "fine"], [0, 1])
+    assert [s.preset for s in specs] == ["fine"] * 4 + ["thesis"] * 4
+    assert [s.figure for s in specs[:4]] == ["circle", "circle", "vline", "vline"]
+    assert len(load_figure("circle").points) > len(load_figure("vline").points)
 
 
 @pytest.mark.parametrize("argv,said", [

@@ -5,7 +5,7 @@ import pytest
 
 from armature_rl.common.errors import ArmatureRLError
 from armature_rl.writing.glyphs import glyph_set
-from armature_rl.writing.text_layout import TextDoesNotFit, check_reachable, layout_text, to_thesis
+from armature_rl.writing.text_layout import TextDoesNotFit, check_reachable, largest_height_within, layout_text, to_thesis
 
 from .oracles import disc_reach, to_board
 
@@ -162,3 +162,12 @@ def test_the_largest_height_within_a_line_is_the_rounded_one_that_fits(unit_widt
 
     assert largest_height_within(unit_width, max_width) == height
     assert height * unit_width <= max_width < round(height + 0.1, 6) * unit_width
+
+
+@pytest.mark.parametrize("unit_width,height", [(0.025, 4.3), (0.025, 10.7), (0.6, 6.9), (0.6, 7.1)])
+def test_a_line_exactly_as_wide_as_the_word_gets_that_height_as_written(unit_width, height):
+    """A word ``unit_width`` letter heights wide on a line exactly ``height`` letters' width: the largest
+    height is ``height`` itself (the float division's 0.99999... is not a step less), and it is the
+    decimal the message prints (not 10.700000000000001)."""
+    largest = largest_height_within(unit_width, height * unit_width)
+    assert largest == height and f"{largest}" == f"{height}"
