@@ -204,13 +204,15 @@ def test_on_a_users_chain_the_chalk_lies_on_the_boards_surface(ext, tmp_path):
     board = bpy.data.objects["Board"]
     normal = (board.matrix_world.to_3x3() @ board.data.polygons[0].normal).normalized()
     origin = board.matrix_world @ board.data.vertices[0].co
+    if (obj.matrix_world @ obj.pose.bones["mixamorig:LeftArm"].head - origin).dot(normal) < 0:
+        normal = -normal  # toward the character: the side the chalk is on
     strokes = [o for o in bpy.data.objects if o.get("armrl_role") == "trace"]
     assert strokes
     for stroke in strokes:
         radius = stroke.data.bevel_depth * obj.matrix_world.to_scale()[0]
         for spline in stroke.data.splines:
             for point in spline.points:
-                height = abs((stroke.matrix_world @ point.co.to_3d() - origin).dot(normal))
+                height = (stroke.matrix_world @ point.co.to_3d() - origin).dot(normal)
                 assert height == pytest.approx(radius, rel=0.05), (height, radius)
 
 

@@ -144,7 +144,7 @@ def test_the_chalk_keeps_its_metrics_when_the_fit_cuts_a_corner():
     keys back, so the chalk's worst distance to the figure is the learned one again."""
     times, poses = staircase(120)
     poses[:, 1] = 0.0
-    poses[60, 1] = 2.0  # the tooth, one pose
+    poses[60, 1] = 2.0  # the tooth, one pose: its moves are 59 to 60 and 60 to 61
     ideal = [np.array([[0.0, 0.0], [poses[-1, 0], 0.0]])]
     board = (0.0, 1.0)
     fitted = key_fit.fit_keys(times, poses, identity, tolerance=2.5, timing_tolerance=2.5)
@@ -155,6 +155,8 @@ def test_the_chalk_keeps_its_metrics_when_the_fit_cuts_a_corner():
     assert learned[0] == pytest.approx(2.0) and cut[0] < 1.5
     kept = key_fit.keep_chalk(times, poses, fitted, identity, ideal, board)
     assert kept[[59, 60, 61]].all() and kept.sum() < 0.5 * kept.size
+    # Only the keys of the tooth's two moves come back (where the learned chalk was worst), none elsewhere.
+    assert set(np.flatnonzero((kept & ~fitted).any(axis=1)).tolist()) <= {59, 60, 61}
     again = key_fit.chalk_metrics(played(times, poses, kept, at), np.ones(len(at), bool), ideal, board)
     assert abs(again[0] - learned[0]) <= key_fit.CHALK_SLACK and abs(again[2] - learned[2]) <= key_fit.CHALK_SLACK
 

@@ -133,6 +133,8 @@ def test_a_sweep_in_processes_writes_the_engines_results_and_resuming_reruns_not
         assert row["status"] == "ok" and row["attempts"] == 1
         assert row["actions"] == engine_actions(row["figure"], row["preset"], row["seed"])
         assert row["steps"] == len(row["actions"]) and row["peak_memory_mib"] > 10
+        assert row["steps_over_optimum"] == pytest.approx(row["steps"] / row["optimal_steps"], abs=1e-6)
+        assert row["steps_over_optimum"] >= 1.0  # no learned path is shorter than the optimum
     summary = (out / "summary.md").read_text()
     assert "| arm4 | vline | thesis | 2 | 2 | 100% [34%, 100%] | 18 / 18 | 8 |" in summary  # the thesis's 8 steps
     assert summary in stdout
