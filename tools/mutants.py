@@ -99,8 +99,21 @@ def check_entries(chosen: list, sources: dict[str, str]) -> tuple[list, list]:
     return applied, broken
 
 
-def test_files(tests: tuple) -> list[str]:
-    return [t for t in tests if t.startswith("tests/")]
+def check_unmutated(applied: list, copy: Path, broken: list) -> tuple[list, list]:
+    """Each distinct selection of tests run once on the unmutated copy: (the entries whose tests run,
+    the selections that fail).  An entry whose selection runs nothing joins ``broken``."""
+    failing, empty = [], set()
+    for tests in sorted({m.tests for _n, m, _f in applied}):
+        status = run(copy, list(tests), first_failure=False)
+        if status in NOTHING_RAN:
+            empty.add(tests)
+        elif status != 0:
+            failing.append(tests)
+    for number, mutant, _name in applied:
+        if mutant.tests in empty:
+            broken.append((number, mutant, f"its tests run nothing: {' '.join(mutant.tests)}"))
+            print(f"BROKEN entry {number} {short(mutant.old)!r}: {broken[-1][2]}", file=sys.stderr)
+    return [a for a in applied if a[1].tests not in empty], failing
 
 
 def run_mutants(applied: list, copy: Path, broken: list) -> tuple[list, list]:
@@ -159,10 +172,11 @@ def main() -> int:
         copy = Path(folder) / "armature_rl"
         copy.mkdir()
         copy_checkout(copy)
-        files = sorted({t for _n, m, _f in applied for t in test_files(m.tests)})
-        if files and run(copy, files, first_failure=False) != 0:
-            print(f"the tests fail on the unmutated code ({' '.join(files)}): no mutant is meaningful",
-                  file=sys.stderr)
+        applied, failing = check_unmutated(applied, copy, broken)
+        if failing:
+            for tests in failing:
+                print(f"the tests fail on the unmutated code: {' '.join(tests)}", file=sys.stderr)
+            print("no mutant is meaningful until they pass", file=sys.stderr)
             return BASE_FAILS
         killed, survived = run_mutants(applied, copy, broken)
     return report(killed, survived, broken, time.perf_counter() - began)

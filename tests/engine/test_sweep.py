@@ -20,8 +20,8 @@ from armature_rl.drawing.figures import load_figure
 from armature_rl.drawing.job import learn_figure
 from armature_rl.core.params import load_params
 from armature_rl.core.rig_file import load_rig
-from armature_rl.research.sweep import (RunSpec, add_sweep_command, append_run, parse_seeds, read_runs, run_sweep,
-                                       sweep_specs)
+from armature_rl.research.sweep import (RunSpec, add_sweep_command, append_run, execute_run, parse_seeds, read_runs,
+                                       run_sweep, sweep_specs)
 from armature_rl.research.sweep_report import wilson_interval
 from armature_rl.core.world import GridWorld
 
@@ -72,6 +72,14 @@ def test_a_line_cut_short_is_dropped_and_the_next_run_starts_a_line_of_its_own(t
     path.write_text(whole[0] + '{"figure": "vline"}\n')
     with pytest.raises(ArmatureRLError, match="line 2 is not a run"):
         read_runs(path)
+
+
+def test_a_runs_line_gives_its_steps_over_the_optimum():
+    """The learned string's length over the planner's optimum, as `learn` scores it (hline on the thesis's
+    preset, seed 0: not the optimum's length, so the ratio is not 1 either way round)."""
+    row = execute_run(RunSpec("arm4", "hline", "thesis", 0))
+    assert row["status"] == "ok" and row["steps"] == len(row["actions"]) and row["steps"] != row["optimal_steps"]
+    assert row["steps_over_optimum"] == pytest.approx(row["steps"] / row["optimal_steps"], abs=1e-6)
 
 
 def test_the_longest_runs_are_started_first():
@@ -133,8 +141,6 @@ def test_a_sweep_in_processes_writes_the_engines_results_and_resuming_reruns_not
         assert row["status"] == "ok" and row["attempts"] == 1
         assert row["actions"] == engine_actions(row["figure"], row["preset"], row["seed"])
         assert row["steps"] == len(row["actions"]) and row["peak_memory_mib"] > 10
-        assert row["steps_over_optimum"] == pytest.approx(row["steps"] / row["optimal_steps"], abs=1e-6)
-        assert row["steps_over_optimum"] >= 1.0  # no learned path is shorter than the optimum
     summary = (out / "summary.md").read_text()
     assert "| arm4 | vline | thesis | 2 | 2 | 100% [34%, 100%] | 18 / 18 | 8 |" in summary  # the thesis's 8 steps
     assert summary in stdout
