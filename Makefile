@@ -140,8 +140,9 @@ FUZZ_SEEDS ?= 1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16,17,18,19,20
 fuzz: $(VENV)/.installed
 	ARMRL_FUZZ_STEPS=$(FUZZ_STEPS) ARMRL_FUZZ_SEEDS=$(FUZZ_SEEDS) $(PY) -m pytest tests/blender/test_stateful.py -q -p no:cacheprovider
 
-# One-line mutants of the newest modules (tools/mutants.py), each against its own tests: killed and
-# survived, exit 1 under 90 % killed. Not part of `make test` (a few minutes).
+# One-line mutants (tools/mutant_list.py, each found by its text in the extension's sources), each
+# against its own tests: killed and survived; exit 1 under 90 % killed, 2 when an entry's text is
+# found nowhere or more than once (named, not counted). Not part of `make test` (a few minutes).
 mutants: $(VENV)/.installed
 	$(PY) tools/mutants.py
 
