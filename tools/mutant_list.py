@@ -219,7 +219,7 @@ MUTANTS += [
 ]
 # scene/traces.py (bpy: its tests run with .venv/bin/python on the installed mutant)
 MUTANTS += [
-    M("    touching = pen_mask(hand, rig.board_z, record.contact)", "    touching = pen_mask(hand, rig.board_z, 1.0)",
+    M("    touching = pen_mask(hand, rig.board_z, figure.contact)", "    touching = pen_mask(hand, rig.board_z, 1.0)",
       B_TRACES),
     M("    if down is not None:\n        touching &= down", "    if down is not None:\n        pass", B_TRACES),
     M("        fill(fcurves[1], np.array([first, float(wiped_at)]), np.array([0.0, 1.0]),",
