@@ -161,7 +161,7 @@ def test_a_pen_up_stretch_lays_no_chalk_even_touching(ext, hline):
     them, though the hand touches the board there; without the pen one does."""
     poses = len(hline["actions"]) + 1
     scene, rig, obj, baked = baked_arm4(ext, [hline])
-    laid = ext.timeline.lay_out(rig, [hline], ext.timeline.BakeOptions(), fps=scene.render.fps / scene.render.fps_base)[0]
+    laid = ext.lay_out(rig, [hline], fps=scene.render.fps / scene.render.fps_base)[0]
     lifted_from, lifted_to = poses // 3, 2 * poses // 3
     between = (laid.frames[lifted_from], laid.frames[lifted_to])
 
@@ -171,7 +171,7 @@ def test_a_pen_up_stretch_lays_no_chalk_even_touching(ext, hline):
     assert covering(strokes_of("hline"))
     hline["pen"] = [not lifted_from <= k <= lifted_to for k in range(poses)]
     scene, rig, obj, baked = baked_arm4(ext, [hline])
-    laid = ext.timeline.lay_out(rig, [hline], ext.timeline.BakeOptions(), fps=scene.render.fps / scene.render.fps_base)[0]
+    laid = ext.lay_out(rig, [hline], fps=scene.render.fps / scene.render.fps_base)[0]
     between = (laid.frames[lifted_from], laid.frames[lifted_to])
     assert strokes_of("hline") and not covering(strokes_of("hline"))
 
