@@ -63,7 +63,8 @@ MUTANTS = [
     # --- writing: the word too wide, the reach search, the wrap, pen-up moves -------------------
     M("if current is None or _line_width(candidate, glyphs, letter_spacing) <= limit:",
       "if current is None or _line_width(candidate, glyphs, letter_spacing) < limit:", E_MUT),
-    M("    return round(steps * HEIGHT_RESOLUTION, 6)", "    return round((steps + 1) * HEIGHT_RESOLUTION, 6)", E_R3),
+    M("    return round(steps * HEIGHT_RESOLUTION, 6)", "    return round((steps + 1) * HEIGHT_RESOLUTION, 6)", E_LAYOUT,
+      E_R3),
     M("    return round(steps * HEIGHT_RESOLUTION, 6)", "    return steps * HEIGHT_RESOLUTION", E_LAYOUT, E_R3),
     M("steps = math.floor(max_width / unit_width / HEIGHT_RESOLUTION + 1e-9)",
       "steps = math.floor(max_width / unit_width / HEIGHT_RESOLUTION)", E_LAYOUT, E_R3),

@@ -171,3 +171,9 @@ def test_a_line_exactly_as_wide_as_the_word_gets_that_height_as_written(unit_wid
     decimal the message prints (not 10.700000000000001)."""
     largest = largest_height_within(unit_width, height * unit_width)
     assert largest == height and f"{largest}" == f"{height}"
+
+
+@pytest.mark.parametrize("unit_width,max_width", [(1.0, 0.05), (3.0, 0.2)])
+def test_a_line_narrower_than_the_smallest_height_fits_none(unit_width, max_width):
+    """Under one step of HEIGHT_RESOLUTION the word does not fit at any height: 0, not the smallest step."""
+    assert largest_height_within(unit_width, max_width) == 0.0
