@@ -108,9 +108,9 @@ class FigureRecord:
 
     @property
     def letters(self) -> list | None:
-        """A written text's letters (char, line, strokes), None for a figure."""
+        """A written text's letters (char, line, strokes), a sketch's strokes as letters; None for a figure."""
         letters = self.data.get("letters")
-        return letters if isinstance(letters, list) and self.kind == "text" else None
+        return letters if isinstance(letters, list) and self.kind in ("text", "sketch") else None
 
     @property
     def metrics(self) -> Mapping:

@@ -11,6 +11,7 @@ from ..core.actions import replay
 from ..drawing.chalk import SAMPLES_PER_STEP, distances_to_segments, interpolated_poses, pen_mask, pen_of_samples
 from ..drawing.figures import MAX_NAME_BYTES
 from ..files.records import _points, _round, record_head, segment_entries
+from .sketch import SketchLayout
 from .text_layout import TextLayout
 from .text_job import WritingResult
 
@@ -130,9 +131,10 @@ def writing_record(result: WritingResult) -> dict:
     layout = result.layout
     drawing = text_metrics(rig, poses, pen, owners, layout, result.params.contact)
     name = text_name(layout.text)
-    figure = {"name": name, "vertices": _points(vertices),
-              "definition": {"name": name, "kind": "text", "text": layout.text, "lines": list(layout.lines),
-                             "height": layout.height, "options": result.options}}
+    definition = (layout.definition(name, result.options) if isinstance(layout, SketchLayout) else
+                  {"name": name, "kind": "text", "text": layout.text, "lines": list(layout.lines),
+                   "height": layout.height, "options": result.options})
+    figure = {"name": name, "vertices": _points(vertices), "definition": definition}
     return {
         **record_head(rig, figure, result.params, result.seed, start_pose, result.actions),
         "segments": [entry | {"pen": bool(p), "letter": int(k)} for entry, p, k in
