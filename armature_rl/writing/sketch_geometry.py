@@ -81,9 +81,9 @@ def _distances_to_chord(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.
     chord = b - a
     length = float(chord @ chord)
     if length <= SAME_POINT ** 2:  # a closed run: the farthest point from its end splits it
-        return np.linalg.norm(points - a, axis=1)
+        return _length(points - a)
     t = np.clip((points - a) @ chord / length, 0.0, 1.0)
-    return np.linalg.norm(points - (a + t[:, None] * chord), axis=1)
+    return _length(points - (a + t[:, None] * chord))
 
 
 def simplify(points: np.ndarray, tolerance: float) -> np.ndarray:
@@ -186,31 +186,43 @@ def ordered(strokes: Sequence[Stroke], start: Sequence[float]) -> list[Stroke]:
 
 
 def _two_opt(order: list[Stroke]) -> list[Stroke]:
-    """2-opt on the stroke order: a run reversed (each open stroke in it too) where the travel shortens."""
+    """2-opt on the stroke order: a run reversed (each open stroke in it too) where the travel shortens,
+    each first stroke's best run at once."""
     count = len(order)
+    starts = np.array([s.points[0] for s in order])
+    ends = np.array([s.points[-1] for s in order])
     for _ in range(TWO_OPT_PASSES):
         better = False
         for i in range(1, count - 1):
-            for j in range(i + 1, count):
-                before, first, last = order[i - 1].points[-1], order[i].points[0], order[j].points[-1]
-                after = order[j + 1].points[0] if j + 1 < count else None
-                old = np.linalg.norm(first - before) + (np.linalg.norm(after - last) if after is not None else 0.0)
-                new = np.linalg.norm(last - before) + (np.linalg.norm(after - first) if after is not None else 0.0)
-                if new < old - 1e-9:
-                    order[i:j + 1] = [s if s.closed else Stroke(s.points[::-1].copy(), False)
-                                      for s in reversed(order[i:j + 1])]
-                    better = True
+            last = np.arange(i + 1, count)
+            after = np.minimum(last + 1, count - 1)
+            tail = last + 1 < count  # a run to the end has no stroke after it
+            old = _length(starts[i] - ends[i - 1]) + tail * _length(starts[after] - ends[last])
+            new = _length(ends[last] - ends[i - 1]) + tail * _length(starts[after] - starts[i])
+            gain = old - new
+            j = int(last[np.argmax(gain)])
+            if gain.max() > 1e-9:
+                order[i:j + 1] = [s if s.closed else Stroke(s.points[::-1].copy(), False)
+                                  for s in reversed(order[i:j + 1])]
+                starts[i:j + 1], ends[i:j + 1] = ends[i:j + 1][::-1].copy(), starts[i:j + 1][::-1].copy()
+                better = True
         if not better:
             break
     return order
+
+
+def _length(vectors: np.ndarray) -> np.ndarray:
+    """The lengths of 2-D vectors (the last axis), without `np.linalg.norm`'s overhead per call."""
+    return np.sqrt((vectors * vectors).sum(axis=-1))
 
 
 def resampled(points: np.ndarray, spacing: float) -> np.ndarray:
     """The polyline with points at most ``spacing`` apart, its own points all kept (its corners stay)."""
     if len(points) < 2:
         return points
-    pieces = [points[:1]]
-    for a, b in zip(points[:-1], points[1:]):
-        count = max(int(math.ceil(np.linalg.norm(b - a) / spacing)), 1)
-        pieces.append(a + (b - a) * (np.arange(1, count + 1) / count)[:, None])
-    return np.vstack(pieces)
+    steps = np.diff(points, axis=0)
+    counts = np.maximum(np.ceil(_length(steps) / spacing).astype(int), 1)
+    segment = np.repeat(np.arange(len(steps)), counts)
+    # The k-th new point of a segment is k / count of the way along it (k = 1 .. count).
+    within = np.arange(len(segment)) - np.repeat(np.cumsum(counts) - counts, counts) + 1
+    return np.vstack([points[:1], points[segment] + steps[segment] * (within / counts[segment])[:, None]])
