@@ -15,7 +15,7 @@ import bpy
 
 from ..armature_rl import cli as engine_cli
 from ..armature_rl.motion.timeline import MAX_FRAME
-from . import chain, clap, writing
+from . import chain, clap, sketch, writing
 from .commands import _blender_failures, command_bake, command_render
 from .options import COMMAND, IMAGE_SIZE, SAMPLES, add_bvh_option, add_denoise_option, add_output_options, add_scene_options, whole
 
@@ -36,6 +36,7 @@ def extend(commands) -> None:
     add_scene_options(draw)
     add_output_options(draw)
     chain.extend_draw(draw)  # --open, --armature, --chain...: draw on a user's bone chain
+    sketch.extend_draw(draw)  # --strokes-from, --svg-in: a scene's curve, text, Grease Pencil or an SVG
 
     bake = commands.add_parser("bake", help="bake a saved alphabet onto the rig of an existing .blend")
     bake.add_argument("--from", dest="source", required=True, help="the alphabet JSON")

@@ -121,12 +121,17 @@ def object_strokes(obj, scene) -> Strokes:
     return strokes
 
 
+def strokes_in_frame(strokes: Strokes, matrix) -> Strokes:
+    """World points through a 4x4 ``matrix`` (world to a rig's frame)."""
+    matrix = np.asarray(matrix, dtype=float)
+    return [(points @ matrix[:3, :3].T + matrix[:3, 3], closed) for points, closed in strokes]
+
+
 def strokes_in_thesis(strokes: Strokes, rig: Rig, arm_matrix=None) -> Strokes:
     """World points as ``rig``'s thesis points, the rig's object at ``arm_matrix`` (the identity: where
     `rig.build_rig` puts a new one)."""
-    matrix = np.eye(4) if arm_matrix is None else np.array(arm_matrix, dtype=float)
-    inverse = np.linalg.inv(matrix)
-    return [(to_thesis(points @ inverse[:3, :3].T + inverse[:3, 3], rig.unit), closed) for points, closed in strokes]
+    inverse = np.linalg.inv(np.eye(4) if arm_matrix is None else np.array(arm_matrix, dtype=float))
+    return [(to_thesis(points, rig.unit), closed) for points, closed in strokes_in_frame(strokes, inverse)]
 
 
 def svg_strokes(path: str | Path, keep: bool = False) -> tuple[Strokes, list]:
@@ -138,6 +143,7 @@ def svg_strokes(path: str | Path, keep: bool = False) -> tuple[Strokes, list]:
     path = Path(path)
     if not path.is_file():
         raise ArmatureRLError(f"{path}: no such SVG file")
+    _check_xml(path)
     if addon_utils.enable(SVG_ADDON, default_set=True) is None:
         raise ArmatureRLError(f"Blender's SVG importer ({SVG_ADDON}) could not be enabled: enable it in the "
                               f"preferences' add-ons")
@@ -157,9 +163,22 @@ def svg_strokes(path: str | Path, keep: bool = False) -> tuple[Strokes, list]:
     if not keep:
         _remove(*made_blocks())
         made = []
-    if "FINISHED" not in result or not strokes:
+    if "FINISHED" not in result:
+        raise ArmatureRLError(f"{path}: Blender's SVG importer could not read it (see the lines above)")
+    if not strokes:
         raise ArmatureRLError(f"{path}: the SVG has no paths Blender imports as curves: nothing to draw")
     return strokes, made
+
+
+def _check_xml(path: Path) -> None:
+    """Refuse a file that is not XML before the importer sees it (it prints a traceback and cancels)."""
+    from xml.parsers.expat import ExpatError, ParserCreate
+
+    try:
+        with open(path, "rb") as stream:
+            ParserCreate().ParseFile(stream)
+    except ExpatError as error:
+        raise ArmatureRLError(f"{path}: not an SVG file ({error}): save it again as SVG") from None
 
 
 def _remove(objects, collections, materials) -> None:

@@ -2,7 +2,7 @@
 object's outlines) made a layout the writing job learns as it learns a text.
 
 The strokes are projected onto the board along its normal (`sketch_geometry`), kept as drawn or
-fitted to the reach (the largest size the arm reaches, up to the options' size, centred on the
+fitted to the reach (the largest size the arm reaches, up to the options' fit size, centred on the
 options' centre), simplified (Ramer-Douglas-Peucker), cut where they turn back sharply and ordered
 to shorten the pen-up travel.  Each stroke is one "letter" of the layout (its char ``SKETCH_CHAR``),
 so the pen-up moves, the corridor learning, the record (figure kind "sketch"), the bake, the
@@ -30,13 +30,13 @@ from .text_layout import PlacedLetter, to_thesis
 SKETCH_CHAR = "~"  # the "letter" of each stroke in the record (a text never has it: no glyph draws it)
 FITS = (("auto", "Auto", "as drawn where the arm reaches it, else fitted to the reach"),
         ("keep", "As Drawn", "where and as large as it is drawn; refused where the arm does not reach it"),
-        ("reach", "Fit To Reach", "the largest size the arm reaches, up to the size, centred"))
+        ("reach", "Fit To Reach", "the largest size the arm reaches, up to the fit size, centred"))
 _TEXT = {s.name: s for s in TEXT_SPECS}
 SKETCH_SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("fit", "Fit", "how the drawing is placed on the board", "choice", "auto", choices=FITS, cli="--fit"),
-    ParamSpec("size", "Size", "the largest side of a fitted drawing, in thesis units (smaller where the arm "
+    ParamSpec("fit_size", "Fit Size", "the largest side of a fitted drawing, in thesis units (smaller where the arm "
               "does not reach that far)", "float", 80.0, 0.0, 1000.0, soft_minimum=10.0, soft_maximum=200.0,
-              precision=3, cli="--size", exclusive_minimum=True),
+              precision=3, cli="--fit-size", exclusive_minimum=True),
     replace(_TEXT["centre_u"], help="where a fitted drawing's middle is across the board (to the right is "
             "positive, as a viewer behind the character reads it)"),
     replace(_TEXT["centre_v"], help="where a fitted drawing's middle is up the board (0 is level with the shoulder)"),
@@ -62,7 +62,7 @@ class SketchOptions:
     """How a sketch is placed and drawn; the defaults from SKETCH_SPECS."""
 
     fit: str = _BY_NAME["fit"].default
-    size: float = _BY_NAME["size"].default
+    fit_size: float = _BY_NAME["fit_size"].default
     centre_u: float = _BY_NAME["centre_u"].default
     centre_v: float = _BY_NAME["centre_v"].default
     simplify: float = _BY_NAME["simplify"].default
@@ -193,7 +193,7 @@ def _placed(strokes: list[Stroke], options: SketchOptions, far, name: str) -> tu
     if extent <= 0:
         raise ArmatureRLError(f"{name!r} is a single point: nothing to draw")
     middle, centre = (low + high) / 2, np.array([options.centre_u, options.centre_v])
-    largest = options.size / extent
+    largest = options.fit_size / extent
 
     def moved(points: np.ndarray, scale: float) -> np.ndarray:
         return centre + (points - middle) * scale
@@ -208,7 +208,7 @@ def _placed(strokes: list[Stroke], options: SketchOptions, far, name: str) -> tu
             middle_scale = (lower + upper) / 2
             lower, upper = (lower, middle_scale) if far(moved(sample, middle_scale))[0] else (middle_scale, upper)
         largest = lower
-        note = (note or f"{name!r} fitted to the reach") + f" at {largest * extent:.1f} units (size {options.size:g} " \
+        note = (note or f"{name!r} fitted to the reach") + f" at {largest * extent:.1f} units (fit size {options.fit_size:g} " \
                                                            f"does not fit there)"
     return [Stroke(moved(s.points, largest), s.closed) for s in strokes], True, largest, note
 

@@ -50,7 +50,7 @@ def test_out_of_reach_is_fitted_by_default_and_says_so(arm4):
     layout = plan_sketch(arm4, "far", [(far, True)])
     assert layout.fitted and "beyond the arm's reach: fitted to the reach" in layout.note
     width, tall = layout.size()
-    assert max(width, tall) == pytest.approx(SketchOptions().size, abs=0.5)
+    assert max(width, tall) == pytest.approx(SketchOptions().fit_size, abs=0.5)
     u0, v0, u1, v1 = layout.bounds()
     assert ((u0 + u1) / 2, (v0 + v1) / 2) == pytest.approx((0.0, -30.0), abs=0.5)
 
@@ -62,13 +62,13 @@ def test_kept_as_drawn_out_of_reach_is_refused(arm4):
 
 
 def test_fitted_to_the_reach_shrinks_to_what_the_arm_reaches(arm4):
-    big = plan_sketch(arm4, "big", [(ring(200, 10), True)], SketchOptions(fit="reach", size=600.0))
+    big = plan_sketch(arm4, "big", [(ring(200, 10), True)], SketchOptions(fit="reach", fit_size=600.0))
     assert big.fitted and "does not fit there" in big.note
     width, _ = big.size()
     assert 150 < width < 600  # arm4 reaches about 125 from the shoulder on its board
     reach = np.linalg.norm(big.points(), axis=1)
     assert reach.max() <= 140.0 + 1.0
-    small = plan_sketch(arm4, "small", [(ring(200, 10), True)], SketchOptions(fit="reach", size=30.0))
+    small = plan_sketch(arm4, "small", [(ring(200, 10), True)], SketchOptions(fit="reach", fit_size=30.0))
     assert small.size()[0] == pytest.approx(30.0, abs=0.1) and small.note == ""
 
 

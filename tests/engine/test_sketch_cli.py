@@ -40,7 +40,7 @@ def test_draw_strokes_prints_the_sketchs_record(tmp_path, capsys):
 def test_a_fit_not_asked_for_is_noted(tmp_path, capsys):
     path = write(tmp_path, {"name": "far", "strokes": [{"points": [[300, 0], [310, 0]]}]})
     out_file = tmp_path / "far.record.json"
-    code, out, err = run(capsys, "draw-strokes", path, "--size", "10", "--json", out_file)
+    code, out, err = run(capsys, "draw-strokes", path, "--fit-size", "10", "--json", out_file)
     assert code == 0, err
     assert "note: 'far' as drawn is up to" in err and "fitted to the reach" in err
     assert json.loads(out_file.read_text())["figure"]["definition"]["fitted"] is True
