@@ -23,6 +23,7 @@ from bpy.props import (
 )
 
 from .armature_rl.core.params import PARAM_SPECS, SEED_SPEC, LearningParams, load_params
+from .armature_rl.writing.sketch import SKETCH_SPECS, SketchOptions
 from .armature_rl.writing.text_job import TEXT_SPECS, TextOptions
 from .scene.convention import is_rig_object
 from .scene.presets import ADDON_PACKAGE, user_preset_folder
@@ -122,7 +123,15 @@ TASKS = (
     ('EMPTY', "Reach Empty", "Move the hand from the current pose to an Empty object", 'EMPTY_AXIS', 3),
     ('TEXT', "Write Text", "Write a text on the board, pen up between strokes (the thesis's future work, "
                            "sec. 7.2.2)", 'FONT_DATA', 4),
+    ('SKETCH', "Draw Object", "Draw a Curve, Text or Grease Pencil object's strokes on the board, pen up "
+                              "between them", 'OUTLINER_OB_GREASEPENCIL', 5),
 )
+# The sketch's own settings (its centre and pen lift are the text's).
+SKETCH_ONLY_SPECS = tuple(spec for spec in SKETCH_SPECS if spec.name not in {s.name for s in TEXT_SPECS})
+
+
+def _poll_sketch(self, obj) -> bool:
+    return obj.type in ('CURVE', 'FONT', 'GPENCIL', 'GREASEPENCIL')
 
 
 class ARMRL_PG_scene(bpy.types.PropertyGroup):
@@ -190,6 +199,13 @@ class ARMRL_PG_scene(bpy.types.PropertyGroup):
         description="What Write writes on the board (\\n breaks a line; long lines break between words)",
         default="HELLO WORLD",
     )
+    sketch_object: PointerProperty(
+        name="Object",
+        description="The Curve, Text or Grease Pencil object whose strokes the arm draws (projected onto the "
+                    "board along its normal)",
+        type=bpy.types.Object,
+        poll=_poll_sketch,
+    )
     figure: EnumProperty(
         name="Figure",
         description="The figure to learn",
@@ -256,6 +272,10 @@ class ARMRL_PG_scene(bpy.types.PropertyGroup):
         """The panel's text settings, rounded to their declared precision and checked by the engine."""
         return TextOptions(**{spec.name: spec.rounded(getattr(self, spec.name)) for spec in TEXT_SPECS}).validate()
 
+    def sketch_options(self) -> SketchOptions:
+        """The panel's sketch settings (its centre and lift the text's), checked by the engine."""
+        return SketchOptions(**{spec.name: spec.rounded(getattr(self, spec.name)) for spec in SKETCH_SPECS}).validate()
+
     def apply_params(self, params: LearningParams) -> None:
         for spec in PARAM_SPECS:
             value = getattr(params, spec.name)
@@ -270,6 +290,7 @@ ARMRL_PG_scene.__annotations__.update(spec_annotations(PARAM_SPECS, load_params(
 ARMRL_PG_scene.__annotations__.update(spec_annotations((SEED_SPEC,), {}))
 ARMRL_PG_scene.__annotations__.update(spec_annotations(BAKE_SPECS, {}))
 ARMRL_PG_scene.__annotations__.update(spec_annotations(TEXT_SPECS, {}))
+ARMRL_PG_scene.__annotations__.update(spec_annotations(SKETCH_ONLY_SPECS, {}))
 
 
 class ARMRL_AddonPreferences(bpy.types.AddonPreferences):

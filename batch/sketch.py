@@ -27,6 +27,7 @@ from ..armature_rl.sketch_cli import add_sketch_options, planned, run_sketch, sk
 from ..armature_rl.writing.sketch import SKETCH_SPECS
 from ..scene.convention import find_rig_object
 from ..scene.sketch import object_strokes, strokes_in_frame, strokes_in_thesis, svg_strokes
+from ..scene.two_arms import world_from_task
 from ..scene.user_chain import text_centre
 from .chain import bake_on_chain, check_chain_command, open_chain
 from .commands import _blender_failures, build_and_bake, open_blend, say, write_outputs
@@ -148,8 +149,7 @@ def _draw_on_chain(args) -> int:
     chain = open_chain(args, params)
     rig = chain.rig
     options = _options(args, text_centre(chain.centre))
-    # World -> armature-local -> the chain's task frame (its frame maps task points to local ones).
-    to_task = np.linalg.inv(np.asarray(rig.chain.frame, dtype=float)) @ np.linalg.inv(np.array(chain.obj.matrix_world))
+    to_task = np.linalg.inv(world_from_task(chain.obj, rig))
     name, sources = _sources(args, lambda strokes: strokes_in_frame(strokes, to_task), chain.metres)
     layout = planned(rig, name, sources, options)
     record = run_sketch(chain.world, layout, options, params, args.seed)

@@ -26,6 +26,7 @@ class ARMRL_OT_train(bpy.types.Operator):
     @user_errors
     def execute(self, context):
         session = start_session(context)
+        _report_placement(self, session)
         try:
             session.job.run()
         except BaseException:
@@ -40,6 +41,7 @@ class ARMRL_OT_train(bpy.types.Operator):
         if context.window is None:
             return self.execute(context)
         session = start_session(context)
+        _report_placement(self, session)
         window_manager = context.window_manager
         session.window_manager = window_manager
         session.timer = window_manager.event_timer_add(TIMER_SECONDS, window=context.window)
@@ -58,6 +60,13 @@ class ARMRL_OT_train(bpy.types.Operator):
 
     def cancel(self, context):
         modal_cancelled(getattr(self, "_session", None))
+
+
+def _report_placement(operator, session) -> None:
+    """What a sketch's placement did unasked (fitted to the reach), told as the training starts."""
+    note = getattr(getattr(session.job, "layout", None), "note", "")
+    if note:
+        operator.report({'WARNING'}, note)
 
 
 class ARMRL_OT_cancel_train(bpy.types.Operator):

@@ -16,11 +16,13 @@ from ..armature_rl.core.params import LearningParams
 from ..armature_rl.core.rig import Rig
 from ..armature_rl.limbs.two_limbs import CorridorReachJob, reach_params
 from ..armature_rl.core.world import GridWorld
+from ..armature_rl.writing.sketch import plan_sketch
 from ..armature_rl.writing.text_job import WritingJob, plan_text
 from .chain import chain_pose
 from .presets import preset_folders
 from .rig import current_pose, require_rig, thesis_point
-from .two_arms import to_task
+from .sketch import object_strokes, strokes_in_frame, strokes_in_thesis
+from .two_arms import to_task, world_from_task
 from .user_chain import place_on_chain
 
 
@@ -63,6 +65,24 @@ def _text_job(task: PanelTask) -> BuiltJob:
     props = task.context.scene.armrl
     options = props.text_options()
     layout = plan_text(task.rig, props.text.replace("\\n", "\n"), options)
+    job = WritingJob(task.world, layout, task.params, int(props.seed), options.lift, options=options.to_dict())
+    return BuiltJob(job, task.rig, [])
+
+
+def _sketch_job(task: PanelTask) -> BuiltJob:
+    """The chosen object's strokes, in the rig's frame (a chain's task frame), drawn as a text is written."""
+    props = task.context.scene.armrl
+    obj = props.sketch_object
+    if obj is None:
+        raise ArmatureRLError("choose the Curve, Text or Grease Pencil object to draw (Object in the Task panel)")
+    task.context.view_layer.update()  # a just moved object's matrix is stale until then
+    strokes = object_strokes(obj, task.context.scene)
+    if task.rig.chain is not None:
+        strokes = strokes_in_frame(strokes, np.linalg.inv(world_from_task(task.obj, task.rig)))
+    else:
+        strokes = strokes_in_thesis(strokes, task.rig, task.obj.matrix_world)
+    options = props.sketch_options()
+    layout = plan_sketch(task.rig, obj.name, strokes, options)
     job = WritingJob(task.world, layout, task.params, int(props.seed), options.lift, options=options.to_dict())
     return BuiltJob(job, task.rig, [])
 
@@ -135,4 +155,4 @@ def _reach_job(task: PanelTask) -> BuiltJob:
 
 # The job of each of the panel's tasks.
 JOB_BUILDERS: dict[str, Callable[[PanelTask], BuiltJob]] = {
-    'TEXT': _text_job, 'FIGURE': _figure_job, 'ALPHABET': _alphabet_job, 'CURSOR': _reach_job, 'EMPTY': _reach_job}
+    'TEXT': _text_job, 'SKETCH': _sketch_job, 'FIGURE': _figure_job, 'ALPHABET': _alphabet_job, 'CURSOR': _reach_job, 'EMPTY': _reach_job}

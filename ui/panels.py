@@ -9,6 +9,7 @@ from __future__ import annotations
 import bpy
 
 from ..armature_rl.core.params import PARAM_SPECS, SEED_SPEC
+from ..armature_rl.writing.sketch import SKETCH_SPECS
 from ..armature_rl.writing.text_job import TEXT_SPECS
 from ..scene.store import active_item
 from ..armature_rl.motion.timeline import BAKE_SPECS
@@ -116,6 +117,11 @@ class ARMRL_PT_task(_SubPanel, bpy.types.Panel):
             text = layout.column(align=True)
             for spec in TEXT_SPECS:
                 draw_spec(text, props, spec)
+        elif props.task == 'SKETCH':
+            layout.prop(props, "sketch_object")
+            sketch = layout.column(align=True)
+            for spec in SKETCH_SPECS:
+                draw_spec(sketch, props, spec)
         layout.menu("ARMRL_MT_learning_presets", text="Learning Preset", icon='PRESET')
         layout.prop(props, "solver")
         learning = layout.column(align=True)

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from .conftest import Modules
+from .test_chain import metarig, rigify  # noqa: F401 - a fixture
 from .test_sketch import HEART, grease_pencil, linked
 
 NEAR = 1.5
@@ -175,3 +176,24 @@ def test_mistakes_are_refused_in_one_line_before_learning(batch, heart_scene, tm
     line = usage(batch, capsys, "draw", "--svg-in", broken, "--blend", blend)
     assert "broken.svg" in line
     assert not blend.exists()
+
+
+def test_an_svg_is_drawn_on_a_users_chain(rigify, ext, batch, tmp_path, capsys):
+    """The logo on a Rigify metarig's right arm, on our board in front of its shoulder (the chain's task
+    frame), fitted around the board's centre."""
+    obj = metarig()
+    name = obj.name
+    scene_path = tmp_path / "metarig.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(scene_path))
+    svg = tmp_path / "logo.svg"
+    svg.write_text(LOGO)
+    out = tmp_path / "logo.json"
+    code, stdout, err = run(batch, capsys, "draw", "--svg-in", svg, "--open", scene_path, "--armature", name,
+                            "--chain", "upper_arm.R:hand.R", "--fit-size", "30", "--blend", tmp_path / "logo.blend",
+                            "--json", out)
+    record = json.loads(out.read_text())
+    assert code == 0 and record["metrics"]["complete"], stdout + err
+    assert record["figure"]["definition"]["kind"] == "sketch" and record["rig"]["id"].endswith("hand.R")
+    drawing = record["metrics"]["drawing"]
+    assert drawing["path_to_figure_max"] <= NEAR and drawing["contact_share"] >= 0.99, drawing
+    assert not any(o.name.startswith("logo") for o in bpy.data.objects if o.type == "CURVE")  # the import is gone
