@@ -25,7 +25,7 @@ from ..core.rig import Rig
 from .sketch_geometry import Stroke, check_facing, closed_stroke, ordered, project, resampled, simplify, \
     split_sharp, travel
 from .text_job import REACH_TOLERANCE, STROKE_SPACING, TEXT_SPECS, WritingJob
-from .text_layout import PlacedLetter, to_thesis
+from .text_layout import LaidStrokes, PlacedLetter, to_thesis
 
 SKETCH_CHAR = "~"  # the "letter" of each stroke in the record (a text never has it: no glyph draws it)
 FITS = (("auto", "Auto", "as drawn where the arm reaches it, else fitted to the reach"),
@@ -77,7 +77,7 @@ class SketchOptions:
 
 
 @dataclass(frozen=True, eq=False)
-class SketchLayout:
+class SketchLayout(LaidStrokes):
     """A sketch on the board, shaped as a `TextLayout` for the writing job: one letter per stroke."""
 
     text: str  # the drawing's name
@@ -90,20 +90,6 @@ class SketchLayout:
     note: str = ""  # what the placement did that the user did not ask for
     sources: tuple = field(default=(), repr=False)  # the projected, placed source strokes (m, 2)
     lines: tuple = ()
-
-    def strokes(self) -> list[np.ndarray]:
-        return [s for letter in self.letters for s in letter.strokes]
-
-    def points(self) -> np.ndarray:
-        return np.concatenate(self.strokes())
-
-    def bounds(self) -> tuple[float, float, float, float]:
-        uv = np.concatenate([s for letter in self.letters for s in letter.strokes_uv])
-        return (*(float(v) for v in uv.min(axis=0)), *(float(v) for v in uv.max(axis=0)))
-
-    def size(self) -> tuple[float, float]:
-        u0, v0, u1, v1 = self.bounds()
-        return u1 - u0, v1 - v0
 
     def travel(self) -> float:
         """The pen-up travel in the board's plane between the strokes, in drawing order."""

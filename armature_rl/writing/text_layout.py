@@ -43,15 +43,8 @@ class PlacedLetter:
     strokes: tuple  # the same strokes in the thesis frame, ((m, 3), ...), on z = board_z
 
 
-@dataclass(frozen=True, eq=False)
-class TextLayout:
-    text: str
-    lines: tuple[str, ...]  # after word wrap
-    height: float
-    board_z: float
-    letters: tuple[PlacedLetter, ...]  # the letters that leave chalk (no spaces), line by line
-    glyphs: GlyphSet = field(repr=False)
-    settings: dict = field(repr=False)  # layout_text's keywords besides text, glyphs and height
+class LaidStrokes:
+    """What the writing job reads of a layout (a text's, a sketch's): the strokes of its ``letters``."""
 
     def strokes(self) -> list[np.ndarray]:
         """Every stroke in drawing order, in the thesis frame."""
@@ -70,6 +63,17 @@ class TextLayout:
         """Width and height of the ink on the board."""
         u0, v0, u1, v1 = self.bounds()
         return u1 - u0, v1 - v0
+
+
+@dataclass(frozen=True, eq=False)
+class TextLayout(LaidStrokes):
+    text: str
+    lines: tuple[str, ...]  # after word wrap
+    height: float
+    board_z: float
+    letters: tuple[PlacedLetter, ...]  # the letters that leave chalk (no spaces), line by line
+    glyphs: GlyphSet = field(repr=False)
+    settings: dict = field(repr=False)  # layout_text's keywords besides text, glyphs and height
 
     def at_height(self, height: float) -> "TextLayout":
         """The same text laid out the same way at another letter height."""
