@@ -45,10 +45,12 @@ def letters_table(record: dict) -> str:
     """Per letter: the pen-down path's largest and mean distance from its strokes."""
     view = FigureRecord(record)
     drawing = view.drawing
-    rows = [("letter", "line", "path max", "path mean", "strokes max", "contact")]
-    for letter, entry in zip(view.letters, drawing["letters"]):
+    sketch = view.kind == "sketch"  # a sketch's "letters" are its strokes, numbered
+    rows = [("stroke" if sketch else "letter", "line", "path max", "path mean", "strokes max", "contact")]
+    for number, (letter, entry) in enumerate(zip(view.letters, drawing["letters"]), start=1):
         shown = [entry[k] for k in ("path_to_strokes_max", "path_to_strokes_mean", "strokes_to_path_max")]
-        rows.append((letter["char"], str(letter["line"] + 1), *("-" if v is None else f"{v:.2f}" for v in shown),
+        rows.append((str(number) if sketch else letter["char"], str(letter["line"] + 1),
+                     *("-" if v is None else f"{v:.2f}" for v in shown),
                      f"{entry['contact_share']:.0%}"))
     widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
     summary = (f"stray chalk with the pen up: {'YES' if drawing['stray_chalk'] else 'no'} (farthest "

@@ -41,11 +41,25 @@ def _bezier_points(spline) -> np.ndarray:
         return np.array([tuple(k.co) for k in knots], dtype=float)
     points = []
     for a, b in pairs:
+        if _straight(a.co, a.handle_right, b.handle_left, b.co):  # an SVG's L: its knots only, not 12 points
+            points.append(tuple(a.co))
+            continue
         segment = interpolate_bezier(a.co, a.handle_right, b.handle_left, b.co, steps + 1)
         points.extend(tuple(p) for p in segment[:-1])
     if not spline.use_cyclic_u:
         points.append(tuple(knots[-1].co))
     return np.array(points, dtype=float)
+
+
+def _straight(start, right, left, end) -> bool:
+    """Whether a Bezier segment is a straight line: both handles on the chord's line (within a
+    thousandth of the chord, and Blender's float precision)."""
+    chord = end - start
+    length = chord.length
+    if length == 0.0:
+        return (right - start).length <= 1e-7 and (left - end).length <= 1e-7
+    off = max(chord.cross(right - start).length, chord.cross(left - start).length) / length
+    return off <= 1e-3 * length + 1e-7
 
 
 def spline_strokes(obj, curve) -> Strokes:

@@ -182,3 +182,18 @@ def test_bad_svgs_are_refused(tmp_path, ext, sketch):
     with pytest.raises(ext.errors.ArmatureRLError, match="no paths Blender imports as curves"):
         sketch.svg_strokes(blank)
     assert len(bpy.data.objects) == objects
+
+
+def test_an_svg_of_ten_thousand_points_is_read_knot_by_knot_and_simplified(tmp_path, ext, sketch):
+    count = 10_000
+    ring = " ".join(f"L {30 + 25 * math.cos(2 * math.pi * k / count):.4f} {30 + 25 * math.sin(2 * math.pi * k / count):.4f}"
+                    for k in range(1, count))
+    path = tmp_path / "ring.svg"
+    path.write_text(f'<svg xmlns="http://www.w3.org/2000/svg" width="60mm" height="60mm" viewBox="0 0 60 60">'
+                    f'<path d="M 55 30 {ring} Z" fill="none" stroke="black"/></svg>')
+    (points, closed), = sketch.svg_strokes(path)[0]
+    assert closed and len(points) == count  # straight segments: their knots, not 12 points each
+    engine = ext.engine
+    layout = engine.sketch.plan_sketch(engine.rig.load_rig("arm4"), "ring", [(points / 0.001, closed)])
+    assert len(layout.letters) == 1 and layout.closed == (True,)
+    assert len(layout.letters[0].strokes_uv[0]) < 2000  # simplified, then sampled every 0.25

@@ -44,7 +44,9 @@ def test_a_fit_not_asked_for_is_noted(tmp_path, capsys):
     assert code == 0, err
     assert "note: 'far' as drawn is up to" in err and "fitted to the reach" in err
     assert json.loads(out_file.read_text())["figure"]["definition"]["fitted"] is True
-    assert "path max" in out  # the per-stroke table
+    table = out.splitlines()
+    header = next(i for i, line in enumerate(table) if "path max" in line)  # the per-stroke table
+    assert table[header].split()[0] == "stroke" and table[header + 1].split()[0] == "1"
 
 
 def test_mistakes_are_one_line(tmp_path, capsys):
