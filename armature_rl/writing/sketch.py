@@ -20,7 +20,7 @@ from ..common.errors import ArmatureRLError
 from ..common.presets import read_json_file
 from ..common.values import is_real
 from ..core.kinematics import reach_distances
-from ..core.params import ParamSpec
+from ..core.params import ParamSpec, spec_fields
 from ..core.rig import Rig
 from .sketch_geometry import Stroke, check_facing, closed_stroke, ordered, project, resampled, simplify, \
     split_sharp, travel
@@ -47,7 +47,6 @@ SKETCH_SPECS: tuple[ParamSpec, ...] = (
               "float", 150.0, 0.0, 180.0, soft_minimum=90.0, soft_maximum=180.0, precision=3, cli="--split-angle"),
     _TEXT["lift"],
 )
-_BY_NAME = {s.name: s for s in SKETCH_SPECS}
 # Source points above which a drawing is refused (what a scene's curve gives is far below this;
 # 10,000 points are simplified, not refused).
 MAX_SOURCE_POINTS = 200_000
@@ -57,17 +56,10 @@ REACH_CHECK_SPACING = 2.0  # the text's `REACH_SPACING`: the reach's edge is smo
 FIT_STEPS = 12  # bisections of the fitted scale (a 1/4096 of the size)
 
 
-@dataclass(frozen=True)
+@spec_fields(SKETCH_SPECS)
 class SketchOptions:
-    """How a sketch is placed and drawn; the defaults from SKETCH_SPECS."""
-
-    fit: str = _BY_NAME["fit"].default
-    fit_size: float = _BY_NAME["fit_size"].default
-    centre_u: float = _BY_NAME["centre_u"].default
-    centre_v: float = _BY_NAME["centre_v"].default
-    simplify: float = _BY_NAME["simplify"].default
-    split_degrees: float = _BY_NAME["split_degrees"].default
-    lift: float = _BY_NAME["lift"].default
+    """How a sketch is placed and drawn: a field per entry of SKETCH_SPECS, in its order and with its
+    default (fit, fit_size, centre_u, centre_v, simplify, split_degrees, lift)."""
 
     def validate(self) -> "SketchOptions":
         return replace(self, **{s.name: s.check(getattr(self, s.name)) for s in SKETCH_SPECS})
