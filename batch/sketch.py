@@ -25,14 +25,14 @@ from ..armature_rl.common.errors import ArmatureRLError
 from ..armature_rl.files.report import plain_table
 from ..armature_rl.sketch_cli import add_sketch_options, planned, run_sketch, sketch_setup
 from ..armature_rl.writing.sketch import SKETCH_SPECS
-from ..scene.convention import find_rig_object
+from ..scene.convention import find_rig_object, scene_fps, scene_of
 from ..scene.sketch import object_strokes, strokes_in_frame, strokes_in_thesis, svg_strokes
 from ..scene.two_arms import world_from_task
 from ..scene.user_chain import text_centre
 from .chain import bake_on_chain, check_chain_command, open_chain
-from .commands import _blender_failures, build_and_bake, open_blend, say, write_outputs
-from .options import OUTPUT_SUFFIXES, check_numbers, check_outputs
-from .writing import TEXT_OUTPUTS, _write_json
+from .commands import _blender_failures, build_and_bake, keep_learned, open_blend, say, write_outputs
+from .options import OUTPUT_SUFFIXES, check_numbers, check_outputs, check_room, refuse_chain_rig, text_path
+from .writing import TEXT_OUTPUTS
 
 CENTRE = ("centre_u", "centre_v")  # unset: the spec's on our arm, the board's centre on a chain
 
@@ -116,6 +116,7 @@ def command_draw_sketch(args) -> int:
     began = time.perf_counter()
     world, params = engine_cli.learning_setup(args)
     rig = world.rig
+    refuse_chain_rig(rig, "draw")
     if rig.board_z is None:
         raise engine_cli.UsageError(f"rig {rig.id!r} has no board: draw needs a rig with board_z (arm4)")
     options = _options(args)
@@ -128,15 +129,17 @@ def command_draw_sketch(args) -> int:
             arm_matrix = None
     name, sources = _sources(args, lambda strokes: strokes_in_thesis(strokes, rig, arm_matrix), rig.unit)
     layout = planned(rig, name, sources, options)
+    check_room(args, [text_path(layout, options.lift)])
     record = run_sketch(world, layout, options, params, args.seed)
     learned_seconds = time.perf_counter() - began
     print(plain_table([record]) + engine_cli.letters_table(record), end="", flush=True)
+    kept = keep_learned(args, [record], "json")
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
     say("building the rig and the board")
     arm_obj, baked = build_and_bake(scene, rig, [record], args, params, args.seed)
-    status = write_outputs(args, scene, arm_obj, rig, [record], baked.frames, [], began, learned_seconds, "draw")
-    return _write_json(args, record, status)
+    return write_outputs(args, scene, arm_obj, rig, [record], baked.frames, [], began, learned_seconds, "draw",
+                         kept=kept)
 
 
 def _draw_on_chain(args) -> int:
@@ -152,10 +155,11 @@ def _draw_on_chain(args) -> int:
     to_task = np.linalg.inv(world_from_task(chain.obj, rig))
     name, sources = _sources(args, lambda strokes: strokes_in_frame(strokes, to_task), chain.metres)
     layout = planned(rig, name, sources, options)
+    check_room(args, [text_path(layout, options.lift)], scene_fps(scene_of(chain.obj)))
     record = run_sketch(chain.world, layout, options, params, args.seed)
     learned_seconds = time.perf_counter() - began
     print(plain_table([record]) + engine_cli.letters_table(record), end="", flush=True)
+    kept = keep_learned(args, [record], "json", redo=False)
     scene, baked, camera = bake_on_chain(args, chain, [record])
-    status = write_outputs(args, scene, chain.obj, rig, [record], baked.frames, [], began, learned_seconds, "draw",
-                           camera=camera)
-    return _write_json(args, record, status)
+    return write_outputs(args, scene, chain.obj, rig, [record], baked.frames, [], began, learned_seconds, "draw",
+                         camera=camera, kept=kept)
