@@ -3,7 +3,7 @@ import sys
 from .cli import main, make_parser
 from .research.processes import add_workers_option
 from .research.sweep import add_sweep_command
-from .sketch_cli import add_draw_strokes_command
+from .cli_sketch import add_draw_strokes_command
 
 
 def extend(commands) -> None:

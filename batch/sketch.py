@@ -21,9 +21,11 @@ import bpy
 import numpy as np
 
 from ..armature_rl import cli as engine_cli
+from ..armature_rl import cli_options as engine_cli_options
+from ..armature_rl import cli_write as engine_cli_write
 from ..armature_rl.common.errors import ArmatureRLError
 from ..armature_rl.files.report import plain_table
-from ..armature_rl.sketch_cli import add_sketch_options, planned, run_sketch, sketch_setup
+from ..armature_rl.cli_sketch import add_sketch_options, planned, run_sketch, sketch_setup
 from ..armature_rl.writing.sketch import SKETCH_SPECS
 from ..scene.convention import find_rig_object, scene_fps, scene_of
 from ..scene.sketch import object_strokes, strokes_in_frame, strokes_in_thesis, svg_strokes
@@ -54,10 +56,10 @@ def extend_draw(draw) -> None:
 
     def handler(args) -> int:
         if args.strokes_from is None and args.svg_in is None:
-            given = [engine_cli.flag(s.name) for s in SKETCH_SPECS
+            given = [engine_cli_options.flag(s.name) for s in SKETCH_SPECS
                      if getattr(args, s.name) not in (None, s.default)] + (["--keep-svg"] if args.keep_svg else [])
             if given or args.json:
-                raise engine_cli.UsageError(f"{', '.join(given + (['--json'] if args.json else []))}: only with "
+                raise engine_cli_options.UsageError(f"{', '.join(given + (['--json'] if args.json else []))}: only with "
                                             f"--strokes-from OBJECT or --svg-in FILE")
             return before(args)
         return _blender_failures(command_draw_sketch)(args)
@@ -67,17 +69,17 @@ def extend_draw(draw) -> None:
 
 def _refuse_mixed(args) -> None:
     if args.strokes_from and args.svg_in:
-        raise engine_cli.UsageError("--strokes-from and --svg-in: draw one of them")
+        raise engine_cli_options.UsageError("--strokes-from and --svg-in: draw one of them")
     mixed = [flag for flag, value in (("--figures", args.figures), ("--figure-file", args.figure_file),
                                       ("--alphabet", args.alphabet), ("--from", args.source),
                                       ("--curves", args.curves), ("--save-alphabet", args.save_alphabet))
              if value]
     if mixed:
-        raise engine_cli.UsageError(f"{', '.join(mixed)}: not with a sketch (--strokes-from, --svg-in)")
+        raise engine_cli_options.UsageError(f"{', '.join(mixed)}: not with a sketch (--strokes-from, --svg-in)")
     if args.strokes_from and not args.scene:
-        raise engine_cli.UsageError("--strokes-from needs the scene holding the object: --open SCENE.blend")
+        raise engine_cli_options.UsageError("--strokes-from needs the scene holding the object: --open SCENE.blend")
     if args.size is not None:
-        raise engine_cli.UsageError("--size is a chain figure's size: a sketch's is --fit-size")
+        raise engine_cli_options.UsageError("--size is a chain figure's size: a sketch's is --fit-size")
 
 
 def _sources(args, in_frame, metres: float):
@@ -90,7 +92,7 @@ def _sources(args, in_frame, metres: float):
     obj = bpy.data.objects.get(args.strokes_from)
     if obj is None:
         found = [o.name for o in bpy.data.objects if o.type in ("CURVE", "FONT", "GPENCIL", "GREASEPENCIL")]
-        raise engine_cli.UsageError(f"{args.scene} has no object named {args.strokes_from!r}; its curves, texts and "
+        raise engine_cli_options.UsageError(f"{args.scene} has no object named {args.strokes_from!r}; its curves, texts and "
                                     f"Grease Pencil objects: {', '.join(found) or 'none'}")
     return obj.name, in_frame(object_strokes(obj, bpy.context.scene))
 
@@ -118,7 +120,7 @@ def command_draw_sketch(args) -> int:
     rig = world.rig
     refuse_chain_rig(rig, "draw")
     if rig.board_z is None:
-        raise engine_cli.UsageError(f"rig {rig.id!r} has no board: draw needs a rig with board_z (arm4)")
+        raise engine_cli_options.UsageError(f"rig {rig.id!r} has no board: draw needs a rig with board_z (arm4)")
     options = _options(args)
     arm_matrix = None
     if args.scene:
@@ -132,7 +134,7 @@ def command_draw_sketch(args) -> int:
     check_room(args, [text_path(layout, options.lift)])
     record = run_sketch(world, layout, options, params, args.seed)
     learned_seconds = time.perf_counter() - began
-    print(plain_table([record]) + engine_cli.letters_table(record), end="", flush=True)
+    print(plain_table([record]) + engine_cli_write.letters_table(record), end="", flush=True)
     kept = keep_learned(args, [record], "json")
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
@@ -145,7 +147,7 @@ def command_draw_sketch(args) -> int:
 def _draw_on_chain(args) -> int:
     """The sketch on a user's chain, in their scene (read in the chain's task frame)."""
     if not (args.scene and args.armature):
-        raise engine_cli.UsageError("--chain needs --open SCENE.blend and --armature OBJECT")
+        raise engine_cli_options.UsageError("--chain needs --open SCENE.blend and --armature OBJECT")
     check_chain_command(args, TEXT_OUTPUTS)
     began = time.perf_counter()
     _world, params = engine_cli.learning_setup(args)
@@ -158,7 +160,7 @@ def _draw_on_chain(args) -> int:
     check_room(args, [text_path(layout, options.lift)], scene_fps(scene_of(chain.obj)))
     record = run_sketch(chain.world, layout, options, params, args.seed)
     learned_seconds = time.perf_counter() - began
-    print(plain_table([record]) + engine_cli.letters_table(record), end="", flush=True)
+    print(plain_table([record]) + engine_cli_write.letters_table(record), end="", flush=True)
     kept = keep_learned(args, [record], "json", redo=False)
     scene, baked, camera = bake_on_chain(args, chain, [record])
     return write_outputs(args, scene, chain.obj, rig, [record], baked.frames, [], began, learned_seconds, "draw",

@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from armature_rl.core.rig import load_rig
+from armature_rl.core.rig_file import load_rig
 from armature_rl.writing.sketch import SketchOptions, plan_sketch
 
 POINTS = 2000

@@ -155,8 +155,8 @@ def usage(batch, capsys, *argv) -> str:
 
 def test_mistakes_are_refused_in_one_line_before_learning(batch, heart_scene, tmp_path, capsys, monkeypatch):
     scene_path, _ = heart_scene
-    sketch_cli = importlib.import_module(batch.__name__.rsplit(".", 1)[0] + ".armature_rl.sketch_cli")
-    monkeypatch.setattr(sketch_cli, "draw_sketch", lambda *a, **k: pytest.fail("learned"))
+    cli_sketch = importlib.import_module(batch.__name__.rsplit(".", 1)[0] + ".armature_rl.cli_sketch")
+    monkeypatch.setattr(cli_sketch, "draw_sketch", lambda *a, **k: pytest.fail("learned"))
     blend = tmp_path / "x.blend"
     assert "needs the scene holding the object: --open" in usage(batch, capsys, "draw", "--strokes-from", "Heart",
                                                                  "--blend", blend)

@@ -79,7 +79,7 @@ def room_of(module: str) -> str | None:
 def test_every_engine_module_is_in_a_room_but_the_command_line():
     loose = {m for m in engine_graph() if m != "armature_rl" and room_of(m) is None}
     assert loose == {"armature_rl.cli", "armature_rl.cli_options", "armature_rl.cli_run", "armature_rl.cli_write",
-                     "armature_rl.sketch_cli", "armature_rl.__main__", "armature_rl.gym"}
+                     "armature_rl.cli_sketch", "armature_rl.__main__", "armature_rl.gym"}
     assert {room_of(m) for m in engine_graph()} - {None} == set(ROOMS)
 
 

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from armature_rl.common.errors import ArmatureRLError
-from armature_rl.files.records import FigureRecord, validate_record
+from armature_rl.files.record_checks import validate_record
+from armature_rl.files.records import FigureRecord
 from armature_rl.writing.sketch import (MAX_STROKES, SKETCH_CHAR, SketchOptions, draw_sketch, load_strokes,
                                         plan_sketch, strokes_from_data)
 from armature_rl.writing.text_record import writing_record

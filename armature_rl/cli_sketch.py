@@ -10,8 +10,10 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .cli import (TerminalProgress, add_learning_options, add_spec_option, check_outputs, emit_json, finish,
-                  learning_setup, letters_table)
+from .cli import add_learning_options, learning_setup
+from .cli_options import add_spec_option
+from .cli_run import TerminalProgress, check_outputs, emit_json, finish
+from .cli_write import letters_table
 from .core.rig import Rig
 from .core.world import GridWorld
 from .core.params import LearningParams

@@ -7,8 +7,8 @@ import sys
 from pathlib import Path
 
 from armature_rl.cli import main, make_parser
-from armature_rl.files.records import validate_record
-from armature_rl.sketch_cli import add_draw_strokes_command
+from armature_rl.files.record_checks import validate_record
+from armature_rl.cli_sketch import add_draw_strokes_command
 
 from .test_cli import usage_line
 
