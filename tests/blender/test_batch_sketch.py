@@ -41,7 +41,7 @@ def engine(addon):
 def heart_scene(addon, engine, tmp_path_factory):
     """A .blend holding a heart curve on arm4's board (centred 30 units below the shoulder) and a mesh;
     and the heart's points in the thesis frame."""
-    rig = engine("rig").load_rig("arm4")
+    rig = engine("rig_file").load_rig("arm4")
     bpy.ops.wm.read_homefile(use_empty=True)
     curve = bpy.data.curves.new("Heart", "CURVE")
     curve.dimensions = "3D"
@@ -92,7 +92,7 @@ def test_a_heart_curve_is_drawn_on_the_board(batch, addon, engine, heart_scene, 
     assert record["figure"]["definition"]["fitted"] is False  # on the board and within reach: kept
     drawing = record["metrics"]["drawing"]
     assert record["metrics"]["complete"] and drawing["contact_share"] >= 0.99 and not drawing["stray_chalk"]
-    rig = engine("records").record_rig(record, engine("rig").load_rig("arm4"))
+    rig = engine("records").record_rig(record, engine("rig_file").load_rig("arm4"))
     chalk = chalk_of(out["blend"], addon, rig)
     assert chalk and out["svg"].stat().st_size > 0
     distances = engine("chalk").distances_to_segments
@@ -105,7 +105,7 @@ def test_a_heart_curve_is_drawn_on_the_board(batch, addon, engine, heart_scene, 
 
 
 def test_a_grease_pencil_spiral_on_the_board_is_drawn(batch, addon, engine, tmp_path, capsys):
-    rig = engine("rig").load_rig("arm4")
+    rig = engine("rig_file").load_rig("arm4")
     bpy.ops.wm.read_homefile(use_empty=True)
     t = np.linspace(0.0, 6 * np.pi, 300)
     radius = 2 + 4.5 * t / np.pi  # board units, centred 30 below the shoulder

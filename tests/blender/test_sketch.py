@@ -135,7 +135,7 @@ def test_other_objects_and_empty_curves_are_refused(ext, sketch):
 
 
 def test_world_strokes_in_the_thesis_frame(ext, sketch):
-    rig = ext.engine.rig.load_rig("arm4")
+    rig = ext.engine.rig_file.load_rig("arm4")
     world = [(np.array([[rig.unit * 3, -rig.unit * 63, rig.unit * 4]]), False)]
     (points, _), = sketch.strokes_in_thesis(world, rig)
     np.testing.assert_allclose(points, [[3.0, 4.0, 63.0]], atol=1e-9)  # local = unit * (x, -z, y)
@@ -194,6 +194,6 @@ def test_an_svg_of_ten_thousand_points_is_read_knot_by_knot_and_simplified(tmp_p
     (points, closed), = sketch.svg_strokes(path)[0]
     assert closed and len(points) == count  # straight segments: their knots, not 12 points each
     engine = ext.engine
-    layout = engine.sketch.plan_sketch(engine.rig.load_rig("arm4"), "ring", [(points / 0.001, closed)])
+    layout = engine.sketch.plan_sketch(engine.rig_file.load_rig("arm4"), "ring", [(points / 0.001, closed)])
     assert len(layout.letters) == 1 and layout.closed == (True,)
     assert len(layout.letters[0].strokes_uv[0]) < 2000  # simplified, then sampled every 0.25
