@@ -19,7 +19,7 @@ OUT        := out
 BUILD      := build
 BLENDER_EXT = $(shell $(1) -c "import pathlib, bpy; print(pathlib.Path(bpy.__file__).parents[2] / 'addons_core/bl_pkg/cli/blender_ext.py')")
 
-.PHONY: demo demo-alphabet demo-word character test test-serial test-engine test-engine-1 test-engine-2 test-engine-3 test-blender test-blender-42 test-blender-50 validate build bench clean fuzz mutants
+.PHONY: demo demo-alphabet demo-word demo-sketch character test test-serial test-engine test-engine-1 test-engine-2 test-engine-3 test-blender test-blender-42 test-blender-50 validate build bench clean fuzz mutants
 
 $(VENV)/.installed:
 	$(PYTHON) -m venv $(VENV)
@@ -53,7 +53,7 @@ DEMO_RENDER := --samples 4 --denoise --force
 
 demo: $(VENV)/.installed
 	@mkdir -p $(OUT)
-	@began=$$(date +%s); $(MAKE) --no-print-directory -j3 demo-alphabet demo-word character && \
+	@began=$$(date +%s); $(MAKE) --no-print-directory -j3 demo-alphabet demo-word character demo-sketch && \
 	  echo "make demo: wrote $(OUT)/ in $$(( $$(date +%s) - began )) s"
 
 demo-alphabet: $(VENV)/.installed
@@ -69,6 +69,15 @@ demo-word: $(VENV)/.installed
 	@ARMRL_LOG_PREFIX=word $(PY) tools/launcher.py write "HELLO WORLD" --preset fine --seed 0 \
 	  --blend $(OUT)/word.blend --json $(OUT)/word.json --svg $(OUT)/word.svg --glb $(OUT)/word.glb \
 	  --render $(OUT)/word.png --video $(OUT)/word.mp4 $(DEMO_RENDER)
+
+# A sketch of our own (tools/sketch_logo.py writes the SVG: a house and a heart), read by Blender's SVG
+# importer and drawn as a text is written (draw --svg-in: fitted to the reach).
+demo-sketch: $(VENV)/.installed
+	@mkdir -p $(OUT)
+	@$(PY) tools/sketch_logo.py $(OUT)/logo.svg
+	@ARMRL_LOG_PREFIX=sketch $(PY) tools/launcher.py draw --svg-in $(OUT)/logo.svg --seed 0 \
+	  --blend $(OUT)/sketch.blend --json $(OUT)/sketch.json --svg $(OUT)/sketch.svg \
+	  --render $(OUT)/sketch.png --video $(OUT)/sketch.mp4 $(DEMO_RENDER)
 
 # A user's character (Rigify's metarig with a mannequin, tools/character.py) writes HI with its right arm,
 # through the path a user takes (write --open ... --chain); part of `make demo`, beside the other two.
