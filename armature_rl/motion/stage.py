@@ -6,7 +6,7 @@ reachable, and the ideal strokes choose where the chalk goes.  Pure numpy.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Sequence
 
 import numpy as np
@@ -79,3 +79,10 @@ def play_motion(rig: Rig, poses: np.ndarray, pen: Sequence[bool] | None, strokes
     return PlayedMotion(path.frames, angles, path.pen, tuple(keys), key_frames, path.contact, metrics, path.angles)
 
 __all__ = ["MILLIMETRE", "MotionSettings", "PlayedMotion", "play_motion"]
+
+def shifted(played: PlayedMotion, offset: float) -> PlayedMotion:
+    """``played`` from frame ``offset`` on (its frames, its keys and their handles moved by ``offset``)."""
+    def moved(keys: BezierKeys) -> BezierKeys:
+        return BezierKeys(keys.frames + offset, keys.values, keys.left + [offset, 0.0], keys.right + [offset, 0.0])
+    return replace(played, frames=played.frames + offset, key_frames=played.key_frames + offset,
+                   keys=tuple(moved(channel) for channel in played.keys))

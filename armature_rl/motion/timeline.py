@@ -14,6 +14,12 @@ at ``speed`` units per second, as with ``'SPEED'``, where every action takes
 the time its own distance needs at that speed; ``'FRAMES'`` gives every
 action the same ``frames_per_action`` instead.  The poses are the learned
 ones whatever the timing: only their frames change.
+
+That is the ``motion = 'LEARNED'`` bake, the raw learned path.  By default (``'SMOOTH'``) each figure
+also gets the motion stage's `PlayedMotion` (`armature_rl.motion.stage.play_motion`), computed here
+once, on the figure's frames: the hand on the ideal strokes, on the board pen down, human timing,
+sparse Bezier keys; the figure then lasts as long as that motion, and the scene keys it.  The learned
+strings stay as they are: they choose the posture and show the path is reachable.
 """
 
 from __future__ import annotations
@@ -30,6 +36,7 @@ from ..core.rig import Rig
 from ..drawing.chalk import pen_at_frames
 from ..drawing.figures import figure_from_dict
 from ..files.records import FigureRecord, record_rig
+from .stage import MotionSettings, PlayedMotion, play_motion, shifted
 from .timing import human_frames
 
 MAX_FRAME = 1048574  # Blender's Scene.frame_end hard maximum
@@ -38,8 +45,17 @@ INTERPOLATIONS = ("CONSTANT", "LINEAR", "BEZIER")  # Blender's keyframe interpol
 # A move at a joint limit leaves the hand where it is; it still gets this share of a frame.
 LEAST_FRAMES_PER_ACTION = 0.25
 
+MOTIONS = ("SMOOTH", "LEARNED")
+
 # The bake's options, the one source for the panel's properties and the batch command's flags.
 BAKE_SPECS = (
+    ParamSpec("motion", "Motion", "what the hand plays", "choice", "SMOOTH",
+              choices=(("SMOOTH", "Smooth", "the learned path cleaned up as motion capture is: the chalk on the "
+                                            "ideal strokes, the tip on the board pen down, a person's timing, "
+                                            "sparse Bezier keys (the learned poses choose the posture; timing, "
+                                            "interpolation and the key options below apply to Learned only)"),
+                       ("LEARNED", "Learned", "the raw learned poses, one key per action, as the grid learned them")),
+              cli="--motion"),
     ParamSpec("timing", "Timing", "how long each action takes", "choice", "HUMAN",
               choices=(("HUMAN", "Human", "a person's timing at the speed below on average: slower in tight curves "
                                           "(the two-thirds power law), pen-up moves that start and end at rest "
@@ -70,13 +86,15 @@ BAKE_SPECS = (
               "thinned by Key Thinning (Key Thinning 0 keeps every key)", "float", 0.5, 0.0, 10.0, soft_maximum=2.0, precision=3,
               cli="--key-tolerance"),
 )
-assert tuple(value for value, _label, _help in BAKE_SPECS[5].choices) == INTERPOLATIONS
+assert tuple(value for value, _label, _help in BAKE_SPECS[6].choices) == INTERPOLATIONS
+assert tuple(value for value, _label, _help in BAKE_SPECS[0].choices) == MOTIONS
 
 
 @dataclass(frozen=True)
 class BakeOptions:
     """How learned figures are laid on the timeline (defaults from `BAKE_SPECS`)."""
 
+    motion: str = "SMOOTH"
     timing: str = "HUMAN"
     speed: float = 80.0
     frames_per_action: int = 6
@@ -106,7 +124,8 @@ class LaidFigure:
     string replays on, its poses (N+1, J) and the frame each is reached, how long each rests
     (HUMAN timing; zeros otherwise), which poses are vertices, its first and last frame, the pen
     state per pose (a written text's; None for a figure, drawn pen down), the contact distance, the
-    board's guides and the strokes the chalk is judged against (None for a reach)."""
+    board's guides and the strokes the chalk is judged against (None for a reach); with the smooth
+    motion, ``played``: what the keys play (its frames from ``first`` to ``last``), else None."""
 
     name: str
     record: FigureRecord
@@ -121,6 +140,7 @@ class LaidFigure:
     contact: float
     guides: tuple[Guide, ...]
     ideal: tuple[np.ndarray, ...] | None
+    played: PlayedMotion | None = None
 
     def keys(self) -> tuple[np.ndarray, np.ndarray]:
         """(frames, pose index) of every key: one per pose, and a second at the end of a pose's rest."""
@@ -133,7 +153,10 @@ class LaidFigure:
         return frames, index
 
     def pen_down_at(self, frames: np.ndarray) -> np.ndarray | None:
-        """The pen state at any frames (`chalk.pen_at_frames`), None for a figure (pen down throughout)."""
+        """The pen state at any frames (`chalk.pen_at_frames`), None for a figure (pen down throughout);
+        of the played motion's frames when there is one."""
+        if self.played is not None and self.pen is not None:
+            return pen_at_frames(self.played.pen, self.played.frames, frames)
         return pen_at_frames(self.pen, self.frames, frames)
 
 
@@ -280,9 +303,27 @@ def _laid_figure(rig: Rig, record: FigureRecord, options: BakeOptions, fps: floa
         raise ArmatureRLError(f"figure {name!r}: {error}") from None
     frames = frame + offsets
     last = max(int(np.ceil(frames[-1] + holds[-1] - 1e-9)), frame + 1)
+    pen = None if record.pen is None else np.asarray(record.pen, dtype=bool)
+    ideal = ideal_strokes(record)
+    played = _played(replay_on, record, poses, pen, ideal, options, fps, frame)
+    if played is not None:
+        last = max(int(round(played.frames[-1])), frame + 1)
     if last > MAX_FRAME:
         raise ArmatureRLError(f"figure {name!r} would end at frame {last}, past Blender's last frame "
                               f"{MAX_FRAME}: use a faster hand, fewer frames per action or fewer figures")
-    pen = None if record.pen is None else np.asarray(record.pen, dtype=bool)
     return LaidFigure(name, record, replay_on, poses, frames, vertex_poses(record), frame, last, holds, pen,
-                      record.contact, record_guides(record), ideal_strokes(record))
+                      record.contact, record_guides(record), ideal, played)
+
+
+def _played(rig: Rig, record: FigureRecord, poses: np.ndarray, pen: np.ndarray | None,
+            ideal: tuple | None, options: BakeOptions, fps: float, frame: int) -> PlayedMotion | None:
+    """The smooth motion of a figure from ``frame`` on, or None: with ``motion`` LEARNED, and for a
+    figure with nothing to draw by (no ideal strokes, not a reach), which bakes its learned path."""
+    reach = record.kind == "reach" or (pen is not None and not pen.any())
+    if options.motion != "SMOOTH" or (not ideal and not reach) or rig.board_z is None:
+        return None
+    try:
+        played = play_motion(rig, poses, pen, ideal or (), options.speed, fps, MotionSettings(contact=record.contact))
+    except ArmatureRLError as error:
+        raise ArmatureRLError(f"figure {record.name!r}: {error} (--motion learned bakes the learned poses)") from None
+    return shifted(played, frame)
