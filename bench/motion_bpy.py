@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -99,29 +100,74 @@ def play(bpy, engine, scene_of, rig, records, timing: str, interpolation: str = 
     return played
 
 
-def _tip_at(scene, scene_of, obj, times: np.ndarray) -> np.ndarray:
-    """Blender's evaluated hand at each of ``times`` (fractional frames)."""
+def _tip_at(scene, scene_of, obj, times: np.ndarray, rig=None) -> np.ndarray:
+    """Blender's evaluated hand at each of ``times`` (fractional frames); a chain's end effector when
+    ``rig`` is a chain's."""
     tip = []
     for frame in times:
         whole = int(np.floor(frame))
         scene.frame_set(whole, subframe=float(frame - whole))
-        tip.append(scene_of("rig").evaluated_hand(obj))
+        if rig is not None and rig.chain is not None:
+            tip.append(scene_of("chain_posing").evaluated_end(obj, rig, bpy_depsgraph(obj)))
+        else:
+            tip.append(scene_of("rig").evaluated_hand(obj))
     return np.array(tip)
 
 
+def bpy_depsgraph(obj):
+    import bpy
+    return bpy.context.evaluated_depsgraph_get()
+
+
 def _key_frames(action) -> np.ndarray:
-    frames = []
-    for curve in _curves(action):
-        co = np.empty(2 * len(curve.keyframe_points), dtype=np.float32)
-        curve.keyframe_points.foreach_get("co", co)
-        frames.append(co[0::2].astype(float))
-    return np.unique(np.round(np.concatenate(frames), 6))
+    return np.unique(np.round(np.concatenate([key_frames(curve) for curve in _curves(action)]), 6))
 
 
 def _curves(action) -> list:
     if hasattr(action, "layers") and len(action.layers):
         return [c for strip in action.layers[0].strips for bag in strip.channelbags for c in bag.fcurves]
     return list(action.fcurves)
+
+
+def played_measures(bpy, engine, scene_of, rig, records, obj=None) -> dict:
+    """Issue 34's measures (`motion.played.played_metrics`) of the default (smooth) bake as Blender plays
+    it: the tip once a frame at the scene's rate through Blender's evaluation (frame_set, the last
+    bone's tail), the pen as laid out, the keys as the action holds them; and the engine's own
+    (``stage``) and the learned path's (``learned``: the LEARNED bake played likewise) beside them.
+    ``obj``: a user's chain already in the scene (its rig ``rig``), else a fresh arm."""
+    if obj is None:
+        bpy.ops.wm.read_homefile(use_empty=True)
+        obj = scene_of("rig").build_rig(bpy.context.scene, rig)
+    scene = bpy.context.scene
+    timeline, played = engine("timeline"), engine("motion.played")
+    fps = scene.render.fps / scene.render.fps_base
+    result = {}
+    for motion in ("SMOOTH", "LEARNED"):
+        options = timeline.BakeOptions(motion=motion, traces=False)
+        began = time.perf_counter()
+        laid = timeline.lay_out(rig, [engine("records").FigureRecord(r) for r in records], options, fps=fps)
+        baked = scene_of("bake").bake(scene, obj, laid, options)
+        seconds = time.perf_counter() - began
+        rows = []
+        for figure, action in zip(laid, baked.actions):
+            frames = np.arange(figure.first, figure.last + 1, dtype=float)
+            tip = _tip_at(scene, scene_of, obj, frames, rig)
+            pen = figure.pen_down_at(frames)
+            pen = np.ones(len(frames), dtype=bool) if pen is None else pen
+            keys = [key_frames(curve) for curve in _curves(action)]
+            metrics = played.played_metrics(tip, pen, figure.ideal or (), float(rig.board_z), rig.unit,
+                                            figure.contact, fps, keys).to_dict()
+            rows.append({**metrics, "bake_seconds": seconds, "frames": len(frames),
+                         **({"stage": figure.played.metrics.to_dict(), "contact_kept": figure.played.contact.kept}
+                            if figure.played is not None else {})})
+        result[motion.lower()] = rows[0] if len(rows) == 1 else rows
+    return result
+
+
+def key_frames(curve) -> np.ndarray:
+    co = np.empty(2 * len(curve.keyframe_points), dtype=np.float32)
+    curve.keyframe_points.foreach_get("co", co)
+    return co[0::2].astype(float)
 
 
 def measure(bpy, engine, scene_of, rig, records) -> dict:

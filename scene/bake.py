@@ -24,6 +24,7 @@ from ..armature_rl.motion.timeline import BakeOptions, LaidFigure
 from .chain_keys import bone_columns, curve_writer, fit_chain_keys
 from .chain_posing import bone_values
 from .convention import belongs_to, fit_name, is_ours, mark, owner_key, scene_of
+from .played_keys import played_curves
 from .keys import assign, clear_keys, fill, interpolation_value, new_channels, thin_keys
 from .traces import build_trace, remove_traces, traces_collection
 
@@ -45,7 +46,8 @@ def _action_name(figure: str) -> str:
 
 
 def _make_action(arm_obj, figure: LaidFigure, options: BakeOptions):
-    """A new action keying each joint's Z rotation at the figure's pose frames: (action, slot, curves).
+    """A new action keying each joint's Z rotation at the figure's pose frames, or the played motion's
+    sparse Bezier keys when the engine laid one out (`played_keys`): (action, slot, curves).
 
     Keys are thinned by ``options.thinning`` (every vertex's pose keeps its
     key).  Nothing else changes: the figure's earlier action stays until
@@ -58,8 +60,13 @@ def _make_action(arm_obj, figure: LaidFigure, options: BakeOptions):
          armrl_timing=options.timing, armrl_speed=options.speed,
          armrl_frames_per_action=options.frames_per_action, armrl_seed=int(record.data.get("seed", 0) or 0),
          armrl_params=json.dumps(dict(record.params)), armrl_interpolation=options.interpolation,
-         armrl_key_tolerance=options.key_tolerance)
+         armrl_key_tolerance=options.key_tolerance, armrl_motion="SMOOTH" if figure.played else "LEARNED")
     action.use_fake_user = True
+    if figure.played is not None:
+        if rig.chain is not None:
+            mark(action, "action", armrl_chain=[bone.name for bone in rig.chain.bones],
+                 armrl_end_effector=rig.chain.end_name)
+        return (action, *played_curves(action, arm_obj, figure))
     if rig.chain is not None:
         return _chain_action(action, arm_obj, rig, figure, options)
     channels = [(f'pose.bones["{bpy.utils.escape_identifier(j.bone)}"].rotation_euler', 2, j.bone)
