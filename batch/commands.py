@@ -24,6 +24,7 @@ from ..armature_rl.core.rig import Rig
 from ..armature_rl.core.rig_file import load_rig
 from ..armature_rl.common.safe_io import write_text_safely
 from ..armature_rl.files.svg import drawing_svg
+from ..armature_rl.motion.stage import played_summary
 from ..armature_rl.motion.timeline import LaidFigure, lay_out
 from ..scene.bake import bake
 from ..scene.board import add_guides, build_board
@@ -138,6 +139,9 @@ def bake_onto(scene: bpy.types.Scene, arm_obj: bpy.types.Object, laid: list[Laid
                   options.timing, f"{options.frames_per_action} frames per action")
     say(f"baking {len(laid)} figure(s) onto {arm_obj.name!r}, {timing}")
     baked = bake(scene, arm_obj, laid, options)
+    for figure in laid:  # the played motion's measures beside the learned path's, in --report and report.md
+        if figure.played is not None and isinstance(figure.record.data.get("metrics"), dict):
+            figure.record.data["metrics"]["played"] = played_summary(figure.played)
     records = [figure.record for figure in laid]
     adopt_bake(scene, arm_obj, records, baked.frames, params, seed, options, replace_all)
     say_baked(records, baked.frames)

@@ -72,6 +72,31 @@ def markdown_table(records: Sequence[dict]) -> str:
             f"{_ratio(m['steps'], m.get('optimal_steps'))} | {train} | "
             f"{m.get('seconds', 0):.3f} | {_shown(record.actions)} | `{THESIS_STRINGS.get(name, '-')}` |"
         )
+    return "\n".join(lines) + "\n" + played_table(records)
+
+
+def _as_played(value, shown: str = "{:.3f}") -> str:
+    return "n/a" if value is None else shown.format(value)
+
+
+def played_table(records: Sequence[dict]) -> str:
+    """Per figure baked with the smooth motion (``metrics.played``): what Blender plays, beside the
+    learned path above (the table is left out when no figure has it)."""
+    played = [(record.name, record.metrics["played"]) for record in map(FigureRecord, records)
+              if isinstance(record.metrics.get("played"), dict)]
+    if not played:
+        return ""
+    lines = ["", "As played (the smooth motion, one sample a frame; the learned strings above are unchanged):", "",
+             "| figure | zigzag | stutter | tip within 1 mm | keys / s / channel | chalk to strokes | "
+             "strokes to chalk | two-thirds slope (R²) | contact |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for name, p in played:
+        within = _as_played(p.get("within_1mm"), "{:.1%}")
+        contact = "kept" if p.get("contact_kept") else f"**lost** on {len(p.get('contact_lost') or [])} stretch(es)"
+        lines.append(f"| {name} | {_as_played(p.get('zigzag'))} | {_as_played(p.get('stutter'))} | {within} | "
+                     f"{_as_played(p.get('keys_per_second'), '{:.1f}')} | {_as_played(p.get('chalk_to_strokes'), '{:.2f}')} | "
+                     f"{_as_played(p.get('strokes_to_chalk'), '{:.2f}')} | {_as_played(p.get('power_law_slope'), '{:.2f}')} "
+                     f"({_as_played(p.get('power_law_r2'), '{:.2f}')}) | {contact} |")
     return "\n".join(lines) + "\n"
 
 

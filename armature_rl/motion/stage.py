@@ -86,3 +86,14 @@ def shifted(played: PlayedMotion, offset: float) -> PlayedMotion:
         return BezierKeys(keys.frames + offset, keys.values, keys.left + [offset, 0.0], keys.right + [offset, 0.0])
     return replace(played, frames=played.frames + offset, key_frames=played.key_frames + offset,
                    keys=tuple(moved(channel) for channel in played.keys))
+
+
+def played_summary(played: PlayedMotion) -> dict:
+    """What a record and a report say of the played motion, beside the learned path's metrics: its
+    measures, whether contact was kept (and where not, stroke by stroke), its keys."""
+    lost = [{"stroke": stretch.stroke, "first_frame": round(stretch.first_frame, 2),
+             "last_frame": round(stretch.last_frame, 2), "worst": round(stretch.worst, 4)}
+            for stretch in played.contact.lost]
+    return {**played.metrics.to_dict(), "contact_kept": bool(played.contact.kept),
+            "contact_worst": round(float(played.contact.worst), 4), "contact_lost": lost,
+            "key_frames": int(len(played.key_frames)), "channels": int(len(played.keys))}

@@ -33,7 +33,7 @@ def typed(records):
 
 def test_the_options_are_checked_before_anything(arm4, learned):
     with pytest.raises(ArmatureRLError, match="last frame"):
-        T.lay_out(arm4, typed(learned), T.BakeOptions(timing="FRAMES", start_frame=1_048_000, frames_per_action=100))
+        T.lay_out(arm4, typed(learned), T.BakeOptions(motion="LEARNED", timing="FRAMES", start_frame=1_048_000, frames_per_action=100))
     with pytest.raises(ArmatureRLError, match="last frame"):
         T.lay_out(arm4, typed(learned), T.BakeOptions(start_frame=1_048_000, speed=1.0))
     with pytest.raises(ArmatureRLError, match="start_frame = -5 is out of range"):
@@ -52,7 +52,7 @@ def test_the_options_are_checked_before_anything(arm4, learned):
 
 
 def test_frames_per_action_lays_figures_one_after_another(arm4, learned):
-    options = T.BakeOptions(timing="FRAMES", thinning=0.0, start_frame=7, frames_per_action=2, gap_frames=5)
+    options = T.BakeOptions(motion="LEARNED", timing="FRAMES", thinning=0.0, start_frame=7, frames_per_action=2, gap_frames=5)
     laid = T.lay_out(arm4, typed(learned), options)
     assert [f.name for f in laid] == ["quartercircle", "vline"]
     assert laid[0].first == 7 and laid[0].last == 7 + 2 * len(learned[0]["actions"])
@@ -94,3 +94,31 @@ def test_a_text_is_handed_down_with_its_pen_and_each_strokes_guide(hi_written, f
 def test_records_cross_the_layers_typed(arm4, learned):
     with pytest.raises(TypeError, match="FigureRecord"):
         T.lay_out(arm4, learned, T.BakeOptions())
+
+
+def test_the_smooth_motion_is_laid_out_once_from_each_figures_first_frame(hi_written, fine_rig, arm4, learned):
+    result, _cache = hi_written
+    records = [FigureRecord(writing_record(result)), FigureRecord(learned[0])]
+    options = T.BakeOptions(start_frame=10, gap_frames=7)
+    smooth = T.lay_out(fine_rig, records, options)
+    raw = T.lay_out(fine_rig, records, T.BakeOptions(motion="LEARNED", start_frame=10, gap_frames=7))
+    assert options.motion == "SMOOTH" and all(f.played is None for f in raw)
+    text, figure = smooth
+    for laid in smooth:
+        played = laid.played
+        assert played.frames[0] == laid.first and laid.last == round(played.frames[-1])
+        assert played.key_frames[0] == laid.first and played.key_frames[-1] == laid.last
+        assert all(keys.frames[0] == laid.first and np.all(keys.left[:, 0] < keys.frames) for keys in played.keys)
+        assert played.contact.kept and played.metrics.within_1mm >= 0.95 and played.metrics.stutter <= 0.05
+    assert figure.first == text.last + 7
+    # The learned poses and their timing are handed down as they were: LEARNED bakes them.
+    for a, b in zip(smooth, raw):
+        np.testing.assert_array_equal(a.poses, b.poses)
+        np.testing.assert_array_equal(a.frames - a.first, b.frames - b.first)
+    # The pen as played: down on the played strokes' frames, up between them.
+    down = text.pen_down_at(text.played.frames)
+    np.testing.assert_array_equal(down, text.played.pen)
+    assert figure.pen_down_at(figure.played.frames) is None  # a figure: pen down throughout
+    # Nothing to draw by (a record made by hand without a figure's definition): its learned path.
+    bare = dict(learned[1], figure=dict(learned[1]["figure"], definition={}))
+    assert T.lay_out(arm4, [FigureRecord(bare)], T.BakeOptions())[0].played is None
