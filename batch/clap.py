@@ -113,7 +113,7 @@ def command_clap(args) -> int:
     starts, meet = arrival_starts([len(FigureRecord(r).actions) for r in records], options.frames_per_action,
                                   options.start_frame)
     fps = scene_fps(scene_of(obj))
-    bake_arms(obj, [lay_out(rig, [FigureRecord(record)], replace(options, start_frame=int(start)), fps)[0]
+    bake_arms(obj, [lay_out(rig, [FigureRecord(record)], replace(options, start_frame=int(start), motion="LEARNED"), fps)[0]
                     for rig, record, start in zip(rigs, records, starts)], options)
     hands = hands_at(obj, rigs, meet)
     apart = float(np.linalg.norm(hands[0] - hands[1]))

@@ -19,7 +19,7 @@ from _helpers import TOL, fcurves_of, hand_at
 
 def per_action(ext, **options):
     """Options giving every action the same frames and keeping every key (what these tests count)."""
-    return ext.engine.timeline.BakeOptions(timing="FRAMES", thinning=0.0, **options)
+    return ext.engine.timeline.BakeOptions(motion="LEARNED", timing="FRAMES", thinning=0.0, **options)
 
 
 def arm4(ext):
@@ -166,10 +166,10 @@ def test_a_figure_of_no_action_lasts_one_frame(ext, records):
 def test_a_strip_blender_refuses_is_a_message_and_leaves_the_scene(ext, records):
     scene, rig, obj = arm4(ext)
     T = ext.engine.timeline
-    options = T.BakeOptions(gap_frames=4)
+    options = T.BakeOptions(motion="LEARNED", gap_frames=4)
     ext.bake_records(scene, obj, rig, records, options)
     before = track_state(obj)
-    laid = ext.lay_out(rig, records, T.BakeOptions(gap_frames=0))
+    laid = ext.lay_out(rig, records, T.BakeOptions(motion="LEARNED", gap_frames=0))
     start = laid[0].last - 2  # the second strip would begin inside the first
     overlapping = [laid[0], dataclasses.replace(laid[1], first=start, last=start + laid[1].last - laid[1].first,
                                                 frames=laid[1].frames - laid[1].first + start)]
@@ -185,7 +185,7 @@ def test_the_speed_timing_follows_the_hand(ext, records):
     scene, rig, obj = arm4(ext)
     T = ext.engine.timeline
     fps = scene.render.fps / scene.render.fps_base
-    options = T.BakeOptions(timing="SPEED", speed=40.0, active_action=True, traces=False, key_tolerance=0.0)
+    options = T.BakeOptions(motion="LEARNED", timing="SPEED", speed=40.0, active_action=True, traces=False, key_tolerance=0.0)
     (laid,) = ext.lay_out(rig, records[:1], options, fps=fps)
     hand = np.asarray(records[0]["hand"])
     moves = np.linalg.norm(np.diff(hand, axis=0), axis=1) / 40.0 * fps
@@ -229,10 +229,10 @@ def test_by_default_the_timing_is_a_persons_on_the_learned_poses(ext, written_lt
     about as long as the constant speed, and between keys stays on the path the poses make."""
     scene, _rig, obj = arm4(ext)
     T = ext.engine.timeline
-    assert T.BakeOptions().timing == "HUMAN" and T.BAKE_SPECS[0].default == "HUMAN"
+    assert T.BakeOptions().timing == "HUMAN" and T.BAKE_SPECS[1].default == "HUMAN"
     rig = ext.engine.rig_file.load_rig("arm4", step=1.0)
     fps = scene.render.fps / scene.render.fps_base
-    options = T.BakeOptions(interpolation=interpolation, active_action=True, traces=False)
+    options = T.BakeOptions(motion="LEARNED", interpolation=interpolation, active_action=True, traces=False)
     (laid,) = ext.lay_out(rig, [written_lt], options, fps=fps)
     (speed,) = ext.lay_out(rig, [written_lt], dataclasses.replace(options, timing="SPEED"), fps=fps)
     assert abs((laid.last - laid.first) / (speed.last - speed.first) - 1) <= 0.2

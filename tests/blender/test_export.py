@@ -19,7 +19,8 @@ def scene_with_alphabet(ext, records, guides=True):
     obj = ext.rig.build_rig(scene, rig)
     ext.board.build_board(scene, rig, obj, [(r["figure"]["name"], np.array(r["figure"]["vertices"]))
                                             for r in records] if guides else ())
-    ext.bake_records(scene, obj, rig, records, ext.engine.timeline.BakeOptions(frames_per_action=3, gap_frames=6))
+    ext.bake_records(scene, obj, rig, records, ext.engine.timeline.BakeOptions(motion="LEARNED", frames_per_action=3,
+                                                                            gap_frames=6))
     return scene, rig, obj
 
 

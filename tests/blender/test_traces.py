@@ -18,7 +18,7 @@ def baked_arm4(ext, records, **options):
     scene = bpy.context.scene
     rig = ext.engine.rig_file.load_rig("arm4")
     obj = ext.rig.build_rig(scene, rig)
-    baked = ext.bake_records(scene, obj, rig, records, ext.engine.timeline.BakeOptions(**options))
+    baked = ext.bake_records(scene, obj, rig, records, ext.engine.timeline.BakeOptions(**{"motion": "LEARNED", **options}))
     return scene, rig, obj, baked
 
 
@@ -102,7 +102,7 @@ def test_build_trace_replaces_its_figures_strokes_and_remove_traces_keeps_some(e
     figures = [hline, records[1]]  # hline and vline both touch the board
     scene, rig, obj, baked = baked_arm4(ext, figures, traces=False)
     assert baked.traces == [] and not [o for o in bpy.data.objects if o.get("armrl_role") == "trace"]
-    laid = ext.lay_out(rig, figures, ext.engine.timeline.BakeOptions(),
+    laid = ext.lay_out(rig, figures, ext.engine.timeline.BakeOptions(motion="LEARNED"),
                                 fps=scene.render.fps / scene.render.fps_base)
     bones = [j.bone for j in rig.joints]
     curves = [sorted(fcurves_of(action), key=lambda c: bones.index(c.data_path.split('"')[1]))
@@ -126,7 +126,7 @@ def test_the_sampled_tip_is_blenders_playback(ext, hline, interpolation):
     """sample_tip (numpy on the keys, or Blender's evaluate for Bezier) against Blender's own
     evaluated bone tail, at whole and in-between frames, with thinned keys."""
     scene, rig, obj, _baked = baked_arm4(ext, [hline], interpolation=interpolation, active_action=True)
-    laid = ext.lay_out(rig, [hline], ext.engine.timeline.BakeOptions(interpolation=interpolation))[0]
+    laid = ext.lay_out(rig, [hline], ext.engine.timeline.BakeOptions(motion="LEARNED", interpolation=interpolation))[0]
     curves = fcurves_of(obj.animation_data.action)
     frames, hand = ext.traces.sample_tip(laid, curves, samples_per_frame=4)
     worst = 0.0

@@ -47,7 +47,7 @@ def written(prefix, tmp_path_factory):
     files = {"blend": out / "hi.blend", "svg": out / "hi.svg", "json": out / "hi.json", "report": out / "report.json",
              "bvh": out / "hi.bvh"}
     options = [value for kind, path in files.items() for value in (f"--{kind}", str(path))]
-    code = batch.main(["write", TEXT, "--seed", str(SEED), *options])
+    code = batch.main(["write", TEXT, "--seed", str(SEED), "--motion", "learned", *options])  # the learned keys
     bpy.ops.wm.read_homefile(use_empty=True)
     return {"code": code, **files}
 
