@@ -14,6 +14,8 @@ down, as the traces draw it.
 from __future__ import annotations
 
 import dataclasses
+import importlib
+import json
 import sys
 import time
 from pathlib import Path
@@ -53,7 +55,41 @@ def measured(ext, mode: str) -> dict:
     first = names[0]  # the circle, or the smoke's quarter circle: one figure alone
     cases = {first: [r for r in alphabet if r["figure"]["name"] == first],
              **({} if figure_names else {"alphabet": alphabet}), text: [word]}
-    return {name: measure(bpy, engine, scene_of, rig, records) for name, records in cases.items()}
+    result = {name: measure(bpy, engine, scene_of, rig, records) for name, records in cases.items()}
+    if mode == "all":
+        result["ARM (metarig)"] = {"played": metarig_played(ext, "ARM")}
+    return result
+
+
+def metarig_played(ext, text: str) -> dict:
+    """``text`` written on a Rigify metarig's right arm (``write --chain``, fine) on a board turned about
+    the vertical, then `played_measures` of its bake as Blender plays it."""
+    import math
+    import tempfile
+
+    import addon_utils
+    import bpy
+
+    addon_utils.enable("rigify", default_set=True)
+    bpy.ops.wm.read_homefile(use_empty=True)
+    bpy.ops.object.armature_human_metarig_add()
+    name = bpy.context.active_object.name
+    head = bpy.context.active_object.matrix_world @ bpy.context.active_object.pose.bones["upper_arm.R"].head
+    bpy.ops.mesh.primitive_plane_add(size=0.7, location=(head.x - 0.05, head.y - 0.3, head.z - 0.1),
+                                     rotation=(math.radians(70), math.radians(-25), math.radians(-15)))
+    bpy.context.active_object.name = "Board"
+    with tempfile.TemporaryDirectory() as folder:
+        scene_path, out, record = (str(Path(folder) / f) for f in ("metarig.blend", "out.blend", "text.json"))
+        bpy.ops.wm.save_as_mainfile(filepath=scene_path)
+        importlib.import_module(f"{ext.module}.batch").main(
+            ["write", text, "--open", scene_path, "--armature", name, "--chain", "upper_arm.R:hand.R",
+             "--board", "Board", "--seed", "0", "--blend", out, "--json", record])
+        bpy.ops.wm.open_mainfile(filepath=out)
+        obj = bpy.data.objects[name]
+        records = [json.loads(Path(record).read_text())]
+    rig = ext.scene("rig").rig_of_object(obj)
+    return {**played_measures(bpy, ext.engine, ext.scene, rig, records, obj=obj),
+            "complete": bool(records[0]["metrics"]["complete"])}
 
 
 def main() -> int:
@@ -217,6 +253,7 @@ def measure(bpy, engine, scene_of, rig, records) -> dict:
         "keys_per_second_per_joint_staircase": float(np.mean([f["keys_per_second_per_joint"] for f in staircase])),
         "chalk_gap_max": max(chalk_change), "chalk_gap_staircase_max": max(staircase_change),
         "chalk_metrics": chalk_pairs, "contact_share_change_max": max(contact),
+        "played": played_measures(bpy, engine, scene_of, rig, records),
     }
 
 

@@ -93,10 +93,12 @@ def played_table(records: Sequence[dict]) -> str:
     for name, p in played:
         within = _as_played(p.get("within_1mm"), "{:.1%}")
         contact = "kept" if p.get("contact_kept") else f"**lost** on {len(p.get('contact_lost') or [])} stretch(es)"
-        lines.append(f"| {name} | {_as_played(p.get('zigzag'))} | {_as_played(p.get('stutter'))} | {within} | "
-                     f"{_as_played(p.get('keys_per_second'), '{:.1f}')} | {_as_played(p.get('chalk_to_strokes'), '{:.2f}')} | "
-                     f"{_as_played(p.get('strokes_to_chalk'), '{:.2f}')} | {_as_played(p.get('power_law_slope'), '{:.2f}')} "
-                     f"({_as_played(p.get('power_law_r2'), '{:.2f}')}) | {contact} |")
+        cells = [_as_played(p.get("zigzag")), _as_played(p.get("stutter")), within,
+                 _as_played(p.get("keys_per_second"), "{:.1f}"), _as_played(p.get("chalk_to_strokes"), "{:.2f}"),
+                 _as_played(p.get("strokes_to_chalk"), "{:.2f}"),
+                 f"{_as_played(p.get('power_law_slope'), '{:.2f}')} ({_as_played(p.get('power_law_r2'), '{:.2f}')})",
+                 contact]
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 

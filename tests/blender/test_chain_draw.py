@@ -80,7 +80,8 @@ def test_metarig_arm_draws_a_quarter_circle_onto_its_own_bones(rigify, ext, tmp_
     assert f"would override the bake's keys: hand.L: {ik_name} (IK" in refused.err and "learning" not in refused.err
     assert not out.exists()
     status = ext.batch.main(["draw", "--open", str(scene_path), "--armature", name, "--chain", "upper_arm.L:hand.L",
-                             "--figures", "quartercircle", "--preset", "tuned", "--seed", "1", "--blend", str(out),
+                             "--figures", "quartercircle", "--preset", "tuned", "--motion", "learned", "--seed", "1",
+                             "--blend", str(out),
                              "--save-alphabet", str(alphabet)])
     told = capsys.readouterr().out
     assert status == 0, told
@@ -109,7 +110,7 @@ def vertex_misses(ext, obj, rig, record) -> list:
     """Per vertex, how much farther than the record's vertex error the end effector is from it as Blender
     plays the bake (frame_set at the vertex poses' frames)."""
     scene = bpy.context.scene
-    laid, = ext.lay_out(rig, [record], ext.engine.timeline.BakeOptions(),
+    laid, = ext.lay_out(rig, [record], ext.engine.timeline.BakeOptions(motion="LEARNED"),  # the learned vertices
                                  fps=scene.render.fps / scene.render.fps_base)
     errors = record["metrics"]["vertex_errors"]
     assert len(laid.vertex_poses) == len(record["figure"]["vertices"]) == len(errors)
@@ -135,7 +136,7 @@ def test_euler_bones_and_a_chalk_draw_on_the_users_board(ext, tmp_path):
     # learns a chain with Q-learning through the same command); Q-learning here took 7 of its 8 s.
     assert ext.batch.main(["draw", "--open", str(scene_path), "--armature", "Character", "--chain", chain,
                            "--end-effector", "Chalk", "--board", "Board", "--figures", "quartercircle", "--preset", "tuned",
-                           "--solver", "planner", "--blend", str(out), "--save-alphabet", str(alphabet)]) == 0
+                           "--motion", "learned", "--solver", "planner", "--blend", str(out), "--save-alphabet", str(alphabet)]) == 0
     record, = json.loads(alphabet.read_text())["figures"]
     bpy.ops.wm.open_mainfile(filepath=str(out))
     obj = bpy.data.objects["Character"]
