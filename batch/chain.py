@@ -52,8 +52,8 @@ from ..scene.convention import scene_fps, scene_of
 from ..scene.presets import preset_folders
 from ..scene.user_chain import (BOARD_Z, STEP, board_centre, fighting_constraints, place_on_chain, prepare_chain_bake,
                                  remember_chain)
-from .commands import (_blender_failures, command_draw, keep_learned, laid_figures, open_blend, say, say_baked,
-                       write_outputs)
+from .commands import (_blender_failures, command_draw, keep_learned, laid_figures, note_played, open_blend, say,
+                       say_baked, write_outputs)
 from .options import (COMMAND, OUTPUT_SUFFIXES, bake_options, check_numbers, check_outputs, check_room,
                       check_video_figure, figure_path)
 
@@ -216,6 +216,7 @@ def bake_on_chain(args, chain: OpenedChain, records: list) -> ChainBake:
     for line in prepare_chain_bake(obj, [rig], mute=True).lines():
         say(line)
     baked = bake(scene, obj, laid, bake_options(args))
+    note_played(laid)
     say_baked([figure.record for figure in laid], baked.frames)
     say(f"drew {len(baked.traces)} chalk stroke(s)")
     camera = None

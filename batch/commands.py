@@ -129,6 +129,13 @@ def build_and_bake(scene: bpy.types.Scene, rig: Rig, records: list[dict], args: 
     baked = bake_onto(scene, arm_obj, laid, args, params, seed, replace_all=True)
     return arm_obj, baked
 
+def note_played(laid: list[LaidFigure]) -> None:
+    """The played motion's measures beside the learned path's, in each record's metrics (``played``),
+    for --report and report.md (the learned records written before the bake stay as learned)."""
+    for figure in laid:
+        if figure.played is not None and isinstance(figure.record.data.get("metrics"), dict):
+            figure.record.data["metrics"]["played"] = played_summary(figure.played)
+
 def bake_onto(scene: bpy.types.Scene, arm_obj: bpy.types.Object, laid: list[LaidFigure],
               args: argparse.Namespace, params=None, seed: int | None = None, replace_all: bool = False):
     """The laid figures baked one after another, with their chalk traces (the panel's bake), and the
@@ -139,9 +146,7 @@ def bake_onto(scene: bpy.types.Scene, arm_obj: bpy.types.Object, laid: list[Laid
                   options.timing, f"{options.frames_per_action} frames per action")
     say(f"baking {len(laid)} figure(s) onto {arm_obj.name!r}, {timing}")
     baked = bake(scene, arm_obj, laid, options)
-    for figure in laid:  # the played motion's measures beside the learned path's, in --report and report.md
-        if figure.played is not None and isinstance(figure.record.data.get("metrics"), dict):
-            figure.record.data["metrics"]["played"] = played_summary(figure.played)
+    note_played(laid)
     records = [figure.record for figure in laid]
     adopt_bake(scene, arm_obj, records, baked.frames, params, seed, options, replace_all)
     say_baked(records, baked.frames)

@@ -180,6 +180,8 @@ class ARMRL_PT_bake(_SubPanel, bpy.types.Panel):
             inactive.add("key_tolerance")
         elif props.key_tolerance > 0 or props.interpolation == 'BEZIER':
             inactive.add("thinning")
+        if props.motion == 'SMOOTH':  # the smooth motion times and keys itself, at the hand speed
+            inactive |= {"timing", "frames_per_action", "interpolation", "thinning", "key_tolerance"}
         for spec in BAKE_SPECS:
             if spec.name == "gap_frames":
                 layout.prop(props, "bake_all")

@@ -94,7 +94,8 @@ def test_draw_on_the_fk_controls_plays_in_the_generated_rig(generated, ext, tmp_
     name, path = generated
     out, alphabet = tmp_path / "drawn.blend", tmp_path / "a.json"
     assert ext.batch.main(["draw", "--open", str(path), "--armature", name, "--chain", FK_CHAIN,
-                           "--figures", "quartercircle", "--preset", "tuned", "--blend", str(out), "--save-alphabet", str(alphabet)]) == 0
+                           "--figures", "quartercircle", "--preset", "tuned", "--motion", "learned",  # its poses
+                           "--blend", str(out), "--save-alphabet", str(alphabet)]) == 0
     record, = json.loads(alphabet.read_text())["figures"]
     bpy.ops.wm.open_mainfile(filepath=str(out))
     obj = bpy.data.objects[name]
