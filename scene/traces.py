@@ -103,6 +103,8 @@ def build_trace(scene, arm_obj, figure: LaidFigure, curves: Sequence, collection
     frames, hand = sample_tip(figure, curves)
     strokes = []
     touching = pen_mask(hand, rig.board_z, figure.contact)
+    if figure.played is not None:
+        touching = _between_frames(frames, touching)
     down = figure.pen_down_at(frames)  # a written text: pen up between strokes
     if down is not None:
         touching &= down
@@ -153,6 +155,19 @@ def build_trace(scene, arm_obj, figure: LaidFigure, curves: Sequence, collection
         assign(curve, action, slot)
         strokes.append(obj)
     return strokes
+
+
+def _between_frames(frames: np.ndarray, touching: np.ndarray) -> np.ndarray:
+    """Contact between whole frames as at the frames on either side (both touching): the played motion
+    keeps the tip on the board frame by frame, which is what is seen; between two frames a very fast hand
+    may leave it, and the chalk would break where the film shows none."""
+    whole = np.isclose(frames, np.round(frames))
+    at = np.round(frames[whole]).astype(np.int64)
+    touch = np.zeros(int(at.max() - at.min()) + 1, dtype=bool)
+    touch[at - at.min()] = touching[whole]
+    low = np.clip(np.floor(frames).astype(np.int64) - at.min(), 0, len(touch) - 1)
+    high = np.clip(np.ceil(frames).astype(np.int64) - at.min(), 0, len(touch) - 1)
+    return touch[low] & touch[high]
 
 
 def _reveal_keys(times: np.ndarray, last: float) -> tuple[np.ndarray, np.ndarray]:

@@ -247,12 +247,14 @@ def test_the_key_tolerance_thins_a_chains_keys_by_its_tip(batch, rigify, ext, tm
     bones = ("upper_arm.L", "forearm.L", "hand.L")
     drawn = tmp_path / "t0.blend"
     code = run(batch, "draw", "--open", scene, "--armature", name, "--chain", "upper_arm.L:hand.L",
-               "--figures", "quartercircle", "--blend", drawn, "--key-tolerance", 0, "--save-alphabet", alphabet)
+               "--figures", "quartercircle", "--blend", drawn, "--key-tolerance", 0, "--save-alphabet", alphabet,
+               "--motion", "learned")  # the key tolerance is the learned poses' (the smooth motion fits its own)
     assert code == 0, no_traceback(capfd)
     keys, strokes = {0: chain_keys(drawn, bones)}, {0: len(traces(drawn))}
     for tolerance in (0.5, 2):
         out = tmp_path / f"t{tolerance}.blend"
-        code = run(batch, "bake", "--from", alphabet, "--blend", drawn, "--out", out, "--key-tolerance", tolerance)
+        code = run(batch, "bake", "--from", alphabet, "--blend", drawn, "--out", out, "--key-tolerance", tolerance,
+                   "--motion", "learned")
         assert code == 0, no_traceback(capfd)
         keys[tolerance], strokes[tolerance] = chain_keys(out, bones), len(traces(out))
     assert keys[0] > keys[0.5] > 2 * keys[2], keys

@@ -211,7 +211,7 @@ def test_remove_figure(ext):
 def test_bake_then_preview_the_end(ext):
     obj = create_rig()
     quarter()
-    props().timing = 'FRAMES'
+    props().motion, props().timing = 'LEARNED', 'FRAMES'  # the learned poses, a key per action
     actions_before = len(bpy.data.actions)
     assert bpy.ops.armrl.bake() == {'FINISHED'}
     assert len(bpy.data.actions) > actions_before
@@ -228,6 +228,7 @@ def test_the_panels_bake_settings_reach_the_keys(ext):
     obj = create_rig()
     quarter()
     p = props()
+    p.motion = 'LEARNED'  # the timing, interpolation and key settings are the learned poses'
     p.timing, p.frames_per_action, p.start_frame, p.interpolation = 'FRAMES', 2, 10, 'CONSTANT'
     assert bpy.ops.armrl.bake() == {'FINISHED'}
     action = obj.animation_data.action
@@ -301,6 +302,7 @@ def test_deleted_board_then_bake_and_train(ext):
         if obj.type != 'ARMATURE':
             bpy.data.objects.remove(obj)
     item = quarter(episodes=5)
+    props().motion = 'LEARNED'
     assert bpy.ops.armrl.bake() == {'FINISHED'}
     # The bake without its board: the keys play the record (the hand at its last point), the chalk is made.
     obj, record = props().armature, json.loads(item.record_json)

@@ -341,7 +341,7 @@ def test_bake_all_replays_records_without_or_with_wrong_poses(ext, tmp_path):
     wrong["poses"] = wrong["poses"][::-1]  # contradicts its actions
     path = ext.engine.records.save_alphabet(tmp_path / "edited.json", [missing, wrong])
     assert bpy.ops.armrl.import_alphabet(filepath=str(path), replace_all=True) == {'FINISHED'}
-    props().timing, props().thinning = 'FRAMES', 0.0  # a key per pose, every fpa frames: checked below
+    props().motion, props().timing, props().thinning = 'LEARNED', 'FRAMES', 0.0  # a key per pose, every fpa frames
     assert bpy.ops.armrl.bake(all_figures=True) == {'FINISHED'}
     fpa = props().frames_per_action
     for item, record in zip(props().alphabet, good):
