@@ -105,7 +105,8 @@ def play(bpy, engine, scene_of, rig, records, timing: str, interpolation: str = 
     scene = bpy.context.scene
     obj = scene_of("rig").build_rig(scene, rig)
     timeline = engine("timeline")
-    options = timeline.BakeOptions(timing=timing, interpolation=interpolation, traces=False)
+    # Issue 23's measures are of the learned poses' timing (`played_measures` has the smooth motion's).
+    options = timeline.BakeOptions(motion="LEARNED", timing=timing, interpolation=interpolation, traces=False)
     if key_tolerance is not None:
         options = dataclasses.replace(options, key_tolerance=key_tolerance)
     fps = scene.render.fps / scene.render.fps_base
