@@ -32,7 +32,7 @@ def hi(ext):
     if not _WRITTEN:
         engine = ext.engine
         params = engine.params.load_params("fine")
-        rig = engine.rig.load_rig("arm4").with_step(params.grid_step)
+        rig = engine.rig_file.load_rig("arm4").with_step(params.grid_step)
         writing = engine.text_job
         result = writing.write_text(engine.world.GridWorld(rig), writing.plan_text(rig, "HI"), params, 0,
                                     writing.TextOptions())
