@@ -130,11 +130,9 @@ def build_and_bake(scene: bpy.types.Scene, rig: Rig, records: list[dict], args: 
     return arm_obj, baked
 
 def note_played(laid: list[LaidFigure]) -> None:
-    """The played motion's measures beside the learned path's, in each record's metrics (``played``),
-    for --report and report.md (the learned records written before the bake stay as learned)."""
-    for figure in laid:
-        if figure.played is not None and isinstance(figure.record.data.get("metrics"), dict):
-            figure.record.data["metrics"]["played"] = played_summary(figure.played)
+    """The played motion's measures in each record's ``metrics.played``, beside the learned path's."""
+    for figure in (f for f in laid if f.played is not None and isinstance(f.record.data.get("metrics"), dict)):
+        figure.record.data["metrics"]["played"] = played_summary(figure.played)
 
 def bake_onto(scene: bpy.types.Scene, arm_obj: bpy.types.Object, laid: list[LaidFigure],
               args: argparse.Namespace, params=None, seed: int | None = None, replace_all: bool = False):

@@ -51,13 +51,15 @@ def _nearest_on(points: np.ndarray, line: np.ndarray, lengths: np.ndarray) -> tu
 
 def _track(tips: np.ndarray, line: np.ndarray, start: float) -> np.ndarray:
     """Each tip's arc length along ``line``, the first at ``start``, each next one searched within
-    `TRACK` of the last one's (cost linear in the tips)."""
+    `TRACK` of the last one's, and as far again as the tip moved (a coarse grid's tips are a step of 10
+    degrees apart, 11 units on arm4's reach; cost linear in the tips)."""
     lengths = arc_length(line)
     along = np.empty(len(tips))
     along[0] = start
     for index in range(1, len(tips)):
-        low = max(int(np.searchsorted(lengths, along[index - 1] - TRACK)) - 1, 0)
-        high = min(int(np.searchsorted(lengths, along[index - 1] + TRACK)) + 1, len(line) - 1)
+        reach = TRACK + float(np.linalg.norm(tips[index] - tips[index - 1]))
+        low = max(int(np.searchsorted(lengths, along[index - 1] - reach)) - 1, 0)
+        high = min(int(np.searchsorted(lengths, along[index - 1] + reach)) + 1, len(line) - 1)
         high = max(high, low + 1)
         along[index] = _nearest_on(tips[index:index + 1], line[low:high + 1], lengths[low:high + 1])[0][0]
     return along

@@ -111,6 +111,9 @@ def test_the_smooth_motion_is_laid_out_once_from_each_figures_first_frame(hi_wri
         assert all(keys.frames[0] == laid.first and np.all(keys.left[:, 0] < keys.frames) for keys in played.keys)
         assert played.contact.kept and played.metrics.within_1mm >= 0.95 and played.metrics.stutter <= 0.05
     assert figure.first == text.last + 7
+    # The quarter circle learned on the 10 degree grid (tips 11 units apart, 3.4 off the board) is
+    # drawn whole, on the board.
+    assert figure.played.metrics.strokes_to_chalk <= 0.6 and figure.played.metrics.chalk_to_strokes <= 0.6
     # The learned poses and their timing are handed down as they were: LEARNED bakes them.
     for a, b in zip(smooth, raw):
         np.testing.assert_array_equal(a.poses, b.poses)
