@@ -15,7 +15,7 @@ from ..armature_rl.core.rig import Rig
 from ..armature_rl.motion.timing import arc_length, human_frames
 from ..scene.convention import check_output
 from ..scene.export import FBX_TAKES
-from ..armature_rl.motion.timeline import BAKE_SPECS, MAX_FRAME, BakeOptions
+from ..armature_rl.motion.timeline import BAKE_SPECS, LEARNED_ONLY, MAX_FRAME, BakeOptions
 
 COMMAND = "armature_rl"
 
@@ -91,6 +91,13 @@ def bake_options(args: argparse.Namespace) -> BakeOptions:
         except ArmatureRLError:
             raise engine_cli_options.UsageError(f"{spec.cli} {getattr(args, spec.name)!r:.40} is out of range: "
                                         f"allowed {spec.allowed}") from None
+    if args.motion == "SMOOTH":  # an option the smooth motion does not read is never silently ignored
+        ignored = [spec.cli for spec in BAKE_SPECS
+                   if spec.name in LEARNED_ONLY and getattr(args, spec.name) != spec.default]
+        if ignored:
+            raise engine_cli_options.UsageError(
+                f"{', '.join(ignored)} {'applies' if len(ignored) == 1 else 'apply'} to the learned motion: add "
+                f"--motion learned (the default smooth motion times and keys itself at --speed)")
     return BakeOptions(**{spec.name: getattr(args, spec.name) for spec in BAKE_SPECS}, wipe=args.wipe).validate()
 
 def add_output_options(parser: argparse.ArgumentParser) -> None:

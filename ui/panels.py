@@ -12,7 +12,7 @@ from ..armature_rl.core.params import PARAM_SPECS, SEED_SPEC
 from ..armature_rl.writing.sketch import SKETCH_SPECS
 from ..armature_rl.writing.text_job import TEXT_SPECS
 from ..scene.store import active_item
-from ..armature_rl.motion.timeline import BAKE_SPECS
+from ..armature_rl.motion.timeline import BAKE_SPECS, LEARNED_ONLY
 from ..scene.training import session_of
 
 # Shown under the Q-learning settings, greyed out for the planner: they do not apply to it.
@@ -181,7 +181,7 @@ class ARMRL_PT_bake(_SubPanel, bpy.types.Panel):
         elif props.key_tolerance > 0 or props.interpolation == 'BEZIER':
             inactive.add("thinning")
         if props.motion == 'SMOOTH':  # the smooth motion times and keys itself, at the hand speed
-            inactive |= {"timing", "frames_per_action", "interpolation", "thinning", "key_tolerance"}
+            inactive |= set(LEARNED_ONLY)
         for spec in BAKE_SPECS:
             if spec.name == "gap_frames":
                 layout.prop(props, "bake_all")

@@ -46,6 +46,8 @@ INTERPOLATIONS = ("CONSTANT", "LINEAR", "BEZIER")  # Blender's keyframe interpol
 LEAST_FRAMES_PER_ACTION = 0.25
 
 MOTIONS = ("SMOOTH", "LEARNED")
+# The bake options only the LEARNED motion reads: the smooth motion times and keys itself at the speed.
+LEARNED_ONLY = ("timing", "frames_per_action", "interpolation", "thinning", "key_tolerance")
 
 # The bake's options, the one source for the panel's properties and the batch command's flags.
 BAKE_SPECS = (
@@ -322,6 +324,8 @@ def _played(rig: Rig, record: FigureRecord, poses: np.ndarray, pen: np.ndarray |
     reach = record.kind == "reach" or (pen is not None and not pen.any())
     if options.motion != "SMOOTH" or (not ideal and not reach) or rig.board_z is None:
         return None
+    if reach and pen is None:  # a reach task's record has no pen: it is up throughout (nothing is drawn)
+        pen = np.zeros(len(poses), dtype=bool)
     try:
         played = play_motion(rig, poses, pen, ideal or (), options.speed, fps, MotionSettings(contact=record.contact))
     except ArmatureRLError as error:

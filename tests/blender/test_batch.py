@@ -66,7 +66,7 @@ def drawn(batch, tmp_path_factory):
     for kind, path in files.items():
         options += [f"--{kind.replace('_', '-')}", path]
     code = run(batch, "draw", "--preset", "tuned", "--figures", ",".join(FIGURES), "--episodes", EPISODES, "--seed", SEED,
-               "--timing", "FRAMES", "--frames-per-action", FPA, "--gap-frames", GAP, *options,
+               "--motion", "learned", "--timing", "FRAMES", "--frames-per-action", FPA, "--gap-frames", GAP, *options,
                "--width", SIZE[0], "--height", SIZE[1], "--samples", 4)
     return {"code": code, **files}
 
@@ -324,7 +324,7 @@ def test_curves_svg_is_xml(drawn):
 def test_bake_onto_the_drawn_file(batch, drawn, alphabet, tmp_path, capfd):
     out = tmp_path / "baked.blend"
     code = run(batch, "bake", "--from", drawn["save_alphabet"], "--blend", drawn["blend"], "--out", out,
-               "--figures", "vline", "--timing", "FRAMES", "--frames-per-action", 2, "--gap-frames", 0,
+               "--figures", "vline", "--motion", "learned", "--timing", "FRAMES", "--frames-per-action", 2, "--gap-frames", 0,
                "--bvh", tmp_path / "baked.bvh")
     captured = capfd.readouterr()
     assert code == 0, captured.err
@@ -473,6 +473,8 @@ def test_existing_text_output_is_left_alone(batch, tmp_path, capfd):
     (["--blend", "{missing}/x.blend"], ["does not exist"]),
     (["--blend", "{tmp}/x.blend", "--glb", "{missing}/x.glb"], ["does not exist"]),
     (["--blend", "{tmp}/x.blend", "--frames-per-action", "0"], ["--frames-per-action 0", "from 1 to 1000"]),
+    (["--blend", "{tmp}/x.blend", "--timing", "FRAMES", "--interpolation", "BEZIER"],
+     ["--timing, --interpolation apply to the learned motion", "--motion learned"]),
     (["--blend", "{tmp}/x.blend", "--seed", "abc"], ["--seed", "abc"]),
     (["--blend", "{tmp}/x.blend", "--glb", "{tmp}/x.fbx"], [".glb"]),
     (["--blend", "{tmp}/x.txt"], [".blend"]),

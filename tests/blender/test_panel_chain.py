@@ -39,10 +39,13 @@ def test_the_panel_learns_and_bakes_on_a_metarig_arm(rigify, ext):
     assert action.get("armrl_chain") is not None and list(action["armrl_chain"]) == list(CHAIN)
     keyed = {path.split('"')[1] for path, _index in curves_of(action)}
     assert keyed and keyed <= set(CHAIN)
-    # Blender plays the bake: the hand is at the figure's last vertex at the end.
+    # Blender plays the bake (the smooth motion by default): the hand ends on the figure's last vertex,
+    # on the board, not where the learned string left it (within the goal region of it).
     bpy.context.scene.frame_set(item.frame_end)
     hand = importlib.import_module(f"{ext.module}.scene.chain_posing").evaluated_end(obj, rig)
-    assert np.linalg.norm(hand - np.asarray(record["hand"][-1])) < 1e-3 * rig.chain.length()
+    vertex = np.asarray(record["figure"]["vertices"][-1])
+    assert np.linalg.norm(hand - vertex) < 0.25 < np.linalg.norm(np.asarray(record["hand"][-1]) - vertex)
+    assert abs(hand[2] - rig.board_z) < 0.05
     assert bpy.ops.armrl.preview(at='START') == {'FINISHED'}
     assert {b.name: tuple(b.rotation_quaternion) for b in obj.pose.bones if b.name not in CHAIN} == before
 

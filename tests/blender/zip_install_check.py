@@ -38,6 +38,7 @@ def main(zip_path: str) -> int:
         assert bpy.ops.armrl.create_rig() == {'FINISHED'}
         props = scene.armrl
         props.episodes = 120
+        props.motion = 'LEARNED'  # the learned poses, as the record holds them (the smooth motion has its own tests)
         props.timing = 'FRAMES'  # every action the same frames: pose k is at start + k * frames_per_action
         assert bpy.ops.armrl.train() == {'FINISHED'}
         assert len(props.alphabet) == 1, "training stored no figure"

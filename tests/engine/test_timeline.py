@@ -125,3 +125,20 @@ def test_the_smooth_motion_is_laid_out_once_from_each_figures_first_frame(hi_wri
     # Nothing to draw by (a record made by hand without a figure's definition): its learned path.
     bare = dict(learned[1], figure=dict(learned[1]["figure"], definition={}))
     assert T.lay_out(arm4, [FigureRecord(bare)], T.BakeOptions())[0].played is None
+
+
+def test_a_reach_plays_smoothly_with_the_pen_up(arm4):
+    """A reach's record has no pen: the smooth motion takes it as up throughout (nothing to draw), and
+    the hand still ends where the learned string took it (within the goal region)."""
+    from armature_rl.drawing.job import reach_task
+
+    world = GridWorld(arm4)
+    start = [j.minimum + j.step * (j.count // 2) for j in arm4.joints]
+    goal = np.asarray(world.hand(arm4.state_of_pose(start))) + [20.0, -15.0, 0.0]
+    job = LearningJob(world, [reach_task(world, start, goal)], LearningParams(solver="planner"), seed=0)
+    job.run()
+    record = figure_record(job.results[0], arm4)
+    (figure,) = T.lay_out(arm4, [FigureRecord(record)], T.BakeOptions())
+    assert figure.played is not None and not figure.played.pen.any()
+    end = arm4.forward_kinematics(figure.played.angles[-1:])[0]
+    assert np.linalg.norm(end - np.asarray(record["hand"][-1])) < 1.0
