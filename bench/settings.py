@@ -8,7 +8,7 @@ FULL = {
     "episodes": None,              # None: the presets' own episode counts
     "throughput_segments": 6,
     # Each side's run takes about 0.1 s (shipped) and 0.4 s (reference) here: 5 pairs gave ratios of 2.6
-    # to 4.0 minutes apart; the median of 21 interleaved pairs moves much less (README, round 8).
+    # to 4.0 minutes apart; the median of 21 interleaved pairs moves much less (docs/benchmark.md, Notes).
     "throughput_repeats": 21,
     "alphabet_seeds": [0, 1, 2, 3, 4],
     "completion_seeds": list(range(20)),

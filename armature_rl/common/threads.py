@@ -5,7 +5,7 @@
 hands each call to its thread pool, and on a machine whose other cores are
 busy the pool's hand-offs cost far more than the 3x3 solve: a layout's reach
 check took 6 to 7 s with two threads under a load of 2 to 4 and 0.9 s with
-one (bench, README "Where the time goes: the engine").  A tiny system has
+one (bench, docs/benchmark.md "Where the time goes: the engine").  A tiny system has
 nothing to split, so one thread computes the same numbers, bit for bit.
 
 The limit is set for the block and the caller's count put back after, so a

@@ -3,8 +3,8 @@
 States are the joint-grid poses' row-major indices; actions follow the digit
 rule of `actions.action_move`.  A move past a joint's limit leaves the arm
 where it is: the action is still taken and rewarded like any other, so the
-learner sees the wall instead of the action vanishing (documented in the
-README).  A world may also have walls inside the grid (``allowed``, a set of
+learner sees the wall instead of the action vanishing (documented in
+docs/thesis.md).  A world may also have walls inside the grid (``allowed``, a set of
 states: a corridor): a move into any other state is a wall, as a limit is.
 
 Nothing is made over the whole grid, so the cost grows with the states the

@@ -1,4 +1,4 @@
-"""The layout the README describes: layers, no import cycle, small files, no UI in the library."""
+"""The layout docs/architecture.md describes: layers, no import cycle, small files, no UI in the library."""
 
 from __future__ import annotations
 

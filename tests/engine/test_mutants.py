@@ -118,7 +118,7 @@ def test_the_largest_height_that_fits_is_the_largest_multiple_of_the_resolution(
 @pytest.mark.parametrize("radius,largest", [(5.0, 8.7), (7.3, 12.0), (12.0, 18.9), (15.0, 23.3), (25.0, 37.8)])
 def test_the_search_stops_on_the_largest_step_that_fits_not_one_below(radius, largest):
     """The bisection ends where one step of 0.1 separates a height that fits from one that does not
-    (README: the largest fitting letter height, a multiple of 0.1). Pinned against a scan of every
+    (docs/writing.md: the largest fitting letter height, a multiple of 0.1). Pinned against a scan of every
     step: a search stopping two steps apart ends one step low on some reaches (7.3, 12, 15 here)."""
     layout = layout_text("HI", glyph_set("single_stroke"), 40.0, centre=(0.0, 0.0), spacing=1.0)
     reach = disc_reach(radius)
