@@ -164,7 +164,7 @@ def _build_body(scene, arm_obj, rig: Rig, rest) -> None:
     unit = rig.unit
     skin = material("ArmRL skin", (0.80, 0.58, 0.46), roughness=0.7)
     chalk = chalk_material()
-    along_y = Matrix.Rotation(-math.pi / 2, 4, 'X')  # a cone's Z onto the bone's Y
+    along_y = Matrix.Rotation(math.pi / 2, 4, 'X')  # a cone's Z onto the bone's Y
     first_bone, _, first_length = rest[0]
     _mesh_object(f"{arm_obj.name} shoulder",
                  lambda geometry: bmesh.ops.create_uvsphere(geometry, u_segments=16, v_segments=8, radius=9 * unit),
@@ -216,16 +216,23 @@ def _build_torso(scene, arm_obj, unit: float, skin) -> None:
                                                         radius2=radius * unit, depth=length * unit),
                  skin, arm_obj, None, placed(centre), scene.collection)
     (centre, radius) = HEAD
-    _mesh_object(f"{arm_obj.name} head",
-                 lambda geometry: bmesh.ops.create_uvsphere(geometry, u_segments=20, v_segments=10,
-                                                            radius=radius * unit),
-                 skin, arm_obj, None, placed(centre), scene.collection)
+
+    def head(geometry) -> None:  # a nose toward the board, so a render shows where the head looks
+        bmesh.ops.create_uvsphere(geometry, u_segments=20, v_segments=10, radius=radius * unit)
+        nose = Matrix.Translation(to_local([(0.0, -2.0, radius)], unit)[0]) @ Matrix.Rotation(math.pi / 2, 4, 'X')
+        bmesh.ops.create_cone(geometry, cap_ends=True, segments=10, radius1=3.5 * unit, radius2=0.5 * unit,
+                              depth=7 * unit, matrix=nose)
+
+    made = _mesh_object(f"{arm_obj.name} head", head, skin, arm_obj, None, placed(centre), scene.collection)
+    made["armrl_part"] = "head"  # what the bake's look keys (`scene.look`)
     (shoulder, length) = OTHER_ARM
-    hang = (shoulder[0], shoulder[1] - length / 2, shoulder[2])
-    _mesh_object(f"{arm_obj.name} left arm",
-                 lambda geometry: bmesh.ops.create_cone(geometry, cap_ends=True, segments=16, radius1=7 * unit,
-                                                        radius2=4 * unit, depth=length * unit),
-                 cloth, arm_obj, None, placed(hang), scene.collection)
+    hang = Matrix.Translation(to_local([(0.0, -length / 2, 0.0)], unit)[0])  # the origin at the shoulder: it swings
+    made = _mesh_object(f"{arm_obj.name} left arm",
+                        lambda geometry: bmesh.ops.create_cone(geometry, cap_ends=True, segments=16,
+                                                               radius1=7 * unit, radius2=4 * unit,
+                                                               depth=length * unit, matrix=hang),
+                        cloth, arm_obj, None, placed(shoulder), scene.collection)
+    made["armrl_part"] = "free arm"
 
 
 @lru_cache(maxsize=4)

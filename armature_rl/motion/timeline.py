@@ -87,6 +87,11 @@ BAKE_SPECS = (
               "arm and on a chain; 0 keeps the grid staircase, "
               "thinned by Key Thinning (Key Thinning 0 keeps every key)", "float", 0.5, 0.0, 10.0, soft_maximum=2.0, precision=3,
               cli="--key-tolerance"),
+    ParamSpec("look", "Look and Sway", "on our rig, the head turns to look at the chalk and the free arm sways "
+              "relaxed (a user's chain: only the Look Bone named)", "choice", "ON",
+              choices=(("ON", "On", "the head follows the chalk with a person's lag, the free arm hangs relaxed"),
+                       ("OFF", "Off", "the head and the free arm stay as built")),
+              cli="--look"),
 )
 assert tuple(value for value, _label, _help in BAKE_SPECS[6].choices) == INTERPOLATIONS
 assert tuple(value for value, _label, _help in BAKE_SPECS[0].choices) == MOTIONS
@@ -105,6 +110,7 @@ class BakeOptions:
     interpolation: str = "LINEAR"
     thinning: float = 0.05
     key_tolerance: float = 0.5
+    look: str = "ON"
     traces: bool = True
     wipe: bool = True  # each figure's chalk goes when the next figure starts
     active_action: bool = False

@@ -99,7 +99,7 @@ class Installed:
     """
 
     SCENE = ("convention", "rig", "board", "keys", "bake", "traces", "export", "render", "store",
-             "training", "presets")
+             "training", "presets", "look")
     TOP = ("properties", "batch")
 
     def __init__(self, module: str):
