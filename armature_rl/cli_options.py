@@ -76,6 +76,8 @@ def option_type(spec: ParamSpec) -> Callable[[str], object]:
     """How an option's text becomes a value; the range is checked with the
     others by `LearningParams.validate`, in the message every layer shows."""
     def parse(text: str) -> object:
+        if spec.kind == "text":
+            return text
         if spec.kind == "optional_float" and text.strip().lower() == NONE:
             return NONE
         try:

@@ -26,7 +26,7 @@ from .chain_posing import bone_values
 from .convention import belongs_to, fit_name, is_ours, mark, owner_key, scene_of
 from .played_keys import played_curves
 from .keys import assign, clear_keys, fill, interpolation_value, new_channels, thin_keys
-from .look import key_body
+from .look import check_look_bone, key_body
 from .traces import build_trace, remove_traces, traces_collection
 
 TRACK_NAME = "Armature RL"
@@ -316,6 +316,7 @@ def bake(scene, arm_obj, laid: Sequence[LaidFigure], options: BakeOptions = Bake
         raise ArmatureRLError("no figures to bake")
     if options.active_action and len(laid) != 1:
         raise ArmatureRLError(f"an active action holds one figure, got {len(laid)}")
+    look_bone = check_look_bone(arm_obj, laid, options)
     made = []
     try:
         for figure in laid:
@@ -329,7 +330,7 @@ def bake(scene, arm_obj, laid: Sequence[LaidFigure], options: BakeOptions = Bake
     else:
         _bake_track(arm_obj, laid, made, track_name(laid[0].rig))
     _set_frame_range(arm_obj, laid)
-    key_body(arm_obj, laid, options)
+    key_body(arm_obj, laid, options, look_bone)
     removed = remove_traces(arm_obj, keep=[figure.name for figure in laid] if options.traces else ())
     traces = []
     if options.traces:

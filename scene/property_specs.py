@@ -10,12 +10,12 @@ from __future__ import annotations
 
 import zlib
 
-from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
 
 from ..armature_rl.drawing import figures as engine_figures
 from ..armature_rl.core import rig_file as engine_rig
 from ..armature_rl.common.errors import ArmatureRLError
-from ..armature_rl.core.params import ParamSpec
+from ..armature_rl.core.params import TEXT_LIMIT, ParamSpec
 from .presets import preset_folders
 
 # Listed first: the thesis's drawing arm and the figure of its sec. 6.3.3.
@@ -28,6 +28,8 @@ def spec_property(spec: ParamSpec, default=None):
     """The Blender property of one parameter spec (``default`` overrides the spec's)."""
     value = spec.default if default is None else default
     common = {"name": spec.label, "description": spec.help}
+    if spec.kind == "text":
+        return StringProperty(default=str(value), maxlen=TEXT_LIMIT + 1, **common)  # maxlen counts the NUL
     if spec.kind == "choice":
         return EnumProperty(items=[(v, label, text) for v, label, text in spec.choices], default=value, **common)
     if spec.kind == "int":

@@ -180,6 +180,8 @@ class ARMRL_PT_bake(_SubPanel, bpy.types.Panel):
             inactive.add("key_tolerance")
         elif props.key_tolerance > 0 or props.interpolation == 'BEZIER':
             inactive.add("thinning")
+        if props.look == 'OFF':
+            inactive.add("look_bone")
         if props.motion == 'SMOOTH':  # the smooth motion times and keys itself, at the hand speed
             inactive |= set(LEARNED_ONLY)
         for spec in BAKE_SPECS:

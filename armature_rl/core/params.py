@@ -21,7 +21,8 @@ from ..common.errors import ArmatureRLError
 from ..common.presets import load_preset, preset_names
 from ..common.values import is_real
 
-KINDS = ("float", "int", "choice", "optional_float")
+KINDS = ("float", "int", "choice", "optional_float", "text")
+TEXT_LIMIT = 63  # characters: the longest name Blender gives a bone or an object
 
 
 @dataclass(frozen=True)
@@ -45,6 +46,8 @@ class ParamSpec:
     @property
     def allowed(self) -> str:
         """The range as the messages and the option help write it."""
+        if self.kind == "text":
+            return f"a name of at most {TEXT_LIMIT} characters, or empty (none)"
         if self.kind == "choice":
             values = [repr(value) for value, _, _ in self.choices]
             return " or ".join([", ".join(values[:-1]), values[-1]] if len(values) > 1 else values)
@@ -57,6 +60,10 @@ class ParamSpec:
     def check(self, value: object) -> object:
         """The value, rounded (floats) or made an int (whole numbers); a value
         of the wrong type or out of range raises `ArmatureRLError`."""
+        if self.kind == "text":
+            if not isinstance(value, str) or len(value) > TEXT_LIMIT:
+                self._refuse(value)
+            return value.strip()
         if self.kind == "choice":
             if value not in [choice for choice, _, _ in self.choices]:
                 self._refuse(value)
@@ -180,7 +187,7 @@ SEED_SPEC = ParamSpec("seed", "Seed",
 
 _BY_NAME = {s.name: s for s in PARAM_SPECS}
 # A spec's kind -> its field's type (as the annotations of this module write it).
-_FIELD_TYPES = {"float": "float", "int": "int", "choice": "str", "optional_float": "float | None"}
+_FIELD_TYPES = {"float": "float", "int": "int", "choice": "str", "optional_float": "float | None", "text": "str"}
 
 
 def spec_fields(specs: Iterable[ParamSpec]) -> Callable[[type], type]:

@@ -92,6 +92,9 @@ BAKE_SPECS = (
               choices=(("ON", "On", "the head follows the chalk with a person's lag, the free arm hangs relaxed"),
                        ("OFF", "Off", "the head and the free arm stay as built")),
               cli="--look"),
+    ParamSpec("look_bone", "Look Bone", "on a user's chain, the head bone keyed to look at the chalk (its rest "
+              "faces the armature's -Y, as Rigify's do); empty: no bone outside the chain is keyed", "text", "",
+              cli="--look-bone"),
 )
 assert tuple(value for value, _label, _help in BAKE_SPECS[6].choices) == INTERPOLATIONS
 assert tuple(value for value, _label, _help in BAKE_SPECS[0].choices) == MOTIONS
@@ -111,6 +114,7 @@ class BakeOptions:
     thinning: float = 0.05
     key_tolerance: float = 0.5
     look: str = "ON"
+    look_bone: str = ""
     traces: bool = True
     wipe: bool = True  # each figure's chalk goes when the next figure starts
     active_action: bool = False

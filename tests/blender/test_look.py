@@ -9,6 +9,8 @@ import numpy as np
 from _helpers import fcurves_of
 from mathutils import Vector
 
+from .test_chain import metarig, rigify  # noqa: F401 - a fixture
+from .test_chain_draw import CHAIN
 from .test_played_bake import baked, hi  # noqa: F401 - a fixture
 
 
@@ -77,3 +79,54 @@ def test_a_second_bake_replaces_the_look_and_off_removes_it(ext, hi):
     head = _part(ext, obj, ext.look.HEAD)
     assert head.animation_data is None or head.animation_data.action is None
     assert tuple(head.rotation_euler) == (0.0, 0.0, 0.0)
+
+
+def _draw_on_metarig(ext, tmp_path, *extra) -> tuple[int, object]:
+    obj = metarig()
+    name = obj.name
+    scene_path, out = tmp_path / "metarig.blend", tmp_path / f"out{len(list(tmp_path.glob('out*.blend')))}.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(scene_path))
+    code = ext.batch.main(["draw", "--open", str(scene_path), "--armature", name, "--chain", "upper_arm.L:hand.L",
+                           "--figures", "quartercircle", "--preset", "tuned", "--seed", "1", "--blend", str(out),
+                           *extra])
+    if code == 0:
+        bpy.ops.wm.open_mainfile(filepath=str(out))
+    return code, bpy.data.objects[name]
+
+
+def _keyed_bones(obj) -> set:
+    """The bones any action playing on ``obj`` keys (its NLA strips' and its active action's)."""
+    animation = obj.animation_data
+    actions = [s.action for t in animation.nla_tracks for s in t.strips if s.action is not None]
+    actions += [animation.action] if animation.action is not None else []
+    return {c.data_path.split('"')[1] for a in actions for c in fcurves_of(a) if c.data_path.startswith("pose.bones")}
+
+
+def test_a_users_chain_keys_no_bone_outside_it_unless_named(rigify, ext, tmp_path):  # noqa: F811
+    code, obj = _draw_on_metarig(ext, tmp_path)
+    assert code == 0 and _keyed_bones(obj) == set(CHAIN)
+    assert not _look_actions()
+    code, obj = _draw_on_metarig(ext, tmp_path, "--look-bone", "spine.006")
+    assert code == 0 and _keyed_bones(obj) == {*CHAIN, "spine.006"}
+    (action,) = _look_actions()
+    assert action["armrl_bone"] == "spine.006"
+    scene = bpy.context.scene
+    head = obj.pose.bones["spine.006"]
+    strip = obj.animation_data.nla_tracks["Armature RL look"].strips[0]
+    first, last = int(strip.frame_start), int(strip.frame_end)
+    turned = []
+    for frame in range((first + last) // 2, last, 6):
+        scene.frame_set(frame)
+        tip = obj.matrix_world @ (obj.pose.bones["hand.L"].tail)
+        eye = obj.matrix_world @ ((head.head + head.tail) / 2)
+        rest = obj.matrix_world.to_3x3() @ (head.bone.matrix_local.to_3x3().inverted() @ Vector((0.0, -1.0, 0.0)))
+        face = obj.matrix_world.to_3x3() @ (head.matrix.to_3x3() @ rest)
+        turned.append(_angle(face, tip - eye))
+    assert max(turned) < 20.0, turned  # it looks near the hand (the hand is not the chalk's very tip)
+
+
+def test_a_mistyped_look_bone_is_refused_with_the_nearest(rigify, ext, tmp_path, capsys):  # noqa: F811
+    code, _obj = _draw_on_metarig(ext, tmp_path, "--look-bone", "spine.06")
+    assert code != 0
+    message = capsys.readouterr().err
+    assert "no bone 'spine.06'" in message and "spine.006" in message and "Traceback" not in message

@@ -23,6 +23,9 @@ def all_specs(ext):
 
 def assert_property_of_spec(prop, spec):
     assert prop.name == spec.label and prop.description == spec.help, spec.name
+    if spec.kind == "text":
+        assert prop.type == 'STRING' and prop.default == spec.default, spec.name
+        return
     if spec.kind == "choice":
         assert prop.type == 'ENUM', spec.name
         assert [(i.identifier, i.name, i.description) for i in prop.enum_items] == list(spec.choices)
