@@ -220,8 +220,8 @@ def _build_torso(scene, arm_obj, unit: float, skin) -> None:
     def head(geometry) -> None:  # a nose toward the board, so a render shows where the head looks
         bmesh.ops.create_uvsphere(geometry, u_segments=20, v_segments=10, radius=radius * unit)
         nose = Matrix.Translation(to_local([(0.0, -2.0, radius)], unit)[0]) @ Matrix.Rotation(math.pi / 2, 4, 'X')
-        bmesh.ops.create_cone(geometry, cap_ends=True, segments=10, radius1=3.5 * unit, radius2=0.5 * unit,
-                              depth=7 * unit, matrix=nose)
+        bmesh.ops.create_cone(geometry, cap_ends=True, segments=10, radius1=4.5 * unit, radius2=0.8 * unit,
+                              depth=10 * unit, matrix=nose)
 
     made = _mesh_object(f"{arm_obj.name} head", head, skin, arm_obj, None, placed(centre), scene.collection)
     made["armrl_part"] = "head"  # what the bake's look keys (`scene.look`)
