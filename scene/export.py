@@ -167,7 +167,8 @@ def export_glb(path, arm_obj, objects=None, force: bool = False, frame: int | No
     The animation is the scene's whole timeline as ONE glTF animation
     (``export_animation_mode='SCENE'``): the alphabet plays in order, as in
     Blender.  The default 'ACTIONS' mode wrote one animation per strip at its
-    absolute offset and warned that a track of several strips is not supported.
+    absolute offset and warned that a track of several strips is not supported; SCENE mode splits
+    by object unless told not to (the look's head and free arm are objects of their own).
     """
     path = check_output(path, force, (".glb",))
     # The exporter logs every primitive at INFO unless Blender's debug value says
@@ -178,7 +179,7 @@ def export_glb(path, arm_obj, objects=None, force: bool = False, frame: int | No
         with _Exporting(arm_obj, objects, frame):
             result = bpy.ops.export_scene.gltf(filepath=str(path), export_format='GLB', use_selection=True,
                                                export_animations=True, export_animation_mode='SCENE',
-                                               export_apply=False)
+                                               export_anim_scene_split_object=False, export_apply=False)
     finally:
         bpy.app.debug_value = debug_value
     if 'FINISHED' not in result or not path.exists():
