@@ -111,7 +111,7 @@ def _look_action(arm_obj, owner, part: str, prefix: str, mode: str, first: int, 
     (`gaze.key_frames`) on ``owner`` (an object, or a bone's ``pose.bones[...]`` ``prefix``): (action, slot)."""
     action = bpy.data.actions.new(f"ArmRL {part}")
     mark(action, "look", armrl_owner=owner_key(arm_obj), armrl_part=part)
-    kept = key_frames(len(rotations))
+    kept = key_frames(len(rotations), scene_fps(scene_of(arm_obj)))
     path, values = _channel_values([rotations[i] for i in kept], mode)
     slot, curves = new_channels(action, owner, 'OBJECT', [(prefix + path, k, part) for k in range(values.shape[1])])
     bezier = interpolation_value("BEZIER")

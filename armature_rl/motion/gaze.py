@@ -11,8 +11,6 @@ accelerates, plus a slow breathing sway: a few degrees, never frozen.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 HEAD_LAG = 0.12  # seconds: the spring's time constant (it settles in about twice that)
@@ -25,16 +23,7 @@ RECOIL = 0.06  # the trunk's acceleration as a share of the drawing hand's (the 
 BREATH_PERIOD = 4.0  # seconds
 BREATH_SWAY = 1.0  # degrees either side
 SWAY_LIMIT = 6.0  # degrees: the most the free arm swings either way
-KEY_STEP = 6  # frames between two keys of the head and the free arm (4 a second at 24 fps)
-
-
-@dataclass(frozen=True)
-class BodyMotion:
-    """Per frame: the head's (yaw, pitch) in degrees (yaw about the thesis y axis from +z toward +x,
-    pitch up from the xz plane), the free arm's (forward, sideways) swing in degrees."""
-
-    head: np.ndarray
-    arm: np.ndarray
+KEYS_PER_SECOND = 4.0  # of the head and the free arm: sparse, as an animator keys secondary motion
 
 
 def aim_angles(points: np.ndarray, eye: np.ndarray) -> np.ndarray:
@@ -53,7 +42,8 @@ def aim_direction(angles: np.ndarray) -> np.ndarray:
 
 def head_aim(tips: np.ndarray, eye: np.ndarray, fps: float, lag: float = HEAD_LAG, dead_zone: float = DEAD_ZONE,
              max_speed: float = MAX_HEAD_SPEED) -> np.ndarray:
-    """The head's (yaw, pitch) per frame, degrees, looking at the chalk ``tips`` (F, 3) one a frame."""
+    """The head's (yaw, pitch) per frame, degrees (yaw about the thesis y axis from +z toward +x, pitch up
+    from the xz plane), looking from ``eye`` at the chalk ``tips`` (F, 3) one a frame."""
     wanted = aim_angles(tips, eye)
     dt, omega = 1.0 / fps, 1.0 / lag
     aim = np.empty_like(wanted)
@@ -94,15 +84,11 @@ def arm_sway(tips: np.ndarray, unit: float, fps: float, phase: float = 0.0) -> n
     return np.clip(out, -SWAY_LIMIT, SWAY_LIMIT)
 
 
-def body_motion(tips: np.ndarray, eye: np.ndarray, unit: float, fps: float) -> BodyMotion:
-    """The head and the free arm for the chalk ``tips`` (F, 3) one a frame (`head_aim`, `arm_sway`)."""
-    return BodyMotion(head_aim(tips, eye, fps), arm_sway(tips, unit, fps))
-
-
-def key_frames(count: int, step: int = KEY_STEP) -> np.ndarray:
-    """Which of ``count`` frames get a key: every ``step``-th and the last (sparse, a few a second)."""
+def key_frames(count: int, fps: float) -> np.ndarray:
+    """Which of ``count`` frames get a key: the first, one every `KEYS_PER_SECOND`th of a second, the last."""
     if count <= 0:
         return np.zeros(0, dtype=int)
+    step = max(1, round(fps / KEYS_PER_SECOND))
     return np.unique(np.append(np.arange(0, count, step), count - 1))
 
 
@@ -115,5 +101,4 @@ def per_frame(times: np.ndarray, points: np.ndarray, first: int, last: int) -> n
     return np.column_stack([np.interp(frames, times, points[:, k]) for k in range(points.shape[1])])
 
 
-__all__ = ["BodyMotion", "KEY_STEP", "aim_angles", "aim_direction", "arm_sway", "body_motion", "head_aim",
-           "key_frames", "per_frame"]
+__all__ = ["KEYS_PER_SECOND", "aim_angles", "aim_direction", "arm_sway", "head_aim", "key_frames", "per_frame"]

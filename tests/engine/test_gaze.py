@@ -81,10 +81,11 @@ def test_free_arm_answers_the_hand():
 
 
 def test_key_frames_are_sparse():
-    keys = G.key_frames(100)
-    assert keys[0] == 0 and keys[-1] == 99 and np.all(np.diff(keys) <= G.KEY_STEP)
-    assert len(keys) <= 100 / G.KEY_STEP + 2
-    assert len(G.key_frames(0)) == 0
+    keys = G.key_frames(100, FPS)
+    assert keys[0] == 0 and keys[-1] == 99 and np.all(np.diff(keys) <= FPS / G.KEYS_PER_SECOND)
+    assert len(keys) <= 100 / FPS * G.KEYS_PER_SECOND + 2
+    assert len(G.key_frames(300, 60.0)) == len(G.key_frames(120, 24.0))  # a few a second at any rate
+    assert len(G.key_frames(0, FPS)) == 0
 
 
 def test_per_frame_holds_outside_its_times():
