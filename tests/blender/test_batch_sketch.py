@@ -14,6 +14,8 @@ import pytest
 
 from .conftest import Modules
 from .test_chain import metarig, rigify  # noqa: F401 - a fixture
+from .test_export import hand_path
+from .test_played_bake import bone_turns
 from .test_sketch import HEART, grease_pencil, linked
 
 NEAR = 1.5
@@ -197,3 +199,39 @@ def test_an_svg_is_drawn_on_a_users_chain(rigify, ext, batch, tmp_path, capsys):
     drawing = record["metrics"]["drawing"]
     assert drawing["path_to_figure_max"] <= NEAR and drawing["contact_share"] >= 0.99, drawing
     assert not any(o.name.startswith("logo") for o in bpy.data.objects if o.type == "CURVE")  # the import is gone
+
+
+def test_a_sketch_goes_through_every_export(batch, addon, engine, heart_scene, tmp_path, capsys):
+    """The heart drawn with --fbx, --glb and --bvh: each file read back by Blender's own importer plays
+    the drawing's motion: BVH the hand's path in the armature's space, FBX and glTF (which read bones
+    back in their own orientations) each bone's turn since the first frame, against the baked scene."""
+    scene_path, _heart = heart_scene
+    out = {kind: tmp_path / f"heart.{kind}" for kind in ("blend", "fbx", "glb", "bvh")}
+    code, _stdout, err = run(batch, capsys, "draw", "--open", scene_path, "--strokes-from", "Heart",
+                             *[v for kind, path in out.items() for v in (f"--{kind}", path)])
+    assert code == 0, err
+    bones = [j.bone for j in engine("rig_file").load_rig("arm4").joints]
+    bpy.ops.wm.open_mainfile(filepath=str(out["blend"]), load_ui=False)
+    scene = bpy.context.scene
+    first, last = scene.frame_start, scene.frame_end
+    frames = list(range(first, last + 1, max(1, (last - first) // 40)))
+    (obj,) = [o for o in bpy.data.objects if o.type == 'ARMATURE']
+    hand = hand_path(scene, obj, frames, bones[-1])
+    turns = np.array([bone_turns(scene, obj, bone, frames) for bone in bones])
+    assert np.ptp(hand, axis=0).max() > 0.05 and turns.max() > 5  # the arm draws the heart
+    for kind in ("fbx", "glb", "bvh"):
+        bpy.ops.wm.read_homefile(use_empty=True)
+        if kind == "bvh":
+            bpy.ops.import_anim.bvh(filepath=str(out[kind]), axis_forward='Y', axis_up='Z', global_scale=1.0,
+                                    frame_start=first, use_fps_scale=False, rotate_mode='NATIVE')
+        elif kind == "fbx":
+            bpy.ops.import_scene.fbx(filepath=str(out[kind]), anim_offset=0.0)
+        else:
+            bpy.ops.import_scene.gltf(filepath=str(out[kind]))
+        (imported,) = [o for o in bpy.data.objects if o.type == 'ARMATURE']
+        if kind == "bvh":
+            again = hand_path(bpy.context.scene, imported, frames, bones[-1])
+            assert np.abs(again - hand).max() < 2e-4, kind  # within 0.2 mm
+        again = np.array([bone_turns(bpy.context.scene, imported, bone, frames) for bone in bones])
+        assert np.abs(again - turns).max() < 0.01, kind  # degrees
+    bpy.ops.wm.read_homefile(use_empty=True)
