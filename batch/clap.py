@@ -32,7 +32,7 @@ from ..scene.presets import preset_folders
 from ..scene.two_arms import bake_arms, clap_point, hands_at, inside_body, metres_per_unit, point_problem, start_pose, to_task
 from ..scene.user_chain import STEP, prepare_chain_bake
 from .chain import add_constraints_option, armature_of, refuse_fighting
-from .commands import _blender_failures, open_blend, say
+from .commands import _blender_failures, keep_learned, open_blend, say
 from .options import COMMAND, add_scene_options, bake_options, check_outputs
 
 
@@ -62,6 +62,27 @@ def _pair(text: str | None, what: str) -> list:
     if len(parts) != 2 or not all(parts):
         raise engine_cli_options.UsageError(f"{what} takes two, separated by a comma, got {text!r:.80}")
     return parts
+
+
+def _json_text(document: dict) -> str:
+    return json.dumps(document, indent=1) + "\n"
+
+
+def _keep_learned(args, records: list, document: dict) -> str | None:
+    """Both arms' records on disk before the bake (issue 36), so no failure after the learning loses it:
+    the clap's document without the bake's measures to --json when given, else the two records as an
+    alphabet beside --blend (``OUT.learned.json``, as `keep_learned` does for draw and write).  The
+    --json path written, else None."""
+    if not args.json:
+        keep_learned(args, records, "save_alphabet", redo=False)
+        return None
+    try:
+        path = write_text_safely(args.json, _json_text(document), args.force)
+    except (ArmatureRLError, OSError) as error:
+        print(f"{COMMAND}: could not write the json: {error}", file=sys.stderr)
+        return None
+    say(f"wrote json: {path} (what was learned)")
+    return str(path)
 
 
 def command_clap(args) -> int:
@@ -106,28 +127,29 @@ def command_clap(args) -> int:
     records = [r.record for r in results]
     learned = time.perf_counter() - began
     print(plain_table(records), end="", flush=True)
-
-    for line in prepare_chain_bake(obj, rigs, mute=True).lines():
-        say(line)
     # Both hands on the point on one frame: the arm with fewer actions starts later by the difference.
     starts, meet = arrival_starts([len(FigureRecord(r).actions) for r in records], options.frames_per_action,
                                   options.start_frame)
+    tolerance = sum(r["segments"][0]["goal_radius"] * metres_per_unit(obj, rig) for r, rig in zip(records, rigs))
+    document = {"task": "clap", "point": [round(float(c), 6) for c in point], "frame": meet,
+                "tolerance": round(tolerance, 6), "start_frames": starts, "arms": records}
+    kept = _keep_learned(args, records, document)
+
+    for line in prepare_chain_bake(obj, rigs, mute=True).lines():
+        say(line)
     fps = scene_fps(scene_of(obj))
     bake_arms(obj, [lay_out(rig, [FigureRecord(record)], replace(options, start_frame=int(start), motion="LEARNED"), fps)[0]
                     for rig, record, start in zip(rigs, records, starts)], options)
     hands = hands_at(obj, rigs, meet)
     apart = float(np.linalg.norm(hands[0] - hands[1]))
-    tolerance = sum(r["segments"][0]["goal_radius"] * metres_per_unit(obj, rig) for r, rig in zip(records, rigs))
     met = all(r.reached for r in results) and apart <= tolerance + 1e-6
     say(f"the hands meet at frame {meet}, {apart * 100:.1f} cm apart (tolerance {tolerance * 100:.1f} cm: the two "
         f"goal regions' radii); learned in {learned:.1f} s")
     path = save_blend_copy(args.blend, force=args.force)
     say(f"wrote blend: {path}")
-    if args.json:
-        document = {"task": "clap", "point": [round(float(c), 6) for c in point], "frame": meet,
-                    "distance": round(apart, 6), "tolerance": round(tolerance, 6), "met": met,
-                    "start_frames": starts, "arms": records}
-        say(f"wrote json: {write_text_safely(args.json, json.dumps(document, indent=1) + chr(10), args.force)}")
+    if args.json:  # the learned part written before the bake (``kept``), now with what the bake measured
+        document.update(distance=round(apart, 6), met=met)
+        say(f"wrote json: {write_text_safely(args.json, _json_text(document), args.force or kept is not None)}")
     if not met:
         print(f"not completed: the hands are {apart * 100:.1f} cm apart at frame {meet} "
               f"(tolerance {tolerance * 100:.1f} cm)", file=sys.stderr)

@@ -55,3 +55,28 @@ def test_clap_refuses_one_chain_or_shared_bones(rigify, ext, tmp_path, capsys):
                                "--blend", str(tmp_path / "x.blend")]) == 2
         assert message in capsys.readouterr().err
     assert not (tmp_path / "x.blend").exists()
+
+
+def test_a_clap_whose_bake_fails_after_the_learning_keeps_both_records(rigify, ext, tmp_path, capfd):
+    """A start frame so late that the arms' keys would pass Blender's last frame (a real failure of the
+    bake, after the learning): the two arms' records are on disk beside --blend first, and told; with
+    --json they are the clap's document (without the bake's measures)."""
+    name = metarig().name
+    scene_path = tmp_path / "metarig.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(scene_path))
+    late = ["--start-frame", "1048564"]
+    argv = ["clap", "--open", str(scene_path), "--armature", name, "--chains", "upper_arm.L:hand.L,upper_arm.R:hand.R",
+            "--blend", str(tmp_path / "clap.blend"), "--seed", "0", *late]
+    assert ext.batch.main(argv) == 2
+    captured = capfd.readouterr()
+    kept = tmp_path / "clap.learned.json"
+    assert "Traceback" not in captured.err and "past Blender's last frame" in captured.err, captured.err
+    assert f"wrote alphabet: {kept} (what was learned)" in captured.out and not (tmp_path / "clap.blend").exists()
+    records = json.loads(kept.read_text())["figures"]
+    assert len(records) == 2 and all(r["actions"] and r["metrics"]["complete"] for r in records)
+    document = tmp_path / "clap.json"
+    assert ext.batch.main(argv + ["--json", str(document)]) == 2
+    clap = json.loads(document.read_text())
+    assert [r["actions"] for r in clap["arms"]] == [r["actions"] for r in records]  # the same seed, the same
+    assert "met" not in clap and "distance" not in clap
+    assert not (tmp_path / "clap-2.learned.json").exists()
