@@ -121,7 +121,8 @@ def object_strokes(obj, scene) -> Strokes:
     """The strokes of a Curve, Text or Grease Pencil object in world space (refused: other objects,
     and one with nothing to draw)."""
     if obj is None or obj.type not in SKETCH_TYPES:
-        kind = "nothing" if obj is None else f"a {obj.type.lower()} object"
+        kind = obj.type.lower().replace("_", " ") if obj is not None else ""
+        kind = "nothing" if obj is None else f"{'an' if kind[:1] in 'aeiou' else 'a'} {kind} object"
         raise ArmatureRLError(f"{'the object' if obj is None else repr(obj.name)} is {kind}: draw a Curve, Text or "
                               f"Grease Pencil object")
     if obj.type == "CURVE":

@@ -8,10 +8,11 @@ import json
 
 import bpy
 import numpy as np
+import pytest
 from mathutils import Vector
 from _helpers import create_rig, op_error, props, scene_state
 
-from .test_sketch import linked
+from .test_sketch import grease_pencil, linked
 
 
 def house_curve(rig, obj):
@@ -66,4 +67,62 @@ def test_no_object_or_one_edge_on_is_refused_before_any_work(ext):
     p.sketch_object = linked("Sign", text)  # lying in the XY plane: edge-on to the board (the XZ plane)
     before = scene_state()
     assert "edge-on to the board" in op_error(bpy.ops.armrl.train)
+    assert scene_state() == before and len(p.alphabet) == 0
+
+
+def empty_grease_pencil():
+    """A Grease Pencil object with a layer and a frame but no strokes on it."""
+    obj = grease_pencil([[(0.0, -0.63, -0.3), (0.1, -0.63, -0.3)]])
+    if obj.type == 'GPENCIL':  # legacy (4.2)
+        for stroke in list(obj.data.layers[0].frames[0].strokes):
+            obj.data.layers[0].frames[0].strokes.remove(stroke)
+    else:
+        obj.data.layers[0].frames[0].drawing.remove_strokes()
+    return obj
+
+
+def bare_grease_pencil():
+    """A Grease Pencil object with no layer at all."""
+    obj = grease_pencil([[(0.0, -0.63, -0.3), (0.1, -0.63, -0.3)]])
+    obj.data.layers.remove(obj.data.layers[0])
+    return obj
+
+
+SOURCES = {  # what is picked, and what the one line says
+    "an empty curve": (lambda: linked("Empty", bpy.data.curves.new("Empty", "CURVE")), "'Empty' has no points"),
+    "a curve with an empty spline": (lambda: _empty_spline(), "the drawing is empty"),
+    "an empty text": (lambda: linked("Blank", _blank_text()), "'Blank' has no points"),
+    "a mesh": (lambda: linked("Cube", bpy.data.meshes.new("Cube")), "'Cube' is a mesh object: draw a Curve"),
+    "an empty": (lambda: linked("Point", None), "'Point' is an empty object: draw a Curve"),
+    "Grease Pencil with no strokes": (empty_grease_pencil, "has no strokes on layer 'lines' at frame 1"),
+    "Grease Pencil with no layer": (bare_grease_pencil, "has no active layer: make a layer active"),
+}
+
+
+def _empty_spline():
+    curve = bpy.data.curves.new("Bare", "CURVE")
+    curve.splines.new("POLY")
+    return linked("Bare", curve)
+
+
+def _blank_text():
+    text = bpy.data.curves.new("Blank", "FONT")
+    text.body = ""
+    return text
+
+
+@pytest.mark.parametrize("source", SOURCES, ids=list(SOURCES))
+def test_a_sketch_with_nothing_to_draw_is_refused_on_the_panel_in_one_line(ext, source):
+    """Issue 36's "no traceback on any path": each source the batch command refuses, picked on the
+    panel (a script can set the picker past its filter), is refused by Train in one line, with the
+    scene unchanged."""
+    create_rig()
+    p = props()
+    p.task = 'SKETCH'
+    make, expected = SOURCES[source]
+    p.sketch_object = make()
+    before = scene_state()
+    message = op_error(bpy.ops.armrl.train)
+    assert "Traceback" not in message and len(message.strip().splitlines()) == 1, message
+    assert expected in message, message
     assert scene_state() == before and len(p.alphabet) == 0
