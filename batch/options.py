@@ -224,7 +224,13 @@ def refuse_chain_rig(rig: Rig, command: str) -> None:
     if rig.chain is None:
         return
     first, last = rig.chain.bones[0].name, rig.chain.bones[-1].name
-    armature = rig.id.split(":", 1)[0] if rig.id.count(":") >= 2 else "ARMATURE"
+    if rig.id.count(":") < 2:  # a chain rig of its own (bench/rigs/arm7.json), no armature's: the same float
+        engine = {"write": "write"}.get(command, "learn or draw-strokes")
+        raise engine_cli_options.UsageError(
+            f"rig {rig.id!r} is a chain rig no armature of a scene holds: Blender's {command} bakes arm2, arm4 or "
+            f"a chain of your armature (--open SCENE.blend --armature OBJECT --chain {first}:{last}); learn on "
+            f"{rig.id!r} without Blender: python -m armature_rl {engine} --rig RIG.json")
+    armature = rig.id.split(":", 1)[0]
     raise engine_cli_options.UsageError(
         f"rig {rig.id!r} is a bone chain of your armature (the rig command's): {command} it on that chain, "
         f"with --open SCENE.blend --armature {armature} --chain {first}:{last} instead of --rig")

@@ -6,6 +6,7 @@ a mistyped bone (the first eight bones were listed)."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import bpy
 import pytest
@@ -49,6 +50,20 @@ def test_a_chains_rig_file_is_refused_by_draw_and_write_on_our_rig_with_the_fix(
         assert f"is a bone chain of your armature" in err, err
         assert f"--open SCENE.blend --armature {name} --chain upper_arm.L:hand.L" in err, err
         assert "learning" not in err and not out.exists()
+
+
+def test_a_chain_rig_of_its_own_is_refused_by_draw_and_write_with_the_engines_command(ext, tmp_path, capsys):
+    """bench/rigs/arm7.json (a chain rig made outside Blender) on our rig would float as a chain's rig
+    does: refused before learning, a sketch too, with the engine's command that learns on it."""
+    arm7 = Path(__file__).resolve().parents[2] / "bench" / "rigs" / "arm7.json"
+    out = tmp_path / "out.blend"
+    svg = tmp_path / "v.svg"
+    svg.write_text('<svg xmlns="http://www.w3.org/2000/svg" width="40mm" height="40mm"><path d="M 5 5 L 5 35"/></svg>')
+    for argv, engine in ((["draw", "--figures", "vline"], "learn or draw-strokes"), (["write", "I"], "write"),
+                         (["draw", "--svg-in", svg], "learn or draw-strokes")):
+        err = refused(ext, capsys, argv + ["--rig", arm7, "--blend", out])
+        assert "rig 'arm7' is a chain rig no armature of a scene holds" in err, err
+        assert f"python -m armature_rl {engine} --rig RIG.json" in err and not out.exists()
 
 
 def test_a_far_board_a_body_and_a_mistyped_bone_say_what_is_wrong(rigify, ext, tmp_path, capsys):  # noqa: F811
