@@ -83,6 +83,13 @@ class SketchLayout(LaidStrokes):
     sources: tuple = field(default=(), repr=False)  # the projected, placed source strokes (m, 2)
     lines: tuple = ()
 
+    def unit_name(self, index: int) -> str:
+        """A stroke by its number: its letter is SKETCH_CHAR, which told a user nothing ("learning ~")."""
+        return f"stroke {index + 1}"
+
+    def unit_label(self, index: int) -> str:
+        return f"stroke {index + 1} of {len(self.letters)}"
+
     def travel(self) -> float:
         """The pen-up travel in the board's plane between the strokes, in drawing order."""
         return travel([Stroke(letter.strokes_uv[0], False) for letter in self.letters])

@@ -227,11 +227,9 @@ class WritingJob(LearningJob):
         began = time.perf_counter()
         result = None
         for stroke, prepared in enumerate(self._prepared):
-            letter = self.layout.letters[self.stroke_letters[stroke]]
             if not self.started or self.stroke_letters[stroke] != self.stroke_letters[stroke - 1]:
-                self.current_figure = letter.char
-                self.started.append(f"{letter.char} (letter {self.stroke_letters[stroke] + 1} of "
-                                    f"{len(self.layout.letters)})")
+                self.current_figure = self.layout.unit_name(self.stroke_letters[stroke])
+                self.started.append(self.layout.unit_label(self.stroke_letters[stroke]))
             pose = None if result is None or not result.segments else self.world.pose(result.segments[-1].end_state)
             world, start, goals, where, corridor = yield from self._stroke_world(prepared, pose)
             if result is None:

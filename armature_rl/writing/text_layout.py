@@ -64,6 +64,14 @@ class LaidStrokes:
         u0, v0, u1, v1 = self.bounds()
         return u1 - u0, v1 - v0
 
+    def unit_name(self, index: int) -> str:
+        """What progress and notes call the ``index``-th letter: a text's its character."""
+        return self.letters[index].char
+
+    def unit_label(self, index: int) -> str:
+        """The ``index``-th letter as the job's progress lists it: "H (letter 1 of 2)"."""
+        return f"{self.unit_name(index)} (letter {index + 1} of {len(self.letters)})"
+
 
 @dataclass(frozen=True, eq=False)
 class TextLayout(LaidStrokes):

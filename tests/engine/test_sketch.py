@@ -138,11 +138,14 @@ def drawn(fine_world, fine_params):
     square = np.array([[-8.0, -38.0], [8.0, -38.0], [8.0, -22.0], [-8.0, -22.0]])
     diagonal = np.array([[-8.0, -38.0], [8.0, -22.0]])
     layout = plan_sketch(fine_world.rig, "box", [(square, True), (diagonal, False)])
-    return layout, writing_record(draw_sketch(fine_world, layout, fine_params))
+    seen = []  # (the job's started list, its current figure) at each progress call
+    result = draw_sketch(fine_world, layout, fine_params, progress=lambda job: seen.append(
+        (list(job.started), job.current_figure)))
+    return layout, writing_record(result), seen
 
 
 def test_a_sketch_is_learned_into_a_record_of_kind_sketch(drawn):
-    layout, record = drawn
+    layout, record, _ = drawn
     validate_record(json.loads(json.dumps(record)))
     view = FigureRecord(record)
     assert view.kind == "sketch" and view.name == "box"
@@ -153,8 +156,15 @@ def test_a_sketch_is_learned_into_a_record_of_kind_sketch(drawn):
 
 
 def test_the_learned_chalk_follows_the_strokes(drawn):
-    _, record = drawn
+    _, record, _ = drawn
     drawing = record["metrics"]["drawing"]
     assert record["metrics"]["complete"] is True
     assert drawing["path_to_figure_max"] <= 1.5 and drawing["figure_to_path_max"] <= 1.5
     assert drawing["contact_share"] >= 0.99 and drawing["stray_chalk"] is False
+
+
+def test_the_progress_names_a_sketch_s_strokes_by_number(drawn):
+    """Its letters' char is SKETCH_CHAR: the progress once read "learning ~ (letter 1 of 2)"."""
+    _, _, seen = drawn
+    assert seen[-1][0] == ["stroke 1 of 2", "stroke 2 of 2"]
+    assert seen[-1][1] == "stroke 2"  # the panel's "Learning stroke 2: segment ..."
